@@ -1,0 +1,172 @@
+"""One arc family for every piece of every profile, evaluated in a stable basis.
+
+Every arc that emtraj produces satisfies the linear ODE  a'' = k^2 a  (k >= 0):
+
+* k = 0 gives the constant-jerk polynomial arcs: jerk ramps, constant
+  acceleration at the limit, cruise at constant velocity, and the optimal arc
+  when F = 0 (where Eq. 17 degenerates to a parabolic velocity);
+* k = lambda = sqrt(Q/R) gives the optimal (unconstrained) arc of Eq. 17-19:
+  v'' = lambda^2 (v - const)  <=>  a'' = lambda^2 a;
+* k = F/I gives the zero-torque coast of section 4.1 (Eq. 41-42):
+  I a + F v + C = 0  =>  a' = -(F/I) a, i.e. a'' = (F/I)^2 a with j = -(F/I) a.
+
+An arc is stored by its state at its *midpoint* (p_c, v_c, a_c, j_c), the
+centred cosh/sinh basis.  With s = t - t_mid and x = k s:
+
+    a(s) = a_c cosh(x)      + j_c S1(s)
+    v(s) = v_c + a_c S1(s)  + j_c C2(s)
+    p(s) = p_c + v_c s + a_c C2(s) + j_c S3(s)
+    j(s) = j_c cosh(x) + a_c k^2 S1(s)
+
+    S1 = sinh(x)/k = s shc(x),  C2 = (cosh x - 1)/k^2 = s^2 chc(x),
+    S3 = (sinh x - x)/k^3 = s^3 sh3(x)
+
+shc, chc and sh3 are entire functions computed without cancellation:
+chc(x) = shc(x/2)^2 / 2, and sh3 by its Taylor series for |x| < 1.  Centring
+halves the largest exponent and keeps each term bounded by about the arc's
+own peak, so the formula holds in float32 both for the lab axis (k t ~ 0.2,
+where A e^{kt} + B e^{-kt} would cancel) and for the numerical case
+(k t ~ 10).  The same formulas are printed into C by `emtraj.symbolic`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+# Taylor coefficients of sh3(x) = (sinh x - x)/x^3 = sum x^(2n) / (2n+3)!
+# Truncated after x^16: at |x| = 1 the first omitted term is 1/21! ~ 2e-20.
+SH3_SERIES = tuple(1.0 / math.factorial(2 * n + 3) for n in range(9))
+SH3_SERIES_RADIUS = 1.0
+
+
+def shc(x: float) -> float:
+    """sinh(x)/x."""
+    return math.sinh(x) / x if x != 0.0 else 1.0
+
+
+def chc(x: float) -> float:
+    """(cosh(x) - 1)/x^2, as shc(x/2)^2/2 (no cancellation)."""
+    h = shc(0.5 * x)
+    return 0.5 * h * h
+
+
+def sh3(x: float) -> float:
+    """(sinh(x) - x)/x^3."""
+    if abs(x) < SH3_SERIES_RADIUS:
+        x2 = x * x
+        acc = 0.0
+        for c in reversed(SH3_SERIES):
+            acc = acc * x2 + c
+        return acc
+    return (math.sinh(x) - x) / (x * x * x)
+
+
+def shc_v(x):
+    x = np.asarray(x, dtype=float)
+    safe = np.where(x == 0.0, 1.0, x)
+    return np.where(x == 0.0, 1.0, np.sinh(safe) / safe)
+
+
+def chc_v(x):
+    h = shc_v(0.5 * np.asarray(x, dtype=float))
+    return 0.5 * h * h
+
+
+def sh3_v(x):
+    x = np.asarray(x, dtype=float)
+    x2 = x * x
+    series = np.zeros_like(x)
+    for c in reversed(SH3_SERIES):
+        series = series * x2 + c
+    big = np.abs(x) >= SH3_SERIES_RADIUS
+    safe = np.where(big, x, 1.0)
+    direct = (np.sinh(safe) - safe) / (safe * safe * safe)
+    return np.where(big, direct, series)
+
+
+@dataclass(frozen=True)
+class Arc:
+    """One piece of a profile (see module doc).  SI units, world frame."""
+
+    kind: str  # jerk_up, jerk_down, accel, decel, optimal, cruise, coast, ... (move frame)
+    t0: float  # start time, s
+    duration: float  # s
+    k: float  # rate of the arc, 1/s (0 for polynomial arcs)
+    p: float  # position at the midpoint, rad
+    v: float  # velocity at the midpoint, rad/s
+    a: float  # acceleration at the midpoint, rad/s^2
+    j: float  # jerk at the midpoint, rad/s^3
+
+    @property
+    def t_mid(self) -> float:
+        return self.t0 + 0.5 * self.duration
+
+    @property
+    def t1(self) -> float:
+        return self.t0 + self.duration
+
+    def state(self, s: float):
+        """(p, v, a, j) at local time s from the midpoint (scalar)."""
+        x = self.k * s
+        S1 = s * shc(x)
+        C2 = s * s * chc(x)
+        S3 = s * s * s * sh3(x)
+        ch = math.cosh(x)
+        return (self.p + self.v * s + self.a * C2 + self.j * S3,
+                self.v + self.a * S1 + self.j * C2,
+                self.a * ch + self.j * S1,
+                self.j * ch + self.a * self.k * self.k * S1)
+
+    def state_v(self, s):
+        """Vectorised `state`."""
+        s = np.asarray(s, dtype=float)
+        x = self.k * s
+        S1 = s * shc_v(x)
+        C2 = s * s * chc_v(x)
+        S3 = s * s * s * sh3_v(x)
+        ch = np.cosh(x)
+        return (self.p + self.v * s + self.a * C2 + self.j * S3,
+                self.v + self.a * S1 + self.j * C2,
+                self.a * ch + self.j * S1,
+                self.j * ch + self.a * self.k * self.k * S1)
+
+    def start_state(self):
+        return self.state(-0.5 * self.duration)
+
+    def end_state(self):
+        return self.state(0.5 * self.duration)
+
+    def interior_extrema(self):
+        """Local times s in the open arc where |v|, |a| or |j| may peak.
+
+        v and j are stationary where a = 0 (v' = a, j' = k^2 a); a is
+        stationary where j = 0.  With x = k s:  a = 0  <=>  tanh(x) = -k a_c / j_c
+        and j = 0  <=>  tanh(x) = -j_c / (k a_c).  For k = 0, a is linear and
+        v is stationary at s = -a_c / j_c.
+        """
+        h = 0.5 * self.duration
+        out = []
+        if self.k == 0.0:
+            if self.j != 0.0:
+                out.append(-self.a / self.j)
+        else:
+            if self.j != 0.0:
+                r = -self.k * self.a / self.j
+                if abs(r) < 1.0:
+                    out.append(math.atanh(r) / self.k)
+            if self.a != 0.0:
+                r = -self.j / (self.k * self.a)
+                if abs(r) < 1.0:
+                    out.append(math.atanh(r) / self.k)
+        return [s for s in out if -h < s < h]
+
+
+def arc_from_start(kind: str, t0: float, duration: float, k: float,
+                   p0: float, v0: float, a0: float, j0: float) -> Arc:
+    """Build an arc from its start state (moves the state to the midpoint)."""
+    h = 0.5 * duration
+    probe = Arc(kind, t0, duration, k, p0, v0, a0, j0)
+    pm, vm, am, jm = probe.state(h)
+    return Arc(kind, t0, duration, k, pm, vm, am, jm)

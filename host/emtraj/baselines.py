@@ -1,0 +1,71 @@
+"""The baselines the optimum is compared with, planned and reported like it.
+
+* `plan_trapezoid`: the symmetric trapezoidal velocity law with acceleration
+  ratio tau_a (acceleration time / duration; 0.2 is the paper's test 5 and a
+  common servo default).  It has acceleration steps and ignores every limit:
+  it is compared with the optimum, not bounded by it.
+* `plan_double_s`: the 7-segment jerk-limited double-S that takes exactly the
+  given duration under the given limits.  It keeps amax and jmax and lowers
+  the cruise velocity V until T(V) = D/V + Ta(V) equals the duration (see
+  `emtraj.tmin`); T is strictly decreasing in V, so brentq finds the unique V.
+  It is feasible under the same limits, so the optimum can never cost more.
+"""
+from __future__ import annotations
+
+import math
+
+from scipy.optimize import brentq
+
+from .errors import InfeasibleError
+from .model import Motor
+from .profile import chain_arcs, finish, hold_trajectory, require_feasible, to_world
+from .tmin import accel_phase_time, double_s_duration, peak_velocity_no_cruise
+from .trajectory import Limits, Move, Trajectory
+
+
+def plan_trapezoid(motor: Motor, limits: Limits, move: Move, tau_a: float = 0.2) -> Trajectory:
+    if not 0.0 < tau_a <= 0.5:
+        raise InfeasibleError(f"trapezoid acceleration ratio tau_a must be in (0, 0.5], not {tau_a:g}")
+    D, tf = abs(move.distance), move.duration
+    if D == 0.0:
+        return hold_trajectory(motor, limits, move, "trapezoid")
+    Ta = tau_a * tf
+    V = D / (tf - Ta)
+    A = V / Ta
+    segs = [("accel", Ta, 0.0, A), ("cruise", tf - 2.0 * Ta, 0.0, 0.0), ("decel", Ta, 0.0, -A)]
+    arcs = to_world(chain_arcs(segs), move)
+    tm = require_feasible(limits, move) if D > 0 else 0.0
+    traj = Trajectory(arcs, motor, limits, move, "trapezoid", f"trapezoid, tau_a = {tau_a:g}", tm,
+                      switch_times=[a.t0 for a in arcs[1:]])
+    return finish(traj, check_limits=False)
+
+
+def plan_double_s(motor: Motor, limits: Limits, move: Move) -> Trajectory:
+    tm = require_feasible(limits, move)
+    D, tf = abs(move.distance), move.duration
+    if D == 0.0:
+        return hold_trajectory(motor, limits, move, "double-s")
+    amax, jmax = limits.acceleration, limits.jerk
+    if math.isinf(amax) and math.isinf(jmax):
+        raise InfeasibleError("a double-S profile needs an acceleration or a jerk limit")
+    v_hi = min(limits.velocity, peak_velocity_no_cruise(D, amax, jmax))
+    f = lambda V: double_s_duration(D, V, amax, jmax) - tf  # noqa: E731
+    V = v_hi if f(v_hi) >= 0.0 else brentq(f, D / tf, v_hi, xtol=1e-15 * v_hi, rtol=8.9e-16)
+    if math.isinf(jmax):
+        tj, tp = 0.0, V / amax
+    elif math.isinf(amax) or V * jmax < amax * amax:
+        tj, tp = math.sqrt(V / jmax), 0.0
+    else:
+        tj, tp = amax / jmax, V / amax - amax / jmax
+    ta = accel_phase_time(V, amax, jmax)
+    tv = max(tf - 2.0 * ta, 0.0)
+    if math.isinf(jmax):
+        segs = [("accel", tp, 0.0, amax), ("cruise", tv, 0.0, 0.0), ("decel", tp, 0.0, -amax)]
+    else:
+        segs = [("jerk_up", tj, jmax, None), ("accel", tp, 0.0, None), ("jerk_down", tj, -jmax, None),
+                ("cruise", tv, 0.0, None), ("jerk_down", tj, -jmax, None), ("decel", tp, 0.0, None),
+                ("jerk_up", tj, jmax, None)]
+    arcs = to_world(chain_arcs(segs), move)
+    traj = Trajectory(arcs, motor, limits, move, "double-s", f"double-S, V = {V:.6g} rad/s", tm,
+                      switch_times=[a.t0 for a in arcs[1:]])
+    return finish(traj)

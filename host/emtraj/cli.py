@@ -1,0 +1,51 @@
+"""The `emtraj` command line.
+
+Each subcommand lives in `emtraj.commands.<name>` and exposes
+`register(subparsers)`, which adds its parser and sets `func(args) -> int`.
+User-facing problems (EmtrajError) become one line on stderr and exit
+status 2; argparse usage errors exit 2 as well.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from . import __version__
+from .errors import EmtrajError
+
+COMMANDS = ("plan", "verify", "gen", "sim", "identify", "demo", "flash", "bench")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="emtraj", description="Minimum-energy point-to-point "
+                                     "moves for a 1-DOF servo axis (Dona' et al. 2023).")
+    parser.add_argument("--version", action="version", version=f"emtraj {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f".commands.{name}", __package__)
+        except ModuleNotFoundError as exc:
+            if exc.name == f"{__package__}.commands.{name}":
+                continue  # not built yet
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except EmtrajError as exc:
+        print(f"emtraj {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"emtraj {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

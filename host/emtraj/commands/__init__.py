@@ -1,0 +1,1 @@
+"""Subcommands of the `emtraj` command line (see emtraj.cli)."""

@@ -1,0 +1,210 @@
+"""The axis file: one TOML file describes an axis and a move (SI units).
+
+Every section and key is declared in SCHEMA below, with its type, whether it
+is required, its default and its unit.  Unknown sections or keys are errors
+(a typo must not pass silently), and so are NaN, inf, wrong types and
+physically meaningless values.  All errors are ConfigError with one line that
+names the section, the key and the problem.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+try:  # Python 3.11+
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+from .errors import ConfigError
+from .model import Motor
+from .trajectory import Limits, Move
+
+# kind: "pos" (> 0), "nonneg" (>= 0), "real" (finite), "bool", "int_pos", "str"
+# (key, kind, required, default, unit/help)
+SCHEMA: dict[str, list[tuple]] = {
+    "motor": [
+        ("inertia", "pos", True, None, "I, kg m^2"),
+        ("viscous_friction", "nonneg", True, None, "F, N m s/rad"),
+        ("constant_torque", "real", True, None, "C, N m (gravity + Coulomb, Eq. 3)"),
+        ("resistance", "pos", True, None, "Ra, ohm"),
+        ("torque_constant", "pos", True, None, "kt = kv, N m/A"),
+        ("gravity_torque", "real", False, 0.0, "G, N m: the part of C that is gravity"),
+    ],
+    "drive": [
+        ("regenerative", "bool", False, False, "false: negative power is burnt in a brake resistor"),
+        ("gain", "pos", False, 2.4, "Gv, V of motor voltage per V of reference"),
+        ("reference_limit", "pos", False, 10.0, "V, the AMC 25A8 reference range (+-)"),
+        ("supply_voltage", "pos", False, 24.0, "V, bus voltage: the motor voltage saturates here"),
+    ],
+    "limits": [
+        ("velocity", "pos", False, math.inf, "rad/s"),
+        ("acceleration", "pos", False, math.inf, "rad/s^2"),
+        ("jerk", "pos", False, math.inf, "rad/s^3"),
+    ],
+    "move": [
+        ("start", "real", True, None, "rad"),
+        ("end", "real", True, None, "rad"),
+        ("duration", "pos", True, None, "s"),
+    ],
+    "baseline": [
+        ("tau_a", "pos", False, 0.2, "trapezoid acceleration time / duration, in (0, 0.5]"),
+    ],
+    "controller": [
+        ("period", "pos", False, 1e-3, "s, control tick"),
+        ("kp", "nonneg", False, None, "V/rad; default: tuned from the model (see controller docs)"),
+        ("ki", "nonneg", False, None, "V/(rad s)"),
+        ("kd", "nonneg", False, None, "V s/rad"),
+        ("derivative_cutoff", "pos", False, 200.0, "Hz, first-order filter on the derivative"),
+        ("integral_limit", "pos", False, 2.0, "V, clamp of the integral term"),
+        ("following_error_limit", "pos", False, 0.5, "rad, fault when exceeded"),
+        ("max_encoder_step", "pos", False, None, "rad per tick; default from the velocity limit"),
+    ],
+    "encoder": [
+        ("counts_per_rev", "int_pos", False, 4096, "quadrature counts per revolution"),
+    ],
+    "plant": [
+        ("inductance", "nonneg", False, 1e-3, "La, H (the planner neglects it)"),
+        ("inertia", "pos", False, None, "override of motor.inertia, kg m^2"),
+        ("viscous_friction", "nonneg", False, None, "override, N m s/rad"),
+        ("coulomb_torque", "nonneg", False, None, "override of the Coulomb part of C, N m"),
+        ("gravity_torque", "real", False, None, "override, N m"),
+        ("resistance", "pos", False, None, "override, ohm"),
+        ("torque_constant", "pos", False, None, "override, N m/A"),
+        ("voltage_noise", "nonneg", False, 0.02, "V, std of the voltage measurement"),
+        ("current_noise", "nonneg", False, 2e-4, "A, std of the current measurement"),
+        ("substeps", "int_pos", False, 10, "plant integration steps per control tick"),
+    ],
+    "gen": [
+        ("mode", "str", False, "coeffs", "coeffs | lut"),
+        ("lut_period", "pos", False, None, "s, default: controller.period"),
+    ],
+}
+REQUIRED_SECTIONS = ("motor", "move")
+# Above this a value is treated as absurd (1e300 overflows the squares in Eq. 5).
+MAX_MAGNITUDE = 1e100
+MIN_MAGNITUDE = 1e-100
+
+
+@dataclass
+class Axis:
+    motor: Motor
+    limits: Limits
+    move: Move
+    regenerative: bool
+    sections: dict = field(default_factory=dict)  # every section, defaults filled in
+    source_sha256: str = ""
+    path: Path | None = None
+
+    def section(self, name: str) -> dict:
+        return self.sections[name]
+
+    @property
+    def tau_a(self) -> float:
+        return self.sections["baseline"]["tau_a"]
+
+
+def _check_value(sec, key, kind, value):
+    where = f"[{sec}] {key}"
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where} must be true or false, not {value!r}")
+        return value
+    if kind == "str":
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} must be a string, not {value!r}")
+        return value
+    if kind == "int_pos":
+        if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+            raise ConfigError(f"{where} must be a positive integer, not {value!r}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{where} must be a number, not {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"{where} must be finite, not {value}")
+    if abs(value) > MAX_MAGNITUDE or (value != 0.0 and abs(value) < MIN_MAGNITUDE):
+        raise ConfigError(f"{where} = {value:g} is outside the supported magnitude range "
+                          f"[{MIN_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]")
+    if kind == "pos" and value <= 0.0:
+        raise ConfigError(f"{where} must be positive, not {value:g}")
+    if kind == "nonneg" and value < 0.0:
+        raise ConfigError(f"{where} must be zero or positive, not {value:g}")
+    return value
+
+
+def parse(data: dict) -> dict:
+    """Validate a parsed TOML document against SCHEMA; return sections with defaults."""
+    if not isinstance(data, dict):
+        raise ConfigError("the axis file must be a TOML table")
+    for sec in data:
+        if sec not in SCHEMA:
+            raise ConfigError(f"unknown section [{sec}] (known: {', '.join(SCHEMA)})")
+        if not isinstance(data[sec], dict):
+            raise ConfigError(f"[{sec}] must be a table, not a value")
+    for sec in REQUIRED_SECTIONS:
+        if sec not in data:
+            raise ConfigError(f"missing section [{sec}]")
+    out = {}
+    for sec, keys in SCHEMA.items():
+        given = dict(data.get(sec, {}))
+        known = {k[0] for k in keys}
+        for key in given:
+            if key not in known:
+                raise ConfigError(f"unknown key '{key}' in [{sec}] (known: {', '.join(sorted(known))})")
+        vals = {}
+        for key, kind, required, default, _unit in keys:
+            if key in given:
+                vals[key] = _check_value(sec, key, kind, given[key])
+            elif required:
+                raise ConfigError(f"missing key '{key}' in [{sec}]")
+            else:
+                vals[key] = default
+        out[sec] = vals
+    if not 0.0 < out["baseline"]["tau_a"] <= 0.5:
+        raise ConfigError(f"[baseline] tau_a must be in (0, 0.5], not {out['baseline']['tau_a']:g}")
+    if out["gen"]["mode"] not in ("coeffs", "lut"):
+        raise ConfigError(f"[gen] mode must be 'coeffs' or 'lut', not {out['gen']['mode']!r}")
+    return out
+
+
+def axis_from_dict(data: dict, source: bytes = b"", path: Path | None = None) -> Axis:
+    sec = parse(data)
+    m = sec["motor"]
+    motor = Motor(m["inertia"], m["viscous_friction"], m["constant_torque"], m["resistance"],
+                  m["torque_constant"], m["gravity_torque"])
+    lim = sec["limits"]
+    limits = Limits(lim["velocity"], lim["acceleration"], lim["jerk"])
+    mv = sec["move"]
+    move = Move(mv["start"], mv["end"], mv["duration"])
+    # products that overflow in Eq. 5 (e.g. 1e90^2 * 1e90) are absurd too
+    coef = motor.coefficients
+    if not all(math.isfinite(x) for x in (coef.R, coef.Q, coef.alpha, coef.beta, coef.gamma, coef.delta)) \
+            or coef.R == 0.0:
+        raise ConfigError("[motor] values give non-finite power coefficients (Eq. 5): magnitudes are absurd")
+    if abs(move.distance) > MAX_MAGNITUDE:
+        raise ConfigError(f"[move] distance {move.distance:g} rad is absurd")
+    return Axis(motor, limits, move, sec["drive"]["regenerative"], sec,
+                hashlib.sha256(source).hexdigest(), path)
+
+
+def load_axis(path) -> Axis:
+    """Read and validate an axis file; ConfigError with one line on any problem."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"cannot read {path}: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path} is not a UTF-8 text file") from None
+    if not text.strip():
+        raise ConfigError(f"{path} is empty")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path} is not valid TOML: {exc}") from None
+    return axis_from_dict(data, raw, path)

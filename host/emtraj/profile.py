@@ -1,0 +1,119 @@
+"""Helpers shared by every planner: constant-jerk chains, mirroring, frames, checks."""
+from __future__ import annotations
+
+import math
+
+from .arcs import Arc, arc_from_start, chc, sh3, shc
+from .errors import InfeasibleError, PlannerError
+from .model import Motor
+from .tmin import tmin as compute_tmin
+from .trajectory import Limits, Move, Trajectory
+
+# Relative tolerance of the boundary-condition and limit checks (issue 2).
+CHECK_TOL = 1e-9
+
+
+class ArcFns:
+    """S1, C2, S3 of `emtraj.arcs` for one rate k (scalar, no cancellation)."""
+
+    __slots__ = ("k",)
+
+    def __init__(self, k: float):
+        self.k = k
+
+    def S1(self, s):
+        return s * shc(self.k * s)
+
+    def C2(self, s):
+        return s * s * chc(self.k * s)
+
+    def S3(self, s):
+        return s * s * s * sh3(self.k * s)
+
+    def T2(self, h):
+        """C2(h)/S1(h) = tanh(k h/2)/k."""
+        x = self.k * h
+        return math.tanh(0.5 * x) / self.k if x != 0.0 else 0.5 * h
+
+
+def chain_end(segments, p=0.0, v=0.0, a=0.0):
+    """End state (p, v, a) of constant-jerk segments [(kind, duration, jerk, a_jump)].
+
+    `a_jump` (or None) sets the acceleration at the segment start: an
+    acceleration step, possible only without a jerk limit.
+    """
+    for _, d, j, a_jump in segments:
+        if a_jump is not None:
+            a = a_jump
+        p += d * (v + d * (0.5 * a + d * j / 6.0))
+        v += d * (a + 0.5 * d * j)
+        a += d * j
+    return p, v, a
+
+
+def chain_arcs(segments, t0=0.0, p=0.0, v=0.0, a=0.0):
+    """Arcs for constant-jerk segments (see chain_end); zero-length segments are dropped."""
+    arcs = []
+    t = t0
+    for kind, d, j, a_jump in segments:
+        if a_jump is not None:
+            a = a_jump
+        if d > 0.0:
+            arcs.append(arc_from_start(kind, t, d, 0.0, p, v, a, j))
+        p += d * (v + d * (0.5 * a + d * j / 6.0))
+        v += d * (a + 0.5 * d * j)
+        a += d * j
+        t += d
+    return arcs
+
+
+def mirror_arc(arc: Arc, tf: float, D: float) -> Arc:
+    """Time reversal t -> tf - t with p -> D - p (v, j even; a odd)."""
+    kind = {"accel": "decel", "decel": "accel"}.get(arc.kind, arc.kind)
+    return Arc(kind, tf - arc.t1, arc.duration, arc.k, D - arc.p, arc.v, -arc.a, arc.j)
+
+
+def to_world(arcs, move: Move):
+    """Move frame (positive displacement from 0) to world frame."""
+    s = float(move.direction)
+    return [Arc(a.kind, a.t0, a.duration, a.k, move.start + s * a.p, s * a.v, s * a.a, s * a.j)
+            for a in arcs]
+
+
+def merge_kinds(arcs):
+    """Drop zero-length arcs (they carry no motion)."""
+    return [a for a in arcs if a.duration > 0.0]
+
+
+def require_feasible(limits: Limits, move: Move) -> float:
+    """t_min of the move; InfeasibleError when the duration is at or below it."""
+    D = abs(move.distance)
+    tm = compute_tmin(D, limits.velocity, limits.acceleration, limits.jerk)
+    if D > 0.0 and move.duration <= tm:
+        active = [f"{n} {getattr(limits, n):g}" for n in ("velocity", "acceleration", "jerk")
+                  if math.isfinite(getattr(limits, n))]
+        raise InfeasibleError(
+            f"move duration {move.duration:g} s is at or below t_min = {tm:.6g} s "
+            f"for a move of {D:g} rad under the limits ({', '.join(active) or 'none'})")
+    return tm
+
+
+def hold_trajectory(motor: Motor, limits: Limits, move: Move, planner: str) -> Trajectory:
+    """Zero-length move: the axis holds still for the whole duration.
+
+    At rest only gravity loads the motor (Coulomb friction is static), so the
+    holding torque is `gravity_torque` and the energy is Ra G^2/kt^2 * tf.
+    """
+    from dataclasses import replace
+    hold_motor = replace(motor, constant_torque=motor.gravity_torque)
+    arcs = [Arc("hold", 0.0, move.duration, 0.0, move.start, 0.0, 0.0, 0.0)]
+    return Trajectory(arcs, hold_motor, limits, move, planner, "hold", 0.0)
+
+
+def finish(traj: Trajectory, check_limits: bool = True) -> Trajectory:
+    """Check a planned trajectory before it is returned (issue 2, point 5)."""
+    errs = traj.violations(CHECK_TOL, check_limits)
+    if errs:
+        raise PlannerError(f"{traj.planner} planner produced an invalid profile "
+                           f"({traj.case}): {'; '.join(errs)}")
+    return traj

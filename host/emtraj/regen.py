@@ -1,0 +1,320 @@
+"""The regenerative planner (paper section 3): minimum of the integral of P.
+
+Everything is solved in the move frame (positive displacement D from 0, see
+`emtraj.model`).  With regeneration the cost is time-reversal symmetric, so
+the optimum is antisymmetric in acceleration about tf/2 (ERRATA.md): the
+second half is the mirror image of the first and the central optimal arc has
+zero acceleration at its centre.
+
+The optimal arc (Eq. 17-19) is written about its centre s = 0, where a = 0:
+
+    a(s) = j_m S1(s),  v(s) = v_m + j_m C2(s),  p(s) = D/2 + v_m s + j_m S3(s)
+
+(S1, C2, S3 as in `emtraj.arcs`, with k = lambda).  Every case of Fig. 3 then
+reduces to one unknown and a scalar root (scipy brentq):
+
+A. Paper structure (Fig. 2a): constrained start of length t* (jerk ramp,
+   then constant alim when t* >= t1 = alim/jlim: Eqs. 25/26 with ERRATA's
+   swap), then the optimal arc on [t*, tf - t*].  With h = tf/2 - t*:
+   a(-h) = a*  gives  j_m = -a*/S1(h);  v(-h) = v*  gives v_m = v* - j_m C2(h);
+   the residual is the position at the centre minus D/2 (Eq. 23/27).
+   Without a jerk limit the start is an acceleration step to alim (or, with no
+   acceleration limit either, Eq. 21 itself: t* = 0 and the acceleration
+   steps at both ends, because the jerk is unbounded).
+
+A+v. Velocity limit (Fig. 2b, section 3.3): the optimal arc is split at its
+   centre by a cruise at vlim.  Unknown h, the half-arc length: velocity
+   continuity v* + a* tanh(lambda h/2)/lambda = vlim gives t* in closed form;
+   the residual is the displacement (Eq. 32, with the cruise of Eq. 35).
+
+B. Jerk-saturated entry (not in the paper).  The optimal arc's jerk is
+   lambda^2 (v - v_K) and is largest in magnitude at the arc's ends; close to
+   t_min structure A would need more than jlim there.  The right structure
+   then brakes the acceleration at -jlim before entering the arc, with the
+   jerk continuous (= -jlim) at the junction: [+j, (alim), -j] -> arc.
+   Given h, j_m = -jlim / cosh(lambda h), the entry acceleration is
+   jlim tanh(lambda h)/lambda, the ramps follow in closed form, and the
+   residual is again the position (or displacement, with a cruise).  As
+   h -> 0 this becomes the minimum-time double-S, as it must.
+
+The planner tries A, then A+v if the peak velocity exceeds vlim, then B (and
+B+v) if the arc's jerk exceeds jlim; `profile.finish` checks the result.
+"""
+from __future__ import annotations
+
+import math
+
+from scipy.optimize import brentq
+
+from .arcs import Arc
+from .errors import PlannerError
+from .model import Motor
+from .profile import (ArcFns, chain_arcs, chain_end, finish, hold_trajectory, mirror_arc,
+                      require_feasible, to_world)
+from .trajectory import Limits, Move, Trajectory
+
+INF = math.inf
+
+
+def _brentq(f, lo, hi, scale):
+    """brentq to (almost) machine precision on the unknown, with a clear failure."""
+    try:
+        return brentq(f, lo, hi, xtol=1e-15 * scale, rtol=8.9e-16, maxiter=200)
+    except ValueError as exc:  # no sign change: the structure does not apply
+        raise _NoRoot(str(exc)) from exc
+
+
+class _NoRoot(Exception):
+    pass
+
+
+class RegenSolver:
+    """The regenerative optimum for one axis, limits and move (move frame)."""
+
+    def __init__(self, motor: Motor, limits: Limits, D: float, tf: float):
+        self.coef = motor.coefficients
+        self.lam = self.coef.lam
+        self.fn = ArcFns(self.lam)
+        self.vlim, self.alim, self.jlim = limits.velocity, limits.acceleration, limits.jerk
+        self.D, self.tf = D, tf
+        self.t1 = self.alim / self.jlim if math.isfinite(self.jlim) else 0.0
+
+    # -- structure A ---------------------------------------------------------
+    def start_state(self, ts):
+        """(a*, v*, p*) at the end of the constrained start of length ts (Eqs. 25-26, 28, 30)."""
+        t1, jl, al = self.t1, self.jlim, self.alim
+        if ts <= t1:  # pure jerk ramp (never without a jerk limit: t1 = 0 there)
+            return jl * ts, 0.5 * jl * ts * ts, jl * ts ** 3 / 6.0
+        if math.isinf(al):
+            return jl * ts, 0.5 * jl * ts * ts, jl * ts ** 3 / 6.0
+        dt = ts - t1
+        # after the ramp (t1, jlim t1^2/2, jlim t1^3/6), constant alim for dt
+        v1 = 0.5 * al * t1  # = jlim t1^2 / 2 (0 without a jerk limit)
+        p1 = al * t1 * t1 / 6.0
+        return al, v1 + al * dt, p1 + v1 * dt + 0.5 * al * dt * dt
+
+    def start_segments(self, ts):
+        t1, jl, al = self.t1, self.jlim, self.alim
+        if math.isinf(jl):
+            return [("accel", ts, 0.0, al)]
+        if ts <= t1 or math.isinf(al):
+            return [("jerk_up", ts, jl, None)]
+        return [("jerk_up", t1, jl, None), ("accel", ts - t1, 0.0, None)]
+
+    def residual_A(self, ts):
+        h = 0.5 * self.tf - ts
+        a, v, p = self.start_state(ts)
+        if h <= 0.0:
+            return p - 0.5 * self.D
+        jm = -a / self.fn.S1(h)
+        vm = v - jm * self.fn.C2(h)
+        return p + vm * h + jm * self.fn.S3(h) - 0.5 * self.D
+
+    def solve_A(self):
+        tf = self.tf
+        if math.isinf(self.jlim) and math.isinf(self.alim):
+            return self.free_start()
+        if math.isinf(self.jlim):
+            free = self.free_start()
+            if abs(free["a_entry"]) <= self.alim:
+                return free
+        ts = _brentq(self.residual_A, 0.0, 0.5 * tf, tf)
+        h = 0.5 * tf - ts
+        a, v, _ = self.start_state(ts)
+        jm = -a / self.fn.S1(h)
+        return {"structure": "A", "ts": ts, "h": h, "jm": jm, "vm": v - jm * self.fn.C2(h),
+                "segments": self.start_segments(ts), "cruise": 0.0}
+
+    def free_start(self):
+        """Eq. 21: no jerk (and no acceleration) limit active; a steps at the ends."""
+        h = 0.5 * self.tf
+        jm = 0.5 * self.D / (self.fn.S3(h) - h * self.fn.C2(h))
+        vm = -jm * self.fn.C2(h)
+        return {"structure": "A", "ts": 0.0, "h": h, "jm": jm, "vm": vm, "segments": [],
+                "cruise": 0.0, "a_entry": -jm * self.fn.S1(h)}
+
+    # -- structure A with a cruise at vlim ----------------------------------
+    def ts_for_cruise(self, h):
+        """t* with v* + a* T2(h) = vlim (velocity continuity into the half arc)."""
+        T2, vl, jl, al, t1 = self.fn.T2(h), self.vlim, self.jlim, self.alim, self.t1
+        if math.isinf(jl):
+            return vl / al - T2
+        ts = -T2 + math.sqrt(T2 * T2 + 2.0 * vl / jl)
+        if ts <= t1 or math.isinf(al):
+            return ts
+        return vl / al + 0.5 * t1 - T2
+
+    def residual_Av(self, h):
+        ts = self.ts_for_cruise(h)
+        a, _, p = self.start_state(ts)
+        jm = -a / self.fn.S1(h) if h > 0.0 else 0.0
+        tc = self.tf - 2.0 * ts - 2.0 * h
+        return 2.0 * (p + self.vlim * h + jm * self.fn.S3(h)) + self.vlim * tc - self.D
+
+    def residual_free_v(self, h):
+        jm = -self.vlim / self.fn.C2(h)
+        return 2.0 * (self.vlim * h + jm * self.fn.S3(h)) + self.vlim * (self.tf - 2.0 * h) - self.D
+
+    def solve_Av(self):
+        tf = self.tf
+        if math.isinf(self.alim) or (math.isinf(self.jlim) and self._free_cruise_ok()):
+            if math.isinf(self.jlim):
+                h = _brentq(self.residual_free_v, 1e-300, 0.5 * tf, tf)
+                jm = -self.vlim / self.fn.C2(h)
+                return {"structure": "A+v", "ts": 0.0, "h": h, "jm": jm, "vm": self.vlim,
+                        "segments": [], "cruise": tf - 2.0 * h}
+        h = _brentq(self.residual_Av, 0.0, 0.5 * tf, tf)
+        ts = self.ts_for_cruise(h)
+        a, _, _ = self.start_state(ts)
+        jm = -a / self.fn.S1(h)
+        tc = tf - 2.0 * ts - 2.0 * h
+        if ts < 0.0 or tc < -1e-12 * tf:
+            raise _NoRoot("cruise structure does not fit")
+        return {"structure": "A+v", "ts": ts, "h": h, "jm": jm, "vm": self.vlim,
+                "segments": self.start_segments(ts), "cruise": max(tc, 0.0)}
+
+    def _free_cruise_ok(self):
+        """Without a jerk limit: is the free-start cruise within alim?"""
+        try:
+            h = _brentq(self.residual_free_v, 1e-300, 0.5 * self.tf, self.tf)
+        except _NoRoot:
+            return False
+        jm = -self.vlim / self.fn.C2(h)
+        return abs(jm * self.fn.S1(h)) <= self.alim
+
+    # -- structure B: jerk-saturated entry ----------------------------------
+    def entry_accel(self, h):
+        """Acceleration at the arc start when the junction jerk is -jlim."""
+        return self.jlim * self.fn.S1(h) / math.cosh(self.lam * h)
+
+    def piece_B(self, h, T1):
+        """[+j ta, alim tp, -j tb] of total T1 ending at the entry acceleration."""
+        jl, al = self.jlim, self.alim
+        c = self.entry_accel(h) / jl
+        ta, tb, tp = 0.5 * (T1 + c), 0.5 * (T1 - c), 0.0
+        if jl * ta > al:
+            ta, tb = self.t1, (al - c * jl) / jl
+            tp = T1 - ta - tb
+        return ta, tp, tb
+
+    def piece_B_to_velocity(self, h, v):
+        """[+j ta, alim tp, -j tb] ending at the entry acceleration and velocity v."""
+        jl, al = self.jlim, self.alim
+        c = self.entry_accel(h) / jl
+        ta = math.sqrt(max(v / jl + 0.5 * c * c, 0.0))
+        tb, tp = ta - c, 0.0
+        if jl * ta > al:
+            ta, tb = self.t1, (al - c * jl) / jl
+            tp = (v - 0.5 * al * self.t1 - (al * al - (c * jl) ** 2) / (2.0 * jl)) / al
+        return ta, tp, tb
+
+    def segments_B(self, ta, tp, tb):
+        return [("jerk_up", ta, self.jlim, None), ("accel", tp, 0.0, None),
+                ("jerk_down", tb, -self.jlim, None)]
+
+    def residual_B(self, h):
+        ta, tp, tb = self.piece_B(h, 0.5 * self.tf - h)
+        p, v, _ = chain_end(self.segments_B(ta, tp, tb))
+        jm = -self.jlim / math.cosh(self.lam * h)
+        vm = v - jm * self.fn.C2(h)
+        return p + vm * h + jm * self.fn.S3(h) - 0.5 * self.D
+
+    def residual_Bv(self, h):
+        jm = -self.jlim / math.cosh(self.lam * h)
+        ta, tp, tb = self.piece_B_to_velocity(h, self.vlim + jm * self.fn.C2(h))
+        p, _, _ = chain_end(self.segments_B(ta, tp, tb))
+        tc = self.tf - 2.0 * (ta + tp + tb + h)
+        return 2.0 * (p + self.vlim * h + jm * self.fn.S3(h)) + self.vlim * tc - self.D
+
+    def solve_B(self, cruise: bool):
+        tf = self.tf
+        if cruise:
+            tb_of = lambda h: self.piece_B_to_velocity(h, self.vlim - self.jlim / math.cosh(self.lam * h) * self.fn.C2(h))[2]  # noqa: E731
+        else:
+            tb_of = lambda h: self.piece_B(h, 0.5 * tf - h)[2]  # noqa: E731
+        hmax = _brentq(tb_of, 0.0, 0.5 * tf, tf) if tb_of(0.5 * tf) < 0.0 else 0.5 * tf
+        h = _brentq(self.residual_Bv if cruise else self.residual_B, 0.0, hmax, tf)
+        jm = -self.jlim / math.cosh(self.lam * h)
+        if cruise:
+            ta, tp, tb = self.piece_B_to_velocity(h, self.vlim + jm * self.fn.C2(h))
+            tc = tf - 2.0 * (ta + tp + tb + h)
+            if tc < -1e-12 * tf:
+                raise _NoRoot("cruise does not fit")
+            vm = self.vlim
+        else:
+            ta, tp, tb = self.piece_B(h, 0.5 * tf - h)
+            _, v, _ = chain_end(self.segments_B(ta, tp, tb))
+            vm, tc = v - jm * self.fn.C2(h), 0.0
+        return {"structure": "B+v" if cruise else "B", "ts": ta + tp + tb, "h": h, "jm": jm,
+                "vm": vm, "segments": self.segments_B(ta, tp, tb), "cruise": max(tc, 0.0)}
+
+    # -- driver ----------------------------------------------------------------
+    def arc_jerk_ok(self, sol):
+        if math.isinf(self.jlim):
+            return True
+        return abs(sol["jm"]) * math.cosh(self.lam * sol["h"]) <= self.jlim * (1.0 + 1e-12)
+
+    def solve(self):
+        sol = self.solve_A()
+        if sol["vm"] > self.vlim:
+            try:
+                sol = self.solve_Av()
+            except _NoRoot:
+                sol = None
+        if sol is None or not self.arc_jerk_ok(sol):
+            sol = self.solve_B(cruise=False)
+            if sol["vm"] > self.vlim:
+                sol = self.solve_B(cruise=True)
+        return sol
+
+    def arcs(self, sol):
+        """Move-frame arcs of a solution (first half, centre, mirrored second half)."""
+        tf, D, lam = self.tf, self.D, self.lam
+        first = chain_arcs(sol["segments"])
+        ts, h, jm, vm = sol["ts"], sol["h"], sol["jm"], sol["vm"]
+        if sol["cruise"] <= 0.0 and not sol["structure"].endswith("+v"):
+            centre = [Arc("optimal", ts, 2.0 * h, lam, 0.5 * D, vm, 0.0, jm)] if h > 0 else []
+            half = first
+        else:
+            # half arc ending at the cruise: anchor state (pc, vlim, 0, jm) at its end
+            pc = 0.5 * D - 0.5 * sol["cruise"] * vm
+            probe = Arc("optimal", ts, h, lam, pc, vm, 0.0, jm)
+            pm, vmid, am, jmid = probe.state(-0.5 * h)
+            half = first + ([Arc("optimal", ts, h, lam, pm, vmid, am, jmid)] if h > 0 else [])
+            centre = ([Arc("cruise", ts + h, sol["cruise"], 0.0, 0.5 * D, vm, 0.0, 0.0)]
+                      if sol["cruise"] > 0 else [])
+        second = [mirror_arc(a, tf, D) for a in reversed(half)]
+        return half + centre + second
+
+
+def plan_regenerative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
+    """The minimum of the integral of P under the limits (section 3)."""
+    tm = require_feasible(limits, move)
+    D = abs(move.distance)
+    if D == 0.0:
+        return hold_trajectory(motor, limits, move, "regenerative")
+    solver = RegenSolver(motor.in_move_frame(move.direction), limits, D, move.duration)
+    try:
+        sol = solver.solve()
+    except _NoRoot as exc:
+        raise PlannerError(f"regenerative planner found no profile structure for this move ({exc})") from exc
+    arcs = to_world(solver.arcs(sol), move)
+    traj = Trajectory(arcs, motor, limits, move, "regenerative", _case_name(sol, solver), tm,
+                      switch_times=[a.t0 for a in arcs[1:]], info={"solution": sol})
+    return finish(traj)
+
+
+def _case_name(sol, solver) -> str:
+    active = []
+    if sol["segments"]:
+        kinds = {k for k, d, *_ in sol["segments"] if d > 0}
+        if "jerk_up" in kinds:
+            active.append("jerk")
+        if "accel" in kinds:
+            active.append("acceleration")
+    if sol["structure"].endswith("+v"):
+        active.append("velocity")
+    name = "+".join(active) if active else "unconstrained"
+    if sol["structure"].startswith("B"):
+        name += " (jerk-saturated entry)"
+    return name

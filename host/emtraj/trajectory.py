@@ -1,0 +1,240 @@
+"""Trajectory: the list of typed arcs that crosses from planning to code generation.
+
+Energy is integrated per arc with Gauss-Legendre quadrature on sub-intervals
+short enough (k * length <= 1/2) that the rule is exact to rounding: on an arc
+P is a combination of exp(+-k s), exp(+-2 k s) and polynomials of degree <= 4,
+and a 16-point rule integrates exp(2 k s) over such an interval with a relative
+error below 1e-30.  Without regeneration the cost max(P, 0) has kinks where P
+changes sign; the roots of P are bracketed on each arc and refined with
+brentq, and each positive piece is integrated with the same rule.  Both
+accountings are therefore exact to ~1e-13 relative, which the test suite
+checks against scipy.integrate.quad.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .arcs import Arc
+from .model import Motor
+
+GL_NODES, GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
+# Sub-interval criterion for the quadrature: k * length <= GL_MAX_KL.
+GL_MAX_KL = 0.5
+# Samples per sub-interval used to bracket sign changes of P.
+ROOT_SCAN = 48
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Hard limits (absolute values); math.inf means no limit."""
+
+    velocity: float = math.inf  # rad/s
+    acceleration: float = math.inf  # rad/s^2
+    jerk: float = math.inf  # rad/s^3
+
+
+@dataclass(frozen=True)
+class Move:
+    start: float  # rad
+    end: float  # rad
+    duration: float  # s
+
+    @property
+    def distance(self) -> float:
+        return self.end - self.start
+
+    @property
+    def direction(self) -> int:
+        return 1 if self.end >= self.start else -1
+
+
+@dataclass
+class Samples:
+    t: np.ndarray
+    pos: np.ndarray
+    vel: np.ndarray
+    acc: np.ndarray
+    jerk: np.ndarray
+
+
+@dataclass
+class Trajectory:
+    """A planned rest-to-rest move.  `arcs` tile [0, duration] in order."""
+
+    arcs: list[Arc]
+    motor: Motor
+    limits: Limits
+    move: Move
+    planner: str  # "regenerative", "dissipative", "trapezoid", "double-s"
+    case: str  # human-readable planner case
+    tmin: float  # s
+    switch_times: list[float] = field(default_factory=list)
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        # Power is evaluated in the move frame, where C has its move-frame sign
+        # (Coulomb opposes the motion, gravity keeps its world sign: model.py).
+        self._dir = float(self.move.direction)
+        self._frame_motor = self.motor.in_move_frame(self.move.direction)
+
+    def power_at(self, vel, acc):
+        """P, W, for world-frame velocity and acceleration of this move."""
+        return self._frame_motor.power(self._dir * vel, self._dir * acc)
+
+    @property
+    def duration(self) -> float:
+        return self.move.duration
+
+    @property
+    def structure(self) -> list[str]:
+        return [a.kind for a in self.arcs]
+
+    @property
+    def boundaries(self) -> np.ndarray:
+        return np.array([a.t0 for a in self.arcs] + [self.duration])
+
+    # -- evaluation ---------------------------------------------------------
+    def sample(self, t) -> Samples:
+        """Vectorised evaluation; before 0 the start state, after tf the end (hold)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = [np.empty_like(t) for _ in range(4)]
+        if not self.arcs:
+            out[0][:] = self.move.start
+            for o in out[1:]:
+                o[:] = 0.0
+            return Samples(t, *out)
+        tc = np.clip(t, 0.0, self.duration)
+        starts = np.array([a.t0 for a in self.arcs])
+        idx = np.clip(np.searchsorted(starts, tc, side="right") - 1, 0, len(self.arcs) - 1)
+        for i, arc in enumerate(self.arcs):
+            m = idx == i
+            if m.any():
+                vals = arc.state_v(tc[m] - arc.t_mid)
+                for o, val in zip(out, vals):
+                    o[m] = val
+        held = (t < 0.0) | (t > self.duration)
+        if held.any():
+            out[0][t < 0.0] = self.move.start
+            out[0][t > self.duration] = self.move.end
+            for o in out[1:]:
+                o[held] = 0.0
+        return Samples(t, *out)
+
+    def power(self, t) -> np.ndarray:
+        s = self.sample(t)
+        return self.power_at(s.vel, s.acc)
+
+    # -- energy -------------------------------------------------------------
+    def _arc_pieces(self, arc: Arc):
+        """Sub-intervals of an arc (local times from the midpoint) for exact quadrature."""
+        n = max(1, math.ceil(arc.k * arc.duration / GL_MAX_KL))
+        return np.linspace(-0.5 * arc.duration, 0.5 * arc.duration, n + 1)
+
+    def _arc_power(self, arc: Arc, s):
+        _, v, a, _ = arc.state_v(s)
+        return self.power_at(v, a)
+
+    def _integrate(self, arc: Arc, lo: float, hi: float) -> float:
+        if hi <= lo:
+            return 0.0
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        return half * float(GL_WEIGHTS @ self._arc_power(arc, mid + half * GL_NODES))
+
+    def power_roots(self, arc: Arc) -> list[float]:
+        """Sign changes of P inside an arc (local times), refined with brentq."""
+        roots = []
+        grid = self._arc_pieces(arc)
+        scan = np.concatenate([np.linspace(grid[i], grid[i + 1], ROOT_SCAN, endpoint=False)
+                               for i in range(len(grid) - 1)] + [grid[-1:]])
+        p = self._arc_power(arc, scan)
+        scale = float(np.max(np.abs(p))) or 1.0
+        sign = np.sign(np.where(np.abs(p) <= 1e-15 * scale, 0.0, p))
+        for i in range(len(scan) - 1):
+            if sign[i] * sign[i + 1] < 0:
+                f = lambda s: self.power_at(*arc.state(s)[1:3])  # noqa: E731
+                roots.append(brentq(f, scan[i], scan[i + 1], xtol=1e-15, rtol=8.9e-16))
+        return roots
+
+    def energy(self, regenerative: bool) -> float:
+        """Electric energy, J: the integral of P (regenerative) or of max(P, 0)."""
+        key = "regen" if regenerative else "no_regen"
+        cache = self.info.setdefault("_energy", {})
+        if key in cache:
+            return cache[key]
+        total = 0.0
+        for arc in self.arcs:
+            grid = self._arc_pieces(arc)
+            if regenerative:
+                total += sum(self._integrate(arc, grid[i], grid[i + 1]) for i in range(len(grid) - 1))
+                continue
+            cuts = np.unique(np.concatenate([grid, self.power_roots(arc)]))
+            for lo, hi in zip(cuts[:-1], cuts[1:]):
+                mid = 0.5 * (lo + hi)
+                if self.power_at(*arc.state(mid)[1:3]) > 0.0:
+                    total += self._integrate(arc, lo, hi)
+        cache[key] = total
+        return total
+
+    # -- peaks and checks ---------------------------------------------------
+    def peaks(self) -> dict:
+        """Exact peaks of |v|, |a|, |j| (ends of arcs and interior stationary points)."""
+        pv = pa = pj = 0.0
+        for arc in self.arcs:
+            h = 0.5 * arc.duration
+            for s in [-h, h] + arc.interior_extrema():
+                _, v, a, j = arc.state(s)
+                pv, pa, pj = max(pv, abs(v)), max(pa, abs(a)), max(pj, abs(j))
+            # jerk is one-sided at arc ends; the extremes above cover it
+        return {"velocity": pv, "acceleration": pa, "jerk": pj}
+
+    def violations(self, tol: float = 1e-9, check_limits: bool = True) -> list[str]:
+        """Boundary conditions and limits, relative to the move and the limits.
+
+        Baselines that ignore the limits by design (the trapezoid) are checked
+        with check_limits=False: boundary conditions and continuity only.
+        """
+        errs = []
+        d = abs(self.move.distance)
+        if not self.arcs:
+            return errs if d == 0.0 else ["no arcs for a non-zero move"]
+        scale_p = max(d, 1e-300)
+        t_prev = 0.0
+        first, last = self.arcs[0].start_state(), self.arcs[-1].end_state()
+        vscale = max(self.peaks()["velocity"], d / self.duration)
+        if abs(first[0] - self.move.start) > tol * scale_p:
+            errs.append(f"start position off by {first[0] - self.move.start:.3g} rad")
+        if abs(last[0] - self.move.end) > tol * scale_p:
+            errs.append(f"end position off by {last[0] - self.move.end:.3g} rad")
+        if abs(first[1]) > tol * vscale or abs(last[1]) > tol * vscale:
+            errs.append(f"end velocities {first[1]:.3g}, {last[1]:.3g} rad/s are not zero")
+        jerk_limited = math.isfinite(self.limits.jerk) and self.planner != "trapezoid"
+        if jerk_limited:
+            ascale = max(self.peaks()["acceleration"], 1e-300)
+            if abs(first[2]) > tol * ascale or abs(last[2]) > tol * ascale:
+                errs.append(f"end accelerations {first[2]:.3g}, {last[2]:.3g} rad/s^2 are not zero")
+        # continuity between arcs (position, velocity; acceleration when jerk is limited)
+        for prev, nxt in zip(self.arcs[:-1], self.arcs[1:]):
+            if abs(prev.t1 - nxt.t0) > 1e-12 * self.duration:
+                errs.append(f"gap between arcs at t={prev.t1:.6g} s")
+            e, s0 = prev.end_state(), nxt.start_state()
+            if abs(e[0] - s0[0]) > tol * scale_p or abs(e[1] - s0[1]) > tol * vscale:
+                errs.append(f"discontinuity at t={nxt.t0:.6g} s")
+            if jerk_limited and abs(e[2] - s0[2]) > tol * max(self.peaks()["acceleration"], 1e-300):
+                errs.append(f"acceleration jump at t={nxt.t0:.6g} s")
+            t_prev = nxt.t0
+        if abs(self.arcs[-1].t1 - self.duration) > 1e-12 * self.duration or self.arcs[0].t0 != 0.0 or t_prev < 0:
+            errs.append("arcs do not tile [0, duration]")
+        if any(a.duration < 0 for a in self.arcs):
+            errs.append("negative arc duration")
+        if not check_limits:
+            return errs
+        pk = self.peaks()
+        for name in ("velocity", "acceleration", "jerk"):
+            lim = getattr(self.limits, name)
+            if math.isfinite(lim) and pk[name] > lim * (1.0 + tol):
+                errs.append(f"{name} {pk[name]:.10g} exceeds the limit {lim:.10g}")
+        return errs
