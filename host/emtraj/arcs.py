@@ -63,6 +63,42 @@ def sh3(x: float) -> float:
     return (math.sinh(x) - x) / (x * x * x)
 
 
+# Series of q(x) = (3 + shc(2x) - 4 shc(x))/x^4 = sum_{n>=2} (4^n - 4)/(2n+1)! x^(2n-4)
+# and r(x) = (1 + shc(2x) - 2 shc(x))/x^2 = sum_{n>=1} (4^n - 2)/(2n+1)! x^(2n-2),
+# used below |x| < 1 (first omitted terms < 1e-17 relative).
+Q4_SERIES = tuple((4.0 ** n - 4.0) / math.factorial(2 * n + 1) for n in range(2, 16))
+R2_SERIES = tuple((4.0 ** n - 2.0) / math.factorial(2 * n + 1) for n in range(1, 15))
+
+
+def _series(coeffs, x2):
+    acc = 0.0
+    for c in reversed(coeffs):
+        acc = acc * x2 + c
+    return acc
+
+
+def arc_integrals(k: float, h: float):
+    """Integrals over s in [-h, h] of the basis products of an arc (even parts only).
+
+    Returns (I_ch, I_ch2, I_S1S1, I_C2, I_C2C2, I_chC2) = the integrals of cosh(ks),
+    cosh^2, S1^2, C2, C2^2 and cosh*C2, all without cancellation.
+    """
+    x = k * h
+    I_ch = 2.0 * h * shc(x)
+    I_ch2 = h * (1.0 + shc(2.0 * x))
+    I_S1S1 = 4.0 * h ** 3 * sh3(2.0 * x)
+    I_C2 = 2.0 * h ** 3 * sh3(x)
+    if abs(x) < 1.0:
+        x2 = x * x
+        q, r = _series(Q4_SERIES, x2), _series(R2_SERIES, x2)
+    else:
+        q = (3.0 + shc(2.0 * x) - 4.0 * shc(x)) / x ** 4
+        r = (1.0 + shc(2.0 * x) - 2.0 * shc(x)) / (x * x)
+    I_C2C2 = h ** 5 * q
+    I_chC2 = h ** 3 * r
+    return I_ch, I_ch2, I_S1S1, I_C2, I_C2C2, I_chC2
+
+
 def shc_v(x):
     x = np.asarray(x, dtype=float)
     safe = np.where(x == 0.0, 1.0, x)
@@ -131,6 +167,19 @@ class Arc:
                 self.v + self.a * S1 + self.j * C2,
                 self.a * ch + self.j * S1,
                 self.j * ch + self.a * self.k * self.k * S1)
+
+    def regen_energy(self, coef) -> float:
+        """Closed-form integral of P (Eq. 4) over the arc, J (odd terms vanish about s = 0)."""
+        h = 0.5 * self.duration
+        I_ch, I_ch2, I_S1S1, I_C2, I_C2C2, I_chC2 = arc_integrals(self.k, h)
+        vc, ac, jc = self.v, self.a, self.j
+        int_a2 = ac * ac * I_ch2 + jc * jc * I_S1S1
+        int_v2 = vc * vc * 2.0 * h + ac * ac * I_S1S1 + jc * jc * I_C2C2 + 2.0 * vc * jc * I_C2
+        int_va = vc * ac * I_ch + ac * jc * (I_S1S1 + I_chC2)
+        int_v = 2.0 * vc * h + jc * I_C2
+        int_a = ac * I_ch
+        return (coef.R * int_a2 + coef.Q * int_v2 + coef.alpha * int_va + coef.beta * int_v
+                + coef.gamma * int_a + coef.delta * 2.0 * h)
 
     def start_state(self):
         return self.state(-0.5 * self.duration)

@@ -110,8 +110,39 @@ def hold_trajectory(motor: Motor, limits: Limits, move: Move, planner: str) -> T
     return Trajectory(arcs, hold_motor, limits, move, planner, "hold", 0.0)
 
 
+# Arcs are split so that k * duration <= MAX_ARC_KT: each piece then evaluates in
+# the centred basis with |k s| <= 20, where cosh stays below 2.5e8 (float32-safe).
+MAX_ARC_KT = 40.0
+# lambda * tf above this would overflow the closed forms (cosh(2 k h) in double).
+MAX_LAMBDA_TF = 700.0
+
+
+def check_rate(k: float, tf: float) -> None:
+    if k * tf > MAX_LAMBDA_TF:
+        raise PlannerError(
+            f"lambda * duration = {k * tf:.4g} exceeds {MAX_LAMBDA_TF:g}: viscous losses dominate "
+            f"so strongly (lambda = sqrt(Q/R) = {k:.4g} 1/s) that the optimal arcs overflow double "
+            f"precision; shorten the move or check [motor] viscous_friction")
+
+
+def split_arcs(arcs):
+    out = []
+    for arc in arcs:
+        n = max(1, math.ceil(arc.k * arc.duration / MAX_ARC_KT))
+        if n == 1:
+            out.append(arc)
+            continue
+        d = arc.duration / n
+        for i in range(n):
+            s_mid = -0.5 * arc.duration + (i + 0.5) * d
+            p, v, a, j = arc.state(s_mid)
+            out.append(Arc(arc.kind, arc.t0 + i * d, d, arc.k, p, v, a, j))
+    return out
+
+
 def finish(traj: Trajectory, check_limits: bool = True) -> Trajectory:
-    """Check a planned trajectory before it is returned (issue 2, point 5)."""
+    """Split stiff arcs, then check the trajectory before it is returned (issue 2, point 5)."""
+    traj.arcs = split_arcs(traj.arcs)
     errs = traj.violations(CHECK_TOL, check_limits)
     if errs:
         raise PlannerError(f"{traj.planner} planner produced an invalid profile "

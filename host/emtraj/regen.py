@@ -44,13 +44,13 @@ from __future__ import annotations
 
 import math
 
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from .arcs import Arc
 from .errors import PlannerError
 from .model import Motor
-from .profile import (ArcFns, chain_arcs, chain_end, finish, hold_trajectory, mirror_arc,
-                      require_feasible, to_world)
+from .profile import (ArcFns, chain_arcs, chain_end, check_rate, finish, hold_trajectory,
+                      mirror_arc, require_feasible, to_world)
 from .trajectory import Limits, Move, Trajectory
 
 INF = math.inf
@@ -72,6 +72,7 @@ class RegenSolver:
     """The regenerative optimum for one axis, limits and move (move frame)."""
 
     def __init__(self, motor: Motor, limits: Limits, D: float, tf: float):
+        self.motor, self.limits = motor, limits
         self.coef = motor.coefficients
         self.lam = self.coef.lam
         self.fn = ArcFns(self.lam)
@@ -83,9 +84,9 @@ class RegenSolver:
     def start_state(self, ts):
         """(a*, v*, p*) at the end of the constrained start of length ts (Eqs. 25-26, 28, 30)."""
         t1, jl, al = self.t1, self.jlim, self.alim
-        if ts <= t1:  # pure jerk ramp (never without a jerk limit: t1 = 0 there)
-            return jl * ts, 0.5 * jl * ts * ts, jl * ts ** 3 / 6.0
-        if math.isinf(al):
+        if math.isinf(jl):  # acceleration step to alim at t = 0
+            return al, al * ts, 0.5 * al * ts * ts
+        if ts <= t1 or math.isinf(al):
             return jl * ts, 0.5 * jl * ts * ts, jl * ts ** 3 / 6.0
         dt = ts - t1
         # after the ramp (t1, jlim t1^2/2, jlim t1^3/6), constant alim for dt
@@ -159,7 +160,7 @@ class RegenSolver:
         tf = self.tf
         if math.isinf(self.alim) or (math.isinf(self.jlim) and self._free_cruise_ok()):
             if math.isinf(self.jlim):
-                h = _brentq(self.residual_free_v, 1e-300, 0.5 * tf, tf)
+                h = _brentq(self.residual_free_v, 1e-9 * tf, 0.5 * tf, tf)
                 jm = -self.vlim / self.fn.C2(h)
                 return {"structure": "A+v", "ts": 0.0, "h": h, "jm": jm, "vm": self.vlim,
                         "segments": [], "cruise": tf - 2.0 * h}
@@ -176,77 +177,123 @@ class RegenSolver:
     def _free_cruise_ok(self):
         """Without a jerk limit: is the free-start cruise within alim?"""
         try:
-            h = _brentq(self.residual_free_v, 1e-300, 0.5 * self.tf, self.tf)
+            h = _brentq(self.residual_free_v, 1e-9 * self.tf, 0.5 * self.tf, self.tf)
         except _NoRoot:
             return False
         jm = -self.vlim / self.fn.C2(h)
         return abs(jm * self.fn.S1(h)) <= self.alim
 
-    # -- structure B: jerk-saturated entry ----------------------------------
-    def entry_accel(self, h):
-        """Acceleration at the arc start when the junction jerk is -jlim."""
-        return self.jlim * self.fn.S1(h) / math.cosh(self.lam * h)
+    # -- structure B: braked entry (jerk-saturated, or the family G between B and the double-S)
+    def entry_ratio_B(self, h):
+        """c = a_entry/jlim when the junction jerk is exactly -jlim: tanh(lambda h)/lambda."""
+        return self.fn.S1(h) / math.cosh(self.lam * h)
 
-    def piece_B(self, h, T1):
-        """[+j ta, alim tp, -j tb] of total T1 ending at the entry acceleration."""
-        jl, al = self.jlim, self.alim
-        c = self.entry_accel(h) / jl
+    def piece_B(self, c, T1):
+        """[+j ta, alim tp, -j tb] of total T1 ending at acceleration c jlim."""
         ta, tb, tp = 0.5 * (T1 + c), 0.5 * (T1 - c), 0.0
-        if jl * ta > al:
-            ta, tb = self.t1, (al - c * jl) / jl
+        if self.jlim * ta > self.alim:
+            ta, tb = self.t1, self.t1 - c
             tp = T1 - ta - tb
         return ta, tp, tb
 
-    def piece_B_to_velocity(self, h, v):
-        """[+j ta, alim tp, -j tb] ending at the entry acceleration and velocity v."""
+    def piece_B_to_velocity(self, c, v):
+        """[+j ta, alim tp, -j tb] ending at acceleration c jlim and velocity v.
+
+        Without the plateau, tb = ta - c and v = jlim (ta^2 - c^2/2).
+        """
         jl, al = self.jlim, self.alim
-        c = self.entry_accel(h) / jl
         ta = math.sqrt(max(v / jl + 0.5 * c * c, 0.0))
         tb, tp = ta - c, 0.0
         if jl * ta > al:
-            ta, tb = self.t1, (al - c * jl) / jl
-            tp = (v - 0.5 * al * self.t1 - (al * al - (c * jl) ** 2) / (2.0 * jl)) / al
+            ta, tb = self.t1, self.t1 - c
+            tp = (v - 0.5 * al * self.t1 - 0.5 * jl * (self.t1 ** 2 - c * c)) / al
         return ta, tp, tb
 
     def segments_B(self, ta, tp, tb):
         return [("jerk_up", ta, self.jlim, None), ("accel", tp, 0.0, None),
                 ("jerk_down", tb, -self.jlim, None)]
 
-    def residual_B(self, h):
-        ta, tp, tb = self.piece_B(h, 0.5 * self.tf - h)
-        p, v, _ = chain_end(self.segments_B(ta, tp, tb))
-        jm = -self.jlim / math.cosh(self.lam * h)
-        vm = v - jm * self.fn.C2(h)
-        return p + vm * h + jm * self.fn.S3(h) - 0.5 * self.D
-
-    def residual_Bv(self, h):
-        jm = -self.jlim / math.cosh(self.lam * h)
-        ta, tp, tb = self.piece_B_to_velocity(h, self.vlim + jm * self.fn.C2(h))
-        p, _, _ = chain_end(self.segments_B(ta, tp, tb))
-        tc = self.tf - 2.0 * (ta + tp + tb + h)
-        return 2.0 * (p + self.vlim * h + jm * self.fn.S3(h)) + self.vlim * tc - self.D
-
-    def solve_B(self, cruise: bool):
-        tf = self.tf
+    def member_B(self, h, c, cruise):
+        """Solution dict of the braked-entry structure for half-arc h and entry ratio c
+        (c None: the jerk-continuous junction of structure B); residual in 'res'."""
+        if c is None:
+            c = self.entry_ratio_B(h)
+        jm = -c * self.jlim / self.fn.S1(h) if h > 0.0 else 0.0
         if cruise:
-            tb_of = lambda h: self.piece_B_to_velocity(h, self.vlim - self.jlim / math.cosh(self.lam * h) * self.fn.C2(h))[2]  # noqa: E731
-        else:
-            tb_of = lambda h: self.piece_B(h, 0.5 * tf - h)[2]  # noqa: E731
-        hmax = _brentq(tb_of, 0.0, 0.5 * tf, tf) if tb_of(0.5 * tf) < 0.0 else 0.5 * tf
-        h = _brentq(self.residual_Bv if cruise else self.residual_B, 0.0, hmax, tf)
-        jm = -self.jlim / math.cosh(self.lam * h)
-        if cruise:
-            ta, tp, tb = self.piece_B_to_velocity(h, self.vlim + jm * self.fn.C2(h))
-            tc = tf - 2.0 * (ta + tp + tb + h)
-            if tc < -1e-12 * tf:
-                raise _NoRoot("cruise does not fit")
+            ta, tp, tb = self.piece_B_to_velocity(c, self.vlim + jm * self.fn.C2(h))
+            p, v, _ = chain_end(self.segments_B(ta, tp, tb))
+            tc = self.tf - 2.0 * (ta + tp + tb + h)
+            res = 2.0 * (p + self.vlim * h + jm * self.fn.S3(h)) + self.vlim * tc - self.D
             vm = self.vlim
         else:
-            ta, tp, tb = self.piece_B(h, 0.5 * tf - h)
-            _, v, _ = chain_end(self.segments_B(ta, tp, tb))
+            ta, tp, tb = self.piece_B(c, 0.5 * self.tf - h)
+            p, v, _ = chain_end(self.segments_B(ta, tp, tb))
             vm, tc = v - jm * self.fn.C2(h), 0.0
+            res = p + vm * h + jm * self.fn.S3(h) - 0.5 * self.D
         return {"structure": "B+v" if cruise else "B", "ts": ta + tp + tb, "h": h, "jm": jm,
-                "vm": vm, "segments": self.segments_B(ta, tp, tb), "cruise": max(tc, 0.0)}
+                "vm": vm, "segments": self.segments_B(ta, tp, tb), "cruise": tc, "res": res,
+                "pieces": (ta, tp, tb)}
+
+    def solve_member(self, c, cruise):
+        """Root in h of the braked-entry structure (c None: structure B)."""
+        tf = self.tf
+        tb_of = lambda h: self.member_B(h, c, cruise)["pieces"][2]  # noqa: E731
+        lo = 1e-12 * tf
+        hmax = 0.5 * tf
+        if tb_of(hmax) < 0.0:
+            hmax = _brentq(tb_of, lo, hmax, tf)
+        h = _brentq(lambda h: self.member_B(h, c, cruise)["res"], lo, hmax, tf)
+        sol = self.member_B(h, c, cruise)
+        if min(sol["pieces"]) < -1e-12 * tf or sol["cruise"] < -1e-12 * tf:
+            raise _NoRoot("braked entry does not fit")
+        sol["cruise"] = max(sol["cruise"], 0.0)
+        sol["segments"] = self.segments_B(*(max(x, 0.0) for x in sol["pieces"]))
+        return sol
+
+    def member_ok(self, sol):
+        return self.arc_jerk_ok(sol) and sol["vm"] <= self.vlim * (1.0 + 1e-12)
+
+    def solve_B(self):
+        """Braked entry: the minimum-energy member of the family between the jerk-continuous
+        junction (c = c_B) and the double-S (c = 0), by a bounded 1-D minimisation of the
+        energy (scipy minimize_scalar, xatol 1e-10 c_B: the energy is flat to second order
+        at the minimum, so this fixes it to ~1e-15 relative)."""
+        best = None
+        for cruise in (False, True):
+            try:
+                sol_B = self.solve_member(None, cruise)
+            except _NoRoot:
+                continue
+            if not self.member_ok(sol_B):
+                continue
+            c_B = self.entry_ratio_B(sol_B["h"])
+            penalty = 10.0 * self.energy(sol_B) + 1.0
+
+            def cost(c, cruise=cruise, penalty=penalty):
+                try:
+                    sol = self.solve_member(c, cruise)
+                except _NoRoot:
+                    return penalty
+                return self.energy(sol) if self.member_ok(sol) else penalty
+
+            r = minimize_scalar(cost, bounds=(0.0, c_B), method="bounded",
+                                options={"xatol": 1e-10 * c_B})
+            cands = [(self.energy(sol_B), sol_B)]
+            if r.fun < penalty:
+                sol = self.solve_member(r.x, cruise)
+                cands.append((self.energy(sol), sol))
+            e, sol = min(cands, key=lambda x: x[0])
+            if best is None or e < best[0]:
+                best = (e, sol)
+        if best is None:
+            raise _NoRoot("no braked-entry structure fits")
+        return best[1]
+
+    def energy(self, sol):
+        """Regenerative energy of a move-frame solution (for the 1-D minimisation)."""
+        traj = Trajectory(self.arcs(sol), self.motor, self.limits, Move(0.0, self.D, self.tf),
+                          "regenerative", "", 0.0)
+        return traj.energy(True)
 
     # -- driver ----------------------------------------------------------------
     def arc_jerk_ok(self, sol):
@@ -262,9 +309,7 @@ class RegenSolver:
             except _NoRoot:
                 sol = None
         if sol is None or not self.arc_jerk_ok(sol):
-            sol = self.solve_B(cruise=False)
-            if sol["vm"] > self.vlim:
-                sol = self.solve_B(cruise=True)
+            sol = self.solve_B()
         return sol
 
     def arcs(self, sol):
@@ -293,6 +338,7 @@ def plan_regenerative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     D = abs(move.distance)
     if D == 0.0:
         return hold_trajectory(motor, limits, move, "regenerative")
+    check_rate(motor.coefficients.lam, move.duration)
     solver = RegenSolver(motor.in_move_frame(move.direction), limits, D, move.duration)
     try:
         sol = solver.solve()

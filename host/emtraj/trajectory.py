@@ -1,6 +1,8 @@
 """Trajectory: the list of typed arcs that crosses from planning to code generation.
 
-Energy is integrated per arc with Gauss-Legendre quadrature on sub-intervals
+With regeneration the energy of each arc is integrated in closed form
+(`Arc.regen_energy`: the even basis integrals of `arcs.arc_integrals`).
+Without regeneration, max(P, 0) is integrated per arc with Gauss-Legendre quadrature on sub-intervals
 short enough (k * length <= 1/2) that the rule is exact to rounding: on an arc
 P is a combination of exp(+-k s), exp(+-2 k s) and polynomials of degree <= 4,
 and a 16-point rule integrates exp(2 k s) over such an interval with a relative
@@ -138,6 +140,11 @@ class Trajectory:
         _, v, a, _ = arc.state_v(s)
         return self.power_at(v, a)
 
+    def _arc_regen_energy(self, arc: Arc) -> float:
+        """Closed form (Arc.regen_energy) in the move frame, where C has its move-frame sign."""
+        a = arc if self._dir > 0 else Arc(arc.kind, arc.t0, arc.duration, arc.k, -arc.p, -arc.v, -arc.a, -arc.j)
+        return a.regen_energy(self._frame_motor.coefficients)
+
     def _integrate(self, arc: Arc, lo: float, hi: float) -> float:
         if hi <= lo:
             return 0.0
@@ -169,7 +176,7 @@ class Trajectory:
         for arc in self.arcs:
             grid = self._arc_pieces(arc)
             if regenerative:
-                total += sum(self._integrate(arc, grid[i], grid[i + 1]) for i in range(len(grid) - 1))
+                total += self._arc_regen_energy(arc)
                 continue
             cuts = np.unique(np.concatenate([grid, self.power_roots(arc)]))
             for lo, hi in zip(cuts[:-1], cuts[1:]):

@@ -1,0 +1,58 @@
+"""Seeded random planning problems over wide ranges (tests and `emtraj bench`).
+
+Motors span small hobby motors to kW servos (log-uniform I, F, C, Ra, kt);
+some problems have F = 0 or C = 0, some a hoist (gravity part of C); each
+limit is on or off (at least one on, so that t_min > 0); durations are
+between `tf_lo` and `tf_hi` times t_min; moves go both ways.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import Motor
+from .tmin import tmin
+from .trajectory import Limits, Move
+
+
+@dataclass(frozen=True)
+class Problem:
+    seed: int
+    motor: Motor
+    limits: Limits
+    move: Move
+
+
+def _logu(rng, lo, hi):
+    return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+
+
+def random_problem(seed: int, tf_lo: float = 1.01, tf_hi: float = 10.0, gravity: bool = True) -> Problem:
+    rng = np.random.default_rng(seed)
+    scale = _logu(rng, 1e-2, 1e2)  # motor size: inertia ~ 1e-6 .. 1e-2 (hobby to kW)
+    I = _logu(rng, 1e-6, 1e-5) * scale ** 2
+    u = rng.uniform()
+    F = 0.0 if u < 0.15 else _logu(rng, 1e-4, 1e-1) * I * _logu(rng, 0.1, 100)
+    kt = _logu(rng, 0.01, 0.5) * math.sqrt(scale)
+    Ra = _logu(rng, 0.05, 60.0) / scale
+    u = rng.uniform()
+    C = 0.0 if u < 0.25 else _logu(rng, 1e-3, 0.3) * kt * 0.5
+    G = 0.0
+    if gravity and rng.uniform() < 0.2 and C > 0.0:
+        G = float(rng.uniform(0.0, 1.0)) * C  # hoist: part of C is gravity
+    motor = Motor(I, F, C, Ra, kt, G)
+    vmax = _logu(rng, 20.0, 600.0)
+    amax = vmax * _logu(rng, 2.0, 200.0)
+    jmax = amax * _logu(rng, 5.0, 500.0)
+    on = rng.uniform(size=3) < np.array([0.6, 0.8, 0.8])
+    if not on.any():
+        on[2] = True
+    limits = Limits(vmax if on[0] else math.inf, amax if on[1] else math.inf, jmax if on[2] else math.inf)
+    D = _logu(rng, 0.05, 3.0) * vmax * (1.0 if on[0] else _logu(rng, 0.2, 5.0))
+    direction = 1.0 if rng.uniform() < 0.5 else -1.0
+    start = float(rng.uniform(-100.0, 100.0))
+    tm = tmin(D, limits.velocity, limits.acceleration, limits.jerk)
+    tf = tm * _logu(rng, tf_lo, tf_hi)
+    return Problem(seed, motor, limits, Move(start, start + direction * D, tf))

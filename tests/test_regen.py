@@ -1,0 +1,216 @@
+"""The regenerative planner (issue 2): every case of Fig. 3, checked on the output."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from conftest import LAB_LIMITS, LAB_MOTOR, NUMERICAL_LIMITS, NUMERICAL_MOTOR
+from emtraj.baselines import plan_double_s, plan_trapezoid
+from emtraj.errors import InfeasibleError
+from emtraj.model import Motor
+from emtraj.randomcases import random_problem
+from emtraj.regen import plan_regenerative
+from emtraj.tmin import tmin
+from emtraj.trajectory import Limits, Move
+
+
+def sampled_check(traj, n=4001, tol=1e-9):
+    """Independent of Trajectory.violations: dense samples against the limits and BCs."""
+    t = np.linspace(0.0, traj.duration, n)
+    s = traj.sample(t)
+    D = abs(traj.move.distance)
+    assert abs(s.pos[0] - traj.move.start) <= tol * D
+    assert abs(s.pos[-1] - traj.move.end) <= tol * D
+    vs = max(np.max(np.abs(s.vel)), 1e-300)
+    assert abs(s.vel[0]) <= tol * vs and abs(s.vel[-1]) <= tol * vs
+    if math.isfinite(traj.limits.jerk):
+        as_ = max(np.max(np.abs(s.acc)), 1e-300)
+        assert abs(s.acc[0]) <= tol * as_ and abs(s.acc[-1]) <= tol * as_
+    for arr, lim in ((s.vel, traj.limits.velocity), (s.acc, traj.limits.acceleration),
+                     (s.jerk, traj.limits.jerk)):
+        if math.isfinite(lim):
+            assert np.max(np.abs(arr)) <= lim * (1 + tol)
+    # the position is monotone on a rest-to-rest optimum (no overshoot)
+    d = np.diff(s.pos) * traj.move.direction
+    assert np.all(d >= -tol * D)
+
+
+@pytest.mark.parametrize("tf, vel_active", [(0.20, False), (0.185, True)])
+def test_numerical_case(tf, vel_active):
+    tr = plan_regenerative(NUMERICAL_MOTOR, NUMERICAL_LIMITS, Move(0.0, 44.0, tf))
+    pk = tr.peaks()
+    assert tr.tmin == pytest.approx(0.17813894312343, rel=1e-12)
+    assert pk["acceleration"] == pytest.approx(1e4, rel=1e-12)
+    assert pk["jerk"] == pytest.approx(1.5e6, rel=1e-12)
+    if vel_active:
+        assert pk["velocity"] == pytest.approx(100 * math.pi, rel=1e-12)
+        assert "cruise" in tr.structure
+        assert tr.energy(True) == pytest.approx(14.6538912367, rel=1e-9)
+    else:
+        assert pk["velocity"] < 0.95 * 100 * math.pi
+        assert tr.structure == ["jerk_up", "accel", "optimal", "decel", "jerk_up"]
+        assert tr.energy(True) == pytest.approx(13.1625377667, rel=1e-9)
+    sampled_check(tr)
+
+
+def test_lab_case_velocity_limit_active():
+    tr = plan_regenerative(LAB_MOTOR, LAB_LIMITS, Move(0.0, 230.0, 2.3))
+    assert tr.peaks()["velocity"] == pytest.approx(130.0, rel=1e-12)
+    assert tr.energy(True) == pytest.approx(0.0308233574, rel=1e-8)
+    sampled_check(tr)
+    free = plan_regenerative(LAB_MOTOR, Limits(math.inf, 350.0, 8000.0), Move(0.0, 230.0, 2.3))
+    assert free.peaks()["velocity"] > 130.0
+    assert free.energy(True) < tr.energy(True)  # removing a constraint cannot cost energy
+
+
+def test_symmetry_with_regeneration():
+    """ERRATA: the regenerative optimum is antisymmetric in acceleration about tf/2."""
+    for tf in (0.20, 0.185, 0.5):
+        tr = plan_regenerative(NUMERICAL_MOTOR, NUMERICAL_LIMITS, Move(0.0, 44.0, tf))
+        t = np.linspace(0.0, tf, 1001)
+        a, b = tr.sample(t), tr.sample(tf - t)
+        assert np.max(np.abs(a.acc + b.acc)) <= 1e-9 * 1e4
+        assert np.max(np.abs(a.vel - b.vel)) <= 1e-9 * 300
+        assert np.max(np.abs(a.pos + b.pos - 44.0)) <= 1e-9 * 44
+
+
+def test_jerk_branches_both_sides_of_t1():
+    """Eqs. 25/26 (swapped, ERRATA): t* <= t1 (ramp only) and t* >= t1 (ramp + alim)."""
+    lab = Move(0.0, 150.0, 2.3)
+    ramp = plan_regenerative(LAB_MOTOR, LAB_LIMITS, lab)
+    assert ramp.structure == ["jerk_up", "optimal", "jerk_up"]
+    assert ramp.peaks()["acceleration"] < 350.0
+    plateau = plan_regenerative(NUMERICAL_MOTOR, NUMERICAL_LIMITS, Move(0.0, 44.0, 0.2))
+    assert "accel" in plateau.structure
+
+
+def eq21(motor, D, tf):
+    """Eq. 21 solved directly with numpy (independent of the planner's centred form)."""
+    c = motor.coefficients
+    lam, Q, beta = c.lam, c.Q, c.beta
+    e, ei = math.exp(lam * tf), math.exp(-lam * tf)
+    M = np.array([[1 / lam, -1 / lam, 0, 1], [e / lam, -ei / lam, -tf / (2 * Q), 1],
+                  [1, 1, -1 / (2 * Q), 0], [e, ei, -1 / (2 * Q), 0]])
+    rhs = np.array([0.0, D + beta / (2 * Q) * tf, beta / (2 * Q), beta / (2 * Q)])
+    A, B, p1, cc = np.linalg.solve(M, rhs)
+    K = (p1 + beta) / (2 * Q)
+    return (lambda t: A * np.exp(lam * t) + B * np.exp(-lam * t) - K,
+            lambda t: lam * (A * np.exp(lam * t) - B * np.exp(-lam * t)))
+
+
+def test_no_jerk_limit_is_eq21_with_acceleration_steps():
+    motor = Motor(7.2e-5, 1e-3, 0.02, 5.0, 0.27)
+    tr = plan_regenerative(motor, Limits(), Move(0.0, 44.0, 0.3))
+    assert tr.structure == ["optimal"]
+    vel, acc = eq21(motor, 44.0, 0.3)
+    t = np.linspace(0, 0.3, 301)
+    s = tr.sample(t)
+    assert np.max(np.abs(s.vel - vel(t))) <= 1e-8 * np.max(np.abs(s.vel))
+    assert np.max(np.abs(s.acc - acc(t))) <= 1e-8 * np.max(np.abs(s.acc))
+    # the acceleration steps at the ends (documented): a(0+) is far from 0
+    assert abs(tr.arcs[0].start_state()[2]) > 0.1 * tr.peaks()["acceleration"]
+
+
+def test_no_jerk_limit_with_acceleration_limit():
+    tr = plan_regenerative(NUMERICAL_MOTOR, Limits(math.inf, 1e4, math.inf), Move(0.0, 44.0, 0.2))
+    assert tr.structure[0] == "accel" and tr.structure[-1] == "decel"
+    sampled_check(tr)
+
+
+def test_f_zero_and_constant_torque():
+    m0 = Motor(7.2e-5, 0.0, 0.05, 5.0, 0.27)
+    tr = plan_regenerative(m0, NUMERICAL_LIMITS, Move(0.0, 44.0, 0.25))
+    sampled_check(tr)
+    # F = 0: the optimal arc is a constant-jerk (parabolic velocity) arc
+    opt = [a for a in tr.arcs if a.kind == "optimal"]
+    assert opt and all(a.k == 0.0 for a in opt)
+    # C only adds beta D + delta tf with regeneration (Eq. 4 on a rest-to-rest move)
+    m_noC = Motor(7.2e-5, 0.0, 0.0, 5.0, 0.27)
+    tr0 = plan_regenerative(m_noC, NUMERICAL_LIMITS, Move(0.0, 44.0, 0.25))
+    c = m0.coefficients
+    assert tr.energy(True) - tr0.energy(True) == pytest.approx(c.beta * 44.0 + c.delta * 0.25, rel=1e-9)
+
+
+def test_negative_move_coulomb_mirrors_and_gravity_does_not():
+    up = plan_regenerative(LAB_MOTOR, LAB_LIMITS, Move(0.0, 200.0, 2.3))
+    down = plan_regenerative(LAB_MOTOR, LAB_LIMITS, Move(200.0, 0.0, 2.3))
+    assert down.energy(True) == pytest.approx(up.energy(True), rel=1e-12)
+    assert down.energy(False) == pytest.approx(up.energy(False), rel=1e-9)
+    hoist = Motor(LAB_MOTOR.inertia, LAB_MOTOR.viscous_friction, 7.03e-5, 53.9, 5.18e-2,
+                  gravity_torque=5e-5)
+    e_up = plan_regenerative(hoist, LAB_LIMITS, Move(0.0, 200.0, 2.3)).energy(True)
+    e_down = plan_regenerative(hoist, LAB_LIMITS, Move(200.0, 0.0, 2.3)).energy(True)
+    assert e_down < e_up  # gravity helps the way down
+    # lowering: C' = C - 2G in the move frame (model.py)
+    c_up, c_dn = hoist.coefficients, hoist.in_move_frame(-1).coefficients
+    assert hoist.in_move_frame(-1).constant_torque == pytest.approx(7.03e-5 - 1e-4)
+    assert e_up - e_down == pytest.approx((c_up.beta - c_dn.beta) * 200 + (c_up.delta - c_dn.delta) * 2.3,
+                                          rel=1e-6)
+
+
+def test_zero_length_move_holds():
+    tr = plan_regenerative(LAB_MOTOR, LAB_LIMITS, Move(3.0, 3.0, 1.0))
+    s = tr.sample(np.linspace(-1, 2, 31))
+    assert np.all(s.pos == 3.0) and np.all(s.vel == 0.0)
+    assert tr.energy(True) == 0.0  # no gravity: holding still costs nothing
+    hoist = Motor(2e-6, 3e-7, 7e-5, 50.0, 0.05, gravity_torque=4e-5)
+    assert plan_regenerative(hoist, LAB_LIMITS, Move(0.0, 0.0, 2.0)).energy(True) == \
+        pytest.approx(50.0 * 4e-5 ** 2 / 0.05 ** 2 * 2.0, rel=1e-12)
+
+
+def test_infeasible_duration_names_tmin():
+    tm = tmin(44.0, 100 * math.pi, 1e4, 1.5e6)
+    with pytest.raises(InfeasibleError, match=r"t_min = 0\.178139"):
+        plan_regenerative(NUMERICAL_MOTOR, NUMERICAL_LIMITS, Move(0.0, 44.0, tm))
+    tr = plan_regenerative(NUMERICAL_MOTOR, NUMERICAL_LIMITS, Move(0.0, 44.0, tm * (1 + 1e-6)))
+    sampled_check(tr)
+
+
+def test_tmin_closed_forms():
+    # jerk only: four ramps of T/4, D = jlim T^3 / 32
+    assert tmin(1.0, math.inf, math.inf, 4.0) == pytest.approx(4.0 * (1.0 / 8.0) ** (1 / 3), rel=1e-14)
+    # acceleration only: triangle, T = 2 sqrt(D/a)
+    assert tmin(8.0, math.inf, 2.0, math.inf) == pytest.approx(4.0, rel=1e-14)
+    # velocity only: T = D / v
+    assert tmin(8.0, 2.0, math.inf, math.inf) == pytest.approx(4.0, rel=1e-14)
+    # the double-S at its t_min is the time-optimal profile: it reaches the limits
+    ds = plan_double_s(LAB_MOTOR, LAB_LIMITS, Move(0.0, 230.0, tmin(230.0, 130, 350, 8000) * (1 + 1e-9)))
+    assert ds.peaks()["velocity"] == pytest.approx(130.0, rel=1e-6)
+
+
+def test_energy_is_exact_against_adaptive_quadrature():
+    for tr in (plan_regenerative(NUMERICAL_MOTOR, NUMERICAL_LIMITS, Move(0.0, 44.0, 0.185)),
+               plan_regenerative(LAB_MOTOR, LAB_LIMITS, Move(0.0, -230.0, 2.3)),
+               plan_trapezoid(LAB_MOTOR, LAB_LIMITS, Move(0.0, 230.0, 2.3))):
+        f = lambda t: float(tr.power(t)[0])  # noqa: E731
+        fp = lambda t: max(f(t), 0.0)  # noqa: E731
+        ref = sum(quad(f, a.t0, a.t1, epsabs=0, epsrel=1e-13, limit=400)[0] for a in tr.arcs)
+        refp = 0.0
+        for a in tr.arcs:
+            pts = [a.t_mid + s for s in tr.power_roots(a)]
+            refp += quad(fp, a.t0, a.t1, points=pts or None, epsabs=0, epsrel=1e-12, limit=400)[0]
+        assert tr.energy(True) == pytest.approx(ref, rel=1e-11)
+        assert tr.energy(False) == pytest.approx(refp, rel=1e-9)
+
+
+RANDOM_SEEDS = range(300)
+
+
+@pytest.mark.parametrize("chunk", range(6))
+def test_random_cases(chunk):
+    """300 seeded problems: BCs and limits on samples, energy <= the feasible double-S."""
+    planned = 0
+    for seed in RANDOM_SEEDS[chunk::6]:
+        p = random_problem(seed)
+        if p.motor.coefficients.lam * p.move.duration > 700.0:
+            continue  # outside the supported range (profile.MAX_LAMBDA_TF), a clear error
+        tr = plan_regenerative(p.motor, p.limits, p.move)
+        sampled_check(tr)
+        planned += 1
+        if math.isfinite(p.limits.acceleration) or math.isfinite(p.limits.jerk):
+            ds = plan_double_s(p.motor, p.limits, p.move)
+            assert tr.energy(True) <= ds.energy(True) * (1 + 1e-9), seed
+    assert planned >= 45
