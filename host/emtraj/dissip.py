@@ -1,6 +1,383 @@
-"""The dissipative planner (paper section 4) -- under construction."""
+"""The dissipative planner (paper section 4): minimum of the integral of max(P, 0).
+
+Negative power is burnt in a brake resistor, so braking is free while the
+motor generates.  The optimum (Fig. 4a) is, in the move frame:
+
+    constrained start (t*)  ->  optimal arc (Eq. 17)  ->  coast (zero torque)
+    ->  constrained braking (jerk down, -alim if reached, jerk up to a = 0 at tf)
+
+Derivations (the paper's section 4.1 is partly garbled; ERRATA.md):
+
+* Coast arc.  Zero power means zero torque (the paper's Bolzano argument:
+  current reaches zero before the voltage can), I a + F v + C = 0, so
+  a' = -(F/I) a and v = c1 exp(-F t/I) - C/F (Eq. 42): in the arc family of
+  `emtraj.arcs` it is k = F/I with j = -k a.  For F = 0 it is the constant
+  deceleration a = -C/I (k = 0, j = 0).
+* Switch time t_m (Eqs. 37-40).  On the optimal arc written from its start,
+  a = P z + M/z and v = (P z - M/z)/lambda + v0 with z = exp(lambda s),
+  P = (a* + j0/lambda)/2, M = (a* - j0/lambda)/2, v0 = v* - j0/lambda^2.
+  Then z tau = alpha1 z^2 + alpha2 z + alpha3 with alpha1 = P (I + F/lambda),
+  alpha2 = F v0 + C, alpha3 = M (I - F/lambda) (Eq. 39 up to the factor 2Q/lambda).
+  The switch is the smallest root z > 1 (s > 0): the first time the torque
+  reaches zero after the start; a later root would follow a stretch of
+  negative torque, where power would be burnt.  The root is polished by
+  Newton steps on the stable arc evaluation (tau' = I j + F a).  For F = 0,
+  tau is linear in s.  Acceleration is continuous into the coast because
+  I a + F v + C = 0 holds on both sides of t_m.
+* Braking piece (replaces the garbled Eq. 45).  From the coast state
+  (a_so < 0, v_so) with T_b = tf - t_so left: jerk -jlim for tb1, -alim for
+  tb2 if reached, +jlim for tb3 up to a = 0 at tf.  Without the plateau,
+  tb3 = tb1 - a_so/jlim and tb1 + tb3 = T_b give tb1 = (T_b + a_so/jlim)/2;
+  with it, tb1 = (alim + a_so)/jlim, tb3 = alim/jlim, tb2 = T_b - tb1 - tb3.
+  Its displacement and velocity change follow from `profile.chain_end`.
+* Continuity conditions (Eqs. 46-47): at tf the velocity is zero and the
+  position is D.  Given the coast length sigma they fix the two remaining
+  unknowns (t*, j0); scipy.optimize.root (hybr, xtol 1e-13) solves them from the
+  regenerative optimum as the first guess, each member warm-starting the next.
+* Eq. 48: sigma is chosen by scipy's bounded scalar minimiser on the exact
+  energy.  sigma < 0 continues the family smoothly past sigma = 0: the arc
+  is left at t_m + sigma, before the torque reaches zero, straight into
+  braking (no coast) -- a structure the paper does not name.
+* Velocity limit (Fig. 4b, section 4.2): the arc ends at vlim with zero
+  acceleration (as in section 3.3), then the cruise, then a second optimal
+  arc that leaves vlim with zero acceleration and the same jerk (the costate
+  p1 is constant, so both arcs share the particular velocity of Eq. 17: this
+  is the paper's "Eq. 31 with t_o*"), until the torque is zero; then the
+  coast and the braking piece.  Unknowns t*, the cruise time and sigma; the
+  same two conditions and the same 1-D minimisation.  The referee shows this
+  structure on the numerical case at 0.185 s (its jerk between cruise and
+  coast is ~ -2e5 rad/s^3, well inside jlim: an arc, not a jerk ramp).
+
+When the regenerative optimum never has negative power it is also the
+dissipative optimum (the cost is the same function there, and it is the
+minimum of a lower bound), and it is returned.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import minimize_scalar, root
+
+from .arcs import Arc, arc_from_start
 from .errors import PlannerError
+from .model import Motor
+from .profile import chain_arcs, chain_end, check_rate, finish, hold_trajectory, require_feasible, to_world
+from .regen import RegenSolver, plan_regenerative
+from .trajectory import Limits, Move, Trajectory
 
 
-def plan_dissipative(motor, limits, move):
-    raise PlannerError("the dissipative planner is not available yet: use --regenerative")
+class _Infeasible(Exception):
+    pass
+
+
+class DissipSolver:
+    def __init__(self, motor: Motor, limits: Limits, D: float, tf: float):
+        self.motor, self.limits, self.D, self.tf = motor, limits, D, tf
+        self.regen = RegenSolver(motor, limits, D, tf)
+        self.lam = self.regen.lam
+        self.I, self.F, self.C = motor.inertia, motor.viscous_friction, motor.constant_torque
+        self.mu = self.F / self.I
+        self.vlim, self.alim, self.jlim = limits.velocity, limits.acceleration, limits.jerk
+        self.t1 = self.alim / self.jlim if math.isfinite(self.jlim) else 0.0
+
+    # -- pieces ---------------------------------------------------------------
+    def torque(self, v, a):
+        return self.I * a + self.F * v + self.C
+
+    def switch_time(self, arc_start_state, s_max):
+        """First s in (0, s_max] where the torque on the arc is zero (Eqs. 37-40), or None."""
+        p0, v0, a0, j0 = arc_start_state
+        arc = Arc("optimal", 0.0, 0.0, self.lam, p0, v0, a0, j0)  # midpoint state = start state
+        I, F, C, lam = self.I, self.F, self.C, self.lam
+        if self.torque(v0, a0) <= 0.0:
+            return 0.0
+        cands = []
+        if lam * s_max < 1e-3:  # tau is (nearly) quadratic in s: use the Taylor form
+            c2, c1, c0 = 0.5 * (I * lam * lam * a0 + F * j0), I * j0 + F * a0, self.torque(v0, a0)
+            roots = np.roots([c2, c1, c0]) if c2 != 0.0 else ([-c0 / c1] if c1 != 0.0 else [])
+            cands = [r.real for r in np.atleast_1d(roots) if abs(r.imag) <= 1e-12 * abs(r) and r.real > 0]
+        else:
+            P, M = 0.5 * (a0 + j0 / lam), 0.5 * (a0 - j0 / lam)
+            vv = v0 - j0 / lam ** 2
+            al1, al2, al3 = P * (I + F / lam), F * vv + C, M * (I - F / lam)
+            roots = np.roots([al1, al2, al3]) if al1 != 0.0 else ([-al3 / al2] if al2 != 0.0 else [])
+            for z in np.atleast_1d(roots):
+                if abs(z.imag) <= 1e-12 * abs(z) and z.real > 1.0:
+                    cands.append(math.log(z.real) / lam)
+        cands = sorted(s for s in cands if 0.0 < s <= s_max * (1 + 1e-9))
+        if not cands:
+            return None
+        s = cands[0]
+        for _ in range(4):  # Newton polish on the stable evaluation
+            _, v, a, j = arc.state(s)
+            d = I * j + F * a
+            if d == 0.0:
+                break
+            s -= self.torque(v, a) / d
+        return s
+
+    def braking_segments(self, a_so, T_b):
+        jl, al = self.jlim, self.alim
+        if math.isinf(jl):
+            return [("decel", T_b, 0.0, -al)]
+        tb1 = 0.5 * (T_b + a_so / jl)
+        tb3 = T_b - tb1
+        tb2 = 0.0
+        if a_so - jl * tb1 < -al:
+            tb1, tb3 = (al + a_so) / jl, self.t1
+            tb2 = T_b - tb1 - tb3
+        return [("jerk_down", tb1, -jl, None), ("decel", tb2, 0.0, None), ("jerk_up", tb3, jl, None)]
+
+    # -- a member of the family: (t*, j0) given sigma -------------------------
+    def build(self, ts, j0, sigma):
+        """Arcs (move frame) and end residuals for start length ts, arc jerk j0, coast sigma."""
+        tf = self.tf
+        segs = self.regen.start_segments(ts)
+        a, v, p = self.regen.start_state(ts)
+        arcs = chain_arcs(segs)
+        s_max = tf - ts
+        tm = self.switch_time((p, v, a, j0), s_max)
+        if tm is None:
+            raise _Infeasible("torque never reaches zero")
+        s_end = tm + min(sigma, 0.0)
+        if s_end < 0.0:
+            raise _Infeasible("arc shorter than zero")
+        opt = arc_from_start("optimal", ts, s_end, self.lam, p, v, a, j0)
+        if s_end > 0:
+            arcs.append(opt)
+        t = ts + s_end
+        pe, ve, ae, _ = opt.end_state() if s_end > 0 else (p, v, a, j0)
+        if sigma > 0.0:
+            coast = arc_from_start("coast", t, sigma, self.mu, pe, ve, ae, -self.mu * ae)
+            arcs.append(coast)
+            t += sigma
+            pe, ve, ae, _ = coast.end_state()
+        T_b = tf - t
+        if T_b < 0.0:
+            raise _Infeasible("no time left to brake")
+        bsegs = self.braking_segments(ae, T_b)
+        pf, vf, af = chain_end(bsegs, pe, ve, ae)
+        arcs += chain_arcs(bsegs, t, pe, ve, ae)
+        durations = [d for _, d, _, _ in segs + bsegs] + [s_end, sigma if sigma > 0 else 0.0]
+        return arcs, (vf, pf - self.D), min(durations)
+
+    def solve_member(self, sigma, guess):
+        vscale = self.D / self.tf
+
+        def F(x):
+            try:
+                _, (rv, rp), _ = self.build(x[0] * self.tf, x[1] * self.jscale, sigma)
+            except _Infeasible:
+                return [1e3, 1e3]
+            return [rv / vscale, rp / self.D]
+
+        sol = root(F, [guess[0] / self.tf, guess[1] / self.jscale], method="hybr",
+                   options={"xtol": 1e-13})
+        if not sol.success or max(abs(r) for r in sol.fun) > 1e-10:
+            raise _Infeasible(sol.message)
+        ts, j0 = sol.x[0] * self.tf, sol.x[1] * self.jscale
+        arcs, _, dmin = self.build(ts, j0, sigma)
+        if dmin < -1e-12 * self.tf or ts < 0.0:
+            raise _Infeasible("negative piece duration")
+        return arcs, (ts, j0)
+
+    def energy(self, arcs):
+        return Trajectory(arcs, self.motor, self.limits, Move(0.0, self.D, self.tf),
+                          "dissipative", "", 0.0).energy(False)
+
+    def peak_ok(self, arcs):
+        traj = Trajectory(arcs, self.motor, self.limits, Move(0.0, self.D, self.tf), "dissipative", "", 0.0)
+        pk = traj.peaks()
+        return (pk["velocity"] <= self.vlim * (1 + 1e-12) and pk["jerk"] <= self.jlim * (1 + 1e-9)
+                and pk["acceleration"] <= self.alim * (1 + 1e-12))
+
+    def solve_coast(self, regen_sol):
+        """Eq. 48 over sigma, the coast length (negative: leave the arc before t_m)."""
+        ts0 = regen_sol["ts"]
+        h = regen_sol["h"]
+        j00 = regen_sol["jm"] * math.cosh(self.lam * h)  # jerk at the regenerative arc's start
+        self.jscale = max(abs(j00), 1e-300)
+        state = {"guess": (ts0, j00)}
+        members = {}
+
+        def cost(sigma):
+            try:
+                arcs, g = self.solve_member(sigma, state["guess"])
+            except _Infeasible:
+                try:
+                    arcs, g = self.solve_member(sigma, (ts0, j00))
+                except _Infeasible:
+                    return math.inf
+            state["guess"] = g
+            if not self.peak_ok(arcs):
+                return math.inf
+            e = self.energy(arcs)
+            members[sigma] = (e, arcs)
+            return e
+
+        return self.minimise(cost, members, -0.5 * self.tf, 0.5 * self.tf)
+
+    def minimise(self, cost, members, lo, hi):
+        """Eq. 48: bounded 1-D minimisation (scipy, xatol 1e-9 tf) of the energy over sigma.
+
+        A first feasible member anchors the search; infeasible sigmas cost a penalty
+        that grows with the distance to it, so the minimiser is led back.
+        """
+        tf = self.tf
+        anchor = None
+        for frac in (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, -0.05):
+            e = cost(frac * tf)
+            if math.isfinite(e):
+                anchor = (frac * tf, e)
+                break
+        if anchor is None:
+            raise _Infeasible("no member of the coast family fits")
+        big = 10.0 * anchor[1] + 1e-300
+
+        def penalised(sig):
+            e = cost(sig)
+            return e if math.isfinite(e) else big * (1.0 + abs(sig - anchor[0]) / tf)
+
+        minimize_scalar(penalised, bounds=(lo, hi), method="bounded", options={"xatol": 1e-9 * tf})
+        return min(members.values(), key=lambda m: m[0])[1]
+
+
+class DissipCruiseSolver(DissipSolver):
+    """Fig. 4b: start -> arc to vlim (a = 0) -> cruise -> ramp to the coast -> coast -> braking."""
+
+    def build(self, ts, tc, sigma):
+        tf, vl = self.tf, self.vlim
+        segs = self.regen.start_segments(ts)
+        a, v, p = self.regen.start_state(ts)
+        if v >= vl or a <= 0.0:
+            raise _Infeasible("start reaches vlim")
+        h = 2.0 * math.atanh(min(self.lam * (vl - v) / a, 1.0 - 1e-16)) / self.lam if self.lam > 0 \
+            else 2.0 * (vl - v) / a
+        fn = self.regen.fn
+        jm = -a / fn.S1(h)
+        arcs = chain_arcs(segs)
+        # half arc ending at (vlim, a = 0, jerk jm): start state from the end state
+        probe = Arc("optimal", 0.0, 0.0, self.lam, 0.0, vl, 0.0, jm)
+        p_rel, v_s, a_s, j_s = probe.state(-h)
+        opt = arc_from_start("optimal", ts, h, self.lam, p, v, a, j_s)
+        arcs.append(opt)
+        t = ts + h
+        pe = opt.end_state()[0]
+        if tc < 0.0:
+            raise _Infeasible("negative cruise")
+        if tc > 0.0:
+            arcs.append(Arc("cruise", t, tc, 0.0, pe + 0.5 * vl * tc, vl, 0.0, 0.0))
+        t += tc
+        pc = pe + vl * tc
+        # second optimal arc: leaves vlim with a = 0 and the same jerk jm as the first
+        # one ends with (same costate p1, so the same particular velocity K), until the
+        # torque reaches zero (t_m, Eqs. 37-40), then the coast (sigma < 0: braking
+        # starts before the torque reaches zero).
+        tm2 = self.switch_time((pc, vl, 0.0, jm), tf - t)
+        if tm2 is None:
+            raise _Infeasible("torque never reaches zero after the cruise")
+        s_end = tm2 + min(sigma, 0.0)
+        if s_end < 0.0:
+            raise _Infeasible("second arc shorter than zero")
+        if s_end > 0.0:
+            opt2 = arc_from_start("optimal", t, s_end, self.lam, pc, vl, 0.0, jm)
+            arcs.append(opt2)
+            pc, vc, ac, _ = opt2.end_state()
+        else:
+            vc, ac = vl, 0.0
+        t += s_end
+        if sigma > 0.0:
+            coast = arc_from_start("coast", t, sigma, self.mu, pc, vc, ac, -self.mu * ac)
+            arcs.append(coast)
+            t += sigma
+            pc, vc, ac, _ = coast.end_state()
+        T_b = tf - t
+        if T_b < 0.0:
+            raise _Infeasible("no time left to brake")
+        bsegs = self.braking_segments(ac, T_b)
+        pf, vf, af = chain_end(bsegs, pc, vc, ac)
+        arcs += chain_arcs(bsegs, t, pc, vc, ac)
+        durations = [d for _, d, _, _ in segs + bsegs] + [h, tc, s_end]
+        return arcs, (vf, pf - self.D), min(durations)
+
+    def solve_coast(self, regen_sol):
+        ts0 = regen_sol["ts"]
+        tc0 = regen_sol["cruise"] if regen_sol["cruise"] > 0 else 0.05 * self.tf
+        self.jscale = self.tf  # second unknown is the cruise time: scale by tf
+        state = {"guess": (ts0, tc0)}
+        members = {}
+
+        def cost(sigma):
+            for g in (state["guess"], (ts0, tc0)):
+                try:
+                    arcs, g2 = self.solve_member(sigma, g)
+                    break
+                except _Infeasible:
+                    continue
+            else:
+                return math.inf
+            state["guess"] = g2
+            if not self.peak_ok(arcs):
+                return math.inf
+            e = self.energy(arcs)
+            members[sigma] = (e, arcs)
+            return e
+
+        return self.minimise(cost, members, -0.25 * self.tf, 0.5 * self.tf)
+
+
+def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
+    """The minimum of the integral of max(P, 0) under the limits (section 4)."""
+    tm = require_feasible(limits, move)
+    D = abs(move.distance)
+    if D == 0.0:
+        return hold_trajectory(motor, limits, move, "dissipative")
+    check_rate(motor.coefficients.lam, move.duration)
+    regen = plan_regenerative(motor, limits, move)
+    if regen.energy(False) <= regen.energy(True) * (1 + 1e-14) + 1e-300:
+        # no negative power anywhere: the regenerative optimum is also this one
+        traj = Trajectory(list(regen.arcs), motor, limits, move, "dissipative",
+                          regen.case + " (no negative power: the regenerative optimum)", tm,
+                          switch_times=list(regen.switch_times))
+        return finish(traj)
+    if math.isinf(limits.jerk) and math.isinf(limits.acceleration):
+        raise PlannerError("the dissipative planner needs a jerk or an acceleration limit "
+                           "(without both, braking is unbounded)")
+    mframe = motor.in_move_frame(move.direction)
+    solver = DissipSolver(mframe, limits, D, move.duration)
+    sol = regen.info["solution"]
+    candidates, why = [], []
+    solvers = [solver] + ([DissipCruiseSolver(mframe, limits, D, move.duration)]
+                          if math.isfinite(limits.velocity) else [])
+    for s in solvers:  # without and with the cruise at vlim: keep the cheaper
+        try:
+            arcs = s.solve_coast(sol)
+            candidates.append((s.energy(arcs), arcs))
+        except _Infeasible as exc:
+            why.append(str(exc))
+    if not candidates:
+        raise PlannerError(f"dissipative planner found no profile structure for this move ({'; '.join(why)})")
+    arcs = min(candidates, key=lambda c: c[0])[1]
+    arcs = to_world([a for a in arcs if a.duration > 0.0], move)
+    traj = Trajectory(arcs, motor, limits, move, "dissipative", _case(arcs), tm,
+                      switch_times=[a.t0 for a in arcs[1:]])
+    traj = finish(traj)
+    if traj.energy(False) > regen.energy(False):
+        # never worse than the regenerative profile on a dissipative drive
+        traj = Trajectory(list(regen.arcs), motor, limits, move, "dissipative",
+                          regen.case + " (regenerative profile)", tm, switch_times=list(regen.switch_times))
+        traj = finish(traj)
+    return traj
+
+
+def _case(arcs) -> str:
+    kinds = [a.kind for a in arcs]
+    parts = []
+    if "coast" in kinds:
+        parts.append("coast")
+    else:
+        parts.append("no coast")
+    if "cruise" in kinds:
+        parts.append("velocity")
+    return "dissipative: " + ", ".join(parts)

@@ -158,13 +158,20 @@ class Trajectory:
         scan = np.concatenate([np.linspace(grid[i], grid[i + 1], ROOT_SCAN, endpoint=False)
                                for i in range(len(grid) - 1)] + [grid[-1:]])
         p = self._arc_power(arc, scan)
-        scale = float(np.max(np.abs(p))) or 1.0
-        sign = np.sign(np.where(np.abs(p) <= 1e-15 * scale, 0.0, p))
+        scale = max(float(np.max(np.abs(p))), self._power_scale())
+        sign = np.sign(np.where(np.abs(p) <= 1e-13 * scale, 0.0, p))
+        f = lambda s: self.power_at(*arc.state(s)[1:3])  # noqa: E731
         for i in range(len(scan) - 1):
-            if sign[i] * sign[i + 1] < 0:
-                f = lambda s: self.power_at(*arc.state(s)[1:3])  # noqa: E731
+            if sign[i] * sign[i + 1] < 0 and f(scan[i]) * f(scan[i + 1]) < 0:
                 roots.append(brentq(f, scan[i], scan[i + 1], xtol=1e-15, rtol=8.9e-16))
         return roots
+
+    def _power_scale(self) -> float:
+        """Peak |P| at the arc ends: the scale below which P counts as zero."""
+        if "_pscale" not in self.info:
+            vals = [abs(self.power_at(*st[1:3])) for a in self.arcs for st in (a.start_state(), a.end_state())]
+            self.info["_pscale"] = max(vals, default=0.0)
+        return self.info["_pscale"]
 
     def energy(self, regenerative: bool) -> float:
         """Electric energy, J: the integral of P (regenerative) or of max(P, 0)."""
@@ -178,6 +185,8 @@ class Trajectory:
             if regenerative:
                 total += self._arc_regen_energy(arc)
                 continue
+            if arc.kind == "coast":
+                continue  # zero torque, so P = 0 exactly (checked in violations)
             cuts = np.unique(np.concatenate([grid, self.power_roots(arc)]))
             for lo, hi in zip(cuts[:-1], cuts[1:]):
                 mid = 0.5 * (lo + hi)
@@ -237,6 +246,14 @@ class Trajectory:
             errs.append("arcs do not tile [0, duration]")
         if any(a.duration < 0 for a in self.arcs):
             errs.append("negative arc duration")
+        tq_scale = max((abs(float(self._frame_motor.torque(*st[1:3][::1])))
+                        for a in self.arcs for st in (a.start_state(), a.end_state())), default=0.0)
+        for a in self.arcs:
+            if a.kind == "coast":
+                for st in (a.start_state(), a.end_state()):
+                    tq = float(self._frame_motor.torque(self._dir * st[1], self._dir * st[2]))
+                    if abs(tq) > tol * max(tq_scale, 1e-300):
+                        errs.append(f"coast arc at t={a.t0:.6g} s has torque {tq:.3g} N m, not zero")
         if not check_limits:
             return errs
         pk = self.peaks()
