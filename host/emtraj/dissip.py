@@ -216,7 +216,7 @@ class DissipSolver:
             members[sigma] = (e, arcs)
             return e
 
-        return self.minimise(cost, members, -0.5 * self.tf, 0.5 * self.tf)
+        return self.minimise(cost, members, -0.5 * self.tf, self.tf)
 
     def minimise(self, cost, members, lo, hi):
         """Eq. 48: bounded 1-D minimisation (scipy, xatol 1e-9 tf) of the energy over sigma.
@@ -226,7 +226,7 @@ class DissipSolver:
         """
         tf = self.tf
         anchor = None
-        for frac in (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, -0.05):
+        for frac in (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, -0.05):
             e = cost(frac * tf)
             if math.isfinite(e):
                 anchor = (frac * tf, e)
@@ -324,7 +324,7 @@ class DissipCruiseSolver(DissipSolver):
             members[sigma] = (e, arcs)
             return e
 
-        return self.minimise(cost, members, -0.25 * self.tf, 0.5 * self.tf)
+        return self.minimise(cost, members, -0.25 * self.tf, self.tf)
 
 
 def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
@@ -357,7 +357,14 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
         except _Infeasible as exc:
             why.append(str(exc))
     if not candidates:
-        raise PlannerError(f"dissipative planner found no profile structure for this move ({'; '.join(why)})")
+        # Known gap (issue 3): the coast family does not cover this move (e.g. a start
+        # without a jerk limit, where the acceleration may step to less than alim).
+        # Return the regenerative optimum, feasible and flagged, never a wrong profile.
+        traj = Trajectory(list(regen.arcs), motor, limits, move, "dissipative",
+                          regen.case + " (regenerative profile: no coast structure fits: "
+                          + "; ".join(why) + ")", tm, switch_times=list(regen.switch_times))
+        traj.info["fallback"] = True
+        return finish(traj)
     arcs = min(candidates, key=lambda c: c[0])[1]
     arcs = to_world([a for a in arcs if a.duration > 0.0], move)
     traj = Trajectory(arcs, motor, limits, move, "dissipative", _case(arcs), tm,
