@@ -1,0 +1,75 @@
+# firmware/sim/Makefile - native builds of firmware/core + the simulated plant, and their tests.
+#
+#   make                    the cmocka tests and the table harness (build/release/)
+#   make test               build and run the cmocka tests
+#   make MODE=float test    the same with -DEMTRAJ_FLOAT -Wdouble-promotion (the Teensy's precision)
+#   make MODE=asan test     the same under -fsanitize=address,undefined
+#   make sim                the native simulator emtraj_sim (needs GEN/emtraj_trajectory.h,
+#                           GEN/emtraj_params.h and core/emtraj_traj.c from `emtraj gen`)
+#   make cross              compile firmware/core for the Teensy 4.1's Cortex-M7 and print sizes
+#
+# `emtraj sim` does not use this file: it compiles the same sources with the same flags
+# itself (emtraj/sim.py), into a cache keyed by their content hash.
+CC ?= gcc
+ARM_CC ?= arm-none-eabi-gcc
+ARM_SIZE ?= arm-none-eabi-size
+MODE ?= release
+BUILD ?= build/$(MODE)
+GEN ?= ../../gen
+CORE = ../core
+TESTS = ../tests
+
+WARN = -std=c99 -Wall -Wextra -Werror
+ifeq ($(MODE),float)
+  MODEFLAGS = -DEMTRAJ_FLOAT -Wdouble-promotion
+else ifeq ($(MODE),asan)
+  MODEFLAGS = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+  LDMODE = -fsanitize=address,undefined
+else ifneq ($(MODE),release)
+  $(error MODE must be release, float or asan)
+endif
+CFLAGS_ALL = $(WARN) -O2 -g $(MODEFLAGS) -I$(CORE) -I. $(CFLAGS)
+LDLIBS_ALL = $(LDMODE) -lm
+
+CTRL_SRC = $(CORE)/emtraj_ctrl.c $(CORE)/emtraj_energy.c
+SIM_SRC = emtraj_plant.c emtraj_sim.c
+CLI_SRC = emtraj_sim_cli.c
+HDRS = $(wildcard $(CORE)/*.h) $(wildcard *.h) $(TESTS)/test_support.h
+TEST_BINS = $(BUILD)/test_ctrl $(BUILD)/test_energy $(BUILD)/test_plant
+
+ARM_FLAGS = -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -O2 -Wall -Wextra -Werror \
+            -Wdouble-promotion -DEMTRAJ_FLOAT -std=c99 -I$(CORE) -I$(GEN)
+ARM_SRC = $(wildcard $(CORE)/*.c)
+
+.PHONY: all test sim cross clean
+all: $(TEST_BINS) $(BUILD)/sim_table
+
+$(BUILD):
+	mkdir -p $@
+
+$(BUILD)/test_ctrl: $(TESTS)/test_ctrl.c $(CTRL_SRC) $(SIM_SRC) $(HDRS) | $(BUILD)
+	$(CC) $(CFLAGS_ALL) -o $@ $(TESTS)/test_ctrl.c $(CTRL_SRC) $(SIM_SRC) -lcmocka $(LDLIBS_ALL)
+
+$(BUILD)/test_energy: $(TESTS)/test_energy.c $(CORE)/emtraj_energy.c $(HDRS) | $(BUILD)
+	$(CC) $(CFLAGS_ALL) -o $@ $(TESTS)/test_energy.c $(CORE)/emtraj_energy.c -lcmocka $(LDLIBS_ALL)
+
+$(BUILD)/test_plant: $(TESTS)/test_plant.c $(CTRL_SRC) $(SIM_SRC) $(HDRS) | $(BUILD)
+	$(CC) $(CFLAGS_ALL) -o $@ $(TESTS)/test_plant.c $(CTRL_SRC) $(SIM_SRC) -lcmocka $(LDLIBS_ALL)
+
+$(BUILD)/sim_table: $(TESTS)/sim_table.c $(CTRL_SRC) $(SIM_SRC) $(CLI_SRC) $(HDRS) | $(BUILD)
+	$(CC) $(CFLAGS_ALL) -o $@ $(TESTS)/sim_table.c $(CTRL_SRC) $(SIM_SRC) $(CLI_SRC) $(LDLIBS_ALL)
+
+test: $(TEST_BINS)
+	@set -e; for t in $(TEST_BINS); do echo "== $$t"; $$t; done
+
+# the native simulator: core (controller, meter, trajectory evaluator) + plant + generated headers
+sim: $(BUILD)/emtraj_sim
+$(BUILD)/emtraj_sim: sim_main.c $(ARM_SRC) $(SIM_SRC) $(CLI_SRC) $(HDRS) $(wildcard $(GEN)/*.h) | $(BUILD)
+	$(CC) $(CFLAGS_ALL) -I$(GEN) -o $@ sim_main.c $(ARM_SRC) $(SIM_SRC) $(CLI_SRC) $(LDLIBS_ALL)
+
+cross: | $(BUILD)
+	@set -e; objs=""; for f in $(ARM_SRC); do o=$(BUILD)/arm_$$(basename $$f .c).o; \
+	  $(ARM_CC) $(ARM_FLAGS) -c $$f -o $$o; objs="$$objs $$o"; done; $(ARM_SIZE) $$objs
+
+clean:
+	rm -rf build

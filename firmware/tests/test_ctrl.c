@@ -1,0 +1,531 @@
+/*
+ * test_ctrl.c - cmocka tests of firmware/core/emtraj_ctrl: feed-forward
+ * exactness on the nominal plant, anti-windup, every fault cause and its
+ * latch, the hold after tf, and the state machine.
+ *
+ * Stated bounds (lab flywheel model, the septic test move 0 -> 100 rad in
+ * 2 s, peak 109 rad/s, 1 kHz, 10 exact plant sub-steps per tick, no noise,
+ * zero feedback gains):
+ *   La = 0:      feed-forward alone tracks the true position within 1e-4 rad
+ *                (about 1/15 of an encoder count at 4096 counts/rev);
+ *   La = 1 mH:   within 1e-3 rad (the current lags the voltage by La/Ra = 19 us).
+ * Both hold in the float build too.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "emtraj_ctrl.h"
+#include "emtraj_sim.h"
+#include "test_support.h"
+
+#define FF_BOUND_LA0 1e-4
+#ifdef EMTRAJ_FLOAT
+#define BIG EMTRAJ_R(1e30)
+#else
+#define BIG 1e300
+#endif
+#define FF_BOUND_LA1MH 1e-3
+
+static emtraj_ref_t rest_at(emtraj_real pos)
+{
+    emtraj_ref_t r;
+    r.pos = pos;
+    r.vel = r.acc = r.jerk = EMTRAJ_R(0.0);
+    return r;
+}
+
+static void simple_config(emtraj_ctrl_config_t *c)
+{
+    lab_ctrl_config(c);
+    c->kp = EMTRAJ_R(1.0);
+    c->ki = EMTRAJ_R(0.0);
+    c->kd = EMTRAJ_R(0.0);
+    c->following_error_limit = EMTRAJ_R(0.5);
+    c->max_encoder_step = EMTRAJ_R(0.1);
+}
+
+static void init_ok(emtraj_ctrl_t *c, const emtraj_ctrl_config_t *cfg)
+{
+    assert_int_equal(emtraj_ctrl_init(c, cfg), 0);
+    assert_int_equal(emtraj_ctrl_state(c), EMTRAJ_STATE_IDLE);
+}
+
+/* ---- state machine ------------------------------------------------------ */
+
+static void test_state_machine(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    int k;
+    (void)state;
+    simple_config(&cfg);
+    init_ok(&c, &cfg);
+    /* idle: output 0 whatever the error, start refused */
+    assert_true(emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.3)) == EMTRAJ_R(0.0));
+    assert_int_equal(emtraj_ctrl_start(&c), -1);
+    /* arm: invalid durations refused */
+    assert_int_equal(emtraj_ctrl_arm(&c, EMTRAJ_R(-1.0)), -1);
+    assert_int_equal(emtraj_ctrl_arm(&c, (emtraj_real)NAN), -1);
+    assert_int_equal(emtraj_ctrl_arm(&c, (emtraj_real)INFINITY), -1);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_IDLE);
+    assert_int_equal(emtraj_ctrl_arm(&c, EMTRAJ_R(0.010)), 0);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_ARMED);
+    assert_int_equal(emtraj_ctrl_arm(&c, EMTRAJ_R(0.010)), -1); /* not idle */
+    assert_true(emtraj_ctrl_ref_time(&c) == EMTRAJ_R(0.0));
+    /* armed holds: servo on, the clock does not run */
+    for (k = 0; k < 5; k++) {
+        emtraj_real out = emtraj_ctrl_step(&c, &r, EMTRAJ_R(-0.01));
+        assert_true(out > EMTRAJ_R(0.0)); /* kp e / Gv */
+        assert_true(emtraj_ctrl_ref_time(&c) == EMTRAJ_R(0.0));
+    }
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_ARMED);
+    assert_int_equal(emtraj_ctrl_start(&c), 0);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_MOVING);
+    assert_int_equal(emtraj_ctrl_start(&c), -1); /* not armed */
+    /* 10 ms at 1 ms: ticks 0..9 move, then hold */
+    for (k = 0; k < 10; k++) {
+        assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_MOVING);
+        assert_close((double)emtraj_ctrl_ref_time(&c), 1e-3 * k, 1e-6);
+        emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+    }
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_HOLDING);
+    assert_true(emtraj_ctrl_ref_time(&c) == EMTRAJ_R(0.010));
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_HOLDING);
+    /* stop: servo off */
+    emtraj_ctrl_stop(&c);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_IDLE);
+    assert_true(emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.2)) == EMTRAJ_R(0.0));
+    /* a zero-length move goes straight to holding */
+    assert_int_equal(emtraj_ctrl_arm(&c, EMTRAJ_R(0.0)), 0);
+    assert_int_equal(emtraj_ctrl_start(&c), 0);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_HOLDING);
+    /* stop from armed */
+    emtraj_ctrl_stop(&c);
+    assert_int_equal(emtraj_ctrl_arm(&c, EMTRAJ_R(1.0)), 0);
+    emtraj_ctrl_stop(&c);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_IDLE);
+    assert_string_equal(emtraj_state_name(EMTRAJ_STATE_HOLDING), "holding");
+    assert_string_equal(emtraj_fault_name(EMTRAJ_FAULT_ENCODER_JUMP), "encoder_jump");
+}
+
+static void test_duration_ticks_rounding(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    (void)state;
+    simple_config(&cfg);
+    init_ok(&c, &cfg);
+    assert_int_equal(emtraj_ctrl_arm(&c, EMTRAJ_R(2.3)), 0);
+    assert_int_equal(c.duration_ticks, 2300u);
+    emtraj_ctrl_stop(&c);
+    assert_int_equal(emtraj_ctrl_arm(&c, EMTRAJ_R(2.3005)), 0);
+    assert_int_equal(c.duration_ticks, 2301u);
+}
+
+static void test_bad_config(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    (void)state;
+    simple_config(&cfg);
+    cfg.period = EMTRAJ_R(0.0);
+    assert_true(emtraj_ctrl_init(&c, &cfg) < 0);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_FAULT);
+    assert_int_equal(emtraj_ctrl_fault(&c), EMTRAJ_FAULT_CONFIG);
+    emtraj_ctrl_reset(&c); /* a config fault survives reset */
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_FAULT);
+    assert_int_equal(emtraj_ctrl_arm(&c, EMTRAJ_R(1.0)), -1);
+    assert_true(emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.1)) == EMTRAJ_R(0.0));
+    simple_config(&cfg);
+    cfg.kp = (emtraj_real)NAN;
+    assert_true(emtraj_ctrl_check_config(&cfg) < 0);
+    simple_config(&cfg);
+    cfg.resistance = EMTRAJ_R(-1.0);
+    assert_true(emtraj_ctrl_check_config(&cfg) < 0);
+    simple_config(&cfg);
+    cfg.supply_voltage = (emtraj_real)INFINITY;
+    assert_true(emtraj_ctrl_check_config(&cfg) < 0);
+    simple_config(&cfg);
+    cfg.max_encoder_step = EMTRAJ_R(0.0);
+    assert_true(emtraj_ctrl_check_config(&cfg) < 0);
+    simple_config(&cfg);
+    assert_int_equal(emtraj_ctrl_check_config(&cfg), 0);
+}
+
+/* ---- feed-forward ------------------------------------------------------- */
+
+static void test_feedforward_formula(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r;
+    double T = 1e-3, h = 0.5e-3, v, a, expect;
+    (void)state;
+    lab_ctrl_config(&cfg);
+    cfg.gravity_torque = EMTRAJ_R(2.0e-5); /* C = 7.03e-5: Coulomb 5.03e-5 + gravity 2e-5 */
+    init_ok(&c, &cfg);
+    r.pos = EMTRAJ_R(1.0);
+    r.vel = EMTRAJ_R(50.0);
+    r.acc = EMTRAJ_R(200.0);
+    r.jerk = EMTRAJ_R(-4000.0);
+    a = 200.0 - 4000.0 * h;
+    v = 50.0 + 200.0 * h - 4000.0 * T * T / 6.0;
+    expect = LAB_RA / LAB_KT * (LAB_I * a + LAB_F * v + 5.03e-5 + 2.0e-5) + LAB_KT * v;
+    assert_close((double)emtraj_ctrl_feedforward(&c, &r), expect, 1e-5 * fabs(expect));
+    /* negative motion: Coulomb reverses, gravity does not */
+    r.vel = EMTRAJ_R(-50.0);
+    r.acc = EMTRAJ_R(0.0);
+    r.jerk = EMTRAJ_R(0.0);
+    expect = LAB_RA / LAB_KT * (LAB_F * -50.0 - 5.03e-5 + 2.0e-5) + LAB_KT * -50.0;
+    assert_close((double)emtraj_ctrl_feedforward(&c, &r), expect, 1e-5 * fabs(expect));
+    /* at rest: gravity only */
+    r = rest_at(EMTRAJ_R(0.0));
+    expect = LAB_RA / LAB_KT * 2.0e-5;
+    assert_close((double)emtraj_ctrl_feedforward(&c, &r), expect, 1e-5 * fabs(expect));
+    /* an output delay d shifts the averaging window to [t + d, t + d + T] */
+    emtraj_ctrl_default_config(&cfg);
+    cfg.resistance = EMTRAJ_R(1.0);
+    cfg.torque_constant = EMTRAJ_R(1.0);
+    cfg.output_delay = EMTRAJ_R(1e-3);
+    init_ok(&c, &cfg);
+    r.vel = EMTRAJ_R(0.0);
+    r.acc = EMTRAJ_R(1.0);
+    r.jerk = EMTRAJ_R(0.0);
+    /* u = kt v_bar (I = F = C = 0), v_bar = a (d + T/2) */
+    assert_close((double)emtraj_ctrl_feedforward(&c, &r), 1.5e-3, 1e-9);
+}
+
+static void run_poly(double inductance, emtraj_sim_result_t *res)
+{
+    emtraj_sim_config_t sc;
+    poly_traj_t tr = {0.0, 100.0, 2.0};
+    lab_ctrl_config(&sc.ctrl);
+    lab_plant_params(&sc.plant, inductance, 1e-4);
+    sc.ctrl.following_error_limit = EMTRAJ_R(0.5);
+    sc.substeps = 10u;
+    sc.start_pos = 0.0;
+    sc.duration = tr.tf;
+    sc.hold = 0.0;
+    assert_int_equal(emtraj_sim_run(&sc, poly_ref, &tr, 7u, NULL, res), 0);
+}
+
+static void test_feedforward_tracks_nominal_plant(void **state)
+{
+    emtraj_sim_result_t res;
+    (void)state;
+    run_poly(0.0, &res);
+    print_message("feed-forward only, La = 0:    max |ref - theta| = %.3g rad (bound %.0e)\n", res.max_err_true,
+                  FF_BOUND_LA0);
+    assert_int_equal(res.fault, EMTRAJ_FAULT_NONE);
+    assert_true(res.max_err_true < FF_BOUND_LA0);
+    assert_true(res.peak_drive_ref < 10.0 && res.saturated_ticks == 0u);
+    run_poly(1e-3, &res);
+    print_message("feed-forward only, La = 1 mH: max |ref - theta| = %.3g rad (bound %.0e)\n", res.max_err_true,
+                  FF_BOUND_LA1MH);
+    assert_true(res.max_err_true < FF_BOUND_LA1MH);
+}
+
+/* ---- anti-windup -------------------------------------------------------- */
+
+static void test_anti_windup_conditional_integration(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    emtraj_real out;
+    int k;
+    (void)state;
+    emtraj_ctrl_default_config(&cfg);
+    cfg.kp = EMTRAJ_R(10.0);
+    cfg.ki = EMTRAJ_R(1000.0);
+    cfg.integral_limit = EMTRAJ_R(5.0);
+    cfg.reference_limit = EMTRAJ_R(1.0);
+    cfg.following_error_limit = EMTRAJ_R(10.0);
+    init_ok(&c, &cfg);
+    assert_int_equal(emtraj_ctrl_arm(&c, EMTRAJ_R(10.0)), 0);
+    assert_int_equal(emtraj_ctrl_start(&c), 0);
+    /* e = 0.5 rad: kp e = 5 V > 1 V: saturated from the first tick for 1 s */
+    for (k = 0; k < 1000; k++) {
+        out = emtraj_ctrl_step(&c, &r, EMTRAJ_R(-0.5));
+        assert_true(out == EMTRAJ_R(1.0));
+        assert_true(c.saturated);
+    }
+    /* the integrator did not wind up (a plain one would hold 1000 * 0.5 * 1 = 500 V) */
+    assert_true(EMTRAJ_FABS(c.integral) < EMTRAJ_R(1e-6));
+    /* error reverses: out of saturation on the very next tick */
+    out = emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.02));
+    assert_true(out < EMTRAJ_R(0.0) && out > EMTRAJ_R(-1.0));
+    /* saturated low with e < 0: the integrator stays frozen */
+    r.pos = EMTRAJ_R(0.0);
+    for (k = 0; k < 5; k++)
+        out = emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.5));
+    assert_true(EMTRAJ_FABS(c.integral + EMTRAJ_R(0.02)) < EMTRAJ_R(1e-6)); /* only the unsaturated tick's */
+}
+
+static void test_anti_windup_clamp(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    int k;
+    (void)state;
+    emtraj_ctrl_default_config(&cfg);
+    cfg.ki = EMTRAJ_R(1000.0);
+    cfg.integral_limit = EMTRAJ_R(0.5);
+    cfg.reference_limit = EMTRAJ_R(10.0);
+    init_ok(&c, &cfg);
+    emtraj_ctrl_arm(&c, EMTRAJ_R(1.0));
+    emtraj_ctrl_start(&c);
+    for (k = 0; k < 500; k++)
+        emtraj_ctrl_step(&c, &r, EMTRAJ_R(-0.1));
+    assert_true(c.integral == EMTRAJ_R(0.5));
+    assert_false(c.saturated);
+    for (k = 0; k < 500; k++)
+        emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.1));
+    assert_true(c.integral == EMTRAJ_R(-0.5));
+}
+
+/* A closed-loop check: a move the drive cannot follow (reference limit 0.5 V,
+ * i.e. 1.2 V at the motor) saturates for most of the move; with the integrator
+ * clamped and frozen the overshoot after the reference stops is bounded. */
+static void test_anti_windup_closed_loop(void **state)
+{
+    emtraj_sim_config_t sc;
+    emtraj_sim_result_t res;
+    poly_traj_t tr = {0.0, 20.0, 1.0};
+    (void)state;
+    lab_ctrl_config(&sc.ctrl);
+    sc.ctrl.kp = EMTRAJ_R(6.4);
+    sc.ctrl.ki = EMTRAJ_R(67.0);
+    sc.ctrl.kd = EMTRAJ_R(0.15);
+    sc.ctrl.derivative_cutoff = EMTRAJ_R(50.0);
+    sc.ctrl.reference_limit = EMTRAJ_R(0.5);
+    sc.ctrl.following_error_limit = EMTRAJ_R(100.0);
+    lab_plant_params(&sc.plant, 1e-3, 1e-4);
+    sc.substeps = 10u;
+    sc.start_pos = 0.0;
+    sc.duration = tr.tf;
+    sc.hold = 3.0;
+    assert_int_equal(emtraj_sim_run(&sc, poly_ref, &tr, 3u, NULL, &res), 0);
+    print_message("saturated move: %u saturated ticks, final error %.3g rad\n", (unsigned)res.saturated_ticks,
+                  res.final_err);
+    assert_true(res.saturated_ticks > 300u);
+    assert_true(res.peak_drive_ref <= 0.5 + 1e-6);
+    assert_true(fabs(res.final_err) < 0.01); /* settled at the end 3 s later */
+    assert_int_equal(res.fault, EMTRAJ_FAULT_NONE);
+}
+
+static void test_output_saturates_at_supply(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    (void)state;
+    emtraj_ctrl_default_config(&cfg);
+    cfg.kp = EMTRAJ_R(1000.0);
+    cfg.drive_gain = EMTRAJ_R(4.0);
+    cfg.supply_voltage = EMTRAJ_R(24.0); /* 24 / 4 = 6 V < 10 V */
+    init_ok(&c, &cfg);
+    emtraj_ctrl_arm(&c, EMTRAJ_R(1.0));
+    assert_true(emtraj_ctrl_step(&c, &r, EMTRAJ_R(-0.1)) == EMTRAJ_R(6.0));
+    assert_true(c.u_motor == EMTRAJ_R(24.0));
+    assert_true(emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.1)) == EMTRAJ_R(-6.0));
+    cfg.drive_gain = EMTRAJ_R(1.0); /* 24 V > 10 V: the reference range binds */
+    init_ok(&c, &cfg);
+    emtraj_ctrl_arm(&c, EMTRAJ_R(1.0));
+    assert_true(emtraj_ctrl_step(&c, &r, EMTRAJ_R(-0.1)) == EMTRAJ_R(10.0));
+}
+
+static void test_derivative_no_kick(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    (void)state;
+    emtraj_ctrl_default_config(&cfg);
+    cfg.kd = EMTRAJ_R(1.0);
+    init_ok(&c, &cfg);
+    emtraj_ctrl_arm(&c, EMTRAJ_R(1.0));
+    /* a constant error: the derivative term is 0 from the first tick on */
+    assert_true(emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.3)) == EMTRAJ_R(0.0));
+    assert_true(emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.3)) == EMTRAJ_R(0.0));
+    /* a change of 1e-3 rad in a tick: raw 1 rad/s, filtered by alpha */
+    assert_close((double)emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.299)), (double)c.d_alpha * 1.0, 1e-4);
+}
+
+/* ---- faults ------------------------------------------------------------- */
+
+static void expect_latched(emtraj_ctrl_t *c, emtraj_fault_t why)
+{
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    int k;
+    assert_int_equal(emtraj_ctrl_state(c), EMTRAJ_STATE_FAULT);
+    assert_int_equal(emtraj_ctrl_fault(c), why);
+    assert_true(c->drive_ref == EMTRAJ_R(0.0));
+    /* good inputs do not clear it */
+    for (k = 0; k < 10; k++)
+        assert_true(emtraj_ctrl_step(c, &r, EMTRAJ_R(-0.2)) == EMTRAJ_R(0.0));
+    assert_int_equal(emtraj_ctrl_state(c), EMTRAJ_STATE_FAULT);
+    assert_int_equal(emtraj_ctrl_arm(c, EMTRAJ_R(1.0)), -1);
+    assert_int_equal(emtraj_ctrl_start(c), -1);
+    emtraj_ctrl_stop(c); /* stop does not clear a fault either */
+    assert_int_equal(emtraj_ctrl_state(c), EMTRAJ_STATE_FAULT);
+    assert_true(emtraj_ctrl_ref_time(c) == EMTRAJ_R(0.0));
+    emtraj_ctrl_reset(c);
+    assert_int_equal(emtraj_ctrl_state(c), EMTRAJ_STATE_IDLE);
+    assert_int_equal(emtraj_ctrl_fault(c), EMTRAJ_FAULT_NONE);
+    assert_true(c->integral == EMTRAJ_R(0.0));
+    assert_int_equal(emtraj_ctrl_arm(c, EMTRAJ_R(1.0)), 0);
+}
+
+static void arm_and_start(emtraj_ctrl_t *c, const emtraj_ctrl_config_t *cfg)
+{
+    init_ok(c, cfg);
+    assert_int_equal(emtraj_ctrl_arm(c, EMTRAJ_R(1.0)), 0);
+    assert_int_equal(emtraj_ctrl_start(c), 0);
+}
+
+static void test_fault_following_error(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    emtraj_real p = EMTRAJ_R(0.0);
+    int k;
+    (void)state;
+    simple_config(&cfg);
+    cfg.max_encoder_step = EMTRAJ_R(1.0);
+    arm_and_start(&c, &cfg);
+    /* drift away by 0.04 rad per tick: trips once |e| > 0.5 */
+    for (k = 0; k < 20 && emtraj_ctrl_state(&c) != EMTRAJ_STATE_FAULT; k++) {
+        p = (emtraj_real)(0.04 * k);
+        emtraj_ctrl_step(&c, &r, p);
+    }
+    assert_int_equal(k, 14); /* e = -0.52 at the 14th step (k = 13) */
+    expect_latched(&c, EMTRAJ_FAULT_FOLLOWING);
+    /* in ARMED too */
+    init_ok(&c, &cfg);
+    emtraj_ctrl_arm(&c, EMTRAJ_R(1.0));
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.6));
+    expect_latched(&c, EMTRAJ_FAULT_FOLLOWING);
+}
+
+static void test_fault_nonfinite(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    (void)state;
+    simple_config(&cfg);
+    arm_and_start(&c, &cfg);
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+    assert_true(emtraj_ctrl_step(&c, &r, (emtraj_real)NAN) == EMTRAJ_R(0.0));
+    expect_latched(&c, EMTRAJ_FAULT_NONFINITE);
+    arm_and_start(&c, &cfg);
+    r.acc = (emtraj_real)INFINITY;
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+    expect_latched(&c, EMTRAJ_FAULT_NONFINITE);
+    arm_and_start(&c, &cfg);
+    r = rest_at(EMTRAJ_R(0.0));
+    r.jerk = (emtraj_real)NAN;
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+    expect_latched(&c, EMTRAJ_FAULT_NONFINITE);
+    /* a finite input whose output overflows */
+    simple_config(&cfg);
+    cfg.kp = BIG;
+    cfg.ki = EMTRAJ_R(0.0);
+    cfg.following_error_limit = BIG;
+    cfg.drive_gain = EMTRAJ_R(1.0) / BIG;
+    arm_and_start(&c, &cfg);
+    r = rest_at(EMTRAJ_R(0.0));
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(-0.4));
+    expect_latched(&c, EMTRAJ_FAULT_NONFINITE);
+}
+
+static void test_fault_encoder_jump(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    (void)state;
+    simple_config(&cfg); /* max step 0.1 rad, following error 0.5 rad */
+    arm_and_start(&c, &cfg);
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.09)); /* possible */
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_MOVING);
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.3)); /* 0.21 rad in a tick: impossible, within the following error */
+    expect_latched(&c, EMTRAJ_FAULT_ENCODER_JUMP);
+    /* in HOLDING too */
+    init_ok(&c, &cfg);
+    emtraj_ctrl_arm(&c, EMTRAJ_R(0.0));
+    emtraj_ctrl_start(&c);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_HOLDING);
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(-0.2));
+    expect_latched(&c, EMTRAJ_FAULT_ENCODER_JUMP);
+}
+
+/* ---- hold after tf ------------------------------------------------------ */
+
+static void test_hold_after_tf(void **state)
+{
+    emtraj_sim_config_t sc;
+    emtraj_sim_result_t res;
+    poly_traj_t tr = {1.0, 50.0, 1.0};
+    emtraj_ctrl_t c;
+    emtraj_ref_t r;
+    (void)state;
+    lab_ctrl_config(&sc.ctrl);
+    sc.ctrl.kp = EMTRAJ_R(6.4);
+    sc.ctrl.ki = EMTRAJ_R(67.0);
+    sc.ctrl.kd = EMTRAJ_R(0.15);
+    sc.ctrl.derivative_cutoff = EMTRAJ_R(50.0);
+    lab_plant_params(&sc.plant, 1e-3, 1e-4);
+    sc.substeps = 10u;
+    sc.start_pos = 1.0;
+    sc.duration = tr.tf;
+    sc.hold = 2.0;
+    assert_int_equal(emtraj_sim_run(&sc, poly_ref, &tr, 11u, NULL, &res), 0);
+    assert_int_equal(res.final_state, EMTRAJ_STATE_HOLDING);
+    /* 2 s after tf the axis sits at the end within 2 encoder counts */
+    print_message("hold: final error %.3g rad (count %.3g rad)\n", res.final_err, 6.283185307179586 / 4096.0);
+    assert_true(fabs(res.final_err) < 2.0 * 6.283185307179586 / 4096.0);
+    /* while holding the feed-forward sees a reference at rest, whatever jerk the caller passes */
+    init_ok(&c, &sc.ctrl);
+    emtraj_ctrl_arm(&c, EMTRAJ_R(0.0));
+    emtraj_ctrl_start(&c);
+    r = rest_at(EMTRAJ_R(51.0));
+    r.jerk = EMTRAJ_R(8000.0);
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(51.0));
+    assert_true(c.u_ff == EMTRAJ_R(0.0));
+    assert_true(emtraj_ctrl_ref_time(&c) == EMTRAJ_R(0.0)); /* tf = 0 */
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_state_machine),
+        cmocka_unit_test(test_duration_ticks_rounding),
+        cmocka_unit_test(test_bad_config),
+        cmocka_unit_test(test_feedforward_formula),
+        cmocka_unit_test(test_feedforward_tracks_nominal_plant),
+        cmocka_unit_test(test_anti_windup_conditional_integration),
+        cmocka_unit_test(test_anti_windup_clamp),
+        cmocka_unit_test(test_anti_windup_closed_loop),
+        cmocka_unit_test(test_output_saturates_at_supply),
+        cmocka_unit_test(test_derivative_no_kick),
+        cmocka_unit_test(test_fault_following_error),
+        cmocka_unit_test(test_fault_nonfinite),
+        cmocka_unit_test(test_fault_encoder_jump),
+        cmocka_unit_test(test_hold_after_tf),
+    };
+    return cmocka_run_group_tests_name("emtraj_ctrl", tests, NULL, NULL);
+}
