@@ -59,7 +59,7 @@ INF = math.inf
 def _brentq(f, lo, hi, scale):
     """brentq to (almost) machine precision on the unknown, with a clear failure."""
     try:
-        return brentq(f, lo, hi, xtol=1e-15 * scale, rtol=8.9e-16, maxiter=200)
+        return brentq(f, lo, hi, xtol=1e-30 * scale, rtol=8.9e-16, maxiter=200)
     except ValueError as exc:  # no sign change: the structure does not apply
         raise _NoRoot(str(exc)) from exc
 
