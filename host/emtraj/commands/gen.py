@@ -1,0 +1,62 @@
+"""`emtraj gen AXIS.toml --out DIR [--mode coeffs|lut] [--check]`: C headers for the firmware.
+
+Plans the axis' move (its own planner, as `emtraj plan`) and renders
+templates/ into DIR: emtraj_params.h, emtraj_trajectory.h and
+emtraj_trajectory.c (emtraj.codegen, docs/codegen.md).  Every file is
+rendered before any is written, and each is written atomically.  --check
+writes nothing and exits 1 when DIR differs from what would be written.
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+from ..config import load_axis
+from ..errors import ConfigError
+from ..planner import PROFILES
+
+
+def register(sub):
+    p = sub.add_parser("gen", help="generate the C trajectory and parameter headers",
+                       description="Render templates/ into DIR for the firmware (docs/codegen.md).")
+    p.add_argument("axis", help="axis file (TOML)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
+    p.add_argument("--mode", choices=("coeffs", "lut"), default=None,
+                   help="arc coefficients or a lookup table (default: [gen] mode, else coeffs)")
+    p.add_argument("--lut-period", type=float, default=None, metavar="S",
+                   help="LUT sample period, s (default: [gen] lut_period, else [controller] period)")
+    p.add_argument("--check", action="store_true",
+                   help="write nothing; exit 1 when DIR is stale (differs from what gen would write)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--regenerative", dest="regen", action="store_const", const=True, default=None,
+                   help="generate the regenerative optimum")
+    g.add_argument("--dissipative", dest="regen", action="store_const", const=False,
+                   help="generate the dissipative optimum")
+    p.add_argument("--profile", choices=PROFILES, default="optimal", help="generate a baseline instead")
+    p.add_argument("--no-fallback", action="store_true",
+                   help="fail when the axis' dissipative planner fails, instead of generating the "
+                        "regenerative optimum (which is noted in the headers)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from .. import codegen
+    if args.lut_period is not None and not (math.isfinite(args.lut_period) and args.lut_period > 0.0):
+        raise ConfigError(f"--lut-period must be a positive number of seconds, not {args.lut_period}")
+    axis = load_axis(args.axis)
+    mode = args.mode or axis.sections["gen"]["mode"]
+    traj, note = codegen.plan_for_gen(axis, args.regen, args.profile, fallback=not args.no_fallback)
+    files = codegen.render(axis, traj, mode, args.lut_period, note)
+    if note:
+        print(f"emtraj gen: warning: {note}", file=sys.stderr)
+    if args.check:
+        bad = codegen.stale(args.out, files)
+        if bad:
+            print(f"emtraj gen: {args.out} is stale ({', '.join(bad)}): run emtraj gen {args.axis} "
+                  f"--out {args.out}", file=sys.stderr)
+            return 1
+        return 0
+    written = codegen.write(args.out, files)
+    for name in files:
+        print(f"{'wrote' if name in written else 'unchanged'} {args.out.rstrip('/')}/{name}")
+    return 0
