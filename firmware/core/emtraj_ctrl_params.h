@@ -10,7 +10,7 @@
  *
  * Values the axis file leaves out are defaulted exactly as emtraj.control does:
  *   kp, ki, kd          pole placement at [controller] bandwidth (emtraj_ctrl_derive_gains)
- *   derivative_cutoff   10 x bandwidth
+ *   derivative_cutoff   5 x bandwidth
  *   max_encoder_step    1.5 x (supply / kt) x period + 2 counts
  * The feed-forward model is [motor] (the planner's), not [plant] (the simulated truth).
  */
@@ -23,7 +23,7 @@
 
 #include "emtraj_ctrl.h"
 
-#define EMTRAJ_CTRL_CUTOFF_FACTOR EMTRAJ_R(10.0)
+#define EMTRAJ_CTRL_CUTOFF_FACTOR EMTRAJ_R(5.0)
 #define EMTRAJ_CTRL_STEP_MARGIN EMTRAJ_R(1.5)
 #define EMTRAJ_CTRL_STEP_COUNTS EMTRAJ_R(2.0)
 

@@ -22,13 +22,19 @@ w = 2 pi bandwidth:
 
     kp = 3 w^2 tau_m / K,   ki = w^3 tau_m / K,   kd = (3 w tau_m - 1) / K   (>= 0)
 
-(if 3 w tau_m < 1 the plant's own damping is already faster: kd = 0 and the
-double pole is placed with kp, ki only).  The default bandwidth is 5 Hz
-(w T = 0.031 at 1 kHz) with the derivative filtered at 10 x the bandwidth:
-on the lab axis that costs < 0.2 % of extra energy in simulation, where 20 Hz
-with a 200 Hz filter costs 20 % (docs/firmware.md has the sweep).  The sampled
-loop (ZOH plant, the filtered-derivative PID exactly as the C runs it) is
-checked for stability: `loop_poles`.
+(if 3 w tau_m < 1 the plant's own damping is already faster: kd = 0 and a
+double pole is placed with kp, ki only).
+
+Defaults: bandwidth 3 Hz (w T = 0.019 at 1 kHz) and the derivative filtered
+at 5 x the bandwidth.  The bandwidth is set by the energy, not by tracking:
+the feed-forward tracks, and on the lab axis the dissipative optimum's coast
+(zero torque at ~6 V of back-EMF, P ~ 0) turns every milliamp of feedback
+noise into counted energy, because max(P, 0) keeps the positive half.  In
+simulation (docs/firmware.md has the sweep) 3 Hz / 15 Hz adds 0.4 % to the
+true E-hat of that profile; 5 Hz / 50 Hz adds 2 %; 20 Hz / 200 Hz adds 20 %
+even on the regenerative optimum.  The sampled loop (ZOH plant, the
+filtered-derivative PID exactly as the C runs it) is checked for stability:
+`loop_poles`.
 """
 from __future__ import annotations
 
@@ -42,7 +48,7 @@ from .config import Axis
 from .errors import ConfigError
 from .model import Motor
 
-DERIVATIVE_CUTOFF_FACTOR = 10.0  # default derivative filter: this times the bandwidth
+DERIVATIVE_CUTOFF_FACTOR = 5.0  # default derivative filter: this times the bandwidth
 ENCODER_STEP_MARGIN = 1.5  # max_encoder_step: this times the no-load speed at the supply
 ENCODER_STEP_COUNTS = 2  # plus this many counts
 
