@@ -140,6 +140,11 @@ def _casadi():
     return casadi
 
 
+def require_casadi() -> None:
+    """EmtrajError with the install hint when casadi (the 'verify' extra) is missing."""
+    _casadi()
+
+
 @dataclass(frozen=True)
 class _Layout:
     N: int
