@@ -107,8 +107,15 @@ def loop_matrix(motor: Motor, gains: Gains, period: float, derivative_cutoff_hz:
 
 
 def loop_poles(motor: Motor, gains: Gains, period: float, derivative_cutoff_hz: float) -> np.ndarray:
-    """Eigenvalues of the sampled closed loop (|z| < 1: stable)."""
-    return np.linalg.eigvals(loop_matrix(motor, gains, period, derivative_cutoff_hz))
+    """Eigenvalues of the sampled closed loop (|z| < 1: stable).
+
+    With ki = 0 the integral state is never excited (it stays 0) and is left out.
+    """
+    m = loop_matrix(motor, gains, period, derivative_cutoff_hz)
+    if gains.ki == 0.0:
+        keep = [0, 1, 3, 4]
+        m = m[np.ix_(keep, keep)]
+    return np.linalg.eigvals(m)
 
 
 @dataclass(frozen=True)
@@ -169,7 +176,8 @@ def controller_settings(axis: Axis) -> ControllerSettings:
     cutoff = ctl["derivative_cutoff"] if ctl["derivative_cutoff"] is not None else DERIVATIVE_CUTOFF_FACTOR * bw
     gains = Gains(kp, ki, kd)
     radius = float(np.max(np.abs(loop_poles(m, gains, period, cutoff))))
-    if not radius < 1.0:
+    feedforward_only = kp == 0.0 and ki == 0.0 and kd == 0.0  # open loop on purpose: allowed
+    if not (radius < 1.0 or feedforward_only):
         raise ConfigError(f"[controller] kp={kp:g}, ki={ki:g}, kd={kd:g} make the sampled loop unstable "
                           f"(largest pole |z| = {radius:.6g})")
     step = ctl["max_encoder_step"]

@@ -1,0 +1,89 @@
+"""`emtraj sim AXIS.toml`: track a planned move with the firmware against the simulated plant."""
+from __future__ import annotations
+
+import json
+import sys
+
+from ..config import load_axis
+from ..errors import ConfigError
+from ..planner import PROFILES
+from ..sim import DEFAULT_HOLD, DEFAULT_RUNS, DEFAULT_SEED, PRECISIONS, simulate
+
+
+def register(sub):
+    p = sub.add_parser("sim", help="run the firmware's closed loop against the simulated plant and "
+                       "compare the measured energy with the planner's prediction")
+    p.add_argument("axis", help="axis file (TOML)")
+    p.add_argument("--profile", choices=PROFILES, default="optimal",
+                   help="the optimum (default) or a baseline")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--regenerative", dest="regen", action="store_const", const=True, default=None,
+                   help="track the regenerative optimum (default: the drive's, [drive] regenerative)")
+    g.add_argument("--dissipative", dest="regen", action="store_const", const=False,
+                   help="track the dissipative optimum")
+    p.add_argument("--runs", type=int, default=DEFAULT_RUNS, help=f"runs with different noise seeds "
+                   f"(default {DEFAULT_RUNS})")
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"seed of run 0; run r uses seed + r "
+                   f"(default {DEFAULT_SEED})")
+    p.add_argument("--out", metavar="DIR", default="out",
+                   help="where the log (run 0), plot and JSON report go (default: out)")
+    p.add_argument("--no-plot", dest="plot", action="store_false", help="do not draw the plot")
+    p.add_argument("--precision", choices=PRECISIONS, default="float",
+                   help="firmware/core precision (default float, as on the Teensy)")
+    p.add_argument("--hold", type=float, default=DEFAULT_HOLD,
+                   help=f"s simulated after tf, inside the energy window (default {DEFAULT_HOLD:g})")
+    p.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    if args.runs < 1 or args.runs > 100000:
+        raise ConfigError(f"--runs must be in [1, 100000], not {args.runs}")
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be non-negative, not {args.seed}")
+    if args.regen is not None and args.profile != "optimal":
+        raise ConfigError("--regenerative/--dissipative choose the optimum: drop them with --profile "
+                          f"{args.profile}")
+    axis = load_axis(args.axis)
+    rep = simulate(axis, args.profile, args.regen, args.runs, args.seed, args.out, args.precision, args.hold,
+                   plot=args.plot)
+    if args.json:
+        print(json.dumps(rep, indent=2))
+    else:
+        print(summary(rep))
+    for f in rep["faults"]:
+        print(f"emtraj sim: run {f['run']} (seed {f['seed']}) faulted: {f['fault']} at t = {f['time_s']:.4g} s",
+              file=sys.stderr)
+    return 1 if rep["faults"] else 0
+
+
+def _mJ(x):
+    return f"{1e3 * x:9.4f}"
+
+
+def summary(rep) -> str:
+    p, m, e = rep["predicted"], rep["measured"], rep["error_pct"]
+    c = rep["controller"]
+    lines = [f"{rep['axis']}: {rep['profile']} ({rep['planner']}: {' -> '.join(rep['structure'])}), "
+             f"{rep['runs']} runs from seed {rep['seed']}, core in {rep['precision']}",
+             f"controller kp {c['kp']:.4g} V/rad, ki {c['ki']:.4g} V/(rad s), kd {c['kd']:.4g} V s/rad "
+             f"({'derived at ' + format(c['bandwidth_hz'], 'g') + ' Hz' if c['gains_derived'] else 'from the axis file'}"
+             f", derivative filter {c['derivative_cutoff_hz']:g} Hz)",
+             "                      predicted mJ   measured mJ (std)        error",
+             f"  with regeneration    {_mJ(p['energy_regen_J'])}     {_mJ(m['energy_regen_J'])} "
+             f"({1e3 * m['energy_regen_J_std']:.4f})   {e['energy_regen']:+7.2f} %",
+             f"  without              {_mJ(p['energy_no_regen_J'])}     {_mJ(m['energy_no_regen_J'])} "
+             f"({1e3 * m['energy_no_regen_J_std']:.4f})   {e['energy_no_regen']:+7.2f} %"]
+    if "predicted_on_plant" in rep:
+        pp = rep["predicted_on_plant"]
+        lines.append(f"  [plant] overrides {', '.join(rep['plant_overrides'])}: the true plant needs "
+                     f"{_mJ(pp['energy_regen_J']).strip()} / {_mJ(pp['energy_no_regen_J']).strip()} mJ on this profile")
+    lines.append(f"tracking   RMS {1e3 * rep['tracking_rms_rad']:.4f} mrad ({rep['tracking_rms_counts']:.2f} counts), "
+                 f"max {1e3 * rep['tracking_max_rad']:.4f} mrad ({rep['tracking_max_counts']:.2f} counts)")
+    lines.append(f"drive      peak reference {rep['peak_drive_reference_V']:.3f} V, peak motor voltage "
+                 f"{rep['peak_motor_voltage_V']:.3f} V, saturated ticks {rep['saturated_ticks']}")
+    if rep["files"]:
+        lines.append("wrote      " + ", ".join(rep["files"].values()))
+    if rep.get("plot_skipped"):
+        lines.append(f"plot skipped: {rep['plot_skipped']}")
+    return "\n".join(lines)

@@ -1,0 +1,185 @@
+"""The C controller, energy meter and plant: cmocka suites (native, float, sanitizers), the
+Cortex-M7 cross-compile, and the C defaults checked against emtraj.control (the one source)."""
+from __future__ import annotations
+
+import math
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from emtraj.config import axis_from_dict, load_axis
+from emtraj.control import controller_settings, derive_gains
+from emtraj.model import Motor
+
+ROOT = Path(__file__).resolve().parents[1]
+SIM = ROOT / "firmware" / "sim"
+CORE = ROOT / "firmware" / "core"
+MY_CORE = ("emtraj_ctrl.c", "emtraj_energy.c")
+SUITES = {"test_ctrl": 14, "test_energy": 5, "test_plant": 12}
+
+needs_gcc = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
+                               reason="gcc and make are needed")
+
+
+def _cmocka_available() -> bool:
+    return Path("/usr/include/cmocka.h").is_file()
+
+
+@needs_gcc
+@pytest.mark.skipif(not _cmocka_available(), reason="libcmocka-dev is not installed")
+@pytest.mark.parametrize("mode", ["release", "float", "asan"])
+def test_cmocka_suites(mode, tmp_path):
+    """Every cmocka suite passes natively (double), in float with -Wdouble-promotion, and under
+    -fsanitize=address,undefined; all with -Wall -Wextra -Werror."""
+    res = subprocess.run(["make", "-s", "-C", str(SIM), f"MODE={mode}", f"BUILD={tmp_path}", "test"],
+                         capture_output=True, text=True, timeout=300)
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out[-3000:]
+    for suite, n in SUITES.items():
+        assert f"== {tmp_path}/{suite}" in out
+    passed = [int(x) for x in re.findall(r"\[  PASSED  \] (\d+) test\(s\)", out)]
+    assert passed == list(SUITES.values()), out[-3000:]
+    assert "FAILED" not in out
+    assert "runtime error" not in out  # UBSan
+
+
+@needs_gcc
+@pytest.mark.skipif(not _cmocka_available(), reason="libcmocka-dev is not installed")
+def test_feedforward_bounds_are_printed(tmp_path):
+    """The stated feed-forward bounds (test_ctrl.c) hold with margin in double and float."""
+    for mode in ("release", "float"):
+        res = subprocess.run(["make", "-s", "-C", str(SIM), f"MODE={mode}", f"BUILD={tmp_path / mode}",
+                              f"{tmp_path / mode}/test_ctrl"], capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, res.stderr
+        run = subprocess.run([str(tmp_path / mode / "test_ctrl")], capture_output=True, text=True, timeout=120)
+        m0 = re.search(r"La = 0: +max \|ref - theta\| = (\S+) rad", run.stdout)
+        m1 = re.search(r"La = 1 mH: max \|ref - theta\| = (\S+) rad", run.stdout)
+        assert m0 and m1, run.stdout
+        assert float(m0.group(1)) < 0.5e-4  # half the stated 1e-4
+        assert float(m1.group(1)) < 0.5e-3
+
+
+@pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None, reason="gcc-arm-none-eabi is not installed")
+@pytest.mark.parametrize("name", MY_CORE)
+def test_core_cross_compiles_for_cortex_m7(name, tmp_path):
+    obj = tmp_path / (name + ".o")
+    cmd = ["arm-none-eabi-gcc", "-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-O2", "-Wall",
+           "-Wextra", "-Werror", "-Wdouble-promotion", "-DEMTRAJ_FLOAT", "-std=c99", "-pedantic",
+           f"-I{CORE}", "-c", str(CORE / name), "-o", str(obj)]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    size = subprocess.run(["arm-none-eabi-size", str(obj)], capture_output=True, text=True, check=True).stdout
+    text, data, bss = (int(x) for x in size.splitlines()[1].split()[:3])
+    assert data == 0 and bss == 0  # no globals: all state in the caller's struct
+    assert text < 4096
+
+
+DERIVE_MAIN = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "emtraj_ctrl.h"
+int main(int argc, char **argv)
+{
+    emtraj_ctrl_config_t c;
+    emtraj_ctrl_default_config(&c);
+    c.inertia = strtod(argv[1], NULL);
+    c.viscous_friction = strtod(argv[2], NULL);
+    c.resistance = strtod(argv[3], NULL);
+    c.torque_constant = strtod(argv[4], NULL);
+    if (argc != 6 || emtraj_ctrl_derive_gains(&c, strtod(argv[5], NULL)) != 0)
+        return 3;
+    printf("%.17g %.17g %.17g\n", c.kp, c.ki, c.kd);
+    return 0;
+}
+"""
+
+PARAMS_MAIN = r"""
+#include <stdio.h>
+#include "emtraj_params.h"
+#include "emtraj_ctrl_params.h"
+int main(void)
+{
+    emtraj_ctrl_config_t c;
+    emtraj_ctrl_config_from_params(&c);
+    printf("period %.17g\nkp %.17g\nki %.17g\nkd %.17g\nderivative_cutoff %.17g\nintegral_limit %.17g\n"
+           "output_delay %.17g\ninertia %.17g\nviscous_friction %.17g\nconstant_torque %.17g\n"
+           "gravity_torque %.17g\nresistance %.17g\ntorque_constant %.17g\ndrive_gain %.17g\n"
+           "reference_limit %.17g\nsupply_voltage %.17g\nfollowing_error_limit %.17g\nmax_encoder_step %.17g\n",
+           c.period, c.kp, c.ki, c.kd, c.derivative_cutoff, c.integral_limit, c.output_delay, c.inertia,
+           c.viscous_friction, c.constant_torque, c.gravity_torque, c.resistance, c.torque_constant,
+           c.drive_gain, c.reference_limit, c.supply_voltage, c.following_error_limit, c.max_encoder_step);
+    return emtraj_ctrl_check_config(&c) != 0;
+}
+"""
+
+
+def _build(tmp_path, name, source, extra_inc=()):
+    src = tmp_path / f"{name}.c"
+    src.write_text(source)
+    exe = tmp_path / name
+    cmd = ["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{CORE}", *[f"-I{d}" for d in extra_inc],
+           "-o", str(exe), str(src), str(CORE / "emtraj_ctrl.c"), "-lm"]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    return exe
+
+
+@needs_gcc
+def test_c_gain_derivation_matches_python(tmp_path):
+    """emtraj_ctrl_derive_gains (what the Teensy uses when the axis file gives no gains) is the
+    same pole placement as emtraj.control.derive_gains, in both of its branches."""
+    exe = _build(tmp_path, "derive", DERIVE_MAIN)
+    cases = [(2.08e-6, 3.37e-7, 53.9, 5.18e-2, 3.0), (2.08e-6, 3.37e-7, 53.9, 5.18e-2, 20.0),
+             (7.2e-5, 1e-3, 5.0, 0.27, 10.0), (7.2e-5, 0.0, 5.0, 0.27, 1.0),
+             (2.08e-6, 3.37e-7, 53.9, 5.18e-2, 0.5)]  # the last: 3 w tau < 1, kd = 0
+    for I, F, Ra, kt, bw in cases:
+        out = subprocess.run([str(exe), repr(I), repr(F), repr(Ra), repr(kt), repr(bw)], capture_output=True,
+                             text=True, check=True).stdout.split()
+        g = derive_gains(Motor(I, F, 0.0, Ra, kt), bw)
+        for c, p in zip(map(float, out), (g.kp, g.ki, g.kd)):
+            assert c == pytest.approx(p, rel=1e-12, abs=1e-15)
+    assert derive_gains(Motor(*cases[-1][:2], 0.0, *cases[-1][2:4]), 0.5).kd == 0.0
+    res = subprocess.run([str(exe), "1e-6", "0", "1", "0.1", "-1"], capture_output=True, text=True)
+    assert res.returncode == 3  # an invalid bandwidth is refused
+
+
+@needs_gcc
+def test_c_defaults_from_generated_params_match_python(tmp_path):
+    """The Teensy/sim mains fill the controller from gen/emtraj_params.h (emtraj_ctrl_params.h):
+    the result equals emtraj.control.controller_settings for the same axis file."""
+    exe = _build(tmp_path, "params", PARAMS_MAIN, extra_inc=[ROOT / "gen"])
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
+    c_vals = {k: float(v) for k, v in (ln.split() for ln in out.splitlines())}
+    py = controller_settings(load_axis(ROOT / "examples" / "lab_flywheel.toml")).c_config()
+    assert set(c_vals) == set(py)
+    for k, v in py.items():
+        assert c_vals[k] == pytest.approx(v, rel=1e-12, abs=1e-15), k
+
+
+def test_gen_params_are_for_the_lab_axis():
+    """The committed gen/ is the lab axis (the test above compares against it)."""
+    text = (ROOT / "gen" / "emtraj_params.h").read_text()
+    assert "lab_flywheel.toml" in text
+
+
+def test_settings_validation():
+    base = {"motor": {"inertia": 2.08e-6, "viscous_friction": 3.37e-7, "constant_torque": 7.03e-5,
+                      "resistance": 53.9, "torque_constant": 5.18e-2},
+            "move": {"start": 0.0, "end": 10.0, "duration": 1.0}}
+    s = controller_settings(axis_from_dict(base))
+    assert s.gains_derived and s.spectral_radius < 1.0
+    assert s.derivative_cutoff == pytest.approx(5.0 * s.bandwidth)
+    assert s.max_encoder_step == pytest.approx(1.5 * 24.0 / 5.18e-2 * 1e-3 + 2 * 2 * math.pi / 4096)
+    given = dict(base, controller={"kp": 1.0, "ki": 0.0, "kd": 0.0, "derivative_cutoff": 100.0})
+    s = controller_settings(axis_from_dict(given))
+    assert (s.kp, s.ki, s.kd, s.derivative_cutoff, s.gains_derived) == (1.0, 0.0, 0.0, 100.0, False)
+    from emtraj.errors import ConfigError
+    with pytest.raises(ConfigError, match="unstable"):
+        controller_settings(axis_from_dict(dict(base, controller={"kp": 1e4})))
+    ff_only = controller_settings(axis_from_dict(dict(base, controller={"kp": 0.0, "ki": 0.0, "kd": 0.0})))
+    assert ff_only.spectral_radius == pytest.approx(1.0)  # open loop on purpose: allowed
+    with pytest.raises(ConfigError, match="too close"):
+        controller_settings(axis_from_dict(dict(base, controller={"bandwidth": 200.0})))
