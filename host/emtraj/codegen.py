@@ -74,8 +74,9 @@ def template_dirs() -> list[Path]:
     if env:
         out.append(Path(env))
     here = Path(__file__).resolve().parent
-    out.append(here.parents[1] / "templates")  # source tree: <root>/host/emtraj -> <root>/templates
-    out.append(here / "templates")  # installed package data
+    if here.parent.name == "host":  # a source tree: <root>/host/emtraj -> <root>/templates
+        out.append(here.parents[1] / "templates")
+    out.append(here / "templates")  # installed package data (a wheel)
     return out
 
 
@@ -236,8 +237,9 @@ def lut_eval(lut: Lut, t):
     th = (t - i * lut.period) / w
     p0, p1, v0, v1 = lut.pos[i], lut.pos[i + 1], lut.vel[i], lut.vel[i + 1]
     a0, a1, f0, f1 = lut.acc[i], lut.acc[i + 1], lut.volt[i], lut.volt[i + 1]
-    out = [herm(p0, p1 - p0, w * v0, w * v1, th), herm(v0, v1 - v0, w * a0, w * a1, th),
-           lerp(a0, a1 - a0, th), (a1 - a0) / w, lerp(f0, f1 - f0, th)]
+    with np.errstate(invalid="ignore", over="ignore"):  # t = +-inf: replaced below
+        out = [herm(p0, p1 - p0, w * v0, w * v1, th), herm(v0, v1 - v0, w * a0, w * a1, th),
+               lerp(a0, a1 - a0, th), (a1 - a0) / w, lerp(f0, f1 - f0, th)]
     out = [np.asarray(o, dtype=float) * np.ones_like(t) for o in out]
     before, after = ~(t >= 0.0), t > lut.duration  # NaN holds the start, like the C
     for o, b_val, a_val in zip(out, (lut.start, 0.0, 0.0, 0.0, lut.hold_volt),
@@ -380,13 +382,20 @@ def float32_lut_bound(lut: Lut, t) -> dict:
     a0, a1, f0, f1 = lut.acc[i], lut.acc[i + 1], lut.volt[i], lut.volt[i + 1]
     pos, vel, acc, jerk, volt = lut_eval(lut, t)
     dt = 2 * np.abs(t) + 3 * w  # the time error of th, times w
+    # Within a few ulp of a node the float index may pick the neighbouring interval:
+    # pos, vel, acc and volt are continuous there, the jerk (an interval's slope) is not.
+    slope = np.diff(lut.acc) / np.diff(lut.t)
+    delta = 8 * u * (np.abs(t) + lut.period)
+    i_lo = np.clip(np.floor((t - delta) / lut.period).astype(int), 0, last)
+    i_hi = np.clip(np.floor((t + delta) / lut.period).astype(int), 0, last)
+    jerk_switch = np.abs(slope[i_hi] - slope[i_lo])
     return {
         "pos": u * (9 * (np.abs(p0) + np.abs(p1)) + 31 * np.abs(p1 - p0) + 27 * w * (np.abs(v0) + np.abs(v1))
                     + np.abs(vel) * dt),
         "vel": u * (9 * (np.abs(v0) + np.abs(v1)) + 31 * np.abs(v1 - v0) + 27 * w * (np.abs(a0) + np.abs(a1))
                     + np.abs(acc) * dt),
         "acc": u * (3 * np.abs(a0) + np.abs(a1) + 3 * np.abs(a1 - a0) + np.abs(jerk) * dt),
-        "jerk": u * ((np.abs(a0) + np.abs(a1)) / w + 3 * np.abs(a1 - a0) / w),
+        "jerk": u * ((np.abs(a0) + np.abs(a1)) / w + 3 * np.abs(a1 - a0) / w) + jerk_switch,
         "volt": u * (3 * np.abs(f0) + np.abs(f1) + 3 * np.abs(f1 - f0) + np.abs((f1 - f0) / w) * dt),
     }
 
