@@ -183,3 +183,29 @@ def test_settings_validation():
     assert ff_only.spectral_radius == pytest.approx(1.0)  # open loop on purpose: allowed
     with pytest.raises(ConfigError, match="too close"):
         controller_settings(axis_from_dict(dict(base, controller={"bandwidth": 200.0})))
+
+
+@pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is needed")
+@pytest.mark.parametrize("adc", [False, True])
+def test_teensy_sketch_compiles_against_api_stubs(adc):
+    """The Teensy glue is not built here (no Teensy core); its syntax and its calls are checked
+    with g++ against declaration-only stubs of the Teensyduino API it uses (IntervalTimer,
+    QuadEncoder, SPI, Serial), and its C half is cross-compiled for the Cortex-M7."""
+    sketch = ROOT / "firmware" / "teensy41" / "emtraj_teensy41"
+    cmd = ["g++", "-std=gnu++17", "-fsyntax-only", "-Wall", "-Wextra", "-Werror", "-Wdouble-promotion",
+           "-DEMTRAJ_FLOAT", f"-I{ROOT / 'firmware' / 'tests' / 'arduino_stubs'}", f"-I{CORE}", f"-I{sketch}",
+           *(["-DPIN_ADC_VOLTAGE=A0", "-DPIN_ADC_CURRENT=A1"] if adc else []),
+           "-x", "c++", str(sketch / "emtraj_teensy41.ino")]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    if shutil.which("arm-none-eabi-gcc"):
+        res = subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-O2",
+                              "-Wall", "-Wextra", "-Werror", "-Wdouble-promotion", "-DEMTRAJ_FLOAT", "-std=c99",
+                              f"-I{CORE}", f"-I{ROOT / 'gen'}", "-fsyntax-only", str(sketch / "emtraj_glue.c")],
+                             capture_output=True, text=True)
+        assert res.returncode == 0, res.stderr
+
+
+def test_platformio_env():
+    ini = (ROOT / "firmware" / "teensy41" / "platformio.ini").read_text()
+    assert "[env:teensy41]" in ini and "board = teensy41" in ini and "-DEMTRAJ_FLOAT" in ini

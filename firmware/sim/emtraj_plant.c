@@ -133,7 +133,7 @@ int emtraj_plant_check(const emtraj_plant_params_t *p)
         return -3;
     if (p->counts_per_rev == 0u)
         return -4;
-    if (!NONNEG(p->voltage_noise) || !NONNEG(p->current_noise))
+    if (!NONNEG(p->voltage_noise) || !NONNEG(p->current_noise) || !NONNEG(p->reference_lsb))
         return -5;
     if (!POS(p->dt))
         return -6;
@@ -223,10 +223,13 @@ int emtraj_plant_init(emtraj_plant_t *pl, const emtraj_plant_params_t *p, double
 
 double emtraj_plant_set_reference(emtraj_plant_t *pl, double reference)
 {
-    double v = pl->p.drive_gain * reference;
+    double v;
     const double vs = pl->p.supply_voltage;
-    if (!(v == v))
-        v = 0.0; /* a NaN reference: the drive sees 0 V */
+    if (!(reference == reference))
+        reference = 0.0; /* a NaN reference: the drive sees 0 V */
+    if (pl->p.reference_lsb > 0.0)
+        reference = pl->p.reference_lsb * floor(reference / pl->p.reference_lsb + 0.5);
+    v = pl->p.drive_gain * reference;
     if (v > vs)
         v = vs;
     else if (v < -vs)

@@ -5,7 +5,8 @@
  *
  *   armature   La di/dt = v - Ra i - kv w          (kv = kt)
  *   load       I  dw/dt = kt i - F w - Cc sgn(w) - G
- *   drive      v = clamp(Gv * reference, +-supply)  (voltage mode, ideal otherwise)
+ *   drive      v = clamp(Gv * q(reference), +-supply)  (voltage mode, ideal otherwise;
+ *              q rounds to the DAC's resolution reference_lsb, when > 0)
  *   encoder    count = floor((theta - theta_start) / q + phase),  q = 2 pi / counts_per_rev
  *   meters     v_meas = v + N(0, voltage_noise^2),  i_meas = i + N(0, current_noise^2)
  *
@@ -61,6 +62,7 @@ typedef struct {
     double inductance;       /* La, H (>= 0) */
     double drive_gain;       /* Gv, motor V per reference V (> 0) */
     double supply_voltage;   /* V (> 0) */
+    double reference_lsb;    /* V, resolution of the drive reference (the DAC); 0: ideal */
     uint32_t counts_per_rev; /* quadrature counts per revolution (> 0) */
     double voltage_noise;    /* V, std of the voltage measurement (>= 0) */
     double current_noise;    /* A, std of the current measurement (>= 0) */
@@ -95,7 +97,7 @@ int emtraj_plant_check(const emtraj_plant_params_t *p);
  * fractional count is drawn from the seed.  Returns 0 or the check's code. */
 int emtraj_plant_init(emtraj_plant_t *pl, const emtraj_plant_params_t *p, double theta_start, uint64_t seed);
 
-/* Drive reference (V) -> motor voltage, clamp(Gv ref, +-supply); returns it. */
+/* Drive reference (V) -> motor voltage, clamp(Gv q(ref), +-supply); returns it. */
 double emtraj_plant_set_reference(emtraj_plant_t *pl, double reference);
 
 /* Advance one sub-step of p.dt. */

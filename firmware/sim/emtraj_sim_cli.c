@@ -44,6 +44,7 @@ static const option_t OPTIONS[] = {
     {"plant_torque_constant", K_DOUBLE, OFF(plant.torque_constant), "N m/A"},
     {"plant_drive_gain", K_DOUBLE, OFF(plant.drive_gain), "Gv of the real drive"},
     {"inductance", K_DOUBLE, OFF(plant.inductance), "La, H"},
+    {"reference_lsb", K_DOUBLE, OFF(plant.reference_lsb), "V, DAC resolution of the drive reference (0: ideal)"},
     {"voltage_noise", K_DOUBLE, OFF(plant.voltage_noise), "V"},
     {"current_noise", K_DOUBLE, OFF(plant.current_noise), "A"},
     {"counts_per_rev", K_U32, OFF(plant.counts_per_rev), "encoder counts per revolution"},

@@ -86,6 +86,7 @@ static inline void lab_plant_params(emtraj_plant_params_t *p, double inductance,
     p->inductance = inductance;
     p->drive_gain = 2.4;
     p->supply_voltage = 24.0;
+    p->reference_lsb = 0.0;
     p->counts_per_rev = 4096u;
     p->voltage_noise = 0.0;
     p->current_noise = 0.0;
