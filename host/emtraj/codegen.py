@@ -42,7 +42,7 @@ import numpy as np
 from . import __version__
 from .config import SCHEMA, Axis
 from .errors import EmtrajError, PlannerError
-from .fileio import atomic_open
+from .fileio import atomic_write_text
 from .planner import plan
 from .trajectory import Trajectory
 
@@ -481,13 +481,8 @@ def render(axis: Axis, traj: Trajectory, mode: str = "coeffs", lut_period: float
 
 
 def write_text(path: Path, text: str) -> None:
-    """Atomic write (fileio.atomic_open) with the usual permissions (mkstemp makes 0600)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    with atomic_open(path, "w", encoding="utf-8", newline="\n") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fchmod(fh.fileno(), 0o666 & ~umask)
+    """Atomic write with the usual permissions (fileio)."""
+    atomic_write_text(path, text)
 
 
 def write(out_dir, files: dict) -> list[str]:
