@@ -64,11 +64,30 @@ from .errors import PlannerError
 from .model import Motor
 from .profile import chain_arcs, chain_end, check_rate, finish, hold_trajectory, require_feasible, to_world
 from .regen import RegenSolver, plan_regenerative
-from .trajectory import Limits, Move, Trajectory
+from .trajectory import Limits, Move, Trajectory, poly_positive_energy
 
 
 class _Infeasible(Exception):
     pass
+
+
+def _real_roots(c2, c1, c0):
+    """Real roots of c2 x^2 + c1 x + c0 (numerically stable form; linear if c2 = 0)."""
+    if c2 == 0.0:
+        return [-c0 / c1] if c1 != 0.0 else []
+    disc = c1 * c1 - 4.0 * c2 * c0
+    if disc < 0.0:
+        return []
+    q = -0.5 * (c1 + math.copysign(math.sqrt(disc), c1))
+    roots = [q / c2]
+    if q != 0.0:
+        roots.append(c0 / q)
+    return roots
+
+
+def _state_after(k, p, v, a, j, s):
+    """State s after a start state on an arc of rate k (probe arc centred at the start)."""
+    return Arc("", 0.0, 0.0, k, p, v, a, j).state(s)
 
 
 class DissipSolver:
@@ -92,19 +111,14 @@ class DissipSolver:
         I, F, C, lam = self.I, self.F, self.C, self.lam
         if self.torque(v0, a0) <= 0.0:
             return 0.0
-        cands = []
         if lam * s_max < 1e-3:  # tau is (nearly) quadratic in s: use the Taylor form
             c2, c1, c0 = 0.5 * (I * lam * lam * a0 + F * j0), I * j0 + F * a0, self.torque(v0, a0)
-            roots = np.roots([c2, c1, c0]) if c2 != 0.0 else ([-c0 / c1] if c1 != 0.0 else [])
-            cands = [r.real for r in np.atleast_1d(roots) if abs(r.imag) <= 1e-12 * abs(r) and r.real > 0]
+            cands = [r for r in _real_roots(c2, c1, c0) if r > 0.0]
         else:
             P, M = 0.5 * (a0 + j0 / lam), 0.5 * (a0 - j0 / lam)
             vv = v0 - j0 / lam ** 2
             al1, al2, al3 = P * (I + F / lam), F * vv + C, M * (I - F / lam)
-            roots = np.roots([al1, al2, al3]) if al1 != 0.0 else ([-al3 / al2] if al2 != 0.0 else [])
-            for z in np.atleast_1d(roots):
-                if abs(z.imag) <= 1e-12 * abs(z) and z.real > 1.0:
-                    cands.append(math.log(z.real) / lam)
+            cands = [math.log(z) / lam for z in _real_roots(al1, al2, al3) if z > 1.0]
         cands = sorted(s for s in cands if 0.0 < s <= s_max * (1 + 1e-9))
         if not cands:
             return None
@@ -130,12 +144,13 @@ class DissipSolver:
         return [("jerk_down", tb1, -jl, None), ("decel", tb2, 0.0, None), ("jerk_up", tb3, jl, None)]
 
     # -- a member of the family: (t*, j0) given sigma -------------------------
-    def build(self, ts, j0, sigma):
-        """Arcs (move frame) and end residuals for start length ts, arc jerk j0, coast sigma."""
+    def build(self, ts, j0, sigma, want_arcs=True):
+        """Arcs (move frame, if want_arcs) and end residuals for start length ts,
+        arc jerk j0 and coast sigma."""
         tf = self.tf
         segs = self.regen.start_segments(ts)
         a, v, p = self.regen.start_state(ts)
-        arcs = chain_arcs(segs)
+        arcs = chain_arcs(segs) if want_arcs else None
         s_max = tf - ts
         tm = self.switch_time((p, v, a, j0), s_max)
         if tm is None:
@@ -143,22 +158,22 @@ class DissipSolver:
         s_end = tm + min(sigma, 0.0)
         if s_end < 0.0:
             raise _Infeasible("arc shorter than zero")
-        opt = arc_from_start("optimal", ts, s_end, self.lam, p, v, a, j0)
-        if s_end > 0:
-            arcs.append(opt)
+        if want_arcs and s_end > 0:
+            arcs.append(arc_from_start("optimal", ts, s_end, self.lam, p, v, a, j0))
         t = ts + s_end
-        pe, ve, ae, _ = opt.end_state() if s_end > 0 else (p, v, a, j0)
+        pe, ve, ae, _ = _state_after(self.lam, p, v, a, j0, s_end)
         if sigma > 0.0:
-            coast = arc_from_start("coast", t, sigma, self.mu, pe, ve, ae, -self.mu * ae)
-            arcs.append(coast)
+            if want_arcs:
+                arcs.append(arc_from_start("coast", t, sigma, self.mu, pe, ve, ae, -self.mu * ae))
+            pe, ve, ae, _ = _state_after(self.mu, pe, ve, ae, -self.mu * ae, sigma)
             t += sigma
-            pe, ve, ae, _ = coast.end_state()
         T_b = tf - t
         if T_b < 0.0:
             raise _Infeasible("no time left to brake")
         bsegs = self.braking_segments(ae, T_b)
         pf, vf, af = chain_end(bsegs, pe, ve, ae)
-        arcs += chain_arcs(bsegs, t, pe, ve, ae)
+        if want_arcs:
+            arcs += chain_arcs(bsegs, t, pe, ve, ae)
         durations = [d for _, d, _, _ in segs + bsegs] + [s_end, sigma if sigma > 0 else 0.0]
         return arcs, (vf, pf - self.D), min(durations)
 
@@ -167,7 +182,7 @@ class DissipSolver:
 
         def F(x):
             try:
-                _, (rv, rp), _ = self.build(x[0] * self.tf, x[1] * self.jscale, sigma)
+                _, (rv, rp), _ = self.build(x[0] * self.tf, x[1] * self.jscale, sigma, False)
             except _Infeasible:
                 return [1e3, 1e3]
             return [rv / vscale, rp / self.D]
@@ -183,8 +198,21 @@ class DissipSolver:
         return arcs, (ts, j0)
 
     def energy(self, arcs):
-        return Trajectory(arcs, self.motor, self.limits, Move(0.0, self.D, self.tf),
-                          "dissipative", "", 0.0).energy(False)
+        """Integral of max(P, 0) of a member (move frame), by pieces: the optimal arcs end
+        at or before the switch, so their torque and velocity are positive and P > 0
+        (closed form of Arc.regen_energy); coasts cost nothing; polynomial pieces are
+        integrated exactly between the roots of P.  (The returned trajectory's energy
+        is recomputed by the general Trajectory.energy.)"""
+        coef = self.motor.coefficients
+        total = 0.0
+        for arc in arcs:
+            if arc.kind == "coast" or arc.duration <= 0.0:
+                continue
+            if arc.k == 0.0:
+                total += poly_positive_energy(self.motor, arc.v, arc.a, arc.j, 0.5 * arc.duration)
+            else:
+                total += arc.regen_energy(coef)
+        return total
 
     def peak_ok(self, arcs):
         traj = Trajectory(arcs, self.motor, self.limits, Move(0.0, self.D, self.tf), "dissipative", "", 0.0)
@@ -219,7 +247,7 @@ class DissipSolver:
         return self.minimise(cost, members, -0.5 * self.tf, self.tf)
 
     def minimise(self, cost, members, lo, hi):
-        """Eq. 48: bounded 1-D minimisation (scipy, xatol 1e-9 tf) of the energy over sigma.
+        """Eq. 48: bounded 1-D minimisation (scipy, xatol 1e-6 tf: the energy is flat to second order at its minimum, so ~1e-12 relative) of the energy over sigma.
 
         A first feasible member anchors the search; infeasible sigmas cost a penalty
         that grows with the distance to it, so the minimiser is led back.
@@ -239,14 +267,14 @@ class DissipSolver:
             e = cost(sig)
             return e if math.isfinite(e) else big * (1.0 + abs(sig - anchor[0]) / tf)
 
-        minimize_scalar(penalised, bounds=(lo, hi), method="bounded", options={"xatol": 1e-9 * tf})
+        minimize_scalar(penalised, bounds=(lo, hi), method="bounded", options={"xatol": 1e-6 * tf})
         return min(members.values(), key=lambda m: m[0])[1]
 
 
 class DissipCruiseSolver(DissipSolver):
     """Fig. 4b: start -> arc to vlim (a = 0) -> cruise -> ramp to the coast -> coast -> braking."""
 
-    def build(self, ts, tc, sigma):
+    def build(self, ts, tc, sigma, want_arcs=True):
         tf, vl = self.tf, self.vlim
         segs = self.regen.start_segments(ts)
         a, v, p = self.regen.start_state(ts)

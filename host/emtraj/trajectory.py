@@ -151,6 +151,10 @@ class Trajectory:
         mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
         return half * float(GL_WEIGHTS @ self._arc_power(arc, mid + half * GL_NODES))
 
+    def _poly_positive_energy(self, arc: Arc) -> float:
+        d = self._dir
+        return poly_positive_energy(self._frame_motor, d * arc.v, d * arc.a, d * arc.j, 0.5 * arc.duration)
+
     def power_roots(self, arc: Arc) -> list[float]:
         """Sign changes of P inside an arc (local times), refined with brentq."""
         roots = []
@@ -187,6 +191,9 @@ class Trajectory:
                 continue
             if arc.kind == "coast":
                 continue  # zero torque, so P = 0 exactly (checked in violations)
+            if arc.k == 0.0:
+                total += self._poly_positive_energy(arc)
+                continue
             cuts = np.unique(np.concatenate([grid, self.power_roots(arc)]))
             for lo, hi in zip(cuts[:-1], cuts[1:]):
                 mid = 0.5 * (lo + hi)
@@ -262,3 +269,42 @@ class Trajectory:
             if math.isfinite(lim) and pk[name] > lim * (1.0 + tol):
                 errs.append(f"{name} {pk[name]:.10g} exceeds the limit {lim:.10g}")
         return errs
+
+
+def poly_positive_energy(m: Motor, vc: float, ac: float, jc: float, h: float) -> float:
+    """Exact integral of max(P, 0) over s in [-h, h] of a polynomial arc (k = 0), move frame.
+
+    v = vc + ac s + jc s^2/2 and a = ac + jc s make P = tau (v + Ra/kt^2 tau) a quartic
+    in s.  Its real roots in the arc (numpy's companion-matrix roots, each polished
+    by a Newton step) cut it into pieces of one sign; the positive ones are
+    integrated exactly with the antiderivative.
+    """
+    poly = np.polynomial.polynomial
+    v = np.array([vc, ac, 0.5 * jc])
+    a = np.array([ac, jc, 0.0])
+    tau = m.inertia * a + m.viscous_friction * v
+    tau[0] += m.constant_torque
+    w = v + (m.resistance / m.torque_constant ** 2) * tau
+    P = poly.polymul(tau, w)
+    nz = np.nonzero(P)[0]
+    if len(nz) == 0:
+        return 0.0
+    P = P[: nz[-1] + 1]
+    cuts = [-h, h]
+    if len(P) > 1:
+        dP = poly.polyder(P)
+        for r in np.roots(P[::-1]):
+            if abs(r.imag) <= 1e-9 * max(abs(r), h) and -h < r.real < h:
+                x = r.real
+                dv = poly.polyval(x, dP)
+                if dv != 0.0:
+                    x -= poly.polyval(x, P) / dv
+                if -h < x < h:
+                    cuts.append(x)
+    cuts.sort()
+    anti = poly.polyint(P)
+    total = 0.0
+    for lo, hi in zip(cuts[:-1], cuts[1:]):
+        if hi > lo and poly.polyval(0.5 * (lo + hi), P) > 0.0:
+            total += poly.polyval(hi, anti) - poly.polyval(lo, anti)
+    return float(total)
