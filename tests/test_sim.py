@@ -148,6 +148,30 @@ def test_plant_overrides_show_model_error(cache, tmp_path):
     assert rep["tracking_rms_rad"] > 3 * COUNT  # the feed-forward is wrong now: the PID works
 
 
+@pytest.mark.parametrize("variant", ["negative-hoist", "lut", "double"])
+def test_conventions_modes_and_precision(variant, cache, tmp_path):
+    """A negative move on an axis with gravity (Coulomb reverses, gravity does not: model.py),
+    the lookup-table trajectory mode, and the core in double all track and meter alike."""
+    data = {"motor": {"inertia": 2.08e-6, "viscous_friction": 3.37e-7, "constant_torque": 7.03e-5,
+                      "resistance": 53.9, "torque_constant": 5.18e-2},
+            "limits": {"velocity": 130.0, "acceleration": 350.0, "jerk": 8000.0},
+            "move": {"start": 0.0, "end": 230.0, "duration": 2.3}}
+    precision = "float"
+    if variant == "negative-hoist":
+        data["motor"]["gravity_torque"] = 3.0e-5
+        data["move"] = {"start": 230.0, "end": 0.0, "duration": 2.3}
+    elif variant == "lut":
+        data["gen"] = {"mode": "lut"}
+    else:
+        precision = "double"
+    axis = axis_from_dict(data)
+    rep = simulate(axis, runs=2, seed=9, out_dir=tmp_path, cache_dir=cache, plot=False, precision=precision,
+                   traj=_optimum(axis, True))
+    for key in ("energy_regen_J", "energy_no_regen_J"):
+        assert abs(rep["measured"][key] / rep["predicted"][key] - 1.0) < 0.01, key
+    assert rep["tracking_rms_counts"] <= 3.0 and rep["faults"] == []
+
+
 def test_fault_is_reported(cache, tmp_path):
     """A plant much heavier than the model with a tight following-error limit trips the fault;
     the report says when, and the log ends in the fault state."""
