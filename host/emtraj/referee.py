@@ -91,7 +91,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import EmtrajError, InfeasibleError
+from .errors import EmtrajError
 from .model import Motor
 from .profile import chain_arcs, hold_trajectory, require_feasible, to_world
 from .trajectory import Limits, Move, Trajectory
@@ -104,11 +104,12 @@ GAUSS_C = 0.5 * (_GX + 1.0)  # nodes on [0, 1]
 GAUSS_W = 0.5 * _GW  # weights on [0, 1]
 
 IPOPT_TOL = 1e-10
+IPOPT_MAX_ITER = 3000
 # Ratio of the uniform interior interval to the first (and last) one (see `mesh`).
 MESH_END_RATIO = 1000.0
 # Share of the nodes that the refinement pass moves to the jerk jumps (see `refined_mesh`).
 REFINE_SHARE = 0.5
-IPOPT_MAX_ITER = 3000
+REFINE_MAX_FACTOR = 100.0
 
 
 @dataclass
@@ -147,13 +148,12 @@ def require_casadi() -> None:
 
 @dataclass(frozen=True)
 class _Layout:
+    """Variables: p (N + 1), v (N + 1), a0 (N), da (N), then, dissipative only,
+    the slacks s (N_GAUSS N; s[i N + k] at Gauss node i of interval k)."""
+
     N: int
     regenerative: bool
     jerk_limited: bool
-
-    @property
-    def n_nodes(self):
-        return self.N + 1
 
     @property
     def sl_p(self):
@@ -412,6 +412,7 @@ def refined_mesh(L: _Layout, x: np.ndarray, h: np.ndarray, share: float = None) 
     one plus, for each interior node, a bump over its two intervals of weight
     |jerk jump| (an acceleration step S counts as a jerk jump S / h), then
     equidistributed (inverse of the piecewise-linear cumulative density).
+    The bump is capped at REFINE_MAX_FACTOR times the old density.
     """
     share = REFINE_SHARE if share is None else share
     N = L.N
@@ -426,7 +427,8 @@ def refined_mesh(L: _Layout, x: np.ndarray, h: np.ndarray, share: float = None) 
     extra[:-1] += jump / hh
     extra[1:] += jump / hh
     base = 1.0 / h  # integrates to N over [0, 1]
-    rho = base + (share / (1.0 - share) * N / total) * extra
+    # at most REFINE_MAX_FACTOR times denser than before (no degenerate intervals)
+    rho = base + np.minimum((share / (1.0 - share) * N / total) * extra, REFINE_MAX_FACTOR * base)
     tau = np.concatenate([[0.0], np.cumsum(h)])
     cum = np.concatenate([[0.0], np.cumsum(rho * h)])
     tau_new = np.interp(np.linspace(0.0, cum[-1], N + 1), cum, tau)
