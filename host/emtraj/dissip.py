@@ -101,6 +101,25 @@ class DissipSolver:
         self.t1 = self.alim / self.jlim if math.isfinite(self.jlim) else 0.0
 
     # -- pieces ---------------------------------------------------------------
+    def start_guess(self, regen_sol):
+        """First guess of ts from the regenerative optimum (see `start`)."""
+        a_entry = regen_sol.get("a_entry")
+        if math.isinf(self.jlim) and a_entry is not None and math.isfinite(self.alim) and a_entry < self.alim:
+            return 0.1 * self.tf * math.log(max(a_entry, 1e-300) / self.alim)
+        return regen_sol["ts"]
+
+    def start(self, ts):
+        """Constrained start: segments and end state (a, v, p) for the parameter ts.
+
+        With a jerk limit, ts is t* of the regenerative planner (ramp, then alim).
+        Without one the acceleration steps at t = 0: for ts >= 0 to alim, held for
+        ts; for ts < 0 to alim exp(10 ts/tf) < alim with no plateau (the arc starts
+        at t = 0), a smooth continuation so that the root finder can cross ts = 0.
+        """
+        if math.isinf(self.jlim) and ts < 0.0:
+            return [], (self.alim * math.exp(10.0 * ts / self.tf), 0.0, 0.0)
+        return self.regen.start_segments(ts), self.regen.start_state(ts)
+
     def torque(self, v, a):
         return self.I * a + self.F * v + self.C
 
@@ -148,8 +167,9 @@ class DissipSolver:
         """Arcs (move frame, if want_arcs) and end residuals for start length ts,
         arc jerk j0 and coast sigma."""
         tf = self.tf
-        segs = self.regen.start_segments(ts)
-        a, v, p = self.regen.start_state(ts)
+        segs, (a, v, p) = self.start(ts)
+        if math.isinf(self.jlim):
+            ts = max(ts, 0.0)  # (ts < 0 only encodes a smaller acceleration step)
         arcs = chain_arcs(segs) if want_arcs else None
         s_max = tf - ts
         tm = self.switch_time((p, v, a, j0), s_max)
@@ -193,7 +213,7 @@ class DissipSolver:
             raise _Infeasible(sol.message)
         ts, j0 = sol.x[0] * self.tf, sol.x[1] * self.jscale
         arcs, _, dmin = self.build(ts, j0, sigma)
-        if dmin < -1e-12 * self.tf or ts < 0.0:
+        if dmin < -1e-12 * self.tf or (ts < 0.0 and math.isfinite(self.jlim)):
             raise _Infeasible("negative piece duration")
         return arcs, (ts, j0)
 
@@ -222,32 +242,50 @@ class DissipSolver:
 
     def solve_coast(self, regen_sol):
         """Eq. 48 over sigma, the coast length (negative: leave the arc before t_m)."""
-        ts0 = regen_sol["ts"]
+        ts0 = self.start_guess(regen_sol)
         h = regen_sol["h"]
         j00 = regen_sol["jm"] * math.cosh(self.lam * h)  # jerk at the regenerative arc's start
         self.jscale = max(abs(j00), 1e-300)
-        state = {"guess": (ts0, j00)}
-        members = {}
+        return self.minimise(self.family_cost((ts0, j00)), -0.5 * self.tf, self.tf)
+
+    def family_cost(self, cold_guess):
+        """Energy of the member at sigma (inf when none fits), by continuation along sigma.
+
+        Each solved member's unknowns seed its neighbours: a new sigma starts from the
+        nearest solved one; when that fails, the gap is halved (up to 3 times) so
+        that the root finder follows the family instead of jumping branches.
+        """
+        solved = {}  # sigma -> unknowns
+        self.members = {}
+
+        def solve(sigma, depth=0):
+            near = sorted(solved, key=lambda s: abs(s - sigma))[:2]
+            for g in [solved[s] for s in near] + [cold_guess]:
+                try:
+                    arcs, g2 = self.solve_member(sigma, g)
+                    solved[sigma] = g2
+                    return arcs
+                except _Infeasible:
+                    continue
+            if near and depth < 3:
+                mid = 0.5 * (sigma + near[0])
+                if solve(mid, depth + 1) is not None:
+                    return solve(sigma, depth + 1)
+            return None
 
         def cost(sigma):
-            try:
-                arcs, g = self.solve_member(sigma, state["guess"])
-            except _Infeasible:
-                try:
-                    arcs, g = self.solve_member(sigma, (ts0, j00))
-                except _Infeasible:
-                    return math.inf
-            state["guess"] = g
-            if not self.peak_ok(arcs):
+            arcs = solve(sigma)
+            if arcs is None or not self.peak_ok(arcs):
                 return math.inf
             e = self.energy(arcs)
-            members[sigma] = (e, arcs)
+            self.members[sigma] = (e, arcs)
             return e
 
-        return self.minimise(cost, members, -0.5 * self.tf, self.tf)
+        return cost
 
-    def minimise(self, cost, members, lo, hi):
-        """Eq. 48: bounded 1-D minimisation (scipy, xatol 1e-6 tf: the energy is flat to second order at its minimum, so ~1e-12 relative) of the energy over sigma.
+    def minimise(self, cost, lo, hi):
+        """Eq. 48: bounded 1-D minimisation (scipy, xatol 1e-6 tf: the energy is flat to
+        second order at its minimum, so ~1e-12 relative) of the energy over sigma.
 
         A first feasible member anchors the search; infeasible sigmas cost a penalty
         that grows with the distance to it, so the minimiser is led back.
@@ -268,7 +306,7 @@ class DissipSolver:
             return e if math.isfinite(e) else big * (1.0 + abs(sig - anchor[0]) / tf)
 
         minimize_scalar(penalised, bounds=(lo, hi), method="bounded", options={"xatol": 1e-6 * tf})
-        return min(members.values(), key=lambda m: m[0])[1]
+        return min(self.members.values(), key=lambda m: m[0])[1]
 
 
 class DissipCruiseSolver(DissipSolver):
@@ -276,8 +314,9 @@ class DissipCruiseSolver(DissipSolver):
 
     def build(self, ts, tc, sigma, want_arcs=True):
         tf, vl = self.tf, self.vlim
-        segs = self.regen.start_segments(ts)
-        a, v, p = self.regen.start_state(ts)
+        segs, (a, v, p) = self.start(ts)
+        if math.isinf(self.jlim):
+            ts = max(ts, 0.0)
         if v >= vl or a <= 0.0:
             raise _Infeasible("start reaches vlim")
         h = 2.0 * math.atanh(min(self.lam * (vl - v) / a, 1.0 - 1e-16)) / self.lam if self.lam > 0 \
@@ -330,29 +369,10 @@ class DissipCruiseSolver(DissipSolver):
         return arcs, (vf, pf - self.D), min(durations)
 
     def solve_coast(self, regen_sol):
-        ts0 = regen_sol["ts"]
+        ts0 = self.start_guess(regen_sol)
         tc0 = regen_sol["cruise"] if regen_sol["cruise"] > 0 else 0.05 * self.tf
         self.jscale = self.tf  # second unknown is the cruise time: scale by tf
-        state = {"guess": (ts0, tc0)}
-        members = {}
-
-        def cost(sigma):
-            for g in (state["guess"], (ts0, tc0)):
-                try:
-                    arcs, g2 = self.solve_member(sigma, g)
-                    break
-                except _Infeasible:
-                    continue
-            else:
-                return math.inf
-            state["guess"] = g2
-            if not self.peak_ok(arcs):
-                return math.inf
-            e = self.energy(arcs)
-            members[sigma] = (e, arcs)
-            return e
-
-        return self.minimise(cost, members, -0.25 * self.tf, self.tf)
+        return self.minimise(self.family_cost((ts0, tc0)), -0.25 * self.tf, self.tf)
 
 
 def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
