@@ -63,24 +63,24 @@ Accuracy and cost (measured on the 2-core development machine, IPOPT 3.14 + MUMP
 Relative discretisation error of `energy_J` on the paper's numerical case
 (44 rad), against the analytic regenerative optimum (`emtraj.regen`) and,
 for the dissipative cost, against the referee at N = 2400; in brackets the
-first (end-graded) pass alone:
+first (end-graded) pass alone (for the dissipative cost, its NLP objective):
 
     ================  =================  =================  =================
     case              N = 150            N = 300            N = 600
     ================  =================  =================  =================
     regen, 0.200 s    2.3e-7 (2.6e-4)    1.3e-7 (6.1e-5)    1.1e-8 (1.4e-5)
     regen, 0.185 s    1.5e-6 (2.8e-4)    1.5e-7 (2.0e-5)    1.4e-8 (1.7e-5)
-    dissip, 0.200 s   5.8e-6 (3.6e-4)    3.5e-7 (9.6e-5)    < 1e-8 (1.8e-5)
-    dissip, 0.185 s   8.9e-6 (5.2e-4)    9.7e-7 (4.8e-5)    1.0e-7 (3.3e-5)
+    dissip, 0.200 s   5.8e-6 (3.7e-4)    3.7e-7 (9.6e-5)    2.5e-8 (1.9e-5)
+    dissip, 0.185 s   8.9e-6 (5.2e-4)    9.4e-7 (4.9e-5)    6.7e-8 (3.4e-5)
     ================  =================  =================  =================
 
 so the default N = 300 is within 1e-6 (0.0001 %) of the continuous optimum,
-three orders of magnitude below the 0.1 % tolerance of the planner tests;
-on ~600 random regenerative problems (tests/test_referee.py) the referee
-was never more than 5e-5 above the analytic planner.  Solve times at
-N = 300, after the one-off ~0.1 s build of each NLP: 0.1-0.3 s
-regenerative, 0.5-1.0 s dissipative (including its regenerative warm
-start), depending on the load of the machine.
+three orders of magnitude below the 0.1 % tolerance of the planner tests.
+On ~400 random regenerative problems (tests/test_referee.py and wider
+sweeps) the referee was never more than 2e-5 above the analytic planner.
+Solve times at N = 300, after the one-off ~0.1 s build of each NLP:
+0.15-0.3 s regenerative, 0.7-1.2 s dissipative (including its one-pass
+regenerative warm start), the larger figures with the second core busy.
 """
 from __future__ import annotations
 
@@ -513,7 +513,8 @@ def solve_referee(motor: Motor, limits: Limits, move: Move, regenerative: bool,
     jerk_limited = math.isfinite(limits.jerk)
     info = {}
     if not regenerative and warm_start is None:
-        warm_start = solve_referee(motor, limits, move, True, N, refine=refine)
+        # a single pass is start enough (the refinement would not change the result)
+        warm_start = solve_referee(motor, limits, move, True, N, refine=False)
         info["warm_start_time_s"] = warm_start.solve_time_s
         info["warm_start_energy_J"] = warm_start.energy_J
     solver, L = _build(N, regenerative, jerk_limited)
