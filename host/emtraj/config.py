@@ -87,6 +87,8 @@ REQUIRED_SECTIONS = ("motor", "move")
 # Above this a value is treated as absurd (1e300 overflows the squares in Eq. 5).
 MAX_MAGNITUDE = 1e100
 MIN_MAGNITUDE = 1e-100
+# Integer keys become C ints in the generated headers and the simulator's arguments.
+MAX_INT = 2 ** 31 - 1
 
 
 @dataclass
@@ -111,19 +113,25 @@ def _check_value(sec, key, kind, value):
     where = f"[{sec}] {key}"
     if kind == "bool":
         if not isinstance(value, bool):
-            raise ConfigError(f"{where} must be true or false, not {value!r}")
+            raise ConfigError(f"{where} must be true or false, not {_show(value)}")
         return value
     if kind == "str":
         if not isinstance(value, str):
-            raise ConfigError(f"{where} must be a string, not {value!r}")
+            raise ConfigError(f"{where} must be a string, not {_show(value)}")
         return value
     if kind == "int_pos":
         if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-            raise ConfigError(f"{where} must be a positive integer, not {value!r}")
+            raise ConfigError(f"{where} must be a positive integer, not {_show(value)}")
+        if value > MAX_INT:
+            raise ConfigError(f"{where} = {_show(value)} is above the supported maximum {MAX_INT}")
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{where} must be a number, not {value!r}")
-    value = float(value)
+        raise ConfigError(f"{where} must be a number, not {_show(value)}")
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond the range of a double
+        raise ConfigError(f"{where} = {_show(value)} is outside the supported magnitude range "
+                          f"[{MIN_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]") from None
     if not math.isfinite(value):
         raise ConfigError(f"{where} must be finite, not {value}")
     if abs(value) > MAX_MAGNITUDE or (value != 0.0 and abs(value) < MIN_MAGNITUDE):
@@ -136,13 +144,27 @@ def _check_value(sec, key, kind, value):
     return value
 
 
+def _show(value) -> str:
+    """repr, short: huge integers are shown by their number of digits."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _name(key: str) -> str:
+    """A section or key name for a one-line message (escaped: a quoted TOML key may hold a newline)."""
+    text = key.encode("unicode_escape").decode("ascii")
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def parse(data: dict) -> dict:
     """Validate a parsed TOML document against SCHEMA; return sections with defaults."""
     if not isinstance(data, dict):
         raise ConfigError("the axis file must be a TOML table")
     for sec in data:
         if sec not in SCHEMA:
-            raise ConfigError(f"unknown section [{sec}] (known: {', '.join(SCHEMA)})")
+            raise ConfigError(f"unknown section [{_name(sec)}] (known: {', '.join(SCHEMA)})")
         if not isinstance(data[sec], dict):
             raise ConfigError(f"[{sec}] must be a table, not a value")
     for sec in REQUIRED_SECTIONS:
@@ -154,7 +176,7 @@ def parse(data: dict) -> dict:
         known = {k[0] for k in keys}
         for key in given:
             if key not in known:
-                raise ConfigError(f"unknown key '{key}' in [{sec}] (known: {', '.join(sorted(known))})")
+                raise ConfigError(f"unknown key '{_name(key)}' in [{sec}] (known: {', '.join(sorted(known))})")
         vals = {}
         for key, kind, required, default, _unit in keys:
             if key in given:
@@ -180,6 +202,9 @@ def axis_from_dict(data: dict, source: bytes = b"", path: Path | None = None) ->
     limits = Limits(lim["velocity"], lim["acceleration"], lim["jerk"])
     mv = sec["move"]
     move = Move(mv["start"], mv["end"], mv["duration"])
+    if motor.constant_torque - motor.gravity_torque < 0.0:
+        raise ConfigError(f"[motor] constant_torque {motor.constant_torque:g} N m is below gravity_torque "
+                          f"{motor.gravity_torque:g} N m: its Coulomb part C - G would be negative")
     # products that overflow in Eq. 5 (e.g. 1e90^2 * 1e90) are absurd too
     coef = motor.coefficients
     if not all(math.isfinite(x) for x in (coef.R, coef.Q, coef.alpha, coef.beta, coef.gamma, coef.delta)) \
@@ -208,4 +233,8 @@ def load_axis(path) -> Axis:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path} is not valid TOML: {exc}") from None
+    except ValueError:  # int() beyond Python's digit limit (4300 digits)
+        raise ConfigError(f"{path} is not valid TOML here: an integer has too many digits to read") from None
+    except RecursionError:
+        raise ConfigError(f"{path} is not valid TOML here: its arrays or tables nest too deeply") from None
     return axis_from_dict(data, raw, path)
