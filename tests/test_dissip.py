@@ -75,3 +75,13 @@ def test_no_negative_power_returns_the_regenerative_optimum():
     tr = plan_dissipative(motor, LAB_LIMITS, mv)
     assert tr.structure == regen.structure
     assert "regenerative optimum" in tr.case
+
+
+def test_without_jerk_and_acceleration_limits_the_fallback_is_flagged():
+    """Known gap (issue 3): returned, feasible, flagged -- never an error or a wrong profile."""
+    mv = Move(0.0, 44.0, 0.3)
+    tr = plan_dissipative(NUMERICAL_MOTOR, Limits(), mv)
+    regen = plan_regenerative(NUMERICAL_MOTOR, Limits(), mv)
+    assert tr.info.get("fallback") is True
+    assert "regenerative profile" in tr.case
+    assert tr.energy(False) == pytest.approx(regen.energy(False), rel=1e-12)

@@ -60,7 +60,6 @@ import numpy as np
 from scipy.optimize import minimize_scalar, root
 
 from .arcs import Arc, arc_from_start
-from .errors import PlannerError
 from .model import Motor
 from .profile import chain_arcs, chain_end, check_rate, finish, hold_trajectory, require_feasible, to_world
 from .regen import RegenSolver, plan_regenerative
@@ -390,8 +389,9 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
                           switch_times=list(regen.switch_times))
         return finish(traj)
     if math.isinf(limits.jerk) and math.isinf(limits.acceleration):
-        raise PlannerError("the dissipative planner needs a jerk or an acceleration limit "
-                           "(without both, braking is unbounded)")
+        # Known gap (issue 3): without both limits the braking piece is unbounded and
+        # the coast family does not apply; the optimum then ends with its own arcs.
+        return _fallback(regen, "no jerk or acceleration limit: the braking piece is undefined")
     mframe = motor.in_move_frame(move.direction)
     solver = DissipSolver(mframe, limits, D, move.duration)
     sol = regen.info["solution"]
@@ -405,14 +405,8 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
         except _Infeasible as exc:
             why.append(str(exc))
     if not candidates:
-        # Known gap (issue 3): the coast family does not cover this move (e.g. a start
-        # without a jerk limit, where the acceleration may step to less than alim).
-        # Return the regenerative optimum, feasible and flagged, never a wrong profile.
-        traj = Trajectory(list(regen.arcs), motor, limits, move, "dissipative",
-                          regen.case + " (regenerative profile: no coast structure fits: "
-                          + "; ".join(why) + ")", tm, switch_times=list(regen.switch_times))
-        traj.info["fallback"] = True
-        return finish(traj)
+        # Known gap (issue 3): the coast family does not cover this move.
+        return _fallback(regen, "no coast structure fits: " + "; ".join(why))
     arcs = min(candidates, key=lambda c: c[0])[1]
     arcs = to_world([a for a in arcs if a.duration > 0.0], move)
     traj = Trajectory(arcs, motor, limits, move, "dissipative", _case(arcs), tm,
@@ -420,10 +414,21 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     traj = finish(traj)
     if traj.energy(False) > regen.energy(False):
         # never worse than the regenerative profile on a dissipative drive
-        traj = Trajectory(list(regen.arcs), motor, limits, move, "dissipative",
-                          regen.case + " (regenerative profile)", tm, switch_times=list(regen.switch_times))
-        traj = finish(traj)
+        return _fallback(regen, "the best coast member costs more")
     return traj
+
+
+def _fallback(regen: Trajectory, why: str) -> Trajectory:
+    """The regenerative optimum, returned by the dissipative planner and flagged as such.
+
+    It is feasible and never a wrong profile, but not the dissipative optimum: the
+    case says '(regenerative profile: ...)' and info['fallback'] is True.
+    """
+    traj = Trajectory(list(regen.arcs), regen.motor, regen.limits, regen.move, "dissipative",
+                      f"{regen.case} (regenerative profile: {why})", regen.tmin,
+                      switch_times=list(regen.switch_times))
+    traj.info["fallback"] = True
+    return finish(traj)
 
 
 def _case(arcs) -> str:
