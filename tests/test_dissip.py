@@ -85,3 +85,23 @@ def test_without_jerk_and_acceleration_limits_the_fallback_is_flagged():
     assert tr.info.get("fallback") is True
     assert "regenerative profile" in tr.case
     assert tr.energy(False) == pytest.approx(regen.energy(False), rel=1e-12)
+
+
+def test_zero_voltage_braking_and_second_arc_against_referee():
+    """A small, high-resistance motor: braking to the stop would plug the motor (v_a < 0,
+    P > 0), so the optimum brakes for free on the zero-voltage arc and ends on a second
+    optimal arc -- a structure the paper does not name.  The paper's structure is 12 %
+    above the referee here."""
+    motor = Motor(8.981494488522644e-08, 3.474485957475563e-11, 0.0, 57.55673230206001,
+                  0.00782224796464765)
+    limits = Limits(370.3333130313372, 750.3723808050535, 45412.89289360555)
+    move = Move(85.50334017446525, 204.12414300117536, 1.4841226686700775)
+    tr = plan_dissipative(motor, limits, move)
+    sampled_check(tr)
+    assert "short" in tr.structure and tr.structure.count("optimal") == 2
+    ref = solve_referee(motor, limits, move, regenerative=False)
+    assert ref.energy_J * (1 - 2e-3) <= tr.energy(False) <= ref.energy_J * 1.002
+    short = [a for a in tr.arcs if a.kind == "short"]
+    t = np.linspace(short[0].t0, short[-1].t1, 101)
+    s = tr.sample(t)
+    assert np.max(np.abs(motor.voltage(s.vel, s.acc))) <= 1e-9 * 1.0

@@ -57,7 +57,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import minimize_scalar, root
+from scipy.optimize import minimize, minimize_scalar, root
 
 from .arcs import Arc, arc_from_start
 from .model import Motor
@@ -201,7 +201,7 @@ class DissipSolver:
 
         def F(x):
             try:
-                _, (rv, rp), _ = self.build(x[0] * self.tf, x[1] * self.jscale, sigma, False)
+                _, (rv, rp), _ = self.build(float(x[0]) * self.tf, float(x[1]) * self.jscale, sigma, False)
             except _Infeasible:
                 return [1e3, 1e3]
             return [rv / vscale, rp / self.D]
@@ -374,6 +374,178 @@ class DissipCruiseSolver(DissipSolver):
         return self.minimise(self.family_cost((ts0, tc0)), -0.25 * self.tf, self.tf)
 
 
+class DissipShortSolver(DissipSolver):
+    """Free braking down to the zero-voltage arc, then a second optimal arc (not in the paper).
+
+    start -> arc1 -> coast (sigma) -> -jlim ramp (-> -alim plateau) -> short (sigma2)
+    -> arc2 -> +jlim ramp to a = 0 at tf.
+
+    Braking costs nothing while P < 0, i.e. while the voltage stays positive during
+    negative torque: a >= a_short(v) = -(mu2 v + C/I), mu2 = (F + kt^2/Ra)/I, the
+    deceleration of the shorted motor (v_a = 0).  Below a speed where that bound is
+    tighter than alim, the cheapest braking rides it: the zero-voltage ("short") arc,
+    in the arc family with k = mu2, j = -mu2 a, P = 0 exactly.  When the plugging
+    region (v_a < 0, P > 0) must be entered to stop in time, the motor follows a
+    second optimal arc; the costate p1 is constant, so it shares the particular
+    velocity K of arc1: its jerk is lambda^2 (v - K) = lambda^2 (v - v*) + j0.  The
+    final +jlim ramp brings the acceleration to zero at tf.  The referee shows this
+    structure on axes with high Ra/kt^2 (copper losses dominate at low speed).
+
+    Unknowns (t*, j0, T2 = arc2 length) from v(tf) = 0, p(tf) = D and the time;
+    the two free lengths (sigma, sigma2) by a 2-D Nelder-Mead minimisation of the
+    exact energy (the analogue of Eq. 48).
+    """
+
+    def __init__(self, motor, limits, D, tf):
+        super().__init__(motor, limits, D, tf)
+        self.mu2 = (self.F + motor.torque_constant ** 2 / motor.resistance) / self.I
+        self.c_short = self.C / self.I
+
+    def a_short(self, v):
+        return -(self.mu2 * v + self.c_short)
+
+    def build(self, ts, j0, T2, sigma, sigma2, want_arcs=True):
+        tf, jl, al = self.tf, self.jlim, self.alim
+        segs, (a, v, p) = self.start(ts)
+        ts = max(ts, 0.0) if math.isinf(jl) else ts
+        arcs = chain_arcs(segs) if want_arcs else None
+        v_star = v
+        tm = self.switch_time((p, v, a, j0), tf - ts)
+        if tm is None:
+            raise _Infeasible("torque never reaches zero")
+        s_end = tm + min(sigma, 0.0)
+        if s_end < 0.0:
+            raise _Infeasible("arc shorter than zero")
+        if want_arcs and s_end > 0:
+            arcs.append(arc_from_start("optimal", ts, s_end, self.lam, p, v, a, j0))
+        t = ts + s_end
+        p, v, a, _ = _state_after(self.lam, p, v, a, j0, s_end)
+        if sigma > 0.0:
+            if want_arcs:
+                arcs.append(arc_from_start("coast", t, sigma, self.mu, p, v, a, -self.mu * a))
+            p, v, a, _ = _state_after(self.mu, p, v, a, -self.mu * a, sigma)
+            t += sigma
+        if a < self.a_short(v):
+            raise _Infeasible("coast ends below the short-circuit deceleration")
+        # -jlim until the acceleration meets -alim or the short-circuit bound
+        c2, c1, c0 = -0.5 * self.mu2 * jl, self.mu2 * a - jl, a - self.a_short(v)
+        hits = [r for r in _real_roots(c2, c1, c0) if r >= 0.0]
+        t_short = min(hits) if hits else math.inf
+        t_alim = (al + a) / jl
+        brake = []
+        if t_alim < t_short:
+            brake.append(("jerk_down", t_alim, -jl, None))
+            v_plateau = v + a * t_alim - 0.5 * jl * t_alim ** 2
+            v_sw = (al - self.c_short) / self.mu2
+            brake.append(("decel", max(v_plateau - v_sw, 0.0) / al, 0.0, None))
+        else:
+            brake.append(("jerk_down", t_short, -jl, None))
+        if want_arcs:
+            arcs += chain_arcs(brake, t, p, v, a)
+        p, v, a = chain_end(brake, p, v, a)
+        t += sum(d for _, d, _, _ in brake)
+        a = self.a_short(v)
+        if sigma2 > 0.0:
+            if want_arcs:
+                arcs.append(arc_from_start("short", t, sigma2, self.mu2, p, v, a, -self.mu2 * a))
+            p, v, a, _ = _state_after(self.mu2, p, v, a, -self.mu2 * a, sigma2)
+            t += sigma2
+        j2 = self.lam ** 2 * (v - v_star) + j0
+        if T2 < 0.0:
+            raise _Infeasible("negative second arc")
+        if want_arcs and T2 > 0.0:
+            arcs.append(arc_from_start("optimal", t, T2, self.lam, p, v, a, j2))
+        p, v, a, _ = _state_after(self.lam, p, v, a, j2, T2)
+        t += T2
+        t_e = -a / jl
+        end = [("jerk_up", t_e, jl, None)]
+        if want_arcs:
+            arcs += chain_arcs(end, t, p, v, a)
+        pf, vf, _ = chain_end(end, p, v, a)
+        t += t_e
+        dmin = min([d for _, d, _, _ in segs + brake] + [s_end, t_e])
+        return arcs, (vf, pf - self.D, t - tf), dmin
+
+    def solve_member(self, sigma, sigma2, guess):
+        vscale, tf = self.D / self.tf, self.tf
+
+        def F(x):
+            try:
+                _, (rv, rp, rt), _ = self.build(float(x[0]) * tf, float(x[1]) * self.jscale,
+                                                float(x[2]) * tf, sigma, sigma2, False)
+            except _Infeasible:
+                return [1e3, 1e3, 1e3]
+            return [rv / vscale, rp / self.D, rt / tf]
+
+        sol = root(F, [guess[0] / tf, guess[1] / self.jscale, guess[2] / tf], method="hybr",
+                   options={"xtol": 1e-13})
+        if not sol.success or max(abs(r) for r in sol.fun) > 1e-10:
+            raise _Infeasible(sol.message)
+        x = (sol.x[0] * tf, sol.x[1] * self.jscale, sol.x[2] * tf)
+        arcs, _, dmin = self.build(*x, sigma, sigma2)
+        if dmin < -1e-12 * tf or (x[0] < 0.0 and math.isfinite(self.jlim)):
+            raise _Infeasible("negative piece duration")
+        return arcs, x
+
+    def energy(self, arcs):
+        """As DissipSolver.energy, with the zero-voltage arcs (P = 0) and the second arc,
+        whose power changes sign near the end, by the general exact integration."""
+        coef = self.motor.coefficients
+        total, rest = 0.0, []
+        seen_short = False
+        for arc in arcs:
+            if arc.duration <= 0.0 or arc.kind in ("coast", "short"):
+                seen_short = seen_short or arc.kind == "short"
+                continue
+            if arc.k == 0.0:
+                total += poly_positive_energy(self.motor, arc.v, arc.a, arc.j, 0.5 * arc.duration)
+            elif not seen_short and arc is not arcs[-2]:
+                total += arc.regen_energy(coef)
+            else:
+                rest.append(arc)
+        if rest:
+            total += Trajectory(rest, self.motor, self.limits, Move(0.0, self.D, self.tf),
+                                "dissipative", "", 0.0).energy(False)
+        return total
+
+    def solve_short(self, seed_arcs_guess, sigma0):
+        """2-D minimisation over (sigma, sigma2), continuation from the seed member."""
+        tf = self.tf
+        solved = {}
+        members = []
+
+        def cost(x):
+            sigma, sigma2 = float(x[0]), abs(float(x[1]))
+            near = sorted(solved, key=lambda k: (k[0] - sigma) ** 2 + (k[1] - sigma2) ** 2)[:2]
+            for g in [solved[k] for k in near] + [seed_arcs_guess]:
+                try:
+                    arcs, g2 = self.solve_member(sigma, sigma2, g)
+                except _Infeasible:
+                    continue
+                solved[(sigma, sigma2)] = g2
+                if not self.peak_ok(arcs):
+                    return math.inf
+                e = self.energy(arcs)
+                members.append((e, arcs))
+                return e
+            return math.inf
+
+        start = None
+        for s2 in (0.0, 0.02 * tf, 0.05 * tf, 0.1 * tf):
+            e = cost((sigma0, s2))
+            if math.isfinite(e):
+                start = (sigma0, s2, e)
+                break
+        if start is None:
+            raise _Infeasible("no member of the short-brake family fits")
+        big = 10.0 * start[2] + 1e-300
+        minimize(lambda x: min(cost(x), big), [start[0], start[1] + 0.02 * tf], method="Nelder-Mead",
+                 options={"xatol": 1e-6 * tf, "fatol": 1e-12 * start[2], "maxiter": 200,
+                          "initial_simplex": [[start[0], start[1]], [start[0] + 0.05 * tf, start[1]],
+                                              [start[0], start[1] + 0.05 * tf]]})
+        return min(members, key=lambda m: m[0])[1]
+
+
 def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     """The minimum of the integral of max(P, 0) under the limits (section 4)."""
     tm = require_feasible(limits, move)
@@ -402,6 +574,12 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
         try:
             arcs = s.solve_coast(sol)
             candidates.append((s.energy(arcs), arcs))
+        except _Infeasible as exc:
+            why.append(str(exc))
+    if math.isfinite(limits.jerk):
+        try:  # free braking to the zero-voltage arc, then a second arc (DissipShortSolver)
+            arcs = _solve_short(mframe, limits, D, move.duration, sol, solver)
+            candidates.append((DissipShortSolver(mframe, limits, D, move.duration).energy(arcs), arcs))
         except _Infeasible as exc:
             why.append(str(exc))
     if not candidates:
@@ -438,6 +616,26 @@ def _case(arcs) -> str:
         parts.append("coast")
     else:
         parts.append("no coast")
+    if "short" in kinds:
+        parts.append("zero-voltage braking, second arc")
     if "cruise" in kinds:
         parts.append("velocity")
     return "dissipative: " + ", ".join(parts)
+
+
+def _solve_short(mframe, limits, D, tf, regen_sol, coast_solver):
+    """Seed the short-brake family from the best coast member (or the regenerative optimum)."""
+    short = DissipShortSolver(mframe, limits, D, tf)
+    ts0 = short.start_guess(regen_sol)
+    j00 = regen_sol["jm"] * math.cosh(short.lam * regen_sol["h"])
+    short.jscale = max(abs(j00), 1e-300)
+    sigma0, guess = 0.3 * tf, (ts0, j00, 0.02 * tf)
+    members = getattr(coast_solver, "members", None)
+    if members:
+        best_sigma = min(members, key=lambda k: members[k][0])
+        arcs = members[best_sigma][1]
+        opt = next((a for a in arcs if a.kind == "optimal"), None)
+        if opt is not None:
+            guess = (opt.t0, opt.start_state()[3], 0.02 * tf)
+            sigma0 = max(best_sigma, 0.0)
+    return short.solve_short(guess, sigma0)

@@ -189,8 +189,8 @@ class Trajectory:
             if regenerative:
                 total += self._arc_regen_energy(arc)
                 continue
-            if arc.kind == "coast":
-                continue  # zero torque, so P = 0 exactly (checked in violations)
+            if arc.kind in ("coast", "short"):
+                continue  # zero torque or zero voltage, so P = 0 exactly (checked in violations)
             if arc.k == 0.0:
                 total += self._poly_positive_energy(arc)
                 continue
@@ -255,7 +255,15 @@ class Trajectory:
             errs.append("negative arc duration")
         tq_scale = max((abs(float(self._frame_motor.torque(*st[1:3][::1])))
                         for a in self.arcs for st in (a.start_state(), a.end_state())), default=0.0)
+        m = self._frame_motor
+        va_scale = max((abs(float(m.voltage(self._dir * st[1], self._dir * st[2])))
+                        for a in self.arcs for st in (a.start_state(), a.end_state())), default=0.0)
         for a in self.arcs:
+            if a.kind == "short":
+                for st in (a.start_state(), a.end_state()):
+                    va = float(m.voltage(self._dir * st[1], self._dir * st[2]))
+                    if abs(va) > tol * max(va_scale, 1e-300):
+                        errs.append(f"short arc at t={a.t0:.6g} s has voltage {va:.3g} V, not zero")
             if a.kind == "coast":
                 for st in (a.start_state(), a.end_state()):
                     tq = float(self._frame_motor.torque(self._dir * st[1], self._dir * st[2]))
