@@ -183,6 +183,23 @@ def run_simulator(exe, args: list[str], runs: int, seed: int, log_path=None, tim
     return parse_summary(res.stdout)
 
 
+def run_chunks(exe, args: list[str], runs: int, seed: int, log_path=None, progress=None,
+               chunk: int | None = None) -> list[dict]:
+    """run_simulator, in chunks with a progress callback when one is given (same seeds, same rows)."""
+    if progress is None:
+        return run_simulator(exe, args, runs, seed, log_path)
+    size = max(1, chunk if chunk else -(-runs // 10))
+    rows: list[dict] = []
+    for off in range(0, runs, size):
+        n = min(size, runs - off)
+        part = run_simulator(exe, args, n, seed + off, log_path if off == 0 else None)
+        for r in part:
+            r["run"] += off
+        rows += part
+        progress(n)
+    return rows
+
+
 def read_log(path) -> dict:
     """A simulator (or Teensy) log as {column: numpy array}."""
     with open(path, encoding="utf-8") as fh:
@@ -209,11 +226,14 @@ def on_plant(traj: Trajectory, plant: PlantSettings) -> Trajectory:
 def simulate(axis: Axis, profile: str = "optimal", regenerative: bool | None = None, runs: int = DEFAULT_RUNS,
              seed: int = DEFAULT_SEED, out_dir=None, precision: str = "float", hold: float = DEFAULT_HOLD,
              mode: str | None = None, plot: bool = True, cache_dir=None, traj: Trajectory | None = None,
-             tag: str | None = None) -> dict:
+             tag: str | None = None, progress=None, chunk: int | None = None) -> dict:
     """Run the closed loop `runs` times and return the report (module doc).
 
     out_dir (optional) receives sim_<tag>.csv (the log of run 0), sim_<tag>.png and
     sim_<tag>.json; tag defaults to the profile (and 'regen'/'dissip' for optima).
+    progress (optional) is called with the number of runs just finished: the runs
+    are then made in chunks of `chunk` (default: a tenth of them) with the same
+    seeds as one call (run r uses seed + r either way).
     """
     if not (isinstance(runs, int) and 1 <= runs <= 100000):
         raise EmtrajError(f"--runs must be an integer in [1, 100000], not {runs}")
@@ -238,7 +258,7 @@ def simulate(axis: Axis, profile: str = "optimal", regenerative: bool | None = N
         fd, log_tmp = tempfile.mkstemp(prefix=f".sim_{tag}.", suffix=".csv.tmp", dir=out_dir)
         os.close(fd)
     try:
-        rows = run_simulator(exe, sim_arguments(ctrl, plant, hold), runs, seed, log_tmp)
+        rows = run_chunks(exe, sim_arguments(ctrl, plant, hold), runs, seed, log_tmp, progress, chunk)
         if out_dir is not None:
             log_path = out_dir / f"sim_{tag}.csv"
             os.replace(log_tmp, log_path)

@@ -21,8 +21,14 @@ def register(sub):
                    help="track the regenerative optimum (default: the drive's, [drive] regenerative)")
     g.add_argument("--dissipative", dest="regen", action="store_const", const=False,
                    help="track the dissipative optimum")
-    p.add_argument("--runs", type=int, default=DEFAULT_RUNS, help=f"runs with different noise seeds "
-                   f"(default {DEFAULT_RUNS})")
+    p.add_argument("--runs", type=int, default=None, help=f"runs with different noise seeds "
+                   f"(default {DEFAULT_RUNS}; 1 with --excite)")
+    p.add_argument("--excite", action="store_true",
+                   help="run the identification excitation (a velocity staircase within the limits, "
+                        "emtraj.excite) instead of the move; the log of run 0 (sim_excite.csv) is the input "
+                        "of emtraj identify, and it is identified here against the simulated plant")
+    p.add_argument("--bidirectional", action="store_true",
+                   help="with --excite: the staircase, then its mirror back to the start (limited travel)")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"seed of run 0; run r uses seed + r "
                    f"(default {DEFAULT_SEED})")
     p.add_argument("--out", metavar="DIR", default="out",
@@ -37,6 +43,15 @@ def register(sub):
 
 
 def run(args) -> int:
+    if args.runs is None:
+        args.runs = 1 if args.excite else DEFAULT_RUNS
+    if args.bidirectional and not args.excite:
+        raise ConfigError("--bidirectional shapes the excitation: use it with --excite")
+    if args.excite:
+        if args.regen is not None or args.profile != "optimal":
+            raise ConfigError("--excite runs the identification excitation: drop --profile/--regenerative/"
+                              "--dissipative")
+        return run_excite(args)
     if args.runs < 1 or args.runs > 100000:
         raise ConfigError(f"--runs must be in [1, 100000], not {args.runs}")
     if args.seed < 0:
@@ -87,3 +102,37 @@ def summary(rep) -> str:
     if rep.get("plot_skipped"):
         lines.append(f"plot skipped: {rep['plot_skipped']}")
     return "\n".join(lines)
+
+
+def run_excite(args) -> int:
+    """`emtraj sim AXIS --excite`: the excitation in the closed loop, its log, and its identification."""
+    from ..excite import ExcitationSpec, excitation
+    from ..identify import identify
+    from ..control import plant_settings
+
+    if args.runs < 1 or args.runs > 100000:
+        raise ConfigError(f"--runs must be in [1, 100000], not {args.runs}")
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be non-negative, not {args.seed}")
+    axis = load_axis(args.axis)
+    traj = excitation(axis, ExcitationSpec(bidirectional=args.bidirectional))
+    rep = simulate(axis, runs=args.runs, seed=args.seed, out_dir=args.out, precision=args.precision,
+                   hold=args.hold, plot=args.plot, traj=traj, tag="excite")
+    ident = identify(rep["files"]["log"], counts_per_rev=axis.section("encoder")["counts_per_rev"])
+    rep["identification"] = ident.as_dict()
+    if args.json:
+        print(json.dumps(rep, indent=2))
+    else:
+        info = traj.info["excitation"]
+        print(f"{rep['axis']}: {traj.case}; {traj.duration:.4g} s, seed {rep['seed']}")
+        print(f"tracking   RMS {1e3 * rep['tracking_rms_rad']:.4f} mrad, max {1e3 * rep['tracking_max_rad']:.4f} mrad; "
+              f"peak motor voltage {rep['peak_motor_voltage_V']:.3f} V (peak velocity {info['peak_velocity']:.4g} "
+              "rad/s)")
+        print(ident.report(plant_settings(axis).motor()).replace("  true  ", "  plant "))
+        if rep["files"]:
+            print("wrote      " + ", ".join(rep["files"].values()))
+        print(f"next:      emtraj identify {rep['files']['log']} --axis {args.axis} --out identified.toml")
+    for f in rep["faults"]:
+        print(f"emtraj sim: run {f['run']} (seed {f['seed']}) faulted: {f['fault']} at t = {f['time_s']:.4g} s",
+              file=sys.stderr)
+    return 1 if rep["faults"] else 0

@@ -1,0 +1,130 @@
+"""`emtraj flash`: build firmware/teensy41 against gen/ and upload it to a Teensy 4.1.
+
+    emtraj flash [--tool auto|pio|arduino] [--gen AXIS.toml [--excite]] [--dry-run]
+
+* pio (PlatformIO, `pip install platformio`): `pio run -e teensy41 -t upload`
+  in firmware/teensy41 (its platformio.ini includes ../../gen);
+* arduino: `arduino-cli compile --fqbn teensy:avr:teensy41 --library
+  firmware/core --library gen ... --output-dir BUILD` and then
+  `teensy_loader_cli --mcu=TEENSY41 -w -v BUILD/emtraj_teensy41.ino.hex`
+  (press the Teensy's button if it does not enter the bootloader itself).
+
+auto (the default) takes pio when it is on PATH, else arduino-cli with
+teensy_loader_cli.  A missing tool is one line on stderr and exit status 2
+(EmtrajError), as is a failing build or upload (with the tool's last line).
+
+--gen AXIS.toml first renders the axis' move into gen/ (as `emtraj gen AXIS
+--out gen`), or with --excite the identification excitation (emtraj.excite),
+whose log is the input of `emtraj identify`.  --dry-run prints the commands
+and runs nothing.
+"""
+from __future__ import annotations
+
+import shlex
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from ..errors import EmtrajError
+
+FQBN = "teensy:avr:teensy41"
+TOOLS = ("auto", "pio", "arduino")
+INSTALL = {
+    "pio": "install PlatformIO (pip install platformio) so that `pio` is on PATH",
+    "arduino-cli": "install arduino-cli and the Teensy platform (arduino-cli core install teensy:avr)",
+    "teensy_loader_cli": "install teensy_loader_cli (Debian: apt-get install teensy-loader-cli)",
+}
+
+
+def register(sub):
+    p = sub.add_parser("flash", help="build the Teensy 4.1 firmware against gen/ and upload it (PlatformIO, or "
+                       "arduino-cli + teensy_loader_cli)",
+                       description="Wraps `pio run -e teensy41 -t upload` (or arduino-cli + teensy_loader_cli) "
+                                   "in firmware/teensy41; optionally renders gen/ first.")
+    p.add_argument("--tool", choices=TOOLS, default="auto",
+                   help="auto: pio if on PATH, else arduino-cli + teensy_loader_cli (default)")
+    p.add_argument("--gen", metavar="AXIS.toml", default=None,
+                   help="render this axis' move into gen/ first (as emtraj gen AXIS --out gen)")
+    p.add_argument("--excite", action="store_true",
+                   help="with --gen: render the identification excitation instead of the move")
+    p.add_argument("--dry-run", action="store_true", help="print the commands, run nothing")
+    p.set_defaults(func=run)
+
+
+def _which(name: str) -> str:
+    path = shutil.which(name)
+    if path is None:
+        raise EmtrajError(f"`{name}` is not on PATH: {INSTALL[name]}")
+    return path
+
+
+def commands(tool: str, root: Path) -> tuple[str, list[tuple[list[str], Path]]]:
+    """(the tool chosen, [(argv, cwd)]) for a build + upload; EmtrajError when a tool is missing."""
+    if tool == "auto":
+        if shutil.which("pio"):
+            tool = "pio"
+        elif shutil.which("arduino-cli") and shutil.which("teensy_loader_cli"):
+            tool = "arduino"
+        else:
+            raise EmtrajError("no upload tool found: install PlatformIO (pip install platformio, for `pio`), "
+                              "or arduino-cli with the Teensy platform and teensy_loader_cli")
+    fw = root / "firmware" / "teensy41"
+    if tool == "pio":
+        return tool, [([_which("pio"), "run", "-e", "teensy41", "-t", "upload"], fw)]
+    cli, loader = _which("arduino-cli"), _which("teensy_loader_cli")
+    build = root / "firmware" / "build" / "teensy41"
+    sketch = fw / "emtraj_teensy41"
+    return tool, [
+        ([cli, "compile", "--fqbn", FQBN, "--library", str(root / "firmware" / "core"), "--library",
+          str(root / "gen"), "--build-property", "build.extra_flags=-DEMTRAJ_FLOAT", "--output-dir", str(build),
+          str(sketch)], root),
+        ([loader, "--mcu=TEENSY41", "-w", "-v", str(build / "emtraj_teensy41.ino.hex")], root),
+    ]
+
+
+def render_gen(axis_path: str, excite: bool, gen_dir: Path) -> list[str]:
+    from .. import codegen
+    from ..config import load_axis
+    axis = load_axis(axis_path)
+    mode = axis.section("gen")["mode"]
+    if excite:
+        from ..excite import excitation
+        traj, note = excitation(axis), ""
+    else:
+        traj, note = codegen.plan_for_gen(axis)
+    files = codegen.render(axis, traj, mode, None, note)
+    codegen.write(gen_dir, files)
+    return [str(gen_dir / name) for name in files]
+
+
+def run(args) -> int:
+    from ..sim import source_root
+    if args.excite and not args.gen:
+        raise EmtrajError("--excite renders the excitation into gen/: give the axis with --gen AXIS.toml")
+    root = source_root()
+    tool, cmds = commands(args.tool, root)
+    if args.gen:
+        if args.dry_run:
+            print(f"# would render {'the excitation of ' if args.excite else ''}{args.gen} into {root / 'gen'}")
+        else:
+            for f in render_gen(args.gen, args.excite, root / "gen"):
+                print(f"wrote {f}")
+    for argv, cwd in cmds:
+        line = f"(cd {shlex.quote(str(cwd))} && {shlex.join(argv)})"
+        print(line, flush=True)
+        if args.dry_run:
+            continue
+        try:
+            res = subprocess.run(argv, cwd=cwd, stdout=sys.stdout, stderr=subprocess.PIPE, text=True)
+        except OSError as exc:
+            raise EmtrajError(f"cannot run {argv[0]}: {exc.strerror or exc}") from None
+        if res.stderr:
+            sys.stderr.write(res.stderr)
+        if res.returncode != 0:
+            last = next((ln for ln in reversed(res.stderr.splitlines()) if ln.strip()), "")
+            raise EmtrajError(f"{Path(argv[0]).name} failed (exit status {res.returncode})"
+                              + (f": {last.strip()}" if last else ""))
+    if not args.dry_run:
+        print(f"flashed with {tool}: open the serial monitor (pio device monitor) and type `move`")
+    return 0

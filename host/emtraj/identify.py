@@ -1,0 +1,560 @@
+"""Identification of the axis from a log (paper section 7, Eqs. 50-55).
+
+Two linear least-squares fits, solved with numpy.linalg.lstsq (the
+Moore-Penrose solution of Eqs. 52 and 55):
+
+    electrical (Eqs. 50-52)   v_a = Ra i_a + kt w                  -> Ra, kt
+    mechanical (Eqs. 53-55)   kt i_a = I a + F w + C               -> I, F, C
+
+with kt from the first fit (tau = kt i_a, kt = kv).  When the log moves both
+ways, Coulomb friction reverses with the velocity and gravity does not, so the
+mechanical regressor gets a sgn(w) column: kt i_a = I a + F w + Cc sgn(w) + G,
+and C = Cc + G (the constant torque of positive motion, as model.py defines
+it), gravity_torque = G.
+
+The log (CSV, header first; '#' lines are comments) is the one that the
+firmware writes, over USB serial on the Teensy and from the native simulator:
+columns t, pos (encoder, rad), voltage (V), current (A) are required, state is
+used when present (only MOVING and HOLDING rows are fitted).  The log's vel
+column is not used.
+
+Velocity and acceleration from the encoder position
+----------------------------------------------------
+scipy.signal.savgol_filter: a Savitzky-Golay filter (a least-squares
+polynomial of order `polyorder` over a sliding window of `window` samples,
+default 25 ms, cubic), evaluated at the window's centre.  It is centred, so it
+has no delay (the log is processed offline; a causal filter of the same
+window would lag by (window - 1)/2 samples).  The same filter (its smoothing
+member, deriv=0) is applied to the voltage and the current too: a linear
+time-invariant filter applied to every signal of a linear equation keeps the
+equation, so the regressors and the regressand see the same smoothing and no
+relative delay, and the noise of v_a and i_a is averaged down by the same
+window.  The first and last half-windows (where the fit is one-sided) are
+dropped.
+
+The sample-and-hold timing (`sampling="tick"`, the firmware's log): the drive
+holds the voltage of tick k over [t_k, t_k+1), and the log's voltage and
+current at tick k are the samples just before t_k: the held voltage of the
+interval that ends there, and the current at its end.  The electrical
+equation holds at that instant, with w(t_k) from the position's first
+derivative.  The mechanical equation is written for the interval instead:
+the encoder's backward difference (pos_k - pos_k-1)/T is the exact mean
+velocity of [t_k-1, t_k] (time t_k - T/2), and its filtered derivative the
+mean acceleration there; the torque that produced them is the interval's mean
+current, which the sample at its end misses by the back-EMF change over half
+a tick (the voltage is held, La ~ 0):
+
+    mean(i) = i(t_k) + (kt/Ra) (w(t_k) - mean(w)) = i(t_k) + (kt/Ra) (T/2) a.
+
+Left out, that half tick biases I by -kt^2 T / (2 Ra): -1.2 % on the lab
+flywheel.  With `sampling="mean"` (a DAQ that averages v and i over each
+tick) no correction is made and both fits use interval means.
+
+Samples where the axis is (nearly) at rest are left out of the mechanical fit:
+there the friction is static and Eq. 53 does not hold.  The threshold is 3 %
+of the peak speed (at least 20 counts per second), and the mask is widened by
+a window on each side so that no filtered sample straddles a stop.
+
+Fit quality: the residual RMS of each fit and each parameter's standard
+error.  Filtered samples are correlated, so the ordinary least-squares
+formula would understate the errors by about the square root of the window;
+the covariance is the Newey-West (heteroskedasticity- and autocorrelation-
+consistent, Bartlett kernel) estimate with a lag of two windows.  The
+errors of the mechanical parameters include that of kt (first order).
+
+Refusals (EmtrajError, one line): a missing or non-numeric column, a dead
+channel (non-finite, or constant: e.g. a current that reads 0 A throughout),
+an axis that did not move, irregular sampling (dropped rows), and too little
+excitation: a velocity that hardly varies (its standard deviation below 5 %
+of its peak: e.g. a constant velocity makes w proportional to the constant
+column and the current constant), a current that varies less than the
+scatter of its samples, a regressor whose columns are nearly collinear
+(condition number of the column-normalised regressor above 1e3), a fit that
+explains too little of its signal (R^2 below 0.9), a non-physical estimate
+(Ra, kt or I not positive, F negative) or a relative standard error above
+`max_rel_error` (5 %) for Ra, kt or I, and, for F and C, an error of its
+torque term above 5 % of the torque's RMS.
+"""
+from __future__ import annotations
+
+import io
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import EmtrajError
+from .fileio import atomic_write_text
+from .model import Motor
+
+REQUIRED = ("t", "pos", "voltage", "current")
+MOVING_STATES = (2, 3)  # emtraj_ctrl: MOVING, HOLDING
+DEFAULT_WINDOW_S = 0.05
+DEFAULT_POLYORDER = 3
+REST_FRACTION = 0.03  # |w| below this fraction of the peak speed: at rest (static friction)
+REST_MIN_COUNTS_PER_S = 20.0
+DEFAULT_COUNTS_PER_REV = 4096
+MAX_CONDITION = 1e3
+MIN_R2 = 0.9
+MAX_REL_ERROR = 0.05
+MIN_SAMPLES = 200
+MIN_VELOCITY_VARIATION = 0.05  # std of the velocity over the log, as a fraction of its peak
+MIN_CURRENT_SNR = 1.0  # std of the filtered current over the scatter of the raw samples about it
+BOTH_WAYS_FRACTION = 0.1  # each direction must hold this fraction of the moving samples
+HAC_LAG_WINDOWS = 2
+SAMPLINGS = ("tick", "mean")
+PARAMS = ("inertia", "viscous_friction", "constant_torque", "resistance", "torque_constant")
+SYMBOLS = {"inertia": ("I", "kg m^2"), "viscous_friction": ("F", "N m s/rad"),
+           "constant_torque": ("C", "N m"), "resistance": ("Ra", "ohm"),
+           "torque_constant": ("kt", "N m/A"), "gravity_torque": ("G", "N m")}
+
+
+# -- the log ------------------------------------------------------------------------------------
+def read_log(source) -> dict:
+    """A firmware/simulator log as {column: float array}.  source: a path or the CSV text.
+
+    '#' lines are comments (the Teensy's replies); 'nan' reads as NaN.
+    """
+    if isinstance(source, (str, Path)) and "\n" not in str(source):
+        path = Path(source)
+        try:
+            text = path.read_text(encoding="utf-8", errors="replace")
+        except OSError as exc:
+            raise EmtrajError(f"cannot read {path}: {exc.strerror or exc}") from None
+        name = str(path)
+    else:
+        text, name = str(source), "the log"
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise EmtrajError(f"{name} is empty (no header line)")
+    header = [h.strip() for h in lines[0].split(",")]
+    missing = [c for c in REQUIRED if c not in header]
+    if missing:
+        raise EmtrajError(f"{name} has no column {', '.join(missing)} (header: {','.join(header)}); "
+                          "identify needs t, pos, voltage and current, as the firmware logs them")
+    if len(lines) < 2:
+        raise EmtrajError(f"{name} has a header and no data")
+    try:
+        data = np.loadtxt(io.StringIO("\n".join(lines[1:])), delimiter=",", ndmin=2)
+    except ValueError as exc:
+        raise EmtrajError(f"{name} has a row that is not numbers ({exc})") from None
+    if data.shape[1] != len(header):
+        raise EmtrajError(f"{name} has {data.shape[1]} columns per row but {len(header)} in the header")
+    return {h: data[:, i] for i, h in enumerate(header)}
+
+
+# -- the result ---------------------------------------------------------------------------------
+@dataclass
+class Fit:
+    names: tuple
+    coef: np.ndarray
+    cov: np.ndarray
+    rms: float  # residual RMS
+    r2: float
+    condition: float
+    n: int
+
+    @property
+    def stderr(self) -> np.ndarray:
+        return np.sqrt(np.maximum(np.diag(self.cov), 0.0))
+
+
+@dataclass
+class Identification:
+    params: dict  # the five [motor] values (and gravity_torque)
+    stderr: dict
+    electrical: Fit
+    mechanical: Fit
+    sample_period: float
+    window: int
+    polyorder: int
+    sampling: str
+    bidirectional: bool
+    rest_threshold: float  # rad/s
+    rows: int
+    notes: list = field(default_factory=list)
+
+    def motor(self) -> Motor:
+        p = self.params
+        return Motor(p["inertia"], p["viscous_friction"], p["constant_torque"], p["resistance"],
+                     p["torque_constant"], p.get("gravity_torque", 0.0))
+
+    def rel_error(self, name: str) -> float:
+        v = self.params[name]
+        return self.stderr[name] / abs(v) if v != 0.0 else math.inf
+
+    def as_dict(self) -> dict:
+        return {
+            "params": dict(self.params), "stderr": dict(self.stderr),
+            "electrical": {"residual_rms_V": self.electrical.rms, "r2": self.electrical.r2,
+                           "condition": self.electrical.condition, "samples": self.electrical.n},
+            "mechanical": {"residual_rms_Nm": self.mechanical.rms, "r2": self.mechanical.r2,
+                           "condition": self.mechanical.condition, "samples": self.mechanical.n,
+                           "regressors": list(self.mechanical.names)},
+            "filter": {"kind": "savgol", "window_samples": self.window, "window_s": self.window * self.sample_period,
+                       "polyorder": self.polyorder, "sample_period_s": self.sample_period},
+            "sampling": self.sampling, "bidirectional": self.bidirectional,
+            "rest_threshold_rad_s": self.rest_threshold, "rows": self.rows, "notes": list(self.notes),
+        }
+
+    def report(self, truth: Motor | None = None) -> str:
+        """The fit quality as text (truth: also the error against known values)."""
+        e, m = self.electrical, self.mechanical
+        lines = [f"identified from {self.rows} rows at {1e3 * self.sample_period:g} ms: Savitzky-Golay "
+                 f"{self.window} samples ({1e3 * self.window * self.sample_period:g} ms), order {self.polyorder}, "
+                 f"centred (no delay); current sampled at the {'tick' if self.sampling == 'tick' else 'tick mean'}",
+                 f"electrical  v_a = Ra i + kt w: {e.n} samples, residual RMS {e.rms:.4g} V, R^2 {e.r2:.6f}, "
+                 f"condition {e.condition:.3g}",
+                 f"mechanical  kt i = {' + '.join(_term_names(m.names))}: {m.n} samples, residual RMS "
+                 f"{m.rms:.4g} N m, R^2 {m.r2:.6f}, condition {m.condition:.3g}",
+                 "  parameter               value        std error    rel."
+                 + ("     true         error" if truth is not None else "")]
+        order = list(PARAMS) + (["gravity_torque"] if self.bidirectional else [])
+        for name in order:
+            sym, unit = SYMBOLS[name]
+            v, s = self.params[name], self.stderr[name]
+            rel = f"{100 * s / abs(v):6.2f} %" if v != 0 else "    -   "
+            row = f"  {sym:<3} {unit:<11} {v:14.6g} {s:12.3g}  {rel}"
+            if truth is not None:
+                tv = getattr(truth, name)
+                err = f"{100 * (v / tv - 1):+7.2f} %" if tv != 0 else f"{v - tv:+.3g}"
+                row += f"  {tv:11.6g}  {err}"
+            lines.append(row)
+        lines += [f"note: {n}" for n in self.notes]
+        return "\n".join(lines)
+
+
+TERMS = {"a": "I a", "w": "F w", "one": "C", "sgn": "Cc sgn(w)", "grav": "G"}
+
+
+def _term_names(names):
+    return [TERMS[n] for n in names]
+
+
+# -- the regression -----------------------------------------------------------------------------
+def _hac_cov(X: np.ndarray, resid: np.ndarray, lag: int) -> np.ndarray:
+    """Newey-West covariance of the least-squares coefficients (Bartlett kernel)."""
+    g = X * resid[:, None]
+    S = g.T @ g
+    for k in range(1, min(lag, len(g) - 1) + 1):
+        w = 1.0 - k / (lag + 1.0)
+        G = g[k:].T @ g[:-k]
+        S += w * (G + G.T)
+    XtX_inv = np.linalg.pinv(X.T @ X)
+    return XtX_inv @ S @ XtX_inv
+
+
+def _condition(X: np.ndarray) -> float:
+    norms = np.linalg.norm(X, axis=0)
+    if np.any(norms == 0.0):
+        return math.inf
+    return float(np.linalg.cond(X / norms))
+
+
+def fit(X: np.ndarray, y: np.ndarray, names: tuple, lag: int) -> Fit:
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    resid = y - X @ coef
+    ss_tot = float(np.sum((y - np.mean(y)) ** 2))
+    r2 = 1.0 - float(resid @ resid) / ss_tot if ss_tot > 0.0 else 0.0
+    return Fit(names, coef, _hac_cov(X, resid, lag), float(np.sqrt(np.mean(resid ** 2))), r2, _condition(X), len(y))
+
+
+def _odd_window(window_s: float, period: float, polyorder: int) -> int:
+    n = int(round(window_s / period))
+    n = max(n, polyorder + 2)
+    return n + 1 if n % 2 == 0 else n
+
+
+def _check_channel(name: str, x: np.ndarray, unit: str) -> None:
+    finite = np.isfinite(x)
+    if not finite.any():
+        raise EmtrajError(f"dead channel: the log's {name} is not a number in any row (no {name} "
+                          "measurement: fit the ADC front end, or merge the DAQ's samples into the log)")
+    if not finite.all():
+        raise EmtrajError(f"the log's {name} is not a number in {int((~finite).sum())} of {len(x)} rows")
+    if np.ptp(x) == 0.0:
+        raise EmtrajError(f"dead channel: the log's {name} reads {x[0]:g} {unit} in every row")
+
+
+def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_POLYORDER,
+             sampling: str = "tick", counts_per_rev: int | None = None,
+             max_rel_error: float = MAX_REL_ERROR, min_r2: float = MIN_R2) -> Identification:
+    """Fit Eqs. 50-55 to a log (a path, CSV text or a {column: array} dict); see the module doc."""
+    from scipy.signal import savgol_filter
+
+    if sampling not in SAMPLINGS:
+        raise EmtrajError(f"sampling must be one of {', '.join(SAMPLINGS)}, not {sampling!r}")
+    if not (isinstance(polyorder, int) and 2 <= polyorder <= 6):
+        raise EmtrajError(f"the filter's polynomial order must be an integer in [2, 6], not {polyorder!r}")
+    if not (math.isfinite(window_s) and window_s > 0.0):
+        raise EmtrajError(f"the filter window must be a positive number of seconds, not {window_s}")
+    d = log if isinstance(log, dict) else read_log(log)
+    missing = [c for c in REQUIRED if c not in d]
+    if missing:
+        raise EmtrajError(f"the log has no column {', '.join(missing)}")
+    t, pos, volt, cur = (np.asarray(d[c], dtype=float) for c in REQUIRED)
+    notes = []
+    if "state" in d:
+        st = np.asarray(d["state"])
+        keep = np.isin(st, MOVING_STATES)
+        if keep.sum() < len(st):
+            if (st == 4).any():
+                notes.append(f"the controller faulted: {int((st == 4).sum())} FAULT rows left out")
+            idx = np.flatnonzero(keep)
+            if len(idx) == 0:
+                raise EmtrajError("the log has no MOVING or HOLDING rows (state 2 or 3): the move never ran")
+            # one contiguous run of the move (a fault ends it)
+            gaps = np.flatnonzero(np.diff(idx) > 1)
+            stop = idx[gaps[0]] + 1 if len(gaps) else idx[-1] + 1
+            t, pos, volt, cur = (x[idx[0]:stop] for x in (t, pos, volt, cur))
+    n = len(t)
+    if n < MIN_SAMPLES:
+        raise EmtrajError(f"the log has {n} usable rows: identification needs at least {MIN_SAMPLES} "
+                          "(run the excitation move)")
+    for name, x, unit in (("t", t, "s"), ("pos", pos, "rad"), ("voltage", volt, "V"), ("current", cur, "A")):
+        if name == "pos" and np.isfinite(x).all() and np.ptp(x) == 0.0:
+            raise EmtrajError(f"the axis did not move: the encoder reads {x[0]:g} rad in every row "
+                              "(dead encoder channel, or the drive is not enabled)")
+        _check_channel(name, x, unit)
+    dt = np.diff(t)
+    T = float(np.median(dt))
+    if not T > 0.0:
+        raise EmtrajError("the log's time column does not increase")
+    bad = np.flatnonzero(np.abs(dt - T) > 0.01 * T)
+    if len(bad):
+        k = bad[0]
+        raise EmtrajError(f"the log is not sampled evenly: {dt[k]:.6g} s between rows at t = {t[k]:.6g} s "
+                          f"(the period is {T:.6g} s; rows were dropped?)")
+    W = _odd_window(window_s, T, polyorder)
+    if n < 4 * W:
+        raise EmtrajError(f"the log has {n} rows, too few for a {W}-sample filter window")
+    h = W // 2
+
+    def sg(x, deriv=0):
+        return savgol_filter(x, W, polyorder, deriv=deriv, delta=T, mode="interp")
+
+    # interval means: the backward difference is the exact mean velocity of [t_k-1, t_k]
+    wbar = np.empty(n)
+    wbar[1:] = np.diff(pos) / T
+    wbar[0] = wbar[1]
+    w_m, a_m = sg(wbar), sg(wbar, 1)
+    # electrical: at the tick (sampled values), or on the interval means
+    w_tick = sg(pos, 1) if sampling == "tick" else w_m
+    vf, if_ = sg(volt), sg(cur)
+    sl = slice(h, n - h)
+    Xe = np.column_stack([if_[sl], w_tick[sl]])
+    ye = vf[sl]
+    lag = HAC_LAG_WINDOWS * W
+    # excitation of the regressors, before any fit: a velocity that varies, a current that varies
+    # more than its own noise (the raw samples' scatter about the filtered ones)
+    w_std, w_peak = float(np.std(w_tick[sl])), float(np.max(np.abs(w_tick[sl])))
+    if w_std < MIN_VELOCITY_VARIATION * w_peak:
+        raise EmtrajError(f"too little excitation: the velocity is nearly constant ({np.mean(w_tick[sl]):.4g} rad/s, "
+                          f"std {w_std:.3g} rad/s), so Ra and kt, and F and C, cannot be told apart; log the "
+                          "excitation move (emtraj sim --excite, emtraj flash --gen AXIS --excite)")
+    i_sig, i_noise = float(np.std(if_[sl])), float(np.std((cur - if_)[sl]))
+    if i_sig < MIN_CURRENT_SNR * i_noise:
+        raise EmtrajError(f"too little excitation: the current varies less than its noise (std {i_sig:.3g} A of the "
+                          f"filtered current against {i_noise:.3g} A of scatter): the log needs accelerations; log "
+                          "the excitation move")
+    cond_e = _condition(Xe)
+    if not cond_e < MAX_CONDITION:
+        raise EmtrajError(f"too little excitation: the current and the velocity are nearly proportional over the "
+                          f"log (condition number {cond_e:.3g} of the electrical regressor [i, w]), so Ra and kt "
+                          "cannot be told apart; log the excitation move (emtraj sim --excite, emtraj flash "
+                          "--excite)")
+    fe = fit(Xe, ye, ("i", "w"), lag)
+    Ra, kt = (float(x) for x in fe.coef)
+    se_Ra, se_kt = (float(x) for x in fe.stderr)
+    if fe.r2 < min_r2:
+        raise EmtrajError(f"the voltage does not follow v_a = Ra i + kt w (R^2 = {fe.r2:.3g}): a bad voltage or "
+                          "current channel (scale, sign, wiring), or too little excitation against the noise")
+    if not (Ra > 0.0 and kt > 0.0):
+        raise EmtrajError(f"non-physical electrical fit (Ra = {Ra:.4g} ohm, kt = {kt:.4g} N m/A): check the signs "
+                          "of the voltage, current and encoder channels")
+    for sym, v, s in (("Ra", Ra, se_Ra), ("kt", kt, se_kt)):
+        if s > max_rel_error * v:
+            raise EmtrajError(f"too little excitation: {sym} = {v:.4g} has a relative standard error of "
+                              f"{100 * s / v:.3g} % (limit {100 * max_rel_error:g} %); log the excitation move")
+
+    # mechanical, on the intervals [t_k-1, t_k]: the current sampled at the tick is moved to the
+    # interval's mean (module doc)
+    cur_m = cur + (kt / Ra) * (0.5 * T) * a_m if sampling == "tick" else cur
+    tau = kt * sg(cur_m)
+    q = 2.0 * math.pi / (counts_per_rev or DEFAULT_COUNTS_PER_REV)
+    peak = float(np.max(np.abs(w_m[sl])))
+    thr = max(REST_FRACTION * peak, REST_MIN_COUNTS_PER_S * q)
+    moving = np.abs(w_m) > thr
+    moving[:h + 1] = False
+    moving[n - h:] = False
+    # widen the rest mask by a window: no filtered sample straddles a stop
+    rest = ~moving
+    rest_wide = np.convolve(rest.astype(float), np.ones(2 * W + 1), mode="same") > 0
+    use = moving & ~rest_wide
+    if use.sum() < MIN_SAMPLES:
+        raise EmtrajError(f"too little excitation: only {int(use.sum())} samples in motion (|w| > {thr:.3g} rad/s) "
+                          "for the mechanical fit; log the excitation move")
+    sgn = np.sign(w_m[use])
+    both = bool(min((sgn > 0).mean(), (sgn < 0).mean()) >= BOTH_WAYS_FRACTION)
+    cols = [a_m[use], w_m[use]]
+    names = ["a", "w"]
+    if both:
+        cols += [sgn, np.ones(int(use.sum()))]
+        names += ["sgn", "grav"]
+    else:
+        cols.append(np.ones(int(use.sum())))
+        names.append("one")
+        if (sgn < 0).mean() > 0.5:
+            notes.append("the log moves in the negative direction only: C is taken as pure Coulomb friction "
+                         "(no gravity part can be separated)")
+    Xm = np.column_stack(cols)
+    ym = tau[use]
+    cond_m = _condition(Xm)
+    if not cond_m < MAX_CONDITION:
+        rng = np.ptp(w_m[use])
+        raise EmtrajError(f"too little excitation: the mechanical regressor [{', '.join(names)}] is nearly "
+                          f"collinear (condition number {cond_m:.3g}; the velocity spans {rng:.3g} rad/s, the "
+                          f"acceleration RMS is {np.sqrt(np.mean(a_m[use] ** 2)):.3g} rad/s^2); I, F and C need "
+                          "varying accelerations at several velocities: log the excitation move")
+    fm = fit(Xm, ym, tuple(names), lag)
+    if fm.r2 < min_r2:
+        raise EmtrajError(f"the torque kt i does not follow I a + F w + C (R^2 = {fm.r2:.3g}): too little "
+                          "acceleration against the noise, or a bad current or encoder channel")
+    # errors: the mechanical coefficients are kt * b, b fitted on i (first order in kt's error)
+    b = fm.coef / kt
+    cov_b = fm.cov / kt ** 2
+    se = np.sqrt(np.maximum(kt ** 2 * np.diag(cov_b) + (b * se_kt) ** 2, 0.0))
+    vals = dict(zip(names, (float(x) for x in fm.coef)))
+    errs = dict(zip(names, (float(x) for x in se)))
+    I, F = vals["a"], vals["w"]
+    if both:
+        C, G = vals["sgn"] + vals["grav"], vals["grav"]
+        se_C = math.sqrt(errs["sgn"] ** 2 + errs["grav"] ** 2 + 2 * float(fm.cov[2, 3]))
+        se_G = errs["grav"]
+    else:
+        C = vals["one"] if (sgn < 0).mean() <= 0.5 else -vals["one"]
+        G, se_C, se_G = 0.0, errs["one"], 0.0
+    if not I > 0.0:
+        raise EmtrajError(f"non-physical mechanical fit: I = {I:.4g} kg m^2 (too little acceleration, or the "
+                          "encoder counts the other way than the current)")
+    if errs["a"] > max_rel_error * I:
+        raise EmtrajError(f"too little excitation: I = {I:.4g} kg m^2 has a relative standard error of "
+                          f"{100 * errs['a'] / I:.3g} % (limit {100 * max_rel_error:g} %): the log needs larger "
+                          "accelerations; log the excitation move")
+    tau_rms = float(np.sqrt(np.mean(ym ** 2)))
+    w_rms = float(np.sqrt(np.mean(w_m[use] ** 2)))
+    if errs["w"] * w_rms > max_rel_error * tau_rms or se_C > max_rel_error * tau_rms:
+        raise EmtrajError(f"too little excitation: F and C are poorly separated (F = {F:.4g} +- {errs['w']:.2g}, "
+                          f"C = {C:.4g} +- {se_C:.2g}): the log needs cruises at several velocities; log the "
+                          "excitation move")
+    if F < 0.0:
+        if -F > 2.0 * errs["w"]:
+            raise EmtrajError(f"non-physical mechanical fit: F = {F:.4g} N m s/rad is negative")
+        notes.append(f"F = {F:.3g} is negative but within 2 standard errors of 0: written as 0")
+        F = 0.0
+    params = {"inertia": I, "viscous_friction": F, "constant_torque": C, "resistance": Ra,
+              "torque_constant": kt, "gravity_torque": G}
+    stderr = {"inertia": errs["a"], "viscous_friction": errs["w"], "constant_torque": se_C,
+              "resistance": se_Ra, "torque_constant": se_kt, "gravity_torque": se_G}
+    return Identification(params, stderr, fe, fm, T, W, polyorder, sampling, bool(both), float(thr), n, notes)
+
+
+# -- output -------------------------------------------------------------------------------------
+def _toml_value(x) -> str:
+    if isinstance(x, bool):
+        return "true" if x else "false"
+    if isinstance(x, int):
+        return str(x)
+    if isinstance(x, float):
+        if math.isinf(x):
+            return "inf" if x > 0 else "-inf"
+        return repr(x)
+    if isinstance(x, str):
+        return json.dumps(x)  # a TOML basic string is a JSON string for these characters
+    raise EmtrajError(f"cannot write {x!r} to TOML")
+
+
+def motor_section(ident: Identification, source: str = "", gravity: float | None = None) -> str:
+    """The [motor] table with each value's standard error as a comment.
+
+    gravity: the base file's gravity_torque, kept when the log moved one way only
+    (it cannot separate gravity from Coulomb friction: C is their sum either way).
+    """
+    lines = [f"[motor]                     # identified (emtraj identify{(' ' + source) if source else ''}; "
+             "Eqs. 50-55), +- one standard error"]
+    keys = list(PARAMS) + (["gravity_torque"] if ident.bidirectional else [])
+    for k in keys:
+        sym, unit = SYMBOLS[k]
+        lines.append(f"{k} = {_toml_value(float(ident.params[k]))}  # {sym}, {unit}, +- {ident.stderr[k]:.2g}")
+    if not ident.bidirectional and gravity:
+        lines.append(f"gravity_torque = {_toml_value(float(gravity))}  # G, N m, kept from the base file "
+                     "(a one-direction log does not separate it from the Coulomb part of C)")
+    return "\n".join(lines) + "\n"
+
+
+def axis_text(ident: Identification, base_text: str | None = None, log: dict | None = None,
+              source: str = "") -> str:
+    """A complete axis file: the base file with its [motor] replaced, or [motor] and a [move] from the log."""
+    import re
+
+    from .config import tomllib
+
+    gravity = None
+    if base_text is not None:
+        try:
+            gravity = tomllib.loads(base_text).get("motor", {}).get("gravity_torque")
+        except tomllib.TOMLDecodeError as exc:
+            raise EmtrajError(f"the base axis file is not valid TOML: {exc}") from None
+    motor = motor_section(ident, source, gravity if isinstance(gravity, (int, float)) else None)
+    if base_text is None:
+        move = ""
+        if log is not None and "ref_pos" in log and len(log["ref_pos"]):
+            rp = np.asarray(log["ref_pos"], dtype=float)
+            dur = float(log["t"][-1] - log["t"][0])
+            if "state" in log and (np.asarray(log["state"]) == 2).any():
+                tt = np.asarray(log["t"])[np.asarray(log["state"]) == 2]
+                dur = float(tt[-1] - tt[0]) + float(np.median(np.diff(log["t"])))
+            if np.isfinite(rp).all() and dur > 0:
+                move = (f"\n[move]                      # the logged move; replace it with the move to plan\n"
+                        f"start = {_toml_value(float(rp[0]))}\nend = {_toml_value(float(rp[-1]))}\n"
+                        f"duration = {_toml_value(dur)}\n")
+        if not move:
+            move = "\n[move]                      # replace with the move to plan\nstart = 0.0\nend = 1.0\nduration = 1.0\n"
+        return motor + move
+    # replace the [motor] table of the base file, keeping every other line (and comment)
+    lines = base_text.splitlines(keepends=True)
+    head = [i for i, ln in enumerate(lines) if re.match(r"\s*\[\s*motor\s*\]", ln)]
+    if len(head) == 1:
+        start = head[0]
+        end = next((i for i in range(start + 1, len(lines)) if re.match(r"\s*\[", lines[i])), len(lines))
+        # keep the blank/comment lines that lead into the next table
+        while end - 1 > start and (not lines[end - 1].strip() or lines[end - 1].lstrip().startswith("#")):
+            end -= 1
+        return "".join(lines[:start]) + motor + "".join(lines[end:])
+    return motor + "\n" + base_text
+
+
+def write_axis(path, ident: Identification, base_path=None, log: dict | None = None, source: str = "") -> str:
+    """Write the identified axis file atomically; returns its text.  It is validated first (load_axis)."""
+    from .config import axis_from_dict, tomllib
+
+    base_text = None
+    if base_path is not None:
+        try:
+            base_text = Path(base_path).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise EmtrajError(f"cannot read {base_path}: {exc.strerror or exc}") from None
+    text = axis_text(ident, base_text, log, source)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:  # pragma: no cover - the writer's own output
+        raise EmtrajError(f"the identified axis file would not be valid TOML ({exc})") from None
+    axis = axis_from_dict(data, text.encode())
+    m = ident.motor()
+    for k in PARAMS:
+        if getattr(axis.motor, k) != getattr(m, k):  # the merge went wrong: rebuild from the parsed data
+            raise EmtrajError(f"could not merge [motor] into {base_path}: write without --axis")
+    atomic_write_text(path, text)
+    return text
