@@ -168,3 +168,12 @@ def test_flash_with_arduino_cli_and_teensy_loader(tmp_path):
     assert calls[0].startswith("arduino-cli compile --fqbn teensy:avr:teensy41 --library ")
     assert "build.extra_flags=-DEMTRAJ_FLOAT" in calls[0]
     assert calls[1].startswith("loader --mcu=TEENSY41 -w -v ") and calls[1].endswith("emtraj_teensy41.ino.hex")
+
+
+def test_table_falls_back_to_ascii(demo, monkeypatch):
+    import emtraj.demo as d
+    _, _, _, summary = demo
+    monkeypatch.setattr(d, "_can_print", lambda text: False)
+    text = d.table_text(summary["tests"], 3)
+    text.encode("ascii")
+    assert "E-hat (mJ)" in text and "sigma-hat (mJ)" in text and " yes " in text

@@ -315,14 +315,21 @@ def _grid(rows: list[dict], unicode: bool) -> list[list[str]]:
             for label, key, fmt in TABLE]
 
 
+def _width(text: str) -> int:
+    """Columns on a terminal: combining marks (the hat of σ̂) take none."""
+    import unicodedata
+    return sum(0 if unicodedata.combining(ch) else 1 for ch in text)
+
+
 def table_text(rows: list[dict], runs: int) -> str:
     unicode = _can_print("✓×σ̂Ê")
     grid = _grid(rows, unicode)
-    w0 = max(len(g[0]) for g in grid)
-    wc = max(len(c) for g in grid for c in g[1:])
-    lines = ["  ".join([g[0].ljust(w0)] + [c.rjust(wc) for c in g[1:]]) for g in grid]
-    lines.insert(6, "-" * len(lines[0]))
-    lines.insert(1, "-" * len(lines[0]))
+    w0 = max(_width(g[0]) for g in grid)
+    wc = max(_width(c) for g in grid for c in g[1:])
+    lines = ["  ".join([g[0] + " " * (w0 - _width(g[0]))] + [" " * (wc - _width(c)) + c for c in g[1:]])
+             for g in grid]
+    lines.insert(6, "-" * _width(lines[0]))
+    lines.insert(1, "-" * _width(lines[0]))
     return "\n".join(lines) + f"\n({runs} runs per test; E, Ê: means over the runs; err: measured vs planned)" \
         .replace("Ê", "Ê" if unicode else "E-hat")
 
