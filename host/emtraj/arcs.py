@@ -212,10 +212,32 @@ class Arc:
         return [s for s in out if -h < s < h]
 
 
+def decay_state(k, p, v, a, s):
+    """State s after the start of a decaying arc (a' = -k a: coast, short), exactly.
+
+    a = a0 e^{-x}, v = v0 + a0 s E1, p = p0 + v0 s + a0 s^2 E2 with x = k s,
+    E1 = (1 - e^{-x})/x, E2 = (x - 1 + e^{-x})/x^2, by expm1 (series below 1e-4).
+    Evaluating from the start in the centred basis would cost eps e^{x} of the
+    start state: a0 cosh x and -a0 sinh x cancel down to a0 e^{-x}.
+    """
+    x = k * s
+    if x < 1e-4:
+        e1 = 1.0 - x / 2.0 + x * x / 6.0
+        e2 = 0.5 - x / 6.0 + x * x / 24.0
+    else:
+        em = -math.expm1(-x)  # 1 - e^{-x}
+        e1 = em / x
+        e2 = (x - em) / (x * x)
+    ae = a * math.exp(-x)
+    return p + v * s + a * s * s * e2, v + a * s * e1, ae, -k * ae
+
+
 def arc_from_start(kind: str, t0: float, duration: float, k: float,
                    p0: float, v0: float, a0: float, j0: float) -> Arc:
     """Build an arc from its start state (moves the state to the midpoint)."""
     h = 0.5 * duration
-    probe = Arc(kind, t0, duration, k, p0, v0, a0, j0)
-    pm, vm, am, jm = probe.state(h)
+    if k > 0.0 and j0 == -k * a0:
+        pm, vm, am, jm = decay_state(k, p0, v0, a0, h)
+    else:
+        pm, vm, am, jm = Arc(kind, t0, duration, k, p0, v0, a0, j0).state(h)
     return Arc(kind, t0, duration, k, pm, vm, am, jm)

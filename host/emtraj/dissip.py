@@ -59,7 +59,7 @@ import math
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar, root
 
-from .arcs import Arc, arc_from_start
+from .arcs import Arc, arc_from_start, decay_state as _decay_after
 from .model import Motor
 from .profile import chain_arcs, chain_end, check_rate, finish, hold_trajectory, require_feasible, to_world
 from .regen import RegenSolver, plan_regenerative
@@ -100,9 +100,14 @@ class DissipSolver:
         self.t1 = self.alim / self.jlim if math.isfinite(self.jlim) else 0.0
 
     # -- pieces ---------------------------------------------------------------
+    a_ref = math.inf  # reference start acceleration without both limits (set by start_guess)
+
     def start_guess(self, regen_sol):
         """First guess of ts from the regenerative optimum (see `start`)."""
         a_entry = regen_sol.get("a_entry")
+        if math.isinf(self.jlim) and math.isinf(self.alim):
+            self.a_ref = abs(a_entry) if a_entry else self.D / self.tf ** 2
+            return 0.0
         if math.isinf(self.jlim) and a_entry is not None and math.isfinite(self.alim) and a_entry < self.alim:
             return 0.1 * self.tf * math.log(max(a_entry, 1e-300) / self.alim)
         return regen_sol["ts"]
@@ -115,8 +120,9 @@ class DissipSolver:
         ts; for ts < 0 to alim exp(10 ts/tf) < alim with no plateau (the arc starts
         at t = 0), a smooth continuation so that the root finder can cross ts = 0.
         """
-        if math.isinf(self.jlim) and ts < 0.0:
-            return [], (self.alim * math.exp(10.0 * ts / self.tf), 0.0, 0.0)
+        if math.isinf(self.jlim) and (ts < 0.0 or math.isinf(self.alim)):
+            ref = self.alim if math.isfinite(self.alim) else self.a_ref
+            return [], (ref * math.exp(10.0 * ts / self.tf), 0.0, 0.0)
         return self.regen.start_segments(ts), self.regen.start_state(ts)
 
     def torque(self, v, a):
@@ -167,8 +173,7 @@ class DissipSolver:
         arc jerk j0 and coast sigma."""
         tf = self.tf
         segs, (a, v, p) = self.start(ts)
-        if math.isinf(self.jlim):
-            ts = max(ts, 0.0)  # (ts < 0 only encodes a smaller acceleration step)
+        ts = sum(d for _, d, _, _ in segs)  # the arc starts where the start piece ends
         arcs = chain_arcs(segs) if want_arcs else None
         s_max = tf - ts
         tm = self.switch_time((p, v, a, j0), s_max)
@@ -184,7 +189,7 @@ class DissipSolver:
         if sigma > 0.0:
             if want_arcs:
                 arcs.append(arc_from_start("coast", t, sigma, self.mu, pe, ve, ae, -self.mu * ae))
-            pe, ve, ae, _ = _state_after(self.mu, pe, ve, ae, -self.mu * ae, sigma)
+            pe, ve, ae, _ = _decay_after(self.mu, pe, ve, ae, sigma)
             t += sigma
         T_b = tf - t
         if T_b < 0.0:
@@ -202,7 +207,7 @@ class DissipSolver:
         def F(x):
             try:
                 _, (rv, rp), _ = self.build(float(x[0]) * self.tf, float(x[1]) * self.jscale, sigma, False)
-            except _Infeasible:
+            except (_Infeasible, ArithmeticError, ValueError):
                 return [1e3, 1e3]
             return [rv / vscale, rp / self.D]
 
@@ -210,8 +215,11 @@ class DissipSolver:
                    options={"xtol": 1e-13})
         if not sol.success or max(abs(r) for r in sol.fun) > 1e-10:
             raise _Infeasible(sol.message)
-        ts, j0 = sol.x[0] * self.tf, sol.x[1] * self.jscale
-        arcs, _, dmin = self.build(ts, j0, sigma)
+        ts, j0 = float(sol.x[0]) * self.tf, float(sol.x[1]) * self.jscale
+        try:
+            arcs, _, dmin = self.build(ts, j0, sigma)
+        except (ArithmeticError, ValueError) as exc:
+            raise _Infeasible(str(exc)) from None
         if dmin < -1e-12 * self.tf or (ts < 0.0 and math.isfinite(self.jlim)):
             raise _Infeasible("negative piece duration")
         return arcs, (ts, j0)
@@ -314,8 +322,7 @@ class DissipCruiseSolver(DissipSolver):
     def build(self, ts, tc, sigma, want_arcs=True):
         tf, vl = self.tf, self.vlim
         segs, (a, v, p) = self.start(ts)
-        if math.isinf(self.jlim):
-            ts = max(ts, 0.0)
+        ts = sum(d for _, d, _, _ in segs)
         if v >= vl or a <= 0.0:
             raise _Infeasible("start reaches vlim")
         h = 2.0 * math.atanh(min(self.lam * (vl - v) / a, 1.0 - 1e-16)) / self.lam if self.lam > 0 \
@@ -407,7 +414,7 @@ class DissipShortSolver(DissipSolver):
     def build(self, ts, j0, T2, sigma, sigma2, want_arcs=True):
         tf, jl, al = self.tf, self.jlim, self.alim
         segs, (a, v, p) = self.start(ts)
-        ts = max(ts, 0.0) if math.isinf(jl) else ts
+        ts = sum(d for _, d, _, _ in segs)
         arcs = chain_arcs(segs) if want_arcs else None
         v_star = v
         tm = self.switch_time((p, v, a, j0), tf - ts)
@@ -423,23 +430,28 @@ class DissipShortSolver(DissipSolver):
         if sigma > 0.0:
             if want_arcs:
                 arcs.append(arc_from_start("coast", t, sigma, self.mu, p, v, a, -self.mu * a))
-            p, v, a, _ = _state_after(self.mu, p, v, a, -self.mu * a, sigma)
+            p, v, a, _ = _decay_after(self.mu, p, v, a, sigma)
             t += sigma
         if a < self.a_short(v):
             raise _Infeasible("coast ends below the short-circuit deceleration")
-        # -jlim until the acceleration meets -alim or the short-circuit bound
-        c2, c1, c0 = -0.5 * self.mu2 * jl, self.mu2 * a - jl, a - self.a_short(v)
-        hits = [r for r in _real_roots(c2, c1, c0) if r >= 0.0]
-        t_short = min(hits) if hits else math.inf
-        t_alim = (al + a) / jl
         brake = []
-        if t_alim < t_short:
-            brake.append(("jerk_down", t_alim, -jl, None))
-            v_plateau = v + a * t_alim - 0.5 * jl * t_alim ** 2
-            v_sw = (al - self.c_short) / self.mu2
-            brake.append(("decel", max(v_plateau - v_sw, 0.0) / al, 0.0, None))
+        v_sw = (al - self.c_short) / self.mu2  # below this speed the short brakes less than alim
+        if math.isinf(jl):
+            # the acceleration steps: to -alim while the short would brake harder, else onto the short
+            if v > v_sw:
+                brake.append(("decel", (v - v_sw) / al, 0.0, -al))
         else:
-            brake.append(("jerk_down", t_short, -jl, None))
+            # -jlim until the acceleration meets -alim or the short-circuit bound
+            c2, c1, c0 = -0.5 * self.mu2 * jl, self.mu2 * a - jl, a - self.a_short(v)
+            hits = [r for r in _real_roots(c2, c1, c0) if r >= 0.0]
+            t_short = min(hits) if hits else math.inf
+            t_alim = (al + a) / jl
+            if t_alim < t_short:
+                brake.append(("jerk_down", t_alim, -jl, None))
+                v_plateau = v + a * t_alim - 0.5 * jl * t_alim ** 2
+                brake.append(("decel", max(v_plateau - v_sw, 0.0) / al, 0.0, None))
+            else:
+                brake.append(("jerk_down", t_short, -jl, None))
         if want_arcs:
             arcs += chain_arcs(brake, t, p, v, a)
         p, v, a = chain_end(brake, p, v, a)
@@ -448,7 +460,7 @@ class DissipShortSolver(DissipSolver):
         if sigma2 > 0.0:
             if want_arcs:
                 arcs.append(arc_from_start("short", t, sigma2, self.mu2, p, v, a, -self.mu2 * a))
-            p, v, a, _ = _state_after(self.mu2, p, v, a, -self.mu2 * a, sigma2)
+            p, v, a, _ = _decay_after(self.mu2, p, v, a, sigma2)
             t += sigma2
         j2 = self.lam ** 2 * (v - v_star) + j0
         if T2 < 0.0:
@@ -457,8 +469,8 @@ class DissipShortSolver(DissipSolver):
             arcs.append(arc_from_start("optimal", t, T2, self.lam, p, v, a, j2))
         p, v, a, _ = _state_after(self.lam, p, v, a, j2, T2)
         t += T2
-        t_e = -a / jl
-        end = [("jerk_up", t_e, jl, None)]
+        t_e = -a / jl if math.isfinite(jl) else 0.0  # without a jerk limit a steps to 0 at tf
+        end = [("jerk_up", t_e, jl, None)] if t_e > 0.0 else []
         if want_arcs:
             arcs += chain_arcs(end, t, p, v, a)
         pf, vf, _ = chain_end(end, p, v, a)
@@ -473,7 +485,7 @@ class DissipShortSolver(DissipSolver):
             try:
                 _, (rv, rp, rt), _ = self.build(float(x[0]) * tf, float(x[1]) * self.jscale,
                                                 float(x[2]) * tf, sigma, sigma2, False)
-            except _Infeasible:
+            except (_Infeasible, ArithmeticError, ValueError):
                 return [1e3, 1e3, 1e3]
             return [rv / vscale, rp / self.D, rt / tf]
 
@@ -481,8 +493,11 @@ class DissipShortSolver(DissipSolver):
                    options={"xtol": 1e-13})
         if not sol.success or max(abs(r) for r in sol.fun) > 1e-10:
             raise _Infeasible(sol.message)
-        x = (sol.x[0] * tf, sol.x[1] * self.jscale, sol.x[2] * tf)
-        arcs, _, dmin = self.build(*x, sigma, sigma2)
+        x = (float(sol.x[0]) * tf, float(sol.x[1]) * self.jscale, float(sol.x[2]) * tf)
+        try:
+            arcs, _, dmin = self.build(*x, sigma, sigma2)
+        except (ArithmeticError, ValueError) as exc:
+            raise _Infeasible(str(exc)) from None
         if dmin < -1e-12 * tf or (x[0] < 0.0 and math.isfinite(self.jlim)):
             raise _Infeasible("negative piece duration")
         return arcs, x
@@ -560,23 +575,21 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
                           regen.case + " (no negative power: the regenerative optimum)", tm,
                           switch_times=list(regen.switch_times))
         return finish(traj)
-    if math.isinf(limits.jerk) and math.isinf(limits.acceleration):
-        # Known gap (issue 3): without both limits the braking piece is unbounded and
-        # the coast family does not apply; the optimum then ends with its own arcs.
-        return _fallback(regen, "no jerk or acceleration limit: the braking piece is undefined")
+    unlimited = math.isinf(limits.jerk) and math.isinf(limits.acceleration)
     mframe = motor.in_move_frame(move.direction)
     solver = DissipSolver(mframe, limits, D, move.duration)
     sol = regen.info["solution"]
     candidates, why = [], []
-    solvers = [solver] + ([DissipCruiseSolver(mframe, limits, D, move.duration)]
-                          if math.isfinite(limits.velocity) else [])
+    # without both limits the paper's braking piece is undefined: only the short family applies
+    solvers = [] if unlimited else [solver] + ([DissipCruiseSolver(mframe, limits, D, move.duration)]
+                                               if math.isfinite(limits.velocity) else [])
     for s in solvers:  # without and with the cruise at vlim: keep the cheaper
         try:
             arcs = s.solve_coast(sol)
             candidates.append((s.energy(arcs), arcs))
         except _Infeasible as exc:
             why.append(str(exc))
-    if math.isfinite(limits.jerk):
+    if True:
         try:  # free braking to the zero-voltage arc, then a second arc (DissipShortSolver)
             arcs = _solve_short(mframe, limits, D, move.duration, sol, solver)
             candidates.append((DissipShortSolver(mframe, limits, D, move.duration).energy(arcs), arcs))
@@ -585,8 +598,11 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     if not candidates:
         # Known gap (issue 3): the coast family does not cover this move.
         return _fallback(regen, "no coast structure fits: " + "; ".join(why))
-    arcs = min(candidates, key=lambda c: c[0])[1]
-    arcs = to_world([a for a in arcs if a.duration > 0.0], move)
+    arcs = [a for a in min(candidates, key=lambda c: c[0])[1] if a.duration > 0.0]
+    last = arcs[-1]
+    if last.t1 != move.duration:  # the time condition holds to the root tolerance: snap the end
+        arcs[-1] = arc_from_start(last.kind, last.t0, move.duration - last.t0, last.k, *last.start_state())
+    arcs = to_world(arcs, move)
     traj = Trajectory(arcs, motor, limits, move, "dissipative", _case(arcs), tm,
                       switch_times=[a.t0 for a in arcs[1:]])
     traj = finish(traj)
