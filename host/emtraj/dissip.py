@@ -48,9 +48,36 @@ Derivations (the paper's section 4.1 is partly garbled; ERRATA.md):
   structure on the numerical case at 0.185 s (its jerk between cruise and
   coast is ~ -2e5 rad/s^3, well inside jlim: an arc, not a jerk ramp).
 
+* Zero-voltage braking and a second arc (not in the paper).  Braking is free
+  while P < 0, i.e. while a >= a_short(v) = -(mu2 v + C/I), mu2 = (F + kt^2/Ra)/I,
+  the deceleration of the shorted motor (v_a = 0).  When the stop needs more,
+  the motor would plug (v_a < 0, P > 0).  The optimum then brakes at -jlim (and
+  -alim) down to that bound, rides the zero-voltage ("short") arc (k = mu2,
+  j = -mu2 a, P = 0 exactly), and ends on a second optimal arc that shares the
+  particular velocity K of the first (the costate p1 is constant: its jerk is
+  lambda^2 (v - v_ref) + j_ref), then a +jlim ramp to a = 0 at tf.  The referee
+  finds this on high-resistance axes, where the paper's braking piece is
+  10-30 % above the optimum.
+
+Every structure is a family = prefix x suffix:
+
+  prefix "arc":    start(t*) -> optimal arc (j0) -> [coast sigma]      unknowns t*, j0
+  prefix "cruise": start(t*) -> arc to vlim -> cruise tc -> second arc
+                   -> [coast sigma]                                    unknowns t*, tc
+  suffix "brake":  the constrained braking piece                        no unknown
+  suffix "short":  braking to the short arc (sigma2) -> arc (T2) -> +jlim ramp
+                                                                        unknown T2
+
+The unknowns come from the end conditions (v = 0 and p = D at tf, and the
+time for "short") by scipy.optimize.root (hybr, xtol 1e-13), each member
+seeding its neighbours (continuation); the free lengths -- sigma, and sigma2
+for "short" -- by Eq. 48: a bounded scalar minimisation (1-D) or Powell's method
+(2-D) of the exact energy.  The cheapest feasible member of all families wins.
+
 When the regenerative optimum never has negative power it is also the
 dissipative optimum (the cost is the same function there, and it is the
-minimum of a lower bound), and it is returned.
+minimum of a lower bound), and it is returned.  When no family fits, the
+regenerative profile is returned, flagged in `case` and `info["fallback"]`.
 """
 from __future__ import annotations
 
@@ -68,6 +95,9 @@ from .trajectory import Limits, Move, Trajectory, poly_positive_energy
 
 class _Infeasible(Exception):
     pass
+
+
+_NUMERIC = (ArithmeticError, ValueError)
 
 
 def _real_roots(c2, c1, c0):
@@ -90,18 +120,28 @@ def _state_after(k, p, v, a, j, s):
 
 
 class DissipSolver:
+    """The pieces shared by every family (move frame: positive distance D from 0)."""
+
+    a_ref = math.inf  # start acceleration scale without both limits (set by start_guess)
+
     def __init__(self, motor: Motor, limits: Limits, D: float, tf: float):
         self.motor, self.limits, self.D, self.tf = motor, limits, D, tf
         self.regen = RegenSolver(motor, limits, D, tf)
         self.lam = self.regen.lam
         self.I, self.F, self.C = motor.inertia, motor.viscous_friction, motor.constant_torque
         self.mu = self.F / self.I
+        self.mu2 = (self.F + motor.torque_constant ** 2 / motor.resistance) / self.I
         self.vlim, self.alim, self.jlim = limits.velocity, limits.acceleration, limits.jerk
         self.t1 = self.alim / self.jlim if math.isfinite(self.jlim) else 0.0
 
-    # -- pieces ---------------------------------------------------------------
-    a_ref = math.inf  # reference start acceleration without both limits (set by start_guess)
+    def torque(self, v, a):
+        return self.I * a + self.F * v + self.C
 
+    def a_short(self, v):
+        """Deceleration of the shorted motor (v_a = 0): the most that braking gets for free."""
+        return -(self.mu2 * v + self.C / self.I)
+
+    # -- the start piece ------------------------------------------------------
     def start_guess(self, regen_sol):
         """First guess of ts from the regenerative optimum (see `start`)."""
         a_entry = regen_sol.get("a_entry")
@@ -117,17 +157,15 @@ class DissipSolver:
 
         With a jerk limit, ts is t* of the regenerative planner (ramp, then alim).
         Without one the acceleration steps at t = 0: for ts >= 0 to alim, held for
-        ts; for ts < 0 to alim exp(10 ts/tf) < alim with no plateau (the arc starts
-        at t = 0), a smooth continuation so that the root finder can cross ts = 0.
+        ts; for ts < 0 (or without alim) to ref exp(10 ts/tf) with no plateau, a
+        smooth continuation so that the root finder can cross ts = 0.
         """
         if math.isinf(self.jlim) and (ts < 0.0 or math.isinf(self.alim)):
             ref = self.alim if math.isfinite(self.alim) else self.a_ref
             return [], (ref * math.exp(10.0 * ts / self.tf), 0.0, 0.0)
         return self.regen.start_segments(ts), self.regen.start_state(ts)
 
-    def torque(self, v, a):
-        return self.I * a + self.F * v + self.C
-
+    # -- switch time (Eqs. 37-40) ---------------------------------------------
     def switch_time(self, arc_start_state, s_max):
         """First s in (0, s_max] where the torque on the arc is zero (Eqs. 37-40), or None."""
         p0, v0, a0, j0 = arc_start_state
@@ -155,6 +193,66 @@ class DissipSolver:
             s -= self.torque(v, a) / d
         return s
 
+    def arc_to_switch(self, arcs, t, p, v, a, j, sigma, s_max):
+        """Optimal arc from (p, v, a, j) to the zero-torque switch (+ min(sigma, 0)),
+        then the coast for sigma > 0.  Returns (t, p, v, a, durations)."""
+        tm = self.switch_time((p, v, a, j), s_max)
+        if tm is None:
+            raise _Infeasible("torque never reaches zero")
+        s_end = tm + min(sigma, 0.0)
+        if s_end < 0.0:
+            raise _Infeasible("arc shorter than zero")
+        if arcs is not None and s_end > 0.0:
+            arcs.append(arc_from_start("optimal", t, s_end, self.lam, p, v, a, j))
+        t += s_end
+        p, v, a, _ = _state_after(self.lam, p, v, a, j, s_end)
+        if sigma > 0.0:
+            if arcs is not None:
+                arcs.append(arc_from_start("coast", t, sigma, self.mu, p, v, a, -self.mu * a))
+            p, v, a, _ = _decay_after(self.mu, p, v, a, sigma)
+            t += sigma
+        return t, p, v, a, [s_end]
+
+    # -- prefixes ---------------------------------------------------------------
+    def prefix_arc(self, x, sigma, arcs):
+        """start(t*) -> optimal arc (jerk j0) -> switch -> coast.  x = (t*, j0)."""
+        ts, j0 = x
+        segs, (a, v, p) = self.start(ts)
+        t0 = sum(d for _, d, _, _ in segs)  # the arc starts where the start piece ends
+        if arcs is not None:
+            arcs += chain_arcs(segs)
+        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, p, v, a, j0, sigma, self.tf - t0)
+        return t, p2, v2, a2, (v, j0), [d for _, d, _, _ in segs] + durs
+
+    def prefix_cruise(self, x, sigma, arcs):
+        """start(t*) -> arc to vlim (a = 0) -> cruise tc -> second arc -> switch -> coast.
+
+        The second arc leaves vlim with a = 0 and the jerk jm the first one ends with:
+        the same costate p1, so the same particular velocity K (section 4.2, "Eq. 31
+        with t_o*").  x = (t*, tc)."""
+        ts, tc = x
+        tf, vl, lam = self.tf, self.vlim, self.lam
+        segs, (a, v, p) = self.start(ts)
+        t0 = sum(d for _, d, _, _ in segs)
+        if v >= vl or a <= 0.0:
+            raise _Infeasible("start reaches vlim")
+        h = 2.0 * math.atanh(min(lam * (vl - v) / a, 1.0 - 1e-16)) / lam if lam > 0 else 2.0 * (vl - v) / a
+        jm = -a / self.regen.fn.S1(h)
+        j_s = Arc("", 0.0, 0.0, lam, 0.0, vl, 0.0, jm).state(-h)[3]  # jerk at the arc start
+        if arcs is not None:
+            arcs += chain_arcs(segs)
+            arcs.append(arc_from_start("optimal", t0, h, lam, p, v, a, j_s))
+        pe = _state_after(lam, p, v, a, j_s, h)[0]
+        if tc < 0.0:
+            raise _Infeasible("negative cruise")
+        t = t0 + h
+        if arcs is not None and tc > 0.0:
+            arcs.append(Arc("cruise", t, tc, 0.0, pe + 0.5 * vl * tc, vl, 0.0, 0.0))
+        t += tc
+        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t, pe + vl * tc, vl, 0.0, jm, sigma, tf - t)
+        return t, p2, v2, a2, (vl, jm), [d for _, d, _, _ in segs] + [h, tc] + durs
+
+    # -- suffixes ---------------------------------------------------------------
     def braking_segments(self, a_so, T_b):
         jl, al = self.jlim, self.alim
         if math.isinf(jl):
@@ -167,283 +265,31 @@ class DissipSolver:
             tb2 = T_b - tb1 - tb3
         return [("jerk_down", tb1, -jl, None), ("decel", tb2, 0.0, None), ("jerk_up", tb3, jl, None)]
 
-    # -- a member of the family: (t*, j0) given sigma -------------------------
-    def build(self, ts, j0, sigma, want_arcs=True):
-        """Arcs (move frame, if want_arcs) and end residuals for start length ts,
-        arc jerk j0 and coast sigma."""
-        tf = self.tf
-        segs, (a, v, p) = self.start(ts)
-        ts = sum(d for _, d, _, _ in segs)  # the arc starts where the start piece ends
-        arcs = chain_arcs(segs) if want_arcs else None
-        s_max = tf - ts
-        tm = self.switch_time((p, v, a, j0), s_max)
-        if tm is None:
-            raise _Infeasible("torque never reaches zero")
-        s_end = tm + min(sigma, 0.0)
-        if s_end < 0.0:
-            raise _Infeasible("arc shorter than zero")
-        if want_arcs and s_end > 0:
-            arcs.append(arc_from_start("optimal", ts, s_end, self.lam, p, v, a, j0))
-        t = ts + s_end
-        pe, ve, ae, _ = _state_after(self.lam, p, v, a, j0, s_end)
-        if sigma > 0.0:
-            if want_arcs:
-                arcs.append(arc_from_start("coast", t, sigma, self.mu, pe, ve, ae, -self.mu * ae))
-            pe, ve, ae, _ = _decay_after(self.mu, pe, ve, ae, sigma)
-            t += sigma
-        T_b = tf - t
+    def suffix_brake(self, t, p, v, a, ref, y, sigma2, arcs):
+        """The constrained braking piece (replaces Eq. 45) over the time left."""
+        T_b = self.tf - t
         if T_b < 0.0:
             raise _Infeasible("no time left to brake")
-        bsegs = self.braking_segments(ae, T_b)
-        pf, vf, af = chain_end(bsegs, pe, ve, ae)
-        if want_arcs:
-            arcs += chain_arcs(bsegs, t, pe, ve, ae)
-        durations = [d for _, d, _, _ in segs + bsegs] + [s_end, sigma if sigma > 0 else 0.0]
-        return arcs, (vf, pf - self.D), min(durations)
+        bsegs = self.braking_segments(a, T_b)
+        pf, vf, _ = chain_end(bsegs, p, v, a)
+        if arcs is not None:
+            arcs += chain_arcs(bsegs, t, p, v, a)
+        return (vf, pf - self.D), [d for _, d, _, _ in bsegs]
 
-    def solve_member(self, sigma, guess):
-        vscale = self.D / self.tf
-
-        def F(x):
-            try:
-                _, (rv, rp), _ = self.build(float(x[0]) * self.tf, float(x[1]) * self.jscale, sigma, False)
-            except (_Infeasible, ArithmeticError, ValueError):
-                return [1e3, 1e3]
-            return [rv / vscale, rp / self.D]
-
-        sol = root(F, [guess[0] / self.tf, guess[1] / self.jscale], method="hybr",
-                   options={"xtol": 1e-13})
-        if not sol.success or max(abs(r) for r in sol.fun) > 1e-10:
-            raise _Infeasible(sol.message)
-        ts, j0 = float(sol.x[0]) * self.tf, float(sol.x[1]) * self.jscale
-        try:
-            arcs, _, dmin = self.build(ts, j0, sigma)
-        except (ArithmeticError, ValueError) as exc:
-            raise _Infeasible(str(exc)) from None
-        if dmin < -1e-12 * self.tf or (ts < 0.0 and math.isfinite(self.jlim)):
-            raise _Infeasible("negative piece duration")
-        return arcs, (ts, j0)
-
-    def energy(self, arcs):
-        """Integral of max(P, 0) of a member (move frame), by pieces: the optimal arcs end
-        at or before the switch, so their torque and velocity are positive and P > 0
-        (closed form of Arc.regen_energy); coasts cost nothing; polynomial pieces are
-        integrated exactly between the roots of P.  (The returned trajectory's energy
-        is recomputed by the general Trajectory.energy.)"""
-        coef = self.motor.coefficients
-        total = 0.0
-        for arc in arcs:
-            if arc.kind == "coast" or arc.duration <= 0.0:
-                continue
-            if arc.k == 0.0:
-                total += poly_positive_energy(self.motor, arc.v, arc.a, arc.j, 0.5 * arc.duration)
-            else:
-                total += arc.regen_energy(coef)
-        return total
-
-    def peak_ok(self, arcs):
-        traj = Trajectory(arcs, self.motor, self.limits, Move(0.0, self.D, self.tf), "dissipative", "", 0.0)
-        pk = traj.peaks()
-        return (pk["velocity"] <= self.vlim * (1 + 1e-12) and pk["jerk"] <= self.jlim * (1 + 1e-9)
-                and pk["acceleration"] <= self.alim * (1 + 1e-12))
-
-    def solve_coast(self, regen_sol):
-        """Eq. 48 over sigma, the coast length (negative: leave the arc before t_m)."""
-        ts0 = self.start_guess(regen_sol)
-        h = regen_sol["h"]
-        j00 = regen_sol["jm"] * math.cosh(self.lam * h)  # jerk at the regenerative arc's start
-        self.jscale = max(abs(j00), 1e-300)
-        return self.minimise(self.family_cost((ts0, j00)), -0.5 * self.tf, self.tf)
-
-    def family_cost(self, cold_guess):
-        """Energy of the member at sigma (inf when none fits), by continuation along sigma.
-
-        Each solved member's unknowns seed its neighbours: a new sigma starts from the
-        nearest solved one; when that fails, the gap is halved (up to 3 times) so
-        that the root finder follows the family instead of jumping branches.
-        """
-        solved = {}  # sigma -> unknowns
-        self.members = {}
-
-        def solve(sigma, depth=0):
-            near = sorted(solved, key=lambda s: abs(s - sigma))[:2]
-            for g in [solved[s] for s in near] + [cold_guess]:
-                try:
-                    arcs, g2 = self.solve_member(sigma, g)
-                    solved[sigma] = g2
-                    return arcs
-                except _Infeasible:
-                    continue
-            if near and depth < 3:
-                mid = 0.5 * (sigma + near[0])
-                if solve(mid, depth + 1) is not None:
-                    return solve(sigma, depth + 1)
-            return None
-
-        def cost(sigma):
-            arcs = solve(sigma)
-            if arcs is None or not self.peak_ok(arcs):
-                return math.inf
-            e = self.energy(arcs)
-            self.members[sigma] = (e, arcs)
-            return e
-
-        return cost
-
-    def minimise(self, cost, lo, hi):
-        """Eq. 48: bounded 1-D minimisation (scipy, xatol 1e-6 tf: the energy is flat to
-        second order at its minimum, so ~1e-12 relative) of the energy over sigma.
-
-        A first feasible member anchors the search; infeasible sigmas cost a penalty
-        that grows with the distance to it, so the minimiser is led back.
-        """
-        tf = self.tf
-        anchor = None
-        for frac in (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, -0.05):
-            e = cost(frac * tf)
-            if math.isfinite(e):
-                anchor = (frac * tf, e)
-                break
-        if anchor is None:
-            raise _Infeasible("no member of the coast family fits")
-        big = 10.0 * anchor[1] + 1e-300
-
-        def penalised(sig):
-            e = cost(sig)
-            return e if math.isfinite(e) else big * (1.0 + abs(sig - anchor[0]) / tf)
-
-        minimize_scalar(penalised, bounds=(lo, hi), method="bounded", options={"xatol": 1e-6 * tf})
-        return min(self.members.values(), key=lambda m: m[0])[1]
-
-
-class DissipCruiseSolver(DissipSolver):
-    """Fig. 4b: start -> arc to vlim (a = 0) -> cruise -> ramp to the coast -> coast -> braking."""
-
-    def build(self, ts, tc, sigma, want_arcs=True):
-        tf, vl = self.tf, self.vlim
-        segs, (a, v, p) = self.start(ts)
-        ts = sum(d for _, d, _, _ in segs)
-        if v >= vl or a <= 0.0:
-            raise _Infeasible("start reaches vlim")
-        h = 2.0 * math.atanh(min(self.lam * (vl - v) / a, 1.0 - 1e-16)) / self.lam if self.lam > 0 \
-            else 2.0 * (vl - v) / a
-        fn = self.regen.fn
-        jm = -a / fn.S1(h)
-        arcs = chain_arcs(segs)
-        # half arc ending at (vlim, a = 0, jerk jm): start state from the end state
-        probe = Arc("optimal", 0.0, 0.0, self.lam, 0.0, vl, 0.0, jm)
-        p_rel, v_s, a_s, j_s = probe.state(-h)
-        opt = arc_from_start("optimal", ts, h, self.lam, p, v, a, j_s)
-        arcs.append(opt)
-        t = ts + h
-        pe = opt.end_state()[0]
-        if tc < 0.0:
-            raise _Infeasible("negative cruise")
-        if tc > 0.0:
-            arcs.append(Arc("cruise", t, tc, 0.0, pe + 0.5 * vl * tc, vl, 0.0, 0.0))
-        t += tc
-        pc = pe + vl * tc
-        # second optimal arc: leaves vlim with a = 0 and the same jerk jm as the first
-        # one ends with (same costate p1, so the same particular velocity K), until the
-        # torque reaches zero (t_m, Eqs. 37-40), then the coast (sigma < 0: braking
-        # starts before the torque reaches zero).
-        tm2 = self.switch_time((pc, vl, 0.0, jm), tf - t)
-        if tm2 is None:
-            raise _Infeasible("torque never reaches zero after the cruise")
-        s_end = tm2 + min(sigma, 0.0)
-        if s_end < 0.0:
-            raise _Infeasible("second arc shorter than zero")
-        if s_end > 0.0:
-            opt2 = arc_from_start("optimal", t, s_end, self.lam, pc, vl, 0.0, jm)
-            arcs.append(opt2)
-            pc, vc, ac, _ = opt2.end_state()
-        else:
-            vc, ac = vl, 0.0
-        t += s_end
-        if sigma > 0.0:
-            coast = arc_from_start("coast", t, sigma, self.mu, pc, vc, ac, -self.mu * ac)
-            arcs.append(coast)
-            t += sigma
-            pc, vc, ac, _ = coast.end_state()
-        T_b = tf - t
-        if T_b < 0.0:
-            raise _Infeasible("no time left to brake")
-        bsegs = self.braking_segments(ac, T_b)
-        pf, vf, af = chain_end(bsegs, pc, vc, ac)
-        arcs += chain_arcs(bsegs, t, pc, vc, ac)
-        durations = [d for _, d, _, _ in segs + bsegs] + [h, tc, s_end]
-        return arcs, (vf, pf - self.D), min(durations)
-
-    def solve_coast(self, regen_sol):
-        ts0 = self.start_guess(regen_sol)
-        tc0 = regen_sol["cruise"] if regen_sol["cruise"] > 0 else 0.05 * self.tf
-        self.jscale = self.tf  # second unknown is the cruise time: scale by tf
-        return self.minimise(self.family_cost((ts0, tc0)), -0.25 * self.tf, self.tf)
-
-
-class DissipShortSolver(DissipSolver):
-    """Free braking down to the zero-voltage arc, then a second optimal arc (not in the paper).
-
-    start -> arc1 -> coast (sigma) -> -jlim ramp (-> -alim plateau) -> short (sigma2)
-    -> arc2 -> +jlim ramp to a = 0 at tf.
-
-    Braking costs nothing while P < 0, i.e. while the voltage stays positive during
-    negative torque: a >= a_short(v) = -(mu2 v + C/I), mu2 = (F + kt^2/Ra)/I, the
-    deceleration of the shorted motor (v_a = 0).  Below a speed where that bound is
-    tighter than alim, the cheapest braking rides it: the zero-voltage ("short") arc,
-    in the arc family with k = mu2, j = -mu2 a, P = 0 exactly.  When the plugging
-    region (v_a < 0, P > 0) must be entered to stop in time, the motor follows a
-    second optimal arc; the costate p1 is constant, so it shares the particular
-    velocity K of arc1: its jerk is lambda^2 (v - K) = lambda^2 (v - v*) + j0.  The
-    final +jlim ramp brings the acceleration to zero at tf.  The referee shows this
-    structure on axes with high Ra/kt^2 (copper losses dominate at low speed).
-
-    Unknowns (t*, j0, T2 = arc2 length) from v(tf) = 0, p(tf) = D and the time;
-    the two free lengths (sigma, sigma2) by a 2-D Nelder-Mead minimisation of the
-    exact energy (the analogue of Eq. 48).
-    """
-
-    def __init__(self, motor, limits, D, tf):
-        super().__init__(motor, limits, D, tf)
-        self.mu2 = (self.F + motor.torque_constant ** 2 / motor.resistance) / self.I
-        self.c_short = self.C / self.I
-
-    def a_short(self, v):
-        return -(self.mu2 * v + self.c_short)
-
-    def build(self, ts, j0, T2, sigma, sigma2, want_arcs=True):
-        tf, jl, al = self.tf, self.jlim, self.alim
-        segs, (a, v, p) = self.start(ts)
-        ts = sum(d for _, d, _, _ in segs)
-        arcs = chain_arcs(segs) if want_arcs else None
-        v_star = v
-        tm = self.switch_time((p, v, a, j0), tf - ts)
-        if tm is None:
-            raise _Infeasible("torque never reaches zero")
-        s_end = tm + min(sigma, 0.0)
-        if s_end < 0.0:
-            raise _Infeasible("arc shorter than zero")
-        if want_arcs and s_end > 0:
-            arcs.append(arc_from_start("optimal", ts, s_end, self.lam, p, v, a, j0))
-        t = ts + s_end
-        p, v, a, _ = _state_after(self.lam, p, v, a, j0, s_end)
-        if sigma > 0.0:
-            if want_arcs:
-                arcs.append(arc_from_start("coast", t, sigma, self.mu, p, v, a, -self.mu * a))
-            p, v, a, _ = _decay_after(self.mu, p, v, a, sigma)
-            t += sigma
+    def suffix_short(self, t, p, v, a, ref, y, sigma2, arcs):
+        """Braking to the short-circuit bound, the zero-voltage arc (sigma2), the second
+        optimal arc (T2 = y[0], jerk lambda^2 (v - v_ref) + j_ref), the +jlim ramp."""
+        jl, al = self.jlim, self.alim
         if a < self.a_short(v):
-            raise _Infeasible("coast ends below the short-circuit deceleration")
+            raise _Infeasible("already below the short-circuit deceleration")
         brake = []
-        v_sw = (al - self.c_short) / self.mu2  # below this speed the short brakes less than alim
-        if math.isinf(jl):
-            # the acceleration steps: to -alim while the short would brake harder, else onto the short
+        v_sw = (al - self.C / self.I) / self.mu2  # below this speed the short brakes less than alim
+        if math.isinf(jl):  # the acceleration steps: to -alim while the short brakes harder
             if v > v_sw:
                 brake.append(("decel", (v - v_sw) / al, 0.0, -al))
-        else:
-            # -jlim until the acceleration meets -alim or the short-circuit bound
-            c2, c1, c0 = -0.5 * self.mu2 * jl, self.mu2 * a - jl, a - self.a_short(v)
-            hits = [r for r in _real_roots(c2, c1, c0) if r >= 0.0]
+        else:  # -jlim until the acceleration meets -alim or the short-circuit bound
+            hits = [r for r in _real_roots(-0.5 * self.mu2 * jl, self.mu2 * a - jl, a - self.a_short(v))
+                    if r >= 0.0]
             t_short = min(hits) if hits else math.inf
             t_alim = (al + a) / jl
             if t_alim < t_short:
@@ -452,69 +298,49 @@ class DissipShortSolver(DissipSolver):
                 brake.append(("decel", max(v_plateau - v_sw, 0.0) / al, 0.0, None))
             else:
                 brake.append(("jerk_down", t_short, -jl, None))
-        if want_arcs:
+        if arcs is not None:
             arcs += chain_arcs(brake, t, p, v, a)
         p, v, a = chain_end(brake, p, v, a)
         t += sum(d for _, d, _, _ in brake)
         a = self.a_short(v)
         if sigma2 > 0.0:
-            if want_arcs:
+            if arcs is not None:
                 arcs.append(arc_from_start("short", t, sigma2, self.mu2, p, v, a, -self.mu2 * a))
             p, v, a, _ = _decay_after(self.mu2, p, v, a, sigma2)
             t += sigma2
-        j2 = self.lam ** 2 * (v - v_star) + j0
+        T2 = y[0]
         if T2 < 0.0:
             raise _Infeasible("negative second arc")
-        if want_arcs and T2 > 0.0:
+        j2 = self.lam ** 2 * (v - ref[0]) + ref[1]
+        if arcs is not None and T2 > 0.0:
             arcs.append(arc_from_start("optimal", t, T2, self.lam, p, v, a, j2))
         p, v, a, _ = _state_after(self.lam, p, v, a, j2, T2)
         t += T2
         t_e = -a / jl if math.isfinite(jl) else 0.0  # without a jerk limit a steps to 0 at tf
         end = [("jerk_up", t_e, jl, None)] if t_e > 0.0 else []
-        if want_arcs:
+        if arcs is not None:
             arcs += chain_arcs(end, t, p, v, a)
         pf, vf, _ = chain_end(end, p, v, a)
-        t += t_e
-        dmin = min([d for _, d, _, _ in segs + brake] + [s_end, t_e])
-        return arcs, (vf, pf - self.D, t - tf), dmin
+        return (vf, pf - self.D, t + t_e - self.tf), [d for _, d, _, _ in brake] + [t_e]
 
-    def solve_member(self, sigma, sigma2, guess):
-        vscale, tf = self.D / self.tf, self.tf
-
-        def F(x):
-            try:
-                _, (rv, rp, rt), _ = self.build(float(x[0]) * tf, float(x[1]) * self.jscale,
-                                                float(x[2]) * tf, sigma, sigma2, False)
-            except (_Infeasible, ArithmeticError, ValueError):
-                return [1e3, 1e3, 1e3]
-            return [rv / vscale, rp / self.D, rt / tf]
-
-        sol = root(F, [guess[0] / tf, guess[1] / self.jscale, guess[2] / tf], method="hybr",
-                   options={"xtol": 1e-13})
-        if not sol.success or max(abs(r) for r in sol.fun) > 1e-10:
-            raise _Infeasible(sol.message)
-        x = (float(sol.x[0]) * tf, float(sol.x[1]) * self.jscale, float(sol.x[2]) * tf)
-        try:
-            arcs, _, dmin = self.build(*x, sigma, sigma2)
-        except (ArithmeticError, ValueError) as exc:
-            raise _Infeasible(str(exc)) from None
-        if dmin < -1e-12 * tf or (x[0] < 0.0 and math.isfinite(self.jlim)):
-            raise _Infeasible("negative piece duration")
-        return arcs, x
-
+    # -- energy and checks ----------------------------------------------------
     def energy(self, arcs):
-        """As DissipSolver.energy, with the zero-voltage arcs (P = 0) and the second arc,
-        whose power changes sign near the end, by the general exact integration."""
+        """Integral of max(P, 0) of a member (move frame), by pieces: optimal arcs before
+        the first coast or short end at or before the switch, so their torque and velocity
+        are positive and P > 0 (closed form of Arc.regen_energy); coasts and shorts cost
+        nothing; polynomial pieces are integrated exactly between the roots of P; later
+        optimal arcs, whose power may change sign, by the general exact integration.
+        (The returned trajectory's energy is recomputed by Trajectory.energy.)"""
         coef = self.motor.coefficients
-        total, rest = 0.0, []
-        seen_short = False
+        total, rest, braking = 0.0, [], False
         for arc in arcs:
+            if arc.kind in ("jerk_down", "decel", "short"):
+                braking = True
             if arc.duration <= 0.0 or arc.kind in ("coast", "short"):
-                seen_short = seen_short or arc.kind == "short"
                 continue
             if arc.k == 0.0:
                 total += poly_positive_energy(self.motor, arc.v, arc.a, arc.j, 0.5 * arc.duration)
-            elif not seen_short and arc is not arcs[-2]:
+            elif not braking:
                 total += arc.regen_energy(coef)
             else:
                 rest.append(arc)
@@ -523,42 +349,178 @@ class DissipShortSolver(DissipSolver):
                                 "dissipative", "", 0.0).energy(False)
         return total
 
-    def solve_short(self, seed_arcs_guess, sigma0):
-        """2-D minimisation over (sigma, sigma2), continuation from the seed member."""
-        tf = self.tf
-        solved = {}
-        members = []
+    def peak_ok(self, arcs):
+        traj = Trajectory(arcs, self.motor, self.limits, Move(0.0, self.D, self.tf), "dissipative", "", 0.0)
+        pk = traj.peaks()
+        return (pk["velocity"] <= self.vlim * (1 + 1e-12) and pk["jerk"] <= self.jlim * (1 + 1e-9)
+                and pk["acceleration"] <= self.alim * (1 + 1e-12))
 
-        def cost(x):
-            sigma, sigma2 = float(x[0]), abs(float(x[1]))
-            near = sorted(solved, key=lambda k: (k[0] - sigma) ** 2 + (k[1] - sigma2) ** 2)[:2]
-            for g in [solved[k] for k in near] + [seed_arcs_guess]:
+
+class Family:
+    """One structure (prefix x suffix) and its minimisation over the free lengths."""
+
+    def __init__(self, solver: DissipSolver, prefix: str, suffix: str, scales):
+        self.s, self.prefix, self.suffix = solver, prefix, suffix
+        self.scales = scales  # of the unknowns, for the root finder
+        self.members = {}
+
+    def build(self, x, params, want_arcs=True):
+        s = self.s
+        sigma, sigma2 = params if len(params) == 2 else (params[0], 0.0)
+        arcs = [] if want_arcs else None
+        pre = s.prefix_arc if self.prefix == "arc" else s.prefix_cruise
+        t, p, v, a, ref, durs = pre(x[:2], sigma, arcs)
+        suf = s.suffix_brake if self.suffix == "brake" else s.suffix_short
+        res, durs2 = suf(t, p, v, a, ref, x[2:], sigma2, arcs)
+        return arcs, res, min(durs + durs2)
+
+    def solve_member(self, params, guess):
+        s, tf = self.s, self.s.tf
+        res_scale = [s.D / tf, s.D, tf]
+
+        def F(z):
+            x = [float(zi) * sc for zi, sc in zip(z, self.scales)]
+            try:
+                _, res, _ = self.build(x, params, False)
+            except (_Infeasible,) + _NUMERIC:
+                return [1e3] * len(z)
+            return [r / rs for r, rs in zip(res, res_scale)]
+
+        sol = root(F, [g / sc for g, sc in zip(guess, self.scales)], method="hybr", options={"xtol": 1e-13})
+        if not sol.success or max(abs(r) for r in sol.fun) > 1e-10:
+            raise _Infeasible(sol.message)
+        x = [float(zi) * sc for zi, sc in zip(sol.x, self.scales)]
+        try:
+            arcs, _, dmin = self.build(x, params)
+        except _NUMERIC as exc:
+            raise _Infeasible(str(exc)) from None
+        if dmin < -1e-12 * tf:
+            raise _Infeasible("negative piece duration")
+        return arcs, x
+
+    def cost_function(self, cold_guess):
+        """Energy of the member at params (inf when none fits), by continuation: each
+        solved member seeds its neighbours; when that fails the gap is halved (3 times)
+        so that the root finder follows the family instead of jumping branches."""
+        solved = {}
+
+        def solve(params, depth=0):
+            near = sorted(solved, key=lambda q: sum((a - b) ** 2 for a, b in zip(q, params)))[:2]
+            for g in [solved[q] for q in near] + [cold_guess]:
                 try:
-                    arcs, g2 = self.solve_member(sigma, sigma2, g)
+                    arcs, x = self.solve_member(params, g)
                 except _Infeasible:
                     continue
-                solved[(sigma, sigma2)] = g2
-                if not self.peak_ok(arcs):
-                    return math.inf
-                e = self.energy(arcs)
-                members.append((e, arcs))
-                return e
-            return math.inf
+                solved[params] = x
+                return arcs
+            if near and depth < 3:
+                mid = tuple(0.5 * (a + b) for a, b in zip(params, near[0]))
+                if solve(mid, depth + 1) is not None:
+                    return solve(params, depth + 1)
+            return None
 
-        start = None
-        for s2 in (0.0, 0.02 * tf, 0.05 * tf, 0.1 * tf):
-            e = cost((sigma0, s2))
+        def cost(params):
+            params = tuple(float(p) for p in params)
+            try:
+                arcs = solve(params)
+                if arcs is None or not self.s.peak_ok(arcs):
+                    return math.inf
+                e = self.s.energy(arcs)
+            except _NUMERIC:
+                return math.inf
+            if not math.isfinite(e):
+                return math.inf
+            self.members[params] = (e, arcs, solved[params])
+            return e
+
+        return cost
+
+    def minimise(self, cold_guess, starts, lo, hi):
+        """Eq. 48: bounded scalar minimisation over sigma (xatol 1e-6 tf: the energy is
+        flat to second order at its minimum, so ~1e-12 relative), or Powell's method
+        (bounded line searches) over (sigma, sigma2).  A first feasible member anchors the search; infeasible
+        members cost a penalty that grows with the distance to it."""
+        tf = self.s.tf
+        cost = self.cost_function(cold_guess)
+        anchor = None
+        for st in starts:
+            e = cost(st)
             if math.isfinite(e):
-                start = (sigma0, s2, e)
+                anchor = (tuple(st), e)
                 break
-        if start is None:
-            raise _Infeasible("no member of the short-brake family fits")
-        big = 10.0 * start[2] + 1e-300
-        minimize(lambda x: min(cost(x), big), [start[0], start[1] + 0.02 * tf], method="Nelder-Mead",
-                 options={"xatol": 1e-6 * tf, "fatol": 1e-12 * start[2], "maxiter": 200,
-                          "initial_simplex": [[start[0], start[1]], [start[0] + 0.05 * tf, start[1]],
-                                              [start[0], start[1] + 0.05 * tf]]})
-        return min(members, key=lambda m: m[0])[1]
+        if anchor is None:
+            raise _Infeasible(f"no member of the {self.prefix}/{self.suffix} family fits")
+        big = 10.0 * anchor[1] + 1e-300
+
+        def penalised(params):
+            params = np.atleast_1d(params)
+            if len(params) == 2:
+                params = (params[0], abs(params[1]))
+            e = cost(params)
+            dist = math.sqrt(sum((a - b) ** 2 for a, b in zip(params, anchor[0]))) / tf
+            return e if math.isfinite(e) else big * (1.0 + dist)
+
+        if len(anchor[0]) == 1:
+            minimize_scalar(lambda s_: penalised([s_]), bounds=(lo, hi), method="bounded",
+                            options={"xatol": 1e-6 * tf})
+        else:
+            # Powell: bounded line searches along each length, then conjugate directions
+            minimize(penalised, list(anchor[0]), method="Powell",
+                     bounds=[(-0.5 * tf, tf), (0.0, tf)],
+                     options={"xtol": 1e-6, "ftol": 1e-10, "maxfev": 400})
+        return min(self.members.values(), key=lambda m: m[0])
+
+
+# The short family only saves energy spent while braking (plugging near the stop): it is
+# skipped when that is below this fraction of the best coast member's energy.
+SHORT_GAIN_MIN = 1e-4
+
+
+def _braking_cost(solver: DissipSolver, arcs) -> float:
+    """max(P, 0) spent in the final braking piece (the polynomial arcs after the last arc/coast)."""
+    tail = []
+    for arc in reversed(arcs):
+        if arc.k != 0.0:
+            break
+        tail.append(arc)
+    return sum(poly_positive_energy(solver.motor, a.v, a.a, a.j, 0.5 * a.duration) for a in tail)
+
+
+def _families(solver: DissipSolver, regen_sol):
+    """Every applicable family, solved; [(energy, arcs, name)] and the reasons for the others."""
+    tf, lim = solver.tf, solver.limits
+    ts0 = solver.start_guess(regen_sol)
+    j00 = regen_sol["jm"] * math.cosh(solver.lam * regen_sol["h"])  # jerk at the regen arc start
+    jscale = max(abs(j00), 1e-300)
+    tc0 = regen_sol["cruise"] if regen_sol["cruise"] > 0 else 0.05 * tf
+    unlimited = math.isinf(lim.jerk) and math.isinf(lim.acceleration)
+    prefixes = [("arc", (ts0, j00), (tf, jscale))]
+    if math.isfinite(lim.velocity):
+        prefixes.append(("cruise", (ts0, tc0), (tf, tf)))
+    out, why = [], []
+    fracs = (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, -0.05)
+    for name, guess, scales in prefixes:
+        best = None
+        if not unlimited:  # without both limits the paper's braking piece is undefined
+            fam = Family(solver, name, "brake", scales)
+            try:
+                e, arcs, x = fam.minimise(guess, [(f * tf,) for f in fracs],
+                                          -0.5 * tf if name == "arc" else -0.25 * tf, tf)
+                out.append((e, arcs, f"{name}/brake"))
+                best = (x, max(min(fam.members, key=lambda q: fam.members[q][0])[0], 0.0))
+                if _braking_cost(solver, arcs) < SHORT_GAIN_MIN * e:
+                    continue  # braking is (almost) free already: the short family cannot gain
+            except _Infeasible as exc:
+                why.append(str(exc))
+        fam = Family(solver, name, "short", tuple(scales) + (tf,))
+        g, sig0 = (tuple(best[0]) + (0.02 * tf,), best[1]) if best else (tuple(guess) + (0.02 * tf,), 0.3 * tf)
+        starts = [(sig0, s2 * tf) for s2 in (0.0, 0.02, 0.05, 0.1)] + [(f * tf, 0.02 * tf) for f in fracs]
+        try:
+            e, arcs, _ = fam.minimise(g, starts, None, None)
+            out.append((e, arcs, f"{name}/short"))
+        except _Infeasible as exc:
+            why.append(str(exc))
+    return out, why
 
 
 def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
@@ -575,29 +537,11 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
                           regen.case + " (no negative power: the regenerative optimum)", tm,
                           switch_times=list(regen.switch_times))
         return finish(traj)
-    unlimited = math.isinf(limits.jerk) and math.isinf(limits.acceleration)
-    mframe = motor.in_move_frame(move.direction)
-    solver = DissipSolver(mframe, limits, D, move.duration)
-    sol = regen.info["solution"]
-    candidates, why = [], []
-    # without both limits the paper's braking piece is undefined: only the short family applies
-    solvers = [] if unlimited else [solver] + ([DissipCruiseSolver(mframe, limits, D, move.duration)]
-                                               if math.isfinite(limits.velocity) else [])
-    for s in solvers:  # without and with the cruise at vlim: keep the cheaper
-        try:
-            arcs = s.solve_coast(sol)
-            candidates.append((s.energy(arcs), arcs))
-        except _Infeasible as exc:
-            why.append(str(exc))
-    if True:
-        try:  # free braking to the zero-voltage arc, then a second arc (DissipShortSolver)
-            arcs = _solve_short(mframe, limits, D, move.duration, sol, solver)
-            candidates.append((DissipShortSolver(mframe, limits, D, move.duration).energy(arcs), arcs))
-        except _Infeasible as exc:
-            why.append(str(exc))
+    solver = DissipSolver(motor.in_move_frame(move.direction), limits, D, move.duration)
+    candidates, why = _families(solver, regen.info["solution"])
     if not candidates:
-        # Known gap (issue 3): the coast family does not cover this move.
-        return _fallback(regen, "no coast structure fits: " + "; ".join(why))
+        # Known gap (issue 3): no family covers this move.
+        return _fallback(regen, "no structure fits: " + "; ".join(why))
     arcs = [a for a in min(candidates, key=lambda c: c[0])[1] if a.duration > 0.0]
     last = arcs[-1]
     if last.t1 != move.duration:  # the time condition holds to the root tolerance: snap the end
@@ -608,7 +552,7 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     traj = finish(traj)
     if traj.energy(False) > regen.energy(False):
         # never worse than the regenerative profile on a dissipative drive
-        return _fallback(regen, "the best coast member costs more")
+        return _fallback(regen, "the best member costs more")
     return traj
 
 
@@ -627,31 +571,9 @@ def _fallback(regen: Trajectory, why: str) -> Trajectory:
 
 def _case(arcs) -> str:
     kinds = [a.kind for a in arcs]
-    parts = []
-    if "coast" in kinds:
-        parts.append("coast")
-    else:
-        parts.append("no coast")
-    if "short" in kinds:
-        parts.append("zero-voltage braking, second arc")
+    parts = ["coast" if "coast" in kinds else "no coast"]
     if "cruise" in kinds:
         parts.append("velocity")
+    if "short" in kinds:
+        parts.append("zero-voltage braking, second arc")
     return "dissipative: " + ", ".join(parts)
-
-
-def _solve_short(mframe, limits, D, tf, regen_sol, coast_solver):
-    """Seed the short-brake family from the best coast member (or the regenerative optimum)."""
-    short = DissipShortSolver(mframe, limits, D, tf)
-    ts0 = short.start_guess(regen_sol)
-    j00 = regen_sol["jm"] * math.cosh(short.lam * regen_sol["h"])
-    short.jscale = max(abs(j00), 1e-300)
-    sigma0, guess = 0.3 * tf, (ts0, j00, 0.02 * tf)
-    members = getattr(coast_solver, "members", None)
-    if members:
-        best_sigma = min(members, key=lambda k: members[k][0])
-        arcs = members[best_sigma][1]
-        opt = next((a for a in arcs if a.kind == "optimal"), None)
-        if opt is not None:
-            guess = (opt.t0, opt.start_state()[3], 0.02 * tf)
-            sigma0 = max(best_sigma, 0.0)
-    return short.solve_short(guess, sigma0)
