@@ -1,0 +1,799 @@
+"""`emtraj bench`: the planners on N seeded random problems, as one performance report (issue 7).
+
+Every problem (`emtraj.randomcases.bench_problem(seed)`, seeds S .. S+N-1)
+is planned both ways, `plan_regenerative` and `plan_dissipative`, and each
+outcome is measured here, independently of the planners' own checks
+(`Trajectory.violations`):
+
+* boundary-condition error: the first arc's start state and the last arc's
+  end state against the move, and the joints between arcs (position over D,
+  velocity over max(D/tf, peak v), acceleration over max(D/tf^2, peak a),
+  acceleration only when the jerk is limited; times over tf);
+* limit overshoot: (peak - limit)/limit for every finite limit, where the
+  peak is the larger of `Trajectory.peaks()` (exact) and the maximum over
+  2,000 samples plus the arc ends (`Trajectory.sample`);
+* the energy in both accountings, and the two baselines (trapezoid with
+  tau_a = 0.2, which ignores the limits, and the feasible double-S) planned
+  on the same problem: the saving is (E_baseline - E_optimum)/|E_baseline|,
+  with regeneration for the regenerative planner and without it for the
+  dissipative one;
+* the latency of each call (time.perf_counter, in the worker process), by
+  planner case.
+
+Outcomes: success (a profile came back), failure (an EmtrajError or any other
+exception: listed with its seed), out of range (the documented limit
+lambda * tf > profile.MAX_LAMBDA_TF, a clear PlannerError: listed
+separately), and, for the dissipative planner, fallback (a case containing
+"regenerative profile": the regenerative optimum returned because no coast
+structure fitted or the coast came out dearer; feasible but not optimal,
+counted separately).
+
+K of the successful problems (evenly spaced) are also solved by the referee
+(`emtraj.referee.solve_referee`) in both accountings; the gap is
+(E_planner - E_referee)/|E_referee|, positive when the planner is dearer
+than the referee's feasible profile.
+
+The problems run in a process pool (--jobs, default 2 capped by the core
+count); latencies are per call and so are comparable with the paper's
+single-threaded MATLAB times only as an order of magnitude.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+import numpy as np
+
+from .errors import EmtrajError, PlannerError
+from .fileio import atomic_write_text
+from .profile import MAX_LAMBDA_TF
+from .randomcases import BENCH_TF_HI, BENCH_TF_LO, bench_problem
+
+DEFAULT_PROBLEMS = 2000
+DEFAULT_SEED = 0
+DEFAULT_REFEREE = 50
+DEFAULT_JOBS = 2
+TAU_A = 0.2
+TOL = 1e-9  # the bar of issue 7 for boundary conditions and limits
+SAMPLES = 2000
+REPORT_MD = "bench.md"
+REPORT_JSON = "bench.json"
+
+# Paper Table 2: mean times (MATLAB, AMD Ryzen 4500U), proposed method in s, ICLOCS2 in s.
+PAPER_TABLE2 = {
+    ("regenerative", False): {"proposed_s": 1.73e-3, "iclocs2_s": 224.6},
+    ("regenerative", True): {"proposed_s": 5.87e-3, "iclocs2_s": 1786.6},
+    ("dissipative", False): {"proposed_s": 23.3e-3, "iclocs2_s": 34.2},
+    ("dissipative", True): {"proposed_s": 47.3e-3, "iclocs2_s": 30.8},
+}
+PLANNERS = ("regenerative", "dissipative")
+
+
+# -- measuring one trajectory (independent of Trajectory.violations) --------------------------
+
+def bc_error(traj) -> float:
+    """Largest relative error of the boundary conditions and of the joints between arcs."""
+    mv = traj.move
+    D, tf = abs(mv.distance), mv.duration
+    arcs = traj.arcs
+    if not arcs:
+        return 0.0 if D == 0.0 else math.inf
+    pk = traj.peaks()
+    sp = max(D, 1e-300)
+    sv = max(D / tf, pk["velocity"], 1e-300)
+    sa = max(D / tf ** 2, pk["acceleration"], 1e-300)
+    jerk_limited = math.isfinite(traj.limits.jerk)
+    p0, v0, a0, _ = arcs[0].start_state()
+    p1, v1, a1, _ = arcs[-1].end_state()
+    errs = [abs(p0 - mv.start) / sp, abs(p1 - mv.end) / sp, abs(v0) / sv, abs(v1) / sv,
+            abs(arcs[0].t0) / tf, abs(arcs[-1].t0 + arcs[-1].duration - tf) / tf]
+    if jerk_limited:
+        errs += [abs(a0) / sa, abs(a1) / sa]
+    for prev, nxt in zip(arcs[:-1], arcs[1:]):
+        e, s = prev.end_state(), nxt.start_state()
+        errs += [abs(e[0] - s[0]) / sp, abs(e[1] - s[1]) / sv,
+                 abs(prev.t0 + prev.duration - nxt.t0) / tf]
+        if jerk_limited:
+            errs.append(abs(e[2] - s[2]) / sa)
+    errs += [max(0.0, -a.duration) / tf for a in arcs]
+    return float(max(errs))
+
+
+def sampled_peaks(traj) -> dict:
+    t = np.unique(np.concatenate([np.linspace(0.0, traj.duration, SAMPLES),
+                                  [a.t0 for a in traj.arcs], [traj.duration]]))
+    s = traj.sample(t)
+    # one-sided values at the arc ends (sample() takes the arc that starts at t)
+    ends = [a.end_state() for a in traj.arcs]
+    v = max(float(np.max(np.abs(s.vel))), max(abs(e[1]) for e in ends))
+    a = max(float(np.max(np.abs(s.acc))), max(abs(e[2]) for e in ends))
+    j = max(float(np.max(np.abs(s.jerk))), max(abs(e[3]) for e in ends))
+    return {"velocity": v, "acceleration": a, "jerk": j}
+
+
+def limit_overshoot(traj) -> float:
+    """Largest (peak - limit)/limit over the finite limits; 0 when every peak is inside."""
+    pk, sm = traj.peaks(), sampled_peaks(traj)
+    worst = 0.0
+    for name in ("velocity", "acceleration", "jerk"):
+        lim = getattr(traj.limits, name)
+        if math.isfinite(lim):
+            worst = max(worst, (max(pk[name], sm[name]) - lim) / lim)
+    return float(worst)
+
+
+def velocity_limit_active(traj) -> bool:
+    lim = traj.limits.velocity
+    return math.isfinite(lim) and traj.peaks()["velocity"] >= lim * (1.0 - 1e-9)
+
+
+def case_group(planner: str, case: str) -> str:
+    """A few latency groups: the regenerative case names as they are, the dissipative ones normalised."""
+    if planner == "regenerative":
+        return case
+    if "regenerative profile" in case:
+        return "fallback: regenerative profile"
+    if "no negative power" in case:
+        return "no negative power (regenerative optimum)"
+    c = case.split(" (")[0]
+    if c.startswith("dissipative: "):
+        c = c[len("dissipative: "):]
+    return c
+
+
+def _saving(e_opt, e_base):
+    if e_base == 0.0 or not (math.isfinite(e_opt) and math.isfinite(e_base)):
+        return None
+    return (e_base - e_opt) / abs(e_base)
+
+
+# -- the worker --------------------------------------------------------------------------------
+
+def _describe(p) -> dict:
+    m, lim, mv = p.motor, p.limits, p.move
+    from .tmin import tmin
+    tm = tmin(mv.distance, lim.velocity, lim.acceleration, lim.jerk)
+    fin = lambda x: x if math.isfinite(x) else None  # noqa: E731
+    return {"seed": p.seed, "lambda_tf": m.coefficients.lam * mv.duration, "tf_over_tmin": mv.duration / tm,
+            "limits": {"velocity": fin(lim.velocity), "acceleration": fin(lim.acceleration), "jerk": fin(lim.jerk)},
+            "direction": mv.direction, "hoist": m.gravity_torque != 0.0, "F0": m.viscous_friction == 0.0,
+            "C0": m.constant_torque == 0.0, "distance_rad": mv.distance, "duration_s": mv.duration}
+
+
+def _plan(planner, p):
+    from .dissip import plan_dissipative
+    from .regen import plan_regenerative
+    fn = plan_regenerative if planner == "regenerative" else plan_dissipative
+    out = {}
+    t0 = time.perf_counter()
+    try:
+        traj = fn(p.motor, p.limits, p.move)
+    except Exception as exc:  # every exception is an outcome here, with its seed
+        out["time_s"] = time.perf_counter() - t0
+        out_of_range = isinstance(exc, PlannerError) and \
+            p.motor.coefficients.lam * p.move.duration > MAX_LAMBDA_TF
+        out["status"] = "out_of_range" if out_of_range else "failed"
+        out["error"] = f"{type(exc).__name__}: {exc}"
+        out["user_error"] = isinstance(exc, EmtrajError)
+        return out, None
+    out["time_s"] = time.perf_counter() - t0
+    out["status"] = "ok"
+    out["case"] = traj.case
+    out["group"] = case_group(planner, traj.case)
+    out["fallback"] = planner == "dissipative" and "regenerative profile" in traj.case
+    out["vlim_active"] = velocity_limit_active(traj)
+    out["structure"] = traj.structure
+    try:
+        out["bc_error"] = bc_error(traj)
+        out["limit_overshoot"] = limit_overshoot(traj)
+        out["energy_regen_J"] = traj.energy(True)
+        out["energy_no_regen_J"] = traj.energy(False)
+    except Exception as exc:  # a profile that cannot be measured is a failure too
+        out["status"] = "failed"
+        out["error"] = f"measuring the profile: {type(exc).__name__}: {exc}"
+        out["user_error"] = False
+        return out, None
+    return out, traj
+
+
+def _baselines(p) -> dict:
+    from .baselines import plan_double_s, plan_trapezoid
+    res = {}
+    for name, fn in (("trapezoid", lambda: plan_trapezoid(p.motor, p.limits, p.move, TAU_A)),
+                     ("double_s", lambda: plan_double_s(p.motor, p.limits, p.move))):
+        try:
+            tr = fn()
+            res[name] = {"energy_regen_J": tr.energy(True), "energy_no_regen_J": tr.energy(False)}
+            if name == "trapezoid":  # acceleration steps: feasible only without a jerk limit
+                res[name]["within_limits"] = (not math.isfinite(p.limits.jerk)) and limit_overshoot(tr) <= TOL
+        except Exception as exc:
+            res[name] = {"error": f"{type(exc).__name__}: {exc}"}
+    return res
+
+
+def bench_one(seed: int) -> dict:
+    """Plan problem `seed` both ways and measure everything (a JSON-serialisable record)."""
+    p = bench_problem(seed)
+    rec = _describe(p)
+    trajs = {}
+    for planner in PLANNERS:
+        rec[planner], trajs[planner] = _plan(planner, p)
+    rec["baselines"] = _baselines(p)
+    return rec
+
+
+def _bench_chunk(seeds):
+    return [bench_one(s) for s in seeds]
+
+
+def referee_one(seed: int) -> dict:
+    """Referee solutions of problem `seed`, both accountings (the dissipative warm-started
+    from the regenerative one, as solve_referee does by default; its time includes it)."""
+    from .referee import solve_referee
+    p = bench_problem(seed)
+    out = {"seed": seed}
+    warm = None
+    for planner in PLANNERS:
+        regen = planner == "regenerative"
+        t0 = time.perf_counter()
+        try:
+            r = solve_referee(p.motor, p.limits, p.move, regen, warm_start=None if regen else warm)
+        except Exception as exc:
+            out[planner] = {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
+                            "time_s": time.perf_counter() - t0}
+            continue
+        t = r.solve_time_s + (warm.solve_time_s if not regen and warm is not None else 0.0)
+        first = r.info.get("objective_first_pass_J")
+        out[planner] = {"status": "ok" if r.success else f"ipopt: {r.status}", "energy_J": r.energy_J,
+                        "time_s": t, "discretisation_J": abs(first - r.energy_J) if regen and first is not None
+                        else None}
+        if regen:
+            warm = r
+    return out
+
+
+def _warm_up():
+    """Import and exercise the planners once per worker, so that no problem pays for it."""
+    from .dissip import plan_dissipative
+    from .model import Motor
+    from .regen import plan_regenerative
+    from .trajectory import Limits, Move
+    m, lim, mv = Motor(7.2e-5, 1e-3, 0.0, 5.0, 0.27), Limits(100 * math.pi, 1e4, 1.5e6), Move(0.0, 44.0, 0.2)
+    for fn in (plan_regenerative, plan_dissipative):
+        try:
+            fn(m, lim, mv)
+        except Exception:  # a broken planner shows up in the records, not as a broken pool
+            pass
+
+
+# -- running -------------------------------------------------------------------------------------
+
+class _Progress:
+    """tqdm on a TTY when it is installed; otherwise a line with the ETA every 30 s (or nothing)."""
+
+    def __init__(self, total, desc, quiet):
+        self.total, self.desc, self.done = total, desc, 0
+        self.t0 = self.last = time.monotonic()
+        self.bar = None
+        self.quiet = quiet
+        if quiet or total == 0:
+            return
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            tqdm = None
+        if tqdm is not None and sys.stderr.isatty():
+            self.bar = tqdm(total=total, desc=desc, unit="problem", file=sys.stderr, dynamic_ncols=True)
+
+    def update(self, n):
+        self.done += n
+        if self.bar is not None:
+            self.bar.update(n)
+            return
+        now = time.monotonic()
+        if not self.quiet and now - self.last >= 30.0 and self.done < self.total:
+            self.last = now
+            rate = self.done / (now - self.t0)
+            eta = (self.total - self.done) / rate if rate > 0 else math.inf
+            print(f"emtraj bench: {self.desc} {self.done}/{self.total}, {now - self.t0:.0f} s, "
+                  f"ETA {_duration(eta)}", file=sys.stderr, flush=True)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _duration(s):
+    if not math.isfinite(s):
+        return "?"
+    return f"{s:.0f} s" if s < 120 else f"{s / 60:.1f} min"
+
+
+def _run(fn, items, jobs, progress, weight=lambda item: 1):
+    """fn over items, results in order; a pool of `jobs` processes when jobs > 1."""
+    if jobs <= 1:
+        out = []
+        for it in items:
+            out.append(fn(it))
+            progress.update(weight(it))
+        return out
+    results = [None] * len(items)
+    with ProcessPoolExecutor(max_workers=jobs, initializer=_warm_up) as pool:
+        futs = {pool.submit(fn, it): i for i, it in enumerate(items)}
+        try:
+            for f in as_completed(futs):
+                i = futs[f]
+                results[i] = f.result()
+                progress.update(weight(items[i]))
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+    return results
+
+
+def run_bench(problems=DEFAULT_PROBLEMS, seed=DEFAULT_SEED, referee=DEFAULT_REFEREE, jobs=DEFAULT_JOBS,
+              quiet=False, command=None) -> dict:
+    """Run the benchmark; returns the report (see `summarise`), with the per-problem records."""
+    seeds = list(range(seed, seed + problems))
+    if not quiet:
+        print(f"emtraj bench: {problems} problems (seeds {seed}..{seed + problems - 1}) both ways on "
+              f"{jobs} process{'es' if jobs > 1 else ''}; referee on {referee}", file=sys.stderr, flush=True)
+    if jobs <= 1:
+        _warm_up()
+    t0 = time.perf_counter()
+    chunk = max(1, min(10, problems // (8 * max(jobs, 1)) or 1))
+    chunks = [seeds[i:i + chunk] for i in range(0, len(seeds), chunk)]
+    prog = _Progress(problems, "planning", quiet)
+    try:
+        records = [r for part in _run(_bench_chunk, chunks, jobs, prog, weight=len) for r in part]
+    finally:
+        prog.close()
+    wall_plan = time.perf_counter() - t0
+    ok = [r["seed"] for r in records if all(r[p]["status"] == "ok" for p in PLANNERS)]
+    ref_seeds = [ok[(i * len(ok)) // referee] for i in range(min(referee, len(ok)))] if referee > 0 else []
+    refs = []
+    ref_note = None
+    if ref_seeds:
+        from .referee import require_casadi
+        try:
+            require_casadi()
+        except EmtrajError as exc:
+            ref_note = str(exc)
+            ref_seeds = []
+    if ref_seeds:
+        prog = _Progress(len(ref_seeds), "referee", quiet)
+        try:
+            refs = _run(referee_one, ref_seeds, jobs, prog)
+        finally:
+            prog.close()
+    wall = time.perf_counter() - t0
+    return summarise(records, refs, {"problems": problems, "seed": seed, "referee": referee, "jobs": jobs,
+                                     "wall_plan_s": wall_plan, "wall_s": wall, "referee_note": ref_note,
+                                     "command": command})
+
+
+# -- the report ----------------------------------------------------------------------------------
+
+def _stats(xs):
+    xs = np.asarray(xs, dtype=float)
+    if xs.size == 0:
+        return None
+    return {"n": int(xs.size), "median": float(np.median(xs)), "mean": float(np.mean(xs)),
+            "p99": float(np.percentile(xs, 99)), "max": float(np.max(xs))}
+
+
+def _machine():
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    import scipy
+    from . import __version__
+    return {"cpu": cpu, "cores": os.cpu_count(), "platform": platform.platform(),
+            "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
+            "emtraj": __version__, **_git()}
+
+
+def _git() -> dict:
+    """The commit of the source tree, and its modified Python files (a benchmark of a dirty tree)."""
+    import subprocess
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, timeout=10)
+        if head.returncode != 0:
+            return {}
+        st = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--", "host"], capture_output=True,
+                            text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return {}
+    dirty = sorted(line[3:] for line in st.stdout.splitlines() if line.endswith(".py") and line[:2] != "??")
+    return {"commit": head.stdout.strip(), "modified": dirty}
+
+
+def summarise(records, refs, meta) -> dict:
+    n = len(records)
+    by_seed = {r["seed"]: r for r in records}
+    failures, out_of_range, fallbacks = [], [], []
+    per = {}
+    worst_bc = {"value": 0.0, "seed": None, "planner": None}
+    worst_ov = {"value": 0.0, "seed": None, "planner": None}
+    out_of_tol = []
+    for planner in PLANNERS:
+        st = {"ok": 0, "failed": 0, "out_of_range": 0, "fallback": 0}
+        for r in records:
+            o = r[planner]
+            st[o["status"]] += 1
+            if o["status"] == "failed":
+                failures.append({"seed": r["seed"], "planner": planner, "error": o["error"]})
+            elif o["status"] == "out_of_range":
+                out_of_range.append({"seed": r["seed"], "planner": planner, "lambda_tf": r["lambda_tf"],
+                                     "error": o["error"]})
+            else:
+                if o["fallback"]:
+                    st["fallback"] += 1
+                    fallbacks.append({"seed": r["seed"], "case": o["case"]})
+                if o["bc_error"] > worst_bc["value"]:
+                    worst_bc = {"value": o["bc_error"], "seed": r["seed"], "planner": planner}
+                if o["limit_overshoot"] > worst_ov["value"]:
+                    worst_ov = {"value": o["limit_overshoot"], "seed": r["seed"], "planner": planner}
+                if o["bc_error"] > TOL or o["limit_overshoot"] > TOL:
+                    out_of_tol.append({"seed": r["seed"], "planner": planner, "bc_error": o["bc_error"],
+                                       "limit_overshoot": o["limit_overshoot"]})
+        per[planner] = st
+    succeeded = [r["seed"] for r in records if all(r[p]["status"] == "ok" for p in PLANNERS)]
+    failed_seeds = sorted({f["seed"] for f in failures})
+    oor_seeds = sorted({f["seed"] for f in out_of_range})
+
+    # dissipative never above the regenerative profile's no-regen energy
+    dissip_above = []
+    for r in records:
+        a, b = r["dissipative"], r["regenerative"]
+        if a["status"] == "ok" and b["status"] == "ok" and \
+                a["energy_no_regen_J"] > b["energy_no_regen_J"] * (1 + 1e-9) + 1e-300:
+            dissip_above.append({"seed": r["seed"], "dissip_J": a["energy_no_regen_J"],
+                                 "regen_profile_J": b["energy_no_regen_J"]})
+
+    # baselines
+    base = {}
+    for planner, key in (("regenerative", "energy_regen_J"), ("dissipative", "energy_no_regen_J")):
+        base[planner] = {}
+        for bname in ("trapezoid", "double_s"):
+            sav, beats, worse, n_cmp, err = [], 0, [], 0, 0
+            feas, feas_beats = 0, 0
+            for r in records:
+                o, b = r[planner], r["baselines"][bname]
+                if o["status"] != "ok":
+                    continue
+                if "error" in b:
+                    err += 1
+                    continue
+                s = _saving(o[key], b[key])
+                if s is None:
+                    continue
+                n_cmp += 1
+                sav.append(s)
+                if b.get("within_limits"):
+                    feas += 1
+                    feas_beats += o[key] < b[key]
+                if o[key] < b[key]:
+                    beats += 1
+                elif o[key] > b[key] + 1e-9 * abs(b[key]):
+                    worse.append({"seed": r["seed"], "saving": s})
+            base[planner][bname] = {"compared": n_cmp, "beats": beats, "baseline_failed": err,
+                                    "median_saving": float(np.median(sav)) if sav else None,
+                                    "min_saving": float(np.min(sav)) if sav else None,
+                                    "worse": worse if bname == "double_s" else len(worse)}
+            if bname == "trapezoid":
+                base[planner][bname].update({"within_limits": feas, "beats_within_limits": feas_beats})
+
+    # latency
+    lat = {}
+    table2 = []
+    for planner in PLANNERS:
+        groups = {}
+        for r in records:
+            o = r[planner]
+            if o["status"] == "ok":
+                groups.setdefault(o["group"], []).append(o["time_s"])
+        lat[planner] = {g: _stats(v) for g, v in sorted(groups.items())}
+        fails = [r[planner]["time_s"] for r in records if r[planner]["status"] != "ok"]
+        if fails:
+            lat[planner]["(failed or out of range)"] = _stats(fails)
+        for vl in (False, True):
+            ts = [r[planner]["time_s"] for r in records
+                  if r[planner]["status"] == "ok" and r[planner]["vlim_active"] == vl]
+            table2.append({"planner": planner, "vlim": vl, "ours": _stats(ts), **PAPER_TABLE2[(planner, vl)]})
+    all_t = [r[p]["time_s"] for r in records for p in PLANNERS]
+    throughput = {"plans": len(all_t), "cpu_s": float(sum(all_t)),
+                  "plans_per_s_per_process": len(all_t) / sum(all_t) if sum(all_t) > 0 else None,
+                  "wall_s": meta["wall_plan_s"],
+                  "plans_per_s_wall": len(all_t) / meta["wall_plan_s"] if meta["wall_plan_s"] > 0 else None}
+
+    # referee
+    ref = {"problems": len(refs), "note": meta.get("referee_note"), "rows": []}
+    gaps = {"regenerative": [], "dissipative": []}
+    rtimes = {"regenerative": [], "dissipative": []}
+    ref_fail = []
+    for rr in refs:
+        r = by_seed[rr["seed"]]
+        row = {"seed": rr["seed"]}
+        for planner in PLANNERS:
+            o, q = r[planner], rr[planner]
+            key = "energy_regen_J" if planner == "regenerative" else "energy_no_regen_J"
+            if q["status"] != "ok":
+                ref_fail.append({"seed": rr["seed"], "planner": planner, "error": q.get("error", q["status"])})
+                row[planner] = {"referee": q["status"]}
+                continue
+            rtimes[planner].append(q["time_s"])
+            gap = (o[key] - q["energy_J"]) / abs(q["energy_J"]) if q["energy_J"] != 0.0 else None
+            row[planner] = {"planner_J": o[key], "referee_J": q["energy_J"], "gap": gap,
+                            "referee_time_s": q["time_s"], "planner_time_s": o["time_s"],
+                            "fallback": o.get("fallback", False), "case": o["case"],
+                            "discretisation_J": q["discretisation_J"]}
+            if gap is not None:
+                gaps[planner].append(gap)
+        ref["rows"].append(row)
+    ref["failures"] = ref_fail
+    ref["max_gap"] = {p: (max(g) if g else None) for p, g in gaps.items()}
+    ref["min_gap"] = {p: (min(g) if g else None) for p, g in gaps.items()}
+    ref["time"] = {p: _stats(t) for p, t in rtimes.items()}
+    ref["speedup_median"] = {}
+    for planner in PLANNERS:
+        ts = [r[planner]["time_s"] for r in records if r[planner]["status"] == "ok"]
+        rt = ref["time"][planner]
+        ref["speedup_median"][planner] = rt["median"] / float(np.median(ts)) if rt and ts else None
+
+    return {
+        "problems": n, "seed": meta["seed"], "succeeded": len(succeeded),
+        "success_rate": len(succeeded) / n if n else None,
+        "failures": failed_seeds, "failure_details": failures,
+        "out_of_range": oor_seeds, "out_of_range_details": out_of_range,
+        "fallbacks": sorted({f["seed"] for f in fallbacks}), "fallback_details": fallbacks,
+        "per_planner": per,
+        "max_bc_error": worst_bc["value"], "max_bc_error_at": worst_bc,
+        "max_limit_overshoot": worst_ov["value"], "max_limit_overshoot_at": worst_ov,
+        "out_of_tolerance": out_of_tol, "tolerance": TOL,
+        "dissipative_above_regenerative_profile": dissip_above,
+        "referee_max_gap": {"regen": ref["max_gap"]["regenerative"], "dissip": ref["max_gap"]["dissipative"]},
+        "referee": ref, "baselines": base, "latency": lat, "table2": table2, "throughput": throughput,
+        "run": {"jobs": meta["jobs"], "wall_s": meta["wall_s"], "referee_requested": meta["referee"],
+                "command": meta.get("command"), "machine": _machine(),
+                "ranges": {"tf_over_tmin": [BENCH_TF_LO, BENCH_TF_HI], "spacing": "margin",
+                           "problem": "emtraj.randomcases.bench_problem(seed)"}},
+        "records": records,
+    }
+
+
+def _pct(x, digits=2):
+    return "n/a" if x is None else f"{100.0 * x:.{digits}f} %"
+
+
+def _g(x, fmt=".3g"):
+    return "n/a" if x is None else format(x, fmt)
+
+
+def _ms(st, key):
+    return "n/a" if not st else f"{1e3 * st[key]:.3f}"
+
+
+def summary_lines(rep) -> list[str]:
+    n = rep["problems"]
+    pp = rep["per_planner"]
+    b = rep["baselines"]
+    th = rep["throughput"]
+    gap = rep["referee_max_gap"]
+    lines = [
+        f"problems {n} (seeds {rep['seed']}..{rep['seed'] + n - 1}), both planners succeeded on "
+        f"{rep['succeeded']} ({_pct(rep['success_rate'])}); regenerative ok {pp['regenerative']['ok']}, "
+        f"dissipative ok {pp['dissipative']['ok']} (of which {pp['dissipative']['fallback']} fallbacks to "
+        f"the regenerative profile, not optimal)",
+        f"failures {len(rep['failures'])} problems ({len(rep['failure_details'])} plans); out of supported "
+        f"range (lambda tf > {MAX_LAMBDA_TF:g}) {len(rep['out_of_range'])} problems",
+        f"worst boundary-condition error {_g(rep['max_bc_error'])}, worst limit overshoot "
+        f"{_g(rep['max_limit_overshoot'])} (bar {TOL:g}; {len(rep['out_of_tolerance'])} plans over it)",
+        f"referee ({rep['referee']['problems']} problems): max gap regenerative {_pct(gap['regen'], 4)}, "
+        f"dissipative {_pct(gap['dissip'], 4)}",
+        f"vs trapezoid (tau_a {TAU_A:g}): regenerative beats it on {b['regenerative']['trapezoid']['beats']}/"
+        f"{b['regenerative']['trapezoid']['compared']} (median saving "
+        f"{_pct(b['regenerative']['trapezoid']['median_saving'])}), dissipative on "
+        f"{b['dissipative']['trapezoid']['beats']}/{b['dissipative']['trapezoid']['compared']} "
+        f"({_pct(b['dissipative']['trapezoid']['median_saving'])}); of the trapezoids within the limits "
+        f"({b['regenerative']['trapezoid']['within_limits']}) it beats {b['regenerative']['trapezoid']['beats_within_limits']} "
+        f"and {b['dissipative']['trapezoid']['beats_within_limits']}",
+        f"vs double-S: regenerative beats it on {b['regenerative']['double_s']['beats']}/"
+        f"{b['regenerative']['double_s']['compared']} (median saving "
+        f"{_pct(b['regenerative']['double_s']['median_saving'])}), dissipative on "
+        f"{b['dissipative']['double_s']['beats']}/{b['dissipative']['double_s']['compared']} "
+        f"({_pct(b['dissipative']['double_s']['median_saving'])}); above it: "
+        f"{len(b['regenerative']['double_s']['worse'])} regenerative, {len(b['dissipative']['double_s']['worse'])} dissipative",
+        f"throughput {_g(th['plans_per_s_per_process'], '.1f')} plans/s per process, "
+        f"{_g(th['plans_per_s_wall'], '.1f')} plans/s wall over {rep['run']['jobs']} processes "
+        f"({th['plans']} plans in {th['wall_s']:.1f} s)",
+    ]
+    return lines
+
+
+def markdown(rep) -> str:
+    run = rep["run"]
+    mach = run["machine"]
+    L = ["# emtraj bench", ""]
+    if run.get("command"):
+        L += [f"Command: `{run['command']}`", ""]
+    L += [f"Machine: {mach['cpu']}, {mach['cores']} cores, {mach['platform']}; Python {mach['python']}, "
+          f"numpy {mach['numpy']}, scipy {mach['scipy']}, emtraj {mach['emtraj']}; {run['jobs']} worker "
+          f"process(es), {run['wall_s']:.1f} s wall in all.", "",
+          *([f"Source: commit {mach['commit']}"
+             + (f", with uncommitted changes to {', '.join(mach['modified'])}" if mach.get("modified") else "")
+             + ".", ""] if mach.get("commit") else []),
+          f"Problems: `{run['ranges']['problem']}`, seeds {rep['seed']}..{rep['seed'] + rep['problems'] - 1}: "
+          f"hobby motors to kW servos, hoists with gravity, F = 0, C = 0, both directions, each limit on "
+          f"or off (at least one on), tf/t_min from {run['ranges']['tf_over_tmin'][0]:g} to "
+          f"{run['ranges']['tf_over_tmin'][1]:g} (tf/t_min - 1 log-uniform). Each is planned both ways.", "",
+          "## Summary", ""]
+    L += [f"- {s}" for s in summary_lines(rep)]
+    L += ["", "## Failures", ""]
+    if rep["failure_details"]:
+        L += ["| seed | planner | error |", "|---|---|---|"]
+        L += [f"| {f['seed']} | {f['planner']} | {_md(f['error'])} |" for f in rep["failure_details"]]
+    else:
+        L.append("None.")
+    L += ["", f"### Out of the supported range (lambda tf > {MAX_LAMBDA_TF:g}: a clear PlannerError)", ""]
+    if rep["out_of_range_details"]:
+        by = {}
+        for f in rep["out_of_range_details"]:
+            by.setdefault(f["seed"], f["lambda_tf"])
+        L.append(", ".join(f"{s} ({lt:.3g})" for s, lt in sorted(by.items())))
+    else:
+        L.append("None.")
+    L += ["", "### Dissipative fallbacks (\"regenerative profile\": feasible, not optimal)", ""]
+    if rep["fallback_details"]:
+        groups = {}
+        for f in rep["fallback_details"]:
+            reason = f["case"].split("(regenerative profile", 1)[1].rstrip(")").lstrip(": ") or "coast dearer"
+            groups.setdefault(reason, []).append(f["seed"])
+        for reason, seeds in sorted(groups.items(), key=lambda kv: -len(kv[1])):
+            L.append(f"- {len(seeds)}: {_md(reason)}: seeds {', '.join(map(str, seeds))}")
+    else:
+        L.append("None.")
+    L += ["", "### Over the tolerance (independent measure)", ""]
+    if rep["out_of_tolerance"]:
+        L += ["| seed | planner | BC error | limit overshoot |", "|---|---|---|---|"]
+        L += [f"| {o['seed']} | {o['planner']} | {o['bc_error']:.3g} | {o['limit_overshoot']:.3g} |"
+              for o in rep["out_of_tolerance"]]
+    else:
+        a, b = rep["max_bc_error_at"], rep["max_limit_overshoot_at"]
+        L.append(f"None: worst BC error {rep['max_bc_error']:.3g} (seed {a['seed']}, {a['planner']}), worst "
+                 f"overshoot {rep['max_limit_overshoot']:.3g} (seed {b['seed']}, {b['planner']}).")
+    if rep["dissipative_above_regenerative_profile"]:
+        L += ["", "Dissipative energy above the regenerative profile's (without regeneration): "
+              + ", ".join(str(d["seed"]) for d in rep["dissipative_above_regenerative_profile"])]
+    L += ["", "## Energy against the referee", ""]
+    ref = rep["referee"]
+    if ref["note"]:
+        L.append(f"Referee skipped: {ref['note']}")
+    elif ref["rows"]:
+        L += ["Gap = (E_planner - E_referee)/|E_referee| (positive: the planner is dearer than the referee's "
+              "feasible profile).", "",
+              "| seed | regen planner J | referee J | gap | dissip planner J | referee J | gap | dissip case |",
+              "|---|---|---|---|---|---|---|---|"]
+        for row in ref["rows"]:
+            cells = [str(row["seed"])]
+            for planner in PLANNERS:
+                c = row[planner]
+                if "referee_J" in c:
+                    cells += [f"{c['planner_J']:.6g}", f"{c['referee_J']:.6g}", _pct(c["gap"], 4)]
+                else:
+                    cells += ["", c["referee"], ""]
+            cells.append(_md(case_group("dissipative", row["dissipative"].get("case", ""))))
+            L.append("| " + " | ".join(cells) + " |")
+        L += ["", f"Max gap: regenerative {_pct(ref['max_gap']['regenerative'], 4)}, dissipative "
+              f"{_pct(ref['max_gap']['dissipative'], 4)}; min gap: regenerative "
+              f"{_pct(ref['min_gap']['regenerative'], 4)}, dissipative {_pct(ref['min_gap']['dissipative'], 4)}."]
+        if ref["failures"]:
+            L.append("Referee failures: " + "; ".join(f"seed {f['seed']} {f['planner']}: {_md(f['error'])}"
+                                                     for f in ref["failures"]))
+    else:
+        L.append("No refereed problems.")
+    L += ["", "## Baselines", "",
+          "Saving = (E_baseline - E_optimum)/|E_baseline|, with regeneration for the regenerative planner, "
+          "without for the dissipative one. The trapezoid ignores the limits (its acceleration steps break any "
+          "jerk limit, and close to t_min its peaks break the others), so it can be cheaper than the optimum; "
+          "the double-S is feasible, so the optimum must never be dearer.", "",
+          "| planner | baseline | compared | optimum cheaper | median saving | min saving | baseline failed |",
+          "|---|---|---|---|---|---|---|"]
+    for planner in PLANNERS:
+        for bname, label in (("trapezoid", f"trapezoid (tau_a {TAU_A:g})"), ("double_s", "double-S")):
+            c = rep["baselines"][planner][bname]
+            L.append(f"| {planner} | {label} | {c['compared']} | {c['beats']} | {_pct(c['median_saving'])} | "
+                     f"{_pct(c['min_saving'])} | {c['baseline_failed']} |")
+    t = rep["baselines"]["regenerative"]["trapezoid"]
+    L.append(f"\nTrapezoids within every limit: {t['within_limits']}; the regenerative optimum is cheaper on "
+             f"{t['beats_within_limits']}, the dissipative on "
+             f"{rep['baselines']['dissipative']['trapezoid']['beats_within_limits']}.")
+    for planner in PLANNERS:
+        worse = rep["baselines"][planner]["double_s"]["worse"]
+        if worse:
+            L.append(f"\n{planner} above the feasible double-S: " + ", ".join(
+                f"seed {w['seed']} ({_pct(w['saving'], 4)})" for w in worse))
+    L += ["", "## Latency", "", "Per planner case, ms (per call, in a worker process).", "",
+          "| planner | case | n | median | mean | p99 | max |", "|---|---|---|---|---|---|---|"]
+    for planner in PLANNERS:
+        for g, st in rep["latency"][planner].items():
+            L.append(f"| {planner} | {_md(g)} | {st['n']} | {_ms(st, 'median')} | {_ms(st, 'mean')} | "
+                     f"{_ms(st, 'p99')} | {_ms(st, 'max')} |")
+    L += ["", "Next to the paper's Table 2 (means, MATLAB on a Ryzen 4500U; ICLOCS2 in s) and the referee "
+          "(CasADi + IPOPT direct transcription, N = 300, two passes; one time for all its problems):", "",
+          "| planner | vlim active | n | ours median ms | mean | p99 | max | paper ms | ICLOCS2 s | "
+          "paper speed-up |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for row in rep["table2"]:
+        st = row["ours"]
+        L.append(f"| {row['planner']} | {'yes' if row['vlim'] else 'no'} | {st['n'] if st else 0} | "
+                 f"{_ms(st, 'median')} | {_ms(st, 'mean')} | {_ms(st, 'p99')} | {_ms(st, 'max')} | "
+                 f"{1e3 * row['proposed_s']:g} | {row['iclocs2_s']:g} | "
+                 f"{row['iclocs2_s'] / row['proposed_s']:.3g} |")
+    if ref["rows"]:
+        L += ["", "| referee | n | median s | mean s | p99 s | max s | speed-up of the planner (medians) |",
+              "|---|---|---|---|---|---|---|"]
+        for planner in PLANNERS:
+            st = ref["time"][planner]
+            if st:
+                L.append(f"| {planner} | {st['n']} | {st['median']:.3f} | {st['mean']:.3f} | {st['p99']:.3f} | "
+                         f"{st['max']:.3f} | {_g(ref['speedup_median'][planner], '.3g')} |")
+    th = rep["throughput"]
+    L += ["", "## Throughput", "",
+          f"{th['plans']} plans (every attempt, both planners) in {th['cpu_s']:.1f} s of planner time: "
+          f"{_g(th['plans_per_s_per_process'], '.1f')} plans/s per process; {th['wall_s']:.1f} s wall over "
+          f"{run['jobs']} processes (with the measurements and baselines): "
+          f"{_g(th['plans_per_s_wall'], '.1f')} plans/s.", ""]
+    return "\n".join(L)
+
+
+def _md(s: str) -> str:
+    return str(s).replace("|", "\\|").replace("\n", " ")
+
+
+def public(rep) -> dict:
+    """The report without the per-problem records (what --json prints)."""
+    return {k: v for k, v in rep.items() if k != "records"}
+
+
+def write_report(rep, out_dir) -> list[str]:
+    from pathlib import Path
+    out = Path(out_dir)
+    md, js = out / REPORT_MD, out / REPORT_JSON
+    text_json = json.dumps(_finite(rep), indent=1, allow_nan=False, default=_json_default)
+    text_md = markdown(rep)
+    atomic_write_text(js, text_json + "\n")
+    atomic_write_text(md, text_md)
+    return [str(md), str(js)]
+
+
+def _finite(x):
+    """Non-finite floats become None, so that the JSON is strict."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
+    return x
+
+
+def _json_default(x):
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    if isinstance(x, np.bool_):
+        return bool(x)
+    raise TypeError(f"not JSON serialisable: {type(x).__name__}")

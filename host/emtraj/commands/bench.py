@@ -1,0 +1,71 @@
+"""`emtraj bench [--problems N] [--seed S] [--referee K] [--out DIR] [--json]`: the performance report.
+
+Plans N seeded random problems both ways, measures boundary conditions,
+limits, energy (against the baselines and, on K problems, the referee) and
+latency, and writes DIR/bench.md and DIR/bench.json (emtraj.bench).
+"""
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import sys
+
+from ..errors import ConfigError
+
+
+def register(sub):
+    from ..bench import DEFAULT_JOBS, DEFAULT_PROBLEMS, DEFAULT_REFEREE, DEFAULT_SEED
+    p = sub.add_parser("bench", help="benchmark both planners on seeded random problems (one report)",
+                       description="Plan N seeded random feasible problems both ways; report success, "
+                                   "boundary-condition and limit errors, the energy against the baselines "
+                                   "and the referee, latency by planner case next to the paper's Table 2, "
+                                   "and throughput.  Writes DIR/bench.md and DIR/bench.json.")
+    p.add_argument("--problems", type=int, default=DEFAULT_PROBLEMS, metavar="N",
+                   help=f"number of problems (default {DEFAULT_PROBLEMS})")
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, metavar="S",
+                   help=f"first seed; the problems are seeds S .. S+N-1 (default {DEFAULT_SEED})")
+    p.add_argument("--referee", type=int, default=DEFAULT_REFEREE, metavar="K",
+                   help=f"problems also solved by the referee, both accountings (default {DEFAULT_REFEREE}; "
+                        "needs casadi)")
+    p.add_argument("--jobs", type=int, default=None, metavar="J",
+                   help=f"worker processes (default {DEFAULT_JOBS}, at most the core count)")
+    p.add_argument("--out", default="out", metavar="DIR", help="where bench.md and bench.json go (default: out)")
+    p.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from .. import bench
+    if not 1 <= args.problems <= 10_000_000:
+        raise ConfigError(f"--problems must be in [1, 10000000], not {args.problems}")
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be non-negative, not {args.seed}")
+    if args.referee < 0:
+        raise ConfigError(f"--referee must be zero or positive, not {args.referee}")
+    jobs = args.jobs if args.jobs is not None else min(bench.DEFAULT_JOBS, os.cpu_count() or 1)
+    if jobs < 1:
+        raise ConfigError(f"--jobs must be positive, not {jobs}")
+    command = "emtraj bench " + " ".join(shlex.quote(a) for a in _argv(args))
+    rep = bench.run_bench(args.problems, args.seed, args.referee, jobs, quiet=args.quiet, command=command.strip())
+    files = bench.write_report(rep, args.out)
+    if args.json:
+        print(json.dumps(bench._finite(bench.public(rep)), indent=1, allow_nan=False, default=bench._json_default))
+    else:
+        print("\n".join(bench.summary_lines(rep)))
+        print("wrote " + ", ".join(files))
+    if not args.quiet and args.json:
+        print("emtraj bench: wrote " + ", ".join(files), file=sys.stderr)
+    return 0
+
+
+def _argv(args):
+    out = ["--problems", str(args.problems), "--seed", str(args.seed), "--referee", str(args.referee)]
+    if args.jobs is not None:
+        out += ["--jobs", str(args.jobs)]
+    if args.out != "out":
+        out += ["--out", args.out]
+    if args.json:
+        out.append("--json")
+    return out

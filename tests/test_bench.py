@@ -1,0 +1,119 @@
+"""`emtraj bench` (emtraj.bench): the independent measures, the outcome classes and the report."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import pytest
+
+from conftest import NUMERICAL_LIMITS, NUMERICAL_MOTOR
+
+from emtraj import bench
+from emtraj.cli import main
+from emtraj.profile import MAX_LAMBDA_TF
+from emtraj.randomcases import bench_problem
+from emtraj.regen import plan_regenerative
+from emtraj.trajectory import Limits, Move
+
+
+@pytest.fixture(scope="module")
+def numerical():
+    return plan_regenerative(NUMERICAL_MOTOR, NUMERICAL_LIMITS, Move(0.0, 44.0, 0.185))
+
+
+def test_measures_of_a_good_profile(numerical):
+    assert bench.bc_error(numerical) < 1e-12
+    assert bench.limit_overshoot(numerical) < 1e-15  # at the limits, to rounding
+    assert bench.velocity_limit_active(numerical)
+    sp = bench.sampled_peaks(numerical)
+    pk = numerical.peaks()
+    for name in ("velocity", "acceleration", "jerk"):
+        assert sp[name] <= pk[name] * (1 + 1e-12)
+        assert sp[name] >= 0.99 * pk[name]
+
+
+def test_measures_see_errors(numerical):
+    off = dataclasses.replace(numerical.move, end=44.0 * (1 + 1e-6))
+    shifted = type(numerical)(numerical.arcs, numerical.motor, numerical.limits, off, numerical.planner,
+                              numerical.case, numerical.tmin)
+    assert bench.bc_error(shifted) == pytest.approx(1e-6, rel=1e-3)
+    tight = Limits(0.99 * NUMERICAL_LIMITS.velocity, NUMERICAL_LIMITS.acceleration, NUMERICAL_LIMITS.jerk)
+    over = type(numerical)(numerical.arcs, numerical.motor, tight, numerical.move, numerical.planner,
+                           numerical.case, numerical.tmin)
+    assert bench.limit_overshoot(over) == pytest.approx(1 / 0.99 - 1, rel=1e-9)
+
+
+def test_case_groups():
+    g = bench.case_group
+    assert g("regenerative", "jerk+velocity") == "jerk+velocity"
+    assert g("dissipative", "jerk (regenerative profile: no coast structure fits: x)") == \
+        "fallback: regenerative profile"
+    assert g("dissipative", "jerk (no negative power: the regenerative optimum)") == \
+        "no negative power (regenerative optimum)"
+    assert g("dissipative", "dissipative: coast, velocity") == "coast, velocity"
+
+
+def test_out_of_range_is_its_own_outcome():
+    seed = next(s for s in range(1000) if (lambda p: p.motor.coefficients.lam * p.move.duration)(
+        bench_problem(s)) > MAX_LAMBDA_TF)
+    rec = bench.bench_one(seed)
+    for planner in bench.PLANNERS:
+        assert rec[planner]["status"] == "out_of_range"
+        assert "exceeds 700" in rec[planner]["error"]
+    rep = bench.summarise([rec], [], {"seed": seed, "jobs": 1, "wall_plan_s": 1.0, "wall_s": 1.0,
+                                      "referee": 0})
+    assert rep["out_of_range"] == [seed] and rep["failures"] == [] and rep["succeeded"] == 0
+
+
+def test_a_crash_is_a_failure_with_its_seed(monkeypatch):
+    import emtraj.regen
+
+    def boom(*a):
+        raise ZeroDivisionError("planted")
+    monkeypatch.setattr(emtraj.regen, "plan_regenerative", boom)
+    rec = bench.bench_one(3)
+    assert rec["regenerative"]["status"] == "failed"
+    assert rec["regenerative"]["error"] == "ZeroDivisionError: planted"
+    rep = bench.summarise([rec], [], {"seed": 3, "jobs": 1, "wall_plan_s": 1.0, "wall_s": 1.0, "referee": 0})
+    assert rep["failures"] == [3]
+    assert {"seed": 3, "planner": "regenerative", "error": "ZeroDivisionError: planted"} in rep["failure_details"]
+
+
+def test_pool_gives_the_same_records():
+    one = bench.run_bench(4, seed=7, referee=0, jobs=1, quiet=True)["records"]
+    two = bench.run_bench(4, seed=7, referee=0, jobs=2, quiet=True)["records"]
+    strip = lambda recs: [{k: ({kk: vv for kk, vv in v.items() if kk != "time_s"} if isinstance(v, dict) else v)  # noqa: E731
+                           for k, v in r.items()} for r in recs]
+    assert strip(one) == strip(two)
+    assert [r["seed"] for r in two] == [7, 8, 9, 10]
+
+
+def test_cli_json_and_files(tmp_path, capsys):
+    pytest.importorskip("casadi")
+    out = tmp_path / "rep"
+    assert main(["bench", "--problems", "3", "--seed", "10", "--referee", "1", "--jobs", "1", "--out", str(out),
+                 "--json", "--quiet"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    for key in ("problems", "succeeded", "failures", "max_bc_error", "max_limit_overshoot", "referee_max_gap"):
+        assert key in d
+    assert d["problems"] == 3 and isinstance(d["failures"], list)
+    assert set(d["referee_max_gap"]) == {"regen", "dissip"}
+    assert d["referee"]["problems"] == 1 and d["referee_max_gap"]["regen"] is not None
+    assert d["max_bc_error"] <= 1e-9 and d["max_limit_overshoot"] <= 1e-9
+    assert "records" not in d
+    full = json.loads((out / "bench.json").read_text(), parse_constant=lambda c: pytest.fail(c))
+    assert len(full["records"]) == 3
+    md = (out / "bench.md").read_text()
+    assert "## Latency" in md and "ICLOCS2" in md and "emtraj bench --problems 3" in md
+    assert sorted(p.name for p in out.iterdir()) == ["bench.json", "bench.md"]  # no temporaries left
+
+
+def test_cli_rejects_bad_arguments(tmp_path, capsys):
+    assert main(["bench", "--problems", "0", "--out", str(tmp_path / "x")]) == 2
+    assert "--problems" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_finite_json():
+    assert bench._finite({"a": [math.inf, 1.0, math.nan]}) == {"a": [None, 1.0, None]}
