@@ -203,15 +203,16 @@ class Trajectory:
         return total
 
     # -- peaks and checks ---------------------------------------------------
-    def peaks(self) -> dict:
-        """Exact peaks of |v|, |a|, |j| (ends of arcs and interior stationary points)."""
+    def peaks(self, ends=None) -> dict:
+        """Exact peaks of |v|, |a|, |j| (ends of arcs and interior stationary points).
+
+        `ends`, the arcs' (start, end) states if the caller has them already."""
         pv = pa = pj = 0.0
-        for arc in self.arcs:
-            h = 0.5 * arc.duration
-            for s in [-h, h] + arc.interior_extrema():
-                _, v, a, j = arc.state(s)
+        for i, arc in enumerate(self.arcs):
+            pts = list(ends[i]) if ends is not None else [arc.start_state(), arc.end_state()]
+            pts += [arc.state(s) for s in arc.interior_extrema()]
+            for _, v, a, j in pts:
                 pv, pa, pj = max(pv, abs(v)), max(pa, abs(a)), max(pj, abs(j))
-            # jerk is one-sided at arc ends; the extremes above cover it
         return {"velocity": pv, "acceleration": pa, "jerk": pj}
 
     def violations(self, tol: float = 1e-9, check_limits: bool = True) -> list[str]:
@@ -226,8 +227,10 @@ class Trajectory:
             return errs if d == 0.0 else ["no arcs for a non-zero move"]
         scale_p = max(d, 1e-300)
         t_prev = 0.0
-        first, last = self.arcs[0].start_state(), self.arcs[-1].end_state()
-        vscale = max(self.peaks()["velocity"], d / self.duration)
+        ends = [(a.start_state(), a.end_state()) for a in self.arcs]  # once: reused below
+        first, last = ends[0][0], ends[-1][1]
+        pk = self.peaks(ends)
+        vscale = max(pk["velocity"], d / self.duration)
         if abs(first[0] - self.move.start) > tol * scale_p:
             errs.append(f"start position off by {first[0] - self.move.start:.3g} rad")
         if abs(last[0] - self.move.end) > tol * scale_p:
@@ -235,43 +238,41 @@ class Trajectory:
         if abs(first[1]) > tol * vscale or abs(last[1]) > tol * vscale:
             errs.append(f"end velocities {first[1]:.3g}, {last[1]:.3g} rad/s are not zero")
         jerk_limited = math.isfinite(self.limits.jerk) and self.planner != "trapezoid"
-        if jerk_limited:
-            ascale = max(self.peaks()["acceleration"], 1e-300)
-            if abs(first[2]) > tol * ascale or abs(last[2]) > tol * ascale:
-                errs.append(f"end accelerations {first[2]:.3g}, {last[2]:.3g} rad/s^2 are not zero")
+        ascale = max(pk["acceleration"], 1e-300)
+        if jerk_limited and (abs(first[2]) > tol * ascale or abs(last[2]) > tol * ascale):
+            errs.append(f"end accelerations {first[2]:.3g}, {last[2]:.3g} rad/s^2 are not zero")
         # continuity between arcs (position, velocity; acceleration when jerk is limited)
-        for prev, nxt in zip(self.arcs[:-1], self.arcs[1:]):
+        for i, (prev, nxt) in enumerate(zip(self.arcs[:-1], self.arcs[1:])):
             if abs(prev.t1 - nxt.t0) > 1e-12 * self.duration:
                 errs.append(f"gap between arcs at t={prev.t1:.6g} s")
-            e, s0 = prev.end_state(), nxt.start_state()
+            e, s0 = ends[i][1], ends[i + 1][0]
             if abs(e[0] - s0[0]) > tol * scale_p or abs(e[1] - s0[1]) > tol * vscale:
                 errs.append(f"discontinuity at t={nxt.t0:.6g} s")
-            if jerk_limited and abs(e[2] - s0[2]) > tol * max(self.peaks()["acceleration"], 1e-300):
+            if jerk_limited and abs(e[2] - s0[2]) > tol * ascale:
                 errs.append(f"acceleration jump at t={nxt.t0:.6g} s")
             t_prev = nxt.t0
         if abs(self.arcs[-1].t1 - self.duration) > 1e-12 * self.duration or self.arcs[0].t0 != 0.0 or t_prev < 0:
             errs.append("arcs do not tile [0, duration]")
         if any(a.duration < 0 for a in self.arcs):
             errs.append("negative arc duration")
-        tq_scale = max((abs(float(self._frame_motor.torque(*st[1:3][::1])))
-                        for a in self.arcs for st in (a.start_state(), a.end_state())), default=0.0)
-        m = self._frame_motor
-        va_scale = max((abs(float(m.voltage(self._dir * st[1], self._dir * st[2])))
-                        for a in self.arcs for st in (a.start_state(), a.end_state())), default=0.0)
-        for a in self.arcs:
-            if a.kind == "short":
-                for st in (a.start_state(), a.end_state()):
-                    va = float(m.voltage(self._dir * st[1], self._dir * st[2]))
-                    if abs(va) > tol * max(va_scale, 1e-300):
-                        errs.append(f"short arc at t={a.t0:.6g} s has voltage {va:.3g} V, not zero")
-            if a.kind == "coast":
-                for st in (a.start_state(), a.end_state()):
-                    tq = float(self._frame_motor.torque(self._dir * st[1], self._dir * st[2]))
-                    if abs(tq) > tol * max(tq_scale, 1e-300):
-                        errs.append(f"coast arc at t={a.t0:.6g} s has torque {tq:.3g} N m, not zero")
+        # zero-power arcs: the coast has zero torque, the short zero voltage (move frame)
+        if any(a.kind in ("coast", "short") for a in self.arcs):
+            m, sd = self._frame_motor, self._dir
+            states = [st for pair in ends for st in pair]
+            tq_scale = max(abs(float(m.torque(sd * st[1], sd * st[2]))) for st in states)
+            va_scale = max(abs(float(m.voltage(sd * st[1], sd * st[2]))) for st in states)
+            for arc, pair in zip(self.arcs, ends):
+                for st in pair:
+                    if arc.kind == "coast":
+                        tq = float(m.torque(sd * st[1], sd * st[2]))
+                        if abs(tq) > tol * max(tq_scale, 1e-300):
+                            errs.append(f"coast arc at t={arc.t0:.6g} s has torque {tq:.3g} N m, not zero")
+                    elif arc.kind == "short":
+                        va = float(m.voltage(sd * st[1], sd * st[2]))
+                        if abs(va) > tol * max(va_scale, 1e-300):
+                            errs.append(f"short arc at t={arc.t0:.6g} s has voltage {va:.3g} V, not zero")
         if not check_limits:
             return errs
-        pk = self.peaks()
         for name in ("velocity", "acceleration", "jerk"):
             lim = getattr(self.limits, name)
             if math.isfinite(lim) and pk[name] > lim * (1.0 + tol):
