@@ -1,0 +1,255 @@
+"""Property-based tests (hypothesis) over the planners' input space (issue 7, point 4).
+
+Problems are drawn like `emtraj.randomcases` (hobby motors to kW servos, F = 0,
+C = 0, hoists with gravity, each limit on or off, both directions, durations
+from 1.0001 to 20 t_min) and every plan must:
+
+* meet its boundary conditions and its limits to 1e-9 relative, measured
+  independently of the planners' own check (`emtraj.bench.bc_error` and
+  `limit_overshoot`: arc end states, exact peaks and 2,000 samples);
+* (regenerative) cost no more than the double-S, a feasible profile, and no
+  less than the referee minus the referee's discretisation error (the
+  referee's profile is feasible, so the true optimum is below it; a planner
+  far below it would not be feasible), and no more than the referee + 0.1 %;
+* (dissipative) cost, without regeneration, no more than the regenerative
+  profile does (and no more than the double-S: an xfail for now, see
+  `test_dissipative_not_above_double_s`).
+
+Deterministic: derandomize=True, no example database, no deadline.  Set
+EMTRAJ_PROPERTY_EXPLORE=N to run N times the examples with random seeds (to
+look for new failures; not for CI).
+
+Known planner failures (the minimal examples are in the issue 7 report):
+`KNOWN_REGIONS` names each region, the one assertion it fails and why; the
+properties skip only that assertion, only there, and `test_known_failures`
+keeps each minimal example as a strict xfail with every assertion.
+"""
+from __future__ import annotations
+
+import math
+import os
+
+import pytest
+from hypothesis import HealthCheck, Phase, assume, event, given, note, settings
+from hypothesis import strategies as st
+
+from emtraj.baselines import plan_double_s
+from emtraj.bench import bc_error, limit_overshoot
+from emtraj.dissip import plan_dissipative
+from emtraj.model import Motor
+from emtraj.profile import MAX_LAMBDA_TF
+from emtraj.regen import plan_regenerative
+from emtraj.tmin import tmin
+from emtraj.trajectory import Limits, Move
+
+TOL = 1e-9
+REFEREE_TOL = 1e-3  # issue 7: regenerative within 0.1 % of the referee
+REFEREE_ACCURACY = 2e-5  # the referee's discretisation error at N = 300 (tests/test_referee.py)
+EXPLORE = int(os.environ.get("EMTRAJ_PROPERTY_EXPLORE", "0") or 0)
+
+
+def props(n: int, **kw):
+    if EXPLORE:
+        return settings(max_examples=n * EXPLORE, derandomize=False, database=None, deadline=None,
+                        suppress_health_check=list(HealthCheck), print_blob=True, **kw)
+    return settings(max_examples=n, derandomize=True, database=None, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much], **kw)
+
+
+def logu(lo, hi):
+    """Log-uniform float in [lo, hi] (hypothesis shrinks towards lo)."""
+    return st.floats(math.log10(lo), math.log10(hi)).map(lambda x: 10.0 ** x)
+
+
+@st.composite
+def problems(draw, margin_lo=1e-4):
+    scale = draw(logu(1e-2, 1e2))  # motor size, hobby to kW (as emtraj.randomcases)
+    I = draw(logu(1e-6, 1e-5)) * scale ** 2
+    F = draw(logu(1e-4, 1e-1)) * I * draw(logu(0.1, 100.0)) if draw(st.integers(0, 5)) else 0.0
+    kt = draw(logu(0.01, 0.5)) * math.sqrt(scale)
+    Ra = draw(logu(0.05, 60.0)) / scale
+    C = draw(logu(1e-3, 0.3)) * kt * 0.5 if draw(st.integers(0, 3)) else 0.0
+    G = draw(st.floats(0.0, 1.0)) * C if C > 0.0 and draw(st.booleans()) else 0.0  # hoist
+    vmax = draw(logu(20.0, 600.0))
+    amax = vmax * draw(logu(2.0, 200.0))
+    jmax = amax * draw(logu(5.0, 500.0))
+    mask = draw(st.integers(1, 7))  # which limits are on (at least one)
+    on = (bool(mask & 4), bool(mask & 2), bool(mask & 1))  # shrinks towards the jerk limit alone
+    limits = Limits(vmax if on[0] else math.inf, amax if on[1] else math.inf, jmax if on[2] else math.inf)
+    D = draw(logu(0.05, 3.0)) * vmax * (1.0 if on[0] else draw(logu(0.2, 5.0)))
+    direction = draw(st.sampled_from((1.0, -1.0)))
+    start = draw(st.floats(-100.0, 100.0))
+    tm = tmin(D, limits.velocity, limits.acceleration, limits.jerk)
+    tf = tm * (1.0 + draw(logu(margin_lo, 19.0)))  # 1.0001 .. 20 t_min, dense near t_min
+    motor = Motor(I, F, C, Ra, kt, G)
+    move = Move(start, start + direction * D, tf)
+    # documented limitation (profile.MAX_LAMBDA_TF): a clear PlannerError, tested elsewhere
+    assume(motor.coefficients.lam * tf <= MAX_LAMBDA_TF)
+    assume(tf > tm)
+    return motor, limits, move
+
+
+def describe(motor, limits, move) -> str:
+    return f"motor={motor!r}\nlimits={limits!r}\nmove={move!r}"
+
+
+# Regions where a planner is known to fail one property (issue 7 report):
+# (planner, property, predicate(motor, limits, move), reason).  The properties below skip that
+# assertion there, and only there (every other assertion still runs); `test_known_failures`
+# keeps a minimal example of each as a strict xfail with the full assertions.
+def _regen_jerk_saturated_cruise_near_tmin(motor, limits, move):
+    """Structure B+v (jerk-saturated entry, cruise at vlim) within 1e-3 of t_min."""
+    tm = tmin(move.distance, limits.velocity, limits.acceleration, limits.jerk)
+    if move.duration > tm * (1.0 + 1e-3):
+        return False
+    try:
+        case = plan_regenerative(motor, limits, move).case
+    except Exception:
+        return False
+    return "velocity" in case and "jerk-saturated entry" in case
+
+
+def _gravity_along_the_move_with_alim(motor, limits, move):
+    """Gravity stronger than Coulomb friction and pulling along the move (move-frame C < 0), alim on."""
+    return motor.in_move_frame(move.direction).constant_torque < 0.0 and math.isfinite(limits.acceleration)
+
+
+KNOWN_REGIONS = [
+    ("regenerative", "double_s", _regen_jerk_saturated_cruise_near_tmin,
+     "regenerative planner, jerk-saturated entry with a cruise at vlim (B+v) within 1e-3 of t_min: "
+     "up to ~1e-4 relative above the feasible double-S (suboptimal)"),
+    ("dissipative", "plans", _gravity_along_the_move_with_alim,
+     "dissipative planner, gravity pulling along the move (move-frame C < 0) with an acceleration "
+     "limit: often PlannerError 'coast arc at t=0 s has torque ..., not zero'"),
+]
+
+
+def known_failure(planner: str, prop: str, motor, limits, move) -> str | None:
+    """The reason when (motor, limits, move) is where `planner` is known to fail `prop`."""
+    for who, what, inside, reason in KNOWN_REGIONS:
+        if who == planner and what == prop and inside(motor, limits, move):
+            return reason
+    return None
+
+
+def check_profile(traj):
+    assert bc_error(traj) <= TOL
+    assert limit_overshoot(traj) <= TOL
+    assert traj.duration == traj.move.duration
+
+
+def check_regenerative(motor, limits, move, skip=()):
+    traj = plan_regenerative(motor, limits, move)
+    check_profile(traj)
+    if "double_s" not in skip and (math.isfinite(limits.acceleration) or math.isfinite(limits.jerk)):
+        e, e_ds = traj.energy(True), plan_double_s(motor, limits, move).energy(True)
+        assert e <= e_ds + TOL * abs(e_ds), ("above the double-S", e, e_ds)
+    return traj
+
+
+def check_dissipative(motor, limits, move):
+    traj = plan_dissipative(motor, limits, move)
+    check_profile(traj)
+    e, e_regen_profile = traj.energy(False), plan_regenerative(motor, limits, move).energy(False)
+    assert e <= e_regen_profile * (1 + TOL), ("above the regenerative profile", e, e_regen_profile)
+    return traj
+
+
+# -- regenerative -------------------------------------------------------------------------------
+
+@props(300)
+@given(problems())
+def test_regenerative_limits_bcs_and_double_s(problem):
+    motor, limits, move = problem
+    note(describe(motor, limits, move))
+    skip = [p for p in ("double_s",) if known_failure("regenerative", p, motor, limits, move)]
+    if skip:
+        event("known failure region: regenerative above the double-S (B+v near t_min)")
+    check_regenerative(motor, limits, move, skip)
+
+
+@pytest.fixture(scope="module")
+def casadi():
+    return pytest.importorskip("casadi")
+
+
+# The referee is checked (tests/test_referee.py) from 1.01 t_min up; closer to t_min IPOPT may run
+# out of iterations (20 s and more; e.g. I 1e-6, F 1e-10, C 0, Ra 1, kt 0.01, vlim 20, jlim 27968.5,
+# 20 rad in 1.05359 s), which says nothing about the planner.  No shrinking: each example costs a
+# referee solve.
+@props(8, phases=(Phase.explicit, Phase.generate))
+@given(problems(margin_lo=1e-2))
+def test_regenerative_against_the_referee(casadi, problem):
+    from emtraj.errors import EmtrajError
+    from emtraj.referee import solve_referee
+    motor, limits, move = problem
+    note(describe(motor, limits, move))
+    traj = plan_regenerative(motor, limits, move)
+    try:
+        ref = solve_referee(motor, limits, move, True)
+    except EmtrajError as exc:  # the referee did not converge: no verdict on the planner
+        note(str(exc))
+        assume(False)
+    assume(ref.success)
+    e, e_ref = traj.energy(True), ref.energy_J
+    first = ref.info.get("objective_first_pass_J", e_ref)
+    disc = max(abs(first - e_ref), REFEREE_ACCURACY * abs(e_ref))
+    note(f"planner {e!r} J, referee {e_ref!r} J, discretisation {disc:.3g} J")
+    assert e >= e_ref - disc, "the planner is below the referee by more than its discretisation error"
+    assert e <= e_ref + REFEREE_TOL * abs(e_ref), "the planner is above the referee by more than 0.1 %"
+
+
+# -- dissipative --------------------------------------------------------------------------------
+
+@props(25)
+@given(problems())
+def test_dissipative_limits_bcs_and_regenerative_profile(problem):
+    motor, limits, move = problem
+    note(describe(motor, limits, move))
+    assume(known_failure("dissipative", "plans", motor, limits, move) is None)
+    check_dissipative(motor, limits, move)
+
+
+@pytest.mark.xfail(reason="the dissipative planner comes out above the feasible double-S (without "
+                          "regeneration) in many places, mostly close to t_min and on its fallbacks to the "
+                          "regenerative profile (emtraj bench; issue 7 part 2, the lead's)", strict=False)
+@props(15, phases=(Phase.explicit, Phase.generate))
+@given(problems())
+def test_dissipative_not_above_double_s(problem):
+    motor, limits, move = problem
+    note(describe(motor, limits, move))
+    assume(math.isfinite(limits.acceleration) or math.isfinite(limits.jerk))
+    assume(known_failure("dissipative", "plans", motor, limits, move) is None)
+    e = plan_dissipative(motor, limits, move).energy(False)
+    e_ds = plan_double_s(motor, limits, move).energy(False)
+    assert e <= e_ds * (1 + TOL), (e, e_ds)
+
+
+# -- the known failures, one minimal example each ---------------------------------------------
+
+def _known(planner, motor, limits, move, reason, id):
+    return pytest.param(planner, motor, limits, move, id=id,
+                        marks=pytest.mark.xfail(reason=reason, strict=True))
+
+
+KNOWN_EXAMPLES = [
+    # hypothesis' minimal example: 1.36e-5 relative above the double-S at tf = 1.0001 t_min
+    _known("regenerative", Motor(1e-6, 1e-6, 0.0, 1.0, 0.1), Limits(100.0, math.inf, 1e4),
+           Move(0.0, 100.0, 1.2001199999999999), KNOWN_REGIONS[0][3], "regen-B+v-near-tmin"),
+    # hypothesis' (partly shrunk) example: a hoist lowering its load, F = 0, alim only, tf = 2 t_min
+    _known("dissipative", Motor(1e-6, 0.0, 0.0002918027431312225, 1.0, 0.020296130796937432,
+                                0.0002666015420754825),
+           Limits(math.inf, 294.6635690320807, math.inf), Move(0.0, -20.000000000000004, 1.0421056889340363),
+           KNOWN_REGIONS[1][3], "dissip-gravity-along-the-move"),
+]
+
+
+@pytest.mark.parametrize("planner, motor, limits, move", KNOWN_EXAMPLES)
+def test_known_failures(planner, motor, limits, move):
+    (check_regenerative if planner == "regenerative" else check_dissipative)(motor, limits, move)
+
+
+@pytest.mark.parametrize("planner, motor, limits, move", [p.values for p in KNOWN_EXAMPLES],
+                         ids=[p.id for p in KNOWN_EXAMPLES])
+def test_known_examples_are_in_their_regions(planner, motor, limits, move):
+    assert any(inside(motor, limits, move) for who, _, inside, _ in KNOWN_REGIONS if who == planner)
