@@ -123,3 +123,30 @@ def test_bad_input_real_process(tmp_path, name, command):
     assert r.stdout == ""
     assert not out.exists() or list(out.iterdir()) == []
     assert sorted(p.name for p in tmp_path.iterdir()) in ([], ["out"])
+
+
+# -- outputs that cannot be written (not in the corpus: the input is good, the output path is not) ----
+
+GOOD_AXIS = Path(__file__).resolve().parents[1] / "examples" / "numerical_200ms.toml"
+
+
+@pytest.mark.parametrize("command", [
+    "plan", "gen",
+    pytest.param("sim", marks=pytest.mark.xfail(
+        strict=True, reason="emtraj sim --out FILE (a file, not a folder): FileExistsError traceback from "
+                            "sim.simulate's out_dir.mkdir, after planning and building (commands/sim.py and "
+                            "sim.py are not ours; reported)")),
+])
+def test_output_path_that_is_a_file(tmp_path, command):
+    blocker = tmp_path / "blocker"
+    blocker.write_text("not a folder\n")
+    out = blocker if command != "plan" else blocker / "sub"
+    args = argv(command, GOOD_AXIS, out)
+    if command == "plan":
+        args[-1] = str(blocker / "samples.csv")
+    rc, lines, stdout, tb = run_inprocess(args)
+    assert tb is None, f"emtraj {command} raised instead of reporting:\n{tb}"
+    assert rc == 2 and len(lines) == 1, (rc, lines)
+    assert str(blocker) in lines[0]
+    assert blocker.read_text() == "not a folder\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["blocker"]

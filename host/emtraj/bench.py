@@ -661,7 +661,7 @@ def markdown(rep) -> str:
     if rep["fallback_details"]:
         groups = {}
         for f in rep["fallback_details"]:
-            reason = f["case"].split("(regenerative profile", 1)[1].rstrip(")").lstrip(": ") or "coast dearer"
+            reason = f["case"].partition("regenerative profile")[2].rstrip(")").lstrip(": ") or "coast dearer"
             groups.setdefault(reason, []).append(f["seed"])
         for reason, seeds in sorted(groups.items(), key=lambda kv: -len(kv[1])):
             L.append(f"- {len(seeds)}: {_md(reason)}: seeds {', '.join(map(str, seeds))}")

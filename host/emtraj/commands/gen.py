@@ -9,10 +9,11 @@ writes nothing and exits 1 when DIR differs from what would be written.
 from __future__ import annotations
 
 import math
+import os
 import sys
 
 from ..config import load_axis
-from ..errors import ConfigError
+from ..errors import ConfigError, EmtrajError
 from ..planner import PROFILES
 
 
@@ -43,6 +44,8 @@ def run(args) -> int:
     from .. import codegen
     if args.lut_period is not None and not (math.isfinite(args.lut_period) and args.lut_period > 0.0):
         raise ConfigError(f"--lut-period must be a positive number of seconds, not {args.lut_period}")
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise ConfigError(f"--out {args.out} is a file, not a folder")
     axis = load_axis(args.axis)
     mode = args.mode or axis.sections["gen"]["mode"]
     traj, note = codegen.plan_for_gen(axis, args.regen, args.profile, fallback=not args.no_fallback)
@@ -56,7 +59,11 @@ def run(args) -> int:
                   f"--out {args.out}", file=sys.stderr)
             return 1
         return 0
-    written = codegen.write(args.out, files)
+    try:
+        written = codegen.write(args.out, files)
+    except OSError as exc:  # each file is written atomically: none is left half-written
+        raise EmtrajError(f"cannot write to {args.out}: {exc.strerror or exc}"
+                          + (f" ({exc.filename})" if exc.filename else "")) from None
     for name in files:
         print(f"{'wrote' if name in written else 'unchanged'} {args.out.rstrip('/')}/{name}")
     return 0

@@ -6,7 +6,7 @@ import math
 import time
 
 from ..config import load_axis
-from ..errors import ConfigError
+from ..errors import ConfigError, EmtrajError
 from ..planner import PROFILES, plan
 from ..report import trajectory_report, write_csv
 
@@ -44,7 +44,10 @@ def run(args) -> int:
         dt = args.dt or 1e-3
         if traj.duration / dt > 1e7:
             raise ConfigError(f"--dt {dt:g} s gives more than 1e7 samples over {traj.duration:g} s")
-        write_csv(traj, args.csv, dt)
+        try:
+            write_csv(traj, args.csv, dt)
+        except OSError as exc:  # atomic: nothing is left behind
+            raise EmtrajError(f"cannot write {args.csv}: {exc.strerror or exc}") from None
     rep = trajectory_report(traj, solve_time)
     if args.json:
         print(json.dumps(rep, indent=2))
