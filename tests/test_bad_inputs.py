@@ -131,11 +131,7 @@ GOOD_AXIS = Path(__file__).resolve().parents[1] / "examples" / "numerical_200ms.
 
 
 @pytest.mark.parametrize("command", [
-    "plan", "gen",
-    pytest.param("sim", marks=pytest.mark.xfail(
-        strict=True, reason="emtraj sim --out FILE (a file, not a folder): FileExistsError traceback from "
-                            "sim.simulate's out_dir.mkdir, after planning and building (commands/sim.py and "
-                            "sim.py are not ours; reported)")),
+    "plan", "gen", "sim",
 ])
 def test_output_path_that_is_a_file(tmp_path, command):
     blocker = tmp_path / "blocker"

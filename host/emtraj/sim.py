@@ -254,7 +254,10 @@ def simulate(axis: Axis, profile: str = "optimal", regenerative: bool | None = N
     log_tmp = None
     if out_dir is not None:
         out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise EmtrajError(f"cannot write to {out_dir}: {exc.strerror or exc}") from None
         fd, log_tmp = tempfile.mkstemp(prefix=f".sim_{tag}.", suffix=".csv.tmp", dir=out_dir)
         os.close(fd)
     try:

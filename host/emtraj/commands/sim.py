@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 
 from ..config import load_axis
@@ -42,7 +43,14 @@ def register(sub):
     p.set_defaults(func=run)
 
 
+def _check_out(out) -> None:
+    """--out must be a folder (or not exist yet): checked before planning and building."""
+    if out is not None and os.path.exists(out) and not os.path.isdir(out):
+        raise ConfigError(f"--out {out} is a file, not a folder")
+
+
 def run(args) -> int:
+    _check_out(args.out)
     if args.runs is None:
         args.runs = 1 if args.excite else DEFAULT_RUNS
     if args.bidirectional and not args.excite:
