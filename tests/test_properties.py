@@ -19,10 +19,10 @@ Deterministic: derandomize=True, no example database, no deadline.  Set
 EMTRAJ_PROPERTY_EXPLORE=N to run N times the examples with random seeds (to
 look for new failures; not for CI).
 
-Known planner failures (the minimal examples are in the issue 7 report):
-`KNOWN_REGIONS` names each region, the one assertion it fails and why; the
-properties skip only that assertion, only there, and `test_known_failures`
-keeps each minimal example as a strict xfail with every assertion.
+Known planner failures: `KNOWN_REGIONS` names each region, the one assertion
+it fails and why; the properties skip only that assertion, only there.  It is
+empty now: the two regions these tests found are fixed, and their minimal
+examples are kept in `test_regressions` with every assertion.
 """
 from __future__ import annotations
 
@@ -93,35 +93,12 @@ def describe(motor, limits, move) -> str:
     return f"motor={motor!r}\nlimits={limits!r}\nmove={move!r}"
 
 
-# Regions where a planner is known to fail one property (issue 7 report):
+# Regions where a planner is known to fail one property:
 # (planner, property, predicate(motor, limits, move), reason).  The properties below skip that
-# assertion there, and only there (every other assertion still runs); `test_known_failures`
-# keeps a minimal example of each as a strict xfail with the full assertions.
-def _regen_jerk_saturated_cruise_near_tmin(motor, limits, move):
-    """Structure B+v (jerk-saturated entry, cruise at vlim) within 1e-3 of t_min."""
-    tm = tmin(move.distance, limits.velocity, limits.acceleration, limits.jerk)
-    if move.duration > tm * (1.0 + 1e-3):
-        return False
-    try:
-        case = plan_regenerative(motor, limits, move).case
-    except Exception:
-        return False
-    return "velocity" in case and "jerk-saturated entry" in case
-
-
-def _gravity_along_the_move_with_alim(motor, limits, move):
-    """Gravity stronger than Coulomb friction and pulling along the move (move-frame C < 0), alim on."""
-    return motor.in_move_frame(move.direction).constant_torque < 0.0 and math.isfinite(limits.acceleration)
-
-
-KNOWN_REGIONS = [
-    ("regenerative", "double_s", _regen_jerk_saturated_cruise_near_tmin,
-     "regenerative planner, jerk-saturated entry with a cruise at vlim (B+v) within 1e-3 of t_min: "
-     "up to ~1e-4 relative above the feasible double-S (suboptimal)"),
-    ("dissipative", "plans", _gravity_along_the_move_with_alim,
-     "dissipative planner, gravity pulling along the move (move-frame C < 0) with an acceleration "
-     "limit: often PlannerError 'coast arc at t=0 s has torque ..., not zero'"),
-]
+# assertion there, and only there (every other assertion still runs).
+# Both regions found by these tests are fixed (regen: never above the double-S; dissip:
+# gravity along the move falls back, flagged); their minimal examples are regression tests below.
+KNOWN_REGIONS = []
 
 
 def known_failure(planner: str, prop: str, motor, limits, move) -> str | None:
@@ -227,29 +204,18 @@ def test_dissipative_not_above_double_s(problem):
 
 # -- the known failures, one minimal example each ---------------------------------------------
 
-def _known(planner, motor, limits, move, reason, id):
-    return pytest.param(planner, motor, limits, move, id=id,
-                        marks=pytest.mark.xfail(reason=reason, strict=True))
-
-
-KNOWN_EXAMPLES = [
-    # hypothesis' minimal example: 1.36e-5 relative above the double-S at tf = 1.0001 t_min
-    _known("regenerative", Motor(1e-6, 1e-6, 0.0, 1.0, 0.1), Limits(100.0, math.inf, 1e4),
-           Move(0.0, 100.0, 1.2001199999999999), KNOWN_REGIONS[0][3], "regen-B+v-near-tmin"),
-    # hypothesis' (partly shrunk) example: a hoist lowering its load, F = 0, alim only, tf = 2 t_min
-    _known("dissipative", Motor(1e-6, 0.0, 0.0002918027431312225, 1.0, 0.020296130796937432,
-                                0.0002666015420754825),
-           Limits(math.inf, 294.6635690320807, math.inf), Move(0.0, -20.000000000000004, 1.0421056889340363),
-           KNOWN_REGIONS[1][3], "dissip-gravity-along-the-move"),
+REGRESSIONS = [
+    # hypothesis' minimal example: was 1.36e-5 relative above the double-S at tf = 1.0001 t_min
+    pytest.param("regenerative", Motor(1e-6, 1e-6, 0.0, 1.0, 0.1), Limits(100.0, math.inf, 1e4),
+                 Move(0.0, 100.0, 1.2001199999999999), id="regen-B+v-near-tmin"),
+    # hypothesis' example: a hoist lowering its load, F = 0, alim only: was a PlannerError
+    pytest.param("dissipative", Motor(1e-6, 0.0, 0.0002918027431312225, 1.0, 0.020296130796937432,
+                                      0.0002666015420754825),
+                 Limits(math.inf, 294.6635690320807, math.inf), Move(0.0, -20.000000000000004, 1.0421056889340363),
+                 id="dissip-gravity-along-the-move"),
 ]
 
 
-@pytest.mark.parametrize("planner, motor, limits, move", KNOWN_EXAMPLES)
-def test_known_failures(planner, motor, limits, move):
+@pytest.mark.parametrize("planner, motor, limits, move", REGRESSIONS)
+def test_regressions(planner, motor, limits, move):
     (check_regenerative if planner == "regenerative" else check_dissipative)(motor, limits, move)
-
-
-@pytest.mark.parametrize("planner, motor, limits, move", [p.values for p in KNOWN_EXAMPLES],
-                         ids=[p.id for p in KNOWN_EXAMPLES])
-def test_known_examples_are_in_their_regions(planner, motor, limits, move):
-    assert any(inside(motor, limits, move) for who, _, inside, _ in KNOWN_REGIONS if who == planner)

@@ -172,7 +172,9 @@ class DissipSolver:
         arc = Arc("optimal", 0.0, 0.0, self.lam, p0, v0, a0, j0)  # midpoint state = start state
         I, F, C, lam = self.I, self.F, self.C, self.lam
         if self.torque(v0, a0) <= 0.0:
-            return 0.0
+            # the torque is not positive at the arc start (e.g. gravity along the move,
+            # C' < 0): the arc-then-coast structure does not apply
+            raise _Infeasible("no positive torque at the start of the arc")
         if lam * s_max < 1e-3:  # tau is (nearly) quadratic in s: use the Taylor form
             c2, c1, c0 = 0.5 * (I * lam * lam * a0 + F * j0), I * j0 + F * a0, self.torque(v0, a0)
             cands = [r for r in _real_roots(c2, c1, c0) if r > 0.0]

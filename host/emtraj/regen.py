@@ -347,7 +347,18 @@ def plan_regenerative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     arcs = to_world(solver.arcs(sol), move)
     traj = Trajectory(arcs, motor, limits, move, "regenerative", _case_name(sol, solver), tm,
                       switch_times=[a.t0 for a in arcs[1:]], info={"solution": sol})
-    return finish(traj)
+    traj = finish(traj)
+    if sol["structure"].startswith("B"):
+        # Near t_min with a cruise at vlim the braked-entry family can come out a hair (~1e-5)
+        # above the feasible double-S: the true optimum lies outside it (issue 3/7 notes).
+        # Never return more than a feasible baseline costs.
+        from .baselines import plan_double_s
+        ds = plan_double_s(motor, limits, move)
+        if ds.energy(True) < traj.energy(True):
+            return Trajectory(list(ds.arcs), motor, limits, move, "regenerative",
+                              f"{traj.case}: the double-S is cheaper here", tm,
+                              switch_times=list(ds.switch_times), info={"solution": sol})
+    return traj
 
 
 def _case_name(sol, solver) -> str:
