@@ -213,6 +213,11 @@ REGRESSIONS = [
                                       0.0002666015420754825),
                  Limits(math.inf, 294.6635690320807, math.inf), Move(0.0, -20.000000000000004, 1.0421056889340363),
                  id="dissip-gravity-along-the-move"),
+    # hypothesis' example (random run): the same with a velocity limit alone (coast at 0.4716 s): was a
+    # PlannerError
+    pytest.param("dissipative", Motor(1e-6, 0.0, 5e-06, 20.000000000000004, 0.01, 4.317014478207232e-06),
+                 Limits(20.000000000000004, math.inf, math.inf), Move(0.0, -20.000000000000004, 1.22031572877204),
+                 id="dissip-gravity-along-the-move-vlim"),
 ]
 
 
