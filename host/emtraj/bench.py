@@ -23,10 +23,11 @@ outcome is measured here, independently of the planners' own checks
 Outcomes: success (a profile came back), failure (an EmtrajError or any other
 exception: listed with its seed), out of range (the documented limit
 lambda * tf > profile.MAX_LAMBDA_TF, a clear PlannerError: listed
-separately), and, for the dissipative planner, fallback (a case containing
-"regenerative profile": the regenerative optimum returned because no coast
-structure fitted or the coast came out dearer; feasible but not optimal,
-counted separately).
+separately), and fallback, counted separately as feasible but not optimal:
+for the dissipative planner a case containing "regenerative profile" (the
+regenerative optimum returned because no structure fitted or the best one
+came out dearer), for the regenerative planner a case naming the double-S
+(the baseline returned because the structure found was dearer).
 
 K of the successful problems (evenly spaced) are also solved by the referee
 (`emtraj.referee.solve_referee`) in both accountings; the gap is
@@ -146,6 +147,13 @@ def case_group(planner: str, case: str) -> str:
     return c
 
 
+def is_fallback(planner: str, case: str) -> bool:
+    """A feasible profile that is not the planner's optimum (see the module doc)."""
+    if planner == "dissipative":
+        return "regenerative profile" in case
+    return "double-s" in case.lower()
+
+
 def _saving(e_opt, e_base):
     if e_base == 0.0 or not (math.isfinite(e_opt) and math.isfinite(e_base)):
         return None
@@ -185,7 +193,7 @@ def _plan(planner, p):
     out["status"] = "ok"
     out["case"] = traj.case
     out["group"] = case_group(planner, traj.case)
-    out["fallback"] = planner == "dissipative" and "regenerative profile" in traj.case
+    out["fallback"] = is_fallback(planner, traj.case)
     out["vlim_active"] = velocity_limit_active(traj)
     out["structure"] = traj.structure
     try:
@@ -443,7 +451,7 @@ def summarise(records, refs, meta) -> dict:
             else:
                 if o["fallback"]:
                     st["fallback"] += 1
-                    fallbacks.append({"seed": r["seed"], "case": o["case"]})
+                    fallbacks.append({"seed": r["seed"], "planner": planner, "case": o["case"]})
                 if o["bc_error"] > worst_bc["value"]:
                     worst_bc = {"value": o["bc_error"], "seed": r["seed"], "planner": planner}
                 if o["limit_overshoot"] > worst_ov["value"]:
@@ -471,7 +479,7 @@ def summarise(records, refs, meta) -> dict:
         base[planner] = {}
         for bname in ("trapezoid", "double_s"):
             sav, beats, worse, n_cmp, err = [], 0, [], 0, 0
-            feas, feas_beats = 0, 0
+            feas, feas_beats, feas_sav = 0, 0, []
             for r in records:
                 o, b = r[planner], r["baselines"][bname]
                 if o["status"] != "ok":
@@ -487,6 +495,7 @@ def summarise(records, refs, meta) -> dict:
                 if b.get("within_limits"):
                     feas += 1
                     feas_beats += o[key] < b[key]
+                    feas_sav.append(s)
                 if o[key] < b[key]:
                     beats += 1
                 elif o[key] > b[key] + 1e-9 * abs(b[key]):
@@ -496,7 +505,9 @@ def summarise(records, refs, meta) -> dict:
                                     "min_saving": float(np.min(sav)) if sav else None,
                                     "worse": worse if bname == "double_s" else len(worse)}
             if bname == "trapezoid":
-                base[planner][bname].update({"within_limits": feas, "beats_within_limits": feas_beats})
+                base[planner][bname].update({"within_limits": feas, "beats_within_limits": feas_beats,
+                                             "median_saving_within_limits":
+                                                 float(np.median(feas_sav)) if feas_sav else None})
 
     # latency
     lat = {}
@@ -560,7 +571,9 @@ def summarise(records, refs, meta) -> dict:
         "success_rate": len(succeeded) / n if n else None,
         "failures": failed_seeds, "failure_details": failures,
         "out_of_range": oor_seeds, "out_of_range_details": out_of_range,
-        "fallbacks": sorted({f["seed"] for f in fallbacks}), "fallback_details": fallbacks,
+        "fallbacks": sorted({f["seed"] for f in fallbacks if f["planner"] == "dissipative"}),
+        "regenerative_fallbacks": sorted({f["seed"] for f in fallbacks if f["planner"] == "regenerative"}),
+        "fallback_details": fallbacks,
         "per_planner": per,
         "max_bc_error": worst_bc["value"], "max_bc_error_at": worst_bc,
         "max_limit_overshoot": worst_ov["value"], "max_limit_overshoot_at": worst_ov,
@@ -596,9 +609,10 @@ def summary_lines(rep) -> list[str]:
     gap = rep["referee_max_gap"]
     lines = [
         f"problems {n} (seeds {rep['seed']}..{rep['seed'] + n - 1}), both planners succeeded on "
-        f"{rep['succeeded']} ({_pct(rep['success_rate'])}); regenerative ok {pp['regenerative']['ok']}, "
-        f"dissipative ok {pp['dissipative']['ok']} (of which {pp['dissipative']['fallback']} fallbacks to "
-        f"the regenerative profile, not optimal)",
+        f"{rep['succeeded']} ({_pct(rep['success_rate'])}); regenerative ok {pp['regenerative']['ok']} (of "
+        f"which {pp['regenerative']['fallback']} fallbacks to the double-S), dissipative ok "
+        f"{pp['dissipative']['ok']} (of which {pp['dissipative']['fallback']} fallbacks to the regenerative "
+        f"profile); fallbacks are feasible, not optimal",
         f"failures {len(rep['failures'])} problems ({len(rep['failure_details'])} plans); out of supported "
         f"range (lambda tf > {MAX_LAMBDA_TF:g}) {len(rep['out_of_range'])} problems",
         f"worst boundary-condition error {_g(rep['max_bc_error'])}, worst limit overshoot "
@@ -610,8 +624,11 @@ def summary_lines(rep) -> list[str]:
         f"{_pct(b['regenerative']['trapezoid']['median_saving'])}), dissipative on "
         f"{b['dissipative']['trapezoid']['beats']}/{b['dissipative']['trapezoid']['compared']} "
         f"({_pct(b['dissipative']['trapezoid']['median_saving'])}); of the trapezoids within the limits "
-        f"({b['regenerative']['trapezoid']['within_limits']}) it beats {b['regenerative']['trapezoid']['beats_within_limits']} "
-        f"and {b['dissipative']['trapezoid']['beats_within_limits']}",
+        f"({b['regenerative']['trapezoid']['within_limits']}) the optimum beats "
+        f"{b['regenerative']['trapezoid']['beats_within_limits']} (median saving "
+        f"{_pct(b['regenerative']['trapezoid']['median_saving_within_limits'])}) and "
+        f"{b['dissipative']['trapezoid']['beats_within_limits']} "
+        f"({_pct(b['dissipative']['trapezoid']['median_saving_within_limits'])})",
         f"vs double-S: regenerative beats it on {b['regenerative']['double_s']['beats']}/"
         f"{b['regenerative']['double_s']['compared']} (median saving "
         f"{_pct(b['regenerative']['double_s']['median_saving'])}), dissipative on "
@@ -657,16 +674,19 @@ def markdown(rep) -> str:
         L.append(", ".join(f"{s} ({lt:.3g})" for s, lt in sorted(by.items())))
     else:
         L.append("None.")
-    L += ["", "### Dissipative fallbacks (\"regenerative profile\": feasible, not optimal)", ""]
-    if rep["fallback_details"]:
+    for planner, title, marker in (("dissipative", "Dissipative fallbacks (\"regenerative profile\")",
+                                    "regenerative profile"),
+                                   ("regenerative", "Regenerative fallbacks (the double-S)", None)):
+        L += ["", f"### {title}: feasible, not optimal", ""]
         groups = {}
         for f in rep["fallback_details"]:
-            reason = f["case"].partition("regenerative profile")[2].rstrip(")").lstrip(": ") or "coast dearer"
-            groups.setdefault(reason, []).append(f["seed"])
+            if f["planner"] == planner:
+                reason = (f["case"].partition(marker)[2].rstrip(")").lstrip(": ") if marker else "") or f["case"]
+                groups.setdefault(reason, []).append(f["seed"])
         for reason, seeds in sorted(groups.items(), key=lambda kv: -len(kv[1])):
             L.append(f"- {len(seeds)}: {_md(reason)}: seeds {', '.join(map(str, seeds))}")
-    else:
-        L.append("None.")
+        if not groups:
+            L.append("None.")
     L += ["", "### Over the tolerance (independent measure)", ""]
     if rep["out_of_tolerance"]:
         L += ["| seed | planner | BC error | limit overshoot |", "|---|---|---|---|"]
@@ -719,9 +739,10 @@ def markdown(rep) -> str:
             L.append(f"| {planner} | {label} | {c['compared']} | {c['beats']} | {_pct(c['median_saving'])} | "
                      f"{_pct(c['min_saving'])} | {c['baseline_failed']} |")
     t = rep["baselines"]["regenerative"]["trapezoid"]
+    t2 = rep["baselines"]["dissipative"]["trapezoid"]
     L.append(f"\nTrapezoids within every limit: {t['within_limits']}; the regenerative optimum is cheaper on "
-             f"{t['beats_within_limits']}, the dissipative on "
-             f"{rep['baselines']['dissipative']['trapezoid']['beats_within_limits']}.")
+             f"{t['beats_within_limits']} (median saving {_pct(t['median_saving_within_limits'])}), the "
+             f"dissipative on {t2['beats_within_limits']} ({_pct(t2['median_saving_within_limits'])}).")
     for planner in PLANNERS:
         worse = rep["baselines"][planner]["double_s"]["worse"]
         if worse:
