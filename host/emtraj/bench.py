@@ -593,6 +593,14 @@ def _pct(x, digits=2):
     return "n/a" if x is None else f"{100.0 * x:.{digits}f} %"
 
 
+def _gap(x):
+    """A relative gap in percent, readable both near the 0.1 % bar and near rounding."""
+    if x is None:
+        return "n/a"
+    pct = 100.0 * x
+    return f"{pct:+.4f} %" if abs(pct) >= 1e-4 or pct == 0.0 else f"{pct:+.1e} %"
+
+
 def _g(x, fmt=".3g"):
     return "n/a" if x is None else format(x, fmt)
 
@@ -617,8 +625,8 @@ def summary_lines(rep) -> list[str]:
         f"range (lambda tf > {MAX_LAMBDA_TF:g}) {len(rep['out_of_range'])} problems",
         f"worst boundary-condition error {_g(rep['max_bc_error'])}, worst limit overshoot "
         f"{_g(rep['max_limit_overshoot'])} (bar {TOL:g}; {len(rep['out_of_tolerance'])} plans over it)",
-        f"referee ({rep['referee']['problems']} problems): max gap regenerative {_pct(gap['regen'], 4)}, "
-        f"dissipative {_pct(gap['dissip'], 4)}",
+        f"referee ({rep['referee']['problems']} problems): max gap regenerative {_gap(gap['regen'])}, "
+        f"dissipative {_gap(gap['dissip'])}",
         f"vs trapezoid (tau_a {TAU_A:g}): regenerative beats it on {b['regenerative']['trapezoid']['beats']}/"
         f"{b['regenerative']['trapezoid']['compared']} (median saving "
         f"{_pct(b['regenerative']['trapezoid']['median_saving'])}), dissipative on "
@@ -713,14 +721,14 @@ def markdown(rep) -> str:
             for planner in PLANNERS:
                 c = row[planner]
                 if "referee_J" in c:
-                    cells += [f"{c['planner_J']:.6g}", f"{c['referee_J']:.6g}", _pct(c["gap"], 4)]
+                    cells += [f"{c['planner_J']:.6g}", f"{c['referee_J']:.6g}", _gap(c["gap"])]
                 else:
                     cells += ["", c["referee"], ""]
             cells.append(_md(case_group("dissipative", row["dissipative"].get("case", ""))))
             L.append("| " + " | ".join(cells) + " |")
-        L += ["", f"Max gap: regenerative {_pct(ref['max_gap']['regenerative'], 4)}, dissipative "
-              f"{_pct(ref['max_gap']['dissipative'], 4)}; min gap: regenerative "
-              f"{_pct(ref['min_gap']['regenerative'], 4)}, dissipative {_pct(ref['min_gap']['dissipative'], 4)}."]
+        L += ["", f"Max gap: regenerative {_gap(ref['max_gap']['regenerative'])}, dissipative "
+              f"{_gap(ref['max_gap']['dissipative'])}; min gap: regenerative "
+              f"{_gap(ref['min_gap']['regenerative'])}, dissipative {_gap(ref['min_gap']['dissipative'])}."]
         if ref["failures"]:
             L.append("Referee failures: " + "; ".join(f"seed {f['seed']} {f['planner']}: {_md(f['error'])}"
                                                      for f in ref["failures"]))
@@ -747,7 +755,7 @@ def markdown(rep) -> str:
         worse = rep["baselines"][planner]["double_s"]["worse"]
         if worse:
             L.append(f"\n{planner} above the feasible double-S: " + ", ".join(
-                f"seed {w['seed']} ({_pct(w['saving'], 4)})" for w in worse))
+                f"seed {w['seed']} ({_gap(w['saving'])})" for w in worse))
     L += ["", "## Latency", "", "Per planner case, ms (per call, in a worker process).", "",
           "| planner | case | n | median | mean | p99 | max |", "|---|---|---|---|---|---|---|"]
     for planner in PLANNERS:
