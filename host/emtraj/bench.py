@@ -296,7 +296,9 @@ class _Progress:
         except ImportError:
             tqdm = None
         if tqdm is not None and sys.stderr.isatty():
-            self.bar = tqdm(total=total, desc=desc, unit="problem", file=sys.stderr, dynamic_ncols=True)
+            import shutil  # a terminal that reports 0 columns would get an empty bar
+            self.bar = tqdm(total=total, desc=desc, unit="problem", file=sys.stderr,
+                            ncols=min(shutil.get_terminal_size((100, 24)).columns, 120))
 
     def update(self, n):
         self.done += n
