@@ -224,3 +224,14 @@ REGRESSIONS = [
 @pytest.mark.parametrize("planner, motor, limits, move", REGRESSIONS)
 def test_regressions(planner, motor, limits, move):
     (check_regenerative if planner == "regenerative" else check_dissipative)(motor, limits, move)
+
+
+@pytest.mark.xfail(strict=True, reason="hypothesis' minimal example of test_dissipative_not_above_double_s: "
+                                       "F = 0, C = 0, a jerk limit alone, 11 t_min: the coast profile is 22 % "
+                                       "above the feasible double-S without regeneration")
+def test_dissipative_not_above_double_s_minimal_example():
+    motor, limits = Motor(1e-5, 0.0, 0.0, 1.0, 0.1), Limits(math.inf, math.inf, 1e4)
+    move = Move(0.0, 100.0, 7.5238941653774685)
+    e = plan_dissipative(motor, limits, move).energy(False)
+    e_ds = plan_double_s(motor, limits, move).energy(False)
+    assert e <= e_ds * (1 + TOL), (e, e_ds)
