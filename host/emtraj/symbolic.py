@@ -181,14 +181,7 @@ def numpy_functions():
     """{name: f(s, k, p, v, a, j)} lambdified from the stable forms (for the tests)."""
     import numpy as np
 
-    def np_shc(z):
-        z = np.asarray(z, dtype=float)
-        safe = np.where(z == 0.0, 1.0, z)
-        return np.where(z == 0.0, 1.0, np.sinh(safe) / safe)
-
-    def np_chc(z):
-        h = np_shc(0.5 * np.asarray(z, dtype=float))
-        return 0.5 * h * h
+    from .arcs import chc_v as np_chc, shc_v as np_shc  # the same entire functions, one place
 
     series = sp.lambdify(y, SH3_SERIES, "numpy")
     big = sp.lambdify(x, STABLE[sh3][1][1], "numpy")
