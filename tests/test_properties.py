@@ -188,8 +188,9 @@ def test_dissipative_limits_bcs_and_regenerative_profile(problem):
 
 
 @pytest.mark.xfail(reason="the dissipative planner comes out above the feasible double-S (without "
-                          "regeneration) in many places, mostly close to t_min and on its fallbacks to the "
-                          "regenerative profile (emtraj bench; issue 7 part 2, the lead's)", strict=False)
+                          "regeneration) in many places: 31 of 194 problems in BENCHMARKS.md, by up to 26 %, "
+                          "near t_min and far from it, on coasts and on fallbacks (issue 7 part 2, the lead's)",
+                   strict=False)
 @props(15, phases=(Phase.explicit, Phase.generate))
 @given(problems())
 def test_dissipative_not_above_double_s(problem):
