@@ -44,7 +44,7 @@ from .config import Axis, axis_from_dict, load_axis
 from .control import plant_settings
 from .errors import EmtrajError
 from .excite import excitation
-from .fileio import atomic_write_text
+from .fileio import atomic_write_text, replace_into
 from .identify import PARAMS, SYMBOLS, identify, write_axis
 from .planner import plan
 from .sim import read_log, simulate, source_root
@@ -374,8 +374,7 @@ def _savefig(fig, path: Path, dpi: int) -> None:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=dpi)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        replace_into(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)

@@ -41,7 +41,7 @@ import numpy as np
 from .config import Axis
 from .control import ControllerSettings, PlantSettings, controller_settings, plant_settings
 from .errors import EmtrajError
-from .fileio import atomic_write_text
+from .fileio import atomic_write_text, replace_into
 from .planner import plan
 from .trajectory import Trajectory
 
@@ -264,7 +264,7 @@ def simulate(axis: Axis, profile: str = "optimal", regenerative: bool | None = N
         rows = run_chunks(exe, sim_arguments(ctrl, plant, hold), runs, seed, log_tmp, progress, chunk)
         if out_dir is not None:
             log_path = out_dir / f"sim_{tag}.csv"
-            os.replace(log_tmp, log_path)
+            replace_into(log_tmp, log_path)
             log_tmp = None
             files["log"] = str(log_path)
     finally:
@@ -372,7 +372,7 @@ def write_plot(log_path, png_path, title: str) -> str | None:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110)
-        os.replace(tmp, png_path)
+        replace_into(tmp, png_path)
     finally:
         plt.close(fig)
         if os.path.exists(tmp):
