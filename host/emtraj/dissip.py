@@ -535,10 +535,7 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     regen = plan_regenerative(motor, limits, move)
     if regen.energy(False) <= regen.energy(True) * (1 + 1e-14) + 1e-300:
         # no negative power anywhere: the regenerative optimum is also this one
-        traj = Trajectory(list(regen.arcs), motor, limits, move, "dissipative",
-                          regen.case + " (no negative power: the regenerative optimum)", tm,
-                          switch_times=list(regen.switch_times))
-        return finish(traj)
+        return _from_regen(regen, "no negative power: the regenerative optimum", fallback=False)
     solver = DissipSolver(motor.in_move_frame(move.direction), limits, D, move.duration)
     candidates, why = _families(solver, regen.info["solution"])
     if not candidates:
@@ -564,10 +561,15 @@ def _fallback(regen: Trajectory, why: str) -> Trajectory:
     It is feasible and never a wrong profile, but not the dissipative optimum: the
     case says '(regenerative profile: ...)' and info['fallback'] is True.
     """
+    return _from_regen(regen, f"regenerative profile: {why}", fallback=True)
+
+
+def _from_regen(regen: Trajectory, note: str, fallback: bool) -> Trajectory:
+    """The regenerative profile as the dissipative planner's result, its case annotated."""
     traj = Trajectory(list(regen.arcs), regen.motor, regen.limits, regen.move, "dissipative",
-                      f"{regen.case} (regenerative profile: {why})", regen.tmin,
-                      switch_times=list(regen.switch_times))
-    traj.info["fallback"] = True
+                      f"{regen.case} ({note})", regen.tmin, switch_times=list(regen.switch_times))
+    if fallback:
+        traj.info["fallback"] = True
     return finish(traj)
 
 

@@ -80,11 +80,6 @@ def to_world(arcs, move: Move):
             for a in arcs]
 
 
-def merge_kinds(arcs):
-    """Drop zero-length arcs (they carry no motion)."""
-    return [a for a in arcs if a.duration > 0.0]
-
-
 def require_feasible(limits: Limits, move: Move) -> float:
     """t_min of the move; InfeasibleError when the duration is at or below it."""
     D = abs(move.distance)

@@ -344,7 +344,6 @@ def _initial_guess(L: _Layout, limits: Limits, D: float, tf: float, tau: np.ndar
 
 def _warm_vector(L: _Layout, warm, move: Move, D: float, tf: float, tau: np.ndarray):
     """Primal start in scaled move-frame variables from a RefereeResult or a Trajectory."""
-    N = L.N
     t = tau * tf
     sgn = float(move.direction)
     if isinstance(warm, RefereeResult) and warm.t.shape == t.shape and np.allclose(warm.t, t):
