@@ -267,7 +267,8 @@ class RegenSolver:
             if not self.member_ok(sol_B):
                 continue
             c_B = self.entry_ratio_B(sol_B["h"])
-            penalty = 10.0 * self.energy(sol_B) + 1.0
+            e_B = self.energy(sol_B)
+            penalty = 10.0 * e_B + 1.0
 
             def cost(c, cruise=cruise, penalty=penalty):
                 try:
@@ -278,7 +279,7 @@ class RegenSolver:
 
             r = minimize_scalar(cost, bounds=(0.0, c_B), method="bounded",
                                 options={"xatol": 1e-10 * c_B})
-            cands = [(self.energy(sol_B), sol_B)]
+            cands = [(e_B, sol_B)]
             if r.fun < penalty:
                 sol = self.solve_member(r.x, cruise)
                 cands.append((self.energy(sol), sol))

@@ -185,7 +185,6 @@ class Trajectory:
             return cache[key]
         total = 0.0
         for arc in self.arcs:
-            grid = self._arc_pieces(arc)
             if regenerative:
                 total += self._arc_regen_energy(arc)
                 continue
@@ -194,7 +193,7 @@ class Trajectory:
             if arc.k == 0.0:
                 total += self._poly_positive_energy(arc)
                 continue
-            cuts = np.unique(np.concatenate([grid, self.power_roots(arc)]))
+            cuts = np.unique(np.concatenate([self._arc_pieces(arc), self.power_roots(arc)]))
             for lo, hi in zip(cuts[:-1], cuts[1:]):
                 mid = 0.5 * (lo + hi)
                 if self.power_at(*arc.state(mid)[1:3]) > 0.0:
