@@ -29,8 +29,11 @@ CASES = {
                              "decel", "jerk_up"]),
     "lab, no velocity limit": (LAB_MOTOR, Limits(math.inf, 350.0, 8000.0), Move(0.0, 230.0, 2.3),
                                ["jerk_up", "accel", "optimal", "coast", "jerk_down", "decel", "jerk_up"]),
+    # the stop meets the short-circuit bound tangentially (-jlim, -alim, +jlim), rides it,
+    # and ends on a second optimal arc: the referee's structure too (within 3e-7)
     "lab, shorter move (t* < t1)": (LAB_MOTOR, LAB_LIMITS, Move(0.0, 150.0, 2.3),
-                                    ["jerk_up", "optimal", "coast", "jerk_down", "decel", "jerk_up"]),
+                                    ["jerk_up", "optimal", "coast", "jerk_down", "decel", "jerk_up",
+                                     "short", "optimal", "jerk_up"]),
 }
 
 

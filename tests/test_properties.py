@@ -227,12 +227,28 @@ def test_regressions(planner, motor, limits, move):
     (check_regenerative if planner == "regenerative" else check_dissipative)(motor, limits, move)
 
 
-@pytest.mark.xfail(strict=True, reason="hypothesis' minimal example of test_dissipative_not_above_double_s: "
-                                       "F = 0, C = 0, a jerk limit alone, 11 t_min: the coast profile is 22 % "
-                                       "above the feasible double-S without regeneration")
-def test_dissipative_not_above_double_s_minimal_example():
+def test_dissipative_fast_arc_long_coast():
+    """Hypothesis' minimal example of test_dissipative_not_above_double_s (F = 0, C = 0, a jerk
+    limit alone, 11 t_min): the optimum is a fast arc at ~ jlim and a coast over most of the
+    move, past the end of the family along the coast length.  It was 22 % above the double-S;
+    the referee (N = 300) gives 9.2106782e-4 J."""
     motor, limits = Motor(1e-5, 0.0, 0.0, 1.0, 0.1), Limits(math.inf, math.inf, 1e4)
     move = Move(0.0, 100.0, 7.5238941653774685)
+    tr = plan_dissipative(motor, limits, move)
+    assert "coast" in tr.structure and "fallback" not in tr.info
+    e, e_ds = tr.energy(False), plan_double_s(motor, limits, move).energy(False)
+    assert e <= e_ds * (1 - 1e-2), (e, e_ds)
+    assert abs(e / 9.2106782e-4 - 1) < 1e-5, e
+
+
+@pytest.mark.xfail(strict=True, reason="hypothesis' example of test_dissipative_not_above_double_s: near "
+                                       "t_min the regenerative optimum has a braked (jerk-saturated) entry, "
+                                       "which no dissipative family has; the flagged fallback is 0.18 % above "
+                                       "the double-S (and 4.6 % above the referee)")
+def test_dissipative_not_above_double_s_braked_entry():
+    motor = Motor(1.548111991869757e-07, 8.009046424485286e-09, 0.0, 2.401351817778221, 0.22544587241645397)
+    limits = Limits(55.75980601094136, 3801.1636435785626, 38020.389946273826)
+    move = Move(44.24831439798649, 23.79327788022858, 1.0116911075681285)
     e = plan_dissipative(motor, limits, move).energy(False)
     e_ds = plan_double_s(motor, limits, move).energy(False)
     assert e <= e_ds * (1 + TOL), (e, e_ds)

@@ -40,14 +40,10 @@ def plan_trapezoid(motor: Motor, limits: Limits, move: Move, tau_a: float = 0.2)
     return finish(traj, check_limits=False)
 
 
-def plan_double_s(motor: Motor, limits: Limits, move: Move) -> Trajectory:
-    tm = require_feasible(limits, move)
-    D, tf = abs(move.distance), move.duration
-    if D == 0.0:
-        return hold_trajectory(motor, limits, move, "double-s")
+def double_s_phases(limits: Limits, D: float, tf: float):
+    """The double-S of distance D > 0 that takes exactly tf (jmax, amax kept; V solved):
+    (V, tj, tp, ta) = peak velocity, jerk-ramp time, acceleration plateau, accel phase."""
     amax, jmax = limits.acceleration, limits.jerk
-    if math.isinf(amax) and math.isinf(jmax):
-        raise InfeasibleError("a double-S profile needs an acceleration or a jerk limit")
     v_hi = min(limits.velocity, peak_velocity_no_cruise(D, amax, jmax))
     f = lambda V: double_s_duration(D, V, amax, jmax) - tf  # noqa: E731
     V = v_hi if f(v_hi) >= 0.0 else brentq(f, D / tf, v_hi, xtol=1e-15 * v_hi, rtol=8.9e-16)
@@ -57,7 +53,18 @@ def plan_double_s(motor: Motor, limits: Limits, move: Move) -> Trajectory:
         tj, tp = math.sqrt(V / jmax), 0.0
     else:
         tj, tp = amax / jmax, V / amax - amax / jmax
-    ta = accel_phase_time(V, amax, jmax)
+    return V, tj, tp, accel_phase_time(V, amax, jmax)
+
+
+def plan_double_s(motor: Motor, limits: Limits, move: Move) -> Trajectory:
+    tm = require_feasible(limits, move)
+    D, tf = abs(move.distance), move.duration
+    if D == 0.0:
+        return hold_trajectory(motor, limits, move, "double-s")
+    amax, jmax = limits.acceleration, limits.jerk
+    if math.isinf(amax) and math.isinf(jmax):
+        raise InfeasibleError("a double-S profile needs an acceleration or a jerk limit")
+    V, tj, tp, ta = double_s_phases(limits, D, tf)
     tv = max(tf - 2.0 * ta, 0.0)
     if math.isinf(jmax):
         segs = [("accel", tp, 0.0, amax), ("cruise", tv, 0.0, 0.0), ("decel", tp, 0.0, -amax)]

@@ -34,10 +34,16 @@ Derivations (the paper's section 4.1 is partly garbled; ERRATA.md):
   position is D.  Given the coast length sigma they fix the two remaining
   unknowns (t*, j0); scipy.optimize.root (hybr, xtol 1e-13) solves them from the
   regenerative optimum as the first guess, each member warm-starting the next.
-* Eq. 48: sigma is chosen by scipy's bounded scalar minimiser on the exact
-  energy.  sigma < 0 continues the family smoothly past sigma = 0: the arc
+* Eq. 48: the free length is chosen by scipy's bounded scalar minimiser on the
+  exact energy.  sigma < 0 continues the family smoothly past sigma = 0: the arc
   is left at t_m + sigma, before the torque reaches zero, straight into
-  braking (no coast) -- a structure the paper does not name.
+  braking (no coast) -- a structure the paper does not name.  The search runs
+  over the braking time T_b = tf - t_brake rather than sigma: along sigma the
+  family ends where the arc and the coast no longer fit in tf, while the
+  optimum of a low-friction axis is often past that point -- a short, fast arc
+  (at ~ jlim, near the double-S start) and a coast over most of the move.  The
+  family is entered both from the regenerative arc (sigma = 0) and from the
+  double-S's start (`double_s_phases`), and the minimiser follows it between.
 * Velocity limit (Fig. 4b, section 4.2): the arc ends at vlim with zero
   acceleration (as in section 3.3), then the cruise, then a second optimal
   arc that leaves vlim with zero acceleration and the same jerk (the costate
@@ -57,7 +63,11 @@ Derivations (the paper's section 4.1 is partly garbled; ERRATA.md):
   particular velocity K of the first (the costate p1 is constant: its jerk is
   lambda^2 (v - v_ref) + j_ref), then a +jlim ramp to a = 0 at tf.  The referee
   finds this on high-resistance axes, where the paper's braking piece is
-  10-30 % above the optimum.
+  10-30 % above the optimum.  Riding the bound needs jerk -mu2 a, so it can be
+  followed only above a_t = -jlim/mu2; when the head-on entry would meet it
+  below that, the stop goes -jlim [, -alim], then +jlim, and meets the bound
+  tangentially at a_t (`tangent_entry`, closed form) -- the referee's approach
+  on fast low-resistance axes and on the lab axis at 150 rad.
 
 Every structure is a family = prefix x suffix:
 
@@ -70,9 +80,12 @@ Every structure is a family = prefix x suffix:
 
 The unknowns come from the end conditions (v = 0 and p = D at tf, and the
 time for "short") by scipy.optimize.root (hybr, xtol 1e-13), each member
-seeding its neighbours (continuation); the free lengths -- sigma, and sigma2
-for "short" -- by Eq. 48: a bounded scalar minimisation (1-D) or Powell's method
-(2-D) of the exact energy.  The cheapest feasible member of all families wins.
+seeding its neighbours (continuation); the free lengths -- T_b for "brake",
+(sigma, sigma2) for "short" -- by Eq. 48: a bounded scalar minimisation (1-D) or
+Powell's method (2-D) of the exact energy.  The cheapest feasible member of all
+families wins.  Two families are skipped when they cannot matter: "short" when
+the best "brake" member spends less than SHORT_GAIN_MIN of its energy braking,
+and "cruise" when the best "arc" member stays CRUISE_MARGIN below vlim.
 
 When the regenerative optimum never has negative power it is also the
 dissipative optimum (the cost is the same function there, and it is the
@@ -87,6 +100,7 @@ import numpy as np
 from scipy.optimize import minimize, minimize_scalar, root
 
 from .arcs import Arc, arc_from_start, decay_state as _decay_after
+from .baselines import double_s_phases
 from .model import Motor
 from .profile import chain_arcs, chain_end, check_rate, finish, hold_trajectory, require_feasible, to_world
 from .regen import RegenSolver, plan_regenerative
@@ -97,6 +111,11 @@ class _Infeasible(Exception):
     pass
 
 
+# The member solve (hybr): the step tolerance, and the evaluation budget; a failed solve
+# is the costly case (scipy's default budget is 200 (n + 1)), and a member that does not
+# converge in 100 evaluations from its neighbour is reached by halving the gap instead.
+ROOT_XTOL = 1e-13
+ROOT_MAXFEV = 100
 _NUMERIC = (ArithmeticError, ValueError)
 
 
@@ -195,12 +214,16 @@ class DissipSolver:
             s -= self.torque(v, a) / d
         return s
 
-    def arc_to_switch(self, arcs, t, p, v, a, j, sigma, s_max):
-        """Optimal arc from (p, v, a, j) to the zero-torque switch (+ min(sigma, 0)),
-        then the coast for sigma > 0.  Returns (t, p, v, a, durations)."""
+    def arc_to_switch(self, arcs, t, p, v, a, j, length, s_max):
+        """Optimal arc from (p, v, a, j) to the zero-torque switch t_m, then the coast.
+
+        length = ("sigma", sigma): a coast of length sigma; ("brake", t_b): the coast ends
+        at t_b (sigma = t_b - t_m).  For sigma < 0 the arc is left before the switch, at
+        t_m + sigma.  Returns (t, p, v, a, durations)."""
         tm = self.switch_time((p, v, a, j), s_max)
         if tm is None:
             raise _Infeasible("torque never reaches zero")
+        sigma = length[1] if length[0] == "sigma" else length[1] - (t + tm)
         s_end = tm + min(sigma, 0.0)
         if s_end < 0.0:
             raise _Infeasible("arc shorter than zero")
@@ -216,17 +239,17 @@ class DissipSolver:
         return t, p, v, a, [s_end]
 
     # -- prefixes ---------------------------------------------------------------
-    def prefix_arc(self, x, sigma, arcs):
+    def prefix_arc(self, x, length, arcs):
         """start(t*) -> optimal arc (jerk j0) -> switch -> coast.  x = (t*, j0)."""
         ts, j0 = x
         segs, (a, v, p) = self.start(ts)
         t0 = sum(d for _, d, _, _ in segs)  # the arc starts where the start piece ends
         if arcs is not None:
             arcs += chain_arcs(segs)
-        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, p, v, a, j0, sigma, self.tf - t0)
+        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, p, v, a, j0, length, self.tf - t0)
         return t, p2, v2, a2, (v, j0), [d for _, d, _, _ in segs] + durs
 
-    def prefix_cruise(self, x, sigma, arcs):
+    def prefix_cruise(self, x, length, arcs):
         """start(t*) -> arc to vlim (a = 0) -> cruise tc -> second arc -> switch -> coast.
 
         The second arc leaves vlim with a = 0 and the jerk jm the first one ends with:
@@ -251,7 +274,7 @@ class DissipSolver:
         if arcs is not None and tc > 0.0:
             arcs.append(Arc("cruise", t, tc, 0.0, pe + 0.5 * vl * tc, vl, 0.0, 0.0))
         t += tc
-        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t, pe + vl * tc, vl, 0.0, jm, sigma, tf - t)
+        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t, pe + vl * tc, vl, 0.0, jm, length, tf - t)
         return t, p2, v2, a2, (vl, jm), [d for _, d, _, _ in segs] + [h, tc] + durs
 
     # -- suffixes ---------------------------------------------------------------
@@ -278,6 +301,29 @@ class DissipSolver:
             arcs += chain_arcs(bsegs, t, p, v, a)
         return (vf, pf - self.D), [d for _, d, _, _ in bsegs]
 
+    def tangent_entry(self, v, a, a_t):
+        """-jlim [, -alim], then +jlim up to the short-circuit bound, met where its jerk is
+        +jlim (a = a_t = -jlim/mu2, v_t from a_short(v_t) = a_t): the entry when meeting the
+        bound head-on would need a steeper jerk than jlim (the referee's approach on fast,
+        low-resistance axes).  With u the down ramp and w = u + c the up ramp (c =
+        (a_t - a)/jlim), the speed lost is 2 a u - jlim u^2 + a c + jlim c^2/2."""
+        jl, al = self.jlim, self.alim
+        v_t = (-a_t - self.C / self.I) / self.mu2
+        if v_t <= 0.0 or v_t >= v:
+            raise _Infeasible("the short-circuit bound cannot be met within jlim")
+        c = (a_t - a) / jl
+        roots = [u for u in _real_roots(-jl, 2.0 * a, a * c + 0.5 * jl * c * c - (v_t - v))
+                 if u >= max(0.0, -c)]
+        if roots and a - jl * min(roots) >= -al:
+            u = min(roots)
+            return [("jerk_down", u, -jl, None), ("jerk_up", u + c, jl, None)]
+        u, w = (al + a) / jl, (a_t + al) / jl  # with the -alim plateau tp
+        dv = a * u - 0.5 * jl * u * u - al * w + 0.5 * jl * w * w
+        tp = (dv - (v_t - v)) / al
+        if u < 0.0 or w < 0.0 or tp < 0.0:
+            raise _Infeasible("no tangent entry to the short-circuit bound")
+        return [("jerk_down", u, -jl, None), ("decel", tp, 0.0, None), ("jerk_up", w, jl, None)]
+
     def suffix_short(self, t, p, v, a, ref, y, sigma2, arcs):
         """Braking to the short-circuit bound, the zero-voltage arc (sigma2), the second
         optimal arc (T2 = y[0], jerk lambda^2 (v - v_ref) + j_ref), the +jlim ramp."""
@@ -300,6 +346,9 @@ class DissipSolver:
                 brake.append(("decel", max(v_plateau - v_sw, 0.0) / al, 0.0, None))
             else:
                 brake.append(("jerk_down", t_short, -jl, None))
+            a_follow = -jl / self.mu2  # the short arc's jerk -mu2 a stays within jlim above this
+            if self.a_short(chain_end(brake, p, v, a)[1]) < a_follow * (1 + 1e-12):
+                brake = self.tangent_entry(v, a, a_follow)
         if arcs is not None:
             arcs += chain_arcs(brake, t, p, v, a)
         p, v, a = chain_end(brake, p, v, a)
@@ -364,16 +413,19 @@ class Family:
     def __init__(self, solver: DissipSolver, prefix: str, suffix: str, scales):
         self.s, self.prefix, self.suffix = solver, prefix, suffix
         self.scales = scales  # of the unknowns, for the root finder
-        self.members = {}
+        self.members = {}  # params -> (energy, arcs, unknowns, braking time T_b)
+        self.by_sigma = False  # the first free length: the coast sigma, or T_b = tf - t_brake
 
     def build(self, x, params, want_arcs=True):
         s = self.s
-        sigma, sigma2 = params if len(params) == 2 else (params[0], 0.0)
+        first, sigma2 = params if len(params) == 2 else (params[0], 0.0)
+        length = ("sigma", first) if self.by_sigma else ("brake", s.tf - first)
         arcs = [] if want_arcs else None
         pre = s.prefix_arc if self.prefix == "arc" else s.prefix_cruise
-        t, p, v, a, ref, durs = pre(x[:2], sigma, arcs)
+        t, p, v, a, ref, durs = pre(x[:2], length, arcs)
         suf = s.suffix_brake if self.suffix == "brake" else s.suffix_short
         res, durs2 = suf(t, p, v, a, ref, x[2:], sigma2, arcs)
+        self.last_T_b = s.tf - t
         return arcs, res, min(durs + durs2)
 
     def solve_member(self, params, guess):
@@ -388,8 +440,9 @@ class Family:
                 return [1e3] * len(z)
             return [r / rs for r, rs in zip(res, res_scale)]
 
-        sol = root(F, [g / sc for g, sc in zip(guess, self.scales)], method="hybr", options={"xtol": 1e-13})
-        if not sol.success or max(abs(r) for r in sol.fun) > 1e-10:
+        sol = root(F, [g / sc for g, sc in zip(guess, self.scales)], method="hybr", options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
+        if max(abs(r) for r in sol.fun) > 1e-10:  # the end conditions are what counts (hybr's
+            # own test is on the step, and can report no progress at a solution)
             raise _Infeasible(sol.message)
         x = [float(zi) * sc for zi, sc in zip(sol.x, self.scales)]
         try:
@@ -400,11 +453,11 @@ class Family:
             raise _Infeasible("negative piece duration")
         return arcs, x
 
-    def cost_function(self, cold_guess):
+    def cost_function(self, cold_guess, solved=None):
         """Energy of the member at params (inf when none fits), by continuation: each
         solved member seeds its neighbours; when that fails the gap is halved (3 times)
         so that the root finder follows the family instead of jumping branches."""
-        solved = {}
+        solved = {} if solved is None else solved
 
         def solve(params, depth=0):
             near = sorted(solved, key=lambda q: sum((a - b) ** 2 for a, b in zip(q, params)))[:2]
@@ -432,26 +485,49 @@ class Family:
                 return math.inf
             if not math.isfinite(e):
                 return math.inf
-            self.members[params] = (e, arcs, solved[params])
+            self.members[(self.by_sigma, params)] = (e, arcs, solved[params], self.last_T_b)
             return e
 
         return cost
 
-    def minimise(self, cold_guess, starts, lo, hi):
-        """Eq. 48: bounded scalar minimisation over sigma (xatol 1e-6 tf: the energy is
-        flat to second order at its minimum, so ~1e-12 relative), or Powell's method
-        (bounded line searches) over (sigma, sigma2).  A first feasible member anchors the search; infeasible
-        members cost a penalty that grows with the distance to it."""
+    def minimise(self, cold_guess, starts, by_braking_time=True, direct=()):
+        """Eq. 48: bounded scalar minimisation over the braking time T_b (xatol 1e-6 tf:
+        the energy is flat to second order at its minimum, so ~1e-12 relative), or
+        Powell's method (bounded line searches) over (T_b, sigma2).
+
+        The anchor, a first feasible member, is found with the coast length sigma as the
+        free length: sigma = 0 is the regenerative arc cut at its switch, close to the cold
+        guess.  The search then runs over T_b, which covers the whole family (a fast arc
+        with a long coast as well as a slow one), where sigma would leave it once the arc
+        and the coast no longer fit in tf.  `direct` adds anchors solved in T_b
+        directly, [(T_b params, guess)] (the fast start of the double-S: the other end of
+        the family).  Infeasible members cost a penalty that grows with the distance to
+        the anchor.  Returns (energy, arcs, unknowns, T_b)."""
         tf = self.s.tf
+        self.by_sigma = True
         cost = self.cost_function(cold_guess)
-        anchor = None
+        anchors = []  # (params of the search, energy)
         for st in starts:
             e = cost(st)
             if math.isfinite(e):
-                anchor = (tuple(st), e)
+                _, _, x, T_b = self.members[(True, tuple(float(q) for q in st))]
+                anchors.append(((T_b,) + tuple(st[1:]) if by_braking_time else tuple(st), e, x))
                 break
-        if anchor is None:
+        if by_braking_time:
+            self.by_sigma = False
+            solved = {a[0]: a[2] for a in anchors}
+            cost = self.cost_function(cold_guess, solved)
+            for params, guess in direct:
+                try:
+                    solved[tuple(params)] = self.solve_member(tuple(params), guess)[1]
+                except _Infeasible:
+                    continue
+                e = cost(params)
+                if math.isfinite(e):
+                    anchors.append((tuple(params), e, None))
+        if not anchors:
             raise _Infeasible(f"no member of the {self.prefix}/{self.suffix} family fits")
+        anchor = min(anchors, key=lambda a: a[1])
         big = 10.0 * anchor[1] + 1e-300
 
         def penalised(params):
@@ -463,19 +539,30 @@ class Family:
             return e if math.isfinite(e) else big * (1.0 + dist)
 
         if len(anchor[0]) == 1:
-            minimize_scalar(lambda s_: penalised([s_]), bounds=(lo, hi), method="bounded",
+            minimize_scalar(lambda s_: penalised([s_]), bounds=(0.0, tf), method="bounded",
                             options={"xatol": 1e-6 * tf})
         else:
             # Powell: bounded line searches along each length, then conjugate directions
             minimize(penalised, list(anchor[0]), method="Powell",
-                     bounds=[(-0.5 * tf, tf), (0.0, tf)],
+                     bounds=[(0.0, tf) if by_braking_time else (-0.5 * tf, tf), (0.0, tf)],
                      options={"xtol": 1e-6, "ftol": 1e-10, "maxfev": 400})
         return min(self.members.values(), key=lambda m: m[0])
 
 
 # The short family only saves energy spent while braking (plugging near the stop): it is
-# skipped when that is below this fraction of the best coast member's energy.
-SHORT_GAIN_MIN = 1e-4
+# skipped when that is below this fraction of the best coast member's energy.  A cost
+# heuristic, not a bound (the prefix changes too); at 0.3 % it stays inside the 0.5 %
+# accuracy bar and skips the short families on the paper's axes (0.24-0.27 % there).
+SHORT_GAIN_MIN = 3e-3
+
+# The cruise families are solved only when the best arc member comes this close to vlim:
+# an optimum further inside never touches the limit.
+CRUISE_MARGIN = 1e-3
+
+
+def _peak_velocity(solver: DissipSolver, arcs) -> float:
+    return Trajectory(arcs, solver.motor, solver.limits, Move(0.0, solver.D, solver.tf), "dissipative",
+                      "", 0.0).peaks()["velocity"]
 
 
 def _braking_cost(solver: DissipSolver, arcs) -> float:
@@ -486,6 +573,16 @@ def _braking_cost(solver: DissipSolver, arcs) -> float:
             break
         tail.append(arc)
     return sum(poly_positive_energy(solver.motor, a.v, a.a, a.j, 0.5 * a.duration) for a in tail)
+
+
+def _coast_start(arcs) -> float:
+    """Where the coast begins (the end of the last optimal arc before it), or where braking does."""
+    t = 0.0
+    for arc in arcs:
+        if arc.kind in ("coast", "jerk_down", "decel", "short"):
+            return arc.t0
+        t = arc.t1
+    return t
 
 
 def _families(solver: DissipSolver, regen_sol):
@@ -500,25 +597,45 @@ def _families(solver: DissipSolver, regen_sol):
     if math.isfinite(lim.velocity):
         prefixes.append(("cruise", (ts0, tc0), (tf, tf)))
     out, why = [], []
+    direct = {name: () for name, _, _ in prefixes}
+    if not unlimited:
+        # the fast start of the double-S: its ramp and plateau, then an arc that brings the
+        # acceleration down at ~ jlim, or a few times the arc's own rate lambda a* (slower,
+        # and the arc's cosh part would turn it back up: the other end of the family from
+        # the regenerative arc, a short arc and a long coast)
+        _, tj, tp, ta = double_s_phases(lim, solver.D, tf)
+        a_pk = min(lim.jerk * tj, lim.acceleration) if tj > 0.0 else lim.acceleration
+        rates = sorted({min(0.99 * lim.jerk, f * solver.lam * a_pk) for f in (1.5, 3.0)}
+                       | {0.99 * lim.jerk} - {math.inf})
+        direct = {"arc": [((ta,), (tj + tp, -r)) for r in rates],
+                  "cruise": [((ta,), (tj + tp, max(tf - 2.0 * ta, 0.0)))]}
     fracs = (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, -0.05)
     for name, guess, scales in prefixes:
+        if name == "cruise" and out and regen_sol["cruise"] <= 0.0:
+            v_peak = max(_peak_velocity(solver, arcs) for _, arcs, _ in out)
+            if v_peak < (1.0 - CRUISE_MARGIN) * lim.velocity:
+                continue
         best = None
         if not unlimited:  # without both limits the paper's braking piece is undefined
             fam = Family(solver, name, "brake", scales)
             try:
-                e, arcs, x = fam.minimise(guess, [(f * tf,) for f in fracs],
-                                          -0.5 * tf if name == "arc" else -0.25 * tf, tf)
+                e, arcs, x, T_b = fam.minimise(guess, [(f * tf,) for f in fracs], direct=direct[name])
                 out.append((e, arcs, f"{name}/brake"))
-                best = (x, max(min(fam.members, key=lambda q: fam.members[q][0])[0], 0.0))
+                best = (x, max(tf - T_b - _coast_start(arcs), 0.0), T_b)  # its coast length
                 if _braking_cost(solver, arcs) < SHORT_GAIN_MIN * e:
                     continue  # braking is (almost) free already: the short family cannot gain
             except _Infeasible as exc:
                 why.append(str(exc))
         fam = Family(solver, name, "short", tuple(scales) + (tf,))
-        g, sig0 = (tuple(best[0]) + (0.02 * tf,), best[1]) if best else (tuple(guess) + (0.02 * tf,), 0.3 * tf)
-        starts = [(sig0, s2 * tf) for s2 in (0.0, 0.02, 0.05, 0.1)] + [(f * tf, 0.02 * tf) for f in fracs]
+        # the short arc decays at mu2: its length is a few 1/mu2 (or the old fractions of tf)
+        s2s = sorted({min(c / solver.mu2, 0.1 * tf) for c in (0.5, 1.0, 2.0)} | {0.0, 0.02 * tf, 0.05 * tf})
+        if best:
+            g, sig0 = tuple(best[0]) + (0.5 * best[2],), best[1]
+        else:
+            g, sig0 = tuple(guess) + (0.02 * tf,), 0.3 * tf
+        starts = [(sig0, s2) for s2 in s2s] + [(f * tf, 0.02 * tf) for f in fracs]
         try:
-            e, arcs, _ = fam.minimise(g, starts, None, None)
+            e, arcs, _, _ = fam.minimise(g, starts, by_braking_time=False)
             out.append((e, arcs, f"{name}/short"))
         except _Infeasible as exc:
             why.append(str(exc))
