@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import LAB_LIMITS, LAB_MOTOR, NUMERICAL_LIMITS, NUMERICAL_MOTOR
+from emtraj.baselines import plan_double_s
 from emtraj.dissip import plan_dissipative
 from emtraj.model import Motor
 from emtraj.regen import plan_regenerative
@@ -80,14 +81,17 @@ def test_no_negative_power_returns_the_regenerative_optimum():
     assert "regenerative optimum" in tr.case
 
 
-def test_without_jerk_and_acceleration_limits_the_fallback_is_flagged():
-    """Known gap (issue 3): returned, feasible, flagged -- never an error or a wrong profile."""
+def test_without_jerk_and_acceleration_limits():
+    """No jerk or acceleration limit (the acceleration steps at both ends): the arc, the
+    coast, zero-voltage braking and a second arc -- the referee's optimum (it was a flagged
+    fallback to the regenerative profile, 1.7 % above)."""
     mv = Move(0.0, 44.0, 0.3)
     tr = plan_dissipative(NUMERICAL_MOTOR, Limits(), mv)
-    regen = plan_regenerative(NUMERICAL_MOTOR, Limits(), mv)
-    assert tr.info.get("fallback") is True
-    assert "regenerative profile" in tr.case
-    assert tr.energy(False) == pytest.approx(regen.energy(False), rel=1e-12)
+    sampled_check(tr)
+    assert tr.structure == ["optimal", "coast", "short", "optimal"] and "fallback" not in tr.info
+    ref = solve_referee(NUMERICAL_MOTOR, Limits(), mv, regenerative=False)
+    assert ref.energy_J * (1 - 2e-3) <= tr.energy(False) <= ref.energy_J * 1.002
+    assert tr.energy(False) < plan_regenerative(NUMERICAL_MOTOR, Limits(), mv).energy(False) * 0.99
 
 
 def test_zero_voltage_braking_and_second_arc_against_referee():
@@ -108,3 +112,50 @@ def test_zero_voltage_braking_and_second_arc_against_referee():
     t = np.linspace(short[0].t0, short[-1].t1, 101)
     s = tr.sample(t)
     assert np.max(np.abs(motor.voltage(s.vel, s.acc))) <= 1e-9 * 1.0
+
+
+# Structures found on the seeded random set (randomcases.random_problem(seed)), each with the
+# case that produces it: (motor, limits, move, expected structure, the family that wins).
+BEYOND_THE_PAPER = {
+    # seed 9: near t_min on a fast axis the braked entry's arc shrinks to nothing: +jlim, then
+    # -jlim straight to zero torque, the coast, the braking piece (was 20 % above the referee)
+    "ramp to zero torque (seed 9)": (
+        Motor(0.0017734168919791337, 0.0005365830854553878, 0.0011495631181423274, 0.736683897713069,
+              1.9756125449158772),
+        Limits(math.inf, math.inf, 1441.8233830410843), Move(48.14969657514973, 84.84044019888793, 1.7911192870003574),
+        ["jerk_up", "jerk_down", "coast", "jerk_down", "jerk_up"], "ramp/brake"),
+    # seed 79: a low-friction axis, 1 t_min: a fast arc, a coast over 96 % of the move, and
+    # the stop meets the short-circuit bound tangentially (was 35 % above the referee)
+    "fast arc, long coast, tangent short entry (seed 79)": (
+        Motor(0.002681894599958456, 6.281983040614566e-08, 0.00010177814384093351, 0.031009004013852325,
+              0.11291945242672193),
+        Limits(114.0136753372084, math.inf, 32880.829234733406),
+        Move(-45.06236607790994, -251.1267208300564, 16.922385370221985),
+        ["jerk_up", "optimal", "coast", "jerk_down", "jerk_up", "short", "optimal", "jerk_up"], "arc/short"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BEYOND_THE_PAPER))
+def test_structures_beyond_the_paper_against_referee(name):
+    motor, limits, move, structure, family = BEYOND_THE_PAPER[name]
+    tr = plan_dissipative(motor, limits, move)
+    sampled_check(tr)
+    assert tr.structure == structure and tr.info["family"] == family
+    ref = solve_referee(motor, limits, move, regenerative=False)
+    assert ref.energy_J * (1 - 2e-3) <= tr.energy(False) <= ref.energy_J * 1.002, (tr.energy(False), ref.energy_J)
+
+
+def test_gravity_doing_the_work_falls_back_to_the_cheaper_baseline():
+    """Known gap (issue 3): a hoist lowering its load (C - 2G < 0, seed 26): no family covers it,
+    and the flagged fallback is the cheaper of the regenerative profile and the double-S."""
+    motor = Motor(1.4695719867883908e-06, 0.0, 0.0029144215291124825, 17.23071951061605, 0.1564308989181076,
+                  0.0016155563875169517)
+    limits = Limits(math.inf, 749.7088156224903, 18108.153386640402)
+    move = Move(-32.569864704539555, -38.702816215438105, 1.8230257283804807)
+    tr = plan_dissipative(motor, limits, move)
+    sampled_check(tr)
+    assert tr.info.get("fallback") is True and "double-S" in tr.case
+    e_regen = plan_regenerative(motor, limits, move).energy(False)
+    e_ds = plan_double_s(motor, limits, move).energy(False)
+    assert tr.energy(False) == pytest.approx(min(e_regen, e_ds), rel=1e-12)
+    assert e_ds < e_regen

@@ -12,8 +12,9 @@ from 1.0001 to 20 t_min) and every plan must:
   referee's profile is feasible, so the true optimum is below it; a planner
   far below it would not be feasible), and no more than the referee + 0.1 %;
 * (dissipative) cost, without regeneration, no more than the regenerative
-  profile does (and no more than the double-S: an xfail for now, see
-  `test_dissipative_not_above_double_s`).
+  profile and the double-S do (the planner falls back to the cheaper of the
+  two, flagged, when its best member costs more: the property holds the
+  fallback to that).
 
 Deterministic: derandomize=True, no example database, no deadline.  Set
 EMTRAJ_PROPERTY_EXPLORE=N to run N times the examples with random seeds (to
@@ -187,10 +188,6 @@ def test_dissipative_limits_bcs_and_regenerative_profile(problem):
     check_dissipative(motor, limits, move)
 
 
-@pytest.mark.xfail(reason="the dissipative planner comes out above the feasible double-S (without "
-                          "regeneration) in many places: 31 of 194 problems in BENCHMARKS.md, by up to 26 %, "
-                          "near t_min and far from it, on coasts and on fallbacks (issue 7 part 2, the lead's)",
-                   strict=False)
 @props(15, phases=(Phase.explicit, Phase.generate))
 @given(problems())
 def test_dissipative_not_above_double_s(problem):
@@ -241,14 +238,16 @@ def test_dissipative_fast_arc_long_coast():
     assert abs(e / 9.2106782e-4 - 1) < 1e-5, e
 
 
-@pytest.mark.xfail(strict=True, reason="hypothesis' example of test_dissipative_not_above_double_s: near "
-                                       "t_min the regenerative optimum has a braked (jerk-saturated) entry, "
-                                       "which no dissipative family has; the flagged fallback is 0.18 % above "
-                                       "the double-S (and 4.6 % above the referee)")
-def test_dissipative_not_above_double_s_braked_entry():
+def test_dissipative_ramp_to_zero_torque_near_tmin():
+    """Hypothesis' example of test_dissipative_not_above_double_s: near t_min the regenerative
+    optimum has a braked (jerk-saturated) entry; the dissipative optimum is +jlim, -jlim to zero
+    torque, the coast, the braking piece (family ramp/brake).  It was a fallback 0.18 % above
+    the double-S; the referee (N = 300) gives 3.6586165e-5 J."""
     motor = Motor(1.548111991869757e-07, 8.009046424485286e-09, 0.0, 2.401351817778221, 0.22544587241645397)
     limits = Limits(55.75980601094136, 3801.1636435785626, 38020.389946273826)
     move = Move(44.24831439798649, 23.79327788022858, 1.0116911075681285)
-    e = plan_dissipative(motor, limits, move).energy(False)
-    e_ds = plan_double_s(motor, limits, move).energy(False)
-    assert e <= e_ds * (1 + TOL), (e, e_ds)
+    tr = plan_dissipative(motor, limits, move)
+    assert tr.info.get("family") == "ramp/brake"
+    e, e_ds = tr.energy(False), plan_double_s(motor, limits, move).energy(False)
+    assert e <= e_ds * (1 - 4e-2), (e, e_ds)
+    assert abs(e / 3.6586165e-5 - 1) < 1e-5, e

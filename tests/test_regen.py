@@ -196,6 +196,28 @@ def test_energy_is_exact_against_adaptive_quadrature():
         assert tr.energy(False) == pytest.approx(refp, rel=1e-9)
 
 
+def test_polynomial_arc_positive_energy_against_quadrature():
+    """max(P, 0) on k = 0 arcs, where P = tau w changes sign at the roots of both quadratic
+    factors (motoring, generating, plugging): 200 random arcs against adaptive quadrature."""
+    from emtraj.trajectory import poly_positive_energy
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        m = Motor(10 ** rng.uniform(-6, -2), 10 ** rng.uniform(-6, -2) * rng.integers(0, 2),
+                  10 ** rng.uniform(-4, -1) * rng.integers(0, 2), 10 ** rng.uniform(-1, 1.5), 10 ** rng.uniform(-2, 0))
+        vc, ac, jc, h = rng.normal() * 50, rng.normal() * 500, rng.normal() * 1e4, 10 ** rng.uniform(-3, -1)
+
+        def p(s):
+            v, a = vc + ac * s + 0.5 * jc * s * s, ac + jc * s
+            return max(float(m.power(v, a)), 0.0)
+
+        tau = lambda s: m.torque(vc + ac * s + 0.5 * jc * s * s, ac + jc * s)  # noqa: E731
+        grid = np.linspace(-h, h, 2001)
+        ref = quad(p, -h, h, epsabs=0, epsrel=1e-12, limit=500,
+                   points=[x for x in grid[1:-1:50]])[0]
+        e = poly_positive_energy(m, vc, ac, jc, h)
+        assert e == pytest.approx(ref, rel=1e-8, abs=1e-14 * max(abs(float(tau(0.0))) * abs(vc) * h, 1e-300))
+
+
 RANDOM_SEEDS = range(300)
 
 

@@ -99,6 +99,20 @@ def arc_integrals(k: float, h: float):
     return I_ch, I_ch2, I_S1S1, I_C2, I_C2C2, I_chC2
 
 
+def real_quadratic_roots(c2, c1, c0):
+    """Real roots of c2 x^2 + c1 x + c0 (the stable form, no cancellation; linear if c2 = 0)."""
+    if c2 == 0.0:
+        return [-c0 / c1] if c1 != 0.0 else []
+    disc = c1 * c1 - 4.0 * c2 * c0
+    if disc < 0.0:
+        return []
+    q = -0.5 * (c1 + math.copysign(math.sqrt(disc), c1))
+    roots = [q / c2]
+    if q != 0.0:
+        roots.append(c0 / q)
+    return roots
+
+
 def shc_v(x):
     x = np.asarray(x, dtype=float)
     safe = np.where(x == 0.0, 1.0, x)

@@ -71,26 +71,36 @@ Derivations (the paper's section 4.1 is partly garbled; ERRATA.md):
 
 Every structure is a family = prefix x suffix:
 
-  prefix "arc":    start(t*) -> optimal arc (j0) -> [coast sigma]      unknowns t*, j0
+  prefix "arc":    start(t*) -> optimal arc, a = 0 after c -> [coast]   unknowns t*, c
+  prefix "braked": start(t*) -> -jlim for tb -> optimal arc (jerk -jlim)
+                   -> [coast]                                           unknowns t*, tb
   prefix "cruise": start(t*) -> arc to vlim -> cruise tc -> second arc
-                   -> [coast sigma]                                    unknowns t*, tc
+                   -> [coast]                                           unknowns t*, tc
   suffix "brake":  the constrained braking piece                        no unknown
   suffix "short":  braking to the short arc (sigma2) -> arc (T2) -> +jlim ramp
                                                                         unknown T2
+
+and one isolated member, "ramp/brake": start(t*) -> -jlim to zero torque -> coast
+-> braking over T_b, unknowns (t*, T_b), no free length (the braked entry whose arc
+has shrunk to nothing; near t_min on fast axes it is the optimum).
 
 The unknowns come from the end conditions (v = 0 and p = D at tf, and the
 time for "short") by scipy.optimize.root (hybr, xtol 1e-13), each member
 seeding its neighbours (continuation); the free lengths -- T_b for "brake",
 (sigma, sigma2) for "short" -- by Eq. 48: a bounded scalar minimisation (1-D) or
 Powell's method (2-D) of the exact energy.  The cheapest feasible member of all
-families wins.  Two families are skipped when they cannot matter: "short" when
+families wins.  Families are skipped when they cannot matter: "short" when
 the best "brake" member spends less than SHORT_GAIN_MIN of its energy braking,
-and "cruise" when the best "arc" member stays CRUISE_MARGIN below vlim.
+"cruise" when the best "arc" member stays CRUISE_MARGIN below vlim, and "braked"
+unless the regenerative optimum has a braked entry or the best "arc" member
+starts with a jerk near jlim (BRAKED_ENTRY_JERK).
 
 When the regenerative optimum never has negative power it is also the
 dissipative optimum (the cost is the same function there, and it is the
-minimum of a lower bound), and it is returned.  When no family fits, the
-regenerative profile is returned, flagged in `case` and `info["fallback"]`.
+minimum of a lower bound), and it is returned.  When no family fits, or the
+best member costs more than a feasible baseline, the cheaper of the
+regenerative profile and the double-S is returned, flagged in `case` and
+`info["fallback"]`; `info["family"]` names the family of a planned member.
 """
 from __future__ import annotations
 
@@ -99,8 +109,8 @@ import math
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar, root
 
-from .arcs import Arc, arc_from_start, decay_state as _decay_after
-from .baselines import double_s_phases
+from .arcs import Arc, arc_from_start, decay_state as _decay_after, real_quadratic_roots
+from .baselines import double_s_phases, plan_double_s
 from .model import Motor
 from .profile import chain_arcs, chain_end, check_rate, finish, hold_trajectory, require_feasible, to_world
 from .regen import RegenSolver, plan_regenerative
@@ -116,21 +126,10 @@ class _Infeasible(Exception):
 # converge in 100 evaluations from its neighbour is reached by halving the gap instead.
 ROOT_XTOL = 1e-13
 ROOT_MAXFEV = 100
+# The free lengths' tolerance, relative to tf: the energy is flat to second order at its
+# minimum, so ~1e-12 relative (1e-4 would save 5-25 % of the time for ~1e-8 of energy).
+LENGTH_XTOL = 1e-6
 _NUMERIC = (ArithmeticError, ValueError)
-
-
-def _real_roots(c2, c1, c0):
-    """Real roots of c2 x^2 + c1 x + c0 (numerically stable form; linear if c2 = 0)."""
-    if c2 == 0.0:
-        return [-c0 / c1] if c1 != 0.0 else []
-    disc = c1 * c1 - 4.0 * c2 * c0
-    if disc < 0.0:
-        return []
-    q = -0.5 * (c1 + math.copysign(math.sqrt(disc), c1))
-    roots = [q / c2]
-    if q != 0.0:
-        roots.append(c0 / q)
-    return roots
 
 
 def _state_after(k, p, v, a, j, s):
@@ -185,52 +184,62 @@ class DissipSolver:
         return self.regen.start_segments(ts), self.regen.start_state(ts)
 
     # -- switch time (Eqs. 37-40) ---------------------------------------------
-    def switch_time(self, arc_start_state, s_max):
-        """First s in (0, s_max] where the torque on the arc is zero (Eqs. 37-40), or None."""
-        p0, v0, a0, j0 = arc_start_state
-        arc = Arc("optimal", 0.0, 0.0, self.lam, p0, v0, a0, j0)  # midpoint state = start state
+    def switch_time(self, centre, s0, s_max):
+        """First s in (0, s_max] after local time s0 where the torque is zero (Eqs. 37-40), or None.
+
+        `centre` is the state (p, v, a, j) of an optimal arc at its local time 0 and the
+        arc starts at s0 (s0 = 0: the start state itself; s0 < 0: centred where a = 0,
+        which stays well conditioned on stiff arcs, lambda T >> 1).  With z = exp(lambda s),
+        a = P z + M / z, P = (a_c + j_c/lambda)/2, M = (a_c - j_c/lambda)/2, and
+        v = v_c - j_c/lambda^2 + (P z - M/z)/lambda, so z tau = alpha1 z^2 + alpha2 z + alpha3.
+        """
+        pc, vc, ac, jc = centre
+        arc = Arc("optimal", 0.0, 0.0, self.lam, pc, vc, ac, jc)
         I, F, C, lam = self.I, self.F, self.C, self.lam
+        _, v0, a0, j0 = arc.state(s0)
         if self.torque(v0, a0) <= 0.0:
             # the torque is not positive at the arc start (e.g. gravity along the move,
             # C' < 0): the arc-then-coast structure does not apply
             raise _Infeasible("no positive torque at the start of the arc")
-        if lam * s_max < 1e-3:  # tau is (nearly) quadratic in s: use the Taylor form
+        if lam * s_max < 1e-3:  # tau is (nearly) quadratic in s: use the Taylor form about s0
             c2, c1, c0 = 0.5 * (I * lam * lam * a0 + F * j0), I * j0 + F * a0, self.torque(v0, a0)
-            cands = [r for r in _real_roots(c2, c1, c0) if r > 0.0]
+            cands = [r for r in real_quadratic_roots(c2, c1, c0) if r > 0.0]
         else:
-            P, M = 0.5 * (a0 + j0 / lam), 0.5 * (a0 - j0 / lam)
-            vv = v0 - j0 / lam ** 2
+            P, M = 0.5 * (ac + jc / lam), 0.5 * (ac - jc / lam)
+            vv = vc - jc / lam ** 2
             al1, al2, al3 = P * (I + F / lam), F * vv + C, M * (I - F / lam)
-            cands = [math.log(z) / lam for z in _real_roots(al1, al2, al3) if z > 1.0]
+            cands = [math.log(z) / lam - s0 for z in real_quadratic_roots(al1, al2, al3) if z > 0.0]
         cands = sorted(s for s in cands if 0.0 < s <= s_max * (1 + 1e-9))
         if not cands:
             return None
         s = cands[0]
         for _ in range(4):  # Newton polish on the stable evaluation
-            _, v, a, j = arc.state(s)
+            _, v, a, j = arc.state(s0 + s)
             d = I * j + F * a
             if d == 0.0:
                 break
             s -= self.torque(v, a) / d
         return s
 
-    def arc_to_switch(self, arcs, t, p, v, a, j, length, s_max):
-        """Optimal arc from (p, v, a, j) to the zero-torque switch t_m, then the coast.
+    def arc_to_switch(self, arcs, t, centre, s0, length, s_max):
+        """Optimal arc (`centre`, starting at its local time s0: see `switch_time`) to the
+        zero-torque switch t_m, then the coast.
 
         length = ("sigma", sigma): a coast of length sigma; ("brake", t_b): the coast ends
         at t_b (sigma = t_b - t_m).  For sigma < 0 the arc is left before the switch, at
         t_m + sigma.  Returns (t, p, v, a, durations)."""
-        tm = self.switch_time((p, v, a, j), s_max)
+        tm = self.switch_time(centre, s0, s_max)
         if tm is None:
             raise _Infeasible("torque never reaches zero")
         sigma = length[1] if length[0] == "sigma" else length[1] - (t + tm)
         s_end = tm + min(sigma, 0.0)
         if s_end < 0.0:
             raise _Infeasible("arc shorter than zero")
+        probe = Arc("optimal", 0.0, 0.0, self.lam, *centre)
         if arcs is not None and s_end > 0.0:
-            arcs.append(arc_from_start("optimal", t, s_end, self.lam, p, v, a, j))
+            arcs.append(Arc("optimal", t, s_end, self.lam, *probe.state(s0 + 0.5 * s_end)))
         t += s_end
-        p, v, a, _ = _state_after(self.lam, p, v, a, j, s_end)
+        p, v, a, _ = probe.state(s0 + s_end)
         if sigma > 0.0:
             if arcs is not None:
                 arcs.append(arc_from_start("coast", t, sigma, self.mu, p, v, a, -self.mu * a))
@@ -239,15 +248,47 @@ class DissipSolver:
         return t, p, v, a, [s_end]
 
     # -- prefixes ---------------------------------------------------------------
-    def prefix_arc(self, x, length, arcs):
-        """start(t*) -> optimal arc (jerk j0) -> switch -> coast.  x = (t*, j0)."""
-        ts, j0 = x
+    def arc_centre(self, ts, c):
+        """The optimal arc after start(t*) whose acceleration reaches zero c after its start:
+        (start segments, t0, centre state (p_c, v_c, 0, j_c)).  About that centre
+        a = j_c S1(s), v = v_c + j_c C2(s), p = p_c + v_c s + j_c S3(s) (as in structure A),
+        so a(-c) = a* gives j_c = -a*/S1(c), with no cancellation however stiff the arc."""
         segs, (a, v, p) = self.start(ts)
-        t0 = sum(d for _, d, _, _ in segs)  # the arc starts where the start piece ends
+        if c <= 0.0 or a <= 0.0:
+            raise _Infeasible("the arc does not bring the acceleration down to zero")
+        fn = self.regen.fn
+        jc = -a / fn.S1(c)
+        vc = v - jc * fn.C2(c)
+        return segs, sum(d for _, d, _, _ in segs), (p + vc * c + jc * fn.S3(c), vc, 0.0, jc)
+
+    def prefix_arc(self, x, length, arcs):
+        """start(t*) -> optimal arc, a = 0 after c -> switch -> coast.  x = (t*, c).
+
+        The arc is fixed by the time c at which its acceleration reaches zero rather than
+        by its start jerk j0 = -lambda a*/tanh(lambda c): with lambda c >> 1 the end state
+        would depend on j0 to far below its rounding."""
+        segs, t0, centre = self.arc_centre(*x)
         if arcs is not None:
             arcs += chain_arcs(segs)
-        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, p, v, a, j0, length, self.tf - t0)
-        return t, p2, v2, a2, (v, j0), [d for _, d, _, _ in segs] + durs
+        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, centre, -x[1], length, self.tf - t0)
+        return t, p2, v2, a2, (centre[1], centre[3]), [d for _, d, _, _ in segs] + durs
+
+    def prefix_braked(self, x, length, arcs):
+        """Braked entry (the regenerative structure B as a prefix): start(t*), then -jlim
+        for tb, into the optimal arc with the same jerk (a jerk-continuous junction) ->
+        switch -> coast.  Near t_min the arc's jerk lambda^2 (v - K) would exceed jlim at
+        its start; the -jlim ramp takes that part.  x = (t*, tb)."""
+        ts, tb = x
+        if tb < 0.0:
+            raise _Infeasible("negative braking ramp")
+        segs, _ = self.start(ts)
+        segs = segs + [("jerk_down", tb, -self.jlim, None)]
+        p, v, a = chain_end(segs)
+        t0 = sum(d for _, d, _, _ in segs)
+        if arcs is not None:
+            arcs += chain_arcs(segs)
+        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, (p, v, a, -self.jlim), 0.0, length, self.tf - t0)
+        return t, p2, v2, a2, (v, -self.jlim), [d for _, d, _, _ in segs] + durs
 
     def prefix_cruise(self, x, length, arcs):
         """start(t*) -> arc to vlim (a = 0) -> cruise tc -> second arc -> switch -> coast.
@@ -274,7 +315,7 @@ class DissipSolver:
         if arcs is not None and tc > 0.0:
             arcs.append(Arc("cruise", t, tc, 0.0, pe + 0.5 * vl * tc, vl, 0.0, 0.0))
         t += tc
-        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t, pe + vl * tc, vl, 0.0, jm, length, tf - t)
+        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t, (pe + vl * tc, vl, 0.0, jm), 0.0, length, tf - t)
         return t, p2, v2, a2, (vl, jm), [d for _, d, _, _ in segs] + [h, tc] + durs
 
     # -- suffixes ---------------------------------------------------------------
@@ -308,15 +349,19 @@ class DissipSolver:
         low-resistance axes).  With u the down ramp and w = u + c the up ramp (c =
         (a_t - a)/jlim), the speed lost is 2 a u - jlim u^2 + a c + jlim c^2/2."""
         jl, al = self.jlim, self.alim
+        if not (math.isfinite(v) and math.isfinite(a)):
+            raise _Infeasible("no tangent entry to the short-circuit bound")
         v_t = (-a_t - self.C / self.I) / self.mu2
         if v_t <= 0.0 or v_t >= v:
             raise _Infeasible("the short-circuit bound cannot be met within jlim")
         c = (a_t - a) / jl
-        roots = [u for u in _real_roots(-jl, 2.0 * a, a * c + 0.5 * jl * c * c - (v_t - v))
+        roots = [u for u in real_quadratic_roots(-jl, 2.0 * a, a * c + 0.5 * jl * c * c - (v_t - v))
                  if u >= max(0.0, -c)]
         if roots and a - jl * min(roots) >= -al:
             u = min(roots)
             return [("jerk_down", u, -jl, None), ("jerk_up", u + c, jl, None)]
+        if math.isinf(al):
+            raise _Infeasible("no tangent entry to the short-circuit bound")
         u, w = (al + a) / jl, (a_t + al) / jl  # with the -alim plateau tp
         dv = a * u - 0.5 * jl * u * u - al * w + 0.5 * jl * w * w
         tp = (dv - (v_t - v)) / al
@@ -336,7 +381,7 @@ class DissipSolver:
             if v > v_sw:
                 brake.append(("decel", (v - v_sw) / al, 0.0, -al))
         else:  # -jlim until the acceleration meets -alim or the short-circuit bound
-            hits = [r for r in _real_roots(-0.5 * self.mu2 * jl, self.mu2 * a - jl, a - self.a_short(v))
+            hits = [r for r in real_quadratic_roots(-0.5 * self.mu2 * jl, self.mu2 * a - jl, a - self.a_short(v))
                     if r >= 0.0]
             t_short = min(hits) if hits else math.inf
             t_alim = (al + a) / jl
@@ -421,7 +466,7 @@ class Family:
         first, sigma2 = params if len(params) == 2 else (params[0], 0.0)
         length = ("sigma", first) if self.by_sigma else ("brake", s.tf - first)
         arcs = [] if want_arcs else None
-        pre = s.prefix_arc if self.prefix == "arc" else s.prefix_cruise
+        pre = getattr(s, "prefix_" + self.prefix)
         t, p, v, a, ref, durs = pre(x[:2], length, arcs)
         suf = s.suffix_brake if self.suffix == "brake" else s.suffix_short
         res, durs2 = suf(t, p, v, a, ref, x[2:], sigma2, arcs)
@@ -440,9 +485,11 @@ class Family:
                 return [1e3] * len(z)
             return [r / rs for r, rs in zip(res, res_scale)]
 
-        sol = root(F, [g / sc for g, sc in zip(guess, self.scales)], method="hybr", options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
-        if max(abs(r) for r in sol.fun) > 1e-10:  # the end conditions are what counts (hybr's
-            # own test is on the step, and can report no progress at a solution)
+        sol = root(F, [g / sc for g, sc in zip(guess, self.scales)], method="hybr",
+                   options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
+        # the end conditions are what counts: hybr's own test is on the step, and can report
+        # no progress at a solution ("not <=" also rejects NaN)
+        if not max(abs(r) for r in sol.fun) <= 1e-10:
             raise _Infeasible(sol.message)
         x = [float(zi) * sc for zi, sc in zip(sol.x, self.scales)]
         try:
@@ -524,7 +571,7 @@ class Family:
                     continue
                 e = cost(params)
                 if math.isfinite(e):
-                    anchors.append((tuple(params), e, None))
+                    anchors.append((tuple(params), e, solved[tuple(params)]))
         if not anchors:
             raise _Infeasible(f"no member of the {self.prefix}/{self.suffix} family fits")
         anchor = min(anchors, key=lambda a: a[1])
@@ -540,12 +587,12 @@ class Family:
 
         if len(anchor[0]) == 1:
             minimize_scalar(lambda s_: penalised([s_]), bounds=(0.0, tf), method="bounded",
-                            options={"xatol": 1e-6 * tf})
+                            options={"xatol": LENGTH_XTOL * tf})
         else:
             # Powell: bounded line searches along each length, then conjugate directions
             minimize(penalised, list(anchor[0]), method="Powell",
                      bounds=[(0.0, tf) if by_braking_time else (-0.5 * tf, tf), (0.0, tf)],
-                     options={"xtol": 1e-6, "ftol": 1e-10, "maxfev": 400})
+                     options={"xtol": LENGTH_XTOL, "ftol": 1e-10, "maxfev": 400})
         return min(self.members.values(), key=lambda m: m[0])
 
 
@@ -554,6 +601,11 @@ class Family:
 # heuristic, not a bound (the prefix changes too); at 0.3 % it stays inside the 0.5 %
 # accuracy bar and skips the short families on the paper's axes (0.24-0.27 % there).
 SHORT_GAIN_MIN = 3e-3
+
+
+# The braked-entry families are solved when the regenerative optimum has a braked entry, or
+# when the best "arc" member's arc starts with a jerk this close to jlim (or none fits).
+BRAKED_ENTRY_JERK = 0.9
 
 # The cruise families are solved only when the best arc member comes this close to vlim:
 # an optimum further inside never touches the limit.
@@ -589,11 +641,16 @@ def _families(solver: DissipSolver, regen_sol):
     """Every applicable family, solved; [(energy, arcs, name)] and the reasons for the others."""
     tf, lim = solver.tf, solver.limits
     ts0 = solver.start_guess(regen_sol)
-    j00 = regen_sol["jm"] * math.cosh(solver.lam * regen_sol["h"])  # jerk at the regen arc start
-    jscale = max(abs(j00), 1e-300)
+    c0 = regen_sol["h"] if regen_sol["h"] > 0.0 else 0.25 * tf  # the regen arc: a = 0 at its centre
     tc0 = regen_sol["cruise"] if regen_sol["cruise"] > 0 else 0.05 * tf
     unlimited = math.isinf(lim.jerk) and math.isinf(lim.acceleration)
-    prefixes = [("arc", (ts0, j00), (tf, jscale))]
+    prefixes = [("arc", (ts0, c0), (tf, tf))]
+    if math.isfinite(lim.jerk):
+        if regen_sol["structure"].startswith("B"):
+            ta_b, tp_b, tb_b = regen_sol["pieces"]
+            prefixes.append(("braked", (ta_b + tp_b, tb_b), (tf, tf)))
+        else:
+            prefixes.append(("braked", (ts0, 0.1 * solver.t1), (tf, tf)))
     if math.isfinite(lim.velocity):
         prefixes.append(("cruise", (ts0, tc0), (tf, tf)))
     out, why = [], []
@@ -607,10 +664,18 @@ def _families(solver: DissipSolver, regen_sol):
         a_pk = min(lim.jerk * tj, lim.acceleration) if tj > 0.0 else lim.acceleration
         rates = sorted({min(0.99 * lim.jerk, f * solver.lam * a_pk) for f in (1.5, 3.0)}
                        | {0.99 * lim.jerk} - {math.inf})
-        direct = {"arc": [((ta,), (tj + tp, -r)) for r in rates],
+        direct = {"arc": [((ta,), (tj + tp, a_pk / r)) for r in rates if r > 0.0],
+                  "braked": [((ta,), (tj + tp, 0.5 * tj))],
                   "cruise": [((ta,), (tj + tp, max(tf - 2.0 * ta, 0.0)))]}
     fracs = (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, -0.05)
+    if math.isfinite(lim.jerk):
+        _, tj, tp, ta = double_s_phases(lim, solver.D, tf)
+        out += _ramp_members(solver, [(tj + tp, ta)])
+    arc_j0 = None  # the arc's start jerk in the best "arc" member
     for name, guess, scales in prefixes:
+        if (name == "braked" and not regen_sol["structure"].startswith("B") and arc_j0 is not None
+                and abs(arc_j0) < BRAKED_ENTRY_JERK * lim.jerk):
+            continue
         if name == "cruise" and out and regen_sol["cruise"] <= 0.0:
             v_peak = max(_peak_velocity(solver, arcs) for _, arcs, _ in out)
             if v_peak < (1.0 - CRUISE_MARGIN) * lim.velocity:
@@ -622,6 +687,10 @@ def _families(solver: DissipSolver, regen_sol):
                 e, arcs, x, T_b = fam.minimise(guess, [(f * tf,) for f in fracs], direct=direct[name])
                 out.append((e, arcs, f"{name}/brake"))
                 best = (x, max(tf - T_b - _coast_start(arcs), 0.0), T_b)  # its coast length
+                if name == "arc":
+                    a_s = solver.start(x[0])[1][0]
+                    lc = solver.lam * x[1]
+                    arc_j0 = -a_s / x[1] * (lc / math.tanh(lc) if lc > 0.0 else 1.0)
                 if _braking_cost(solver, arcs) < SHORT_GAIN_MIN * e:
                     continue  # braking is (almost) free already: the short family cannot gain
             except _Infeasible as exc:
@@ -633,13 +702,66 @@ def _families(solver: DissipSolver, regen_sol):
             g, sig0 = tuple(best[0]) + (0.5 * best[2],), best[1]
         else:
             g, sig0 = tuple(guess) + (0.02 * tf,), 0.3 * tf
-        starts = [(sig0, s2) for s2 in s2s] + [(f * tf, 0.02 * tf) for f in fracs]
+        s2_short = min(0.5 / solver.mu2, 0.02 * tf)
+        starts = [(sig0, s2) for s2 in s2s] + [(f * tf, s2_short) for f in fracs]
         try:
             e, arcs, _, _ = fam.minimise(g, starts, by_braking_time=False)
             out.append((e, arcs, f"{name}/short"))
         except _Infeasible as exc:
             why.append(str(exc))
     return out, why
+
+
+def _ramp_members(solver: DissipSolver, guesses):
+    """The braked entry with no optimal arc: start(t*), then -jlim until the torque is zero,
+    the coast, and the braking piece over T_b (the double-S with a coast in its middle).
+    No free length: the two end conditions fix (t*, T_b).  Near t_min on fast axes the
+    referee takes it (the arc of the braked entry shrinks to nothing).  The -jlim ramp's
+    torque I (a - jlim t) + F (v + a t - jlim t^2/2) + C is a quadratic in t."""
+    s, tf, jl = solver, solver.tf, solver.jlim
+
+    def build(z, arcs):
+        ts, T_b = z
+        segs, (a, v, p) = s.start(ts)
+        roots = [r for r in real_quadratic_roots(-0.5 * s.F * jl, s.F * a - s.I * jl, s.torque(v, a)) if r >= 0.0]
+        if s.torque(v, a) <= 0.0 or not roots:
+            raise _Infeasible("the ramp never reaches zero torque")
+        segs = segs + [("jerk_down", min(roots), -jl, None)]
+        p, v, a = chain_end(segs)
+        t = sum(d for _, d, _, _ in segs)
+        sigma = tf - T_b - t
+        if sigma < 0.0:
+            raise _Infeasible("no room for the coast")
+        if arcs is not None:
+            arcs += chain_arcs(segs)
+            arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
+        p, v, a, _ = _decay_after(s.mu, p, v, a, sigma)
+        res, durs = s.suffix_brake(t + sigma, p, v, a, None, (), 0.0, arcs)
+        return res, min([d for _, d, _, _ in segs] + durs)
+
+    def F(z):
+        try:
+            res, _ = build((z[0] * tf, z[1] * tf), None)
+        except (_Infeasible,) + _NUMERIC:
+            return [1e3, 1e3]
+        return [res[0] / (s.D / tf), res[1] / s.D]
+
+    out = []
+    for g in guesses:
+        sol = root(F, [g[0] / tf, g[1] / tf], method="hybr", options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
+        if not max(abs(r) for r in sol.fun) <= 1e-10:
+            continue
+        arcs = []
+        try:
+            _, dmin = build((sol.x[0] * tf, sol.x[1] * tf), arcs)
+        except (_Infeasible,) + _NUMERIC:
+            continue
+        if dmin < -1e-12 * tf or not s.peak_ok(arcs):
+            continue
+        e = s.energy(arcs)
+        if math.isfinite(e):
+            out.append((e, arcs, "ramp/brake"))
+    return out[:1] if out else []
 
 
 def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
@@ -657,28 +779,40 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     candidates, why = _families(solver, regen.info["solution"])
     if not candidates:
         # Known gap (issue 3): no family covers this move.
-        return _fallback(regen, "no structure fits: " + "; ".join(why))
-    arcs = [a for a in min(candidates, key=lambda c: c[0])[1] if a.duration > 0.0]
+        return _fallback(regen, "no structure fits: " + "; ".join(why))[0]
+    _, best_arcs, family = min(candidates, key=lambda c: c[0])
+    arcs = [a for a in best_arcs if a.duration > 0.0]
     last = arcs[-1]
     if last.t1 != move.duration:  # the time condition holds to the root tolerance: snap the end
         arcs[-1] = arc_from_start(last.kind, last.t0, move.duration - last.t0, last.k, *last.start_state())
     arcs = to_world(arcs, move)
     traj = Trajectory(arcs, motor, limits, move, "dissipative", _case(arcs), tm,
                       switch_times=[a.t0 for a in arcs[1:]])
+    traj.info["family"] = family
     traj = finish(traj)
-    if traj.energy(False) > regen.energy(False):
-        # never worse than the regenerative profile on a dissipative drive
-        return _fallback(regen, "the best member costs more")
-    return traj
+    fallback, e_fallback = _fallback(regen, "the best member costs more")
+    # never worse than the feasible baselines (the regenerative profile, the double-S)
+    return fallback if e_fallback < traj.energy(False) else traj
 
 
-def _fallback(regen: Trajectory, why: str) -> Trajectory:
-    """The regenerative optimum, returned by the dissipative planner and flagged as such.
+def _fallback(regen: Trajectory, why: str):
+    """The cheaper (without regeneration) of the regenerative optimum and the double-S,
+    returned by the dissipative planner and flagged as such; (trajectory, energy).
 
     It is feasible and never a wrong profile, but not the dissipative optimum: the
-    case says '(regenerative profile: ...)' and info['fallback'] is True.
+    case says '(regenerative profile: ...)' or '(double-S: ...)' and info['fallback']
+    is True.
     """
-    return _from_regen(regen, f"regenerative profile: {why}", fallback=True)
+    best = _from_regen(regen, f"regenerative profile: {why}", fallback=True)
+    e_best = best.energy(False)
+    if math.isfinite(regen.limits.jerk) or math.isfinite(regen.limits.acceleration):
+        ds = plan_double_s(regen.motor, regen.limits, regen.move)
+        e_ds = ds.energy(False)
+        if e_ds < e_best:
+            best = _from_regen(ds, f"double-S: {why}", fallback=True)
+            best.case = f"{ds.case} (double-S: {why})"
+            e_best = e_ds
+    return best, e_best
 
 
 def _from_regen(regen: Trajectory, note: str, fallback: bool) -> Trajectory:

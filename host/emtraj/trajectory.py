@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .arcs import Arc
+from .arcs import Arc, real_quadratic_roots
 from .model import Motor
 
 GL_NODES, GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
@@ -282,37 +282,31 @@ class Trajectory:
 def poly_positive_energy(m: Motor, vc: float, ac: float, jc: float, h: float) -> float:
     """Exact integral of max(P, 0) over s in [-h, h] of a polynomial arc (k = 0), move frame.
 
-    v = vc + ac s + jc s^2/2 and a = ac + jc s make P = tau (v + Ra/kt^2 tau) a quartic
-    in s.  Its real roots in the arc (numpy's companion-matrix roots, each polished
-    by a Newton step) cut it into pieces of one sign; the positive ones are
-    integrated exactly with the antiderivative.
+    v = vc + ac s + jc s^2/2 and a = ac + jc s make tau = I a + F v + C and
+    w = v + (Ra/kt^2) tau quadratics in s, and P = tau w.  The sign changes of P are
+    the real roots of the two quadratics (closed form), which cut the arc into
+    pieces of one sign; the positive ones are integrated exactly with the quartic's
+    antiderivative (Horner).
     """
-    poly = np.polynomial.polynomial
-    v = np.array([vc, ac, 0.5 * jc])
-    a = np.array([ac, jc, 0.0])
-    tau = m.inertia * a + m.viscous_friction * v
-    tau[0] += m.constant_torque
-    w = v + (m.resistance / m.torque_constant ** 2) * tau
-    P = poly.polymul(tau, w)
-    nz = np.nonzero(P)[0]
-    if len(nz) == 0:
+    kr = m.resistance / m.torque_constant ** 2
+    t0 = m.inertia * ac + m.viscous_friction * vc + m.constant_torque
+    t1 = m.inertia * jc + m.viscous_friction * ac
+    t2 = 0.5 * m.viscous_friction * jc
+    w0, w1, w2 = vc + kr * t0, ac + kr * t1, 0.5 * jc + kr * t2
+    p = (t0 * w0, t0 * w1 + t1 * w0, t0 * w2 + t1 * w1 + t2 * w0, t1 * w2 + t2 * w1, t2 * w2)
+    if not any(p):
         return 0.0
-    P = P[: nz[-1] + 1]
-    cuts = [-h, h]
-    if len(P) > 1:
-        dP = poly.polyder(P)
-        for r in np.roots(P[::-1]):
-            if abs(r.imag) <= 1e-9 * max(abs(r), h) and -h < r.real < h:
-                x = r.real
-                dv = poly.polyval(x, dP)
-                if dv != 0.0:
-                    x -= poly.polyval(x, P) / dv
-                if -h < x < h:
-                    cuts.append(x)
-    cuts.sort()
-    anti = poly.polyint(P)
+    cuts = sorted([-h, h] + [r for r in real_quadratic_roots(t2, t1, t0) + real_quadratic_roots(w2, w1, w0)
+                             if -h < r < h])
+
+    def power(x):
+        return (((p[4] * x + p[3]) * x + p[2]) * x + p[1]) * x + p[0]
+
+    def anti(x):
+        return x * (p[0] + x * (p[1] / 2.0 + x * (p[2] / 3.0 + x * (p[3] / 4.0 + x * p[4] / 5.0))))
+
     total = 0.0
     for lo, hi in zip(cuts[:-1], cuts[1:]):
-        if hi > lo and poly.polyval(0.5 * (lo + hi), P) > 0.0:
-            total += poly.polyval(hi, anti) - poly.polyval(lo, anti)
+        if hi > lo and power(0.5 * (lo + hi)) > 0.0:
+            total += anti(hi) - anti(lo)
     return float(total)
