@@ -123,9 +123,10 @@ class _Infeasible(Exception):
 
 # The member solve (hybr): the step tolerance, and the evaluation budget; a failed solve
 # is the costly case (scipy's default budget is 200 (n + 1)), and a member that does not
-# converge in 100 evaluations from its neighbour is reached by halving the gap instead.
+# converge from its neighbour within the warm budget is reached by halving the gap instead.
 ROOT_XTOL = 1e-13
 ROOT_MAXFEV = 100
+ROOT_MAXFEV_WARM = 40  # from a solved neighbour (converged ones take 10-20; failures are the cost)
 # The free lengths' tolerance, relative to tf: the energy is flat to second order at its
 # minimum, so ~1e-12 relative (1e-4 would save 5-25 % of the time for ~1e-8 of energy).
 LENGTH_XTOL = 1e-6
@@ -473,7 +474,7 @@ class Family:
         self.last_T_b = s.tf - t
         return arcs, res, min(durs + durs2)
 
-    def solve_member(self, params, guess):
+    def solve_member(self, params, guess, maxfev=None):
         s, tf = self.s, self.s.tf
         res_scale = [s.D / tf, s.D, tf]
 
@@ -486,7 +487,7 @@ class Family:
             return [r / rs for r, rs in zip(res, res_scale)]
 
         sol = root(F, [g / sc for g, sc in zip(guess, self.scales)], method="hybr",
-                   options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
+                   options={"xtol": ROOT_XTOL, "maxfev": maxfev or ROOT_MAXFEV})
         # the end conditions are what counts: hybr's own test is on the step, and can report
         # no progress at a solution ("not <=" also rejects NaN)
         if not max(abs(r) for r in sol.fun) <= 1e-10:
@@ -508,9 +509,12 @@ class Family:
 
         def solve(params, depth=0):
             near = sorted(solved, key=lambda q: sum((a - b) ** 2 for a, b in zip(q, params)))[:2]
-            for g in [solved[q] for q in near] + [cold_guess]:
+            # from the nearest solved member, then from the cold guess (a failure of both
+            # means the member is past the family's end, or too far: halve the gap)
+            guesses = [(solved[near[0]], ROOT_MAXFEV_WARM)] if near else []
+            for g, budget in guesses + [(cold_guess, ROOT_MAXFEV)]:
                 try:
-                    arcs, x = self.solve_member(params, g)
+                    arcs, x = self.solve_member(params, g, budget)
                 except _Infeasible:
                     continue
                 solved[params] = x
