@@ -47,8 +47,12 @@ def test_measures_see_errors(numerical):
 def test_case_groups():
     g = bench.case_group
     assert g("regenerative", "jerk+velocity") == "jerk+velocity"
-    assert g("dissipative", "jerk (regenerative profile: no coast structure fits: x)") == \
+    assert g("dissipative", "jerk (fallback to the regenerative profile: no structure fits: x)") == \
         "fallback: regenerative profile"
+    assert g("dissipative", "double-S, V = 3.4 rad/s (fallback to the double-S: no structure fits: x)") == \
+        "fallback: double-S"
+    assert bench.is_fallback("dissipative", "double-S, V = 3.4 rad/s (fallback to the double-S: x)")
+    assert not bench.is_fallback("dissipative", "dissipative: coast")
     assert g("dissipative", "jerk (no negative power: the regenerative optimum)") == \
         "no negative power (regenerative optimum)"
     assert g("dissipative", "dissipative: coast, velocity") == "coast, velocity"

@@ -24,10 +24,11 @@ Outcomes: success (a profile came back), failure (an EmtrajError or any other
 exception: listed with its seed), out of range (the documented limit
 lambda * tf > profile.MAX_LAMBDA_TF, a clear PlannerError: listed
 separately), and fallback, counted separately as feasible but not optimal:
-for the dissipative planner a case containing "regenerative profile" (the
-regenerative optimum returned because no structure fitted or the best one
-came out dearer), for the regenerative planner a case naming the double-S
-(the baseline returned because the structure found was dearer).
+for the dissipative planner a case containing "fallback to the" (the cheaper
+of the regenerative optimum and the double-S, returned because no structure
+fitted or the best one came out dearer), for the regenerative planner a case
+naming the double-S (the baseline returned because the structure found was
+dearer).
 
 K of the successful problems (evenly spaced) are also solved by the referee
 (`emtraj.referee.solve_referee`) in both accountings; the gap is
@@ -50,6 +51,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 
+from .dissip import FALLBACK_MARK
 from .errors import EmtrajError, PlannerError
 from .fileio import atomic_write_text
 from .profile import MAX_LAMBDA_TF
@@ -137,8 +139,8 @@ def case_group(planner: str, case: str) -> str:
     """A few latency groups: the regenerative case names as they are, the dissipative ones normalised."""
     if planner == "regenerative":
         return case
-    if "regenerative profile" in case:
-        return "fallback: regenerative profile"
+    if FALLBACK_MARK in case:
+        return "fallback: " + case.partition(FALLBACK_MARK)[2].partition(":")[0]
     if "no negative power" in case:
         return "no negative power (regenerative optimum)"
     c = case.split(" (")[0]
@@ -150,7 +152,7 @@ def case_group(planner: str, case: str) -> str:
 def is_fallback(planner: str, case: str) -> bool:
     """A feasible profile that is not the planner's optimum (see the module doc)."""
     if planner == "dissipative":
-        return "regenerative profile" in case
+        return FALLBACK_MARK in case
     return "double-s" in case.lower()
 
 
@@ -622,7 +624,7 @@ def summary_lines(rep) -> list[str]:
         f"{rep['succeeded']} ({_pct(rep['success_rate'])}); regenerative ok {pp['regenerative']['ok']} (of "
         f"which {pp['regenerative']['fallback']} fallbacks to the double-S), dissipative ok "
         f"{pp['dissipative']['ok']} (of which {pp['dissipative']['fallback']} fallbacks to the regenerative "
-        f"profile); fallbacks are feasible, not optimal",
+        f"profile or the double-S); fallbacks are feasible, not optimal",
         f"failures {len(rep['failures'])} problems ({len(rep['failure_details'])} plans); out of supported "
         f"range (lambda tf > {MAX_LAMBDA_TF:g}) {len(rep['out_of_range'])} problems",
         f"worst boundary-condition error {_g(rep['max_bc_error'])}, worst limit overshoot "
@@ -684,8 +686,8 @@ def markdown(rep) -> str:
         L.append(", ".join(f"{s} ({lt:.3g})" for s, lt in sorted(by.items())))
     else:
         L.append("None.")
-    for planner, title, marker in (("dissipative", "Dissipative fallbacks (\"regenerative profile\")",
-                                    "regenerative profile"),
+    for planner, title, marker in (("dissipative", "Dissipative fallbacks (the regenerative profile or the "
+                                    "double-S, the cheaper)", FALLBACK_MARK),
                                    ("regenerative", "Regenerative fallbacks (the double-S)", None)):
         L += ["", f"### {title}: feasible, not optimal", ""]
         groups = {}

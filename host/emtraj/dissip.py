@@ -405,20 +405,52 @@ class DissipSolver:
                 arcs.append(arc_from_start("short", t, sigma2, self.mu2, p, v, a, -self.mu2 * a))
             p, v, a, _ = _decay_after(self.mu2, p, v, a, sigma2)
             t += sigma2
-        T2 = y[0]
+        res, durs = self.second_arc_to_stop(t, p, v, a, ref, y[0], arcs)
+        return res, [d for _, d, _, _ in brake] + durs
+
+    def second_arc_to_stop(self, t, p, v, a, ref, T2, arcs):
+        """The second optimal arc (jerk lambda^2 (v - v_ref) + j_ref: the first arc's
+        costate) for T2 -- or, when it reaches -alim first, the arc to -alim and the rest
+        of T2 at -alim (the mirror of the start) -- and the +jlim ramp to a = 0 at tf.
+        Residuals (v, p, t) at the end."""
+        jl, al, lam = self.jlim, self.alim, self.lam
         if T2 < 0.0:
             raise _Infeasible("negative second arc")
-        j2 = self.lam ** 2 * (v - ref[0]) + ref[1]
-        if arcs is not None and T2 > 0.0:
-            arcs.append(arc_from_start("optimal", t, T2, self.lam, p, v, a, j2))
-        p, v, a, _ = _state_after(self.lam, p, v, a, j2, T2)
-        t += T2
+        j2 = lam ** 2 * (v - ref[0]) + ref[1]
+        s_arc = T2
+        if math.isfinite(al):  # a = P z + M / z = -alim, z = exp(lambda s); linear for lambda = 0
+            if lam * T2 < 1e-3:
+                hits = real_quadratic_roots(0.5 * lam * lam * a, j2, a + al)
+            else:
+                P, M = 0.5 * (a + j2 / lam), 0.5 * (a - j2 / lam)
+                hits = [math.log(z) / lam for z in real_quadratic_roots(P, al, M) if z > 0.0]
+            hits = [h for h in hits if 0.0 < h < T2]
+            if hits:
+                s_arc = min(hits)
+        if arcs is not None and s_arc > 0.0:
+            arcs.append(arc_from_start("optimal", t, s_arc, lam, p, v, a, j2))
+        p, v, a, _ = _state_after(lam, p, v, a, j2, s_arc)
+        t += s_arc
+        if s_arc < T2:
+            plateau = [("decel", T2 - s_arc, 0.0, -al)]
+            if arcs is not None:
+                arcs += chain_arcs(plateau, t, p, v, a)
+            p, v, a = chain_end(plateau, p, v, a)
+            t += T2 - s_arc
         t_e = -a / jl if math.isfinite(jl) else 0.0  # without a jerk limit a steps to 0 at tf
+        if t_e < 0.0:
+            raise _Infeasible("the second arc ends decelerating upwards")
         end = [("jerk_up", t_e, jl, None)] if t_e > 0.0 else []
         if arcs is not None:
             arcs += chain_arcs(end, t, p, v, a)
         pf, vf, _ = chain_end(end, p, v, a)
-        return (vf, pf - self.D, t + t_e - self.tf), [d for _, d, _, _ in brake] + [t_e]
+        return (vf, pf - self.D, t + t_e - self.tf), [t_e]
+
+    def suffix_arc2(self, t, p, v, a, ref, y, sigma2, arcs):
+        """From the coast straight onto the second optimal arc (braking where its power is
+        negative is free), then the +jlim ramp: the regenerative optimum's second half after
+        a coast.  The optimum when the regenerative profile has little negative power."""
+        return self.second_arc_to_stop(t, p, v, a, ref, y[0], arcs)
 
     # -- energy and checks ----------------------------------------------------
     def energy(self, arcs):
@@ -431,7 +463,7 @@ class DissipSolver:
         coef = self.motor.coefficients
         total, rest, braking = 0.0, [], False
         for arc in arcs:
-            if arc.kind in ("jerk_down", "decel", "short"):
+            if arc.kind in ("coast", "jerk_down", "decel", "short"):
                 braking = True
             if arc.duration <= 0.0 or arc.kind in ("coast", "short"):
                 continue
@@ -469,7 +501,7 @@ class Family:
         arcs = [] if want_arcs else None
         pre = getattr(s, "prefix_" + self.prefix)
         t, p, v, a, ref, durs = pre(x[:2], length, arcs)
-        suf = s.suffix_brake if self.suffix == "brake" else s.suffix_short
+        suf = getattr(s, "suffix_" + self.suffix)
         res, durs2 = suf(t, p, v, a, ref, x[2:], sigma2, arcs)
         self.last_T_b = s.tf - t
         return arcs, res, min(durs + durs2)
@@ -641,7 +673,7 @@ def _coast_start(arcs) -> float:
     return t
 
 
-def _families(solver: DissipSolver, regen_sol):
+def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     """Every applicable family, solved; [(energy, arcs, name)] and the reasons for the others."""
     tf, lim = solver.tf, solver.limits
     ts0 = solver.start_guess(regen_sol)
@@ -713,6 +745,15 @@ def _families(solver: DissipSolver, regen_sol):
             out.append((e, arcs, f"{name}/short"))
         except _Infeasible as exc:
             why.append(str(exc))
+    if not out or min(e for e, _, _ in out) >= e_baseline:
+        # nothing beats the regenerative profile: its negative power is small (or none of
+        # the structures above fits); its second half after a coast is the candidate left
+        fam = Family(solver, "arc", "arc2", (tf, tf, tf))
+        try:
+            e, arcs, _, _ = fam.minimise((ts0, c0, max(0.5 * tf - ts0, 0.05 * tf)), [(f * tf,) for f in fracs])
+            out.append((e, arcs, "arc/arc2"))
+        except _Infeasible as exc:
+            why.append(str(exc))
     return out, why
 
 
@@ -780,7 +821,7 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
         # no negative power anywhere: the regenerative optimum is also this one
         return _from_regen(regen, "no negative power: the regenerative optimum", fallback=False)
     solver = DissipSolver(motor.in_move_frame(move.direction), limits, D, move.duration)
-    candidates, why = _families(solver, regen.info["solution"])
+    candidates, why = _families(solver, regen.info["solution"], regen.energy(False))
     if not candidates:
         # Known gap (issue 3): no family covers this move.
         return _fallback(regen, "no structure fits: " + "; ".join(why))[0]
@@ -799,28 +840,30 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     return fallback if e_fallback < traj.energy(False) else traj
 
 
+FALLBACK_MARK = "fallback to the "  # in the case of a fallback, before what it returns
+
+
 def _fallback(regen: Trajectory, why: str):
     """The cheaper (without regeneration) of the regenerative optimum and the double-S,
     returned by the dissipative planner and flagged as such; (trajectory, energy).
 
     It is feasible and never a wrong profile, but not the dissipative optimum: the
-    case says '(regenerative profile: ...)' or '(double-S: ...)' and info['fallback']
-    is True.
+    case says '(fallback to the regenerative profile: ...)' or '(fallback to the
+    double-S: ...)' and info['fallback'] is True.
     """
-    best = _from_regen(regen, f"regenerative profile: {why}", fallback=True)
+    best = _from_regen(regen, f"{FALLBACK_MARK}regenerative profile: {why}", fallback=True)
     e_best = best.energy(False)
     if math.isfinite(regen.limits.jerk) or math.isfinite(regen.limits.acceleration):
         ds = plan_double_s(regen.motor, regen.limits, regen.move)
         e_ds = ds.energy(False)
         if e_ds < e_best:
-            best = _from_regen(ds, f"double-S: {why}", fallback=True)
-            best.case = f"{ds.case} (double-S: {why})"
-            e_best = e_ds
+            best, e_best = _from_regen(ds, f"{FALLBACK_MARK}double-S: {why}", fallback=True), e_ds
     return best, e_best
 
 
 def _from_regen(regen: Trajectory, note: str, fallback: bool) -> Trajectory:
-    """The regenerative profile as the dissipative planner's result, its case annotated."""
+    """A baseline profile (the regenerative optimum, the double-S) as the dissipative
+    planner's result, its case annotated."""
     traj = Trajectory(list(regen.arcs), regen.motor, regen.limits, regen.move, "dissipative",
                       f"{regen.case} ({note})", regen.tmin, switch_times=list(regen.switch_times))
     if fallback:
