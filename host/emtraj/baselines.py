@@ -47,13 +47,18 @@ def double_s_phases(limits: Limits, D: float, tf: float):
     v_hi = min(limits.velocity, peak_velocity_no_cruise(D, amax, jmax))
     f = lambda V: double_s_duration(D, V, amax, jmax) - tf  # noqa: E731
     V = v_hi if f(v_hi) >= 0.0 else brentq(f, D / tf, v_hi, xtol=1e-15 * v_hi, rtol=8.9e-16)
-    if math.isinf(jmax):
-        tj, tp = 0.0, V / amax
-    elif math.isinf(amax) or V * jmax < amax * amax:
-        tj, tp = math.sqrt(V / jmax), 0.0
-    else:
-        tj, tp = amax / jmax, V / amax - amax / jmax
+    tj, tp = accel_ramps(V, amax, jmax)
     return V, tj, tp, accel_phase_time(V, amax, jmax)
+
+
+def accel_ramps(V: float, amax: float, jmax: float):
+    """(tj, tp): the jerk-ramp time and the acceleration plateau of the double-S's
+    acceleration from rest to V (jerk up tj, amax for tp, jerk down tj)."""
+    if math.isinf(jmax):
+        return 0.0, V / amax
+    if math.isinf(amax) or V * jmax < amax * amax:
+        return math.sqrt(V / jmax), 0.0
+    return amax / jmax, V / amax - amax / jmax
 
 
 def plan_double_s(motor: Motor, limits: Limits, move: Move) -> Trajectory:

@@ -79,10 +79,15 @@ Every structure is a family = prefix x suffix:
   suffix "brake":  the constrained braking piece                        no unknown
   suffix "short":  braking to the short arc (sigma2) -> arc (T2) -> +jlim ramp
                                                                         unknown T2
+  suffix "arc2":   the second arc straight after the coast (T2) -> +jlim ramp
+                                                                        unknown T2
+  (the second arc of "short" and "arc2" holds -alim once it reaches it, for the rest of T2)
 
-and one isolated member, "ramp/brake": start(t*) -> -jlim to zero torque -> coast
+and two isolated members, "ramp/brake": start(t*) -> -jlim to zero torque -> coast
 -> braking over T_b, unknowns (t*, T_b), no free length (the braked entry whose arc
-has shrunk to nothing; near t_min on fast axes it is the optimum).
+has shrunk to nothing; near t_min on fast axes it is the optimum), and
+"ramp-cruise/brake": the double-S's acceleration to vlim -> cruise tc -> -jlim to zero
+torque -> coast -> braking over T_b, unknowns (tc, T_b).
 
 The unknowns come from the end conditions (v = 0 and p = D at tf, and the
 time for "short") by scipy.optimize.root (hybr, xtol 1e-13), each member
@@ -110,7 +115,8 @@ import numpy as np
 from scipy.optimize import minimize, minimize_scalar, root
 
 from .arcs import Arc, arc_from_start, decay_state as _decay_after, real_quadratic_roots
-from .baselines import double_s_phases, plan_double_s
+from .baselines import accel_ramps, double_s_phases, plan_double_s
+from .tmin import accel_phase_time
 from .model import Motor
 from .profile import chain_arcs, chain_end, check_rate, finish, hold_trajectory, require_feasible, to_world
 from .regen import RegenSolver, plan_regenerative
@@ -305,11 +311,12 @@ class DissipSolver:
             raise _Infeasible("start reaches vlim")
         h = 2.0 * math.atanh(min(lam * (vl - v) / a, 1.0 - 1e-16)) / lam if lam > 0 else 2.0 * (vl - v) / a
         jm = -a / self.regen.fn.S1(h)
-        j_s = Arc("", 0.0, 0.0, lam, 0.0, vl, 0.0, jm).state(-h)[3]  # jerk at the arc start
+        # the arc about its end (a = 0 at vlim), as in `arc_centre`: stable however stiff
+        pe = p + vl * h + jm * self.regen.fn.S3(h)
         if arcs is not None:
             arcs += chain_arcs(segs)
-            arcs.append(arc_from_start("optimal", t0, h, lam, p, v, a, j_s))
-        pe = _state_after(lam, p, v, a, j_s, h)[0]
+            probe = Arc("optimal", 0.0, 0.0, lam, pe, vl, 0.0, jm)
+            arcs.append(Arc("optimal", t0, h, lam, *probe.state(-0.5 * h)))
         if tc < 0.0:
             raise _Infeasible("negative cruise")
         t = t0 + h
@@ -707,6 +714,10 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     if math.isfinite(lim.jerk):
         _, tj, tp, ta = double_s_phases(lim, solver.D, tf)
         out += _ramp_members(solver, [(tj + tp, ta)])
+        if math.isfinite(lim.velocity):
+            ta_v = accel_phase_time(lim.velocity, lim.acceleration, lim.jerk)
+            tv = max(tf - 2.0 * ta_v, 0.0)  # the cruise, shortened to leave room for a coast
+            out += _ramp_members(solver, [(f * tv, ta_v) for f in (0.9, 0.75, 0.5, 0.25)], to_vlim=True)
     arc_j0 = None  # the arc's start jerk in the best "arc" member
     for name, guess, scales in prefixes:
         if (name == "braked" and not regen_sol["structure"].startswith("B") and arc_j0 is not None
@@ -757,17 +768,30 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     return out, why
 
 
-def _ramp_members(solver: DissipSolver, guesses):
+def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
     """The braked entry with no optimal arc: start(t*), then -jlim until the torque is zero,
     the coast, and the braking piece over T_b (the double-S with a coast in its middle).
     No free length: the two end conditions fix (t*, T_b).  Near t_min on fast axes the
     referee takes it (the arc of the braked entry shrinks to nothing).  The -jlim ramp's
-    torque I (a - jlim t) + F (v + a t - jlim t^2/2) + C is a quadratic in t."""
+    torque I (a - jlim t) + F (v + a t - jlim t^2/2) + C is a quadratic in t.
+
+    to_vlim: the double-S's acceleration to vlim, a cruise tc, then the same -jlim ramp to
+    zero torque, coast and braking; unknowns (tc, T_b) (near t_min with the velocity limit)."""
     s, tf, jl = solver, solver.tf, solver.jlim
+    if to_vlim:
+        tj, tp = accel_ramps(s.vlim, s.alim, jl)  # the double-S's acceleration to vlim
+        accel = [("jerk_up", tj, jl, None), ("accel", tp, 0.0, None), ("jerk_down", tj, -jl, None)]
 
     def build(z, arcs):
-        ts, T_b = z
-        segs, (a, v, p) = s.start(ts)
+        if to_vlim:
+            tc, T_b = z
+            if tc < 0.0:
+                raise _Infeasible("negative cruise")
+            segs = accel + [("cruise", tc, 0.0, None)]
+            p, v, a = chain_end(segs)
+        else:
+            ts, T_b = z
+            segs, (a, v, p) = s.start(ts)
         roots = [r for r in real_quadratic_roots(-0.5 * s.F * jl, s.F * a - s.I * jl, s.torque(v, a)) if r >= 0.0]
         if s.torque(v, a) <= 0.0 or not roots:
             raise _Infeasible("the ramp never reaches zero torque")
@@ -805,8 +829,8 @@ def _ramp_members(solver: DissipSolver, guesses):
             continue
         e = s.energy(arcs)
         if math.isfinite(e):
-            out.append((e, arcs, "ramp/brake"))
-    return out[:1] if out else []
+            return [(e, arcs, "ramp-cruise/brake" if to_vlim else "ramp/brake")]
+    return []
 
 
 def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
