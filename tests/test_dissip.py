@@ -132,6 +132,15 @@ BEYOND_THE_PAPER = {
         Limits(114.0136753372084, math.inf, 32880.829234733406),
         Move(-45.06236607790994, -251.1267208300564, 16.922385370221985),
         ["jerk_up", "optimal", "coast", "jerk_down", "jerk_up", "short", "optimal", "jerk_up"], "arc/short"),
+    # randomcases.bench_problem(68): a stiff axis (lambda tf = 69) near t_min with the velocity
+    # limit, lowering a load against friction (C - 2G > 0): up to vlim as fast as the limits
+    # allow, cruise, -jlim to zero torque, coast, brake (was a fallback 3.4 % above the referee)
+    "ramp to vlim, cruise, ramp to zero torque (bench seed 68)": (
+        Motor(5.2876180121038756e-06, 3.3840374440349465e-06, 0.0022969595410067896, 0.1453876496444575,
+              0.13988248640944875, 0.00037596469809595003),
+        Limits(255.55641609083125, 39873.148207468876, 2443512.4535917286),
+        Move(83.94773061377259, -48.88805321440455, 0.5414546774497735),
+        ["jerk_up", "jerk_down", "cruise", "jerk_down", "coast", "jerk_down", "jerk_up"], "ramp-cruise/brake"),
 }
 
 
