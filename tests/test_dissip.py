@@ -168,3 +168,18 @@ def test_gravity_doing_the_work_falls_back_to_the_cheaper_baseline():
     e_ds = plan_double_s(motor, limits, move).energy(False)
     assert tr.energy(False) == pytest.approx(min(e_regen, e_ds), rel=1e-12)
     assert e_ds < e_regen
+
+
+def test_cruise_arc_that_cannot_level_off_at_vlim_is_not_built():
+    """randomcases.bench_problem(124) (found by `emtraj bench`): for some starts the cruise
+    prefix's first arc cannot reach vlim with a = 0 (tanh(lambda h/2) would exceed 1); it
+    used to be built anyway from a clipped h, with a 3 rad/s velocity jump that the final
+    check refused (a PlannerError).  Such members are now infeasible."""
+    motor = Motor(0.0011691877860414688, 0.00018998355781888845, 0.009151244358222252, 0.012821646821488501,
+                  1.4643433056846868)
+    limits = Limits(61.638631409663866, 256.8149777521954, 122325.5929437488)
+    move = Move(-89.58395381317345, -136.32660834942908, 1.0006527088765647)
+    tr = plan_dissipative(motor, limits, move)
+    sampled_check(tr)
+    assert "fallback" not in tr.info
+    assert tr.energy(False) < plan_regenerative(motor, limits, move).energy(False)

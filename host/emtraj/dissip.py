@@ -309,7 +309,9 @@ class DissipSolver:
         t0 = sum(d for _, d, _, _ in segs)
         if v >= vl or a <= 0.0:
             raise _Infeasible("start reaches vlim")
-        h = 2.0 * math.atanh(min(lam * (vl - v) / a, 1.0 - 1e-16)) / lam if lam > 0 else 2.0 * (vl - v) / a
+        if lam * (vl - v) >= a:  # tanh(lambda h/2) = lambda (vl - v)/a has no root
+            raise _Infeasible("the arc cannot level off at vlim")
+        h = 2.0 * math.atanh(lam * (vl - v) / a) / lam if lam > 0 else 2.0 * (vl - v) / a
         jm = -a / self.regen.fn.S1(h)
         # the arc about its end (a = 0 at vlim), as in `arc_centre`: stable however stiff
         pe = p + vl * h + jm * self.regen.fn.S3(h)
