@@ -154,20 +154,24 @@ def test_structures_beyond_the_paper_against_referee(name):
     assert ref.energy_J * (1 - 2e-3) <= tr.energy(False) <= ref.energy_J * 1.002, (tr.energy(False), ref.energy_J)
 
 
-def test_gravity_doing_the_work_falls_back_to_the_cheaper_baseline():
-    """Known gap (issue 3): a hoist lowering its load (C - 2G < 0, seed 26): no family covers it,
-    and the flagged fallback is the cheaper of the regenerative profile and the double-S."""
+def test_gravity_doing_the_work_rise_coast_cruise_brake():
+    """A hoist lowering its load (C - 2G < 0, random_problem(26)): +jlim to zero torque, the
+    free fall (coast), down to a = 0, a cruise that generates, and the quickest stop.  It was
+    a fallback 183 % (regenerative profile), then 33 % (double-S) above the referee; the
+    member is 3.2 % above it (the referee's stop is cheaper: a known gap), and far below
+    both baselines."""
     motor = Motor(1.4695719867883908e-06, 0.0, 0.0029144215291124825, 17.23071951061605, 0.1564308989181076,
                   0.0016155563875169517)
     limits = Limits(math.inf, 749.7088156224903, 18108.153386640402)
     move = Move(-32.569864704539555, -38.702816215438105, 1.8230257283804807)
     tr = plan_dissipative(motor, limits, move)
     sampled_check(tr)
-    assert tr.info.get("fallback") is True and "double-S" in tr.case
-    e_regen = plan_regenerative(motor, limits, move).energy(False)
+    assert tr.info.get("family") == "rise/brake" and "fallback" not in tr.info
+    assert tr.structure == ["jerk_up", "coast", "jerk_down", "cruise", "jerk_down", "jerk_up"]
     e_ds = plan_double_s(motor, limits, move).energy(False)
-    assert tr.energy(False) == pytest.approx(min(e_regen, e_ds), rel=1e-12)
-    assert e_ds < e_regen
+    assert tr.energy(False) < 0.8 * e_ds
+    ref = solve_referee(motor, limits, move, regenerative=False)
+    assert ref.energy_J <= tr.energy(False) <= 1.04 * ref.energy_J
 
 
 def test_cruise_arc_that_cannot_level_off_at_vlim_is_not_built():

@@ -87,7 +87,8 @@ and two isolated members, "ramp/brake": start(t*) -> -jlim to zero torque -> coa
 -> braking over T_b, unknowns (t*, T_b), no free length (the braked entry whose arc
 has shrunk to nothing; near t_min on fast axes it is the optimum), and
 "ramp-cruise/brake": the double-S's acceleration to vlim -> cruise tc -> -jlim to zero
-torque -> coast -> braking over T_b, unknowns (tc, T_b).
+torque -> coast -> braking over T_b, unknowns (tc, T_b); and, when gravity does the work
+(C' < 0), "rise/brake" (`_rise_members`).
 
 The unknowns come from the end conditions (v = 0 and p = D at tf, and the
 time for "short") by scipy.optimize.root (hybr, xtol 1e-13), each member
@@ -724,6 +725,10 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
                   "braked": [((ta,), (tj + tp, 0.5 * tj))],
                   "cruise": [((ta,), (tj + tp, max(tf - 2.0 * ta, 0.0)))]}
     fracs = (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, -0.05)
+    if solver.C < 0.0 and not unlimited:  # gravity does the work
+        v_ds, _, _, ta = double_s_phases(lim, solver.D, tf)
+        a_c = -solver.C / solver.I
+        out += _rise_members(solver, [(f * v_ds / a_c, ta) for f in (1.0, 0.5, 0.1)])
     if math.isfinite(lim.jerk):
         _, tj, tp, ta = double_s_phases(lim, solver.D, tf)
         out += _ramp_members(solver, [(tj + tp, ta)])
@@ -846,6 +851,72 @@ def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
     return []
 
 
+def _rise_members(solver: DissipSolver, guesses):
+    """Gravity doing the work (C' = C - 2G < 0 in the move frame: a hoist lowering its load).
+
+    Power is free where the motor generates, tau <= 0 and v + (Ra/kt^2) tau >= 0; at rest
+    tau = C' < 0 costs (Ra/kt^2) C'^2 (plugging).  The start: +jlim until the torque is zero
+    (free fall, P = 0: I jlim t + F jlim t^2/2 + C' = 0), the coast (zero torque: the load
+    accelerates), -jlim down to a = 0, a cruise (tau = F v + C' < 0: generating, free once
+    fast enough), and the braking piece over T_b, the quickest stop (the plugging near rest is
+    the cost left).  Unknowns (coast sigma, T_b); the cruise takes the rest of tf."""
+    s, tf, jl = solver, solver.tf, solver.jlim
+
+    def build(z, arcs):
+        sigma, T_b = z
+        if sigma < 0.0 or T_b < 0.0:
+            raise _Infeasible("negative coast or braking")
+        a_c = -s.C / s.I  # the coast's acceleration at rest
+        if math.isfinite(jl):
+            roots = [r for r in real_quadratic_roots(0.5 * s.F * jl, s.I * jl, s.C) if r > 0.0]
+            rise = [("jerk_up", min(roots), jl, None)] if roots else []
+            if not roots:
+                raise _Infeasible("the rise never reaches zero torque")
+        else:
+            rise = [("accel", 0.0, 0.0, a_c)]
+        p, v, a = chain_end(rise)
+        t = sum(d for _, d, _, _ in rise)
+        if arcs is not None:
+            arcs += chain_arcs(rise)
+            if sigma > 0.0:
+                arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
+        p, v, a, _ = _decay_after(s.mu, p, v, a, sigma)
+        t += sigma
+        down = [("jerk_down", a / jl, -jl, None)] if math.isfinite(jl) else [("cruise", 0.0, 0.0, 0.0)]
+        tc = tf - T_b - t - sum(d for _, d, _, _ in down)
+        if tc < 0.0:
+            raise _Infeasible("no room for the cruise")
+        segs = down + [("cruise", tc, 0.0, None)]
+        if arcs is not None:
+            arcs += chain_arcs(segs, t, p, v, a)
+        p, v, a = chain_end(segs, p, v, a)
+        res, durs = s.suffix_brake(tf - T_b, p, v, a, None, (), 0.0, arcs)
+        return res, min([d for _, d, _, _ in rise + segs] + durs)
+
+    def F(z):
+        try:
+            res, _ = build((z[0] * tf, z[1] * tf), None)
+        except (_Infeasible,) + _NUMERIC:
+            return [1e3, 1e3]
+        return [res[0] / (s.D / tf), res[1] / s.D]
+
+    for g in guesses:
+        sol = root(F, [g[0] / tf, g[1] / tf], method="hybr", options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
+        if not max(abs(r) for r in sol.fun) <= 1e-10:
+            continue
+        arcs = []
+        try:
+            _, dmin = build((sol.x[0] * tf, sol.x[1] * tf), arcs)
+        except (_Infeasible,) + _NUMERIC:
+            continue
+        if dmin < -1e-12 * tf or not s.peak_ok(arcs):
+            continue
+        e = s.energy(arcs)
+        if math.isfinite(e):
+            return [(e, arcs, "rise/brake")]
+    return []
+
+
 def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     """The minimum of the integral of max(P, 0) under the limits (section 4)."""
     tm = require_feasible(limits, move)
@@ -868,7 +939,7 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     if last.t1 != move.duration:  # the time condition holds to the root tolerance: snap the end
         arcs[-1] = arc_from_start(last.kind, last.t0, move.duration - last.t0, last.k, *last.start_state())
     arcs = to_world(arcs, move)
-    traj = Trajectory(arcs, motor, limits, move, "dissipative", _case(arcs), tm,
+    traj = Trajectory(arcs, motor, limits, move, "dissipative", _case(arcs, limits.velocity), tm,
                       switch_times=[a.t0 for a in arcs[1:]])
     traj.info["family"] = family
     traj = finish(traj)
@@ -908,10 +979,10 @@ def _from_regen(regen: Trajectory, note: str, fallback: bool) -> Trajectory:
     return finish(traj)
 
 
-def _case(arcs) -> str:
+def _case(arcs, vlim=math.inf) -> str:
     kinds = [a.kind for a in arcs]
     parts = ["coast" if "coast" in kinds else "no coast"]
-    if "cruise" in kinds:
+    if any(a.kind == "cruise" and abs(a.v) >= a_lim for a in arcs for a_lim in [vlim * (1 - 1e-9)]):
         parts.append("velocity")
     if "short" in kinds:
         parts.append("zero-voltage braking, second arc")
