@@ -786,6 +786,36 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     return out, why
 
 
+def _isolated_member(s: DissipSolver, build, guesses, family: str):
+    """A member with no free length: build(z, arcs) -> (residuals (v, p, ...), shortest piece)
+    for its two unknowns z (times); the first guess from which hybr meets the end
+    conditions and the limits gives it.  [(energy, arcs, family)] or []."""
+    tf = s.tf
+
+    def F(z):
+        try:
+            res, _ = build((z[0] * tf, z[1] * tf), None)
+        except (_Infeasible,) + _NUMERIC:
+            return [1e3, 1e3]
+        return [res[0] / (s.D / tf), res[1] / s.D]
+
+    for g in guesses:
+        sol = root(F, [g[0] / tf, g[1] / tf], method="hybr", options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
+        if not max(abs(r) for r in sol.fun) <= 1e-10:
+            continue
+        arcs = []
+        try:
+            _, dmin = build((sol.x[0] * tf, sol.x[1] * tf), arcs)
+        except (_Infeasible,) + _NUMERIC:
+            continue
+        if dmin < -1e-12 * tf or not s.peak_ok(arcs):
+            continue
+        e = s.energy(arcs)
+        if math.isfinite(e):
+            return [(e, arcs, family)]
+    return []
+
+
 def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
     """The braked entry with no optimal arc: start(t*), then -jlim until the torque is zero,
     the coast, and the braking piece over T_b (the double-S with a coast in its middle).
@@ -826,29 +856,7 @@ def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
         res, durs = s.suffix_brake(t + sigma, p, v, a, None, (), 0.0, arcs)
         return res, min([d for _, d, _, _ in segs] + durs)
 
-    def F(z):
-        try:
-            res, _ = build((z[0] * tf, z[1] * tf), None)
-        except (_Infeasible,) + _NUMERIC:
-            return [1e3, 1e3]
-        return [res[0] / (s.D / tf), res[1] / s.D]
-
-    out = []
-    for g in guesses:
-        sol = root(F, [g[0] / tf, g[1] / tf], method="hybr", options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
-        if not max(abs(r) for r in sol.fun) <= 1e-10:
-            continue
-        arcs = []
-        try:
-            _, dmin = build((sol.x[0] * tf, sol.x[1] * tf), arcs)
-        except (_Infeasible,) + _NUMERIC:
-            continue
-        if dmin < -1e-12 * tf or not s.peak_ok(arcs):
-            continue
-        e = s.energy(arcs)
-        if math.isfinite(e):
-            return [(e, arcs, "ramp-cruise/brake" if to_vlim else "ramp/brake")]
-    return []
+    return _isolated_member(s, build, guesses, "ramp-cruise/brake" if to_vlim else "ramp/brake")
 
 
 def _rise_members(solver: DissipSolver, guesses):
@@ -893,28 +901,7 @@ def _rise_members(solver: DissipSolver, guesses):
         res, durs = s.suffix_brake(tf - T_b, p, v, a, None, (), 0.0, arcs)
         return res, min([d for _, d, _, _ in rise + segs] + durs)
 
-    def F(z):
-        try:
-            res, _ = build((z[0] * tf, z[1] * tf), None)
-        except (_Infeasible,) + _NUMERIC:
-            return [1e3, 1e3]
-        return [res[0] / (s.D / tf), res[1] / s.D]
-
-    for g in guesses:
-        sol = root(F, [g[0] / tf, g[1] / tf], method="hybr", options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
-        if not max(abs(r) for r in sol.fun) <= 1e-10:
-            continue
-        arcs = []
-        try:
-            _, dmin = build((sol.x[0] * tf, sol.x[1] * tf), arcs)
-        except (_Infeasible,) + _NUMERIC:
-            continue
-        if dmin < -1e-12 * tf or not s.peak_ok(arcs):
-            continue
-        e = s.energy(arcs)
-        if math.isfinite(e):
-            return [(e, arcs, "rise/brake")]
-    return []
+    return _isolated_member(s, build, guesses, "rise/brake")
 
 
 def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
