@@ -777,12 +777,16 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     if not out or min(e for e, _, _ in out) >= e_baseline:
         # nothing beats the regenerative profile: its negative power is small (or none of
         # the structures above fits); its second half after a coast is the candidate left
-        fam = Family(solver, "arc", "arc2", (tf, tf, tf))
-        try:
-            e, arcs, _, _ = fam.minimise((ts0, c0, max(0.5 * tf - ts0, 0.05 * tf)), [(f * tf,) for f in fracs])
-            out.append((e, arcs, "arc/arc2"))
-        except _Infeasible as exc:
-            why.append(str(exc))
+        for name, guess, scales in prefixes:
+            if name == "braked":
+                continue
+            fam = Family(solver, name, "arc2", tuple(scales) + (tf,))
+            try:
+                e, arcs, _, _ = fam.minimise(tuple(guess) + (max(0.5 * tf - ts0, 0.05 * tf),),
+                                             [(f * tf,) for f in fracs])
+                out.append((e, arcs, f"{name}/arc2"))
+            except _Infeasible as exc:
+                why.append(str(exc))
     return out, why
 
 
