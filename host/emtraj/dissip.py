@@ -171,6 +171,9 @@ class DissipSolver:
     def start_guess(self, regen_sol):
         """First guess of ts from the regenerative optimum (see `start`)."""
         a_entry = regen_sol.get("a_entry")
+        if a_entry is None and regen_sol.get("h", 0.0) > 0.0 and regen_sol.get("jm"):
+            # the regenerative arc's start (about its centre: a(-h) = -j_m S1(h))
+            a_entry = abs(regen_sol["jm"] * self.regen.fn.S1(regen_sol["h"]))
         if math.isinf(self.jlim) and math.isinf(self.alim):
             self.a_ref = abs(a_entry) if a_entry else self.D / self.tf ** 2
             return 0.0
