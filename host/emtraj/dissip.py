@@ -715,30 +715,28 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
         prefixes.append(("cruise", (ts0, tc0), (tf, tf)))
     out, why = [], []
     direct = {name: () for name, _, _ in prefixes}
+    fracs = (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, -0.05)
     if not unlimited:
+        v_ds, tj, tp, ta = double_s_phases(lim, solver.D, tf)
         # the fast start of the double-S: its ramp and plateau, then an arc that brings the
         # acceleration down at ~ jlim, or a few times the arc's own rate lambda a* (slower,
         # and the arc's cosh part would turn it back up: the other end of the family from
         # the regenerative arc, a short arc and a long coast)
-        _, tj, tp, ta = double_s_phases(lim, solver.D, tf)
         a_pk = min(lim.jerk * tj, lim.acceleration) if tj > 0.0 else lim.acceleration
         rates = sorted({min(0.99 * lim.jerk, f * solver.lam * a_pk) for f in (1.5, 3.0)}
                        | {0.99 * lim.jerk} - {math.inf})
         direct = {"arc": [((ta,), (tj + tp, a_pk / r)) for r in rates if r > 0.0],
                   "braked": [((ta,), (tj + tp, 0.5 * tj))],
                   "cruise": [((ta,), (tj + tp, max(tf - 2.0 * ta, 0.0)))]}
-    fracs = (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, -0.05)
-    if solver.C < 0.0 and not unlimited:  # gravity does the work
-        v_ds, _, _, ta = double_s_phases(lim, solver.D, tf)
-        a_c = -solver.C / solver.I
-        out += _rise_members(solver, [(f * v_ds / a_c, ta) for f in (1.0, 0.5, 0.1)])
-    if math.isfinite(lim.jerk):
-        _, tj, tp, ta = double_s_phases(lim, solver.D, tf)
-        out += _ramp_members(solver, [(tj + tp, ta)])
-        if math.isfinite(lim.velocity):
-            ta_v = accel_phase_time(lim.velocity, lim.acceleration, lim.jerk)
-            tv = max(tf - 2.0 * ta_v, 0.0)  # the cruise, shortened to leave room for a coast
-            out += _ramp_members(solver, [(f * tv, ta_v) for f in (0.9, 0.75, 0.5, 0.25)], to_vlim=True)
+        if solver.C < 0.0:  # gravity does the work
+            a_c = -solver.C / solver.I
+            out += _rise_members(solver, [(f * v_ds / a_c, ta) for f in (1.0, 0.5, 0.1)])
+        if math.isfinite(lim.jerk):
+            out += _ramp_members(solver, [(tj + tp, ta)])
+            if math.isfinite(lim.velocity):
+                ta_v = accel_phase_time(lim.velocity, lim.acceleration, lim.jerk)
+                tv = max(tf - 2.0 * ta_v, 0.0)  # the cruise, shortened to leave room for a coast
+                out += _ramp_members(solver, [(f * tv, ta_v) for f in (0.9, 0.75, 0.5, 0.25)], to_vlim=True)
     arc_j0 = None  # the arc's start jerk in the best "arc" member
     for name, guess, scales in prefixes:
         if (name == "braked" and not regen_sol["structure"].startswith("B") and arc_j0 is not None
