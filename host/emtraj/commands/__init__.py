@@ -1,1 +1,10 @@
 """Subcommands of the `emtraj` command line (see emtraj.cli)."""
+
+
+def add_planner_choice(parser, regenerative_help: str, dissipative_help: str) -> None:
+    """--regenerative | --dissipative into args.regen (True, False, or None: the axis'
+    [drive] regenerative decides), shared by plan, gen and sim."""
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("--regenerative", dest="regen", action="store_const", const=True, default=None,
+                   help=regenerative_help)
+    g.add_argument("--dissipative", dest="regen", action="store_const", const=False, help=dissipative_help)

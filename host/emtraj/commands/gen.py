@@ -12,6 +12,7 @@ import math
 import os
 import sys
 
+from . import add_planner_choice
 from ..config import load_axis
 from ..errors import ConfigError, EmtrajError
 from ..planner import PROFILES
@@ -28,11 +29,8 @@ def register(sub):
                    help="LUT sample period, s (default: [gen] lut_period, else [controller] period)")
     p.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 when DIR is stale (differs from what gen would write)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--regenerative", dest="regen", action="store_const", const=True, default=None,
-                   help="generate the regenerative optimum")
-    g.add_argument("--dissipative", dest="regen", action="store_const", const=False,
-                   help="generate the dissipative optimum")
+    add_planner_choice(p, "generate the regenerative optimum",
+                       "generate the dissipative optimum")
     p.add_argument("--profile", choices=PROFILES, default="optimal", help="generate a baseline instead")
     p.add_argument("--no-fallback", action="store_true",
                    help="fail when the axis' dissipative planner fails, instead of generating the "

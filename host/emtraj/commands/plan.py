@@ -5,6 +5,7 @@ import json
 import math
 import time
 
+from . import add_planner_choice
 from ..config import load_axis
 from ..errors import ConfigError, EmtrajError
 from ..planner import PROFILES, plan
@@ -14,11 +15,8 @@ from ..report import trajectory_report, write_csv
 def register(sub):
     p = sub.add_parser("plan", help="plan a minimum-energy move (or a baseline) and report it")
     p.add_argument("axis", help="axis file (TOML)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--regenerative", dest="regen", action="store_const", const=True, default=None,
-                   help="minimise the integral of P (the drive regenerates)")
-    g.add_argument("--dissipative", dest="regen", action="store_const", const=False,
-                   help="minimise the integral of max(P, 0) (braking energy is burnt)")
+    add_planner_choice(p, "minimise the integral of P (the drive regenerates)",
+                       "minimise the integral of max(P, 0) (braking energy is burnt)")
     p.add_argument("--profile", choices=PROFILES, default="optimal",
                    help="plan a baseline instead of the optimum")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -5,6 +5,7 @@ import json
 import os
 import sys
 
+from . import add_planner_choice
 from ..config import load_axis
 from ..errors import ConfigError
 from ..planner import PROFILES
@@ -17,11 +18,8 @@ def register(sub):
     p.add_argument("axis", help="axis file (TOML)")
     p.add_argument("--profile", choices=PROFILES, default="optimal",
                    help="the optimum (default) or a baseline")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--regenerative", dest="regen", action="store_const", const=True, default=None,
-                   help="track the regenerative optimum (default: the drive's, [drive] regenerative)")
-    g.add_argument("--dissipative", dest="regen", action="store_const", const=False,
-                   help="track the dissipative optimum")
+    add_planner_choice(p, "track the regenerative optimum (default: the drive's, [drive] regenerative)",
+                       "track the dissipative optimum")
     p.add_argument("--runs", type=int, default=None, help=f"runs with different noise seeds "
                    f"(default {DEFAULT_RUNS}; 1 with --excite)")
     p.add_argument("--excite", action="store_true",
