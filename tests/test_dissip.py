@@ -141,6 +141,15 @@ BEYOND_THE_PAPER = {
         Limits(255.55641609083125, 39873.148207468876, 2443512.4535917286),
         Move(83.94773061377259, -48.88805321440455, 0.5414546774497735),
         ["jerk_up", "jerk_down", "cruise", "jerk_down", "coast", "jerk_down", "jerk_up"], "ramp-cruise/brake"),
+    # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
+    # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
+    # would only add copper loss (was a double-S fallback 26 % above the referee)
+    "step onto the coast, no jerk limit (bench seed 1479)": (
+        Motor(0.0002931095078180997, 1.66803413052775e-07, 0.028081817177666543, 0.015563805865160037,
+              0.7332876747171828, 0.016841755763037213),
+        Limits(595.7653832819055, 16813.86515293674, math.inf),
+        Move(8.754617335599079, -1413.7918767341446, 4.0877731387502445),
+        ["accel", "coast", "decel"], "step/brake"),
 }
 
 

@@ -87,7 +87,8 @@ and two isolated members, "ramp/brake": start(t*) -> -jlim to zero torque -> coa
 -> braking over T_b, unknowns (t*, T_b), no free length (the braked entry whose arc
 has shrunk to nothing; near t_min on fast axes it is the optimum), and
 "ramp-cruise/brake": the double-S's acceleration to vlim -> cruise tc -> -jlim to zero
-torque -> coast -> braking over T_b, unknowns (tc, T_b); and, when gravity does the work
+torque -> coast -> braking over T_b, unknowns (tc, T_b) (without a jerk limit the ramp is a
+step onto the coast: "step/brake", "step-cruise/brake"); and, when gravity does the work
 (C' < 0), "rise/brake" (`_rise_members`).
 
 The unknowns come from the end conditions (v = 0 and p = D at tf, and the
@@ -731,7 +732,7 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
         if solver.C < 0.0:  # gravity does the work
             a_c = -solver.C / solver.I
             out += _rise_members(solver, [(f * v_ds / a_c, ta) for f in (1.0, 0.5, 0.1)])
-        if math.isfinite(lim.jerk):
+        if math.isfinite(lim.jerk) or math.isfinite(lim.acceleration):
             out += _ramp_members(solver, [(tj + tp, ta)])
             if math.isfinite(lim.velocity):
                 ta_v = accel_phase_time(lim.velocity, lim.acceleration, lim.jerk)
@@ -829,7 +830,12 @@ def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
     torque I (a - jlim t) + F (v + a t - jlim t^2/2) + C is a quadratic in t.
 
     to_vlim: the double-S's acceleration to vlim, a cruise tc, then the same -jlim ramp to
-    zero torque, coast and braking; unknowns (tc, T_b) (near t_min with the velocity limit)."""
+    zero torque, coast and braking; unknowns (tc, T_b) (near t_min with the velocity limit).
+
+    Without a jerk limit the ramp is a step onto the coast's acceleration -(F v + C)/I: the
+    limit of the arc family as the arc's jerk grows without bound.  The referee takes it
+    where the arc would only add copper loss, e.g. a weak-gravity hoist lowering with an
+    acceleration limit, where the coast gains speed for free (bench seed 1479)."""
     s, tf, jl = solver, solver.tf, solver.jlim
     if to_vlim:
         tj, tp = accel_ramps(s.vlim, s.alim, jl)  # the double-S's acceleration to vlim
@@ -845,11 +851,18 @@ def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
         else:
             ts, T_b = z
             segs, (a, v, p) = s.start(ts)
-        roots = [r for r in real_quadratic_roots(-0.5 * s.F * jl, s.F * a - s.I * jl, s.torque(v, a)) if r >= 0.0]
-        if s.torque(v, a) <= 0.0 or not roots:
+        if s.torque(v, a) <= 0.0:
             raise _Infeasible("the ramp never reaches zero torque")
-        segs = segs + [("jerk_down", min(roots), -jl, None)]
-        p, v, a = chain_end(segs)
+        if math.isinf(jl):  # the step onto the coast
+            p, v, _ = chain_end(segs)
+            a = -(s.F * v + s.C) / s.I
+        else:
+            roots = [r for r in real_quadratic_roots(-0.5 * s.F * jl, s.F * a - s.I * jl, s.torque(v, a))
+                     if r >= 0.0]
+            if not roots:
+                raise _Infeasible("the ramp never reaches zero torque")
+            segs = segs + [("jerk_down", min(roots), -jl, None)]
+            p, v, a = chain_end(segs)
         t = sum(d for _, d, _, _ in segs)
         sigma = tf - T_b - t
         if sigma < 0.0:
@@ -861,7 +874,8 @@ def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
         res, durs = s.suffix_brake(t + sigma, p, v, a, None, (), 0.0, arcs)
         return res, min([d for _, d, _, _ in segs] + durs)
 
-    return _isolated_member(s, build, guesses, "ramp-cruise/brake" if to_vlim else "ramp/brake")
+    name = "step" if math.isinf(jl) else "ramp"
+    return _isolated_member(s, build, guesses, f"{name}-cruise/brake" if to_vlim else f"{name}/brake")
 
 
 def _rise_members(solver: DissipSolver, guesses):
