@@ -141,6 +141,22 @@ BEYOND_THE_PAPER = {
         Limits(255.55641609083125, 39873.148207468876, 2443512.4535917286),
         Move(83.94773061377259, -48.88805321440455, 0.5414546774497735),
         ["jerk_up", "jerk_down", "cruise", "jerk_down", "coast", "jerk_down", "jerk_up"], "ramp-cruise/brake"),
+    # seed 147: a stiff axis (lambda tf = 154) with a long move: +jlim, -jlim into the optimal
+    # arc (the braked entry), whose long middle is nearly a cruise, the coast, the braking
+    # piece; the arc is built about its a = 0 (was the ramp member, 3.8 % above the referee)
+    "braked entry on a stiff axis (seed 147)": (
+        Motor(0.049889887378582215, 0.004725872719360375, 0.0014141803278938955, 0.0011196250511933345,
+              0.28798297048493876, 0.0008207546926286833),
+        Limits(30.594108601220125, math.inf, 314.21427987328593),
+        Move(83.71448623885223, 146.35138984461224, 12.985492049581074),
+        ["jerk_up", "jerk_down", "optimal", "optimal", "coast", "jerk_down", "jerk_up"], "braked/brake"),
+    # seed 130: the same structure at lambda tf = 35 (was a regenerative fallback 15 % above)
+    "braked entry, lambda tf = 35 (seed 130)": (
+        Motor(5.061473971947089e-07, 1.5325846209982318e-08, 0.0014198762340205825, 0.08223385942827417,
+              0.04808308766329922, 0.000590959423294628),
+        Limits(math.inf, 13245.14805553297, 147868.30156514968),
+        Move(-91.30499106493501, -225.0232747466148, 0.8457457742033087),
+        ["jerk_up", "jerk_down", "optimal", "coast", "jerk_down", "jerk_up"], "braked/brake"),
     # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
     # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
     # would only add copper loss (was a double-S fallback 26 % above the referee)

@@ -72,8 +72,8 @@ Derivations (the paper's section 4.1 is partly garbled; ERRATA.md):
 Every structure is a family = prefix x suffix:
 
   prefix "arc":    start(t*) -> optimal arc, a = 0 after c -> [coast]   unknowns t*, c
-  prefix "braked": start(t*) -> -jlim for tb -> optimal arc (jerk -jlim)
-                   -> [coast]                                           unknowns t*, tb
+  prefix "braked": start(t*) -> -jlim -> optimal arc (jerk -jlim), a = 0 after c
+                   -> [coast]                                           unknowns t*, c
   prefix "cruise": start(t*) -> arc to vlim -> cruise tc -> second arc
                    -> [coast]                                           unknowns t*, tc
   suffix "brake":  the constrained braking piece                        no unknown
@@ -285,22 +285,44 @@ class DissipSolver:
         t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, centre, -x[1], length, self.tf - t0)
         return t, p2, v2, a2, (centre[1], centre[3]), [d for _, d, _, _ in segs] + durs
 
+    def braked_entry(self, c):
+        """The acceleration at which the braked entry's arc starts when its acceleration
+        reaches zero c later: about that centre a = j_c S1(s), j = j_c cosh(lambda s), and
+        j(-c) = -jlim gives j_c = -jlim/cosh(lambda c), a(-c) = jlim tanh(lambda c)/lambda."""
+        lc = self.lam * c
+        return (self.jlim * math.tanh(lc) / self.lam if lc > 0.0 else self.jlim * c), -self.jlim / math.cosh(lc)
+
+    def braked_c(self, a_star, tb):
+        """Inverse of `braked_entry`: the c of the arc entered at a* - jlim tb (a guess)."""
+        a_e = max(a_star - self.jlim * tb, 1e-3 * a_star)
+        r = self.lam * a_e / self.jlim
+        return math.atanh(min(r, 1.0 - 1e-9)) / self.lam if r > 0.0 else a_e / self.jlim
+
     def prefix_braked(self, x, length, arcs):
         """Braked entry (the regenerative structure B as a prefix): start(t*), then -jlim
-        for tb, into the optimal arc with the same jerk (a jerk-continuous junction) ->
-        switch -> coast.  Near t_min the arc's jerk lambda^2 (v - K) would exceed jlim at
-        its start; the -jlim ramp takes that part.  x = (t*, tb)."""
-        ts, tb = x
+        down to the optimal arc with the same jerk (a jerk-continuous junction) -> switch ->
+        coast.  Near t_min the arc's jerk lambda^2 (v - K) would exceed jlim at its start;
+        the -jlim ramp takes that part.  x = (t*, c): the arc is fixed by the time c to its
+        a = 0 (`braked_entry`), which sets the ramp's length; from its start (a, -jlim) the
+        arc would be lost to rounding on stiff axes (lambda tf >> 1), as in `arc_centre`."""
+        ts, c = x
+        if c <= 0.0:
+            raise _Infeasible("the arc does not bring the acceleration down to zero")
+        segs, (a, _, _) = self.start(ts)
+        a_e, jc = self.braked_entry(c)
+        tb = (a - a_e) / self.jlim
         if tb < 0.0:
             raise _Infeasible("negative braking ramp")
-        segs, _ = self.start(ts)
         segs = segs + [("jerk_down", tb, -self.jlim, None)]
-        p, v, a = chain_end(segs)
+        p, v, _ = chain_end(segs)
         t0 = sum(d for _, d, _, _ in segs)
         if arcs is not None:
             arcs += chain_arcs(segs)
-        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, (p, v, a, -self.jlim), 0.0, length, self.tf - t0)
-        return t, p2, v2, a2, (v, -self.jlim), [d for _, d, _, _ in segs] + durs
+        fn = self.regen.fn
+        vc = v - jc * fn.C2(c)
+        centre = (p + vc * c + jc * fn.S3(c), vc, 0.0, jc)
+        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, centre, -c, length, self.tf - t0)
+        return t, p2, v2, a2, (vc, jc), [d for _, d, _, _ in segs] + durs
 
     def prefix_cruise(self, x, length, arcs):
         """start(t*) -> arc to vlim (a = 0) -> cruise tc -> second arc -> switch -> coast.
@@ -708,10 +730,11 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     prefixes = [("arc", (ts0, c0), (tf, tf))]
     if math.isfinite(lim.jerk):
         if regen_sol["structure"].startswith("B"):
-            ta_b, tp_b, tb_b = regen_sol["pieces"]
-            prefixes.append(("braked", (ta_b + tp_b, tb_b), (tf, tf)))
+            ta_b, tp_b, _ = regen_sol["pieces"]
+            prefixes.append(("braked", (ta_b + tp_b, regen_sol["h"]), (tf, tf)))
         else:
-            prefixes.append(("braked", (ts0, 0.1 * solver.t1), (tf, tf)))
+            a_s = solver.start(ts0)[1][0]
+            prefixes.append(("braked", (ts0, solver.braked_c(a_s, 0.1 * solver.t1)), (tf, tf)))
     if math.isfinite(lim.velocity):
         prefixes.append(("cruise", (ts0, tc0), (tf, tf)))
     out, why = [], []
@@ -727,7 +750,7 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
         rates = sorted({min(0.99 * lim.jerk, f * solver.lam * a_pk) for f in (1.5, 3.0)}
                        | {0.99 * lim.jerk} - {math.inf})
         direct = {"arc": [((ta,), (tj + tp, a_pk / r)) for r in rates if r > 0.0],
-                  "braked": [((ta,), (tj + tp, 0.5 * tj))],
+                  "braked": [((ta,), (tj + tp, solver.braked_c(a_pk, 0.5 * tj)))],
                   "cruise": [((ta,), (tj + tp, max(tf - 2.0 * ta, 0.0)))]}
         if solver.C < 0.0:  # gravity does the work
             a_c = -solver.C / solver.I
