@@ -179,24 +179,50 @@ def test_structures_beyond_the_paper_against_referee(name):
     assert ref.energy_J * (1 - 2e-3) <= tr.energy(False) <= ref.energy_J * 1.002, (tr.energy(False), ref.energy_J)
 
 
-def test_gravity_doing_the_work_rise_coast_cruise_brake():
-    """A hoist lowering its load (C - 2G < 0, random_problem(26)): +jlim to zero torque, the
-    free fall (coast), down to a = 0, a cruise that generates, and the quickest stop.  It was
-    a fallback 183 % (regenerative profile), then 33 % (double-S) above the referee; the
-    member is 3.2 % above it (the referee's stop is cheaper: a known gap), and far below
-    both baselines."""
-    motor = Motor(1.4695719867883908e-06, 0.0, 0.0029144215291124825, 17.23071951061605, 0.1564308989181076,
-                  0.0016155563875169517)
-    limits = Limits(math.inf, 749.7088156224903, 18108.153386640402)
-    move = Move(-32.569864704539555, -38.702816215438105, 1.8230257283804807)
+# A hoist lowering its load (C - 2G < 0 in the move frame): (motor, limits, move, structure).
+HOIST_LOWERING = {
+    # random_problem(26): F = 0, a jerk limit; the stop enters the bound tangentially
+    "jerk limit (seed 26)": (
+        Motor(1.4695719867883908e-06, 0.0, 0.0029144215291124825, 17.23071951061605, 0.1564308989181076,
+              0.0016155563875169517),
+        Limits(math.inf, 749.7088156224903, 18108.153386640402),
+        Move(-32.569864704539555, -38.702816215438105, 1.8230257283804807),
+        ["jerk_up", "coast", "jerk_down", "cruise", "jerk_down", "jerk_up", "short", "optimal", "jerk_up"]),
+    # random_problem(100): no jerk limit; steps onto the coast and onto the bound
+    "no jerk limit (seed 100)": (
+        Motor(0.0018897618224181715, 2.1194587493269247e-05, 0.012216950314662503, 0.6200218543424679,
+              0.4823372407605268, 0.011990679941208915),
+        Limits(52.677550924393344, 1910.7413877644717, math.inf),
+        Move(-1.1676442743380875, -21.732782745108967, 4.157433298600524),
+        ["coast", "cruise", "short", "optimal"]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(HOIST_LOWERING))
+def test_gravity_doing_the_work_rise_cruise_zero_voltage_stop(name):
+    """Gravity does the work: +jlim to zero torque (a step without jlim), the free fall
+    (coast), down to a = 0, a cruise that generates, free braking down to the short-circuit
+    bound, the ride on it to the speed v0 at which the shorted motor holds the load, and the
+    last stop (an optimal arc) that plugs: the only cost besides the start.  Seed 26 was a
+    fallback 183 % above the referee, then the quickest stop 3.2 % above it; seed 100 was a
+    fallback 320 times the referee's energy.  Both now come out a little below the referee
+    (0.03-0.04 %: its grid of 300 intervals is coarse against the ~10 ms stop that holds all
+    the cost), and the energy is checked against dense sampling."""
+    motor, limits, move, structure = HOIST_LOWERING[name]
     tr = plan_dissipative(motor, limits, move)
     sampled_check(tr)
-    assert tr.info.get("family") == "rise/brake" and "fallback" not in tr.info
-    assert tr.structure == ["jerk_up", "coast", "jerk_down", "cruise", "jerk_down", "jerk_up"]
+    assert tr.info.get("family") == "rise/short" and "fallback" not in tr.info
+    assert tr.structure == structure
+    d = move.direction
+    m = motor.in_move_frame(d)
+    t = np.linspace(0.0, move.duration, 2_000_001)
+    s = tr.sample(t)
+    dense = np.trapezoid(np.maximum(m.power(d * s.vel, d * s.acc), 0.0), t)
+    assert tr.energy(False) == pytest.approx(dense, rel=1e-6)
     e_ds = plan_double_s(motor, limits, move).energy(False)
     assert tr.energy(False) < 0.8 * e_ds
     ref = solve_referee(motor, limits, move, regenerative=False)
-    assert ref.energy_J <= tr.energy(False) <= 1.04 * ref.energy_J
+    assert ref.energy_J * (1 - 1e-3) <= tr.energy(False) <= ref.energy_J * 1.002, (tr.energy(False), ref.energy_J)
 
 
 def test_cruise_arc_that_cannot_level_off_at_vlim_is_not_built():

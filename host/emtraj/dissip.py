@@ -89,7 +89,8 @@ has shrunk to nothing; near t_min on fast axes it is the optimum), and
 "ramp-cruise/brake": the double-S's acceleration to vlim -> cruise tc -> -jlim to zero
 torque -> coast -> braking over T_b, unknowns (tc, T_b) (without a jerk limit the ramp is a
 step onto the coast: "step/brake", "step-cruise/brake"); and, when gravity does the work
-(C' < 0), "rise/brake" (`_rise_members`).
+(C' < 0), "rise/brake" (`_rise_members`) and "rise/short" (`_rise_short_member`: the stop
+rides the zero-voltage bound to the speed at which the shorted motor holds the load).
 
 The unknowns come from the end conditions (v = 0 and p = D at tf, and the
 time for "short") by scipy.optimize.root (hybr, xtol 1e-13), each member
@@ -463,7 +464,8 @@ class DissipSolver:
         jl, al, lam = self.jlim, self.alim, self.lam
         if T2 < 0.0:
             raise _Infeasible("negative second arc")
-        j2 = lam ** 2 * (v - ref[0]) + ref[1]
+        # ref = (None, j2): the jerk itself, when no earlier arc fixes the costate ("rise/short")
+        j2 = ref[1] if ref[0] is None else lam ** 2 * (v - ref[0]) + ref[1]
         s_arc = T2
         if math.isfinite(al):  # a = P z + M / z = -alim, z = exp(lambda s); linear for lambda = 0
             if lam * T2 < 1e-3:
@@ -755,6 +757,12 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
         if solver.C < 0.0:  # gravity does the work
             a_c = -solver.C / solver.I
             out += _rise_members(solver, [(f * v_ds / a_c, ta) for f in (1.0, 0.5, 0.1)])
+            v0 = max(-solver.C / (solver.I * solver.mu2), 1e-9 * v_ds)  # the short's holding speed
+
+            def rise_guesses(T2):  # coast to ~ the double-S speed, a cruise over most of tf
+                return [(f * v_ds / a_c, (1.0 - f * v_ds / a_c / tf) * 0.8 * tf, -2.0 * v0 / T2 ** 2)
+                        for f in (1.0, 0.5)]
+            out += _rise_short_member(solver, rise_guesses)
         if math.isfinite(lim.jerk) or math.isfinite(lim.acceleration):
             out += _ramp_members(solver, [(tj + tp, ta)])
             if math.isfinite(lim.velocity):
@@ -901,49 +909,144 @@ def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
     return _isolated_member(s, build, guesses, f"{name}-cruise/brake" if to_vlim else f"{name}/brake")
 
 
+def _rise(s: DissipSolver, sigma, arcs):
+    """The start of a hoist lowering (C' < 0): +jlim (a step without a jerk limit) until the
+    torque is zero, the coast (free fall) for sigma, then -jlim (a step) down to a = 0.
+    Returns (pieces, t, p, v) at the end, before the cruise."""
+    jl = s.jlim
+    if sigma < 0.0:
+        raise _Infeasible("negative coast")
+    a_c = -s.C / s.I  # the coast's acceleration at rest
+    if math.isfinite(jl):
+        roots = [r for r in real_quadratic_roots(0.5 * s.F * jl, s.I * jl, s.C) if r > 0.0]
+        if not roots:
+            raise _Infeasible("the rise never reaches zero torque")
+        rise = [("jerk_up", min(roots), jl, None)]
+    else:
+        rise = [("accel", 0.0, 0.0, a_c)]
+    p, v, a = chain_end(rise)
+    t = sum(d for _, d, _, _ in rise)
+    if arcs is not None:
+        arcs += chain_arcs(rise)
+        if sigma > 0.0:
+            arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
+    p, v, a, _ = _decay_after(s.mu, p, v, a, sigma)
+    t += sigma
+    down = [("jerk_down", a / jl, -jl, None)] if math.isfinite(jl) else [("cruise", 0.0, 0.0, 0.0)]
+    if arcs is not None:
+        arcs += chain_arcs(down, t, p, v, a)
+    p, v, _ = chain_end(down, p, v, a)
+    return [d for _, d, _, _ in rise + down], t + sum(d for _, d, _, _ in down), p, v
+
+
 def _rise_members(solver: DissipSolver, guesses):
     """Gravity doing the work (C' = C - 2G < 0 in the move frame: a hoist lowering its load).
 
     Power is free where the motor generates, tau <= 0 and v + (Ra/kt^2) tau >= 0; at rest
-    tau = C' < 0 costs (Ra/kt^2) C'^2 (plugging).  The start: +jlim until the torque is zero
-    (free fall, P = 0: I jlim t + F jlim t^2/2 + C' = 0), the coast (zero torque: the load
-    accelerates), -jlim down to a = 0, a cruise (tau = F v + C' < 0: generating, free once
-    fast enough), and the braking piece over T_b, the quickest stop (the plugging near rest is
-    the cost left).  Unknowns (coast sigma, T_b); the cruise takes the rest of tf."""
-    s, tf, jl = solver, solver.tf, solver.jlim
+    tau = C' < 0 costs (Ra/kt^2) C'^2 (plugging).  The start (`_rise`): +jlim until the torque
+    is zero (free fall, P = 0: I jlim t + F jlim t^2/2 + C' = 0), the coast (zero torque: the
+    load accelerates), -jlim down to a = 0, then a cruise (tau = F v + C' < 0: generating, free
+    once fast enough), and the braking piece over T_b, the quickest stop (the plugging near rest
+    is the cost left).  Unknowns (coast sigma, T_b); the cruise takes the rest of tf."""
+    s, tf = solver, solver.tf
 
     def build(z, arcs):
         sigma, T_b = z
-        if sigma < 0.0 or T_b < 0.0:
-            raise _Infeasible("negative coast or braking")
-        a_c = -s.C / s.I  # the coast's acceleration at rest
-        if math.isfinite(jl):
-            roots = [r for r in real_quadratic_roots(0.5 * s.F * jl, s.I * jl, s.C) if r > 0.0]
-            rise = [("jerk_up", min(roots), jl, None)] if roots else []
-            if not roots:
-                raise _Infeasible("the rise never reaches zero torque")
-        else:
-            rise = [("accel", 0.0, 0.0, a_c)]
-        p, v, a = chain_end(rise)
-        t = sum(d for _, d, _, _ in rise)
-        if arcs is not None:
-            arcs += chain_arcs(rise)
-            if sigma > 0.0:
-                arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
-        p, v, a, _ = _decay_after(s.mu, p, v, a, sigma)
-        t += sigma
-        down = [("jerk_down", a / jl, -jl, None)] if math.isfinite(jl) else [("cruise", 0.0, 0.0, 0.0)]
-        tc = tf - T_b - t - sum(d for _, d, _, _ in down)
+        if T_b < 0.0:
+            raise _Infeasible("negative braking")
+        durs, t, p, v = _rise(s, sigma, arcs)
+        tc = tf - T_b - t
         if tc < 0.0:
             raise _Infeasible("no room for the cruise")
-        segs = down + [("cruise", tc, 0.0, None)]
+        segs = [("cruise", tc, 0.0, 0.0)]
         if arcs is not None:
-            arcs += chain_arcs(segs, t, p, v, a)
-        p, v, a = chain_end(segs, p, v, a)
-        res, durs = s.suffix_brake(tf - T_b, p, v, a, None, (), 0.0, arcs)
-        return res, min([d for _, d, _, _ in rise + segs] + durs)
+            arcs += chain_arcs(segs, t, p, v)
+        p, v, a = chain_end(segs, p, v)
+        res, durs2 = s.suffix_brake(tf - T_b, p, v, a, None, (), 0.0, arcs)
+        return res, min(durs + [tc] + durs2)
 
     return _isolated_member(s, build, guesses, "rise/brake")
+
+
+def _rise_short_member(solver: DissipSolver, guesses):
+    """The hoist lowering's stop on the zero-voltage bound (not in the paper): after the rise
+    and the generating cruise (`_rise_members`), braking is free down to the short-circuit
+    bound (the `suffix_short` entry), and riding it is free too.  With C' < 0 the shorted
+    motor holds the load at v0 = -C'/(I mu2) (a_short(v0) = 0), so the bound leads to v0,
+    where only the last stop plugs: an optimal arc (jerk j2, T2: the costate is not fixed by
+    an earlier arc here, so j2 is an unknown) and the +jlim ramp to rest.  The short is ridden
+    for SHORT_RIDE / mu2 (v within e^-SHORT_RIDE of v0 relative to its entry: the rest of the
+    ride costs nothing either way, the cruise absorbs the time).  Unknowns (coast sigma,
+    cruise tc, j2) from (v, p, t) at tf; the free length T2 by the bounded scalar minimiser.
+    Bench problem 100 of random_problem plugs all through the quickest stop otherwise."""
+    s, tf = solver, solver.tf
+    sigma2 = min(SHORT_RIDE / s.mu2, 0.2 * tf)
+
+    def build(z, T2, arcs):
+        sigma, tc, j2 = z
+        if tc < 0.0:
+            raise _Infeasible("negative cruise")
+        durs, t, p, v = _rise(s, sigma, arcs)
+        segs = [("cruise", tc, 0.0, 0.0)]
+        if arcs is not None:
+            arcs += chain_arcs(segs, t, p, v)
+        p, v, a = chain_end(segs, p, v)
+        res, durs2 = s.suffix_short(t + tc, p, v, a, (None, j2), (T2,), sigma2, arcs)
+        return res, min(durs + [tc] + durs2)
+
+    res_scale = (s.D / tf, s.D, tf)
+    solved = {}
+
+    def solve(T2):
+        near = sorted(solved, key=lambda q: abs(q - T2))[:1]
+        for g in [solved[q] for q in near] + list(guesses(T2)):
+            scale = [tf, tf, max(abs(g[2]), 1e-300)]
+
+            def F(w):
+                try:
+                    res, _ = build([wi * sc for wi, sc in zip(w, scale)], T2, None)
+                except (_Infeasible,) + _NUMERIC:
+                    return [1e3] * 3
+                return [r / rs for r, rs in zip(res, res_scale)]
+
+            sol = root(F, [gi / sc for gi, sc in zip(g, scale)], method="hybr",
+                       options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
+            if not max(abs(r) for r in sol.fun) <= 1e-10:
+                continue
+            z = [wi * sc for wi, sc in zip(sol.x, scale)]
+            arcs = []
+            try:
+                _, dmin = build(z, T2, arcs)
+            except (_Infeasible,) + _NUMERIC:
+                continue
+            if dmin < -1e-12 * tf or not s.peak_ok(arcs):
+                continue
+            solved[T2] = z
+            return arcs
+        return None
+
+    best = []
+
+    def cost(T2):
+        arcs = solve(float(T2))
+        if arcs is None:
+            return math.inf
+        e = s.energy(arcs)
+        if math.isfinite(e) and (not best or e < best[0][0]):
+            best[:] = [(e, arcs, "rise/short")]
+        return e
+
+    anchor = next((T2 for T2 in (0.01 * tf, 0.003 * tf, 0.03 * tf, 0.1 * tf) if math.isfinite(cost(T2))), None)
+    if anchor is None:
+        return []
+    big = 10.0 * best[0][0] + 1e-300
+    minimize_scalar(lambda T2: (lambda e: e if math.isfinite(e) else big * (1.0 + abs(T2 - anchor) / tf))(cost(T2)),
+                    bounds=(0.0, 0.5 * tf), method="bounded", options={"xatol": LENGTH_XTOL * tf})
+    return best
+
+
+# The zero-voltage ride of "rise/short", in time constants 1/mu2 of the shorted motor.
+SHORT_RIDE = 30.0
 
 
 def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
