@@ -9,7 +9,10 @@ import pytest
 from conftest import LAB_LIMITS, LAB_MOTOR, NUMERICAL_LIMITS, NUMERICAL_MOTOR
 from emtraj.baselines import plan_double_s
 from emtraj.dissip import plan_dissipative
+from emtraj.errors import EmtrajError
 from emtraj.model import Motor
+from emtraj.profile import MAX_LAMBDA_TF
+from emtraj.randomcases import random_problem
 from emtraj.regen import plan_regenerative
 from emtraj.trajectory import Limits, Move
 from test_regen import sampled_check
@@ -238,3 +241,64 @@ def test_cruise_arc_that_cannot_level_off_at_vlim_is_not_built():
     sampled_check(tr)
     assert "fallback" not in tr.info
     assert tr.energy(False) < plan_regenerative(motor, limits, move).energy(False)
+
+
+# -- the seeded random set (issue 3: at least 200 cases, the referee on a subset) ---------------
+RANDOM_SEEDS = range(200)
+REFEREE_EVERY = 10  # the default run referees one seed in 10; `-m slow` referees the others
+
+
+def _refereed_by_default(seed):  # every 10th seed of each chunk of test_random_cases
+    return (seed // 4) % REFEREE_EVERY == 0
+
+
+def _random_case(seed):
+    """random_problem(seed) planned without regeneration and checked: boundary conditions and
+    limits on samples, and never above the regenerative profile's energy without
+    regeneration.  None outside the supported range (lambda tf > 700, a clear error)."""
+    p = random_problem(seed)
+    if p.motor.coefficients.lam * p.move.duration > MAX_LAMBDA_TF:
+        return None
+    tr = plan_dissipative(p.motor, p.limits, p.move)
+    sampled_check(tr)
+    e_regen = plan_regenerative(p.motor, p.limits, p.move).energy(False)
+    assert tr.energy(False) <= e_regen * (1 + 1e-9), seed
+    return p, tr
+
+
+def _against_referee(seed, p, tr):
+    """At most 0.5 % above the referee's dissipative optimum, and not implausibly below its
+    feasible profile (0.2 %: its grid is coarse where a short stop holds all the cost)."""
+    try:
+        ref = solve_referee(p.motor, p.limits, p.move, regenerative=False)
+    except EmtrajError:  # the referee did not converge: no verdict on the planner
+        return False
+    e = tr.energy(False)
+    assert ref.energy_J * (1 - 2e-3) <= e <= ref.energy_J * 1.005, (seed, e, ref.energy_J)
+    return True
+
+
+@pytest.mark.parametrize("chunk", range(4))
+def test_random_cases(chunk):
+    planned = refereed = 0
+    for seed in RANDOM_SEEDS[chunk::4]:
+        case = _random_case(seed)
+        if case is None:
+            continue
+        planned += 1
+        if _refereed_by_default(seed):
+            refereed += _against_referee(seed, *case)
+    assert planned >= 45 and refereed >= 4
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("chunk", range(4))
+def test_random_cases_against_referee_all(chunk):
+    refereed = 0
+    for seed in RANDOM_SEEDS[chunk::4]:
+        if _refereed_by_default(seed):
+            continue  # in the default run
+        case = _random_case(seed)
+        if case is not None:
+            refereed += _against_referee(seed, *case)
+    assert refereed >= 40
