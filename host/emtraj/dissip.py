@@ -226,12 +226,15 @@ class DissipSolver:
         if not cands:
             return None
         s = cands[0]
-        for _ in range(4):  # Newton polish on the stable evaluation
+        for _ in range(4):  # Newton polish on the stable evaluation (quadratic: 1-2 steps)
             _, v, a, j = arc.state(s0 + s)
             d = I * j + F * a
             if d == 0.0:
                 break
-            s -= self.torque(v, a) / d
+            step = self.torque(v, a) / d
+            s -= step
+            if abs(step) <= 1e-15 * abs(s):
+                break
         return s
 
     def arc_to_switch(self, arcs, t, centre, s0, length, s_max):
@@ -589,11 +592,14 @@ class Family:
         solved = {} if solved is None else solved
 
         def solve(params, depth=0):
-            near = sorted(solved, key=lambda q: sum((a - b) ** 2 for a, b in zip(q, params)))[:2]
+            near = [min(solved, key=lambda q: sum((a - b) ** 2 for a, b in zip(q, params)))] if solved else []
             # from the nearest solved member, then from the cold guess (a failure of both
             # means the member is past the family's end, or too far: halve the gap)
             guesses = [(solved[near[0]], ROOT_MAXFEV_WARM)] if near else []
-            for g, budget in guesses + [(cold_guess, ROOT_MAXFEV)]:
+            # (the cold guess only at the first level: from a halved gap it almost never meets
+            # the family where the neighbour did not, and a failed solve is the costly case)
+            cold = [(cold_guess, ROOT_MAXFEV)] if depth == 0 else []
+            for g, budget in guesses + cold:
                 try:
                     arcs, x = self.solve_member(params, g, budget)
                 except _Infeasible:
@@ -677,7 +683,7 @@ class Family:
             # Powell: bounded line searches along each length, then conjugate directions
             minimize(penalised, list(anchor[0]), method="Powell",
                      bounds=[(0.0, tf) if by_braking_time else (-0.5 * tf, tf), (0.0, tf)],
-                     options={"xtol": LENGTH_XTOL, "ftol": 1e-10, "maxfev": 400})
+                     options={"xtol": LENGTH_XTOL, "ftol": 1e-8, "maxfev": 400})
         return min(self.members.values(), key=lambda m: m[0])
 
 
@@ -703,10 +709,11 @@ def _peak_velocity(solver: DissipSolver, arcs) -> float:
 
 
 def _braking_cost(solver: DissipSolver, arcs) -> float:
-    """max(P, 0) spent in the final braking piece (the polynomial arcs after the last arc/coast)."""
+    """max(P, 0) spent in the final braking piece (the jerk pieces after the last arc/coast;
+    by kind: with F = 0 the coast is polynomial too)."""
     tail = []
     for arc in reversed(arcs):
-        if arc.k != 0.0:
+        if arc.kind not in ("jerk_down", "decel", "jerk_up"):
             break
         tail.append(arc)
     return sum(poly_positive_energy(solver.motor, a.v, a.a, a.j, 0.5 * a.duration) for a in tail)
