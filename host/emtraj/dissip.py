@@ -682,9 +682,15 @@ class Family:
         else:
             # Powell: bounded line searches along each length, then conjugate directions
             minimize(penalised, list(anchor[0]), method="Powell",
-                     bounds=[(0.0, tf) if by_braking_time else (-0.5 * tf, tf), (0.0, tf)],
+                     bounds=[(0.0, tf) if by_braking_time else (-0.5 * tf, tf),
+                             (0.0, min(tf, SHORT_RIDE_MAX / self.s.mu2))],
                      options={"xtol": LENGTH_XTOL, "ftol": 1e-8, "maxfev": 400})
         return min(self.members.values(), key=lambda m: m[0])
+
+
+# The longest zero-voltage ride searched, in time constants 1/mu2 of the shorted motor: the
+# speed on it has decayed by e^-40 (or reached zero, when C > 0) long before.
+SHORT_RIDE_MAX = 40.0
 
 
 # The short family only saves energy spent while braking (plugging near the stop): it is
