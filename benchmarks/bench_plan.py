@@ -23,6 +23,7 @@ import numpy as np  # noqa: E402
 
 from emtraj.dissip import plan_dissipative  # noqa: E402
 from emtraj.model import Motor  # noqa: E402
+from emtraj.profile import MAX_LAMBDA_TF  # noqa: E402
 from emtraj.randomcases import random_problem  # noqa: E402
 from emtraj.regen import plan_regenerative  # noqa: E402
 from emtraj.trajectory import Limits, Move  # noqa: E402
@@ -67,7 +68,7 @@ def main():
     by_case = {}
     for seed in range(args.problems):
         p = random_problem(seed)
-        if p.motor.coefficients.lam * p.move.duration > 700.0:
+        if p.motor.coefficients.lam * p.move.duration > MAX_LAMBDA_TF:
             continue
         t0 = time.perf_counter()
         tr = plan_regenerative(p.motor, p.limits, p.move)

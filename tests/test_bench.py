@@ -64,7 +64,7 @@ def test_out_of_range_is_its_own_outcome():
     rec = bench.bench_one(seed)
     for planner in bench.PLANNERS:
         assert rec[planner]["status"] == "out_of_range"
-        assert "exceeds 700" in rec[planner]["error"]
+        assert f"exceeds {MAX_LAMBDA_TF:g}" in rec[planner]["error"]
     rep = bench.summarise([rec], [], {"seed": seed, "jobs": 1, "wall_plan_s": 1.0, "wall_s": 1.0,
                                       "referee": 0})
     assert rep["out_of_range"] == [seed] and rep["failures"] == [] and rep["succeeded"] == 0

@@ -255,7 +255,7 @@ def _refereed_by_default(seed):  # every 10th seed of each chunk of test_random_
 def _random_case(seed):
     """random_problem(seed) planned without regeneration and checked: boundary conditions and
     limits on samples, and never above the regenerative profile's energy without
-    regeneration.  None outside the supported range (lambda tf > 700, a clear error)."""
+    regeneration.  None outside the supported range (lambda tf > MAX_LAMBDA_TF, a clear error)."""
     p = random_problem(seed)
     if p.motor.coefficients.lam * p.move.duration > MAX_LAMBDA_TF:
         return None

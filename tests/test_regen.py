@@ -11,6 +11,7 @@ from conftest import LAB_LIMITS, LAB_MOTOR, NUMERICAL_LIMITS, NUMERICAL_MOTOR
 from emtraj.baselines import plan_double_s, plan_trapezoid
 from emtraj.errors import InfeasibleError
 from emtraj.model import Motor
+from emtraj.profile import MAX_LAMBDA_TF
 from emtraj.randomcases import random_problem
 from emtraj.regen import plan_regenerative
 from emtraj.tmin import tmin
@@ -227,7 +228,7 @@ def test_random_cases(chunk):
     planned = 0
     for seed in RANDOM_SEEDS[chunk::6]:
         p = random_problem(seed)
-        if p.motor.coefficients.lam * p.move.duration > 700.0:
+        if p.motor.coefficients.lam * p.move.duration > MAX_LAMBDA_TF:
             continue  # outside the supported range (profile.MAX_LAMBDA_TF), a clear error
         tr = plan_regenerative(p.motor, p.limits, p.move)
         sampled_check(tr)
@@ -236,3 +237,34 @@ def test_random_cases(chunk):
             ds = plan_double_s(p.motor, p.limits, p.move)
             assert tr.energy(True) <= ds.energy(True) * (1 + 1e-9), seed
     assert planned >= 45
+
+
+def test_long_arc_energy_summed_over_pieces(monkeypatch):
+    """Arc.regen_energy sums arcs with k h > ENERGY_MAX_KH over pieces (cosh(2 k h) in the
+    closed form overflows past k h = 355): the sum equals the closed form where both hold."""
+    import emtraj.arcs as arcs_mod
+    from emtraj.arcs import Arc
+    arc = Arc("optimal", 0.0, 2.0, 50.0, 1.0, 3.0, 0.0, 1e-19)  # k h = 50: a(h) = 5.2 rad/s^2
+    coef = NUMERICAL_MOTOR.coefficients
+    whole = arc.regen_energy(coef)
+    pieces = []
+    integrals = arcs_mod.arc_integrals
+    monkeypatch.setattr(arcs_mod, "ENERGY_MAX_KH", 7.0)
+    monkeypatch.setattr(arcs_mod, "arc_integrals", lambda k, h: pieces.append(k * h) or integrals(k, h))
+    assert arc.regen_energy(coef) == pytest.approx(whole, rel=1e-12)
+    assert len(pieces) == 8 and max(pieces) <= 7.0
+
+
+def test_stiff_axis_past_lambda_tf_700_against_referee():
+    """random_problem(142): lambda tf = 993, past the old limit of 700 (the energy integrals
+    overflowed): both planners plan it, within their limits, and match the referee."""
+    pytest.importorskip("casadi")
+    from emtraj.dissip import plan_dissipative
+    from emtraj.referee import solve_referee
+    p = random_problem(142)
+    assert 900.0 < p.motor.coefficients.lam * p.move.duration < MAX_LAMBDA_TF
+    for regen, plan in ((True, plan_regenerative), (False, plan_dissipative)):
+        tr = plan(p.motor, p.limits, p.move)
+        sampled_check(tr)
+        ref = solve_referee(p.motor, p.limits, p.move, regen)
+        assert tr.energy(regen) == pytest.approx(ref.energy_J, rel=1e-4), regen

@@ -77,6 +77,10 @@ def _series(coeffs, x2):
     return acc
 
 
+# The longest half-arc k h integrated in closed form at once (`Arc.regen_energy`).
+ENERGY_MAX_KH = 300.0
+
+
 def arc_integrals(k: float, h: float):
     """Integrals over s in [-h, h] of the basis products of an arc (even parts only).
 
@@ -183,8 +187,17 @@ class Arc:
                 self.j * ch + self.a * self.k * self.k * S1)
 
     def regen_energy(self, coef) -> float:
-        """Closed-form integral of P (Eq. 4) over the arc, J (odd terms vanish about s = 0)."""
+        """Closed-form integral of P (Eq. 4) over the arc, J (odd terms vanish about s = 0).
+
+        An arc longer than ENERGY_MAX_KH (k h) is summed over pieces: the integrals hold
+        cosh(2 k h), which overflows for k h > 355, while the states at the pieces'
+        midpoints need only cosh(k s), |k s| <= k h."""
         h = 0.5 * self.duration
+        if self.k * h > ENERGY_MAX_KH:
+            n = math.ceil(self.k * h / ENERGY_MAX_KH)
+            d = self.duration / n
+            return sum(Arc(self.kind, 0.0, d, self.k, *self.state(-h + (i + 0.5) * d)).regen_energy(coef)
+                       for i in range(n))
         I_ch, I_ch2, I_S1S1, I_C2, I_C2C2, I_chC2 = arc_integrals(self.k, h)
         vc, ac, jc = self.v, self.a, self.j
         int_a2 = ac * ac * I_ch2 + jc * jc * I_S1S1

@@ -683,7 +683,7 @@ class Family:
             # Powell: bounded line searches along each length, then conjugate directions
             minimize(penalised, list(anchor[0]), method="Powell",
                      bounds=[(0.0, tf) if by_braking_time else (-0.5 * tf, tf),
-                             (0.0, min(tf, SHORT_RIDE_MAX / self.s.mu2))],
+                             (0.0, min(tf, max(SHORT_RIDE_MAX / self.s.mu2, anchor[0][1])))],
                      options={"xtol": LENGTH_XTOL, "ftol": 1e-8, "maxfev": 400})
         return min(self.members.values(), key=lambda m: m[0])
 

@@ -108,8 +108,9 @@ def hold_trajectory(motor: Motor, limits: Limits, move: Move, planner: str) -> T
 # Arcs are split so that k * duration <= MAX_ARC_KT: each piece then evaluates in
 # the centred basis with |k s| <= 20, where cosh stays below 2.5e8 (float32-safe).
 MAX_ARC_KT = 40.0
-# lambda * tf above this would overflow the closed forms (cosh(2 k h) in double).
-MAX_LAMBDA_TF = 700.0
+# lambda * tf above this would overflow the optimal arc about its centre (cosh(lambda tf/2) in
+# double); the energy integrals, which hold cosh(2 k h), are summed over pieces (Arc.regen_energy).
+MAX_LAMBDA_TF = 1400.0
 
 
 def check_rate(k: float, tf: float) -> None:
