@@ -596,10 +596,12 @@ class Family:
             # from the nearest solved member, then from the cold guess (a failure of both
             # means the member is past the family's end, or too far: halve the gap)
             guesses = [(solved[near[0]], ROOT_MAXFEV_WARM)] if near else []
-            # (the cold guess at every level: from a halved gap it rarely meets the family where
-            # the neighbour did not -- 13 times in 1,300 tries on seeds 0-29 -- but when it does
-            # it can land on a cheaper branch: random_problem(163) is 0.45 % dearer without it)
-            for g, budget in guesses + [(cold_guess, ROOT_MAXFEV)]:
+            # The cold guess before the first halving and after the last: from the gaps between
+            # it rarely meets the family where the neighbour did not (13 times in 1,300 tries on
+            # seeds 0-29, a quarter of all evaluations), but where the continuation has run out
+            # it can land on a cheaper branch (random_problem(163) is 0.45 % dearer without it).
+            cold = [(cold_guess, ROOT_MAXFEV)] if depth in (0, 3) else []
+            for g, budget in guesses + cold:
                 try:
                     arcs, x = self.solve_member(params, g, budget)
                 except _Infeasible:
