@@ -838,33 +838,47 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     return out, why
 
 
+def _solve_unknowns(s: DissipSolver, build, guess, scale):
+    """hybr on the end conditions of a member outside the families: build(z, arcs) ->
+    (residuals (v, p[, t]) at tf, shortest piece), from `guess`, each unknown scaled by
+    `scale`.  (arcs, z) when the residuals meet 1e-10 of (D/tf, D, tf) and the member keeps
+    its limits, else None."""
+    tf = s.tf
+    res_scale = (s.D / tf, s.D, tf)
+
+    def F(w):
+        try:
+            res, _ = build([wi * sc for wi, sc in zip(w, scale)], None)
+        except (_Infeasible,) + _NUMERIC:
+            return [1e3] * len(w)
+        return [r / rs for r, rs in zip(res, res_scale)]
+
+    sol = root(F, [g / sc for g, sc in zip(guess, scale)], method="hybr",
+               options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
+    if not max(abs(r) for r in sol.fun) <= 1e-10:
+        return None
+    z = [wi * sc for wi, sc in zip(sol.x, scale)]
+    arcs = []
+    try:
+        _, dmin = build(z, arcs)
+    except (_Infeasible,) + _NUMERIC:
+        return None
+    if dmin < -1e-12 * tf or not s.peak_ok(arcs):
+        return None
+    return arcs, z
+
+
 def _isolated_member(s: DissipSolver, build, guesses, family: str):
-    """A member with no free length: build(z, arcs) -> (residuals (v, p, ...), shortest piece)
+    """A member with no free length: build(z, arcs) -> (residuals (v, p), shortest piece)
     for its two unknowns z (times); the first guess from which hybr meets the end
     conditions and the limits gives it.  [(energy, arcs, family)] or []."""
-    tf = s.tf
-
-    def F(z):
-        try:
-            res, _ = build((z[0] * tf, z[1] * tf), None)
-        except (_Infeasible,) + _NUMERIC:
-            return [1e3, 1e3]
-        return [res[0] / (s.D / tf), res[1] / s.D]
-
     for g in guesses:
-        sol = root(F, [g[0] / tf, g[1] / tf], method="hybr", options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
-        if not max(abs(r) for r in sol.fun) <= 1e-10:
+        found = _solve_unknowns(s, build, g, (s.tf, s.tf))
+        if found is None:
             continue
-        arcs = []
-        try:
-            _, dmin = build((sol.x[0] * tf, sol.x[1] * tf), arcs)
-        except (_Infeasible,) + _NUMERIC:
-            continue
-        if dmin < -1e-12 * tf or not s.peak_ok(arcs):
-            continue
-        e = s.energy(arcs)
+        e = s.energy(found[0])
         if math.isfinite(e):
-            return [(e, arcs, family)]
+            return [(e, found[0], family)]
     return []
 
 
@@ -1009,35 +1023,15 @@ def _rise_short_member(solver: DissipSolver, guesses):
         res, durs2 = s.suffix_short(t + tc, p, v, a, (None, j2), (T2,), sigma2, arcs)
         return res, min(durs + [tc] + durs2)
 
-    res_scale = (s.D / tf, s.D, tf)
     solved = {}
 
     def solve(T2):
         near = sorted(solved, key=lambda q: abs(q - T2))[:1]
         for g in [solved[q] for q in near] + list(guesses(T2)):
-            scale = [tf, tf, max(abs(g[2]), 1e-300)]
-
-            def F(w):
-                try:
-                    res, _ = build([wi * sc for wi, sc in zip(w, scale)], T2, None)
-                except (_Infeasible,) + _NUMERIC:
-                    return [1e3] * 3
-                return [r / rs for r, rs in zip(res, res_scale)]
-
-            sol = root(F, [gi / sc for gi, sc in zip(g, scale)], method="hybr",
-                       options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
-            if not max(abs(r) for r in sol.fun) <= 1e-10:
-                continue
-            z = [wi * sc for wi, sc in zip(sol.x, scale)]
-            arcs = []
-            try:
-                _, dmin = build(z, T2, arcs)
-            except (_Infeasible,) + _NUMERIC:
-                continue
-            if dmin < -1e-12 * tf or not s.peak_ok(arcs):
-                continue
-            solved[T2] = z
-            return arcs
+            found = _solve_unknowns(s, lambda z, arcs: build(z, T2, arcs), g, (tf, tf, max(abs(g[2]), 1e-300)))
+            if found is not None:
+                solved[T2] = found[1]
+                return found[0]
         return None
 
     best = []
