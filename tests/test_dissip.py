@@ -160,6 +160,16 @@ BEYOND_THE_PAPER = {
         Limits(math.inf, 13245.14805553297, 147868.30156514968),
         Move(-91.30499106493501, -225.0232747466148, 0.8457457742033087),
         ["jerk_up", "jerk_down", "optimal", "coast", "jerk_down", "jerk_up"], "braked/brake"),
+    # randomcases.bench_problem(909): a hoist lowering whose free fall (316 rad/s^2) is too slow
+    # for the move: the motor drives at alim first, then -jlim to zero torque, the free fall to
+    # vlim, a generating cruise, the braking piece (was a regenerative fallback 264 % above)
+    "driven start, free fall to vlim (bench seed 909)": (
+        Motor(4.735078478638417e-05, 1.283322737960854e-07, 0.017597475199518594, 0.09174813590755246,
+              0.7460850958138818, 0.01630208680068474),
+        Limits(423.6069218600723, 1075.834736819701, 11890.629241024946),
+        Move(-18.936532249994144, -1025.2501084350652, 2.999395434029852),
+        ["jerk_up", "accel", "jerk_down", "coast", "jerk_down", "cruise", "jerk_down", "decel", "jerk_up"],
+        "driven-rise/brake"),
     # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
     # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
     # would only add copper loss (was a double-S fallback 26 % above the referee)

@@ -89,8 +89,9 @@ has shrunk to nothing; near t_min on fast axes it is the optimum), and
 "ramp-cruise/brake": the double-S's acceleration to vlim -> cruise tc -> -jlim to zero
 torque -> coast -> braking over T_b, unknowns (tc, T_b) (without a jerk limit the ramp is a
 step onto the coast: "step/brake", "step-cruise/brake"); and, when gravity does the work
-(C' < 0), "rise/brake" (`_rise_members`) and "rise/short" (`_rise_short_member`: the stop
-rides the zero-voltage bound to the speed at which the shorted motor holds the load).
+(C' < 0), "rise/brake" (`_rise_members`), "driven-rise/brake" (`_driven_rise_members`: the
+motor drives before the free fall) and "rise/short" (`_rise_short_member`: the stop rides the
+zero-voltage bound to the speed at which the shorted motor holds the load).
 
 The unknowns come from the end conditions (v = 0 and p = D at tf, and the
 time for "short") by scipy.optimize.root (hybr, xtol 1e-13), each member
@@ -115,7 +116,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import minimize, minimize_scalar, root
+from scipy.optimize import brentq, minimize, minimize_scalar, root
 
 from .arcs import Arc, arc_from_start, decay_state as _decay_after, real_quadratic_roots
 from .baselines import accel_ramps, double_s_phases, plan_double_s
@@ -778,6 +779,8 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
                 return [(f * v_ds / a_c, (1.0 - f * v_ds / a_c / tf) * 0.8 * tf, -2.0 * v0 / T2 ** 2)
                         for f in (1.0, 0.5)]
             out += _rise_short_member(solver, rise_guesses)
+            if math.isfinite(lim.velocity):
+                out += _driven_rise_members(solver, [(tj + tp, f * ta) for f in (1.0, 0.5)])
         if math.isfinite(lim.jerk) or math.isfinite(lim.acceleration):
             out += _ramp_members(solver, [(tj + tp, ta)])
             if math.isfinite(lim.velocity):
@@ -997,6 +1000,64 @@ def _rise_members(solver: DissipSolver, guesses):
     return _isolated_member(s, build, guesses, "rise/brake")
 
 
+def _driven_rise_members(solver: DissipSolver, guesses):
+    """A hoist lowering whose free fall is too slow (C' < 0, -C'/I small against the speed
+    the move needs), with the velocity limit: the motor drives first, start(t*) [+jlim,
+    alim], then -jlim to zero torque, the free fall (coast) until the -jlim ramp down to
+    a = 0 ends at vlim, the generating cruise at vlim, and the braking piece over T_b.
+    Unknowns (t*, T_b); the coast length follows from reaching vlim (brentq).  The referee's
+    optimum on bench seed 909, where the regenerative fallback was 3.6 times its energy."""
+    s, tf, jl, vl = solver, solver.tf, solver.jlim, solver.vlim
+
+    def build(z, arcs):
+        ts, T_b = z
+        if T_b < 0.0:
+            raise _Infeasible("negative braking")
+        segs, (a, v, p) = s.start(ts)
+        if s.torque(v, a) <= 0.0:
+            raise _Infeasible("the start does not drive")
+        if math.isinf(jl):
+            p, v, _ = chain_end(segs)
+            a = -(s.F * v + s.C) / s.I
+        else:
+            roots = [r for r in real_quadratic_roots(-0.5 * s.F * jl, s.F * a - s.I * jl, s.torque(v, a))
+                     if r >= 0.0]
+            if not roots:
+                raise _Infeasible("the ramp never reaches zero torque")
+            segs = segs + [("jerk_down", min(roots), -jl, None)]
+            p, v, a = chain_end(segs)
+        t = sum(d for _, d, _, _ in segs)
+        if a <= 0.0:
+            raise _Infeasible("the free fall does not gain speed")
+
+        def short_of_vlim(sigma):  # the speed at the end of the ramp down, minus vlim
+            _, v1, a1, _ = _decay_after(s.mu, p, v, a, sigma)
+            return v1 + (0.5 * a1 * a1 / jl if math.isfinite(jl) else 0.0) - vl
+
+        room = tf - T_b - t
+        if room <= 0.0 or short_of_vlim(0.0) > 0.0 or short_of_vlim(room) < 0.0:
+            raise _Infeasible("the free fall does not reach vlim in time")
+        sigma = brentq(short_of_vlim, 0.0, room, xtol=1e-15 * tf, rtol=8.9e-16)
+        if arcs is not None:
+            arcs += chain_arcs(segs)
+            if sigma > 0.0:
+                arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
+        p, v, a, _ = _decay_after(s.mu, p, v, a, sigma)
+        t += sigma
+        down = [("jerk_down", a / jl, -jl, None)] if math.isfinite(jl) else [("cruise", 0.0, 0.0, 0.0)]
+        tc = tf - T_b - t - sum(d for _, d, _, _ in down)
+        if tc < 0.0:
+            raise _Infeasible("no room for the cruise")
+        down.append(("cruise", tc, 0.0, None))
+        if arcs is not None:
+            arcs += chain_arcs(down, t, p, v, a)
+        p, v, a = chain_end(down, p, v, a)
+        res, durs = s.suffix_brake(tf - T_b, p, v, a, None, (), 0.0, arcs)
+        return res, min([d for _, d, _, _ in segs + down] + [sigma] + durs)
+
+    return _isolated_member(s, build, guesses, "driven-rise/brake")
+
+
 def _rise_short_member(solver: DissipSolver, guesses):
     """The hoist lowering's stop on the zero-voltage bound (not in the paper): after the rise
     and the generating cruise (`_rise_members`), braking is free down to the short-circuit
@@ -1007,7 +1068,7 @@ def _rise_short_member(solver: DissipSolver, guesses):
     for SHORT_RIDE / mu2 (v within e^-SHORT_RIDE of v0 relative to its entry: the rest of the
     ride costs nothing either way, the cruise absorbs the time).  Unknowns (coast sigma,
     cruise tc, j2) from (v, p, t) at tf; the free length T2 by the bounded scalar minimiser.
-    Bench problem 100 of random_problem plugs all through the quickest stop otherwise."""
+    Without it random_problem(100) plugs all through the quickest stop."""
     s, tf = solver, solver.tf
     sigma2 = min(SHORT_RIDE / s.mu2, 0.2 * tf)
 
