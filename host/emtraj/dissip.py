@@ -885,6 +885,24 @@ def _isolated_member(s: DissipSolver, build, guesses, family: str):
     return []
 
 
+def _down_to_zero_torque(s: DissipSolver, segs, v, a):
+    """After the constant-jerk pieces `segs` (ending at v, a with positive torque): -jlim until
+    the torque I (a - jlim t) + F (v + a t - jlim t^2/2) + C is zero (a quadratic in t), or,
+    without a jerk limit, a step onto the coast's acceleration -(F v + C)/I.  Returns
+    (pieces, p, v, a) at zero torque."""
+    jl = s.jlim
+    if s.torque(v, a) <= 0.0:
+        raise _Infeasible("the ramp never reaches zero torque")
+    if math.isinf(jl):  # the step onto the coast
+        p, v, _ = chain_end(segs)
+        return segs, p, v, -(s.F * v + s.C) / s.I
+    roots = [r for r in real_quadratic_roots(-0.5 * s.F * jl, s.F * a - s.I * jl, s.torque(v, a)) if r >= 0.0]
+    if not roots:
+        raise _Infeasible("the ramp never reaches zero torque")
+    segs = segs + [("jerk_down", min(roots), -jl, None)]
+    return (segs,) + chain_end(segs)
+
+
 def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
     """The braked entry with no optimal arc: start(t*), then -jlim until the torque is zero,
     the coast, and the braking piece over T_b (the double-S with a coast in its middle).
@@ -914,18 +932,7 @@ def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
         else:
             ts, T_b = z
             segs, (a, v, p) = s.start(ts)
-        if s.torque(v, a) <= 0.0:
-            raise _Infeasible("the ramp never reaches zero torque")
-        if math.isinf(jl):  # the step onto the coast
-            p, v, _ = chain_end(segs)
-            a = -(s.F * v + s.C) / s.I
-        else:
-            roots = [r for r in real_quadratic_roots(-0.5 * s.F * jl, s.F * a - s.I * jl, s.torque(v, a))
-                     if r >= 0.0]
-            if not roots:
-                raise _Infeasible("the ramp never reaches zero torque")
-            segs = segs + [("jerk_down", min(roots), -jl, None)]
-            p, v, a = chain_end(segs)
+        segs, p, v, a = _down_to_zero_torque(s, segs, v, a)
         t = sum(d for _, d, _, _ in segs)
         sigma = tf - T_b - t
         if sigma < 0.0:
@@ -957,18 +964,39 @@ def _rise(s: DissipSolver, sigma, arcs):
     else:
         rise = [("accel", 0.0, 0.0, a_c)]
     p, v, a = chain_end(rise)
-    t = sum(d for _, d, _, _ in rise)
     if arcs is not None:
         arcs += chain_arcs(rise)
-        if sigma > 0.0:
-            arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
+    down, t, p, v = _fall_and_level(s, sum(d for _, d, _, _ in rise), p, v, a, sigma, arcs)
+    return [d for _, d, _, _ in rise + down], t, p, v
+
+
+def _fall_and_level(s: DissipSolver, t, p, v, a, sigma, arcs):
+    """The coast (the free fall of a hoist lowering) for sigma from (t, p, v, a), then -jlim
+    (a step without a jerk limit) down to a = 0.  Returns (pieces, t, p, v) at the end."""
+    jl = s.jlim
+    if arcs is not None and sigma > 0.0:
+        arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
     p, v, a, _ = _decay_after(s.mu, p, v, a, sigma)
     t += sigma
     down = [("jerk_down", a / jl, -jl, None)] if math.isfinite(jl) else [("cruise", 0.0, 0.0, 0.0)]
     if arcs is not None:
         arcs += chain_arcs(down, t, p, v, a)
     p, v, _ = chain_end(down, p, v, a)
-    return [d for _, d, _, _ in rise + down], t + sum(d for _, d, _, _ in down), p, v
+    return down, t + sum(d for _, d, _, _ in down), p, v
+
+
+def _cruise_then_brake(s: DissipSolver, t, p, v, T_b, arcs):
+    """A cruise at v from t (generating, on a hoist lowering) up to tf - T_b, then the braking
+    piece over T_b.  Returns (residuals at tf, [cruise] + braking pieces)."""
+    tc = s.tf - T_b - t
+    if tc < 0.0:
+        raise _Infeasible("no room for the cruise")
+    cruise = [("cruise", tc, 0.0, 0.0)]
+    if arcs is not None:
+        arcs += chain_arcs(cruise, t, p, v)
+    p, v, a = chain_end(cruise, p, v)
+    res, durs = s.suffix_brake(s.tf - T_b, p, v, a, None, (), 0.0, arcs)
+    return res, [tc] + durs
 
 
 def _rise_members(solver: DissipSolver, guesses):
@@ -980,22 +1008,15 @@ def _rise_members(solver: DissipSolver, guesses):
     load accelerates), -jlim down to a = 0, then a cruise (tau = F v + C' < 0: generating, free
     once fast enough), and the braking piece over T_b, the quickest stop (the plugging near rest
     is the cost left).  Unknowns (coast sigma, T_b); the cruise takes the rest of tf."""
-    s, tf = solver, solver.tf
+    s = solver
 
     def build(z, arcs):
         sigma, T_b = z
         if T_b < 0.0:
             raise _Infeasible("negative braking")
         durs, t, p, v = _rise(s, sigma, arcs)
-        tc = tf - T_b - t
-        if tc < 0.0:
-            raise _Infeasible("no room for the cruise")
-        segs = [("cruise", tc, 0.0, 0.0)]
-        if arcs is not None:
-            arcs += chain_arcs(segs, t, p, v)
-        p, v, a = chain_end(segs, p, v)
-        res, durs2 = s.suffix_brake(tf - T_b, p, v, a, None, (), 0.0, arcs)
-        return res, min(durs + [tc] + durs2)
+        res, durs2 = _cruise_then_brake(s, t, p, v, T_b, arcs)
+        return res, min(durs + durs2)
 
     return _isolated_member(s, build, guesses, "rise/brake")
 
@@ -1013,19 +1034,8 @@ def _driven_rise_members(solver: DissipSolver, guesses):
         ts, T_b = z
         if T_b < 0.0:
             raise _Infeasible("negative braking")
-        segs, (a, v, p) = s.start(ts)
-        if s.torque(v, a) <= 0.0:
-            raise _Infeasible("the start does not drive")
-        if math.isinf(jl):
-            p, v, _ = chain_end(segs)
-            a = -(s.F * v + s.C) / s.I
-        else:
-            roots = [r for r in real_quadratic_roots(-0.5 * s.F * jl, s.F * a - s.I * jl, s.torque(v, a))
-                     if r >= 0.0]
-            if not roots:
-                raise _Infeasible("the ramp never reaches zero torque")
-            segs = segs + [("jerk_down", min(roots), -jl, None)]
-            p, v, a = chain_end(segs)
+        segs, (a, v, _) = s.start(ts)
+        segs, p, v, a = _down_to_zero_torque(s, segs, v, a)
         t = sum(d for _, d, _, _ in segs)
         if a <= 0.0:
             raise _Infeasible("the free fall does not gain speed")
@@ -1040,19 +1050,8 @@ def _driven_rise_members(solver: DissipSolver, guesses):
         sigma = brentq(short_of_vlim, 0.0, room, xtol=1e-15 * tf, rtol=8.9e-16)
         if arcs is not None:
             arcs += chain_arcs(segs)
-            if sigma > 0.0:
-                arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
-        p, v, a, _ = _decay_after(s.mu, p, v, a, sigma)
-        t += sigma
-        down = [("jerk_down", a / jl, -jl, None)] if math.isfinite(jl) else [("cruise", 0.0, 0.0, 0.0)]
-        tc = tf - T_b - t - sum(d for _, d, _, _ in down)
-        if tc < 0.0:
-            raise _Infeasible("no room for the cruise")
-        down.append(("cruise", tc, 0.0, None))
-        if arcs is not None:
-            arcs += chain_arcs(down, t, p, v, a)
-        p, v, a = chain_end(down, p, v, a)
-        res, durs = s.suffix_brake(tf - T_b, p, v, a, None, (), 0.0, arcs)
+        down, t, p, v = _fall_and_level(s, t, p, v, a, sigma, arcs)
+        res, durs = _cruise_then_brake(s, t, p, v, T_b, arcs)
         return res, min([d for _, d, _, _ in segs + down] + [sigma] + durs)
 
     return _isolated_member(s, build, guesses, "driven-rise/brake")
