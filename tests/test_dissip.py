@@ -208,6 +208,14 @@ HOIST_LOWERING = {
         Limits(52.677550924393344, 1910.7413877644717, math.inf),
         Move(-1.1676442743380875, -21.732782745108967, 4.157433298600524),
         ["coast", "cruise", "short", "optimal"]),
+    # randomcases.bench_problem(352): no jerk or acceleration limit (vlim inactive); was a
+    # regenerative fallback 21 % above the referee
+    "no jerk or acceleration limit (bench seed 352)": (
+        Motor(6.431261197211952e-08, 3.874681269095525e-08, 1.0947886255444702e-05, 183.65780920501538,
+              0.015906769373876188, 7.414933572997803e-06),
+        Limits(57.79317861891639, math.inf, math.inf),
+        Move(74.41635923989412, -36.322413170976844, 14.17985078904361),
+        ["coast", "cruise", "short", "optimal"]),
 }
 
 
@@ -218,7 +226,8 @@ def test_gravity_doing_the_work_rise_cruise_zero_voltage_stop(name):
     bound, the ride on it to the speed v0 at which the shorted motor holds the load, and the
     last stop (an optimal arc) that plugs: the only cost besides the start.  Seed 26 was a
     fallback 183 % above the referee, then the quickest stop 3.2 % above it; seed 100 was a
-    fallback 320 times the referee's energy.  Both now come out a little below the referee
+    fallback 320 times the referee's energy, bench seed 352 (no jerk or acceleration limit) a
+    fallback 21 % above it.  They now come out at or a little below the referee
     (0.03-0.04 %: its grid of 300 intervals is coarse against the ~10 ms stop that holds all
     the cost), and the energy is checked against dense sampling."""
     motor, limits, move, structure = HOIST_LOWERING[name]
@@ -232,8 +241,9 @@ def test_gravity_doing_the_work_rise_cruise_zero_voltage_stop(name):
     s = tr.sample(t)
     dense = np.trapezoid(np.maximum(m.power(d * s.vel, d * s.acc), 0.0), t)
     assert tr.energy(False) == pytest.approx(dense, rel=1e-6)
-    e_ds = plan_double_s(motor, limits, move).energy(False)
-    assert tr.energy(False) < 0.8 * e_ds
+    if math.isfinite(limits.jerk) or math.isfinite(limits.acceleration):
+        assert tr.energy(False) < 0.8 * plan_double_s(motor, limits, move).energy(False)
+    assert tr.energy(False) < 0.9 * plan_regenerative(motor, limits, move).energy(False)
     ref = solve_referee(motor, limits, move, regenerative=False)
     assert ref.energy_J * (1 - 1e-3) <= tr.energy(False) <= ref.energy_J * 1.002, (tr.energy(False), ref.energy_J)
 

@@ -770,23 +770,25 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
         direct = {"arc": [((ta,), (tj + tp, a_pk / r)) for r in rates if r > 0.0],
                   "braked": [((ta,), (tj + tp, solver.braked_c(a_pk, 0.5 * tj)))],
                   "cruise": [((ta,), (tj + tp, max(tf - 2.0 * ta, 0.0)))]}
-        if solver.C < 0.0:  # gravity does the work
-            a_c = -solver.C / solver.I
-            out += _rise_members(solver, [(f * v_ds / a_c, ta) for f in (1.0, 0.5, 0.1)])
-            v0 = max(-solver.C / (solver.I * solver.mu2), 1e-9 * v_ds)  # the short's holding speed
-
-            def rise_guesses(T2):  # coast to ~ the double-S speed, a cruise over most of tf
-                return [(f * v_ds / a_c, (1.0 - f * v_ds / a_c / tf) * 0.8 * tf, -2.0 * v0 / T2 ** 2)
-                        for f in (1.0, 0.5)]
-            out += _rise_short_member(solver, rise_guesses)
-            if math.isfinite(lim.velocity):
-                out += _driven_rise_members(solver, [(tj + tp, f * ta) for f in (1.0, 0.5)])
         if math.isfinite(lim.jerk) or math.isfinite(lim.acceleration):
             out += _ramp_members(solver, [(tj + tp, ta)])
             if math.isfinite(lim.velocity):
                 ta_v = accel_phase_time(lim.velocity, lim.acceleration, lim.jerk)
                 tv = max(tf - 2.0 * ta_v, 0.0)  # the cruise, shortened to leave room for a coast
                 out += _ramp_members(solver, [(f * tv, ta_v) for f in (0.9, 0.75, 0.5, 0.25)], to_vlim=True)
+    if solver.C < 0.0:  # gravity does the work (a hoist lowering); with or without limits
+        a_c = -solver.C / solver.I
+        if unlimited:  # no double-S: its speed and acceleration time from the mean speed
+            v_ds, tj, tp, ta = 1.5 * solver.D / tf, 0.0, 0.0, 0.1 * tf
+        out += _rise_members(solver, [(f * v_ds / a_c, ta) for f in (1.0, 0.5, 0.1)])
+        v0 = max(-solver.C / (solver.I * solver.mu2), 1e-9 * v_ds)  # the short's holding speed
+
+        def rise_guesses(T2):  # coast to ~ the double-S speed, a cruise over most of tf
+            return [(f * v_ds / a_c, (1.0 - f * v_ds / a_c / tf) * 0.8 * tf, -2.0 * v0 / T2 ** 2)
+                    for f in (1.0, 0.5)]
+        out += _rise_short_member(solver, rise_guesses)
+        if math.isfinite(lim.velocity) and not unlimited:
+            out += _driven_rise_members(solver, [(tj + tp, f * ta) for f in (1.0, 0.5)])
     arc_j0 = None  # the arc's start jerk in the best "arc" member
     for name, guess, scales in prefixes:
         if (name == "braked" and not regen_sol["structure"].startswith("B") and arc_j0 is not None
