@@ -273,10 +273,15 @@ class DissipSolver:
         segs, (a, v, p) = self.start(ts)
         if c <= 0.0 or a <= 0.0:
             raise _Infeasible("the arc does not bring the acceleration down to zero")
+        jc = -a / self.regen.fn.S1(c)
+        return segs, sum(d for _, d, _, _ in segs), self.centre_after(p, v, jc, c)
+
+    def centre_after(self, p, v, jc, c):
+        """The state (p_c, v_c, 0, j_c) where an optimal arc's acceleration is zero, c after
+        the point (p, v) of the arc: about it v = v_c + j_c C2(s), p = p_c + v_c s + j_c S3(s)."""
         fn = self.regen.fn
-        jc = -a / fn.S1(c)
         vc = v - jc * fn.C2(c)
-        return segs, sum(d for _, d, _, _ in segs), (p + vc * c + jc * fn.S3(c), vc, 0.0, jc)
+        return (p + vc * c + jc * fn.S3(c), vc, 0.0, jc)
 
     def prefix_arc(self, x, length, arcs):
         """start(t*) -> optimal arc, a = 0 after c -> switch -> coast.  x = (t*, c).
@@ -323,11 +328,9 @@ class DissipSolver:
         t0 = sum(d for _, d, _, _ in segs)
         if arcs is not None:
             arcs += chain_arcs(segs)
-        fn = self.regen.fn
-        vc = v - jc * fn.C2(c)
-        centre = (p + vc * c + jc * fn.S3(c), vc, 0.0, jc)
+        centre = self.centre_after(p, v, jc, c)
         t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, centre, -c, length, self.tf - t0)
-        return t, p2, v2, a2, (vc, jc), [d for _, d, _, _ in segs] + durs
+        return t, p2, v2, a2, (centre[1], jc), [d for _, d, _, _ in segs] + durs
 
     def prefix_cruise(self, x, length, arcs):
         """start(t*) -> arc to vlim (a = 0) -> cruise tc -> second arc -> switch -> coast.
