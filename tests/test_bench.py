@@ -11,7 +11,6 @@ from conftest import NUMERICAL_LIMITS, NUMERICAL_MOTOR
 
 from emtraj import bench
 from emtraj.cli import main
-from emtraj.profile import MAX_LAMBDA_TF
 from emtraj.randomcases import bench_problem
 from emtraj.regen import plan_regenerative
 from emtraj.trajectory import Limits, Move
@@ -58,13 +57,19 @@ def test_case_groups():
     assert g("dissipative", "dissipative: coast, velocity") == "coast, velocity"
 
 
-def test_out_of_range_is_its_own_outcome():
+def test_out_of_range_is_its_own_outcome(monkeypatch):
+    """No bench problem is past MAX_LAMBDA_TF (their largest lambda tf is 7061), so the
+    test lowers the bound to 1000, as bench.py and the planners read it."""
+    import emtraj.profile
+    low = 1000.0
+    monkeypatch.setattr(emtraj.profile, "MAX_LAMBDA_TF", low)
+    monkeypatch.setattr(bench, "MAX_LAMBDA_TF", low)
     seed = next(s for s in range(1000) if (lambda p: p.motor.coefficients.lam * p.move.duration)(
-        bench_problem(s)) > MAX_LAMBDA_TF)
+        bench_problem(s)) > low)
     rec = bench.bench_one(seed)
     for planner in bench.PLANNERS:
         assert rec[planner]["status"] == "out_of_range"
-        assert f"exceeds {MAX_LAMBDA_TF:g}" in rec[planner]["error"]
+        assert f"exceeds {low:g}" in rec[planner]["error"]
     rep = bench.summarise([rec], [], {"seed": seed, "jobs": 1, "wall_plan_s": 1.0, "wall_s": 1.0,
                                       "referee": 0})
     assert rep["out_of_range"] == [seed] and rep["failures"] == [] and rep["succeeded"] == 0

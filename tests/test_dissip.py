@@ -145,14 +145,15 @@ BEYOND_THE_PAPER = {
         Move(83.94773061377259, -48.88805321440455, 0.5414546774497735),
         ["jerk_up", "jerk_down", "cruise", "jerk_down", "coast", "jerk_down", "jerk_up"], "ramp-cruise/brake"),
     # seed 147: a stiff axis (lambda tf = 154) with a long move: +jlim, -jlim into the optimal
-    # arc (the braked entry), whose long middle is nearly a cruise, the coast, the braking
-    # piece; the arc is built about its a = 0 (was the ramp member, 3.8 % above the referee)
+    # arc (the braked entry), whose long middle is nearly a cruise (cut into two pieces, one
+    # arc in `structure`), the coast, the braking piece; the arc is built about its a = 0
+    # (was the ramp member, 3.8 % above the referee)
     "braked entry on a stiff axis (seed 147)": (
         Motor(0.049889887378582215, 0.004725872719360375, 0.0014141803278938955, 0.0011196250511933345,
               0.28798297048493876, 0.0008207546926286833),
         Limits(30.594108601220125, math.inf, 314.21427987328593),
         Move(83.71448623885223, 146.35138984461224, 12.985492049581074),
-        ["jerk_up", "jerk_down", "optimal", "optimal", "coast", "jerk_down", "jerk_up"], "braked/brake"),
+        ["jerk_up", "jerk_down", "optimal", "coast", "jerk_down", "jerk_up"], "braked/brake"),
     # seed 130: the same structure at lambda tf = 35 (was a regenerative fallback 15 % above)
     "braked entry, lambda tf = 35 (seed 130)": (
         Motor(5.061473971947089e-07, 1.5325846209982318e-08, 0.0014198762340205825, 0.08223385942827417,

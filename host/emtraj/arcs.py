@@ -27,6 +27,15 @@ halves the largest exponent and keeps each term bounded by about the arc's
 own peak, so the formula holds in float32 both for the lab axis (k t ~ 0.2,
 where A e^{kt} + B e^{-kt} would cancel) and for the numerical case
 (k t ~ 10).  The same formulas are printed into C by `emtraj.symbolic`.
+
+Stiff arcs (k h > 700) do not fit that basis in double: about the centre of a
+long optimal arc the acceleration is ~ e^{-k h} of its value at the ends
+(below double's range for k h > 745) while cosh(k h) overflows, and only the
+product, the state at the ends, is moderate.  Such an arc's centre state is
+held scaled, a_c = A e^{-E}, j_c = J e^{-E} (`Arc.scale` = E, `basis`), and the
+arc is never handed on whole: `Arc.span` cuts it into pieces short enough for
+the plain basis (E = 0), each from the scaled state at its own midpoint.
+Every arc that leaves a planner has E = 0.
 """
 from __future__ import annotations
 
@@ -61,6 +70,33 @@ def sh3(x: float) -> float:
             acc = acc * x2 + c
         return acc
     return (math.sinh(x) - x) / (x * x * x)
+
+
+# Above this k h an arc's centre state is held scaled by e^{-E} (module doc), E = k h:
+# cosh(k h) and e^{-k h} are then still far inside double's range (e^{+-709}).
+SCALE_FROM_KH = 300.0
+
+
+def centre_scale(k: float, h: float) -> float:
+    """E for an arc whose acceleration is zero h from its ends (0 unless k h > SCALE_FROM_KH)."""
+    x = k * h
+    return x if x > SCALE_FROM_KH else 0.0
+
+
+def basis(k: float, s: float, E: float = 0.0):
+    """(cosh x, S1, C2, S3) at x = k s, each times e^{-E} (module doc).
+
+    E = 0 is the plain, cancellation-free basis.  For E > 0 (only on arcs with
+    k h > SCALE_FROM_KH, so k > 0) the exponentials are formed as e^{+-|x| - E}:
+    the terms in e^{-E} that (cosh x - 1) and (sinh x - x) subtract are then
+    negligible wherever the result is not.  e^{|x| - E} carries the rounding of its
+    argument, E eps relative: the conditioning of the arc itself in time (k h eps)."""
+    x = k * s
+    if E == 0.0:
+        return math.cosh(x), s * shc(x), s * s * chc(x), s * s * s * sh3(x)
+    ep, em = math.exp(abs(x) - E), math.exp(-abs(x) - E)
+    ch, sh, e = 0.5 * (ep + em), math.copysign(0.5 * (ep - em), x), math.exp(-E)
+    return ch, sh / k, (ch - e) / (k * k), (sh - x * e) / (k * k * k)
 
 
 # Series of q(x) = (3 + shc(2x) - 4 shc(x))/x^4 = sum_{n>=2} (4^n - 4)/(2n+1)! x^(2n-4)
@@ -117,6 +153,22 @@ def real_quadratic_roots(c2, c1, c0):
     return roots
 
 
+def log_positive_quadratic_roots(c2, c1, c0, log_eps=0.0):
+    """log w of the positive real roots w of c2 w^2 + c1 w + c0 e^{log_eps} (as in
+    `real_quadratic_roots`; log_eps << 0 keeps the small root's log when it underflows)."""
+    c0e = c0 * math.exp(log_eps)
+    if c2 == 0.0:
+        return [math.log(-c0 / c1) + log_eps] if c1 != 0.0 and -c0 / c1 > 0.0 else []
+    disc = c1 * c1 - 4.0 * c2 * c0e
+    if disc < 0.0:
+        return []
+    q = -0.5 * (c1 + math.copysign(math.sqrt(disc), c1))
+    out = [math.log(q / c2)] if q / c2 > 0.0 else []
+    if q != 0.0 and c0 / q > 0.0:
+        out.append(math.log(c0 / q) + log_eps)
+    return out
+
+
 def shc_v(x):
     x = np.asarray(x, dtype=float)
     safe = np.where(x == 0.0, 1.0, x)
@@ -152,6 +204,7 @@ class Arc:
     v: float  # velocity at the midpoint, rad/s
     a: float  # acceleration at the midpoint, rad/s^2
     j: float  # jerk at the midpoint, rad/s^3
+    scale: float = 0.0  # E: a and j above are held times e^{E} (stiff-arc probes only, see `span`)
 
     @property
     def t_mid(self) -> float:
@@ -163,18 +216,16 @@ class Arc:
 
     def state(self, s: float):
         """(p, v, a, j) at local time s from the midpoint (scalar)."""
-        x = self.k * s
-        S1 = s * shc(x)
-        C2 = s * s * chc(x)
-        S3 = s * s * s * sh3(x)
-        ch = math.cosh(x)
+        ch, S1, C2, S3 = basis(self.k, s, self.scale)
         return (self.p + self.v * s + self.a * C2 + self.j * S3,
                 self.v + self.a * S1 + self.j * C2,
                 self.a * ch + self.j * S1,
                 self.j * ch + self.a * self.k * self.k * S1)
 
     def state_v(self, s):
-        """Vectorised `state`."""
+        """Vectorised `state` (plain arcs: a scaled one is cut by `span` first)."""
+        if self.scale != 0.0:
+            raise ValueError("a scaled (stiff) arc is a probe: cut it with Arc.span")
         s = np.asarray(s, dtype=float)
         x = self.k * s
         S1 = s * shc_v(x)
@@ -193,11 +244,9 @@ class Arc:
         cosh(2 k h), which overflows for k h > 355, while the states at the pieces'
         midpoints need only cosh(k s), |k s| <= k h."""
         h = 0.5 * self.duration
-        if self.k * h > ENERGY_MAX_KH:
-            n = math.ceil(self.k * h / ENERGY_MAX_KH)
-            d = self.duration / n
-            return sum(Arc(self.kind, 0.0, d, self.k, *self.state(-h + (i + 0.5) * d)).regen_energy(coef)
-                       for i in range(n))
+        if self.k * h > ENERGY_MAX_KH or self.scale != 0.0:
+            return sum(piece.regen_energy(coef)
+                       for piece in self.span(self.kind, 0.0, -h, self.duration, 2.0 * ENERGY_MAX_KH))
         I_ch, I_ch2, I_S1S1, I_C2, I_C2C2, I_chC2 = arc_integrals(self.k, h)
         vc, ac, jc = self.v, self.a, self.j
         int_a2 = ac * ac * I_ch2 + jc * jc * I_S1S1
@@ -207,6 +256,13 @@ class Arc:
         int_a = ac * I_ch
         return (coef.R * int_a2 + coef.Q * int_v2 + coef.alpha * int_va + coef.beta * int_v
                 + coef.gamma * int_a + coef.delta * 2.0 * h)
+
+    def span(self, kind: str, t0: float, s0: float, duration: float, max_kx: float = 600.0):
+        """This arc over its local times [s0, s0 + duration], placed at time t0, as plain arcs
+        (E = 0) of k d <= max_kx each: equal pieces, each built from the state at its midpoint."""
+        n = max(1, math.ceil(self.k * duration / max_kx))
+        d = duration / n
+        return [Arc(kind, t0 + i * d, d, self.k, *self.state(s0 + (i + 0.5) * d)) for i in range(n)]
 
     def start_state(self):
         return self.state(-0.5 * self.duration)

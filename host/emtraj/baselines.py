@@ -20,7 +20,7 @@ from .errors import InfeasibleError
 from .model import Motor
 from .profile import chain_arcs, finish, hold_trajectory, require_feasible, to_world
 from .tmin import accel_phase_time, double_s_duration, peak_velocity_no_cruise
-from .trajectory import Limits, Move, Trajectory
+from .trajectory import Limits, Move, Trajectory, switch_times
 
 
 def plan_trapezoid(motor: Motor, limits: Limits, move: Move, tau_a: float = 0.2) -> Trajectory:
@@ -36,7 +36,7 @@ def plan_trapezoid(motor: Motor, limits: Limits, move: Move, tau_a: float = 0.2)
     arcs = to_world(chain_arcs(segs), move)
     tm = require_feasible(limits, move) if D > 0 else 0.0
     traj = Trajectory(arcs, motor, limits, move, "trapezoid", f"trapezoid, tau_a = {tau_a:g}", tm,
-                      switch_times=[a.t0 for a in arcs[1:]])
+                      switch_times=switch_times(arcs))
     return finish(traj, check_limits=False)
 
 
@@ -79,5 +79,5 @@ def plan_double_s(motor: Motor, limits: Limits, move: Move) -> Trajectory:
                 ("jerk_up", tj, jmax, None)]
     arcs = to_world(chain_arcs(segs), move)
     traj = Trajectory(arcs, motor, limits, move, "double-s", f"double-S, V = {V:.6g} rad/s", tm,
-                      switch_times=[a.t0 for a in arcs[1:]])
+                      switch_times=switch_times(arcs))
     return finish(traj)

@@ -118,13 +118,13 @@ import math
 import numpy as np
 from scipy.optimize import brentq, minimize, minimize_scalar, root
 
-from .arcs import Arc, arc_from_start, decay_state as _decay_after, real_quadratic_roots
+from .arcs import Arc, arc_from_start, decay_state as _decay_after, log_positive_quadratic_roots, real_quadratic_roots
 from .baselines import accel_ramps, double_s_phases, plan_double_s
 from .tmin import accel_phase_time
 from .model import Motor
 from .profile import chain_arcs, chain_end, check_rate, finish, hold_trajectory, require_feasible, to_world
 from .regen import RegenSolver, plan_regenerative
-from .trajectory import Limits, Move, Trajectory, poly_positive_energy
+from .trajectory import Limits, Move, Trajectory, poly_positive_energy, switch_times
 
 
 class _Infeasible(Exception):
@@ -176,7 +176,7 @@ class DissipSolver:
         a_entry = regen_sol.get("a_entry")
         if a_entry is None and regen_sol.get("h", 0.0) > 0.0 and regen_sol.get("jm"):
             # the regenerative arc's start (about its centre: a(-h) = -j_m S1(h))
-            a_entry = abs(regen_sol["jm"] * self.regen.fn.S1(regen_sol["h"]))
+            a_entry = abs(regen_sol["jm"] * self.regen.fn.S1(regen_sol["h"], regen_sol["scale"]))
         if math.isinf(self.jlim) and math.isinf(self.alim):
             self.a_ref = abs(a_entry) if a_entry else self.D / self.tf ** 2
             return 0.0
@@ -201,14 +201,16 @@ class DissipSolver:
     def switch_time(self, centre, s0, s_max):
         """First s in (0, s_max] after local time s0 where the torque is zero (Eqs. 37-40), or None.
 
-        `centre` is the state (p, v, a, j) of an optimal arc at its local time 0 and the
+        `centre` is the state (p, v, a, j[, E]) of an optimal arc at its local time 0 and the
         arc starts at s0 (s0 = 0: the start state itself; s0 < 0: centred where a = 0,
-        which stays well conditioned on stiff arcs, lambda T >> 1).  With z = exp(lambda s),
-        a = P z + M / z, P = (a_c + j_c/lambda)/2, M = (a_c - j_c/lambda)/2, and
-        v = v_c - j_c/lambda^2 + (P z - M/z)/lambda, so z tau = alpha1 z^2 + alpha2 z + alpha3.
+        which stays well conditioned on stiff arcs, lambda T >> 1; a and j held times e^{E},
+        `arcs.basis`).  With z = exp(lambda s), a = P z + M / z, P = (a_c + j_c/lambda)/2,
+        M = (a_c - j_c/lambda)/2, and v = v_c - j_c/lambda^2 + (P z - M/z)/lambda, so
+        z tau = alpha1 z^2 + alpha2 z + alpha3.  With the scale, z = e^{E} w and P, M, alpha1,
+        alpha3 held times e^{E}: alpha1 w^2 + alpha2 w + alpha3 e^{-2E} = 0, solved for log w.
         """
-        pc, vc, ac, jc = centre
-        arc = Arc("optimal", 0.0, 0.0, self.lam, pc, vc, ac, jc)
+        arc = Arc("optimal", 0.0, 0.0, self.lam, *centre)
+        ac, jc, E = arc.a, arc.j, arc.scale
         I, F, C, lam = self.I, self.F, self.C, self.lam
         _, v0, a0, j0 = arc.state(s0)
         if self.torque(v0, a0) <= 0.0:
@@ -220,9 +222,9 @@ class DissipSolver:
             cands = [r for r in real_quadratic_roots(c2, c1, c0) if r > 0.0]
         else:
             P, M = 0.5 * (ac + jc / lam), 0.5 * (ac - jc / lam)
-            vv = vc - jc / lam ** 2
+            vv = arc.v - jc * math.exp(-E) / lam ** 2
             al1, al2, al3 = P * (I + F / lam), F * vv + C, M * (I - F / lam)
-            cands = [math.log(z) / lam - s0 for z in real_quadratic_roots(al1, al2, al3) if z > 0.0]
+            cands = [(lw + E) / lam - s0 for lw in log_positive_quadratic_roots(al1, al2, al3, -2.0 * E)]
         cands = sorted(s for s in cands if 0.0 < s <= s_max * (1 + 1e-9))
         if not cands:
             return None
@@ -254,7 +256,7 @@ class DissipSolver:
             raise _Infeasible("arc shorter than zero")
         probe = Arc("optimal", 0.0, 0.0, self.lam, *centre)
         if arcs is not None and s_end > 0.0:
-            arcs.append(Arc("optimal", t, s_end, self.lam, *probe.state(s0 + 0.5 * s_end)))
+            arcs += probe.span("optimal", t, s0, s_end)
         t += s_end
         p, v, a, _ = probe.state(s0 + s_end)
         if sigma > 0.0:
@@ -269,19 +271,27 @@ class DissipSolver:
         """The optimal arc after start(t*) whose acceleration reaches zero c after its start:
         (start segments, t0, centre state (p_c, v_c, 0, j_c)).  About that centre
         a = j_c S1(s), v = v_c + j_c C2(s), p = p_c + v_c s + j_c S3(s) (as in structure A),
-        so a(-c) = a* gives j_c = -a*/S1(c), with no cancellation however stiff the arc."""
+        so a(-c) = a* gives j_c = -a*/S1(c), with no cancellation however stiff the arc
+        (for lambda c > 300 held scaled, j_c e^{E}: `centre_after`)."""
         segs, (a, v, p) = self.start(ts)
         if c <= 0.0 or a <= 0.0:
             raise _Infeasible("the arc does not bring the acceleration down to zero")
-        jc = -a / self.regen.fn.S1(c)
-        return segs, sum(d for _, d, _, _ in segs), self.centre_after(p, v, jc, c)
+        E = self.regen.fn.scale(c)
+        jc = -a / self.regen.fn.S1(c, E)
+        return segs, sum(d for _, d, _, _ in segs), self.centre_after(p, v, jc, c, E)
 
-    def centre_after(self, p, v, jc, c):
-        """The state (p_c, v_c, 0, j_c) where an optimal arc's acceleration is zero, c after
-        the point (p, v) of the arc: about it v = v_c + j_c C2(s), p = p_c + v_c s + j_c S3(s)."""
+    def centre_after(self, p, v, jc, c, E=0.0):
+        """The state (p_c, v_c, 0, j_c, E) where an optimal arc's acceleration is zero, c after
+        the point (p, v) of the arc: about it v = v_c + j_c C2(s), p = p_c + v_c s + j_c S3(s).
+        j_c is held times e^{E} (`arcs.basis`): on a stiff arc its value is below double's range."""
         fn = self.regen.fn
-        vc = v - jc * fn.C2(c)
-        return (p + vc * c + jc * fn.S3(c), vc, 0.0, jc)
+        vc = v - jc * fn.C2(c, E)
+        return (p + vc * c + jc * fn.S3(c, E), vc, 0.0, jc, E)
+
+    @staticmethod
+    def costate(centre):
+        """(v_ref, j_ref) of an arc's centre state: the point a second arc's jerk refers to."""
+        return centre[1], centre[3] * math.exp(-centre[4])
 
     def prefix_arc(self, x, length, arcs):
         """start(t*) -> optimal arc, a = 0 after c -> switch -> coast.  x = (t*, c).
@@ -293,14 +303,17 @@ class DissipSolver:
         if arcs is not None:
             arcs += chain_arcs(segs)
         t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, centre, -x[1], length, self.tf - t0)
-        return t, p2, v2, a2, (centre[1], centre[3]), [d for _, d, _, _ in segs] + durs
+        return t, p2, v2, a2, self.costate(centre), [d for _, d, _, _ in segs] + durs
 
     def braked_entry(self, c):
         """The acceleration at which the braked entry's arc starts when its acceleration
         reaches zero c later: about that centre a = j_c S1(s), j = j_c cosh(lambda s), and
-        j(-c) = -jlim gives j_c = -jlim/cosh(lambda c), a(-c) = jlim tanh(lambda c)/lambda."""
+        j(-c) = -jlim gives j_c = -jlim/cosh(lambda c), a(-c) = jlim tanh(lambda c)/lambda.
+        Returns (a(-c), j_c, E), j_c held times e^{E} (`centre_after`)."""
         lc = self.lam * c
-        return (self.jlim * math.tanh(lc) / self.lam if lc > 0.0 else self.jlim * c), -self.jlim / math.cosh(lc)
+        E = self.regen.fn.scale(c)
+        return ((self.jlim * math.tanh(lc) / self.lam if lc > 0.0 else self.jlim * c),
+                -self.jlim / self.regen.fn.cosh(c, E), E)
 
     def braked_c(self, a_star, tb):
         """Inverse of `braked_entry`: the c of the arc entered at a* - jlim tb (a guess)."""
@@ -319,7 +332,7 @@ class DissipSolver:
         if c <= 0.0:
             raise _Infeasible("the arc does not bring the acceleration down to zero")
         segs, (a, _, _) = self.start(ts)
-        a_e, jc = self.braked_entry(c)
+        a_e, jc, E = self.braked_entry(c)
         tb = (a - a_e) / self.jlim
         if tb < 0.0:
             raise _Infeasible("negative braking ramp")
@@ -328,9 +341,9 @@ class DissipSolver:
         t0 = sum(d for _, d, _, _ in segs)
         if arcs is not None:
             arcs += chain_arcs(segs)
-        centre = self.centre_after(p, v, jc, c)
+        centre = self.centre_after(p, v, jc, c, E)
         t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, centre, -c, length, self.tf - t0)
-        return t, p2, v2, a2, (centre[1], jc), [d for _, d, _, _ in segs] + durs
+        return t, p2, v2, a2, self.costate(centre), [d for _, d, _, _ in segs] + durs
 
     def prefix_cruise(self, x, length, arcs):
         """start(t*) -> arc to vlim (a = 0) -> cruise tc -> second arc -> switch -> coast.
@@ -347,13 +360,13 @@ class DissipSolver:
         if lam * (vl - v) >= a:  # tanh(lambda h/2) = lambda (vl - v)/a has no root
             raise _Infeasible("the arc cannot level off at vlim")
         h = 2.0 * math.atanh(lam * (vl - v) / a) / lam if lam > 0 else 2.0 * (vl - v) / a
-        jm = -a / self.regen.fn.S1(h)
+        E = self.regen.fn.scale(h)
+        jm = -a / self.regen.fn.S1(h, E)
         # the arc about its end (a = 0 at vlim), as in `arc_centre`: stable however stiff
-        pe = p + vl * h + jm * self.regen.fn.S3(h)
+        pe = p + vl * h + jm * self.regen.fn.S3(h, E)
         if arcs is not None:
             arcs += chain_arcs(segs)
-            probe = Arc("optimal", 0.0, 0.0, lam, pe, vl, 0.0, jm)
-            arcs.append(Arc("optimal", t0, h, lam, *probe.state(-0.5 * h)))
+            arcs += Arc("optimal", 0.0, 0.0, lam, pe, vl, 0.0, jm, E).span("optimal", t0, -h, h)
         if tc < 0.0:
             raise _Infeasible("negative cruise")
         t = t0 + h
@@ -370,9 +383,10 @@ class DissipSolver:
             if arcs is not None and sigma > 0.0:
                 arcs.append(arc_from_start("coast", t, sigma, self.mu, p2, vl, a2, -self.mu * a2))
             p2, v2, a2, _ = _decay_after(self.mu, p2, vl, a2, sigma)
-            return t + sigma, p2, v2, a2, (vl, jm), [d for _, d, _, _ in segs] + [h, tc, sigma]
-        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t, (pe + vl * tc, vl, 0.0, jm), 0.0, length, tf - t)
-        return t, p2, v2, a2, (vl, jm), [d for _, d, _, _ in segs] + [h, tc] + durs
+            return t + sigma, p2, v2, a2, (vl, jm * math.exp(-E)), [d for _, d, _, _ in segs] + [h, tc, sigma]
+        centre = (pe + vl * tc, vl, 0.0, jm, E)
+        t, p2, v2, a2, durs = self.arc_to_switch(arcs, t, centre, 0.0, length, tf - t)
+        return t, p2, v2, a2, self.costate(centre), [d for _, d, _, _ in segs] + [h, tc] + durs
 
     # -- suffixes ---------------------------------------------------------------
     def braking_segments(self, a_so, T_b):
@@ -1146,7 +1160,7 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
         arcs[-1] = arc_from_start(last.kind, last.t0, move.duration - last.t0, last.k, *last.start_state())
     arcs = to_world(arcs, move)
     traj = Trajectory(arcs, motor, limits, move, "dissipative", _case(arcs, limits.velocity), tm,
-                      switch_times=[a.t0 for a in arcs[1:]])
+                      switch_times=switch_times(arcs))
     traj.info["family"] = family
     traj = finish(traj)
     fallback, e_fallback = _fallback(regen, "the best member costs more")

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from .arcs import Arc, arc_from_start, chc, sh3, shc
+from .arcs import Arc, arc_from_start, basis, centre_scale, chc, sh3, shc
 from .errors import InfeasibleError, PlannerError
 from .model import Motor
 from .tmin import tmin as compute_tmin
@@ -14,21 +14,28 @@ CHECK_TOL = 1e-9
 
 
 class ArcFns:
-    """S1, C2, S3 of `emtraj.arcs` for one rate k (scalar, no cancellation)."""
+    """cosh, S1, C2, S3 of `emtraj.arcs` for one rate k (scalar, no cancellation), each
+    times e^{-E} (`arcs.basis`; E = `scale(h)` for an arc whose a is zero h from its ends)."""
 
     __slots__ = ("k",)
 
     def __init__(self, k: float):
         self.k = k
 
-    def S1(self, s):
-        return s * shc(self.k * s)
+    def scale(self, h):
+        return centre_scale(self.k, h)
 
-    def C2(self, s):
-        return s * s * chc(self.k * s)
+    def cosh(self, s, E=0.0):
+        return basis(self.k, s, E)[0]
 
-    def S3(self, s):
-        return s * s * s * sh3(self.k * s)
+    def S1(self, s, E=0.0):
+        return s * shc(self.k * s) if E == 0.0 else basis(self.k, s, E)[1]
+
+    def C2(self, s, E=0.0):
+        return s * s * chc(self.k * s) if E == 0.0 else basis(self.k, s, E)[2]
+
+    def S3(self, s, E=0.0):
+        return s * s * s * sh3(self.k * s) if E == 0.0 else basis(self.k, s, E)[3]
 
     def T2(self, h):
         """C2(h)/S1(h) = tanh(k h/2)/k."""
@@ -108,31 +115,30 @@ def hold_trajectory(motor: Motor, limits: Limits, move: Move, planner: str) -> T
 # Arcs are split so that k * duration <= MAX_ARC_KT: each piece then evaluates in
 # the centred basis with |k s| <= 20, where cosh stays below 2.5e8 (float32-safe).
 MAX_ARC_KT = 40.0
-# lambda * tf above this would overflow the optimal arc about its centre (cosh(lambda tf/2) in
-# double); the energy integrals, which hold cosh(2 k h), are summed over pieces (Arc.regen_energy).
-MAX_LAMBDA_TF = 1400.0
+# The largest lambda * tf planned.  Stiff arcs are held scaled (`arcs.basis`), so nothing
+# overflows past it; but an optimal arc over the whole move is cut into lambda tf / 40 pieces
+# (generated C tables, evaluation time), and the planners are tested up to here (issue 7:
+# bench problems reach 7061; tests/test_stiff.py plans 2e4 against the referee).
+MAX_LAMBDA_TF = 2e4
 
 
 def check_rate(k: float, tf: float) -> None:
     if k * tf > MAX_LAMBDA_TF:
         raise PlannerError(
             f"lambda * duration = {k * tf:.4g} exceeds {MAX_LAMBDA_TF:g}: viscous losses dominate "
-            f"so strongly (lambda = sqrt(Q/R) = {k:.4g} 1/s) that the optimal arcs overflow double "
-            f"precision; shorten the move or check [motor] viscous_friction")
+            f"so strongly (lambda = sqrt(Q/R) = {k:.4g} 1/s) that the optimal arc would be cut into "
+            f"over {MAX_LAMBDA_TF / MAX_ARC_KT:.0f} pieces, past the tested range; shorten the move "
+            f"or check [motor] viscous_friction")
 
 
 def split_arcs(arcs):
     out = []
     for arc in arcs:
-        n = max(1, math.ceil(arc.k * arc.duration / MAX_ARC_KT))
-        if n == 1:
+        if arc.scale == 0.0 and arc.k * arc.duration <= MAX_ARC_KT:
             out.append(arc)
-            continue
-        d = arc.duration / n
-        for i in range(n):
-            s_mid = -0.5 * arc.duration + (i + 0.5) * d
-            p, v, a, j = arc.state(s_mid)
-            out.append(Arc(arc.kind, arc.t0 + i * d, d, arc.k, p, v, a, j))
+        else:
+            h = 0.5 * arc.duration
+            out += arc.span(arc.kind, arc.t0, -h, arc.duration, MAX_ARC_KT)
     return out
 
 

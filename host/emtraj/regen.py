@@ -10,7 +10,9 @@ The optimal arc (Eq. 17-19) is written about its centre s = 0, where a = 0:
 
     a(s) = j_m S1(s),  v(s) = v_m + j_m C2(s),  p(s) = D/2 + v_m s + j_m S3(s)
 
-(S1, C2, S3 as in `emtraj.arcs`, with k = lambda).  Every case of Fig. 3 then
+(S1, C2, S3 as in `emtraj.arcs`, with k = lambda; for lambda h > 300 j_m and the basis are
+held scaled by e^{E}, E = lambda h, `arcs.basis`: solution["jm"] is j_m e^{E} and
+solution["scale"] is E, so that stiff arcs neither overflow nor underflow).  Every case of Fig. 3 then
 reduces to one unknown and a scalar root (scipy brentq):
 
 A. Paper structure (Fig. 2a): constrained start of length t* (jerk ramp,
@@ -51,7 +53,7 @@ from .errors import PlannerError
 from .model import Motor
 from .profile import (ArcFns, chain_arcs, chain_end, check_rate, finish, hold_trajectory,
                       mirror_arc, require_feasible, to_world)
-from .trajectory import Limits, Move, Trajectory
+from .trajectory import Limits, Move, Trajectory, switch_times
 
 INF = math.inf
 
@@ -107,9 +109,10 @@ class RegenSolver:
         a, v, p = self.start_state(ts)
         if h <= 0.0:
             return p - 0.5 * self.D
-        jm = -a / self.fn.S1(h)
-        vm = v - jm * self.fn.C2(h)
-        return p + vm * h + jm * self.fn.S3(h) - 0.5 * self.D
+        E = self.fn.scale(h)
+        jm = -a / self.fn.S1(h, E)
+        vm = v - jm * self.fn.C2(h, E)
+        return p + vm * h + jm * self.fn.S3(h, E) - 0.5 * self.D
 
     def solve_A(self):
         tf = self.tf
@@ -122,17 +125,19 @@ class RegenSolver:
         ts = _brentq(self.residual_A, 0.0, 0.5 * tf, tf)
         h = 0.5 * tf - ts
         a, v, _ = self.start_state(ts)
-        jm = -a / self.fn.S1(h)
-        return {"structure": "A", "ts": ts, "h": h, "jm": jm, "vm": v - jm * self.fn.C2(h),
+        E = self.fn.scale(h)
+        jm = -a / self.fn.S1(h, E)
+        return {"structure": "A", "ts": ts, "h": h, "jm": jm, "scale": E, "vm": v - jm * self.fn.C2(h, E),
                 "segments": self.start_segments(ts), "cruise": 0.0}
 
     def free_start(self):
         """Eq. 21: no jerk (and no acceleration) limit active; a steps at the ends."""
         h = 0.5 * self.tf
-        jm = 0.5 * self.D / (self.fn.S3(h) - h * self.fn.C2(h))
-        vm = -jm * self.fn.C2(h)
-        return {"structure": "A", "ts": 0.0, "h": h, "jm": jm, "vm": vm, "segments": [],
-                "cruise": 0.0, "a_entry": -jm * self.fn.S1(h)}
+        E = self.fn.scale(h)
+        jm = 0.5 * self.D / (self.fn.S3(h, E) - h * self.fn.C2(h, E))
+        vm = -jm * self.fn.C2(h, E)
+        return {"structure": "A", "ts": 0.0, "h": h, "jm": jm, "scale": E, "vm": vm, "segments": [],
+                "cruise": 0.0, "a_entry": -jm * self.fn.S1(h, E)}
 
     # -- structure A with a cruise at vlim ----------------------------------
     def ts_for_cruise(self, h):
@@ -148,30 +153,34 @@ class RegenSolver:
     def residual_Av(self, h):
         ts = self.ts_for_cruise(h)
         a, _, p = self.start_state(ts)
-        jm = -a / self.fn.S1(h) if h > 0.0 else 0.0
+        E = self.fn.scale(h)
+        jm = -a / self.fn.S1(h, E) if h > 0.0 else 0.0
         tc = self.tf - 2.0 * ts - 2.0 * h
-        return 2.0 * (p + self.vlim * h + jm * self.fn.S3(h)) + self.vlim * tc - self.D
+        return 2.0 * (p + self.vlim * h + jm * self.fn.S3(h, E)) + self.vlim * tc - self.D
 
     def residual_free_v(self, h):
-        jm = -self.vlim / self.fn.C2(h)
-        return 2.0 * (self.vlim * h + jm * self.fn.S3(h)) + self.vlim * (self.tf - 2.0 * h) - self.D
+        E = self.fn.scale(h)
+        jm = -self.vlim / self.fn.C2(h, E)
+        return 2.0 * (self.vlim * h + jm * self.fn.S3(h, E)) + self.vlim * (self.tf - 2.0 * h) - self.D
 
     def solve_Av(self):
         tf = self.tf
         if math.isinf(self.alim) or (math.isinf(self.jlim) and self._free_cruise_ok()):
             if math.isinf(self.jlim):
                 h = _brentq(self.residual_free_v, 1e-9 * tf, 0.5 * tf, tf)
-                jm = -self.vlim / self.fn.C2(h)
-                return {"structure": "A+v", "ts": 0.0, "h": h, "jm": jm, "vm": self.vlim,
+                E = self.fn.scale(h)
+                jm = -self.vlim / self.fn.C2(h, E)
+                return {"structure": "A+v", "ts": 0.0, "h": h, "jm": jm, "scale": E, "vm": self.vlim,
                         "segments": [], "cruise": tf - 2.0 * h}
         h = _brentq(self.residual_Av, 0.0, 0.5 * tf, tf)
         ts = self.ts_for_cruise(h)
         a, _, _ = self.start_state(ts)
-        jm = -a / self.fn.S1(h)
+        E = self.fn.scale(h)
+        jm = -a / self.fn.S1(h, E)
         tc = tf - 2.0 * ts - 2.0 * h
         if ts < 0.0 or tc < -1e-12 * tf:
             raise _NoRoot("cruise structure does not fit")
-        return {"structure": "A+v", "ts": ts, "h": h, "jm": jm, "vm": self.vlim,
+        return {"structure": "A+v", "ts": ts, "h": h, "jm": jm, "scale": E, "vm": self.vlim,
                 "segments": self.start_segments(ts), "cruise": max(tc, 0.0)}
 
     def _free_cruise_ok(self):
@@ -180,13 +189,15 @@ class RegenSolver:
             h = _brentq(self.residual_free_v, 1e-9 * self.tf, 0.5 * self.tf, self.tf)
         except _NoRoot:
             return False
-        jm = -self.vlim / self.fn.C2(h)
-        return abs(jm * self.fn.S1(h)) <= self.alim
+        E = self.fn.scale(h)
+        jm = -self.vlim / self.fn.C2(h, E)
+        return abs(jm * self.fn.S1(h, E)) <= self.alim
 
     # -- structure B: braked entry (jerk-saturated, or the family G between B and the double-S)
     def entry_ratio_B(self, h):
         """c = a_entry/jlim when the junction jerk is exactly -jlim: tanh(lambda h)/lambda."""
-        return self.fn.S1(h) / math.cosh(self.lam * h)
+        E = self.fn.scale(h)
+        return self.fn.S1(h, E) / self.fn.cosh(h, E)
 
     def piece_B(self, c, T1):
         """[+j ta, alim tp, -j tb] of total T1 ending at acceleration c jlim."""
@@ -218,19 +229,20 @@ class RegenSolver:
         (c None: the jerk-continuous junction of structure B); residual in 'res'."""
         if c is None:
             c = self.entry_ratio_B(h)
-        jm = -c * self.jlim / self.fn.S1(h) if h > 0.0 else 0.0
+        E = self.fn.scale(h)
+        jm = -c * self.jlim / self.fn.S1(h, E) if h > 0.0 else 0.0
         if cruise:
-            ta, tp, tb = self.piece_B_to_velocity(c, self.vlim + jm * self.fn.C2(h))
+            ta, tp, tb = self.piece_B_to_velocity(c, self.vlim + jm * self.fn.C2(h, E))
             p, v, _ = chain_end(self.segments_B(ta, tp, tb))
             tc = self.tf - 2.0 * (ta + tp + tb + h)
-            res = 2.0 * (p + self.vlim * h + jm * self.fn.S3(h)) + self.vlim * tc - self.D
+            res = 2.0 * (p + self.vlim * h + jm * self.fn.S3(h, E)) + self.vlim * tc - self.D
             vm = self.vlim
         else:
             ta, tp, tb = self.piece_B(c, 0.5 * self.tf - h)
             p, v, _ = chain_end(self.segments_B(ta, tp, tb))
-            vm, tc = v - jm * self.fn.C2(h), 0.0
-            res = p + vm * h + jm * self.fn.S3(h) - 0.5 * self.D
-        return {"structure": "B+v" if cruise else "B", "ts": ta + tp + tb, "h": h, "jm": jm,
+            vm, tc = v - jm * self.fn.C2(h, E), 0.0
+            res = p + vm * h + jm * self.fn.S3(h, E) - 0.5 * self.D
+        return {"structure": "B+v" if cruise else "B", "ts": ta + tp + tb, "h": h, "jm": jm, "scale": E,
                 "vm": vm, "segments": self.segments_B(ta, tp, tb), "cruise": tc, "res": res,
                 "pieces": (ta, tp, tb)}
 
@@ -300,7 +312,7 @@ class RegenSolver:
     def arc_jerk_ok(self, sol):
         if math.isinf(self.jlim):
             return True
-        return abs(sol["jm"]) * math.cosh(self.lam * sol["h"]) <= self.jlim * (1.0 + 1e-12)
+        return abs(sol["jm"]) * self.fn.cosh(sol["h"], sol["scale"]) <= self.jlim * (1.0 + 1e-12)
 
     def solve(self):
         sol = self.solve_A()
@@ -317,16 +329,16 @@ class RegenSolver:
         """Move-frame arcs of a solution (first half, centre, mirrored second half)."""
         tf, D, lam = self.tf, self.D, self.lam
         first = chain_arcs(sol["segments"])
-        ts, h, jm, vm = sol["ts"], sol["h"], sol["jm"], sol["vm"]
+        ts, h, jm, vm, E = sol["ts"], sol["h"], sol["jm"], sol["vm"], sol["scale"]
         if sol["cruise"] <= 0.0 and not sol["structure"].endswith("+v"):
-            centre = [Arc("optimal", ts, 2.0 * h, lam, 0.5 * D, vm, 0.0, jm)] if h > 0 else []
+            centre = (Arc("optimal", ts, 2.0 * h, lam, 0.5 * D, vm, 0.0, jm, E).span("optimal", ts, -h, 2.0 * h)
+                      if h > 0 else [])
             half = first
         else:
             # half arc ending at the cruise: anchor state (pc, vlim, 0, jm) at its end
             pc = 0.5 * D - 0.5 * sol["cruise"] * vm
-            probe = Arc("optimal", ts, h, lam, pc, vm, 0.0, jm)
-            pm, vmid, am, jmid = probe.state(-0.5 * h)
-            half = first + ([Arc("optimal", ts, h, lam, pm, vmid, am, jmid)] if h > 0 else [])
+            probe = Arc("optimal", ts, h, lam, pc, vm, 0.0, jm, E)
+            half = first + (probe.span("optimal", ts, -h, h) if h > 0 else [])
             centre = ([Arc("cruise", ts + h, sol["cruise"], 0.0, 0.5 * D, vm, 0.0, 0.0)]
                       if sol["cruise"] > 0 else [])
         second = [mirror_arc(a, tf, D) for a in reversed(half)]
@@ -347,7 +359,7 @@ def plan_regenerative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
         raise PlannerError(f"regenerative planner found no profile structure for this move ({exc})") from exc
     arcs = to_world(solver.arcs(sol), move)
     traj = Trajectory(arcs, motor, limits, move, "regenerative", _case_name(sol, solver), tm,
-                      switch_times=[a.t0 for a in arcs[1:]], info={"solution": sol})
+                      switch_times=switch_times(arcs), info={"solution": sol})
     traj = finish(traj)
     if sol["structure"].startswith("B"):
         # Near t_min with a cruise at vlim the braked-entry family can come out a hair (~1e-5)

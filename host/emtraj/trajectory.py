@@ -63,6 +63,12 @@ class Samples:
     jerk: np.ndarray
 
 
+def switch_times(arcs) -> list[float]:
+    """The times at which one arc kind gives way to the next (not the joins between the pieces
+    of one arc, `Arc.span`)."""
+    return [a.t0 for prev, a in zip(arcs, arcs[1:]) if a.kind != prev.kind]
+
+
 @dataclass
 class Trajectory:
     """A planned rest-to-rest move.  `arcs` tile [0, duration] in order."""
@@ -93,7 +99,8 @@ class Trajectory:
 
     @property
     def structure(self) -> list[str]:
-        return [a.kind for a in self.arcs]
+        """The arc kinds in order; the pieces a stiff arc is cut into (`Arc.span`) count once."""
+        return [a.kind for i, a in enumerate(self.arcs) if i == 0 or a.kind != self.arcs[i - 1].kind]
 
     @property
     def boundaries(self) -> np.ndarray:
