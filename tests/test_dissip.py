@@ -171,6 +171,25 @@ BEYOND_THE_PAPER = {
         Move(-18.936532249994144, -1025.2501084350652, 2.999395434029852),
         ["jerk_up", "accel", "jerk_down", "coast", "jerk_down", "cruise", "jerk_down", "decel", "jerk_up"],
         "driven-rise/brake"),
+    # randomcases.bench_problem(1057): the same structure, found from the braking time of the
+    # quickest stop from vlim (was a regenerative fallback 2.0 % above the referee)
+    "driven start, free fall to vlim (bench seed 1057)": (
+        Motor(4.810039165195148e-07, 2.1327005686564907e-10, 5.9453239863066226e-05, 76.46200499252413,
+              0.10968201126182556, 5.405097913216612e-05),
+        Limits(267.6466365779469, 1762.4555009973133, 513212.371984483),
+        Move(-87.47119221197389, -387.7747421295396, 1.2775616103051617),
+        ["jerk_up", "accel", "jerk_down", "coast", "jerk_down", "cruise", "jerk_down", "decel", "jerk_up"],
+        "driven-rise/brake"),
+    # randomcases.bench_problem(798): a driven start whose way down to zero torque is an
+    # optimal arc, not a -jlim ramp; then the free fall to vlim, the cruise, the braking piece
+    # (was a regenerative fallback 5.3 % above the referee)
+    "driven start, an arc down to the free fall (bench seed 798)": (
+        Motor(1.2934478175502658e-07, 5.076244720275622e-11, 1.6771760837213062e-05, 10.445340392305152,
+              0.007367497779861044, 9.710705490820757e-06),
+        Limits(20.621712567853063, 334.20673346994846, 76614.13846301632),
+        Move(69.02727620941141, 62.531156057867406, 0.3834208601776964),
+        ["jerk_up", "accel", "optimal", "coast", "jerk_down", "cruise", "jerk_down", "decel", "jerk_up"],
+        "driven-arc-rise/brake"),
     # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
     # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
     # would only add copper loss (was a double-S fallback 26 % above the referee)
@@ -217,6 +236,30 @@ HOIST_LOWERING = {
         Limits(57.79317861891639, math.inf, math.inf),
         Move(74.41635923989412, -36.322413170976844, 14.17985078904361),
         ["coast", "cruise", "short", "optimal"]),
+    # bench_problem(1776): the free fall (13,800 rad/s^2) is faster than alim, so the motor
+    # holds alim (braking the fall), then runs straight into the braking (no cruise), and the
+    # stop leaves the bound before v0: the ride is an unknown.  Was a fallback 3.9 % above
+    "free fall faster than alim, no cruise (bench seed 1776)": (
+        Motor(1.4047918522651018e-09, 4.016860688086467e-13, 2.4063437182314804e-05, 26.77194656033575,
+              0.0017123947600930093, 2.1742188052544636e-05),
+        Limits(math.inf, 4250.8957383046545, 366615.15271114704),
+        Move(47.953371353020344, -72.22151755980751, 0.36863985893056717),
+        ["jerk_up", "accel", "jerk_down", "decel", "short", "optimal", "decel", "jerk_up"]),
+    # bench_problem(605): the same, with a plateau at -alim after the bound (was 1.9 % above)
+    "free fall faster than alim, a stop at -alim (bench seed 605)": (
+        Motor(5.118102257549471e-09, 1.4387196065176359e-11, 0.00013123423799535225, 21.146913218147493,
+              0.005099030667826683, 6.815820131248003e-05),
+        Limits(math.inf, 204.39378362784237, 48655.72973389194),
+        Move(24.326674191622175, -2.1882241217357787, 0.7551554963944757),
+        ["jerk_up", "accel", "jerk_down", "decel", "jerk_up", "short", "optimal", "decel", "jerk_up"]),
+    # bench_problem(1370): no jerk limit, the rise ends at vlim (which fixes its length), the
+    # ride is an unknown (was a double-S fallback 6.3 % above)
+    "rise to vlim, no jerk limit (bench seed 1370)": (
+        Motor(9.819170587183106e-09, 9.926949833696778e-12, 3.704194348227684e-05, 89.5978911433146,
+              0.018075106537723682, 3.479500264889249e-05),
+        Limits(42.752491139594035, 2909.9754362513595, math.inf),
+        Move(41.5545946056412, 35.21773573449646, 0.16328245696397561),
+        ["accel", "cruise", "decel", "short", "optimal", "decel"]),
 }
 
 
@@ -230,11 +273,13 @@ def test_gravity_doing_the_work_rise_cruise_zero_voltage_stop(name):
     fallback 320 times the referee's energy, bench seed 352 (no jerk or acceleration limit) a
     fallback 21 % above it.  They now come out at or a little below the referee
     (0.03-0.04 %: its grid of 300 intervals is coarse against the ~10 ms stop that holds all
-    the cost), and the energy is checked against dense sampling."""
+    the cost), and the energy is checked against dense sampling.  When the free fall is
+    faster than alim the motor holds alim instead, and when no cruise absorbs the time (none,
+    or one pinned at vlim) the ride on the bound is an unknown ("no cruise", "at vlim")."""
     motor, limits, move, structure = HOIST_LOWERING[name]
     tr = plan_dissipative(motor, limits, move)
     sampled_check(tr)
-    assert tr.info.get("family") == "rise/short" and "fallback" not in tr.info
+    assert tr.info.get("family", "").startswith("rise/short") and "fallback" not in tr.info
     assert tr.structure == structure
     d = move.direction
     m = motor.in_move_frame(d)
@@ -242,9 +287,12 @@ def test_gravity_doing_the_work_rise_cruise_zero_voltage_stop(name):
     s = tr.sample(t)
     dense = np.trapezoid(np.maximum(m.power(d * s.vel, d * s.acc), 0.0), t)
     assert tr.energy(False) == pytest.approx(dense, rel=1e-6)
+    # the saving on the baselines: large where the free fall does the work, a few per cent
+    # where the motor has to hold alim against it (bench seeds 1776, 605, 1370)
+    held = "alim" in name or "vlim" in name
     if math.isfinite(limits.jerk) or math.isfinite(limits.acceleration):
-        assert tr.energy(False) < 0.8 * plan_double_s(motor, limits, move).energy(False)
-    assert tr.energy(False) < 0.9 * plan_regenerative(motor, limits, move).energy(False)
+        assert tr.energy(False) < (0.985 if held else 0.8) * plan_double_s(motor, limits, move).energy(False)
+    assert tr.energy(False) < (0.985 if held else 0.9) * plan_regenerative(motor, limits, move).energy(False)
     ref = solve_referee(motor, limits, move, regenerative=False)
     assert ref.energy_J * (1 - 1e-3) <= tr.energy(False) <= ref.energy_J * 1.002, (tr.energy(False), ref.energy_J)
 

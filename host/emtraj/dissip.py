@@ -90,8 +90,10 @@ has shrunk to nothing; near t_min on fast axes it is the optimum), and
 torque -> coast -> braking over T_b, unknowns (tc, T_b) (without a jerk limit the ramp is a
 step onto the coast: "step/brake", "step-cruise/brake"); and, when gravity does the work
 (C' < 0), "rise/brake" (`_rise_members`), "driven-rise/brake" (`_driven_rise_members`: the
-motor drives before the free fall) and "rise/short" (`_rise_short_member`: the stop rides the
-zero-voltage bound to the speed at which the shorted motor holds the load).
+motor drives before the free fall; "driven-arc-rise/brake" with an optimal arc down to zero
+torque) and "rise/short" (`_rise_short_member`: the stop rides the zero-voltage bound towards
+the speed at which the shorted motor holds the load; "no cruise" and "at vlim" with the ride's
+length an unknown).  When the free fall is faster than alim the rise holds alim instead.
 
 The unknowns come from the end conditions (v = 0 and p = D at tf, and the
 time for "short") by scipy.optimize.root (hybr, xtol 1e-13), each member
@@ -526,9 +528,10 @@ class DissipSolver:
     def energy(self, arcs):
         """Integral of max(P, 0) of a member (move frame), by pieces: optimal arcs before
         the first coast or short end at or before the switch, so their torque and velocity
-        are positive and P > 0 (closed form of Arc.regen_energy); coasts and shorts cost
-        nothing; polynomial pieces are integrated exactly between the roots of P; later
-        optimal arcs, whose power may change sign, by the general exact integration.
+        are positive and P > 0 (closed form of Arc.regen_energy; `driving` checks it, since
+        on a hoist lowering an arc can generate); coasts and shorts cost nothing; polynomial
+        pieces are integrated exactly between the roots of P; later optimal arcs, whose power
+        may change sign, by the general exact integration.
         (The returned trajectory's energy is recomputed by Trajectory.energy.)"""
         coef = self.motor.coefficients
         total, rest, braking = 0.0, [], False
@@ -539,7 +542,7 @@ class DissipSolver:
                 continue
             if arc.k == 0.0:
                 total += poly_positive_energy(self.motor, arc.v, arc.a, arc.j, 0.5 * arc.duration)
-            elif not braking:
+            elif not braking and self.driving(arc):
                 total += arc.regen_energy(coef)
             else:
                 rest.append(arc)
@@ -547,6 +550,26 @@ class DissipSolver:
             total += Trajectory(rest, self.motor, self.limits, Move(0.0, self.D, self.tf),
                                 "dissipative", "", 0.0).energy(False)
         return total
+
+    def driving(self, arc):
+        """Torque and speed >= 0 all over an optimal arc, so that P = tau v + (Ra/kt^2) tau^2
+        >= 0 on it.  tau = I a + F v + C = alpha1 e^x + alpha2 + alpha3 e^-x has one
+        stationary point, where tau' = I j + F a = 0: tanh(k s) = -k (I J + F A)/(I A k^2 + F J)
+        about the arc's midpoint state (A, J); it and the ends bound tau (the ends bound v,
+        which is monotone between the stationary points of `interior_extrema`)."""
+        I, F, k, h = self.I, self.F, arc.k, 0.5 * arc.duration
+        pts = [-h, h] + arc.interior_extrema()
+        den = I * arc.a * k * k + F * arc.j
+        if den != 0.0:
+            r = -k * (I * arc.j + F * arc.a) / den
+            if abs(r) < 1.0 and abs(math.atanh(r)) < k * h:
+                pts.append(math.atanh(r) / k)
+        tol = 1e-9 * (I * abs(arc.a) + F * abs(arc.v) + abs(self.C)) + 1e-300
+        for s_ in pts:
+            _, v, a, _ = arc.state(s_)
+            if self.torque(v, a) < -tol or v < -1e-9 * abs(arc.v):
+                return False
+        return True
 
     def peak_ok(self, arcs):
         traj = Trajectory(arcs, self.motor, self.limits, Move(0.0, self.D, self.tf), "dissipative", "", 0.0)
@@ -794,7 +817,7 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
                 tv = max(tf - 2.0 * ta_v, 0.0)  # the cruise, shortened to leave room for a coast
                 out += _ramp_members(solver, [(f * tv, ta_v) for f in (0.9, 0.75, 0.5, 0.25)], to_vlim=True)
     if solver.C < 0.0:  # gravity does the work (a hoist lowering); with or without limits
-        a_c = -solver.C / solver.I
+        a_c = min(-solver.C / solver.I, lim.acceleration)  # the free fall's, or alim (`_rise`)
         if unlimited:  # no double-S: its speed and acceleration time from the mean speed
             v_ds, tj, tp, ta = 1.5 * solver.D / tf, 0.0, 0.0, 0.1 * tf
         out += _rise_members(solver, [(f * v_ds / a_c, ta) for f in (1.0, 0.5, 0.1)])
@@ -804,8 +827,20 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
             return [(f * v_ds / a_c, (1.0 - f * v_ds / a_c / tf) * 0.8 * tf, -2.0 * v0 / T2 ** 2)
                     for f in (1.0, 0.5)]
         out += _rise_short_member(solver, rise_guesses)
+        ride = min(1.0 / solver.mu2, 0.05 * tf)  # a few time constants of the short
+
+        def no_cruise_guesses(T2):  # the rise over a third to half of tf, then the stop
+            return [(f * tf, ride, -2.0 * v0 / T2 ** 2) for f in (0.4, 0.3, 0.2)]
+        out += _rise_short_member(solver, no_cruise_guesses, "no cruise")
+
+        def at_vlim_guesses(T2):  # a cruise at vlim over most of what is left
+            return [(f * tf, ride, -2.0 * v0 / T2 ** 2) for f in (0.6, 0.4, 0.2)]
+        out += _rise_short_member(solver, at_vlim_guesses, "at vlim")
         if math.isfinite(lim.velocity) and not unlimited:
-            out += _driven_rise_members(solver, [(tj + tp, f * ta) for f in (1.0, 0.5)])
+            t_stop = accel_phase_time(lim.velocity, lim.acceleration, lim.jerk)  # from vlim
+            from_vlim = [(f * tf, t_stop) for f in (0.1, 0.05, 0.2)]  # T_b: the quickest stop
+            out += _driven_rise_members(solver, [(tj + tp, f * ta) for f in (1.0, 0.5)] + from_vlim)
+            out += _driven_arc_rise_member(solver, from_vlim, [f * tf for f in (0.1, 0.05, 0.2, 0.3)])
     arc_j0 = None  # the arc's start jerk in the best "arc" member
     for name, guess, scales in prefixes:
         if (name == "braked" and not regen_sol["structure"].startswith("B") and arc_j0 is not None
@@ -870,7 +905,7 @@ def _solve_unknowns(s: DissipSolver, build, guess, scale):
 
     def F(w):
         try:
-            res, _ = build([wi * sc for wi, sc in zip(w, scale)], None)
+            res, _ = build([float(wi) * sc for wi, sc in zip(w, scale)], None)
         except (_Infeasible,) + _NUMERIC:
             return [1e3] * len(w)
         return [r / rs for r, rs in zip(res, res_scale)]
@@ -879,13 +914,13 @@ def _solve_unknowns(s: DissipSolver, build, guess, scale):
                options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
     if not max(abs(r) for r in sol.fun) <= 1e-10:
         return None
-    z = [wi * sc for wi, sc in zip(sol.x, scale)]
+    z = [float(wi) * sc for wi, sc in zip(sol.x, scale)]
     arcs = []
     try:
         _, dmin = build(z, arcs)
+        if dmin < -1e-12 * tf or not s.peak_ok(arcs):
+            return None
     except (_Infeasible,) + _NUMERIC:
-        return None
-    if dmin < -1e-12 * tf or not s.peak_ok(arcs):
         return None
     return arcs, z
 
@@ -970,11 +1005,21 @@ def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
 def _rise(s: DissipSolver, sigma, arcs):
     """The start of a hoist lowering (C' < 0): +jlim (a step without a jerk limit) until the
     torque is zero, the coast (free fall) for sigma, then -jlim (a step) down to a = 0.
+    When the free fall is faster than alim (-C'/I > alim) the motor holds a = alim instead,
+    braking the fall (generating once fast enough): +jlim to alim, alim for sigma, -jlim.
     Returns (pieces, t, p, v) at the end, before the cruise."""
     jl = s.jlim
     if sigma < 0.0:
         raise _Infeasible("negative coast")
     a_c = -s.C / s.I  # the coast's acceleration at rest
+    if a_c >= s.alim:
+        rise = ([("jerk_up", s.t1, jl, None), ("accel", sigma, 0.0, None)] if math.isfinite(jl)
+                else [("accel", sigma, 0.0, s.alim)])
+        p, v, a = chain_end(rise)
+        if arcs is not None:
+            arcs += chain_arcs(rise)
+        down, t, p, v = _fall_and_level(s, sum(d for _, d, _, _ in rise), p, v, a, 0.0, arcs)
+        return [d for _, d, _, _ in rise + down], t, p, v
     if math.isfinite(jl):
         roots = [r for r in real_quadratic_roots(0.5 * s.F * jl, s.I * jl, s.C) if r > 0.0]
         if not roots:
@@ -1040,6 +1085,27 @@ def _rise_members(solver: DissipSolver, guesses):
     return _isolated_member(s, build, guesses, "rise/brake")
 
 
+def _fall_to_vlim_then_brake(s: DissipSolver, t, p, v, a, T_b, arcs):
+    """From zero torque at (t, p, v, a > 0): the free fall (coast) until the -jlim ramp down
+    to a = 0 ends at vlim (its length by brentq), the generating cruise at vlim, and the
+    braking piece over T_b.  Returns (residuals at tf, pieces)."""
+    tf, jl, vl = s.tf, s.jlim, s.vlim
+    if a <= 0.0:
+        raise _Infeasible("the free fall does not gain speed")
+
+    def short_of_vlim(sigma):  # the speed at the end of the ramp down, minus vlim
+        _, v1, a1, _ = _decay_after(s.mu, p, v, a, sigma)
+        return v1 + (0.5 * a1 * a1 / jl if math.isfinite(jl) else 0.0) - vl
+
+    room = tf - T_b - t
+    if room <= 0.0 or short_of_vlim(0.0) > 0.0 or short_of_vlim(room) < 0.0:
+        raise _Infeasible("the free fall does not reach vlim in time")
+    sigma = brentq(short_of_vlim, 0.0, room, xtol=1e-15 * tf, rtol=8.9e-16)
+    down, t, p, v = _fall_and_level(s, t, p, v, a, sigma, arcs)
+    res, durs = _cruise_then_brake(s, t, p, v, T_b, arcs)
+    return res, [d for _, d, _, _ in down] + [sigma] + durs
+
+
 def _driven_rise_members(solver: DissipSolver, guesses):
     """A hoist lowering whose free fall is too slow (C' < 0, -C'/I small against the speed
     the move needs), with the velocity limit: the motor drives first, start(t*) [+jlim,
@@ -1047,7 +1113,7 @@ def _driven_rise_members(solver: DissipSolver, guesses):
     a = 0 ends at vlim, the generating cruise at vlim, and the braking piece over T_b.
     Unknowns (t*, T_b); the coast length follows from reaching vlim (brentq).  The referee's
     optimum on bench seed 909, where the regenerative fallback was 3.6 times its energy."""
-    s, tf, jl, vl = solver, solver.tf, solver.jlim, solver.vlim
+    s = solver
 
     def build(z, arcs):
         ts, T_b = z
@@ -1055,52 +1121,108 @@ def _driven_rise_members(solver: DissipSolver, guesses):
             raise _Infeasible("negative braking")
         segs, (a, v, _) = s.start(ts)
         segs, p, v, a = _down_to_zero_torque(s, segs, v, a)
-        t = sum(d for _, d, _, _ in segs)
-        if a <= 0.0:
-            raise _Infeasible("the free fall does not gain speed")
-
-        def short_of_vlim(sigma):  # the speed at the end of the ramp down, minus vlim
-            _, v1, a1, _ = _decay_after(s.mu, p, v, a, sigma)
-            return v1 + (0.5 * a1 * a1 / jl if math.isfinite(jl) else 0.0) - vl
-
-        room = tf - T_b - t
-        if room <= 0.0 or short_of_vlim(0.0) > 0.0 or short_of_vlim(room) < 0.0:
-            raise _Infeasible("the free fall does not reach vlim in time")
-        sigma = brentq(short_of_vlim, 0.0, room, xtol=1e-15 * tf, rtol=8.9e-16)
         if arcs is not None:
             arcs += chain_arcs(segs)
-        down, t, p, v = _fall_and_level(s, t, p, v, a, sigma, arcs)
-        res, durs = _cruise_then_brake(s, t, p, v, T_b, arcs)
-        return res, min([d for _, d, _, _ in segs + down] + [sigma] + durs)
+        res, durs = _fall_to_vlim_then_brake(s, sum(d for _, d, _, _ in segs), p, v, a, T_b, arcs)
+        return res, min([d for _, d, _, _ in segs] + durs)
 
     return _isolated_member(s, build, guesses, "driven-rise/brake")
 
 
-def _rise_short_member(solver: DissipSolver, guesses):
+def _driven_arc_rise_member(solver: DissipSolver, guesses, c_starts):
+    """`_driven_rise_members` with an optimal arc instead of the -jlim ramp down to zero
+    torque: start(t*), the arc whose acceleration would reach zero c after its start (as in
+    prefix "arc"), cut at the switch (zero torque, a > 0 on a hoist lowering), the free fall
+    to vlim, the cruise and the brake.  Unknowns (t*, T_b) for each c; c, the free length,
+    by the bounded scalar minimiser from the first of `c_starts` that fits.  The referee's
+    optimum on bench seed 798 (the regenerative fallback was 5.3 % above it)."""
+    s, tf = solver, solver.tf
+    if math.isinf(s.vlim):
+        return []
+
+    def build(z, c, arcs):
+        ts, T_b = z
+        if T_b < 0.0:
+            raise _Infeasible("negative braking")
+        segs, t0, centre = s.arc_centre(ts, c)
+        if arcs is not None:
+            arcs += chain_arcs(segs)
+        t, p, v, a, durs = s.arc_to_switch(arcs, t0, centre, -c, ("sigma", 0.0), tf - t0)
+        res, durs2 = _fall_to_vlim_then_brake(s, t, p, v, a, T_b, arcs)
+        return res, min([d for _, d, _, _ in segs] + durs + durs2)
+
+    solved, best = {}, []
+
+    def cost(c):
+        c = float(c)
+        near = sorted(solved, key=lambda q: abs(q - c))[:1]
+        for g in [solved[q] for q in near] + list(guesses):
+            found = _solve_unknowns(s, lambda z, arcs: build(z, c, arcs), g, (tf, tf))
+            if found is not None:
+                solved[c] = found[1]
+                e = s.energy(found[0])
+                if math.isfinite(e) and (not best or e < best[0][0]):
+                    best[:] = [(e, found[0], "driven-arc-rise/brake")]
+                return e
+        return math.inf
+
+    anchor = next((c for c in c_starts if math.isfinite(cost(c))), None)
+    if anchor is None:
+        return []
+    big = 10.0 * best[0][0] + 1e-300
+    minimize_scalar(lambda c: (lambda e: e if math.isfinite(e) else big * (1.0 + abs(c - anchor) / tf))(cost(c)),
+                    bounds=(0.0, tf), method="bounded", options={"xatol": LENGTH_XTOL * tf})
+    return best
+
+
+def _rise_short_member(solver: DissipSolver, guesses, mode="cruise"):
     """The hoist lowering's stop on the zero-voltage bound (not in the paper): after the rise
     and the generating cruise (`_rise_members`), braking is free down to the short-circuit
     bound (the `suffix_short` entry), and riding it is free too.  With C' < 0 the shorted
     motor holds the load at v0 = -C'/(I mu2) (a_short(v0) = 0), so the bound leads to v0,
     where only the last stop plugs: an optimal arc (jerk j2, T2: the costate is not fixed by
-    an earlier arc here, so j2 is an unknown) and the +jlim ramp to rest.  The short is ridden
-    for SHORT_RIDE / mu2 (v within e^-SHORT_RIDE of v0 relative to its entry: the rest of the
-    ride costs nothing either way, the cruise absorbs the time).  Unknowns (coast sigma,
-    cruise tc, j2) from (v, p, t) at tf; the free length T2 by the bounded scalar minimiser.
-    Without it random_problem(100) plugs all through the quickest stop."""
+    an earlier arc here, so j2 is an unknown) and the +jlim ramp to rest.
+
+    mode "cruise": the short is ridden for SHORT_RIDE / mu2 (v within e^-SHORT_RIDE of v0
+    relative to its entry: the rest of the ride costs nothing either way, the cruise absorbs
+    the time).  Unknowns (coast sigma, cruise tc, j2) from (v, p, t) at tf.  Without it
+    random_problem(100) plugs all through the quickest stop.
+
+    When nothing absorbs the time, the ride's length sigma2 is an unknown instead, and the
+    stop leaves the bound before v0: mode "no cruise" (tc = 0: the level-off runs straight
+    into the braking, unknowns (sigma, sigma2, j2); bench seed 1776, whose free fall is faster
+    than alim) and mode "at vlim" (the rise ends at vlim, which fixes sigma; unknowns
+    (tc, sigma2, j2); bench seed 1370).  In every mode the free length T2 is chosen by the
+    bounded scalar minimiser."""
     s, tf = solver, solver.tf
-    sigma2 = min(SHORT_RIDE / s.mu2, 0.2 * tf)
+    ride = min(SHORT_RIDE / s.mu2, 0.2 * tf)
+    if mode == "at vlim":
+        if math.isinf(s.vlim):
+            return []
+        over = lambda sig: _rise(s, sig, None)[3] - s.vlim  # noqa: E731
+        try:
+            if over(0.0) >= 0.0 or over(tf) <= 0.0:
+                return []
+            sigma_v = brentq(over, 0.0, tf, xtol=1e-15 * tf, rtol=8.9e-16)
+        except (_Infeasible,) + _NUMERIC:
+            return []
 
     def build(z, T2, arcs):
-        sigma, tc, j2 = z
-        if tc < 0.0:
-            raise _Infeasible("negative cruise")
+        if mode == "cruise":
+            (sigma, tc, j2), sigma2 = z, ride
+        elif mode == "no cruise":
+            (sigma, sigma2, j2), tc = z, 0.0
+        else:
+            (tc, sigma2, j2), sigma = z, sigma_v
+        if tc < 0.0 or sigma2 < 0.0:
+            raise _Infeasible("negative cruise or ride")
         durs, t, p, v = _rise(s, sigma, arcs)
         segs = [("cruise", tc, 0.0, 0.0)]
         if arcs is not None:
             arcs += chain_arcs(segs, t, p, v)
         p, v, a = chain_end(segs, p, v)
         res, durs2 = s.suffix_short(t + tc, p, v, a, (None, j2), (T2,), sigma2, arcs)
-        return res, min(durs + [tc] + durs2)
+        return res, min(durs + [tc, sigma2] + durs2)
 
     solved = {}
 
@@ -1121,10 +1243,14 @@ def _rise_short_member(solver: DissipSolver, guesses):
             return math.inf
         e = s.energy(arcs)
         if math.isfinite(e) and (not best or e < best[0][0]):
-            best[:] = [(e, arcs, "rise/short")]
+            best[:] = [(e, arcs, "rise/short" if mode == "cruise" else f"rise/short ({mode})")]
         return e
 
-    anchor = next((T2 for T2 in (0.01 * tf, 0.003 * tf, 0.03 * tf, 0.1 * tf) if math.isfinite(cost(T2))), None)
+    # the last stop takes at least v0/alim (+ the ramp): anchors just above that come last
+    t_stop = -s.C / (s.I * s.mu2) / s.alim + s.t1
+    tries = [0.01 * tf, 0.003 * tf, 0.03 * tf, 0.1 * tf] + [f * t_stop for f in (1.02, 1.1, 1.3)
+                                                            if 0.0 < f * t_stop < 0.5 * tf]
+    anchor = next((T2 for T2 in tries if math.isfinite(cost(T2))), None)
     if anchor is None:
         return []
     big = 10.0 * best[0][0] + 1e-300
@@ -1153,7 +1279,11 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     if not candidates:
         # Known gap (issue 3): no family covers this move.
         return _fallback(regen, "no structure fits: " + "; ".join(why))[0]
-    _, best_arcs, family = min(candidates, key=lambda c: c[0])
+    # the cheapest member; among members equal to rounding (a longer zero-voltage ride in
+    # place of a cruise costs the same) the one with the fewest arcs
+    e_min = min(c[0] for c in candidates)
+    _, best_arcs, family = min((c for c in candidates if c[0] <= e_min + TIE_REL * abs(e_min)),
+                               key=lambda c: len(c[1]))
     arcs = [a for a in best_arcs if a.duration > 0.0]
     last = arcs[-1]
     if last.t1 != move.duration:  # the time condition holds to the root tolerance: snap the end
@@ -1167,6 +1297,9 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     # never worse than the feasible baselines (the regenerative profile, the double-S)
     return fallback if e_fallback < traj.energy(False) else traj
 
+
+# Members whose energies differ by less than this (relative) are the same optimum.
+TIE_REL = 1e-9
 
 FALLBACK_MARK = "fallback to the "  # in the case of a fallback, before what it returns
 
