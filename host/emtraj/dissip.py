@@ -1294,8 +1294,9 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     traj.info["family"] = family
     traj = finish(traj)
     fallback, e_fallback = _fallback(regen, "the best member costs more")
-    # never worse than the feasible baselines (the regenerative profile, the double-S)
-    return fallback if e_fallback < traj.energy(False) else traj
+    # never worse than the feasible baselines (the regenerative profile, the double-S), to
+    # TIE_REL: a member that degenerates to the double-S is kept, not flagged as a fallback
+    return fallback if e_fallback < traj.energy(False) * (1 - TIE_REL) else traj
 
 
 # Members whose energies differ by less than this (relative) are the same optimum.
