@@ -190,6 +190,17 @@ BEYOND_THE_PAPER = {
         Move(69.02727620941141, 62.531156057867406, 0.3834208601776964),
         ["jerk_up", "accel", "optimal", "coast", "jerk_down", "cruise", "jerk_down", "decel", "jerk_up"],
         "driven-arc-rise/brake"),
+    # randomcases.bench_problem(671): lambda tf = 946 and lambda alim/jlim = 23, so the optimal
+    # arc cannot turn the jerk ramps' corners: the double-S's acceleration to a free cruise
+    # speed, the cruise, -jlim to zero torque, the coast, the braking piece (was the braked
+    # entry with no coast, 1.8 % above the referee)
+    "free cruise speed, a ramp to the coast (bench seed 671)": (
+        Motor(3.0115262195992117e-06, 8.222733057017373e-06, 0.013491263413323474, 0.13170348372581112,
+              0.3090764950807061),
+        Limits(math.inf, 11079.517219984677, 391115.35530095047),
+        Move(56.09962173227177, -1468.9643491334339, 1.1667926083942177),
+        ["jerk_up", "accel", "jerk_down", "cruise", "jerk_down", "coast", "jerk_down", "decel", "jerk_up"],
+        "ramp-cruise/brake"),
     # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
     # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
     # would only add copper loss (was a double-S fallback 26 % above the referee)

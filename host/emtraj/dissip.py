@@ -88,7 +88,9 @@ and two isolated members, "ramp/brake": start(t*) -> -jlim to zero torque -> coa
 has shrunk to nothing; near t_min on fast axes it is the optimum), and
 "ramp-cruise/brake": the double-S's acceleration to vlim -> cruise tc -> -jlim to zero
 torque -> coast -> braking over T_b, unknowns (tc, T_b) (without a jerk limit the ramp is a
-step onto the coast: "step/brake", "step-cruise/brake"); and, when gravity does the work
+step onto the coast: "step/brake", "step-cruise/brake"; on axes too stiff for the arc to turn
+the jerk ramps' corners also with a free cruise speed below vlim, `_ramp_cruise_member`);
+and, when gravity does the work
 (C' < 0), "rise/brake" (`_rise_members`), "driven-rise/brake" (`_driven_rise_members`: the
 motor drives before the free fall; "driven-arc-rise/brake" with an optimal arc down to zero
 torque) and "rise/short" (`_rise_short_member`: the stop rides the zero-voltage bound towards
@@ -812,6 +814,7 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
                   "cruise": [((ta,), (tj + tp, max(tf - 2.0 * ta, 0.0)))]}
         if math.isfinite(lim.jerk) or math.isfinite(lim.acceleration):
             out += _ramp_members(solver, [(tj + tp, ta)])
+            out += _ramp_cruise_member(solver)
             if math.isfinite(lim.velocity):
                 ta_v = accel_phase_time(lim.velocity, lim.acceleration, lim.jerk)
                 tv = max(tf - 2.0 * ta_v, 0.0)  # the cruise, shortened to leave room for a coast
@@ -955,6 +958,71 @@ def _down_to_zero_torque(s: DissipSolver, segs, v, a):
         raise _Infeasible("the ramp never reaches zero torque")
     segs = segs + [("jerk_down", min(roots), -jl, None)]
     return (segs,) + chain_end(segs)
+
+
+def _ramp_cruise_member(solver: DissipSolver):
+    """"ramp-cruise/brake" below vlim, its cruise speed V the free length: the double-S's
+    acceleration to V, a cruise tc, -jlim to zero torque, the coast and the braking piece over
+    T_b; unknowns (tc, T_b) for each V, and V by the bounded scalar minimiser over
+    (D/tf, min(vlim, 3 D/tf)).  Tried only on axes stiff against their jerk ramps,
+    lambda alim/jlim > STIFF_CORNERS: the optimal arc (width 1/lambda) cannot turn the
+    ramps' corners, so it is a cruise in all but name, and the coast must be reached on a
+    ramp (bench seed 671, lambda tf = 946: the "braked/brake" member, with no coast, was 1.8 %
+    above the referee)."""
+    s, tf, jl = solver, solver.tf, solver.jlim
+    if math.isinf(jl) or math.isinf(s.alim) or s.lam * s.t1 <= STIFF_CORNERS:
+        return []
+    v_lo, v_hi = s.D / tf, min(s.vlim, 3.0 * s.D / tf)
+    solved, best = {}, []
+
+    def cost(V):
+        V = float(V)
+        tj, tp = accel_ramps(V, s.alim, jl)
+        accel = [("jerk_up", tj, jl, None), ("accel", tp, 0.0, None), ("jerk_down", tj, -jl, None)]
+        t_a = sum(d for _, d, _, _ in accel)
+
+        def build(z, arcs):
+            tc, T_b = z
+            if tc < 0.0:
+                raise _Infeasible("negative cruise")
+            segs, p, v, a = _down_to_zero_torque(s, accel + [("cruise", tc, 0.0, None)], V, 0.0)
+            t = sum(d for _, d, _, _ in segs)
+            sigma = tf - T_b - t
+            if sigma < 0.0:
+                raise _Infeasible("no room for the coast")
+            if arcs is not None:
+                arcs += chain_arcs(segs)
+                arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
+            p, v, a, _ = _decay_after(s.mu, p, v, a, sigma)
+            res, durs = s.suffix_brake(t + sigma, p, v, a, None, (), 0.0, arcs)
+            return res, min([d for _, d, _, _ in segs] + [sigma] + durs)
+
+        near = sorted(solved, key=lambda q: abs(q - V))[:1]
+        room = max(tf - 2.0 * t_a, 0.0)  # the double-S's cruise at V: the coast takes some of it
+        for g in [solved[q] for q in near] + [(0.95 * room, 0.5 * t_a), (0.85 * room, 0.5 * t_a), (0.7 * room, t_a)]:
+            found = _solve_unknowns(s, build, g, (tf, tf))
+            if found is not None:
+                solved[V] = found[1]
+                e = s.energy(found[0])
+                if math.isfinite(e) and (not best or e < best[0][0]):
+                    best[:] = [(e, found[0], "ramp-cruise/brake")]
+                return e
+        return math.inf
+
+    v_ds = double_s_phases(s.limits, s.D, tf)[0]  # the coast needs a faster cruise than that
+    anchor = next((V for V in (f * v_ds for f in (1.05, 1.02, 1.1, 1.2)) if v_lo < V < v_hi
+                   and math.isfinite(cost(V))), None)
+    if anchor is None:
+        return []
+    big = 10.0 * best[0][0] + 1e-300
+    minimize_scalar(lambda V: (lambda e: e if math.isfinite(e) else big * (1.0 + abs(V - anchor) / v_hi))(cost(V)),
+                    bounds=(v_lo, v_hi), method="bounded", options={"xatol": LENGTH_XTOL * v_hi})
+    return best
+
+
+# "ramp-cruise/brake" with a free cruise speed is tried when lambda alim/jlim exceeds this:
+# the optimal arc's boundary layer is then this many times shorter than a jerk ramp.
+STIFF_CORNERS = 5.0
 
 
 def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
