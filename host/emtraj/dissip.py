@@ -898,6 +898,22 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     return out, why
 
 
+def _minimise_free_length(cost, anchors, lo, hi, scale):
+    """Eq. 48 for a member outside the families with one free length: from the first of
+    `anchors` where cost is finite, the bounded scalar minimiser over (lo, hi) (xatol
+    LENGTH_XTOL scale); infeasible lengths cost ten times the anchor's energy, growing with
+    the distance to it.  The caller keeps the best member its cost function saw."""
+    for anchor in anchors:
+        e = cost(anchor)
+        if math.isfinite(e):
+            break
+    else:
+        return
+    big = 10.0 * e + 1e-300
+    minimize_scalar(lambda x: (lambda e: e if math.isfinite(e) else big * (1.0 + abs(x - anchor) / scale))(cost(x)),
+                    bounds=(lo, hi), method="bounded", options={"xatol": LENGTH_XTOL * scale})
+
+
 def _solve_unknowns(s: DissipSolver, build, guess, scale):
     """hybr on the end conditions of a member outside the families: build(z, arcs) ->
     (residuals (v, p[, t]) at tf, shortest piece), from `guess`, each unknown scaled by
@@ -977,26 +993,8 @@ def _ramp_cruise_member(solver: DissipSolver):
 
     def cost(V):
         V = float(V)
-        tj, tp = accel_ramps(V, s.alim, jl)
-        accel = [("jerk_up", tj, jl, None), ("accel", tp, 0.0, None), ("jerk_down", tj, -jl, None)]
-        t_a = sum(d for _, d, _, _ in accel)
-
-        def build(z, arcs):
-            tc, T_b = z
-            if tc < 0.0:
-                raise _Infeasible("negative cruise")
-            segs, p, v, a = _down_to_zero_torque(s, accel + [("cruise", tc, 0.0, None)], V, 0.0)
-            t = sum(d for _, d, _, _ in segs)
-            sigma = tf - T_b - t
-            if sigma < 0.0:
-                raise _Infeasible("no room for the coast")
-            if arcs is not None:
-                arcs += chain_arcs(segs)
-                arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
-            p, v, a, _ = _decay_after(s.mu, p, v, a, sigma)
-            res, durs = s.suffix_brake(t + sigma, p, v, a, None, (), 0.0, arcs)
-            return res, min([d for _, d, _, _ in segs] + [sigma] + durs)
-
+        build = _accel_cruise_build(s, V)
+        t_a = accel_phase_time(V, s.alim, jl)
         near = sorted(solved, key=lambda q: abs(q - V))[:1]
         room = max(tf - 2.0 * t_a, 0.0)  # the double-S's cruise at V: the coast takes some of it
         for g in [solved[q] for q in near] + [(0.95 * room, 0.5 * t_a), (0.85 * room, 0.5 * t_a), (0.7 * room, t_a)]:
@@ -1010,19 +1008,47 @@ def _ramp_cruise_member(solver: DissipSolver):
         return math.inf
 
     v_ds = double_s_phases(s.limits, s.D, tf)[0]  # the coast needs a faster cruise than that
-    anchor = next((V for V in (f * v_ds for f in (1.05, 1.02, 1.1, 1.2)) if v_lo < V < v_hi
-                   and math.isfinite(cost(V))), None)
-    if anchor is None:
-        return []
-    big = 10.0 * best[0][0] + 1e-300
-    minimize_scalar(lambda V: (lambda e: e if math.isfinite(e) else big * (1.0 + abs(V - anchor) / v_hi))(cost(V)),
-                    bounds=(v_lo, v_hi), method="bounded", options={"xatol": LENGTH_XTOL * v_hi})
+    _minimise_free_length(cost, [V for V in (f * v_ds for f in (1.05, 1.02, 1.1, 1.2)) if v_lo < V < v_hi],
+                          v_lo, v_hi, v_hi)
     return best
 
 
 # "ramp-cruise/brake" with a free cruise speed is tried when lambda alim/jlim exceeds this:
 # the optimal arc's boundary layer is then this many times shorter than a jerk ramp.
 STIFF_CORNERS = 5.0
+
+
+def _ramp_coast_brake(s: DissipSolver, segs, v, a, T_b, arcs):
+    """After the constant-jerk pieces `segs` (ending at v, a): -jlim to zero torque, the coast
+    up to tf - T_b, and the braking piece over T_b.  Returns (residuals at tf, shortest piece)."""
+    segs, p, v, a = _down_to_zero_torque(s, segs, v, a)
+    t = sum(d for _, d, _, _ in segs)
+    sigma = s.tf - T_b - t
+    if sigma < 0.0:
+        raise _Infeasible("no room for the coast")
+    if arcs is not None:
+        arcs += chain_arcs(segs)
+        arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
+    p, v, a, _ = _decay_after(s.mu, p, v, a, sigma)
+    res, durs = s.suffix_brake(t + sigma, p, v, a, None, (), 0.0, arcs)
+    return res, min([d for _, d, _, _ in segs] + durs)
+
+
+def _accel_cruise_build(s: DissipSolver, V):
+    """build(z, arcs) of "ramp-cruise/brake", z = (tc, T_b): the double-S's acceleration to V,
+    a cruise tc, then `_ramp_coast_brake`."""
+    tj, tp = accel_ramps(V, s.alim, s.jlim)
+    accel = [("jerk_up", tj, s.jlim, None), ("accel", tp, 0.0, None), ("jerk_down", tj, -s.jlim, None)]
+
+    def build(z, arcs):
+        tc, T_b = z
+        if tc < 0.0:
+            raise _Infeasible("negative cruise")
+        segs = accel + [("cruise", tc, 0.0, None)]
+        _, v, a = chain_end(segs)
+        return _ramp_coast_brake(s, segs, v, a, T_b, arcs)
+
+    return build
 
 
 def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
@@ -1039,33 +1065,14 @@ def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
     limit of the arc family as the arc's jerk grows without bound.  The referee takes it
     where the arc would only add copper loss, e.g. a weak-gravity hoist lowering with an
     acceleration limit, where the coast gains speed for free (bench seed 1479)."""
-    s, tf, jl = solver, solver.tf, solver.jlim
-    if to_vlim:
-        tj, tp = accel_ramps(s.vlim, s.alim, jl)  # the double-S's acceleration to vlim
-        accel = [("jerk_up", tj, jl, None), ("accel", tp, 0.0, None), ("jerk_down", tj, -jl, None)]
+    s, jl = solver, solver.jlim
 
-    def build(z, arcs):
-        if to_vlim:
-            tc, T_b = z
-            if tc < 0.0:
-                raise _Infeasible("negative cruise")
-            segs = accel + [("cruise", tc, 0.0, None)]
-            p, v, a = chain_end(segs)
-        else:
-            ts, T_b = z
-            segs, (a, v, p) = s.start(ts)
-        segs, p, v, a = _down_to_zero_torque(s, segs, v, a)
-        t = sum(d for _, d, _, _ in segs)
-        sigma = tf - T_b - t
-        if sigma < 0.0:
-            raise _Infeasible("no room for the coast")
-        if arcs is not None:
-            arcs += chain_arcs(segs)
-            arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
-        p, v, a, _ = _decay_after(s.mu, p, v, a, sigma)
-        res, durs = s.suffix_brake(t + sigma, p, v, a, None, (), 0.0, arcs)
-        return res, min([d for _, d, _, _ in segs] + durs)
+    def build_start(z, arcs):
+        ts, T_b = z
+        segs, (a, v, _) = s.start(ts)
+        return _ramp_coast_brake(s, segs, v, a, T_b, arcs)
 
+    build = _accel_cruise_build(s, s.vlim) if to_vlim else build_start
     name = "step" if math.isinf(jl) else "ramp"
     return _isolated_member(s, build, guesses, f"{name}-cruise/brake" if to_vlim else f"{name}/brake")
 
@@ -1234,12 +1241,7 @@ def _driven_arc_rise_member(solver: DissipSolver, guesses, c_starts):
                 return e
         return math.inf
 
-    anchor = next((c for c in c_starts if math.isfinite(cost(c))), None)
-    if anchor is None:
-        return []
-    big = 10.0 * best[0][0] + 1e-300
-    minimize_scalar(lambda c: (lambda e: e if math.isfinite(e) else big * (1.0 + abs(c - anchor) / tf))(cost(c)),
-                    bounds=(0.0, tf), method="bounded", options={"xatol": LENGTH_XTOL * tf})
+    _minimise_free_length(cost, c_starts, 0.0, tf, tf)
     return best
 
 
@@ -1318,12 +1320,7 @@ def _rise_short_member(solver: DissipSolver, guesses, mode="cruise"):
     t_stop = -s.C / (s.I * s.mu2) / s.alim + s.t1
     tries = [0.01 * tf, 0.003 * tf, 0.03 * tf, 0.1 * tf] + [f * t_stop for f in (1.02, 1.1, 1.3)
                                                             if 0.0 < f * t_stop < 0.5 * tf]
-    anchor = next((T2 for T2 in tries if math.isfinite(cost(T2))), None)
-    if anchor is None:
-        return []
-    big = 10.0 * best[0][0] + 1e-300
-    minimize_scalar(lambda T2: (lambda e: e if math.isfinite(e) else big * (1.0 + abs(T2 - anchor) / tf))(cost(T2)),
-                    bounds=(0.0, 0.5 * tf), method="bounded", options={"xatol": LENGTH_XTOL * tf})
+    _minimise_free_length(cost, tries, 0.0, 0.5 * tf, tf)
     return best
 
 
