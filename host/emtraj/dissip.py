@@ -898,20 +898,41 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     return out, why
 
 
-def _minimise_free_length(cost, anchors, lo, hi, scale):
-    """Eq. 48 for a member outside the families with one free length: from the first of
-    `anchors` where cost is finite, the bounded scalar minimiser over (lo, hi) (xatol
-    LENGTH_XTOL scale); infeasible lengths cost ten times the anchor's energy, growing with
-    the distance to it.  The caller keeps the best member its cost function saw."""
+def _free_length_member(s: DissipSolver, build_at, guesses_at, anchors, lo, hi, scale, family,
+                        unknown_scale=None):
+    """A member outside the families with one free length x: for each x, the unknowns by
+    `_solve_unknowns` on build_at(x) (continuation: from the nearest solved x first, then
+    guesses_at(x); each unknown scaled by unknown_scale(guess), tf by default), and x by
+    Eq. 48: the bounded scalar minimiser over (lo, hi) (xatol LENGTH_XTOL scale) from the
+    first of `anchors` that fits; infeasible lengths cost ten times the anchor's energy,
+    growing with the distance to it.  [(energy, arcs, family)] of the best seen, or []."""
+    solved, best = {}, []
+    unknown_scale = unknown_scale or (lambda g: (s.tf,) * len(g))
+
+    def cost(x):
+        x = float(x)
+        build = build_at(x)
+        near = sorted(solved, key=lambda q: abs(q - x))[:1]
+        for g in [solved[q] for q in near] + list(guesses_at(x)):
+            found = _solve_unknowns(s, build, g, unknown_scale(g))
+            if found is not None:
+                solved[x] = found[1]
+                e = s.energy(found[0])
+                if math.isfinite(e) and (not best or e < best[0][0]):
+                    best[:] = [(e, found[0], family)]
+                return e
+        return math.inf
+
     for anchor in anchors:
         e = cost(anchor)
         if math.isfinite(e):
             break
     else:
-        return
+        return []
     big = 10.0 * e + 1e-300
     minimize_scalar(lambda x: (lambda e: e if math.isfinite(e) else big * (1.0 + abs(x - anchor) / scale))(cost(x)),
                     bounds=(lo, hi), method="bounded", options={"xatol": LENGTH_XTOL * scale})
+    return best
 
 
 def _solve_unknowns(s: DissipSolver, build, guess, scale):
@@ -989,28 +1010,16 @@ def _ramp_cruise_member(solver: DissipSolver):
     if math.isinf(jl) or math.isinf(s.alim) or s.lam * s.t1 <= STIFF_CORNERS:
         return []
     v_lo, v_hi = s.D / tf, min(s.vlim, 3.0 * s.D / tf)
-    solved, best = {}, []
 
-    def cost(V):
-        V = float(V)
-        build = _accel_cruise_build(s, V)
+    def guesses(V):  # the double-S's cruise at V, part of it left to the coast
         t_a = accel_phase_time(V, s.alim, jl)
-        near = sorted(solved, key=lambda q: abs(q - V))[:1]
-        room = max(tf - 2.0 * t_a, 0.0)  # the double-S's cruise at V: the coast takes some of it
-        for g in [solved[q] for q in near] + [(0.95 * room, 0.5 * t_a), (0.85 * room, 0.5 * t_a), (0.7 * room, t_a)]:
-            found = _solve_unknowns(s, build, g, (tf, tf))
-            if found is not None:
-                solved[V] = found[1]
-                e = s.energy(found[0])
-                if math.isfinite(e) and (not best or e < best[0][0]):
-                    best[:] = [(e, found[0], "ramp-cruise/brake")]
-                return e
-        return math.inf
+        room = max(tf - 2.0 * t_a, 0.0)
+        return [(0.95 * room, 0.5 * t_a), (0.85 * room, 0.5 * t_a), (0.7 * room, t_a)]
 
     v_ds = double_s_phases(s.limits, s.D, tf)[0]  # the coast needs a faster cruise than that
-    _minimise_free_length(cost, [V for V in (f * v_ds for f in (1.05, 1.02, 1.1, 1.2)) if v_lo < V < v_hi],
-                          v_lo, v_hi, v_hi)
-    return best
+    return _free_length_member(s, lambda V: _accel_cruise_build(s, V), guesses,
+                               [V for V in (f * v_ds for f in (1.05, 1.02, 1.1, 1.2)) if v_lo < V < v_hi],
+                               v_lo, v_hi, v_hi, "ramp-cruise/brake")
 
 
 # "ramp-cruise/brake" with a free cruise speed is tried when lambda alim/jlim exceeds this:
@@ -1226,23 +1235,8 @@ def _driven_arc_rise_member(solver: DissipSolver, guesses, c_starts):
         res, durs2 = _fall_to_vlim_then_brake(s, t, p, v, a, T_b, arcs)
         return res, min([d for _, d, _, _ in segs] + durs + durs2)
 
-    solved, best = {}, []
-
-    def cost(c):
-        c = float(c)
-        near = sorted(solved, key=lambda q: abs(q - c))[:1]
-        for g in [solved[q] for q in near] + list(guesses):
-            found = _solve_unknowns(s, lambda z, arcs: build(z, c, arcs), g, (tf, tf))
-            if found is not None:
-                solved[c] = found[1]
-                e = s.energy(found[0])
-                if math.isfinite(e) and (not best or e < best[0][0]):
-                    best[:] = [(e, found[0], "driven-arc-rise/brake")]
-                return e
-        return math.inf
-
-    _minimise_free_length(cost, c_starts, 0.0, tf, tf)
-    return best
+    return _free_length_member(s, lambda c: (lambda z, arcs: build(z, c, arcs)), lambda c: guesses,
+                               c_starts, 0.0, tf, tf, "driven-arc-rise/brake")
 
 
 def _rise_short_member(solver: DissipSolver, guesses, mode="cruise"):
@@ -1294,34 +1288,13 @@ def _rise_short_member(solver: DissipSolver, guesses, mode="cruise"):
         res, durs2 = s.suffix_short(t + tc, p, v, a, (None, j2), (T2,), sigma2, arcs)
         return res, min(durs + [tc, sigma2] + durs2)
 
-    solved = {}
-
-    def solve(T2):
-        near = sorted(solved, key=lambda q: abs(q - T2))[:1]
-        for g in [solved[q] for q in near] + list(guesses(T2)):
-            found = _solve_unknowns(s, lambda z, arcs: build(z, T2, arcs), g, (tf, tf, max(abs(g[2]), 1e-300)))
-            if found is not None:
-                solved[T2] = found[1]
-                return found[0]
-        return None
-
-    best = []
-
-    def cost(T2):
-        arcs = solve(float(T2))
-        if arcs is None:
-            return math.inf
-        e = s.energy(arcs)
-        if math.isfinite(e) and (not best or e < best[0][0]):
-            best[:] = [(e, arcs, "rise/short" if mode == "cruise" else f"rise/short ({mode})")]
-        return e
-
     # the last stop takes at least v0/alim (+ the ramp): anchors just above that come last
     t_stop = -s.C / (s.I * s.mu2) / s.alim + s.t1
     tries = [0.01 * tf, 0.003 * tf, 0.03 * tf, 0.1 * tf] + [f * t_stop for f in (1.02, 1.1, 1.3)
                                                             if 0.0 < f * t_stop < 0.5 * tf]
-    _minimise_free_length(cost, tries, 0.0, 0.5 * tf, tf)
-    return best
+    return _free_length_member(s, lambda T2: (lambda z, arcs: build(z, T2, arcs)), guesses, tries, 0.0, 0.5 * tf,
+                               tf, "rise/short" if mode == "cruise" else f"rise/short ({mode})",
+                               lambda g: (tf, tf, max(abs(g[2]), 1e-300)))
 
 
 # The zero-voltage ride of "rise/short", in time constants 1/mu2 of the shorted motor.
