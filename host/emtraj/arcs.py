@@ -245,8 +245,7 @@ class Arc:
         midpoints need only cosh(k s), |k s| <= k h."""
         h = 0.5 * self.duration
         if self.k * h > ENERGY_MAX_KH or self.scale != 0.0:
-            return sum(piece.regen_energy(coef)
-                       for piece in self.span(self.kind, 0.0, -h, self.duration, 2.0 * ENERGY_MAX_KH))
+            return sum(piece.regen_energy(coef) for piece in self.span(self.kind, 0.0, -h, self.duration))
         I_ch, I_ch2, I_S1S1, I_C2, I_C2C2, I_chC2 = arc_integrals(self.k, h)
         vc, ac, jc = self.v, self.a, self.j
         int_a2 = ac * ac * I_ch2 + jc * jc * I_S1S1
@@ -257,9 +256,12 @@ class Arc:
         return (coef.R * int_a2 + coef.Q * int_v2 + coef.alpha * int_va + coef.beta * int_v
                 + coef.gamma * int_a + coef.delta * 2.0 * h)
 
-    def span(self, kind: str, t0: float, s0: float, duration: float, max_kx: float = 600.0):
+    def span(self, kind: str, t0: float, s0: float, duration: float, max_kx: float | None = None):
         """This arc over its local times [s0, s0 + duration], placed at time t0, as plain arcs
-        (E = 0) of k d <= max_kx each: equal pieces, each built from the state at its midpoint."""
+        (E = 0) of k d <= max_kx each: equal pieces, each built from the state at its midpoint.
+        By default max_kx = 2 ENERGY_MAX_KH, so that each piece integrates in closed form."""
+        if max_kx is None:
+            max_kx = 2.0 * ENERGY_MAX_KH
         n = max(1, math.ceil(self.k * duration / max_kx))
         d = duration / n
         return [Arc(kind, t0 + i * d, d, self.k, *self.state(s0 + (i + 0.5) * d)) for i in range(n)]
