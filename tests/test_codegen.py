@@ -277,7 +277,9 @@ def test_arc_table_round_trips_exactly(lab_axis):
 def test_float_literals():
     assert codegen.c_real(0.1) == "EMTRAJ_R(0.1)"
     assert codegen.c_real(-2.0) == "EMTRAJ_R(-2.0)"
-    assert codegen.c_real(1e-300) == "EMTRAJ_R(1e-300)"
+    # below float's smallest normal: 0 (the header builds in float too)
+    assert codegen.c_real(1e-300) == "EMTRAJ_R(0.0)" and codegen.c_real(-2e-39) == "EMTRAJ_R(0.0)"
+    assert codegen.c_real(1.2e-38) == "EMTRAJ_R(1.2e-38)"
     assert codegen.c_real(math.inf) == "((emtraj_real)INFINITY)"
     rng = np.random.default_rng(0)
     for x in rng.normal(size=1000) * 10.0 ** rng.integers(-30, 30, 1000):
@@ -424,3 +426,34 @@ def test_gen_profiles(tmp_path):
         assert f'#define EMTRAJ_TRAJ_PLANNER "{planner}"' in (tmp_path / prof / "emtraj_trajectory.h").read_text()
     assert cli(["gen", str(LAB), "--out", str(tmp_path / "r"), "--regenerative"]) == 0
     assert '"regenerative"' in (tmp_path / "r" / "emtraj_trajectory.h").read_text()
+
+
+def test_stiff_profile_header_builds_in_float(tmp_path):
+    """bench_problem(438) (lambda tf = 1480): the pieces of its long optimal arc hold centre
+    states down to ~1e-300, below float's range; the header still builds in float (gcc
+    -Werror refused those literals) and its arc table matches the profile."""
+    from emtraj.randomcases import bench_problem
+    from emtraj.regen import plan_regenerative
+    from emtraj.sim import build_simulator
+    p = bench_problem(438)
+    traj = plan_regenerative(p.motor, p.limits, p.move)
+    assert any(0.0 < abs(a.a) < codegen.FLT_MIN for a in traj.arcs)
+    m, lim = p.motor, p.limits
+    toml = tmp_path / "stiff.toml"
+    toml.write_text(
+        "[motor]\n" + "".join(f"{k} = {getattr(m, k)!r}\n" for k in
+                              ("inertia", "viscous_friction", "constant_torque", "resistance", "torque_constant"))
+        + "[limits]\n" + "".join(f"{k} = {getattr(lim, k)!r}\n" for k in ("velocity", "acceleration", "jerk")
+                                  if math.isfinite(getattr(lim, k)))
+        + f"[move]\nstart = {p.move.start!r}\nend = {p.move.end!r}\nduration = {p.move.duration!r}\n")
+    axis = load_axis(toml)
+    gen = tmp_path / "gen"
+    gen.mkdir()
+    for name, text in codegen.render(axis, traj, "coeffs").items():
+        (gen / name).write_text(text)
+    t = (gen / "emtraj_trajectory.h").read_text()
+    vals = _literals(t[t.index("emtraj_trajectory_arcs["):t.index("};")])
+    want = [x if abs(x) >= codegen.FLT_MIN else 0.0
+            for a in traj.arcs for x in (a.t0, a.t_mid, a.duration, a.k, a.p, a.v, a.a, a.j)]
+    assert vals == want
+    assert build_simulator(gen, "float", cache_dir=tmp_path / "cache").exists()

@@ -110,13 +110,23 @@ def float_literal(x: float) -> str:
     return r
 
 
+# float's smallest normal number.  The same header builds in float and in double.
+FLT_MIN = 1.1754943508222875e-38
+
+
 def c_real(x) -> str:
-    """An emtraj_real literal: EMTRAJ_R(1.25) (1.25f in float builds); INFINITY for inf."""
+    """An emtraj_real literal: EMTRAJ_R(1.25) (1.25f in float builds); INFINITY for inf.
+
+    A magnitude below FLT_MIN is written as 0.0: in a float build it would be flushed (gcc's
+    -Werror=overflow refuses the literal) or kept as a slow denormal, and in SI units it is
+    zero for any axis (the centre states of a stiff arc's pieces, ~ e^{-lambda h}, are such)."""
     x = float(x)
     if math.isnan(x):
         raise EmtrajError("NaN cannot go into the generated C")
     if math.isinf(x):
         return "((emtraj_real)INFINITY)" if x > 0 else "(-(emtraj_real)INFINITY)"
+    if abs(x) < FLT_MIN:
+        x = 0.0
     return f"EMTRAJ_R({float_literal(x)})"
 
 
