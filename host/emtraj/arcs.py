@@ -216,7 +216,11 @@ class Arc:
 
     def state(self, s: float):
         """(p, v, a, j) at local time s from the midpoint (scalar)."""
-        ch, S1, C2, S3 = basis(self.k, s, self.scale)
+        if self.scale == 0.0:  # `basis` with E = 0, inline: this is the planners' hot path
+            x = self.k * s
+            ch, S1, C2, S3 = math.cosh(x), s * shc(x), s * s * chc(x), s * s * s * sh3(x)
+        else:
+            ch, S1, C2, S3 = basis(self.k, s, self.scale)
         return (self.p + self.v * s + self.a * C2 + self.j * S3,
                 self.v + self.a * S1 + self.j * C2,
                 self.a * ch + self.j * S1,
