@@ -377,18 +377,18 @@ class DissipSolver:
         if arcs is not None and tc > 0.0:
             arcs.append(Arc("cruise", t, tc, 0.0, pe + 0.5 * vl * tc, vl, 0.0, 0.0))
         t += tc
+        centre = (pe + vl * tc, vl, 0.0, jm, E)  # the second arc's, where it leaves vlim
         if math.isinf(self.jlim):
             # without a jerk limit the acceleration steps from the cruise onto the coast
             # (zero torque) at once: the referee's optimum, no second arc
             sigma = length[1] if length[0] == "sigma" else length[1] - t
             if sigma < 0.0:
                 raise _Infeasible("the coast would start before the cruise ends")
-            p2, a2 = pe + vl * tc, -(self.F * vl + self.C) / self.I
+            p2, a2 = centre[0], -(self.F * vl + self.C) / self.I
             if arcs is not None and sigma > 0.0:
                 arcs.append(arc_from_start("coast", t, sigma, self.mu, p2, vl, a2, -self.mu * a2))
             p2, v2, a2, _ = _decay_after(self.mu, p2, vl, a2, sigma)
-            return t + sigma, p2, v2, a2, (vl, jm * math.exp(-E)), [d for _, d, _, _ in segs] + [h, tc, sigma]
-        centre = (pe + vl * tc, vl, 0.0, jm, E)
+            return t + sigma, p2, v2, a2, self.costate(centre), [d for _, d, _, _ in segs] + [h, tc, sigma]
         t, p2, v2, a2, durs = self.arc_to_switch(arcs, t, centre, 0.0, length, tf - t)
         return t, p2, v2, a2, self.costate(centre), [d for _, d, _, _ in segs] + [h, tc] + durs
 
