@@ -25,10 +25,10 @@ class ArcFns:
     def scale(self, h):
         return centre_scale(self.k, h)
 
+    # the plain basis inline (the residuals' hot path); `basis` for E > 0
     def cosh(self, s, E=0.0):
-        return basis(self.k, s, E)[0]
+        return math.cosh(self.k * s) if E == 0.0 else basis(self.k, s, E)[0]
 
-    # S1, C2, S3 keep the plain basis inline (the residuals' hot path); `basis` for E > 0
     def S1(self, s, E=0.0):
         return s * shc(self.k * s) if E == 0.0 else basis(self.k, s, E)[1]
 
