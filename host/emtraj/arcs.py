@@ -61,14 +61,16 @@ def chc(x: float) -> float:
     return 0.5 * h * h
 
 
+_C0, _C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8 = SH3_SERIES
+
+
 def sh3(x: float) -> float:
-    """(sinh(x) - x)/x^3."""
-    if abs(x) < SH3_SERIES_RADIUS:
+    """(sinh(x) - x)/x^3 (the series by Horner's rule, written out: this is on the planners'
+    hot path, and a loop costs three times as much)."""
+    if -SH3_SERIES_RADIUS < x < SH3_SERIES_RADIUS:
         x2 = x * x
-        acc = 0.0
-        for c in reversed(SH3_SERIES):
-            acc = acc * x2 + c
-        return acc
+        return (((((((_C8 * x2 + _C7) * x2 + _C6) * x2 + _C5) * x2 + _C4) * x2 + _C3) * x2 + _C2) * x2
+                + _C1) * x2 + _C0
     return (math.sinh(x) - x) / (x * x * x)
 
 
@@ -216,9 +218,15 @@ class Arc:
 
     def state(self, s: float):
         """(p, v, a, j) at local time s from the midpoint (scalar)."""
-        if self.scale == 0.0:  # `basis` with E = 0, inline: this is the planners' hot path
+        if self.scale == 0.0:  # `basis` with E = 0, inline (shc, chc too): the planners' hot path
             x = self.k * s
-            ch, S1, C2, S3 = math.cosh(x), s * shc(x), s * s * chc(x), s * s * s * sh3(x)
+            xh = 0.5 * x
+            if xh != 0.0:
+                h = math.sinh(xh) / xh
+                S1, C2 = s * (math.sinh(x) / x), s * s * (0.5 * h * h)
+            else:
+                S1, C2 = s, s * s * 0.5
+            ch, S3 = math.cosh(x), s * s * s * sh3(x)
         else:
             ch, S1, C2, S3 = basis(self.k, s, self.scale)
         return (self.p + self.v * s + self.a * C2 + self.j * S3,
