@@ -101,12 +101,13 @@ The unknowns come from the end conditions (v = 0 and p = D at tf, and the
 time for "short") by scipy.optimize.root (hybr, xtol 1e-13), each member
 seeding its neighbours (continuation); the free lengths -- T_b for "brake",
 (sigma, sigma2) for "short" -- by Eq. 48: a bounded scalar minimisation (1-D) or
-Powell's method (2-D) of the exact energy.  The cheapest feasible member of all
-families wins.  Families are skipped when they cannot matter: "short" when
-the best "brake" member spends less than SHORT_GAIN_MIN of its energy braking,
-"cruise" when the best "arc" member stays CRUISE_MARGIN below vlim, and "braked"
-unless the regenerative optimum has a braked entry or the best "arc" member
-starts with a jerk near jlim (BRAKED_ENTRY_JERK).
+Powell's cycle of line searches (2-D, `_descend_plane`) of the exact energy.  The
+cheapest feasible member of all families wins.  Families are skipped when they cannot
+matter: "short" when the best "brake" member spends less than SHORT_GAIN_MIN of its
+energy braking (and "braked/short" when no "braked/brake" member fits), "cruise" when
+the best "arc" member stays CRUISE_MARGIN below vlim, and "braked" unless the
+regenerative optimum has a braked entry or the best "arc" member starts with a jerk
+near jlim (BRAKED_ENTRY_JERK).
 
 When the regenerative optimum never has negative power it is also the
 dissipative optimum (the cost is the same function there, and it is the
@@ -139,12 +140,50 @@ class _Infeasible(Exception):
 # is the costly case (scipy's default budget is 200 (n + 1)), and a member that does not
 # converge from its neighbour within the warm budget is reached by halving the gap instead.
 ROOT_XTOL = 1e-13
+# A solve stops once the end conditions (v, p, t: relative to D/tf, D, tf) are met to
+# ROOT_FTOL: a few ulps, where hybr's step test alone goes on for 5-15 evaluations
+# hunting in the rounding.  The time is held to 1e-15: the last piece absorbs its error
+# (`plan_dissipative`), and on a +jlim ramp that moves the final acceleration by jlim dt.
+ROOT_FTOL = (1e-13, 1e-13, 1e-15)
 ROOT_MAXFEV = 100
 ROOT_MAXFEV_WARM = 40  # from a solved neighbour (converged ones take 10-20; failures are the cost)
 # The free lengths' tolerance, relative to tf: the energy is flat to second order at its
 # minimum, so ~1e-12 relative (1e-4 would save 5-25 % of the time for ~1e-8 of energy).
 LENGTH_XTOL = 1e-6
 _NUMERIC = (ArithmeticError, ValueError)
+
+
+def _hybr(F, z0, maxfev):
+    """scipy's hybr on the scaled end conditions F(z) from z0: (z, message), z None unless
+    every residual is within 1e-10.  The end conditions are what counts: hybr's own test
+    is on the step, and can report no progress at a solution ("not <=" also rejects NaN).
+
+    F is a member build (tens of microseconds), and scipy evaluates it at z0 twice (its
+    shape check, then hybrd's first call): the last evaluation is kept."""
+    last = [None, None]
+    tol_v, tol_p, tol_t = ROOT_FTOL
+
+    def cached(z):
+        key = tuple(z)
+        if key != last[0]:
+            r = F(z)
+            last[0], last[1] = key, r
+            if abs(r[0]) <= tol_v and abs(r[1]) <= tol_p and (len(r) < 3 or abs(r[2]) <= tol_t):
+                raise _Solved(np.array(z))
+        return last[1]
+
+    try:
+        sol = root(cached, z0, method="hybr", options={"xtol": ROOT_XTOL, "maxfev": maxfev})
+    except _Solved as done:
+        return done.z, "solved"
+    if not max(abs(r) for r in sol.fun) <= 1e-10:
+        return None, sol.message
+    return sol.x, sol.message
+
+
+class _Solved(Exception):
+    def __init__(self, z):
+        self.z = z
 
 
 def _state_after(k, p, v, a, j, s):
@@ -202,18 +241,17 @@ class DissipSolver:
         return self.regen.start_segments(ts), self.regen.start_state(ts)
 
     # -- switch time (Eqs. 37-40) ---------------------------------------------
-    def switch_time(self, centre, s0, s_max):
+    def switch_time(self, arc, s0, s_max):
         """First s in (0, s_max] after local time s0 where the torque is zero (Eqs. 37-40), or None.
 
-        `centre` is the state (p, v, a, j[, E]) of an optimal arc at its local time 0 and the
-        arc starts at s0 (s0 = 0: the start state itself; s0 < 0: centred where a = 0,
-        which stays well conditioned on stiff arcs, lambda T >> 1; a and j held times e^{E},
-        `arcs.basis`).  With z = exp(lambda s), a = P z + M / z, P = (a_c + j_c/lambda)/2,
+        `arc` is an optimal arc held by its state (p, v, a, j[, E]) at its local time 0 (a
+        probe: Arc("optimal", 0, 0, lambda, *centre)), and it starts at s0 (s0 = 0: the start
+        state itself; s0 < 0: centred where a = 0, which stays well conditioned on stiff arcs,
+        lambda T >> 1; a and j held times e^{E}, `arcs.basis`).  With z = exp(lambda s), a = P z + M / z, P = (a_c + j_c/lambda)/2,
         M = (a_c - j_c/lambda)/2, and v = v_c - j_c/lambda^2 + (P z - M/z)/lambda, so
         z tau = alpha1 z^2 + alpha2 z + alpha3.  With the scale, z = e^{E} w and P, M, alpha1,
         alpha3 held times e^{E}: alpha1 w^2 + alpha2 w + alpha3 e^{-2E} = 0, solved for log w.
         """
-        arc = Arc("optimal", 0.0, 0.0, self.lam, *centre)
         ac, jc, E = arc.a, arc.j, arc.scale
         I, F, C, lam = self.I, self.F, self.C, self.lam
         _, v0, a0, j0 = arc.state(s0)
@@ -251,14 +289,14 @@ class DissipSolver:
         length = ("sigma", sigma): a coast of length sigma; ("brake", t_b): the coast ends
         at t_b (sigma = t_b - t_m).  For sigma < 0 the arc is left before the switch, at
         t_m + sigma.  Returns (t, p, v, a, durations)."""
-        tm = self.switch_time(centre, s0, s_max)
+        probe = Arc("optimal", 0.0, 0.0, self.lam, *centre)
+        tm = self.switch_time(probe, s0, s_max)
         if tm is None:
             raise _Infeasible("torque never reaches zero")
         sigma = length[1] if length[0] == "sigma" else length[1] - (t + tm)
         s_end = tm + min(sigma, 0.0)
         if s_end < 0.0:
             raise _Infeasible("arc shorter than zero")
-        probe = Arc("optimal", 0.0, 0.0, self.lam, *centre)
         if arcs is not None and s_end > 0.0:
             arcs += probe.span("optimal", t, s0, s_end)
         t += s_end
@@ -613,13 +651,10 @@ class Family:
                 return [1e3] * len(z)
             return [r / rs for r, rs in zip(res, res_scale)]
 
-        sol = root(F, [g / sc for g, sc in zip(guess, self.scales)], method="hybr",
-                   options={"xtol": ROOT_XTOL, "maxfev": maxfev or ROOT_MAXFEV})
-        # the end conditions are what counts: hybr's own test is on the step, and can report
-        # no progress at a solution ("not <=" also rejects NaN)
-        if not max(abs(r) for r in sol.fun) <= 1e-10:
-            raise _Infeasible(sol.message)
-        x = [float(zi) * sc for zi, sc in zip(sol.x, self.scales)]
+        z, message = _hybr(F, [g / sc for g, sc in zip(guess, self.scales)], maxfev or ROOT_MAXFEV)
+        if z is None:
+            raise _Infeasible(message)
+        x = [float(zi) * sc for zi, sc in zip(z, self.scales)]
         try:
             arcs, _, dmin = self.build(x, params)
         except _NUMERIC as exc:
@@ -628,10 +663,12 @@ class Family:
             raise _Infeasible("negative piece duration")
         return arcs, x
 
-    def cost_function(self, cold_guess, solved=None):
+    def cost_function(self, cold_guess, solved=None, thorough=True):
         """Energy of the member at params (inf when none fits), by continuation: each
         solved member seeds its neighbours; when that fails the gap is halved (3 times)
-        so that the root finder follows the family instead of jumping branches."""
+        so that the root finder follows the family instead of jumping branches.  With
+        thorough=False only the nearest solved member seeds it (for `_descend`, whose steps
+        are short: a failure there is the family's end, and costs one warm solve)."""
         solved = {} if solved is None else solved
 
         def solve(params, depth=0):
@@ -639,6 +676,8 @@ class Family:
             # from the nearest solved member, then from the cold guess (a failure of both
             # means the member is past the family's end, or too far: halve the gap)
             guesses = [(solved[near[0]], ROOT_MAXFEV_WARM)] if near else []
+            if not thorough:
+                depth = 1 if near else 0  # no cold guess, no halving (below)
             # The cold guess before the first halving and after the last: from the gaps between
             # it rarely meets the family where the neighbour did not (13 times in 1,300 tries on
             # seeds 0-29, a quarter of all evaluations), but where the continuation has run out
@@ -651,7 +690,7 @@ class Family:
                     continue
                 solved[params] = x
                 return arcs
-            if near and depth < 3:
+            if near and depth < 3 and thorough:
                 mid = tuple(0.5 * (a + b) for a, b in zip(params, near[0]))
                 if solve(mid, depth + 1) is not None:
                     return solve(params, depth + 1)
@@ -676,7 +715,8 @@ class Family:
     def minimise(self, cold_guess, starts, by_braking_time=True, direct=()):
         """Eq. 48: bounded scalar minimisation over the braking time T_b (xatol 1e-6 tf:
         the energy is flat to second order at its minimum, so ~1e-12 relative), or
-        Powell's method (bounded line searches) over (T_b, sigma2).
+        Powell's cycle over the two lengths of "short" (`_descend_plane`; scipy's Powell
+        where that is cut off or cornered).
 
         The anchor, a first feasible member, is found with the coast length sigma as the
         free length: sigma = 0 is the regenerative arc cut at its switch, close to the cold
@@ -688,7 +728,8 @@ class Family:
         the anchor.  Returns (energy, arcs, unknowns, T_b)."""
         tf = self.s.tf
         self.by_sigma = True
-        cost = self.cost_function(cold_guess)
+        solved = {}
+        cost = self.cost_function(cold_guess, solved)
         anchors = []  # (params of the search, energy)
         for st in starts:
             e = cost(st)
@@ -725,11 +766,17 @@ class Family:
             minimize_scalar(lambda s_: penalised([s_]), bounds=(0.0, tf), method="bounded",
                             options={"xatol": LENGTH_XTOL * tf})
         else:
-            # Powell: bounded line searches along each length, then conjugate directions
-            minimize(penalised, list(anchor[0]), method="Powell",
-                     bounds=[(0.0, tf) if by_braking_time else (-0.5 * tf, tf),
-                             (0.0, min(tf, max(SHORT_RIDE_MAX / self.s.mu2, anchor[0][1])))],
-                     options={"xtol": LENGTH_XTOL, "ftol": 1e-8, "maxfev": 400})
+            bounds = [(0.0, tf) if by_braking_time else (-0.5 * tf, tf),
+                      (0.0, min(tf, max(SHORT_RIDE_MAX / self.s.mu2, anchor[0][1])))]
+            walk = self.cost_function(cold_guess, solved, thorough=False)
+            found = _descend_plane(walk, anchor[0], anchor[1], bounds, tf)
+            if found is None or found[2]:
+                # cut off from the family, or in a corner of it: Powell (bounded line searches
+                # along each length over the whole box, then conjugate directions), each
+                # member by the thorough search (bench 139: the corner at sigma2 = 0 is 1.7 %
+                # above the optimum, at sigma2 = 0.05 tf, which no member along sigma2 leads to)
+                minimize(penalised, list(anchor[0]), method="Powell", bounds=bounds,
+                         options={"xtol": LENGTH_XTOL, "ftol": PLANE_FTOL, "maxfev": 400})
         return min(self.members.values(), key=lambda m: m[0])
 
 
@@ -868,6 +915,8 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
                     continue  # braking is (almost) free already: the short family cannot gain
             except _Infeasible as exc:
                 why.append(str(exc))
+                if name == "braked":
+                    continue  # no braked entry fits: nor does it before the short (never seen to)
         fam = Family(solver, name, "short", tuple(scales) + (tf,))
         # the short arc decays at mu2: its length is a few 1/mu2 (or the old fractions of tf)
         s2s = sorted({min(c / solver.mu2, 0.1 * tf) for c in (0.5, 1.0, 2.0)} | {0.0, 0.02 * tf, 0.05 * tf})
@@ -896,6 +945,130 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
             except _Infeasible as exc:
                 why.append(str(exc))
     return out, why
+
+
+def _descend(cost, x0, e0, lo, hi, scale):
+    """Eq. 48 on one free length x in [lo, hi], from a member x0 that fits (energy e0):
+    downhill from x0 by continuation, in steps of DESCENT_STEP scale that double while the
+    energy falls (up to DESCENT_STEP_MAX scale) and halve where no member fits, until the
+    energy rises again -- then scipy's bounded scalar minimiser inside that bracket (xatol
+    LENGTH_XTOL scale) -- or until the step is below LENGTH_XTOL scale: the family ends
+    there (or at lo, hi), and its cheapest member is the last one that fits.
+
+    The family is often narrow (a few 1e-3 tf of T_b) and its optimum at its end, where
+    the members past it are costly failures: the bounded minimiser on all of [lo, hi]
+    probes far outside it, each probe a failed continuation.  Here every member is solved
+    from its neighbour a short step away.  cost(x) is inf where no member fits.  Returns
+    the cheapest (x, energy) seen, or None when no member within DESCENT_STEP scale of x0
+    follows from it (the search is then the caller's)."""
+    tol, seen = LENGTH_XTOL * scale, {x0: e0}
+
+    def f(x):
+        if x not in seen:
+            seen[x] = cost(x)
+        return seen[x]
+
+    def clip(x):
+        return min(max(x, lo), hi)
+
+    def first_member(d):  # the first member that fits on side d, at most DESCENT_STEP scale away
+        step = DESCENT_STEP * scale
+        while step >= tol:
+            x = clip(x0 + d * step)
+            if x == x0:
+                break
+            if math.isfinite(f(x)):
+                return x, step
+            step *= 0.5
+        return x0, 0.0  # the bound or the family's end is within tol of x0
+
+    (xp, hp), (xm, hm) = first_member(1.0), first_member(-1.0)
+    if xp == xm == x0:
+        return None  # no neighbour follows from x0 (or it is at a bound, and none inside)
+    if f(xp) >= e0 and f(xm) >= e0:  # uphill (or the end) on both sides: the minimum is between
+        a, b = xm, xp
+    else:
+        d, x, step = (1.0, xp, hp) if f(xp) < f(xm) else (-1.0, xm, hm)
+        a, ex = x0, f(x)  # a: the member before x
+        while True:
+            step = min(2.0 * step, DESCENT_STEP_MAX * scale)
+            while True:
+                y = clip(x + d * step)
+                if y == x or math.isfinite(f(y)) or step < tol:
+                    break
+                step *= 0.5
+            if y == x or not math.isfinite(f(y)):
+                return x, ex  # at the bound, or the family's end: x is its cheapest member
+            if f(y) >= ex:
+                break
+            a, x, ex = x, y, f(y)
+        a, b = (a, y) if d > 0 else (y, a)
+    if b - a <= tol:
+        return min(seen.items(), key=lambda kv: kv[1])
+    x_best = min(seen, key=seen.get)
+    big = 10.0 * e0 + 1e-300  # no member: dearer than any, and more so away from the best one
+
+    def penalised(x):
+        e = f(x)
+        return e if math.isfinite(e) else big * (1.0 + abs(x - x_best) / scale)
+
+    minimize_scalar(penalised, bounds=(a, b), method="bounded", options={"xatol": tol})
+    return min(seen.items(), key=lambda kv: kv[1])
+
+
+def _descend_plane(cost, p0, e0, bounds, scale):
+    """Eq. 48 on two free lengths p = (x, y) in the box `bounds`, from a member p0 that
+    fits: Powell's cycle -- a line search along each length, then one along the cycle's
+    net move -- with `_descend` as the line search, until a cycle gains less than
+    PLANE_FTOL (relative).  scipy's Powell searches each line over the whole box, where
+    most probes are past the family's end (failed continuations, over half its cost);
+    `_descend` walks from the current member.  The cheapest (p, energy), or None when
+    no member follows from p0 along either length.  (p, energy, blocked): blocked when in
+    the last cycle no member followed along one of the lengths -- a corner of the family,
+    where a line along a length cannot leave it (the caller's search takes over)."""
+    p, e = tuple(p0), e0
+    for cycle in range(PLANE_CYCLES):
+        p_start, e_start, blocked = p, e, False
+        for d in ((1.0, 0.0), (0.0, 1.0)):
+            found = _descend_line(cost, p, e, d, bounds, scale)
+            if found is None and cycle == 0 and d[1] == 1.0 and p == tuple(p0):
+                return None
+            blocked |= found is None
+            if found is not None and found[1] < e:
+                p, e = found
+        move = (p[0] - p_start[0], p[1] - p_start[1])
+        norm = math.hypot(*move)
+        if norm > 0.0:
+            found = _descend_line(cost, p, e, (move[0] / norm, move[1] / norm), bounds, scale)
+            if found is not None and found[1] < e:
+                p, e = found
+        if not e_start - e > PLANE_FTOL * abs(e_start):
+            break
+    return p, e, blocked
+
+
+def _descend_line(cost, p, e, d, bounds, scale):
+    """`_descend` from p along the unit direction d, inside the box: (point, energy) or None."""
+    lo, hi = -math.inf, math.inf
+    for pi, di, (bl, bh) in zip(p, d, bounds):
+        if di != 0.0:
+            t1, t2 = (bl - pi) / di, (bh - pi) / di
+            lo, hi = max(lo, min(t1, t2)), min(hi, max(t1, t2))
+    found = _descend(lambda t: cost((p[0] + t * d[0], p[1] + t * d[1])), 0.0, e, min(lo, 0.0), max(hi, 0.0), scale)
+    if found is None:
+        return None
+    t, e_t = found
+    return (p[0] + t * d[0], p[1] + t * d[1]), e_t
+
+
+# `_descend_plane`: at most this many cycles, stopping when one gains less than PLANE_FTOL
+# (relative; scipy Powell's ftol, as before).
+PLANE_CYCLES = 20
+PLANE_FTOL = 1e-8
+
+# `_descend`'s first step and its largest, relative to the length's scale (tf).
+DESCENT_STEP = 1e-3
+DESCENT_STEP_MAX = 0.1
 
 
 def _free_length_member(s: DissipSolver, build_at, guesses_at, anchors, lo, hi, scale, family,
@@ -950,11 +1123,10 @@ def _solve_unknowns(s: DissipSolver, build, guess, scale):
             return [1e3] * len(w)
         return [r / rs for r, rs in zip(res, res_scale)]
 
-    sol = root(F, [g / sc for g, sc in zip(guess, scale)], method="hybr",
-               options={"xtol": ROOT_XTOL, "maxfev": ROOT_MAXFEV})
-    if not max(abs(r) for r in sol.fun) <= 1e-10:
+    w, _ = _hybr(F, [g / sc for g, sc in zip(guess, scale)], ROOT_MAXFEV)
+    if w is None:
         return None
-    z = [float(wi) * sc for wi, sc in zip(sol.x, scale)]
+    z = [float(wi) * sc for wi, sc in zip(w, scale)]
     arcs = []
     try:
         _, dmin = build(z, arcs)
