@@ -618,6 +618,24 @@ class DissipSolver:
                 and pk["acceleration"] <= self.alim * (1 + 1e-12))
 
 
+def _predict(solved, q1, params):
+    """The unknowns at params from the nearest solved member q1: extrapolated along the
+    line through q1 and the solved member nearest to it (a secant predictor: an error
+    second order in the step, not first), when params lies within twice that gap of q1
+    (further, a straight line is no guide); else q1's own."""
+    x1 = solved[q1]
+    if len(solved) < 2:
+        return x1
+    q2 = min((q for q in solved if q != q1), key=lambda q: sum((a - b) ** 2 for a, b in zip(q, q1)))
+    d = [a - b for a, b in zip(q1, q2)]
+    dd = sum(c * c for c in d)
+    step = [a - b for a, b in zip(params, q1)]
+    if dd == 0.0 or sum(c * c for c in step) > 4.0 * dd:
+        return x1
+    u = sum(a * b for a, b in zip(step, d)) / dd
+    return [a + u * (a - b) for a, b in zip(x1, solved[q2])]
+
+
 class Family:
     """One structure (prefix x suffix) and its minimisation over the free lengths."""
 
@@ -626,16 +644,16 @@ class Family:
         self.scales = scales  # of the unknowns, for the root finder
         self.members = {}  # params -> (energy, arcs, unknowns, braking time T_b)
         self.by_sigma = False  # the first free length: the coast sigma, or T_b = tf - t_brake
+        self._prefix = getattr(solver, "prefix_" + prefix)
+        self._suffix = getattr(solver, "suffix_" + suffix)
 
     def build(self, x, params, want_arcs=True):
         s = self.s
         first, sigma2 = params if len(params) == 2 else (params[0], 0.0)
         length = ("sigma", first) if self.by_sigma else ("brake", s.tf - first)
         arcs = [] if want_arcs else None
-        pre = getattr(s, "prefix_" + self.prefix)
-        t, p, v, a, ref, durs = pre(x[:2], length, arcs)
-        suf = getattr(s, "suffix_" + self.suffix)
-        res, durs2 = suf(t, p, v, a, ref, x[2:], sigma2, arcs)
+        t, p, v, a, ref, durs = self._prefix(x[:2], length, arcs)
+        res, durs2 = self._suffix(t, p, v, a, ref, x[2:], sigma2, arcs)
         self.last_T_b = s.tf - t
         return arcs, res, min(durs + durs2)
 
@@ -675,7 +693,7 @@ class Family:
             near = [min(solved, key=lambda q: sum((a - b) ** 2 for a, b in zip(q, params)))] if solved else []
             # from the nearest solved member, then from the cold guess (a failure of both
             # means the member is past the family's end, or too far: halve the gap)
-            guesses = [(solved[near[0]], ROOT_MAXFEV_WARM)] if near else []
+            guesses = [(_predict(solved, near[0], params), ROOT_MAXFEV_WARM)] if near else []
             if not thorough:
                 depth = 1 if near else 0  # no cold guess, no halving (below)
             # The cold guess before the first halving and after the last: from the gaps between
