@@ -201,6 +201,16 @@ BEYOND_THE_PAPER = {
         Move(56.09962173227177, -1468.9643491334339, 1.1667926083942177),
         ["jerk_up", "accel", "jerk_down", "cruise", "jerk_down", "coast", "jerk_down", "decel", "jerk_up"],
         "ramp-cruise/brake"),
+    # randomcases.bench_problem(575): a velocity limit alone (lambda tf = 171, a high-resistance
+    # motor): an arc up to vlim, the cruise, a coast over 79 % of the move, and a stop within
+    # 1e-4 tf on the zero-voltage bound (the shorted motor's time constant is 37 us).  The
+    # cruise family's first guess starts its arc above lambda vlim (`CRUISE_ENTRY`) and its
+    # second arc over 1/mu2 (was the "arc/short" member, 5.6 % above the referee)
+    "cruise, long coast, instant stop, vlim alone (bench seed 575)": (
+        Motor(1.2671816196016757e-09, 2.592502564515874e-10, 0.0,
+              68.46593106528996, 0.04842991955096136),
+        Limits(184.2405483925046, math.inf, math.inf), Move(-73.77688054908099, 292.28091703293285, 2.293118298488073),
+        ["optimal", "cruise", "coast", "short", "optimal"], "cruise/short"),
     # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
     # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
     # would only add copper loss (was a double-S fallback 26 % above the referee)

@@ -817,6 +817,9 @@ BRAKED_ENTRY_JERK = 0.9
 # The cruise families are solved only when the best arc member comes this close to vlim:
 # an optimum further inside never touches the limit.
 CRUISE_MARGIN = 1e-3
+# Without a jerk limit the cruise family's first guess starts its arc at this many times
+# lambda vlim, the least start acceleration from which the arc levels off at vlim.
+CRUISE_ENTRY = 1.25
 
 
 def _peak_velocity(solver: DissipSolver, arcs) -> float:
@@ -861,7 +864,16 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
             a_s = solver.start(ts0)[1][0]
             prefixes.append(("braked", (ts0, solver.braked_c(a_s, 0.1 * solver.t1)), (tf, tf)))
     if math.isfinite(lim.velocity):
-        prefixes.append(("cruise", (ts0, tc0), (tf, tf)))
+        ts_c = ts0
+        if math.isinf(lim.jerk) and solver.start(ts0)[1][0] < CRUISE_ENTRY * solver.lam * lim.velocity:
+            # the arc levels off at vlim only from a* > lambda vlim (`prefix_cruise`); without a
+            # jerk limit a* = ref exp(10 t*/tf) below alim (`start`): the guess starts above it
+            # (bench seed 575: the regenerative arc's a* is 0.88 lambda vlim)
+            ref = lim.acceleration if math.isfinite(lim.acceleration) else solver.a_ref
+            need = CRUISE_ENTRY * solver.lam * lim.velocity
+            if need < ref or math.isinf(lim.acceleration):
+                ts_c = 0.1 * tf * math.log(need / ref)
+        prefixes.append(("cruise", (ts_c, tc0), (tf, tf)))
     out, why = [], []
     direct = {name: () for name, _, _ in prefixes}
     fracs = (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, -0.05)
@@ -939,16 +951,21 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
         # the short arc decays at mu2: its length is a few 1/mu2 (or the old fractions of tf)
         s2s = sorted({min(c / solver.mu2, 0.1 * tf) for c in (0.5, 1.0, 2.0)} | {0.0, 0.02 * tf, 0.05 * tf})
         if best:
-            g, sig0 = tuple(best[0]) + (0.5 * best[2],), best[1]
+            cold, sig0 = [tuple(best[0]) + (0.5 * best[2],)], best[1]
         else:
-            g, sig0 = tuple(guess) + (0.02 * tf,), 0.3 * tf
+            # no braking member to start from: the second arc over 0.02 tf, or, when no
+            # member fits from that, over the shorted motor's time constant (without jerk
+            # and acceleration limits the stop is that quick: bench seed 575's cruise)
+            cold, sig0 = [tuple(guess) + (T2,) for T2 in (0.02 * tf, min(0.02 * tf, 1.0 / solver.mu2))], 0.3 * tf
         s2_short = min(0.5 / solver.mu2, 0.02 * tf)
         starts = [(sig0, s2) for s2 in s2s] + [(f * tf, s2_short) for f in fracs]
-        try:
-            e, arcs, _, _ = fam.minimise(g, starts, by_braking_time=False)
-            out.append((e, arcs, f"{name}/short"))
-        except _Infeasible as exc:
-            why.append(str(exc))
+        for g in dict.fromkeys(cold):
+            try:
+                e, arcs, _, _ = fam.minimise(g, starts, by_braking_time=False)
+                out.append((e, arcs, f"{name}/short"))
+                break
+            except _Infeasible as exc:
+                why.append(str(exc))
     if not out or min(e for e, _, _ in out) >= e_baseline:
         # nothing beats the regenerative profile: its negative power is small (or none of
         # the structures above fits); its second half after a coast is the candidate left
