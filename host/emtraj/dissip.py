@@ -247,10 +247,11 @@ class DissipSolver:
         `arc` is an optimal arc held by its state (p, v, a, j[, E]) at its local time 0 (a
         probe: Arc("optimal", 0, 0, lambda, *centre)), and it starts at s0 (s0 = 0: the start
         state itself; s0 < 0: centred where a = 0, which stays well conditioned on stiff arcs,
-        lambda T >> 1; a and j held times e^{E}, `arcs.basis`).  With z = exp(lambda s), a = P z + M / z, P = (a_c + j_c/lambda)/2,
-        M = (a_c - j_c/lambda)/2, and v = v_c - j_c/lambda^2 + (P z - M/z)/lambda, so
-        z tau = alpha1 z^2 + alpha2 z + alpha3.  With the scale, z = e^{E} w and P, M, alpha1,
-        alpha3 held times e^{E}: alpha1 w^2 + alpha2 w + alpha3 e^{-2E} = 0, solved for log w.
+        lambda T >> 1; a and j held times e^{E}, `arcs.basis`).  With z = exp(lambda s),
+        a = P z + M / z, P = (a_c + j_c/lambda)/2, M = (a_c - j_c/lambda)/2, and
+        v = v_c - j_c/lambda^2 + (P z - M/z)/lambda, so z tau = alpha1 z^2 + alpha2 z + alpha3.
+        With the scale, z = e^{E} w and P, M, alpha1, alpha3 held times e^{E}:
+        alpha1 w^2 + alpha2 w + alpha3 e^{-2E} = 0, solved for log w.
         """
         ac, jc, E = arc.a, arc.j, arc.scale
         I, F, C, lam = self.I, self.F, self.C, self.lam
@@ -864,13 +865,12 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
             a_s = solver.start(ts0)[1][0]
             prefixes.append(("braked", (ts0, solver.braked_c(a_s, 0.1 * solver.t1)), (tf, tf)))
     if math.isfinite(lim.velocity):
-        ts_c = ts0
-        if math.isinf(lim.jerk) and solver.start(ts0)[1][0] < CRUISE_ENTRY * solver.lam * lim.velocity:
+        ts_c, need = ts0, CRUISE_ENTRY * solver.lam * lim.velocity
+        if math.isinf(lim.jerk) and solver.start(ts0)[1][0] < need:
             # the arc levels off at vlim only from a* > lambda vlim (`prefix_cruise`); without a
             # jerk limit a* = ref exp(10 t*/tf) below alim (`start`): the guess starts above it
             # (bench seed 575: the regenerative arc's a* is 0.88 lambda vlim)
             ref = lim.acceleration if math.isfinite(lim.acceleration) else solver.a_ref
-            need = CRUISE_ENTRY * solver.lam * lim.velocity
             if need < ref or math.isinf(lim.acceleration):
                 ts_c = 0.1 * tf * math.log(need / ref)
         prefixes.append(("cruise", (ts_c, tc0), (tf, tf)))
