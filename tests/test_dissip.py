@@ -209,8 +209,20 @@ BEYOND_THE_PAPER = {
     "cruise, long coast, instant stop, vlim alone (bench seed 575)": (
         Motor(1.2671816196016757e-09, 2.592502564515874e-10, 0.0,
               68.46593106528996, 0.04842991955096136),
-        Limits(184.2405483925046, math.inf, math.inf), Move(-73.77688054908099, 292.28091703293285, 2.293118298488073),
+        Limits(184.2405483925046, math.inf, math.inf),
+        Move(-73.77688054908099, 292.28091703293285, 2.293118298488073),
         ["optimal", "cruise", "coast", "short", "optimal"], "cruise/short"),
+    # randomcases.bench_problem(1073): vlim and alim, no jerk limit, gravity and C > 0 (lambda
+    # tf = 1.9): an arc up to vlim, the cruise, a step onto the coast (over 47 % of the move),
+    # -alim.  The cruise family splits: the member with no coast, its first anchor, is
+    # not continued to the long coasts, so each coast length of the starts anchors it (was
+    # the "arc/brake" member just touching vlim, 2.1 % above the referee)
+    "cruise, step onto a long coast, no jerk limit (bench seed 1073)": (
+        Motor(3.320274886067805e-07, 3.795501835834603e-09, 9.490844124420302e-05,
+              47.586502993627676, 0.027681263484813295, 3.376044000056508e-05),
+        Limits(149.90961598771798, 454.227563308849, math.inf),
+        Move(-67.86797981366553, -334.65486949029594, 2.6080482730641164),
+        ["optimal", "cruise", "coast", "decel"], "cruise/brake"),
     # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
     # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
     # would only add copper loss (was a double-S fallback 26 % above the referee)

@@ -739,7 +739,7 @@ class Family:
 
         The anchor, a first feasible member, is found with the coast length sigma as the
         free length: sigma = 0 is the regenerative arc cut at its switch, close to the cold
-        guess.  The search then runs over T_b, which covers the whole family (a fast arc
+        guess (for the "cruise" prefix every start that fits is an anchor).  The search then runs over T_b, which covers the whole family (a fast arc
         with a long coast as well as a slow one), where sigma would leave it once the arc
         and the coast no longer fit in tf.  `direct` adds anchors solved in T_b
         directly, [(T_b params, guess)] (the fast start of the double-S: the other end of
@@ -755,7 +755,11 @@ class Family:
             if math.isfinite(e):
                 _, _, x, T_b = self.members[(True, tuple(float(q) for q in st))]
                 anchors.append(((T_b,) + tuple(st[1:]) if by_braking_time else tuple(st), e, x))
-                break
+                # the first member that fits anchors the search; the cruise family's first is
+                # its member with no coast, and that part of the family need not continue to
+                # the long coasts: each start that fits anchors it (bench seed 1073)
+                if not (by_braking_time and self.prefix == "cruise"):
+                    break
         if by_braking_time:
             self.by_sigma = False
             solved = {a[0]: a[2] for a in anchors}
