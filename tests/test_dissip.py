@@ -213,7 +213,7 @@ BEYOND_THE_PAPER = {
         Move(-73.77688054908099, 292.28091703293285, 2.293118298488073),
         ["optimal", "cruise", "coast", "short", "optimal"], "cruise/short"),
     # randomcases.bench_problem(1073): vlim and alim, no jerk limit, gravity and C > 0 (lambda
-    # tf = 1.9): an arc up to vlim, the cruise, a step onto the coast (over 47 % of the move),
+    # tf = 1.9): an arc up to vlim, the cruise, a step onto the coast (over 53 % of the move),
     # -alim.  The cruise family splits: the member with no coast, its first anchor, is
     # not continued to the long coasts, so each coast length of the starts anchors it (was
     # the "arc/brake" member just touching vlim, 2.1 % above the referee)
