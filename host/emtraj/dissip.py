@@ -987,17 +987,18 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
 
 
 def _descend(cost, x0, e0, lo, hi, scale):
-    """Eq. 48 on one free length x in [lo, hi], from a member x0 that fits (energy e0):
-    downhill from x0 by continuation, in steps of DESCENT_STEP scale that double while the
+    """The line search of `_descend_plane`: Eq. 48 along one line x in [lo, hi], from a
+    member x0 that fits (energy e0): downhill from x0 by continuation, in steps of DESCENT_STEP scale that double while the
     energy falls (up to DESCENT_STEP_MAX scale) and halve where no member fits, until the
     energy rises again -- then scipy's bounded scalar minimiser inside that bracket (xatol
     LENGTH_XTOL scale) -- or until the step is below LENGTH_XTOL scale: the family ends
     there (or at lo, hi), and its cheapest member is the last one that fits.
 
-    The family is often narrow (a few 1e-3 tf of T_b) and its optimum at its end, where
-    the members past it are costly failures: the bounded minimiser on all of [lo, hi]
-    probes far outside it, each probe a failed continuation.  Here every member is solved
-    from its neighbour a short step away.  cost(x) is inf where no member fits.  Returns
+    A family is often narrow (a few 1e-3 tf) and its optimum at its end, where the members
+    past it are costly failures: a bounded minimiser on all of [lo, hi] probes far outside
+    it, each probe a failed continuation.  Here every member is solved from its neighbour
+    a short step away.  (As the search over the one free length of the "brake" families it
+    lost members on other branches, docs/method.md: those keep the bounded minimiser.)  cost(x) is inf where no member fits.  Returns
     the cheapest (x, energy) seen, or None when no member within DESCENT_STEP scale of x0
     follows from it (the search is then the caller's)."""
     tol, seen = LENGTH_XTOL * scale, {x0: e0}
