@@ -223,6 +223,18 @@ BEYOND_THE_PAPER = {
         Limits(149.90961598771798, 454.227563308849, math.inf),
         Move(-67.86797981366553, -334.65486949029594, 2.6080482730641164),
         ["optimal", "cruise", "coast", "decel"], "cruise/brake"),
+    # randomcases.bench_problem(345): a stiff axis (lambda tf = 84, C/I = 455 rad/s^2) with all
+    # three limits: the braked entry, an arc whose jerk would reach lambda C/I = 4.5e4 rad/s^3
+    # at the switch, so it leaves where its jerk is -jlim on a -jlim ramp to zero torque
+    # (`jerk_limited_exit`), a coast over 38 % of the move, and a stop on +jlim alone (was the
+    # "braked/brake" member with no coast, 3.9 % above the referee)
+    "jerk-limited exit onto the coast (bench seed 345)": (
+        Motor(3.854795387298882e-05, 2.57066347308618e-07, 0.01753964111501662, 0.015471669914951882,
+              0.932776276651453),
+        Limits(250.18167765795715, 535.7665605072374, 16725.770950334812),
+        Move(39.59151588850611, -39.41799917140892, 0.8484903852905458),
+        ["jerk_up", "accel", "jerk_down", "optimal", "jerk_down", "coast", "jerk_down", "jerk_up"],
+        "braked/brake"),
     # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
     # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
     # would only add copper loss (was a double-S fallback 26 % above the referee)

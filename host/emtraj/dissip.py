@@ -283,25 +283,65 @@ class DissipSolver:
                 break
         return s
 
+    def jerk_limited_exit(self, probe, s0, tm):
+        """Where an optimal arc whose jerk at the switch is beyond -jlim leaves for a -jlim
+        ramp down to zero torque: (s_e, r), the arc left s_e after its start (s0), where its
+        jerk reaches -jlim (a jerk-continuous junction, as the braked entry's at the other
+        end), and the ramp's length r to tau = 0; None when the arc's jerk is beyond jlim at
+        its centre already.  About the centre (a = 0) j = j_c cosh(lambda s), held times
+        e^{E}: lambda s_e = acosh(e^L), L = log(jlim/|j_c|) + E.  On the ramp
+        tau(r) = tau_e + (F a_e - I jlim) r - F jlim r^2/2, one positive root (tau_e > 0).
+        Without it a stiff arc (lambda |a_m| > jlim at the switch, a_m = -(F v + C)/I) has
+        no member with a coast at all (bench seed 345: 3.9 % above the referee)."""
+        jc, E = probe.j, probe.scale
+        if jc >= 0.0:
+            return None
+        L = math.log(self.jlim / -jc) + E
+        if L <= 0.0:
+            return None
+        s_e = (L + math.log1p(math.sqrt(-math.expm1(-2.0 * L)))) / self.lam - s0
+        if not 0.0 < s_e < tm:
+            return None
+        _, v, a, _ = probe.state(s0 + s_e)
+        roots = [r for r in real_quadratic_roots(-0.5 * self.F * self.jlim, self.F * a - self.I * self.jlim,
+                                                 self.torque(v, a)) if r > 0.0]
+        return (s_e, min(roots)) if roots else None
+
     def arc_to_switch(self, arcs, t, centre, s0, length, s_max):
         """Optimal arc (`centre`, starting at its local time s0: see `switch_time`) to the
         zero-torque switch t_m, then the coast.
 
         length = ("sigma", sigma): a coast of length sigma; ("brake", t_b): the coast ends
         at t_b (sigma = t_b - t_m).  For sigma < 0 the arc is left before the switch, at
-        t_m + sigma.  Returns (t, p, v, a, durations)."""
+        t_m + sigma.  When the arc's jerk at the switch is beyond -jlim it is left where the
+        jerk reaches -jlim instead, for a -jlim ramp to zero torque (`jerk_limited_exit`),
+        and t_m is the ramp's end.  Returns (t, p, v, a, durations)."""
         probe = Arc("optimal", 0.0, 0.0, self.lam, *centre)
         tm = self.switch_time(probe, s0, s_max)
         if tm is None:
             raise _Infeasible("torque never reaches zero")
-        sigma = length[1] if length[0] == "sigma" else length[1] - (t + tm)
-        s_end = tm + min(sigma, 0.0)
+        s_exit, ramp = tm, 0.0
+        if math.isfinite(self.jlim) and probe.state(s0 + tm)[3] < -self.jlim:
+            exit_ = self.jerk_limited_exit(probe, s0, tm)
+            if exit_ is not None:
+                s_exit, ramp = exit_
+        # the coast starts at s_exit + ramp; a negative sigma leaves before that, the ramp cut
+        # short (straight into braking, whose jerk_down continues it) or the arc left early
+        sigma = length[1] if length[0] == "sigma" else length[1] - (t + s_exit + ramp)
+        s_end = s_exit + min(sigma + ramp, 0.0)
+        ramp = min(max(ramp + sigma, 0.0), ramp)
         if s_end < 0.0:
             raise _Infeasible("arc shorter than zero")
         if arcs is not None and s_end > 0.0:
             arcs += probe.span("optimal", t, s0, s_end)
         t += s_end
         p, v, a, _ = probe.state(s0 + s_end)
+        if ramp > 0.0:
+            segs = [("jerk_down", ramp, -self.jlim, None)]
+            if arcs is not None:
+                arcs += chain_arcs(segs, t, p, v, a)
+            p, v, a = chain_end(segs, p, v, a)
+            t += ramp
         if sigma > 0.0:
             if arcs is not None:
                 arcs.append(arc_from_start("coast", t, sigma, self.mu, p, v, a, -self.mu * a))
