@@ -235,6 +235,37 @@ BEYOND_THE_PAPER = {
         Move(39.59151588850611, -39.41799917140892, 0.8484903852905458),
         ["jerk_up", "accel", "jerk_down", "optimal", "jerk_down", "coast", "jerk_down", "jerk_up"],
         "braked/brake"),
+    # randomcases.bench_problem(852): vlim and jlim, no acceleration limit: the arc to vlim
+    # needs a* > lambda (vlim - v*), and the regenerative start is below that, so the cruise
+    # family's first guess is the start with a* = CRUISE_ENTRY lambda (vlim - v*)
+    # (`_cruise_start`; was the "arc/brake" member just below vlim, 1.8 % above the referee)
+    "cruise from a jerk-limited start (bench seed 852)": (
+        Motor(0.00013611339241504384, 2.3999810880659695e-05, 0.0, 0.015267812836820339,
+              0.03043619882913473),
+        Limits(22.92790183245622, math.inf, 20888.367291419272),
+        Move(-9.721203847542384, -61.506574221521916, 2.6504310867538963),
+        ["jerk_up", "optimal", "cruise", "optimal", "coast", "jerk_down", "jerk_up", "optimal", "jerk_up"],
+        "cruise/short"),
+    # randomcases.bench_problem(1542): vlim and alim, no jerk limit: alim up to vlim, the
+    # cruise, a step onto the coast, -alim (the step-cruise member's build had 0 x inf jerk
+    # in its zero-length ramps, and never fitted: was "arc/brake", 1.3 % above the referee)
+    "alim to vlim, cruise, step onto the coast (bench seed 1542)": (
+        Motor(0.0003695414495664385, 3.584718002576392e-05, 0.0, 0.028385720898801432,
+              0.13301611565987548),
+        Limits(421.6941671176639, 1093.712302350968, math.inf),
+        Move(-3.487743238763528, 866.0360223675436, 2.487975284796017),
+        ["accel", "cruise", "coast", "decel"], "step-cruise/brake"),
+    # randomcases.bench_problem(94): a 30-ohm motor with almost no friction (lambda tf = 0.03):
+    # the cruise, a coast, the zero-voltage ride, and a second arc that reaches -alim.  Where
+    # lambda T2 < 1e-3 the second arc's -alim is found on a Taylor form, which left it 5e-8
+    # alim past the limit until polished on the exact arc (was "cruise/arc2", 0.54 % above)
+    "cruise, zero-voltage ride, second arc to -alim (bench seed 94)": (
+        Motor(5.082301779091881e-08, 6.788365618452171e-12, 2.4019238146192882e-05, 30.046003046216978,
+              0.008407453841849093),
+        Limits(109.05098822240116, 9018.184419865971, 2515336.3294038414),
+        Move(-65.60042888128297, -21.11648158661373, 0.42601717649592563),
+        ["jerk_up", "accel", "optimal", "cruise", "optimal", "coast", "jerk_down", "short", "optimal", "decel",
+         "jerk_up"], "cruise/short"),
     # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
     # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
     # would only add copper loss (was a double-S fallback 26 % above the referee)

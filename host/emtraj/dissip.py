@@ -580,6 +580,16 @@ class DissipSolver:
             hits = [h for h in hits if 0.0 < h < T2]
             if hits:
                 s_arc = min(hits)
+                for _ in range(3):  # Newton polish on the exact arc: the Taylor form drops
+                    # lambda^2 j2 s^3/6 (5e-8 alim past the limit on bench seed 94)
+                    _, _, a_h, j_h = _state_after(lam, p, v, a, j2, s_arc)
+                    if j_h == 0.0:
+                        break
+                    step = (a_h + al) / j_h
+                    s_arc -= step
+                    if abs(step) <= 1e-15 * s_arc:
+                        break
+                s_arc = min(s_arc, T2)
         if arcs is not None and s_arc > 0.0:
             arcs.append(arc_from_start("optimal", t, s_arc, lam, p, v, a, j2))
         p, v, a, _ = _state_after(lam, p, v, a, j2, s_arc)
@@ -867,6 +877,31 @@ CRUISE_MARGIN = 1e-3
 CRUISE_ENTRY = 1.25
 
 
+def _cruise_start(solver: DissipSolver, ts0: float) -> float:
+    """The cruise family's first guess of t*: the regenerative one, ts0, or, when the arc
+    cannot level off at vlim from its start, the start with a* = CRUISE_ENTRY lambda (vlim - v*).
+
+    The arc levels off at vlim only from a* > lambda (vlim - v*) (`prefix_cruise`); from a
+    start below that every member near the guess is infeasible, and the root finder cannot
+    move (bench seed 575: the regenerative arc's a* is 0.88 lambda vlim; seed 852: 0.93).
+    a* and v* grow with t* (`start`: the ramp, then alim; without a jerk limit ref exp(10
+    t*/tf) for t* < 0, then alim held for t*), so the margin is monotone: a root by brentq."""
+    lam, vl, tf = solver.lam, solver.vlim, solver.tf
+
+    def margin(ts):
+        _, (a, v, _) = solver.start(ts)
+        return a - CRUISE_ENTRY * lam * (vl - v)
+
+    if margin(ts0) >= 0.0:
+        return ts0
+    lo, step = ts0, 1e-3 * tf
+    while margin(lo + step) < 0.0:
+        lo, step = lo + step, 2.0 * step
+        if lo > tf:
+            return ts0
+    return brentq(margin, lo, lo + step, xtol=1e-9 * tf)
+
+
 def _peak_velocity(solver: DissipSolver, arcs) -> float:
     return Trajectory(arcs, solver.motor, solver.limits, Move(0.0, solver.D, solver.tf), "dissipative",
                       "", 0.0).peaks()["velocity"]
@@ -909,15 +944,7 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
             a_s = solver.start(ts0)[1][0]
             prefixes.append(("braked", (ts0, solver.braked_c(a_s, 0.1 * solver.t1)), (tf, tf)))
     if math.isfinite(lim.velocity):
-        ts_c, need = ts0, CRUISE_ENTRY * solver.lam * lim.velocity
-        if math.isinf(lim.jerk) and solver.start(ts0)[1][0] < need:
-            # the arc levels off at vlim only from a* > lambda vlim (`prefix_cruise`); without a
-            # jerk limit a* = ref exp(10 t*/tf) below alim (`start`): the guess starts above it
-            # (bench seed 575: the regenerative arc's a* is 0.88 lambda vlim)
-            ref = lim.acceleration if math.isfinite(lim.acceleration) else solver.a_ref
-            if need < ref or math.isinf(lim.acceleration):
-                ts_c = 0.1 * tf * math.log(need / ref)
-        prefixes.append(("cruise", (ts_c, tc0), (tf, tf)))
+        prefixes.append(("cruise", (_cruise_start(solver, ts0), tc0), (tf, tf)))
     out, why = [], []
     direct = {name: () for name, _, _ in prefixes}
     fracs = (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, -0.05)
@@ -1299,13 +1326,17 @@ def _accel_cruise_build(s: DissipSolver, V):
     """build(z, arcs) of "ramp-cruise/brake", z = (tc, T_b): the double-S's acceleration to V,
     a cruise tc, then `_ramp_coast_brake`."""
     tj, tp = accel_ramps(V, s.alim, s.jlim)
-    accel = [("jerk_up", tj, s.jlim, None), ("accel", tp, 0.0, None), ("jerk_down", tj, -s.jlim, None)]
+    if math.isinf(s.jlim):  # steps of the acceleration (no zero-length ramps: 0 x inf jerk)
+        accel, cruise_a = [("accel", tp, 0.0, s.alim)], 0.0
+    else:
+        accel = [("jerk_up", tj, s.jlim, None), ("accel", tp, 0.0, None), ("jerk_down", tj, -s.jlim, None)]
+        cruise_a = None
 
     def build(z, arcs):
         tc, T_b = z
         if tc < 0.0:
             raise _Infeasible("negative cruise")
-        segs = accel + [("cruise", tc, 0.0, None)]
+        segs = accel + [("cruise", tc, 0.0, cruise_a)]
         _, v, a = chain_end(segs)
         return _ramp_coast_brake(s, segs, v, a, T_b, arcs)
 
