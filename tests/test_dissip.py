@@ -266,6 +266,27 @@ BEYOND_THE_PAPER = {
         Move(-65.60042888128297, -21.11648158661373, 0.42601717649592563),
         ["jerk_up", "accel", "optimal", "cruise", "optimal", "coast", "jerk_down", "short", "optimal", "decel",
          "jerk_up"], "cruise/short"),
+    # randomcases.bench_problem(1144): a 15 s move (lambda tf = 20): the arc over 94 % of it, a
+    # coast, and a stop of 5e-4 tf.  No family anchors at any coast length (the braking piece
+    # after one takes far too much speed), so one of a given braking time anchors it
+    # (`RESCUE_T_B`; was a fallback to the regenerative profile, 0.47 % above the referee)
+    "long arc anchored by its braking time (bench seed 1144)": (
+        Motor(0.00022450153659165254, 1.003145800602357e-06, 0.0003759663804734671, 2.2683156011623233,
+              0.45004725062478973),
+        Limits(101.90928358366156, 212.4500393313473, 1280.8209788093275),
+        Move(27.303480389360217, -10.64204829067176, 15.067291829443635),
+        ["jerk_up", "optimal", "coast", "jerk_down", "jerk_up"], "arc/brake"),
+    # randomcases.bench_problem(1576): jlim alone, near t_min, high friction (lambda tf = 11):
+    # +jlim, -jlim until friction brings the torque to zero at a = -0.44 a_peak, a coast of
+    # 0.01 tf, the braking piece over 0.38 tf.  The double-S's braking time (0.495 tf) is too
+    # far for the root finder; the guess with the braking piece over the time left after the
+    # ramp to zero torque is not (`_ramp_no_coast_guess`; was "braked/brake", 0.47 % above)
+    "ramp to zero torque well below a = 0 (bench seed 1576)": (
+        Motor(0.01694553627993024, 0.10329655703458342, 0.0018014228047607697, 0.025892458749147654,
+              0.2884647606768346),
+        Limits(math.inf, math.inf, 154885.92495149278),
+        Move(-53.73463616137963, 105.76803476846226, 0.32167566991594093),
+        ["jerk_up", "jerk_down", "coast", "jerk_down", "jerk_up"], "ramp/brake"),
     # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
     # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
     # would only add copper loss (was a double-S fallback 26 % above the referee)

@@ -877,6 +877,11 @@ CRUISE_MARGIN = 1e-3
 CRUISE_ENTRY = 1.25
 
 
+# The braking times (fractions of tf) of the anchors tried when no family anchors at any
+# coast length (`_families`).
+RESCUE_T_B = (1e-3, 1e-2, 0.1)
+
+
 def _cruise_start(solver: DissipSolver, ts0: float) -> float:
     """The cruise family's first guess of t*: the regenerative one, ts0, or, when the arc
     cannot level off at vlim from its start, the start with a* = CRUISE_ENTRY lambda (vlim - v*).
@@ -961,7 +966,7 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
                   "braked": [((ta,), (tj + tp, solver.braked_c(a_pk, 0.5 * tj)))],
                   "cruise": [((ta,), (tj + tp, max(tf - 2.0 * ta, 0.0)))]}
         if math.isfinite(lim.jerk) or math.isfinite(lim.acceleration):
-            out += _ramp_members(solver, [(tj + tp, ta)])
+            out += _ramp_members(solver, [(tj + tp, ta)] + _ramp_no_coast_guess(solver, tj + tp))
             out += _ramp_cruise_member(solver)
             if math.isfinite(lim.velocity):
                 ta_v = accel_phase_time(lim.velocity, lim.acceleration, lim.jerk)
@@ -1035,6 +1040,19 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
                 e, arcs, _, _ = fam.minimise(g, starts, by_braking_time=False)
                 out.append((e, arcs, f"{name}/short"))
                 break
+            except _Infeasible as exc:
+                why.append(str(exc))
+    if not out and not unlimited:
+        # no anchor fitted at any coast length: on a long move with lambda tf >> 1 the braking
+        # piece after a coast of a given length can take far too much speed, and no member is
+        # near the cold guess; one of a given braking time is (bench seed 1144: the arc over the
+        # whole move, a coast over 0.5 % of it and T_b = 5e-4 tf; it was a fallback, 0.47 %
+        # above the referee).  Tried only here, as it costs up to 3 cold solves per family.
+        for name, guess, scales in prefixes:
+            fam = Family(solver, name, "brake", scales)
+            try:
+                e, arcs, _, _ = fam.minimise(guess, [], direct=[((f * tf,), guess) for f in RESCUE_T_B])
+                out.append((e, arcs, f"{name}/brake"))
             except _Infeasible as exc:
                 why.append(str(exc))
     if not out or min(e for e, _, _ in out) >= e_baseline:
@@ -1341,6 +1359,22 @@ def _accel_cruise_build(s: DissipSolver, V):
         return _ramp_coast_brake(s, segs, v, a, T_b, arcs)
 
     return build
+
+
+def _ramp_no_coast_guess(s: DissipSolver, ts):
+    """A second guess (t*, T_b) of "ramp/brake": the double-S's start, the -jlim ramp down to
+    zero torque, and the braking piece over 0.95 of the time left (a short coast: with none
+    the guess sits on the edge where the coast's length turns negative).  The double-S's
+    own T_b, its deceleration phase, is far off where friction brings the torque to zero
+    well below a = 0 (bench seed 1576, lambda tf = 11: T_b = 0.385 tf, not 0.495 tf; the
+    planner's "braked/brake" member was 0.47 % above the referee).  [] when it does not apply."""
+    try:
+        segs, (a, v, _) = s.start(ts)
+        segs, _, _, _ = _down_to_zero_torque(s, segs, v, a)
+    except _Infeasible:
+        return []
+    T_b = 0.95 * (s.tf - sum(d for _, d, _, _ in segs))
+    return [(ts, T_b)] if T_b > 0.0 else []
 
 
 def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
