@@ -1633,7 +1633,7 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     candidates, why = _families(solver, regen.info["solution"], regen.energy(False))
     if not candidates:
         # Known gap (issue 3): no family covers this move.
-        return _fallback(regen, "no structure fits: " + "; ".join(why))[0]
+        return _fallback(regen, "no structure fits: " + "; ".join(dict.fromkeys(why)))[0]  # each reason once
     # the cheapest member; among members equal to rounding (a longer zero-voltage ride in
     # place of a cruise costs the same) the one with the fewest arcs
     e_min = min(c[0] for c in candidates)
