@@ -287,6 +287,16 @@ BEYOND_THE_PAPER = {
         Limits(math.inf, math.inf, 154885.92495149278),
         Move(-53.73463616137963, 105.76803476846226, 0.32167566991594093),
         ["jerk_up", "jerk_down", "coast", "jerk_down", "jerk_up"], "ramp/brake"),
+    # randomcases.bench_problem(1825): alim alone, friction F/I = 1/s at 1,200 rad/s: alim, a
+    # step to -alim, held (the torque still positive) until friction alone brakes at alim
+    # (v_c = (I alim - C)/F = 1,128 rad/s), the coast, -alim.  The step straight onto the
+    # coast broke alim there (was "arc/brake", 0.35 % above the referee)
+    "-alim held until the coast brakes within alim (bench seed 1825)": (
+        Motor(1.1052868538367426e-05, 1.1125282273847116e-05, 0.00018833173018336402, 0.05225295406742625,
+              0.06946597811130349),
+        Limits(math.inf, 1152.8509282469483, math.inf),
+        Move(-24.5989136784154, -1314.926681070395, 2.1164057785623447),
+        ["accel", "decel", "coast", "decel"], "step/brake"),
     # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
     # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
     # would only add copper loss (was a double-S fallback 26 % above the referee)

@@ -1279,18 +1279,32 @@ def _isolated_member(s: DissipSolver, build, guesses, family: str):
 def _down_to_zero_torque(s: DissipSolver, segs, v, a):
     """After the constant-jerk pieces `segs` (ending at v, a with positive torque): -jlim until
     the torque I (a - jlim t) + F (v + a t - jlim t^2/2) + C is zero (a quadratic in t), or,
-    without a jerk limit, a step onto the coast's acceleration -(F v + C)/I.  Returns
+    without a jerk limit, a step onto the coast's acceleration -(F v + C)/I; where that would
+    be below -alim, down to -alim and held there until the torque is zero.  Returns
     (pieces, p, v, a) at zero torque."""
-    jl = s.jlim
+    jl, al = s.jlim, s.alim
     if s.torque(v, a) <= 0.0:
         raise _Infeasible("the ramp never reaches zero torque")
     if math.isinf(jl):  # the step onto the coast
         p, v, _ = chain_end(segs)
-        return segs, p, v, -(s.F * v + s.C) / s.I
-    roots = [r for r in real_quadratic_roots(-0.5 * s.F * jl, s.F * a - s.I * jl, s.torque(v, a)) if r >= 0.0]
-    if not roots:
-        raise _Infeasible("the ramp never reaches zero torque")
-    segs = segs + [("jerk_down", min(roots), -jl, None)]
+        if -(s.F * v + s.C) / s.I >= -al:
+            return segs, p, v, -(s.F * v + s.C) / s.I
+        down, a_hold = [], -al  # the step to -alim, held below
+    else:
+        roots = [r for r in real_quadratic_roots(-0.5 * s.F * jl, s.F * a - s.I * jl, s.torque(v, a)) if r >= 0.0]
+        if not roots:
+            raise _Infeasible("the ramp never reaches zero torque")
+        if a - jl * min(roots) >= -al:
+            segs = segs + [("jerk_down", min(roots), -jl, None)]
+            return (segs,) + chain_end(segs)
+        down, a_hold = [("jerk_down", (a + al) / jl, -jl, None)], None
+    # the coast would brake harder than alim (friction: -(F v + C)/I < -alim): hold -alim, the
+    # torque -I alim + F v + C falling with v, until it is zero at v_c = (I alim - C)/F, where
+    # the coast starts at -alim (bench seed 1825: alim, a step to -alim, the hold, the coast)
+    _, v, _ = chain_end(segs + down)
+    if s.F <= 0.0 or s.torque(v, -al) <= 0.0:
+        raise _Infeasible("the ramp never reaches zero torque within alim")
+    segs = segs + down + [("decel", (v - (s.I * al - s.C) / s.F) / al, 0.0, a_hold)]
     return (segs,) + chain_end(segs)
 
 
