@@ -29,6 +29,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 
+import numpy as np  # noqa: E402
 from scipy.optimize import minimize_scalar  # noqa: E402
 
 import emtraj.dissip as dissip  # noqa: E402
@@ -102,8 +103,9 @@ def case(vlim_on: bool, repeat: int):
     # the planner searches, Brent takes more)
     cost = fam.cost_function(guess, {(T_b,): x})
     lo, hi = 0.9 * T_b, min(1.1 * T_b, tf)
-    res = minimize_scalar(lambda t: cost([t]), bounds=(lo, hi), method="bounded",
-                          options={"xatol": dissip.LENGTH_XTOL * tf})
+    with np.errstate(invalid="ignore"):  # a T_b past the family's end costs inf (no member)
+        res = minimize_scalar(lambda t: cost([t]), bounds=(lo, hi), method="bounded",
+                              options={"xatol": dissip.LENGTH_XTOL * tf})
     floor = res.nfev * t_warm
 
     t_plan, _ = best_of(lambda: dissip.plan_dissipative(MOTOR, limits, move), repeat)
