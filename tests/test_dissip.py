@@ -297,6 +297,15 @@ BEYOND_THE_PAPER = {
         Limits(math.inf, 1152.8509282469483, math.inf),
         Move(-24.5989136784154, -1314.926681070395, 2.1164057785623447),
         ["accel", "decel", "coast", "decel"], "step/brake"),
+    # randomcases.bench_problem(1471): F = 0 and C = 0 with vlim: the arc up to vlim, where the
+    # torque is zero already, so the cruise is a coast itself and no second arc can leave it
+    # (the switch was refused, "no positive torque"); the cruise family had no member and the
+    # arc family coasted just below vlim (was 0.25 % above the referee)
+    "cruise at zero torque, F = C = 0 (bench seed 1471)": (
+        Motor(0.010299666870978743, 0.0, 0.0, 0.021746604731626533, 0.15626066711405256),
+        Limits(251.40631184122222, 39132.299329809306, 476252.4812157705),
+        Move(52.75821861082278, -387.292716463521, 1.7970824459975587),
+        ["jerk_up", "optimal", "cruise", "coast", "jerk_down", "jerk_up"], "cruise/brake"),
     # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
     # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
     # would only add copper loss (was a double-S fallback 26 % above the referee)

@@ -457,9 +457,11 @@ class DissipSolver:
             arcs.append(Arc("cruise", t, tc, 0.0, pe + 0.5 * vl * tc, vl, 0.0, 0.0))
         t += tc
         centre = (pe + vl * tc, vl, 0.0, jm, E)  # the second arc's, where it leaves vlim
-        if math.isinf(self.jlim):
+        if math.isinf(self.jlim) or self.torque(vl, 0.0) == 0.0:
             # without a jerk limit the acceleration steps from the cruise onto the coast
-            # (zero torque) at once: the referee's optimum, no second arc
+            # (zero torque) at once: the referee's optimum, no second arc.  With F = C = 0
+            # the cruise is at zero torque already, a coast itself, and no arc can leave it
+            # (bench seed 1471: the arc family coasted just below vlim, 0.25 % dearer)
             sigma = length[1] if length[0] == "sigma" else length[1] - t
             if sigma < 0.0:
                 raise _Infeasible("the coast would start before the cruise ends")
