@@ -69,6 +69,13 @@ Derivations (the paper's section 4.1 is partly garbled; ERRATA.md):
   tangentially at a_t (`tangent_entry`, closed form) -- the referee's approach
   on fast low-resistance axes and on the lab axis at 150 rad.
 
+* Jerk-limited exit (not in the paper).  On a stiff arc the jerk at the switch is about
+  lambda |a_m|, a_m = -(F v + C)/I, and can exceed jlim: the arc then leaves where its jerk
+  is -jlim (a jerk-continuous junction, the mirror of the braked entry below) for a -jlim
+  ramp to zero torque (`DissipSolver.jerk_limited_exit`).  And where friction alone brakes
+  harder than alim (-(F v + C)/I < -alim) a ramp to zero torque holds -alim until the
+  torque is zero at v_c = (I alim - C)/F, where the coast starts (`_down_to_zero_torque`).
+
 Every structure is a family = prefix x suffix:
 
   prefix "arc":    start(t*) -> optimal arc, a = 0 after c -> [coast]   unknowns t*, c
