@@ -249,7 +249,8 @@ class DissipSolver:
 
     # -- switch time (Eqs. 37-40) ---------------------------------------------
     def switch_time(self, arc, s0, s_max):
-        """First s in (0, s_max] after local time s0 where the torque is zero (Eqs. 37-40), or None.
+        """(s, j): the first s in (0, s_max] after local time s0 where the torque is zero
+        (Eqs. 37-40), and the arc's jerk there (from the last Newton step), or None.
 
         `arc` is an optimal arc held by its state (p, v, a, j[, E]) at its local time 0 (a
         probe: Arc("optimal", 0, 0, lambda, *centre)), and it starts at s0 (s0 = 0: the start
@@ -288,7 +289,7 @@ class DissipSolver:
             s -= step
             if abs(step) <= 1e-15 * abs(s):
                 break
-        return s
+        return s, j
 
     def jerk_limited_exit(self, probe, s0, tm):
         """Where an optimal arc whose jerk at the switch is beyond -jlim leaves for a -jlim
@@ -324,11 +325,12 @@ class DissipSolver:
         jerk reaches -jlim instead, for a -jlim ramp to zero torque (`jerk_limited_exit`),
         and t_m is the ramp's end.  Returns (t, p, v, a, durations)."""
         probe = Arc("optimal", 0.0, 0.0, self.lam, *centre)
-        tm = self.switch_time(probe, s0, s_max)
-        if tm is None:
+        switch = self.switch_time(probe, s0, s_max)
+        if switch is None:
             raise _Infeasible("torque never reaches zero")
+        tm, j_m = switch
         s_exit, ramp = tm, 0.0
-        if math.isfinite(self.jlim) and probe.state(s0 + tm)[3] < -self.jlim:
+        if j_m < -self.jlim:
             exit_ = self.jerk_limited_exit(probe, s0, tm)
             if exit_ is not None:
                 s_exit, ramp = exit_
