@@ -883,8 +883,9 @@ BRAKED_ENTRY_JERK = 0.9
 # The cruise families are solved only when the best arc member comes this close to vlim:
 # an optimum further inside never touches the limit.
 CRUISE_MARGIN = 1e-3
-# Without a jerk limit the cruise family's first guess starts its arc at this many times
-# lambda vlim, the least start acceleration from which the arc levels off at vlim.
+# When the arc cannot level off at vlim from the regenerative start, the cruise family's
+# first guess starts it at this many times lambda (vlim - v*), the least start acceleration
+# from which it can (`_cruise_start`).
 CRUISE_ENTRY = 1.25
 
 
@@ -895,7 +896,8 @@ RESCUE_T_B = (1e-3, 1e-2, 0.1)
 
 def _cruise_start(solver: DissipSolver, ts0: float) -> float:
     """The cruise family's first guess of t*: the regenerative one, ts0, or, when the arc
-    cannot level off at vlim from its start, the start with a* = CRUISE_ENTRY lambda (vlim - v*).
+    cannot level off at vlim from it (a* <= lambda (vlim - v*)), the start with
+    a* = CRUISE_ENTRY lambda (vlim - v*).
 
     The arc levels off at vlim only from a* > lambda (vlim - v*) (`prefix_cruise`); from a
     start below that every member near the guess is infeasible, and the root finder cannot
@@ -904,12 +906,12 @@ def _cruise_start(solver: DissipSolver, ts0: float) -> float:
     t*/tf) for t* < 0, then alim held for t*), so the margin is monotone: a root by brentq."""
     lam, vl, tf = solver.lam, solver.vlim, solver.tf
 
-    def margin(ts):
+    def margin(ts, entry=CRUISE_ENTRY):
         _, (a, v, _) = solver.start(ts)
-        return a - CRUISE_ENTRY * lam * (vl - v)
+        return a - entry * lam * (vl - v)
 
-    if margin(ts0) >= 0.0:
-        return ts0
+    if margin(ts0, 1.0) >= 0.0:
+        return ts0  # it levels off (the paper's 0.185 s case: 1.07; moving it costs 10 %)
     lo, step = ts0, 1e-3 * tf
     while margin(lo + step) < 0.0:
         lo, step = lo + step, 2.0 * step
