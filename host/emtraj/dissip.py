@@ -800,9 +800,9 @@ class Family:
 
         The anchor, a first feasible member, is found with the coast length sigma as the
         free length: sigma = 0 is the regenerative arc cut at its switch, close to the cold
-        guess (for the "cruise" prefix every start that fits is an anchor).  The search then runs over T_b, which covers the whole family (a fast arc
-        with a long coast as well as a slow one), where sigma would leave it once the arc
-        and the coast no longer fit in tf.  `direct` adds anchors solved in T_b
+        guess (for the "cruise" prefix every start that fits is an anchor).  The search then
+        runs over T_b, which covers the whole family (a fast arc with a long coast as well as
+        a slow one), where sigma would leave it once the arc and the coast no longer fit in tf.  `direct` adds anchors solved in T_b
         directly, [(T_b params, guess)] (the fast start of the double-S: the other end of
         the family).  Infeasible members cost a penalty that grows with the distance to
         the anchor.  Returns (energy, arcs, unknowns, T_b)."""
@@ -1086,19 +1086,20 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
 
 def _descend(cost, x0, e0, lo, hi, scale):
     """The line search of `_descend_plane`: Eq. 48 along one line x in [lo, hi], from a
-    member x0 that fits (energy e0): downhill from x0 by continuation, in steps of DESCENT_STEP scale that double while the
-    energy falls (up to DESCENT_STEP_MAX scale) and halve where no member fits, until the
-    energy rises again -- then scipy's bounded scalar minimiser inside that bracket (xatol
-    LENGTH_XTOL scale) -- or until the step is below LENGTH_XTOL scale: the family ends
-    there (or at lo, hi), and its cheapest member is the last one that fits.
+    member x0 that fits (energy e0): downhill from x0 by continuation, in steps of
+    DESCENT_STEP scale that double while the energy falls (up to DESCENT_STEP_MAX scale) and
+    halve where no member fits, until the energy rises again -- then scipy's bounded scalar
+    minimiser inside that bracket (xatol LENGTH_XTOL scale) -- or until the step is below
+    LENGTH_XTOL scale: the family ends there (or at lo, hi), and its cheapest member is the
+    last one that fits.
 
     A family is often narrow (a few 1e-3 tf) and its optimum at its end, where the members
     past it are costly failures: a bounded minimiser on all of [lo, hi] probes far outside
     it, each probe a failed continuation.  Here every member is solved from its neighbour
     a short step away.  (As the search over the one free length of the "brake" families it
-    lost members on other branches, docs/method.md: those keep the bounded minimiser.)  cost(x) is inf where no member fits.  Returns
-    the cheapest (x, energy) seen, or None when no member within DESCENT_STEP scale of x0
-    follows from it (the search is then the caller's)."""
+    lost members on other branches, docs/method.md: those keep the bounded minimiser.)
+    cost(x) is inf where no member fits.  Returns the cheapest (x, energy) seen, or None when
+    no member within DESCENT_STEP scale of x0 follows from it (the search is then the caller's)."""
     tol, seen = LENGTH_XTOL * scale, {x0: e0}
 
     def f(x):
