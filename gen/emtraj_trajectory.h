@@ -44,8 +44,9 @@
 #define EMTRAJ_ARC_OPTIMAL 5
 #define EMTRAJ_ARC_CRUISE 6
 #define EMTRAJ_ARC_COAST 7
+#define EMTRAJ_ARC_SHORT 8
 #define EMTRAJ_ARC_OTHER 255
-#define EMTRAJ_ARC_KIND_NAMES { "hold", "jerk_up", "jerk_down", "accel", "decel", "optimal", "cruise", "coast" }
+#define EMTRAJ_ARC_KIND_NAMES { "hold", "jerk_up", "jerk_down", "accel", "decel", "optimal", "cruise", "coast", "short" }
 
 /*
  * The trajectory: pass &emtraj_trajectory to emtraj_traj_eval() (emtraj_traj.h).

@@ -57,7 +57,7 @@ OUTPUTS = {  # output file -> template
 }
 # The arc kinds of the planners, in the order of the generated enum (values are
 # stable: append, never reorder).  Unknown kinds become EMTRAJ_ARC_OTHER.
-ARC_KINDS = ("hold", "jerk_up", "jerk_down", "accel", "decel", "optimal", "cruise", "coast")
+ARC_KINDS = ("hold", "jerk_up", "jerk_down", "accel", "decel", "optimal", "cruise", "coast", "short")
 ARC_KIND_OTHER = 255
 
 # Sections of the axis file that go into emtraj_params.h, with their macro prefix.
