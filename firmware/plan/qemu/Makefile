@@ -1,0 +1,75 @@
+# firmware/plan/qemu/Makefile - the planner on an emulated Cortex-M7 (QEMU mps2-an500).
+#
+#   make          build build/harness.elf (the engine of firmware/plan + harness.c)
+#   make run      run it in qemu-system-arm; prints every plan, its instruction count and
+#                 stack depth (the output tests/test_cplan_qemu.py parses)
+#   make size     arm-none-eabi-size of the image, the engine's share of it, and the
+#                 largest per-function frames from -fstack-usage
+#   make clean
+#
+# Needs gcc-arm-none-eabi, libnewlib-arm-none-eabi and qemu-system-arm (Debian), and
+# python3 to generate build/cases.h (gen_cases.py; the emtraj package is found in ../../../host).
+# ENGINE_SRC overrides the engine's sources (default: every .c of firmware/plan).
+ARM_CC ?= arm-none-eabi-gcc
+ARM_SIZE ?= arm-none-eabi-size
+ARM_NM ?= arm-none-eabi-nm
+QEMU ?= qemu-system-arm
+PYTHON ?= python3
+# QEMU's virtual clock runs 2^ICOUNT_SHIFT ns per instruction (harness.c: why 7 is exact)
+ICOUNT_SHIFT ?= 7
+QEMU_TIMEOUT ?= 120
+
+PLAN = ..
+BUILD = build
+ENGINE_SRC ?= $(wildcard $(PLAN)/*.c)
+ENGINE_OBJ = $(addprefix $(BUILD)/engine/,$(notdir $(ENGINE_SRC:.c=.o)))
+vpath %.c $(sort $(dir $(ENGINE_SRC)))
+HARNESS_OBJ = $(BUILD)/harness.o $(BUILD)/startup.o
+
+ARCH = -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb
+CFLAGS = $(ARCH) -O2 -Wall -Wextra -Werror -std=c99 -ffunction-sections -fdata-sections \
+         -fstack-usage
+# harness.c uses inline assembly and newlib's stdio, not -pedantic C
+HARNESS_CFLAGS = $(CFLAGS) -DICOUNT_SHIFT=$(ICOUNT_SHIFT) -I$(PLAN) -I$(BUILD)
+# own startup (startup.S) instead of rdimon's crt0; rdimon.specs still links newlib and the
+# semihosting syscalls (librdimon)
+LDFLAGS = $(ARCH) --specs=rdimon.specs -nostartfiles -T mps2_an500.ld -Wl,--gc-sections \
+          -Wl,-Map=$(BUILD)/harness.map
+QEMU_FLAGS = -M mps2-an500 -display none -serial none -monitor none \
+             -semihosting-config enable=on,target=native -icount shift=$(ICOUNT_SHIFT)
+
+.PHONY: all run size clean
+all: $(BUILD)/harness.elf
+
+$(BUILD)/cases.h: gen_cases.py $(wildcard ../../../examples/*.toml)
+	@mkdir -p $(BUILD)
+	$(PYTHON) gen_cases.py $@
+
+$(BUILD)/engine/%.o: %.c $(wildcard $(PLAN)/*.h)
+	@mkdir -p $(dir $@)
+	$(ARM_CC) $(CFLAGS) -pedantic -I$(PLAN) -c $< -o $@
+
+$(BUILD)/harness.o: harness.c $(BUILD)/cases.h $(PLAN)/emtraj_plan.h
+	@mkdir -p $(BUILD)
+	$(ARM_CC) $(HARNESS_CFLAGS) -c $< -o $@
+
+$(BUILD)/startup.o: startup.S
+	@mkdir -p $(BUILD)
+	$(ARM_CC) $(ARCH) -c $< -o $@
+
+$(BUILD)/harness.elf: $(HARNESS_OBJ) $(ENGINE_OBJ) mps2_an500.ld
+	$(ARM_CC) $(LDFLAGS) -o $@ $(HARNESS_OBJ) $(ENGINE_OBJ) -lm
+
+run: $(BUILD)/harness.elf
+	timeout $(QEMU_TIMEOUT) $(QEMU) $(QEMU_FLAGS) -kernel $<
+
+# The image, then the engine's objects alone (flash = text + data; RAM = data + bss), then
+# the ten deepest frames of -fstack-usage (bytes, per function, callees not included).
+size: $(BUILD)/harness.elf
+	$(ARM_SIZE) $<
+	$(ARM_SIZE) -t $(ENGINE_OBJ)
+	@echo "deepest frames (bytes, -fstack-usage):"
+	@cat $(BUILD)/engine/*.su $(BUILD)/harness.su | sort -t'	' -k2 -n -r | head -10
+
+clean:
+	rm -rf $(BUILD)
