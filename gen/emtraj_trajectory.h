@@ -50,8 +50,9 @@
 
 /*
  * The trajectory: pass &emtraj_trajectory to emtraj_traj_eval() (emtraj_traj.h).
- * This header defines its tables (static const, in flash): include it in the one
- * .c file that evaluates the trajectory.  Unused, they cost nothing.
+ * This header defines its tables (static const; EMTRAJ_TABLE_ATTR, emtraj_traj.h, puts
+ * them in flash on a Teensy 4.x, whose .rodata is in RAM): include it in the one .c file
+ * that evaluates the trajectory.  Unused, they cost nothing.
  */
 /*
  * Planner: dissipative (dissipative: coast, velocity)
@@ -62,7 +63,7 @@
  * Columns: t0 [s], tmid [s], duration [s], k [1/s], p [rad], v [rad/s], a [rad/s^2],
  *          j [rad/s^3], kind.
  */
-static const emtraj_arc_t emtraj_trajectory_arcs[9] = {
+static const emtraj_arc_t emtraj_trajectory_arcs[9] EMTRAJ_TABLE_ATTR = {
     /* 0: jerk_up */
     {EMTRAJ_R(0.0), EMTRAJ_R(0.021875), EMTRAJ_R(0.04375), EMTRAJ_R(0.0),
      EMTRAJ_R(0.013956705729166663), EMTRAJ_R(1.9140624999999998), EMTRAJ_R(175.0), EMTRAJ_R(8000.0),

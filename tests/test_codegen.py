@@ -457,3 +457,86 @@ def test_stiff_profile_header_builds_in_float(tmp_path):
             for a in traj.arcs for x in (a.t0, a.t_mid, a.duration, a.k, a.p, a.v, a.a, a.j)]
     assert vals == want
     assert build_simulator(gen, "float", cache_dir=tmp_path / "cache").exists()
+
+
+# -- the LUT's size, and the tables in flash on a Teensy 4.x -----------------------------------
+def test_gen_refuses_a_lut_over_the_flash_budget(tmp_path, capsys):
+    """A LUT above codegen.LUT_MAX_BYTES: one line on stderr, exit 2, nothing written."""
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    out = tmp_path / "out"
+    assert cli(["gen", str(path), "--out", str(out), "--mode", "lut", "--lut-period", "1e-6"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("emtraj gen: error: the lookup table")
+    assert "500,001 samples" in err and "4,194,304 B" in err and "--mode coeffs" in err
+    assert not out.exists()
+    # the period it suggests is the shortest that fits, to 3 digits
+    suggested = float(re.search(r"--lut-period (\S+) or longer", err).group(1))
+    n_max = codegen.LUT_MAX_BYTES // codegen.LUT_SAMPLE_BYTES
+    assert n_max == 131072
+    assert codegen.check_lut_size(0.5, suggested) <= n_max
+    with pytest.raises(codegen.EmtrajError, match="lookup table"):
+        codegen.check_lut_size(0.5, suggested * 0.995)
+
+
+def test_lut_size_limit_is_inclusive(tiny, monkeypatch):
+    monkeypatch.setattr(codegen, "LUT_MAX_BYTES", 11 * codegen.LUT_SAMPLE_BYTES)
+    traj, note = codegen.plan_for_gen(tiny)
+    text = codegen.render(tiny, traj, "lut", lut_period=0.05, note=note)["emtraj_trajectory.h"]
+    assert "#define EMTRAJ_TRAJ_LUT_N_SAMPLES 11\n" in text  # 0, 0.05, ..., 0.5: exactly at the limit
+    with pytest.raises(codegen.EmtrajError, match="12 samples"):  # ... 0.49, then tf
+        codegen.render(tiny, traj, "lut", lut_period=0.049, note=note)
+    codegen.render(tiny, traj, "coeffs", lut_period=0.049, note=note)  # coeffs mode has no LUT
+
+
+def test_the_lab_excitation_fits_in_lut_mode(lab_axis):
+    """The identification excitation (30.5 s, 1 ms) was the case that did not fit in RAM."""
+    from emtraj.excite import excitation
+    exc = excitation(lab_axis)
+    n = codegen.check_lut_size(exc.duration, lab_axis.sections["controller"]["period"])
+    assert n == math.floor(exc.duration / 1e-3) + 2 == 30535
+    assert n * 16 > 480_000  # in float: more than a Teensy 4.x's DTCM can hold next to the code
+
+
+def _arm_sections(obj: Path) -> dict:
+    import subprocess
+    out = subprocess.run(["arm-none-eabi-readelf", "-S", "-W", str(obj)], capture_output=True, text=True,
+                         check=True).stdout
+    sec = {}
+    for m in re.finditer(r"\]\s+(\S+)\s+\S+\s+[0-9a-f]+\s+[0-9a-f]+\s+([0-9a-f]+)", out):
+        sec[m.group(1)] = sec.get(m.group(1), 0) + int(m.group(2), 16)
+    return sec
+
+
+@pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None or shutil.which("arm-none-eabi-readelf") is None,
+                    reason="gcc-arm-none-eabi is not installed")
+def test_tables_go_to_flash_on_a_teensy4(tiny, tmp_path):
+    """With __IMXRT1062__ (Teensy 4.x) the arc table and the LUT are in .progmem, which the
+    core's linker script keeps in flash; elsewhere they stay plain .rodata."""
+    import subprocess
+    traj, note = codegen.plan_for_gen(tiny)
+    probe = tmp_path / "probe.c"
+    probe.write_text('#include "emtraj_trajectory.h"\n'
+                     "const emtraj_traj_t *probe(void) { return &emtraj_trajectory; }\n")
+    for mode, n_rows, row_bytes in (("coeffs", len(traj.arcs), 36), ("lut", None, 16)):
+        gen = tmp_path / mode
+        gen.mkdir()
+        files = codegen.render(tiny, traj, mode, lut_period=0.01, note=note)
+        for name, text in files.items():
+            (gen / name).write_text(text)
+        if n_rows is None:
+            n_rows = int(re.search(r"EMTRAJ_TRAJ_LUT_N_SAMPLES (\d+)", files["emtraj_trajectory.h"]).group(1))
+        table = n_rows * row_bytes  # float: 8 floats + the kind byte, padded; 4 floats
+        for teensy in (True, False):
+            obj = tmp_path / f"{mode}_{teensy}.o"
+            subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-O2",
+                            "-std=c99", "-Wall", "-Wextra", "-Werror", "-DEMTRAJ_FLOAT", "-fdata-sections",
+                            *(["-D__IMXRT1062__"] if teensy else []), f"-I{ROOT / 'firmware' / 'core'}", f"-I{gen}",
+                            "-c", str(probe), "-o", str(obj)], check=True)
+            sec = _arm_sections(obj)
+            rodata = sum(v for k, v in sec.items() if k.startswith(".rodata"))
+            if teensy:
+                assert sec.get(".progmem") == table, (mode, sec)
+                assert rodata < table  # the emtraj_traj_t object itself
+            else:
+                assert ".progmem" not in sec and rodata >= table, (mode, sec)

@@ -4,7 +4,8 @@
  * API (the controller calls this every tick)
  * -------------------------------------------
  *   #include "emtraj_trajectory.h"      // generated: defines `emtraj_trajectory` (static
- *                                        // const tables: include it in one .c file)
+ *                                        // const tables, EMTRAJ_TABLE_ATTR: include it in
+ *                                        // one .c file)
  *
  *   emtraj_ref_t ref;
  *   int st = emtraj_traj_eval(&emtraj_trajectory, t, &ref);          // pos, vel, acc, jerk
@@ -60,11 +61,41 @@
 
 #include "emtraj_types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Marks the generated static tables, which a translation unit may include without using. */
 #if defined(__GNUC__) || defined(__clang__)
 #define EMTRAJ_MAYBE_UNUSED __attribute__((unused))
 #else
 #define EMTRAJ_MAYBE_UNUSED
+#endif
+
+/*
+ * Where the generated tables (the arc table, the LUT samples) are placed.
+ *
+ * On a Teensy 4.x (i.MX RT1062: Teensyduino and PlatformIO define __IMXRT1062__) the core's
+ * linker script (teensy4/imxrt1062_t41.ld) puts .rodata, that is every plain `static const`,
+ * into DTCM: RAM1, the 512 KiB FlexRAM that DTCM shares with the code in ITCM, copied from
+ * flash at boot.  A long LUT then no longer fits (the lab axis' 30.5 s identification
+ * excitation at 1 ms is 488,560 B in float).  The section ".progmem" is the one the core's PROGMEM attribute names
+ * (teensy4/avr/pgmspace.h); the linker script keeps it in the program flash (.text.progmem,
+ * 7936 KiB on a 4.1), read in place.  That flash is mapped through the FlexSPI and is
+ * cacheable (the core's MPU setup), so reads go through the Cortex-M7's 32 KiB data cache:
+ * the evaluator reads one arc (after a binary search of the start times) or two adjacent
+ * samples per tick, and a miss costs a cache-line fill from the flash, far below the 1 ms
+ * tick.  (The core's FLASHMEM, ".flashmem", is meant for code run from flash; DMAMEM is
+ * uninitialised RAM2, which cannot hold a constant table.)
+ * Elsewhere, the host and targets whose linker keeps .rodata in flash, it is empty.  Define
+ * EMTRAJ_TABLE_ATTR before this header to place the tables yourself.
+ */
+#ifndef EMTRAJ_TABLE_ATTR
+#if defined(__IMXRT1062__) && (defined(__GNUC__) || defined(__clang__))
+#define EMTRAJ_TABLE_ATTR __attribute__((section(".progmem")))
+#else
+#define EMTRAJ_TABLE_ATTR
+#endif
 #endif
 
 /* The layout of emtraj_traj_t below; bump with every change of it or of its meaning. */
@@ -133,6 +164,10 @@ int emtraj_traj_eval_ff(const emtraj_traj_t *tr, emtraj_real t, emtraj_ref_t *ou
 
 /* 1 when tr is usable (not NULL, this schema, a known mode, a non-empty table). */
 int emtraj_traj_valid(const emtraj_traj_t *tr);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* EMTRAJ_TRAJ_H */
 

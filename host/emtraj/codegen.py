@@ -225,6 +225,32 @@ def lut_times(duration: float, period: float) -> np.ndarray:
     return t
 
 
+# The largest lookup table that `emtraj gen --mode lut` writes, in bytes, counted at
+# LUT_SAMPLE_BYTES per sample: four doubles, the larger of the two builds of the same header
+# (float takes half).  A Teensy 4.1 has 7936 KiB (8,126,464 B) of program flash, where
+# EMTRAJ_TABLE_ATTR (firmware/core/emtraj_traj.h) puts the table; the firmware itself takes
+# about 70 KB, and 4 MiB leaves more than 3.5 MiB to it.  That is 131,072 samples: 131 s at the
+# 1 ms control period (the lab axis' 30.5 s excitation takes 977 KB).
+LUT_SAMPLE_BYTES = 32  # B per sample: pos, vel, acc, volt in double
+LUT_MAX_BYTES = 4 * 1024 * 1024  # B
+
+
+def check_lut_size(duration: float, period: float) -> int:
+    """The number of samples of the LUT, or EmtrajError when its table exceeds LUT_MAX_BYTES."""
+    n = len(lut_times(duration, period))
+    if n * LUT_SAMPLE_BYTES <= LUT_MAX_BYTES:
+        return n
+    n_max = LUT_MAX_BYTES // LUT_SAMPLE_BYTES
+    shortest = duration / (n_max - 2)  # s: floor(tf / period) + 2 <= n_max samples
+    digits = 10 ** (math.floor(math.log10(shortest)) - 2)
+    shortest = math.ceil(shortest / digits * (1.0 + 1e-12)) * digits  # 3 digits, rounded up
+    raise EmtrajError(
+        f"the lookup table of this {duration:g} s move at a period of {period:g} s has {n:,} samples, "
+        f"{n * LUT_SAMPLE_BYTES:,} B at {LUT_SAMPLE_BYTES} B each, more than the {LUT_MAX_BYTES:,} B "
+        f"({n_max:,} samples) that a LUT may take in a Teensy 4.1's flash: use --mode coeffs, or "
+        f"--lut-period {shortest:.3g} or longer")
+
+
 def lut_samples(traj: Trajectory, period: float) -> Lut:
     t = lut_times(traj.duration, period)
     smp = traj.sample(t)
@@ -462,7 +488,10 @@ def context(axis: Axis, traj: Trajectory, mode: str, lut_period: float | None = 
     ff = ff_coefficients(traj)
     arcs = [{"kind": c_comment(a.kind), "enum": _kind_value(a.kind), "t0": a.t0, "tmid": a.t_mid,
              "duration": a.duration, "k": a.k, "p": a.p, "v": a.v, "a": a.a, "j": a.j} for a in traj.arcs]
-    lut = lut_samples(traj, period) if mode == "lut" else None
+    lut = None
+    if mode == "lut":
+        check_lut_size(traj.duration, period)
+        lut = lut_samples(traj, period)
     coef = traj.motor.coefficients
     return {
         "version": __version__, "schema": schema_version, "sha256": axis.source_sha256,
