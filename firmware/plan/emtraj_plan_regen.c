@@ -1,0 +1,768 @@
+/*
+ * emtraj_plan_regen.c - the regenerative planner (paper section 3): the minimum of the
+ * integral of P under the limits, in the move frame (displacement D > 0 from 0).  The C twin
+ * of host/emtraj/regen.py (RegenSolver); the same unknowns, residuals, brackets, tolerances
+ * and operation order, so that both land on the same member to rounding.
+ *
+ * With regeneration the cost is symmetric under time reversal, so the optimum is
+ * antisymmetric in acceleration about tf/2: the second half is the mirror image of the
+ * first, and the central optimal arc (Eq. 17-19) has zero acceleration at its centre.
+ * About that centre, s = 0, with k = lambda = sqrt(Q/R):
+ *
+ *     a(s) = j_m S1(s),  v(s) = v_m + j_m C2(s),  p(s) = D/2 + v_m s + j_m S3(s)
+ *
+ * (S1, C2, S3 of emtraj_plan_arcs.c; for lambda h > EP_SCALE_FROM_KH the basis and j_m are
+ * held scaled by e^{E}, E = lambda h, so that stiff arcs neither overflow nor underflow).
+ * Every structure reduces to one unknown and a scalar root (ep_brent_root):
+ *
+ * A    The paper's structure (Fig. 2a): a constrained start of length t* (a jerk ramp, then
+ *      alim once t* >= t1 = alim/jlim: Eqs. 25/26), then the optimal arc on [t*, tf - t*].
+ *      With h = tf/2 - t*:  a(-h) = a*  gives  j_m = -a* / S1(h);  v(-h) = v*  gives
+ *      v_m = v* - j_m C2(h); the residual is the position at the centre minus D/2 (Eqs.
+ *      23/27).  Without a jerk limit the start is an acceleration step to alim; with no
+ *      acceleration limit either, Eq. 21 itself: t* = 0 and the acceleration steps at both
+ *      ends, j_m = (D/2) / (S3(h) - h C2(h)), h = tf/2 (the "free start", also tried first
+ *      without a jerk limit, and kept when its entry acceleration is within alim).
+ * A+v  The velocity limit (Fig. 2b, section 3.3): the optimal arc is split at its centre by
+ *      a cruise at vlim.  Unknown h, the half-arc length: velocity continuity
+ *      v* + a* tanh(lambda h/2)/lambda = vlim gives t* in closed form; the residual is the
+ *      displacement (Eq. 32 with the cruise of Eq. 35).  Without a jerk limit (and within
+ *      alim) the half arcs start with an acceleration step from rest: j_m = -vlim/C2(h).
+ * B    The braked entry (not in the paper).  The optimal arc's jerk lambda^2 (v - v_K) is
+ *      largest at the arc's ends, so close to t_min structure A needs more than jlim there;
+ *      the start is then [+j ta, alim tp, -j tb] ending at acceleration c jlim, and the arc
+ *      follows with j_m = -c jlim / S1(h).  c = c_B = tanh(lambda h)/lambda makes the jerk
+ *      continuous (-jlim) at the junction; c = 0 is the double-S.  For each c the residual
+ *      in h is the position (or, B+v, the displacement with a cruise), and the member of
+ *      least energy is found by a bounded 1-D minimisation over c in [0, c_B]
+ *      (ep_brent_min, xatol 1e-10 c_B: the energy is flat to second order at the minimum,
+ *      so this fixes it to about 1e-15 relative), a member that fails the jerk or velocity
+ *      limit costing 10 E_B + 1.
+ *
+ * The driver tries A, then A+v if the peak velocity exceeds vlim, then B (and B+v) if the
+ * arc's jerk exceeds jlim.  Tolerances: every root to xtol 1e-30 tf, rtol 8.9e-16 (machine
+ * precision on the unknown), at most 200 iterations; the jerk and velocity limits hold to
+ * 1e-12 relative; a negative phase duration above -1e-12 tf is rounding, clamped to 0.
+ * The caller (emtraj_plan.c) checks feasibility, splits the arcs, converts them to the world
+ * frame, guards the braked entry against the double-S and checks the result.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "emtraj_plan_internal.h"
+
+/* Root tolerances (regen._brentq): xtol = RS_XTOL tf (s), rtol (dimensionless). */
+#define RS_XTOL 1e-30
+#define RS_RTOL 8.9e-16
+#define RS_MAXITER 200
+/* Relative slack of the jerk and velocity limits on a member (dimensionless). */
+#define RS_LIMIT_SLACK 1e-12
+/* A phase or cruise shorter than -RS_NEG_TOL tf (s) means the structure does not fit. */
+#define RS_NEG_TOL 1e-12
+/* The bounded minimiser over c: xatol = RS_C_XATOL c_B (s), at most RS_MIN_MAXITER
+ * evaluations (scipy's default). */
+#define RS_C_XATOL 1e-10
+#define RS_MIN_MAXITER 500
+/* Arcs of one solution before splitting: two halves of at most 3 chain segments and
+ * ceil(lambda h / 600) probe pieces, a centre of ceil(2 lambda h / 600) pieces; with lambda tf
+ * <= EMTRAJ_PLAN_MAX_LAMBDA_TF = 2e4 at most 2 (3 + 17) + 1 = 41 or 3 + 34 + 3 = 40. */
+#define RS_SCRATCH_ARCS 64
+
+enum { RS_A, RS_AV, RS_B, RS_BV };
+static const char *const RS_NAMES[] = {"A", "A+v", "B", "B+v"};
+
+/* The solver's constants (RegenSolver.__init__). */
+typedef struct {
+    const emtraj_plan_motor_t *motor; /* move frame */
+    double lam;                       /* 1/s, lambda = sqrt(Q/R) */
+    double vlim, alim, jlim;          /* rad/s, rad/s^2, rad/s^3 (INFINITY: none) */
+    double D, tf;                     /* rad, s */
+    double t1;                        /* s, alim/jlim (0 without a jerk limit) */
+} rs_t;
+
+/* One member of a structure (the Python solution dict). */
+typedef struct {
+    int structure;  /* RS_* */
+    double ts;      /* s, length of the start before the optimal arc */
+    double h;       /* s, half length of the optimal arc (or the half arc, +v) */
+    double jm;      /* rad/s^3, centre jerk (times e^{scale}) */
+    double scale;   /* E of the centre state */
+    double vm;      /* rad/s, centre velocity */
+    double cruise;  /* s, cruise duration (+v) */
+    double a_entry; /* rad/s^2, entry acceleration of the free start */
+    double res;     /* residual of a braked-entry member (rad) */
+    double pieces[3]; /* s, ta, tp, tb of a braked entry */
+    ep_seg_t seg[3];
+    size_t nseg;
+} rs_sol_t;
+
+/* Why a structure does not apply (regen._NoRoot), as text. */
+typedef struct {
+    char text[EMTRAJ_PLAN_TEXT];
+} rs_err_t;
+
+static void rs_fail(rs_err_t *err, const char *text)
+{
+    if (err) {
+        strncpy(err->text, text, sizeof err->text - 1);
+        err->text[sizeof err->text - 1] = '\0';
+    }
+}
+
+/* ---- ArcFns of profile.py at k = lambda ------------------------------------------------- */
+
+static double fn_scale(const rs_t *rs, double h)
+{
+    return ep_centre_scale(rs->lam, h);
+}
+
+static double fn_basis(const rs_t *rs, double s, double E, int which)
+{
+    double b[4];
+    ep_basis(rs->lam, s, E, b);
+    return b[which];
+}
+
+static double fn_cosh(const rs_t *rs, double s, double E) { return fn_basis(rs, s, E, 0); }
+static double fn_S1(const rs_t *rs, double s, double E) { return fn_basis(rs, s, E, 1); }
+static double fn_C2(const rs_t *rs, double s, double E) { return fn_basis(rs, s, E, 2); }
+static double fn_S3(const rs_t *rs, double s, double E) { return fn_basis(rs, s, E, 3); }
+
+/* C2(h)/S1(h) = tanh(k h/2)/k. */
+static double fn_T2(const rs_t *rs, double h)
+{
+    const double x = rs->lam * h;
+    return x != 0.0 ? tanh(0.5 * x) / rs->lam : 0.5 * h;
+}
+
+/* Python's max(x, 0.0): x unless 0.0 > x (so NaN and -0.0 pass through). */
+static double py_max0(double x)
+{
+    return 0.0 > x ? 0.0 : x;
+}
+
+/* Python's min() of three: the first unless a later one is smaller. */
+static double py_min3(const double x[3])
+{
+    double m = x[0];
+    if (x[1] < m)
+        m = x[1];
+    if (x[2] < m)
+        m = x[2];
+    return m;
+}
+
+/* ---- roots with regen._brentq's tolerances -------------------------------------------------- */
+
+typedef double (*rs_fn)(const rs_t *rs, double x, const void *arg);
+
+typedef struct {
+    const rs_t *rs;
+    rs_fn f;
+    const void *arg;
+    int saw_nan;
+    double nan_x;
+} rs_root_ctx_t;
+
+static double rs_root_eval(double x, void *ctx)
+{
+    rs_root_ctx_t *c = (rs_root_ctx_t *)ctx;
+    const double y = c->f(c->rs, x, c->arg);
+    if (isnan(y) && !c->saw_nan) {
+        c->saw_nan = 1;
+        c->nan_x = x;
+    }
+    return y;
+}
+
+/* The root of f on [lo, hi]; 0, or -1 with the reason (scipy's wording) in err. */
+static int rs_root(const rs_t *rs, rs_fn f, const void *arg, double lo, double hi, double *x,
+                   rs_err_t *err)
+{
+    rs_root_ctx_t c;
+    int st;
+    c.rs = rs;
+    c.f = f;
+    c.arg = arg;
+    c.saw_nan = 0;
+    c.nan_x = 0.0;
+    st = ep_brent_root(rs_root_eval, &c, lo, hi, RS_XTOL * rs->tf, RS_RTOL, RS_MAXITER, x);
+    if (st == 0)
+        return 0;
+    if (err) {
+        if (c.saw_nan)
+            snprintf(err->text, sizeof err->text,
+                     "The function value at x=%.17g is NaN; solver cannot continue.", c.nan_x);
+        else if (st == -2)
+            snprintf(err->text, sizeof err->text, "Failed to converge after %d iterations.",
+                     RS_MAXITER);
+        else
+            rs_fail(err, "f(a) and f(b) must have different signs");
+    }
+    return -1;
+}
+
+/* ---- structure A ---------------------------------------------------------------------------- */
+
+/* (a*, v*, p*) at the end of the constrained start of length ts (Eqs. 25-26, 28, 30). */
+static void start_state(const rs_t *rs, double ts, double *a, double *v, double *p)
+{
+    const double t1 = rs->t1, jl = rs->jlim, al = rs->alim;
+    double dt, v1, p1;
+    if (isinf(jl)) { /* acceleration step to alim at t = 0 */
+        *a = al;
+        *v = al * ts;
+        *p = 0.5 * al * ts * ts;
+        return;
+    }
+    if (ts <= t1 || isinf(al)) {
+        *a = jl * ts;
+        *v = 0.5 * jl * ts * ts;
+        *p = jl * pow(ts, 3.0) / 6.0;
+        return;
+    }
+    /* after the ramp (t1, jlim t1^2/2, jlim t1^3/6), constant alim for dt */
+    dt = ts - t1;
+    v1 = 0.5 * al * t1;
+    p1 = al * t1 * t1 / 6.0;
+    *a = al;
+    *v = v1 + al * dt;
+    *p = p1 + v1 * dt + 0.5 * al * dt * dt;
+}
+
+static void set_seg(ep_seg_t *s, int kind, double duration, double jerk, double a_jump)
+{
+    s->kind = kind;
+    s->duration = duration;
+    s->jerk = jerk;
+    s->a_jump = a_jump;
+}
+
+static void start_segments(const rs_t *rs, double ts, rs_sol_t *sol)
+{
+    const double t1 = rs->t1, jl = rs->jlim, al = rs->alim;
+    if (isinf(jl)) {
+        set_seg(&sol->seg[0], EMTRAJ_PLAN_ARC_ACCEL, ts, 0.0, al);
+        sol->nseg = 1;
+    } else if (ts <= t1 || isinf(al)) {
+        set_seg(&sol->seg[0], EMTRAJ_PLAN_ARC_JERK_UP, ts, jl, (double)NAN);
+        sol->nseg = 1;
+    } else {
+        set_seg(&sol->seg[0], EMTRAJ_PLAN_ARC_JERK_UP, t1, jl, (double)NAN);
+        set_seg(&sol->seg[1], EMTRAJ_PLAN_ARC_ACCEL, ts - t1, 0.0, (double)NAN);
+        sol->nseg = 2;
+    }
+}
+
+static double residual_A(const rs_t *rs, double ts, const void *arg)
+{
+    const double h = 0.5 * rs->tf - ts;
+    double a, v, p, E, jm, vm;
+    (void)arg;
+    start_state(rs, ts, &a, &v, &p);
+    if (h <= 0.0)
+        return p - 0.5 * rs->D;
+    E = fn_scale(rs, h);
+    jm = -a / fn_S1(rs, h, E);
+    vm = v - jm * fn_C2(rs, h, E);
+    return p + vm * h + jm * fn_S3(rs, h, E) - 0.5 * rs->D;
+}
+
+/* Eq. 21: no jerk (and no acceleration) limit active; a steps at the ends. */
+static void free_start(const rs_t *rs, rs_sol_t *sol)
+{
+    const double h = 0.5 * rs->tf, E = fn_scale(rs, h);
+    const double jm = 0.5 * rs->D / (fn_S3(rs, h, E) - h * fn_C2(rs, h, E));
+    memset(sol, 0, sizeof *sol);
+    sol->structure = RS_A;
+    sol->ts = 0.0;
+    sol->h = h;
+    sol->jm = jm;
+    sol->scale = E;
+    sol->vm = -jm * fn_C2(rs, h, E);
+    sol->nseg = 0;
+    sol->cruise = 0.0;
+    sol->a_entry = -jm * fn_S1(rs, h, E);
+}
+
+static int solve_A(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
+{
+    const double tf = rs->tf;
+    double ts, h, a, v, p, E, jm;
+    if (isinf(rs->jlim) && isinf(rs->alim)) {
+        free_start(rs, sol);
+        return 0;
+    }
+    if (isinf(rs->jlim)) {
+        free_start(rs, sol);
+        if (fabs(sol->a_entry) <= rs->alim)
+            return 0;
+    }
+    if (rs_root(rs, residual_A, NULL, 0.0, 0.5 * tf, &ts, err))
+        return -1;
+    h = 0.5 * tf - ts;
+    start_state(rs, ts, &a, &v, &p);
+    E = fn_scale(rs, h);
+    jm = -a / fn_S1(rs, h, E);
+    memset(sol, 0, sizeof *sol);
+    sol->structure = RS_A;
+    sol->ts = ts;
+    sol->h = h;
+    sol->jm = jm;
+    sol->scale = E;
+    sol->vm = v - jm * fn_C2(rs, h, E);
+    start_segments(rs, ts, sol);
+    sol->cruise = 0.0;
+    return 0;
+}
+
+/* ---- structure A with a cruise at vlim ---------------------------------------------------- */
+
+/* t* with v* + a* T2(h) = vlim (velocity continuity into the half arc). */
+static double ts_for_cruise(const rs_t *rs, double h)
+{
+    const double T2 = fn_T2(rs, h), vl = rs->vlim, jl = rs->jlim, al = rs->alim, t1 = rs->t1;
+    double ts;
+    if (isinf(jl))
+        return vl / al - T2;
+    ts = -T2 + sqrt(T2 * T2 + 2.0 * vl / jl);
+    if (ts <= t1 || isinf(al))
+        return ts;
+    return vl / al + 0.5 * t1 - T2;
+}
+
+static double residual_Av(const rs_t *rs, double h, const void *arg)
+{
+    const double ts = ts_for_cruise(rs, h);
+    double a, v, p, E, jm, tc;
+    (void)arg;
+    start_state(rs, ts, &a, &v, &p);
+    E = fn_scale(rs, h);
+    jm = h > 0.0 ? -a / fn_S1(rs, h, E) : 0.0;
+    tc = rs->tf - 2.0 * ts - 2.0 * h;
+    return 2.0 * (p + rs->vlim * h + jm * fn_S3(rs, h, E)) + rs->vlim * tc - rs->D;
+}
+
+static double residual_free_v(const rs_t *rs, double h, const void *arg)
+{
+    const double E = fn_scale(rs, h);
+    const double jm = -rs->vlim / fn_C2(rs, h, E);
+    (void)arg;
+    return 2.0 * (rs->vlim * h + jm * fn_S3(rs, h, E)) + rs->vlim * (rs->tf - 2.0 * h) - rs->D;
+}
+
+/* Without a jerk limit: is the free-start cruise within alim? */
+static int free_cruise_ok(const rs_t *rs)
+{
+    double h, E, jm;
+    if (rs_root(rs, residual_free_v, NULL, 1e-9 * rs->tf, 0.5 * rs->tf, &h, NULL))
+        return 0;
+    E = fn_scale(rs, h);
+    jm = -rs->vlim / fn_C2(rs, h, E);
+    return fabs(jm * fn_S1(rs, h, E)) <= rs->alim;
+}
+
+static int solve_Av(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
+{
+    const double tf = rs->tf;
+    double h, ts, a, v, p, E, jm, tc;
+    if (isinf(rs->alim) || (isinf(rs->jlim) && free_cruise_ok(rs))) {
+        if (isinf(rs->jlim)) {
+            if (rs_root(rs, residual_free_v, NULL, 1e-9 * tf, 0.5 * tf, &h, err))
+                return -1;
+            E = fn_scale(rs, h);
+            memset(sol, 0, sizeof *sol);
+            sol->structure = RS_AV;
+            sol->ts = 0.0;
+            sol->h = h;
+            sol->jm = -rs->vlim / fn_C2(rs, h, E);
+            sol->scale = E;
+            sol->vm = rs->vlim;
+            sol->nseg = 0;
+            sol->cruise = tf - 2.0 * h;
+            return 0;
+        }
+    }
+    if (rs_root(rs, residual_Av, NULL, 0.0, 0.5 * tf, &h, err))
+        return -1;
+    ts = ts_for_cruise(rs, h);
+    start_state(rs, ts, &a, &v, &p);
+    E = fn_scale(rs, h);
+    jm = -a / fn_S1(rs, h, E);
+    tc = tf - 2.0 * ts - 2.0 * h;
+    if (ts < 0.0 || tc < -RS_NEG_TOL * tf) {
+        rs_fail(err, "cruise structure does not fit");
+        return -1;
+    }
+    memset(sol, 0, sizeof *sol);
+    sol->structure = RS_AV;
+    sol->ts = ts;
+    sol->h = h;
+    sol->jm = jm;
+    sol->scale = E;
+    sol->vm = rs->vlim;
+    start_segments(rs, ts, sol);
+    sol->cruise = py_max0(tc);
+    return 0;
+}
+
+/* ---- structure B: braked entry ---------------------------------------------------------------- */
+
+/* c = a_entry/jlim when the junction jerk is exactly -jlim: tanh(lambda h)/lambda. */
+static double entry_ratio_B(const rs_t *rs, double h)
+{
+    const double E = fn_scale(rs, h);
+    return fn_S1(rs, h, E) / fn_cosh(rs, h, E);
+}
+
+/* [+j ta, alim tp, -j tb] of total T1 ending at acceleration c jlim. */
+static void piece_B(const rs_t *rs, double c, double T1, double pieces[3])
+{
+    double ta = 0.5 * (T1 + c), tb = 0.5 * (T1 - c), tp = 0.0;
+    if (rs->jlim * ta > rs->alim) {
+        ta = rs->t1;
+        tb = rs->t1 - c;
+        tp = T1 - ta - tb;
+    }
+    pieces[0] = ta;
+    pieces[1] = tp;
+    pieces[2] = tb;
+}
+
+/* [+j ta, alim tp, -j tb] ending at acceleration c jlim and velocity v.  Without the
+ * plateau, tb = ta - c and v = jlim (ta^2 - c^2/2). */
+static void piece_B_to_velocity(const rs_t *rs, double c, double v, double pieces[3])
+{
+    const double jl = rs->jlim, al = rs->alim;
+    double ta = sqrt(py_max0(v / jl + 0.5 * c * c)), tb = ta - c, tp = 0.0;
+    if (jl * ta > al) {
+        ta = rs->t1;
+        tb = rs->t1 - c;
+        tp = (v - 0.5 * al * rs->t1 - 0.5 * jl * (pow(rs->t1, 2.0) - c * c)) / al;
+    }
+    pieces[0] = ta;
+    pieces[1] = tp;
+    pieces[2] = tb;
+}
+
+static void segments_B(const rs_t *rs, double ta, double tp, double tb, rs_sol_t *sol)
+{
+    set_seg(&sol->seg[0], EMTRAJ_PLAN_ARC_JERK_UP, ta, rs->jlim, (double)NAN);
+    set_seg(&sol->seg[1], EMTRAJ_PLAN_ARC_ACCEL, tp, 0.0, (double)NAN);
+    set_seg(&sol->seg[2], EMTRAJ_PLAN_ARC_JERK_DOWN, tb, -rs->jlim, (double)NAN);
+    sol->nseg = 3;
+}
+
+/* A braked-entry member: half arc h, entry ratio c (NAN: c_B, the jerk-continuous junction
+ * of structure B); its residual in sol->res. */
+static void member_B(const rs_t *rs, double h, double c, int cruise, rs_sol_t *sol)
+{
+    double E, jm, end[3];
+    if (isnan(c))
+        c = entry_ratio_B(rs, h);
+    E = fn_scale(rs, h);
+    jm = h > 0.0 ? -c * rs->jlim / fn_S1(rs, h, E) : 0.0;
+    memset(sol, 0, sizeof *sol);
+    if (cruise) {
+        double tc;
+        piece_B_to_velocity(rs, c, rs->vlim + jm * fn_C2(rs, h, E), sol->pieces);
+        segments_B(rs, sol->pieces[0], sol->pieces[1], sol->pieces[2], sol);
+        ep_chain_end(sol->seg, 3, 0.0, 0.0, 0.0, end);
+        tc = rs->tf - 2.0 * (sol->pieces[0] + sol->pieces[1] + sol->pieces[2] + h);
+        sol->res = 2.0 * (end[0] + rs->vlim * h + jm * fn_S3(rs, h, E)) + rs->vlim * tc - rs->D;
+        sol->vm = rs->vlim;
+        sol->cruise = tc;
+    } else {
+        piece_B(rs, c, 0.5 * rs->tf - h, sol->pieces);
+        segments_B(rs, sol->pieces[0], sol->pieces[1], sol->pieces[2], sol);
+        ep_chain_end(sol->seg, 3, 0.0, 0.0, 0.0, end);
+        sol->vm = end[1] - jm * fn_C2(rs, h, E);
+        sol->cruise = 0.0;
+        sol->res = end[0] + sol->vm * h + jm * fn_S3(rs, h, E) - 0.5 * rs->D;
+    }
+    sol->structure = cruise ? RS_BV : RS_B;
+    sol->ts = sol->pieces[0] + sol->pieces[1] + sol->pieces[2];
+    sol->h = h;
+    sol->jm = jm;
+    sol->scale = E;
+}
+
+typedef struct {
+    double c; /* NAN: c_B */
+    int cruise;
+} rs_member_arg_t;
+
+static double member_tb(const rs_t *rs, double h, const void *arg)
+{
+    const rs_member_arg_t *m = (const rs_member_arg_t *)arg;
+    rs_sol_t sol;
+    member_B(rs, h, m->c, m->cruise, &sol);
+    return sol.pieces[2];
+}
+
+static double member_res(const rs_t *rs, double h, const void *arg)
+{
+    const rs_member_arg_t *m = (const rs_member_arg_t *)arg;
+    rs_sol_t sol;
+    member_B(rs, h, m->c, m->cruise, &sol);
+    return sol.res;
+}
+
+/* The root in h of the braked-entry structure (c NAN: structure B). */
+static int solve_member(const rs_t *rs, double c, int cruise, rs_sol_t *sol, rs_err_t *err)
+{
+    const double tf = rs->tf, lo = 1e-12 * tf;
+    rs_member_arg_t arg;
+    double hmax = 0.5 * tf, h;
+    int i;
+    arg.c = c;
+    arg.cruise = cruise;
+    if (member_tb(rs, hmax, &arg) < 0.0 && rs_root(rs, member_tb, &arg, lo, hmax, &hmax, err))
+        return -1;
+    if (rs_root(rs, member_res, &arg, lo, hmax, &h, err))
+        return -1;
+    member_B(rs, h, c, cruise, sol);
+    if (py_min3(sol->pieces) < -RS_NEG_TOL * tf ||
+        sol->cruise < -RS_NEG_TOL * tf) {
+        rs_fail(err, "braked entry does not fit");
+        return -1;
+    }
+    sol->cruise = py_max0(sol->cruise);
+    for (i = 0; i < 3; ++i)
+        sol->seg[i].duration = py_max0(sol->pieces[i]);
+    return 0;
+}
+
+static int arc_jerk_ok(const rs_t *rs, const rs_sol_t *sol)
+{
+    if (isinf(rs->jlim))
+        return 1;
+    return fabs(sol->jm) * fn_cosh(rs, sol->h, sol->scale) <= rs->jlim * (1.0 + RS_LIMIT_SLACK);
+}
+
+static int member_ok(const rs_t *rs, const rs_sol_t *sol)
+{
+    return arc_jerk_ok(rs, sol) && sol->vm <= rs->vlim * (1.0 + RS_LIMIT_SLACK);
+}
+
+/* ---- arcs and energy ------------------------------------------------------------------------ */
+
+static ep_arc_t rs_arc(int kind, double t0, double duration, double k, double p, double v,
+                       double a, double j, double scale)
+{
+    ep_arc_t arc;
+    arc.kind = kind;
+    arc.t0 = t0;
+    arc.duration = duration;
+    arc.k = k;
+    arc.p = p;
+    arc.v = v;
+    arc.a = a;
+    arc.j = j;
+    arc.scale = scale;
+    return arc;
+}
+
+/* Move-frame arcs of a solution (first half, centre, mirrored second half; RegenSolver.arcs).
+ * Returns the count, or 0 when they do not fit in cap. */
+static size_t build_arcs(const rs_t *rs, const rs_sol_t *sol, ep_arc_t *out, size_t cap)
+{
+    const double tf = rs->tf, D = rs->D, lam = rs->lam;
+    const double ts = sol->ts, h = sol->h, jm = sol->jm, vm = sol->vm, E = sol->scale;
+    size_t n_half, n, i, need;
+    int plus_v = sol->structure == RS_AV || sol->structure == RS_BV;
+    if (cap < sol->nseg)
+        return 0;
+    n_half = ep_chain_arcs(sol->seg, sol->nseg, 0.0, 0.0, 0.0, 0.0, out, cap);
+    n = n_half;
+    if (sol->cruise <= 0.0 && !plus_v) {
+        /* the centre arc, whole, then the mirrored start */
+        if (h > 0.0) {
+            const ep_arc_t centre = rs_arc(EMTRAJ_PLAN_ARC_OPTIMAL, ts, 2.0 * h, lam, 0.5 * D,
+                                           vm, 0.0, jm, E);
+            need = ep_arc_span(&centre, EMTRAJ_PLAN_ARC_OPTIMAL, ts, -h, 2.0 * h, 0.0, out + n,
+                               cap - n);
+            if (need > cap - n)
+                return 0;
+            n += need;
+        }
+    } else {
+        /* the half arc ends at the cruise: anchor state (pc, vlim, 0, jm) at its end */
+        const double pc = 0.5 * D - 0.5 * sol->cruise * vm;
+        if (h > 0.0) {
+            const ep_arc_t probe = rs_arc(EMTRAJ_PLAN_ARC_OPTIMAL, ts, h, lam, pc, vm, 0.0, jm, E);
+            need = ep_arc_span(&probe, EMTRAJ_PLAN_ARC_OPTIMAL, ts, -h, h, 0.0, out + n, cap - n);
+            if (need > cap - n)
+                return 0;
+            n += need;
+        }
+        n_half = n;
+        if (sol->cruise > 0.0) {
+            if (n >= cap)
+                return 0;
+            out[n++] = rs_arc(EMTRAJ_PLAN_ARC_CRUISE, ts + h, sol->cruise, 0.0, 0.5 * D, vm, 0.0,
+                              0.0, 0.0);
+        }
+    }
+    if (n + n_half > cap)
+        return 0;
+    for (i = 0; i < n_half; ++i)
+        out[n + i] = ep_mirror_arc(&out[n_half - 1 - i], tf, D);
+    return n + n_half;
+}
+
+/* Regenerative energy of a move-frame solution, J (NAN when its arcs do not fit). */
+static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
+{
+    ep_arc_t buf[RS_SCRATCH_ARCS];
+    const size_t n = build_arcs(rs, sol, buf, RS_SCRATCH_ARCS);
+    if (n == 0)
+        return (double)NAN;
+    return ep_energy_regen(buf, n, rs->motor);
+}
+
+/* ---- the braked-entry minimisation ---------------------------------------------------------- */
+
+typedef struct {
+    const rs_t *rs;
+    int cruise;
+    double penalty; /* J, the cost of a member that does not fit */
+} rs_cost_ctx_t;
+
+static double member_cost(double c, void *ctx)
+{
+    const rs_cost_ctx_t *cc = (const rs_cost_ctx_t *)ctx;
+    rs_sol_t sol;
+    if (solve_member(cc->rs, c, cc->cruise, &sol, NULL))
+        return cc->penalty;
+    return member_ok(cc->rs, &sol) ? sol_energy(cc->rs, &sol) : cc->penalty;
+}
+
+static int solve_B(const rs_t *rs, rs_sol_t *best_sol, rs_err_t *err)
+{
+    double best_e = 0.0;
+    int found = 0, cruise;
+    for (cruise = 0; cruise <= 1; ++cruise) {
+        rs_sol_t sol_B, sol;
+        rs_cost_ctx_t cc;
+        double c_B, e_B, e, c_min, f_min;
+        const rs_sol_t *pick;
+        if (solve_member(rs, (double)NAN, cruise, &sol_B, NULL))
+            continue;
+        if (!member_ok(rs, &sol_B))
+            continue;
+        c_B = entry_ratio_B(rs, sol_B.h);
+        e_B = sol_energy(rs, &sol_B);
+        cc.rs = rs;
+        cc.cruise = cruise;
+        cc.penalty = 10.0 * e_B + 1.0;
+        c_min = ep_brent_min(member_cost, &cc, 0.0, c_B, RS_C_XATOL * c_B, RS_MIN_MAXITER,
+                             &f_min);
+        pick = &sol_B;
+        e = e_B;
+        if (f_min < cc.penalty && solve_member(rs, c_min, cruise, &sol, NULL) == 0) {
+            const double e_min = sol_energy(rs, &sol);
+            if (e_min < e_B) { /* min() keeps the first of equals: the c_B member */
+                pick = &sol;
+                e = e_min;
+            }
+        }
+        if (!found || e < best_e) {
+            best_e = e;
+            *best_sol = *pick;
+            found = 1;
+        }
+    }
+    if (!found) {
+        rs_fail(err, "no braked-entry structure fits");
+        return -1;
+    }
+    return 0;
+}
+
+/* ---- driver ----------------------------------------------------------------------------------- */
+
+static int rs_solve(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
+{
+    int have;
+    if (solve_A(rs, sol, err))
+        return -1;
+    have = 1;
+    if (sol->vm > rs->vlim)
+        have = solve_Av(rs, sol, NULL) == 0;
+    if (!have || !arc_jerk_ok(rs, sol))
+        return solve_B(rs, sol, err);
+    return 0;
+}
+
+/* regen._case_name: the limits active in the start, then the cruise. */
+static void case_name(const rs_sol_t *sol, char *out, size_t cap)
+{
+    int jerk = 0, accel = 0, n = 0;
+    size_t i;
+    char name[EMTRAJ_PLAN_TEXT];
+    name[0] = '\0';
+    for (i = 0; i < sol->nseg; ++i) {
+        if (!(sol->seg[i].duration > 0.0))
+            continue;
+        jerk |= sol->seg[i].kind == EMTRAJ_PLAN_ARC_JERK_UP;
+        accel |= sol->seg[i].kind == EMTRAJ_PLAN_ARC_ACCEL;
+    }
+    if (jerk) {
+        strcat(name, "jerk");
+        ++n;
+    }
+    if (accel) {
+        strcat(name, n ? "+acceleration" : "acceleration");
+        ++n;
+    }
+    if (sol->structure == RS_AV || sol->structure == RS_BV) {
+        strcat(name, n ? "+velocity" : "velocity");
+        ++n;
+    }
+    if (!n)
+        strcat(name, "unconstrained");
+    if (sol->structure == RS_B || sol->structure == RS_BV)
+        strcat(name, " (jerk-saturated entry)");
+    snprintf(out, cap, "%s", name);
+}
+
+int ep_plan_regenerative(const emtraj_plan_motor_t *m_frame, const emtraj_plan_limits_t *lim,
+                         double D, double tf, ep_out_t *out, char *reason, size_t cap)
+{
+    rs_t rs;
+    rs_sol_t sol;
+    rs_err_t err;
+    ep_coef_t coef;
+    size_t n;
+    ep_coefficients(m_frame, &coef);
+    rs.motor = m_frame;
+    rs.lam = sqrt(coef.Q / coef.R);
+    rs.vlim = lim->velocity;
+    rs.alim = lim->acceleration;
+    rs.jlim = lim->jerk;
+    rs.D = D;
+    rs.tf = tf;
+    rs.t1 = isfinite(rs.jlim) ? rs.alim / rs.jlim : 0.0;
+    err.text[0] = '\0';
+    out->n = 0;
+    out->fallback = 0;
+    out->family[0] = '\0';
+    out->case_name[0] = '\0';
+    if (rs_solve(&rs, &sol, &err)) {
+        snprintf(reason, cap,
+                 "regenerative planner found no profile structure for this move (%s)", err.text);
+        return EMTRAJ_PLAN_E_NO_MEMBER;
+    }
+    n = build_arcs(&rs, &sol, out->arcs, out->cap);
+    if (n == 0) {
+        snprintf(reason, cap, "regenerative planner: the profile's arcs do not fit in %lu",
+                 (unsigned long)out->cap);
+        return EMTRAJ_PLAN_E_CAPACITY;
+    }
+    out->n = n;
+    snprintf(out->family, sizeof out->family, "%s", RS_NAMES[sol.structure]);
+    case_name(&sol, out->case_name, sizeof out->case_name);
+    return EMTRAJ_PLAN_OK;
+}
