@@ -33,7 +33,7 @@ extern "C" {
 #endif
 
 /* Bump with every change of a struct below or of its meaning (the host checks it). */
-#define EMTRAJ_PLAN_ABI_VERSION 1
+#define EMTRAJ_PLAN_ABI_VERSION 2
 
 /* The arc capacity that holds every plan: an optimal arc over the whole move at the largest
  * lambda tf planned (2e4) is cut into 500 pieces of k d <= 40, plus the other arcs. */
@@ -114,7 +114,9 @@ typedef struct {
 /* The largest lambda tf planned (lambda = sqrt(Q/R), Eq. 17). */
 #define EMTRAJ_PLAN_MAX_LAMBDA_TF 2e4
 
-#define EMTRAJ_PLAN_TEXT 160
+/* Capacity of the case and reason strings, bytes with the NUL: the longest reason, the
+ * lambda tf refusal of profile.check_rate, has about 250 characters. */
+#define EMTRAJ_PLAN_TEXT 320
 
 typedef struct {
     int status;              /* EMTRAJ_PLAN_OK or EMTRAJ_PLAN_E_* */

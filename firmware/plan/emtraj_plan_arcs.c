@@ -238,11 +238,17 @@ int ep_interior_extrema(const ep_arc_t *arc, double s_out[2])
     return n;
 }
 
+/* max_kx <= 0: 2 EP_ENERGY_MAX_KH (Arc.span's default). */
+static double span_max_kx(double max_kx)
+{
+    return max_kx > 0.0 ? max_kx : 2.0 * EP_ENERGY_MAX_KH;
+}
+
 /* The number of pieces Arc.span cuts [s0, s0 + duration] into, clamped far above any arc
  * table so that the conversion to size_t is defined. */
-static size_t span_count(double k, double duration, double max_kx)
+size_t ep_span_count(double k, double duration, double max_kx)
 {
-    const double n = ceil(k * duration / max_kx);
+    const double n = ceil(k * duration / span_max_kx(max_kx));
     if (!(n >= 1.0))
         return 1;
     if (n > 1e9)
@@ -250,20 +256,22 @@ static size_t span_count(double k, double duration, double max_kx)
     return (size_t)n;
 }
 
+ep_arc_t ep_span_piece(const ep_arc_t *arc, int kind, double t0, double s0, double duration,
+                       size_t n, size_t i)
+{
+    const double d = duration / (double)n;
+    double st[4];
+    ep_arc_state(arc, s0 + ((double)i + 0.5) * d, st);
+    return make_arc(kind, t0 + (double)i * d, d, arc->k, st[0], st[1], st[2], st[3], 0.0);
+}
+
 size_t ep_arc_span(const ep_arc_t *arc, int kind, double t0, double s0, double duration,
                    double max_kx, ep_arc_t *out, size_t cap)
 {
-    size_t n, i;
-    double d;
-    if (max_kx <= 0.0)
-        max_kx = 2.0 * EP_ENERGY_MAX_KH;
-    n = span_count(arc->k, duration, max_kx);
-    d = duration / (double)n;
-    for (i = 0; i < n && i < cap; ++i) {
-        double st[4];
-        ep_arc_state(arc, s0 + ((double)i + 0.5) * d, st);
-        out[i] = make_arc(kind, t0 + (double)i * d, d, arc->k, st[0], st[1], st[2], st[3], 0.0);
-    }
+    const size_t n = ep_span_count(arc->k, duration, max_kx);
+    size_t i;
+    for (i = 0; i < n && i < cap; ++i)
+        out[i] = ep_span_piece(arc, kind, t0, s0, duration, n, i);
     return n;
 }
 

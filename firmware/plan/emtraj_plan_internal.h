@@ -65,6 +65,10 @@ int ep_interior_extrema(const ep_arc_t *arc, double s_out[2]);
  * returns how many it needs (> cap: out holds the first cap). */
 size_t ep_arc_span(const ep_arc_t *arc, int kind, double t0, double s0, double duration,
                    double max_kx, ep_arc_t *out, size_t cap);
+/* The pieces of ep_arc_span one at a time: how many (at least 1), and piece i of n. */
+size_t ep_span_count(double k, double duration, double max_kx);
+ep_arc_t ep_span_piece(const ep_arc_t *arc, int kind, double t0, double s0, double duration,
+                       size_t n, size_t i);
 /* Real roots of c2 x^2 + c1 x + c0, stable form (arcs.real_quadratic_roots); returns count. */
 int ep_real_quadratic_roots(double c2, double c1, double c0, double roots[2]);
 /* arcs.log_positive_quadratic_roots; returns count. */
@@ -129,6 +133,12 @@ void ep_peaks(const ep_arc_t *arcs, size_t n, double *pv, double *pa, double *pj
 int ep_violations(const ep_arc_t *arcs, size_t n, const emtraj_plan_motor_t *m_frame,
                   const emtraj_plan_limits_t *lim, double D, double tf, double tol,
                   int check_limits, int jerk_limited, char *reason, size_t cap);
+/* The same checks of world arcs of `move` (the output table; power in the move frame of the
+ * frame motor m_frame). */
+int ep_violations_world(const emtraj_plan_arc_t *arcs, size_t n,
+                        const emtraj_plan_motor_t *m_frame, const emtraj_plan_limits_t *lim,
+                        const emtraj_plan_move_t *move, double tol, int check_limits,
+                        int jerk_limited, char *reason, size_t cap);
 
 /* ---- numerics (emtraj_plan_num.c) ----------------------------------------------------------- */
 
