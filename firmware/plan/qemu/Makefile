@@ -3,12 +3,13 @@
 #   make          build build/harness.elf (the engine of firmware/plan + harness.c)
 #   make run      run it in qemu-system-arm; prints every plan, its instruction count and
 #                 stack depth (the output tests/test_cplan_qemu.py parses)
+#   make report   the same run as a table: instructions, time at 600 MHz, stack per plan
 #   make size     arm-none-eabi-size of the image, the engine's share of it, and the
 #                 largest per-function frames from -fstack-usage
 #   make clean
 #
 # Needs gcc-arm-none-eabi, libnewlib-arm-none-eabi and qemu-system-arm (Debian), and
-# python3 to generate build/cases.h (gen_cases.py; the emtraj package is found in ../../../host).
+# python3 to generate build/cases.h (qemu_harness.py; the emtraj package is found in ../../../host).
 # ENGINE_SRC overrides the engine's sources (default: every .c of firmware/plan).
 ARM_CC ?= arm-none-eabi-gcc
 ARM_SIZE ?= arm-none-eabi-size
@@ -27,9 +28,8 @@ vpath %.c $(sort $(dir $(ENGINE_SRC)))
 HARNESS_OBJ = $(BUILD)/harness.o $(BUILD)/startup.o
 
 ARCH = -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb
-CFLAGS = $(ARCH) -O2 -Wall -Wextra -Werror -std=c99 -ffunction-sections -fdata-sections \
-         -fstack-usage
-# harness.c uses inline assembly and newlib's stdio, not -pedantic C
+CFLAGS = $(ARCH) -O2 -Wall -Wextra -Werror -std=c99 -pedantic -ffunction-sections \
+         -fdata-sections -fstack-usage
 HARNESS_CFLAGS = $(CFLAGS) -DICOUNT_SHIFT=$(ICOUNT_SHIFT) -I$(PLAN) -I$(BUILD)
 # own startup (startup.S) instead of rdimon's crt0; rdimon.specs still links newlib and the
 # semihosting syscalls (librdimon)
@@ -38,16 +38,16 @@ LDFLAGS = $(ARCH) --specs=rdimon.specs -nostartfiles -T mps2_an500.ld -Wl,--gc-s
 QEMU_FLAGS = -M mps2-an500 -display none -serial none -monitor none \
              -semihosting-config enable=on,target=native -icount shift=$(ICOUNT_SHIFT)
 
-.PHONY: all run size clean
+.PHONY: all run report size clean
 all: $(BUILD)/harness.elf
 
-$(BUILD)/cases.h: gen_cases.py $(wildcard ../../../examples/*.toml)
+$(BUILD)/cases.h: qemu_harness.py $(wildcard ../../../examples/*.toml)
 	@mkdir -p $(BUILD)
-	$(PYTHON) gen_cases.py $@
+	$(PYTHON) qemu_harness.py cases $@
 
 $(BUILD)/engine/%.o: %.c $(wildcard $(PLAN)/*.h)
 	@mkdir -p $(dir $@)
-	$(ARM_CC) $(CFLAGS) -pedantic -I$(PLAN) -c $< -o $@
+	$(ARM_CC) $(CFLAGS) -I$(PLAN) -c $< -o $@
 
 $(BUILD)/harness.o: harness.c $(BUILD)/cases.h $(PLAN)/emtraj_plan.h
 	@mkdir -p $(BUILD)
@@ -62,6 +62,11 @@ $(BUILD)/harness.elf: $(HARNESS_OBJ) $(ENGINE_OBJ) mps2_an500.ld
 
 run: $(BUILD)/harness.elf
 	timeout $(QEMU_TIMEOUT) $(QEMU) $(QEMU_FLAGS) -kernel $<
+
+# the run as a table: instructions and their time at 600 MHz, stack, per plan
+report: $(BUILD)/harness.elf
+	timeout $(QEMU_TIMEOUT) $(QEMU) $(QEMU_FLAGS) -kernel $< > $(BUILD)/run.log
+	$(PYTHON) qemu_harness.py report $(BUILD)/run.log
 
 # The image, then the engine's objects alone (flash = text + data; RAM = data + bss), then
 # the ten deepest frames of -fstack-usage (bytes, per function, callees not included).
