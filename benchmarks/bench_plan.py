@@ -1,13 +1,20 @@
 #!/usr/bin/env python3
-"""Planning latency per planner case, next to the paper's Table 2 (a script, not a test).
+"""Planning latency of the C engine, the Python reference and the referee, next to the paper's
+Table 2 (a script, not a test).
 
     python3 benchmarks/bench_plan.py [--problems N] [--repeat R] [--referee K]
 
-Regenerative rows: the two cases of Table 2 (paper's numerical axis, 44 rad,
-0.20 s without and 0.185 s with the velocity limit), each planned R times,
-plus N seeded random problems grouped by the case the planner chose.
-Dissipative rows: the same two paper cases.  The referee (CasADi + IPOPT,
-optional extra) is timed K times on each paper case.
+Rows, each with and without the velocity limit:
+
+* the paper's cases (the numerical axis of Table 1, 44 rad: 0.20 s, where the velocity limit is
+  inactive, and 0.185 s, where it is active), planned R times on each engine, both ways;
+* N seeded bench problems (`emtraj.randomcases.bench_problem(seed)`, seeds 0..N-1), planned once
+  on each engine, regenerative, grouped by whether the velocity limit is active in the plan.
+
+Two times per plan: the engine's own (`Trajectory.info["solve_time_s"]`: the C call alone, or
+the Python planner's call) and the whole `emtraj.planner.plan_move()` call, which includes
+the conversion to a Trajectory.  The referee (CasADi + IPOPT, the optional `verify` extra) is
+timed K times on each paper case.  The ratios are of medians measured in this one run.
 """
 from __future__ import annotations
 
@@ -21,26 +28,50 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 
 import numpy as np  # noqa: E402
 
-from emtraj.dissip import plan_dissipative  # noqa: E402
+from emtraj.errors import EmtrajError  # noqa: E402
 from emtraj.model import Motor  # noqa: E402
+from emtraj.planner import C_PLANNERS, plan_move  # noqa: E402
 from emtraj.profile import MAX_LAMBDA_TF  # noqa: E402
-from emtraj.randomcases import random_problem  # noqa: E402
-from emtraj.regen import plan_regenerative  # noqa: E402
+from emtraj.randomcases import bench_problem  # noqa: E402
 from emtraj.trajectory import Limits, Move  # noqa: E402
 
 MOTOR = Motor(7.2e-5, 1e-3, 0.0, 5.0, 0.27)
 LIMITS = Limits(100 * math.pi, 1e4, 1.5e6)
-PAPER_MS = {("regen", False): 1.73, ("regen", True): 5.87, ("dissip", False): 23.3, ("dissip", True): 47.3}
-PAPER_ICLOCS_S = {("regen", False): 224.6, ("regen", True): 1786.6, ("dissip", False): 34.2, ("dissip", True): 30.8}
+# Table 2 of the paper: mean times, MATLAB on a Ryzen 4500U (proposed method, ms; ICLOCS2, s)
+PAPER_MS = {("regenerative", False): 1.73, ("regenerative", True): 5.87,
+            ("dissipative", False): 23.3, ("dissipative", True): 47.3}
+PAPER_ICLOCS_S = {("regenerative", False): 224.6, ("regenerative", True): 1786.6,
+                  ("dissipative", False): 34.2, ("dissipative", True): 30.8}
+# Targets on this machine for the regenerative optimum
+TARGET_ENGINE_S = 20e-6
+TARGET_CALL_S = 100e-6
+TARGET_OVER_PYTHON = 50.0
+TARGET_OVER_REFEREE = 500.0
 
 
-def timed(fn, repeat):
-    out = []
+def timed_plans(motor, limits, move, planner, engine, repeat):
+    """(engine times, whole-call times) of `repeat` plans, s."""
+    eng, call = [], []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
-    return np.array(out)
+        tr = plan_move(motor, limits, move, planner, engine)
+        call.append(time.perf_counter() - t0)
+        eng.append(tr.info["solve_time_s"])
+    return np.array(eng), np.array(call)
+
+
+def stats(x):
+    return (float(np.median(x)), float(np.percentile(x, 99)), float(np.max(x))) if len(x) else None
+
+
+def fmt(x):
+    if x is None:
+        return ""
+    return f"{1e6 * x:.1f} us" if x < 1e-3 else f"{1e3 * x:.2f} ms" if x < 1.0 else f"{x:.2f} s"
+
+
+def ratio(a, b):
+    return f"{a / b:,.0f}x" if a and b else ""
 
 
 def main():
@@ -49,41 +80,83 @@ def main():
     ap.add_argument("--repeat", type=int, default=200)
     ap.add_argument("--referee", type=int, default=2)
     args = ap.parse_args()
-    rows = []
-    for planner, fn, rep in (("regen", plan_regenerative, args.repeat),
-                             ("dissip", plan_dissipative, max(3, args.repeat // 40))):
+    rows = []  # (name, planner, vlim, engine, n, engine stats, call stats)
+    referee = {}
+    for planner in ("regenerative", "dissipative"):
         for vlim, tf in ((False, 0.20), (True, 0.185)):
             mv = Move(0.0, 44.0, tf)
-            t = timed(lambda: fn(MOTOR, LIMITS, mv), rep)
-            ref = None
+            for engine in ("c", "python"):
+                if engine == "c" and planner not in C_PLANNERS:
+                    continue
+                rep = args.repeat if engine == "c" or planner == "regenerative" else max(3, args.repeat // 40)
+                plan_move(MOTOR, LIMITS, mv, planner, engine)  # warm-up (imports, buffers)
+                e, c = timed_plans(MOTOR, LIMITS, mv, planner, engine, rep)
+                rows.append(("paper case", planner, vlim, engine, len(e), stats(e), stats(c)))
             if args.referee:
                 try:
                     from emtraj.referee import solve_referee
-                    ref = np.median(timed(lambda: solve_referee(MOTOR, LIMITS, mv, planner == "regen"),
-                                          args.referee))
-                except Exception as exc:  # casadi missing
+                    ts = [solve_referee(MOTOR, LIMITS, mv, planner == "regenerative").solve_time_s
+                          for _ in range(args.referee)]
+                    referee[(planner, vlim)] = float(np.median(ts))
+                except EmtrajError as exc:  # casadi missing
                     print(f"referee skipped: {exc}", file=sys.stderr)
-            rows.append((f"{planner}, paper case, vlim {'on' if vlim else 'off'}", len(t), np.median(t),
-                         np.percentile(t, 99), PAPER_MS[(planner, vlim)], ref, PAPER_ICLOCS_S[(planner, vlim)]))
-    by_case = {}
+                    args.referee = 0
+    times = {}  # (vlim, engine) -> (engine times, call times)
     for seed in range(args.problems):
-        p = random_problem(seed)
+        p = bench_problem(seed)
         if p.motor.coefficients.lam * p.move.duration > MAX_LAMBDA_TF:
             continue
-        t0 = time.perf_counter()
-        tr = plan_regenerative(p.motor, p.limits, p.move)
-        by_case.setdefault(tr.case, []).append(time.perf_counter() - t0)
-    for case, ts in sorted(by_case.items()):
-        ts = np.array(ts)
-        rows.append((f"regen, random: {case}", len(ts), np.median(ts), np.percentile(ts, 99), None, None, None))
-    allt = np.concatenate([np.array(v) for v in by_case.values()])
-    rows.append(("regen, random: all cases", len(allt), np.median(allt), np.percentile(allt, 99), None, None, None))
-    print("| case | n | median ms | p99 ms | paper mean ms (MATLAB) | referee s | ratio | paper ICLOCS2 s |")
-    print("|---|---|---|---|---|---|---|---|")
-    for name, n, med, p99, paper, ref, icl in rows:
-        ratio = f"{ref / med:,.0f}x" if ref else ""
-        print(f"| {name} | {n} | {1e3 * med:.3f} | {1e3 * p99:.3f} | {paper if paper else ''} | "
-              f"{f'{ref:.2f}' if ref else ''} | {ratio} | {icl if icl else ''} |")
+        vl = None
+        for engine in ("c", "python"):
+            t0 = time.perf_counter()
+            tr = plan_move(p.motor, p.limits, p.move, "regenerative", engine)
+            call = time.perf_counter() - t0
+            if vl is None:
+                vl = math.isfinite(p.limits.velocity) and tr.peaks()["velocity"] >= p.limits.velocity * (1 - 1e-9)
+            e, c = times.setdefault((vl, engine), ([], []))
+            e.append(tr.info["solve_time_s"])
+            c.append(call)
+    for (vl, engine), (e, c) in sorted(times.items()):
+        rows.append((f"bench problems 0..{args.problems - 1}", "regenerative", vl, engine, len(e),
+                     stats(np.array(e)), stats(np.array(c))))
+
+    print("| problems | planner | vlim active | engine | n | engine median | p99 | max | plan() median | p99 "
+          "| max | paper (MATLAB) | referee | paper ICLOCS2 |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, planner, vl, engine, n, es, cs in rows:
+        key = (planner, vl)
+        ref = referee.get(key) if name == "paper case" else None
+        print(f"| {name} | {planner} | {'yes' if vl else 'no'} | {engine} | {n} | {fmt(es[0])} | {fmt(es[1])} | "
+              f"{fmt(es[2])} | {fmt(cs[0])} | {fmt(cs[1])} | {fmt(cs[2])} | {PAPER_MS[key]:g} ms | {fmt(ref)} | "
+              f"{PAPER_ICLOCS_S[key]:g} s |")
+    print()
+    print("| problems | planner | vlim active | C engine median | C plan() median | Python / C (engine) | "
+          "Python / C (plan()) | referee / C | paper / C |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    verdicts = []
+    by = {(r[0], r[1], r[2], r[3]): r for r in rows}
+    for (name, planner, vl, engine), r in by.items():
+        if engine != "c":
+            continue
+        py = by.get((name, planner, vl, "python"))
+        ce, cc = r[5][0], r[6][0]
+        ref = referee.get((planner, vl)) if name == "paper case" else None
+        print(f"| {name} | {planner} | {'yes' if vl else 'no'} | {fmt(ce)} | {fmt(cc)} | "
+              f"{ratio(py[5][0], ce) if py else ''} | {ratio(py[6][0], cc) if py else ''} | {ratio(ref, ce)} | "
+              f"{ratio(PAPER_MS[(planner, vl)] * 1e-3, ce)} |")
+        if planner == "regenerative":
+            verdicts.append((f"{name}, vlim {'on' if vl else 'off'}", ce, cc, py[5][0] / ce if py else None,
+                             ref / ce if ref else None))
+    print()
+    for name, ce, cc, over_py, over_ref in verdicts:
+        ok = [ce <= TARGET_ENGINE_S, cc <= TARGET_CALL_S, over_py is not None and over_py >= TARGET_OVER_PYTHON]
+        txt = (f"regenerative, {name}: engine {fmt(ce)} (target <= {fmt(TARGET_ENGINE_S)}), plan() {fmt(cc)} "
+               f"(<= {fmt(TARGET_CALL_S)}), {over_py:,.0f}x Python (>= {TARGET_OVER_PYTHON:g}x)"
+               if over_py else f"regenerative, {name}: engine {fmt(ce)}, plan() {fmt(cc)}")
+        if over_ref is not None:
+            ok.append(over_ref >= TARGET_OVER_REFEREE)
+            txt += f", {over_ref:,.0f}x the referee (>= {TARGET_OVER_REFEREE:g}x)"
+        print(txt + (": targets met" if all(ok) else ": TARGET MISSED"))
 
 
 if __name__ == "__main__":

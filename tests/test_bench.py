@@ -66,7 +66,7 @@ def test_out_of_range_is_its_own_outcome(monkeypatch):
     monkeypatch.setattr(bench, "MAX_LAMBDA_TF", low)
     seed = next(s for s in range(1000) if (lambda p: p.motor.coefficients.lam * p.move.duration)(
         bench_problem(s)) > low)
-    rec = bench.bench_one(seed)
+    rec = bench.bench_one(seed, engine="python")  # the Python planners read the lowered bound
     for planner in bench.PLANNERS:
         assert rec[planner]["status"] == "out_of_range"
         assert f"exceeds {low:g}" in rec[planner]["error"]
@@ -81,7 +81,7 @@ def test_a_crash_is_a_failure_with_its_seed(monkeypatch):
     def boom(*a):
         raise ZeroDivisionError("planted")
     monkeypatch.setattr(emtraj.regen, "plan_regenerative", boom)
-    rec = bench.bench_one(3)
+    rec = bench.bench_one(3, engine="python")
     assert rec["regenerative"]["status"] == "failed"
     assert rec["regenerative"]["error"] == "ZeroDivisionError: planted"
     rep = bench.summarise([rec], [], {"seed": 3, "jobs": 1, "wall_plan_s": 1.0, "wall_s": 1.0, "referee": 0})
@@ -92,8 +92,9 @@ def test_a_crash_is_a_failure_with_its_seed(monkeypatch):
 def test_pool_gives_the_same_records():
     one = bench.run_bench(4, seed=7, referee=0, jobs=1, quiet=True)["records"]
     two = bench.run_bench(4, seed=7, referee=0, jobs=2, quiet=True)["records"]
-    strip = lambda recs: [{k: ({kk: vv for kk, vv in v.items() if kk != "time_s"} if isinstance(v, dict) else v)  # noqa: E731
-                           for k, v in r.items()} for r in recs]
+    def untimed(x):  # every *time_s key, at any depth, is a measured latency
+        return {k: untimed(v) for k, v in x.items() if not k.endswith("time_s")} if isinstance(x, dict) else x
+    strip = lambda recs: [untimed(r) for r in recs]  # noqa: E731
     assert strip(one) == strip(two)
     assert [r["seed"] for r in two] == [7, 8, 9, 10]
 

@@ -1,8 +1,10 @@
 """`emtraj bench`: the planners on N seeded random problems, as one performance report (issue 7).
 
 Every problem (`emtraj.randomcases.bench_problem(seed)`, seeds S .. S+N-1)
-is planned both ways, `plan_regenerative` and `plan_dissipative`, and each
-outcome is measured here, independently of the planners' own checks
+is planned both ways, the regenerative and the dissipative optimum, through
+`emtraj.planner.plan_move` on the engine asked for (--engine; by default the
+C engine wherever it plans the profile, the Python reference otherwise), and
+each outcome is measured here, independently of the planners' own checks
 (`Trajectory.violations`):
 
 * boundary-condition error: the first arc's start state and the last arc's
@@ -18,7 +20,12 @@ outcome is measured here, independently of the planners' own checks
   with regeneration for the regenerative planner and without it for the
   dissipative one;
 * the latency of each call (time.perf_counter, in the worker process), by
-  planner case.
+  planner case;
+* the engines side by side: each problem is also planned on every other engine
+  that plans the profile (the C engine and the Python reference), timing both the
+  engine's own time (Trajectory.info["solve_time_s"]: the C call alone, or the
+  Python planner) and the whole `plan_move()` call (with the conversion to a
+  Trajectory), next to the referee's time and the paper's Table 2.
 
 Outcomes: success (a profile came back), failure (an EmtrajError or any other
 exception: listed with its seed), out of range (the documented limit
@@ -54,6 +61,7 @@ import numpy as np
 from .dissip import FALLBACK_MARK
 from .errors import EmtrajError, PlannerError
 from .fileio import atomic_write_text
+from .planner import C_PLANNERS, ENGINES, default_engine, plan_move
 from .profile import MAX_LAMBDA_TF
 from .randomcases import BENCH_TF_HI, BENCH_TF_LO, bench_problem
 
@@ -175,14 +183,16 @@ def _describe(p) -> dict:
             "C0": m.constant_torque == 0.0, "distance_rad": mv.distance, "duration_s": mv.duration}
 
 
-def _plan(planner, p):
-    from .dissip import plan_dissipative
-    from .regen import plan_regenerative
-    fn = plan_regenerative if planner == "regenerative" else plan_dissipative
-    out = {}
+def _engines(planner):
+    """The engines that plan `planner`."""
+    return [e for e in ENGINES if e == "python" or planner in C_PLANNERS]
+
+
+def _plan(planner, p, engine=None):
+    out = {"engine": default_engine(planner) if engine is None else engine}
     t0 = time.perf_counter()
     try:
-        traj = fn(p.motor, p.limits, p.move)
+        traj = plan_move(p.motor, p.limits, p.move, planner, engine)
     except Exception as exc:  # every exception is an outcome here, with its seed
         out["time_s"] = time.perf_counter() - t0
         out_of_range = isinstance(exc, PlannerError) and \
@@ -192,10 +202,11 @@ def _plan(planner, p):
         out["user_error"] = isinstance(exc, EmtrajError)
         return out, None
     out["time_s"] = time.perf_counter() - t0
+    out["engine_time_s"] = traj.info["solve_time_s"]
     out["status"] = "ok"
     out["case"] = traj.case
     out["group"] = case_group(planner, traj.case)
-    out["fallback"] = is_fallback(planner, traj.case)
+    out["fallback"] = bool(traj.info.get("fallback")) or is_fallback(planner, traj.case)
     out["vlim_active"] = velocity_limit_active(traj)
     out["structure"] = traj.structure
     try:
@@ -211,13 +222,30 @@ def _plan(planner, p):
     return out, traj
 
 
-def _baselines(p) -> dict:
-    from .baselines import plan_double_s, plan_trapezoid
-    res = {}
-    for name, fn in (("trapezoid", lambda: plan_trapezoid(p.motor, p.limits, p.move, TAU_A)),
-                     ("double_s", lambda: plan_double_s(p.motor, p.limits, p.move))):
+def _other_engines(planner, p, main) -> dict:
+    """The same plan on every other engine that plans it: status, both times and the energy."""
+    out = {}
+    for eng in _engines(planner):
+        if eng == main:
+            continue
+        t0 = time.perf_counter()
         try:
-            tr = fn()
+            traj = plan_move(p.motor, p.limits, p.move, planner, eng)
+        except Exception as exc:
+            out[eng] = {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
+                        "call_time_s": time.perf_counter() - t0}
+            continue
+        call = time.perf_counter() - t0
+        out[eng] = {"status": "ok", "call_time_s": call, "engine_time_s": traj.info["solve_time_s"],
+                    "energy_J": traj.energy(planner == "regenerative")}
+    return out
+
+
+def _baselines(p, engine=None) -> dict:
+    res = {}
+    for name, planner in (("trapezoid", "trapezoid"), ("double_s", "double-s")):
+        try:
+            tr = plan_move(p.motor, p.limits, p.move, planner, engine, TAU_A)
             res[name] = {"energy_regen_J": tr.energy(True), "energy_no_regen_J": tr.energy(False)}
             if name == "trapezoid":  # acceleration steps: feasible only without a jerk limit
                 res[name]["within_limits"] = (not math.isfinite(p.limits.jerk)) and limit_overshoot(tr) <= TOL
@@ -226,19 +254,22 @@ def _baselines(p) -> dict:
     return res
 
 
-def bench_one(seed: int) -> dict:
-    """Plan problem `seed` both ways and measure everything (a JSON-serialisable record)."""
+def bench_one(seed: int, engine: str | None = None, compare: bool = True) -> dict:
+    """Plan problem `seed` both ways and measure everything (a JSON-serialisable record);
+    `compare`: time the other engines on the same plans as well (rec["engines"])."""
     p = bench_problem(seed)
     rec = _describe(p)
     trajs = {}
     for planner in PLANNERS:
-        rec[planner], trajs[planner] = _plan(planner, p)
-    rec["baselines"] = _baselines(p)
+        rec[planner], trajs[planner] = _plan(planner, p, engine)
+    rec["baselines"] = _baselines(p, engine)
+    if compare:
+        rec["engines"] = {planner: _other_engines(planner, p, rec[planner]["engine"]) for planner in PLANNERS}
     return rec
 
 
-def _bench_chunk(seeds):
-    return [bench_one(s) for s in seeds]
+def _bench_chunk(seeds, engine=None, compare=True):
+    return [bench_one(s, engine, compare) for s in seeds]
 
 
 def referee_one(seed: int) -> dict:
@@ -268,17 +299,16 @@ def referee_one(seed: int) -> dict:
 
 
 def _warm_up():
-    """Import and exercise the planners once per worker, so that no problem pays for it."""
-    from .dissip import plan_dissipative
+    """Import and exercise the planners on every engine once per worker, so that no problem pays for it."""
     from .model import Motor
-    from .regen import plan_regenerative
     from .trajectory import Limits, Move
     m, lim, mv = Motor(7.2e-5, 1e-3, 0.0, 5.0, 0.27), Limits(100 * math.pi, 1e4, 1.5e6), Move(0.0, 44.0, 0.2)
-    for fn in (plan_regenerative, plan_dissipative):
-        try:
-            fn(m, lim, mv)
-        except Exception:  # a broken planner shows up in the records, not as a broken pool
-            pass
+    for planner in PLANNERS:
+        for eng in _engines(planner):
+            try:
+                plan_move(m, lim, mv, planner, eng)
+            except Exception:  # a broken planner shows up in the records, not as a broken pool
+                pass
 
 
 # -- running -------------------------------------------------------------------------------------
@@ -349,12 +379,17 @@ def _run(fn, items, jobs, progress, weight=lambda item: 1):
 
 
 def run_bench(problems=DEFAULT_PROBLEMS, seed=DEFAULT_SEED, referee=DEFAULT_REFEREE, jobs=DEFAULT_JOBS,
-              quiet=False, command=None) -> dict:
-    """Run the benchmark; returns the report (see `summarise`), with the per-problem records."""
+              quiet=False, command=None, engine=None, compare=True) -> dict:
+    """Run the benchmark; returns the report (see `summarise`), with the per-problem records.
+    `engine`: "c", "python" or None (each profile's default engine); `compare`: also time the
+    other engines on the same plans."""
+    from functools import partial
     seeds = list(range(seed, seed + problems))
     if not quiet:
         print(f"emtraj bench: {problems} problems (seeds {seed}..{seed + problems - 1}) both ways on "
-              f"{jobs} process{'es' if jobs > 1 else ''}; referee on {referee}", file=sys.stderr, flush=True)
+              f"{jobs} process{'es' if jobs > 1 else ''} ({engine or 'default'} engine"
+              f"{', the other engines timed alongside' if compare else ''}); referee on {referee}",
+              file=sys.stderr, flush=True)
     if jobs <= 1:
         _warm_up()
     t0 = time.perf_counter()
@@ -362,7 +397,8 @@ def run_bench(problems=DEFAULT_PROBLEMS, seed=DEFAULT_SEED, referee=DEFAULT_REFE
     chunks = [seeds[i:i + chunk] for i in range(0, len(seeds), chunk)]
     prog = _Progress(problems, "planning", quiet)
     try:
-        records = [r for part in _run(_bench_chunk, chunks, jobs, prog, weight=len) for r in part]
+        records = [r for part in _run(partial(_bench_chunk, engine=engine, compare=compare), chunks, jobs, prog,
+                                      weight=len) for r in part]
     finally:
         prog.close()
     wall_plan = time.perf_counter() - t0
@@ -386,7 +422,7 @@ def run_bench(problems=DEFAULT_PROBLEMS, seed=DEFAULT_SEED, referee=DEFAULT_REFE
     wall = time.perf_counter() - t0
     return summarise(records, refs, {"problems": problems, "seed": seed, "referee": referee, "jobs": jobs,
                                      "wall_plan_s": wall_plan, "wall_s": wall, "referee_note": ref_note,
-                                     "command": command})
+                                     "command": command, "engine": engine})
 
 
 # -- the report ----------------------------------------------------------------------------------
@@ -569,6 +605,7 @@ def summarise(records, refs, meta) -> dict:
         ts = [r[planner]["time_s"] for r in records if r[planner]["status"] == "ok"]
         rt = ref["time"][planner]
         ref["speedup_median"][planner] = rt["median"] / float(np.median(ts)) if rt and ts else None
+    engines = engine_table(records, refs, meta.get("engine"))
 
     return {
         "problems": n, "seed": meta["seed"], "succeeded": len(succeeded),
@@ -589,8 +626,74 @@ def summarise(records, refs, meta) -> dict:
                 "command": meta.get("command"), "machine": _machine(),
                 "ranges": {"tf_over_tmin": [BENCH_TF_LO, BENCH_TF_HI], "spacing": "margin",
                            "problem": "emtraj.randomcases.bench_problem(seed)"}},
+        "engines": engines,
         "records": records,
     }
+
+
+def engine_table(records, refs, engine=None) -> dict:
+    """The engines side by side on the same problems (module doc): per planner, velocity limit
+    active or not, and engine, the statistics of the engine's own time and of the whole
+    plan_move() call; the referee's time on its problems; the ratios of the medians."""
+    ref_by_seed = {rr["seed"]: rr for rr in refs}
+    rows, ratios = [], []
+    for planner in PLANNERS:
+        for vl in (False, True):
+            recs = [r for r in records if r[planner]["status"] == "ok" and r[planner]["vlim_active"] == vl]
+            med = {}
+            for eng in _engines(planner):
+                eng_t, call_t = [], []
+                for r in recs:
+                    o = r[planner]
+                    q = o if o["engine"] == eng else r.get("engines", {}).get(planner, {}).get(eng)
+                    if q and q["status"] == "ok":
+                        eng_t.append(q["engine_time_s"])
+                        call_t.append(q["time_s"] if q is o else q["call_time_s"])
+                if eng_t:
+                    med[eng] = float(np.median(eng_t)), float(np.median(call_t))
+                    rows.append({"planner": planner, "vlim": vl, "engine": eng, "engine_s": _stats(eng_t),
+                                 "call_s": _stats(call_t), "paper_s": PAPER_TABLE2[(planner, vl)]["proposed_s"]})
+            rt = [ref_by_seed[r["seed"]][planner]["time_s"] for r in recs
+                  if r["seed"] in ref_by_seed and ref_by_seed[r["seed"]][planner]["status"] == "ok"]
+            if rt:
+                rows.append({"planner": planner, "vlim": vl, "engine": "referee", "engine_s": _stats(rt),
+                             "call_s": _stats(rt), "paper_s": PAPER_TABLE2[(planner, vl)]["iclocs2_s"]})
+            c = med.get("c")
+            ratios.append({"planner": planner, "vlim": vl,
+                           "python_over_c": med["python"][0] / c[0] if c and "python" in med else None,
+                           "python_over_c_call": med["python"][1] / c[1] if c and "python" in med else None,
+                           "referee_over_c": float(np.median(rt)) / c[0] if c and rt else None,
+                           "paper_over_c": PAPER_TABLE2[(planner, vl)]["proposed_s"] / c[0] if c else None})
+    return {"main": engine or "default", "rows": rows, "ratios": ratios}
+
+
+def _t(x):
+    """A latency: us below 1 ms, ms below 1 s, else s."""
+    if x is None:
+        return "n/a"
+    return f"{1e6 * x:.1f} us" if x < 1e-3 else f"{1e3 * x:.2f} ms" if x < 1.0 else f"{x:.2f} s"
+
+
+def _x(r):
+    return "n/a" if r is None else f"{r:,.0f}x" if r >= 10 else f"{r:.2g}x"
+
+
+def _engine_lines(rep) -> list[str]:
+    out = []
+    eng = rep["engines"]
+    for ratio in eng["ratios"]:
+        planner, vl = ratio["planner"], ratio["vlim"]
+        by = {row["engine"]: row for row in eng["rows"] if row["planner"] == planner and row["vlim"] == vl}
+        if not by:
+            continue
+        parts = [f"{e} {_t(by[e]['engine_s']['median'])}" + (f" (plan() {_t(by[e]['call_s']['median'])})"
+                                                             if e != "referee" else "")
+                 for e in ("c", "python", "referee") if e in by]
+        ratio_txt = (f"; C {_x(ratio['python_over_c'])} faster than Python, {_x(ratio['referee_over_c'])} than "
+                     f"the referee" if ratio["python_over_c"] is not None else "")
+        out.append(f"{planner}, velocity limit {'active' if vl else 'inactive'}: median {', '.join(parts)}"
+                   f"{ratio_txt}")
+    return out
 
 
 def _pct(x, digits=2):
@@ -647,6 +750,7 @@ def summary_lines(rep) -> list[str]:
         f"{b['dissipative']['double_s']['beats']}/{b['dissipative']['double_s']['compared']} "
         f"({_pct(b['dissipative']['double_s']['median_saving'])}); above it: "
         f"{len(b['regenerative']['double_s']['worse'])} regenerative, {len(b['dissipative']['double_s']['worse'])} dissipative",
+        *(f"engines: {line}" for line in _engine_lines(rep)),
         f"throughput {_g(th['plans_per_s_per_process'], '.1f')} plans/s per process, "
         f"{_g(th['plans_per_s_wall'], '.1f')} plans/s wall over {rep['run']['jobs']} processes "
         f"({th['plans']} plans in {th['wall_s']:.1f} s)",
@@ -784,6 +888,29 @@ def markdown(rep) -> str:
             if st:
                 L.append(f"| {planner} | {st['n']} | {st['median']:.3f} | {st['mean']:.3f} | {st['p99']:.3f} | "
                          f"{st['max']:.3f} | {_g(ref['speedup_median'][planner], '.3g')} |")
+    eng = rep["engines"]
+    L += ["", "## Engines side by side", "",
+          f"The same plans on the C engine (firmware/plan through ctypes) and on the Python reference "
+          f"(main engine of this run: {eng['main']}): the engine's own time (`solve_time_s`: the C call alone, "
+          f"or the Python planner) and the whole `plan()` call (with the conversion to a Trajectory), per "
+          f"call in a worker process; the referee on its problems; the paper's Table 2 (means, MATLAB on a "
+          f"Ryzen 4500U; its ICLOCS2 column beside the referee).", "",
+          "| planner | vlim active | engine | n | engine median | p99 | max | plan() median | p99 | max | "
+          "paper |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for row in eng["rows"]:
+        e, c = row["engine_s"], row["call_s"]
+        L.append(f"| {row['planner']} | {'yes' if row['vlim'] else 'no'} | {row['engine']} | {e['n']} | "
+                 f"{_t(e['median'])} | {_t(e['p99'])} | {_t(e['max'])} | "
+                 + (f"{_t(c['median'])} | {_t(c['p99'])} | {_t(c['max'])} | " if row["engine"] != "referee"
+                    else "| | | ")
+                 + f"{_t(row['paper_s'])} |")
+    L += ["", "| planner | vlim active | Python / C (engine) | Python / C (plan()) | referee / C | paper / C |",
+          "|---|---|---|---|---|---|"]
+    for r in eng["ratios"]:
+        if r["paper_over_c"] is None:
+            continue
+        L.append(f"| {r['planner']} | {'yes' if r['vlim'] else 'no'} | {_x(r['python_over_c'])} | "
+                 f"{_x(r['python_over_c_call'])} | {_x(r['referee_over_c'])} | {_x(r['paper_over_c'])} |")
     th = rep["throughput"]
     L += ["", "## Throughput", "",
           f"{th['plans']} plans (every attempt, both planners) in {th['cpu_s']:.1f} s of planner time: "

@@ -1,24 +1,84 @@
-"""Entry points: plan an axis with the optimal planner its drive needs, or a baseline."""
+"""Entry points: plan an axis with the optimal planner its drive needs, or a baseline, with the
+C engine (firmware/plan, `emtraj.cplan`) or the Python reference (regen, dissip, baselines).
+
+The default engine is the C engine for every profile it plans (`C_PLANNERS`: the regenerative
+optimum, the double-S and the trapezoid) and the Python reference for the rest (the dissipative
+optimum, whose port to C is not done yet).  Either way the result is the same `Trajectory`, with
+info["engine"] ("c" or "python") and info["solve_time_s"] (the engine's own time: the C call
+alone, or the Python planner's call).
+"""
 from __future__ import annotations
 
-from .baselines import plan_double_s, plan_trapezoid
+import time
+
 from .config import Axis
-from .regen import plan_regenerative
-from .trajectory import Trajectory
+from .errors import PlannerError
+from .model import Motor
+from .trajectory import Limits, Move, Trajectory
 
 PROFILES = ("optimal", "trapezoid", "double-s")
+ENGINES = ("c", "python")
+# The planners (Trajectory.planner names) of each engine.
+PLANNERS = ("regenerative", "dissipative", "double-s", "trapezoid")
+C_PLANNERS = ("regenerative", "double-s", "trapezoid")
+DEFAULT_TAU_A = 0.2
 
 
-def plan(axis: Axis, regenerative: bool | None = None, profile: str = "optimal") -> Trajectory:
-    """Plan the axis' move.  `regenerative` overrides `[drive] regenerative`."""
-    if profile == "trapezoid":
-        return plan_trapezoid(axis.motor, axis.limits, axis.move, axis.tau_a)
-    if profile == "double-s":
-        return plan_double_s(axis.motor, axis.limits, axis.move)
+def planner_name(axis: Axis, regenerative: bool | None = None, profile: str = "optimal") -> str:
+    """The planner a profile of this axis needs: "regenerative", "dissipative", "double-s" or
+    "trapezoid".  `regenerative` overrides `[drive] regenerative`."""
+    if profile in ("trapezoid", "double-s"):
+        return profile
     if profile != "optimal":
         raise ValueError(f"unknown profile {profile!r}")
-    regen = axis.regenerative if regenerative is None else regenerative
-    if regen:
-        return plan_regenerative(axis.motor, axis.limits, axis.move)
-    from .dissip import plan_dissipative
-    return plan_dissipative(axis.motor, axis.limits, axis.move)
+    return "regenerative" if (axis.regenerative if regenerative is None else regenerative) else "dissipative"
+
+
+_DEFAULT_C = False  # TEMPORARY while firmware/plan is being written
+
+
+def default_engine(planner: str) -> str:
+    """The engine that plans `planner` when none is asked for (module doc)."""
+    return "c" if _DEFAULT_C and planner in C_PLANNERS else "python"
+
+
+def plan(axis: Axis, regenerative: bool | None = None, profile: str = "optimal",
+         engine: str | None = None) -> Trajectory:
+    """Plan the axis' move.  `regenerative` overrides `[drive] regenerative`; `engine` is "c",
+    "python" or None (the default engine of the profile, see the module doc)."""
+    return plan_move(axis.motor, axis.limits, axis.move, planner_name(axis, regenerative, profile), engine,
+                     axis.tau_a)
+
+
+def plan_move(motor: Motor, limits: Limits, move: Move, planner: str, engine: str | None = None,
+              tau_a: float = DEFAULT_TAU_A) -> Trajectory:
+    """Plan one move with `planner` (one of PLANNERS) on `engine` (see `plan`)."""
+    if planner not in PLANNERS:
+        raise ValueError(f"unknown planner {planner!r}")
+    eng = default_engine(planner) if engine is None else engine
+    if eng == "c":
+        if planner not in C_PLANNERS:
+            raise PlannerError(f"the C engine does not plan the {planner} profile yet "
+                               f"(it plans {', '.join(C_PLANNERS)}): use the Python reference, --engine python")
+        from .cplan import plan_c
+        return plan_c(motor, limits, move, planner, tau_a)
+    if eng != "python":
+        raise ValueError(f"unknown engine {eng!r} (one of {', '.join(ENGINES)})")
+    fn = _python_planner(planner)
+    t0 = time.perf_counter()
+    traj = fn(motor, limits, move, tau_a) if planner == "trapezoid" else fn(motor, limits, move)
+    solve_time = time.perf_counter() - t0
+    traj.info["engine"] = "python"
+    traj.info["solve_time_s"] = solve_time
+    return traj
+
+
+def _python_planner(planner: str):
+    if planner == "regenerative":
+        from .regen import plan_regenerative
+        return plan_regenerative
+    if planner == "dissipative":
+        from .dissip import plan_dissipative
+        return plan_dissipative
+    from .baselines import plan_double_s, plan_trapezoid
+    return plan_double_s if planner == "double-s" else plan_trapezoid

@@ -8,3 +8,12 @@ def add_planner_choice(parser, regenerative_help: str, dissipative_help: str) ->
     g.add_argument("--regenerative", dest="regen", action="store_const", const=True, default=None,
                    help=regenerative_help)
     g.add_argument("--dissipative", dest="regen", action="store_const", const=False, help=dissipative_help)
+
+
+def add_engine_choice(parser) -> None:
+    """--engine c|python into args.engine (None: the default engine of the profile, emtraj.planner),
+    shared by plan, verify and bench."""
+    from ..planner import ENGINES
+    parser.add_argument("--engine", choices=ENGINES, default=None,
+                        help="planner engine: c (firmware/plan, the default wherever it plans the profile) "
+                             "or python (the reference; the default for the dissipative optimum)")

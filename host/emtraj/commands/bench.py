@@ -1,8 +1,10 @@
-"""`emtraj bench [--problems N] [--seed S] [--referee K] [--out DIR] [--json]`: the performance report.
+"""`emtraj bench [--problems N] [--seed S] [--referee K] [--engine c|python] [--out DIR] [--json]`:
+the performance report.
 
 Plans N seeded random problems both ways, measures boundary conditions,
 limits, energy (against the baselines and, on K problems, the referee) and
-latency, and writes DIR/bench.md and DIR/bench.json (emtraj.bench).
+latency, times the C engine and the Python reference side by side on the
+same plans, and writes DIR/bench.md and DIR/bench.json (emtraj.bench).
 """
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import os
 import shlex
 import sys
 
+from . import add_engine_choice
 from ..errors import ConfigError
 
 
@@ -30,6 +33,7 @@ def register(sub):
                         "needs casadi)")
     p.add_argument("--jobs", type=int, default=None, metavar="J",
                    help=f"worker processes (default {DEFAULT_JOBS}, at most the core count)")
+    add_engine_choice(p)
     p.add_argument("--out", default="out", metavar="DIR", help="where bench.md and bench.json go (default: out)")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -48,7 +52,8 @@ def run(args) -> int:
     if jobs < 1:
         raise ConfigError(f"--jobs must be positive, not {jobs}")
     command = "emtraj bench " + " ".join(shlex.quote(a) for a in _argv(args))
-    rep = bench.run_bench(args.problems, args.seed, args.referee, jobs, quiet=args.quiet, command=command.strip())
+    rep = bench.run_bench(args.problems, args.seed, args.referee, jobs, quiet=args.quiet, command=command.strip(),
+                          engine=args.engine)
     files = bench.write_report(rep, args.out)
     if args.json:
         print(json.dumps(bench._finite(bench.public(rep)), indent=1, allow_nan=False, default=bench._json_default))
@@ -64,6 +69,8 @@ def _argv(args):
     out = ["--problems", str(args.problems), "--seed", str(args.seed), "--referee", str(args.referee)]
     if args.jobs is not None:
         out += ["--jobs", str(args.jobs)]
+    if args.engine is not None:
+        out += ["--engine", args.engine]
     if args.out != "out":
         out += ["--out", args.out]
     if args.json:

@@ -3,9 +3,8 @@ from __future__ import annotations
 
 import json
 import math
-import time
 
-from . import add_planner_choice
+from . import add_engine_choice, add_planner_choice
 from ..config import load_axis
 from ..errors import ConfigError, EmtrajError
 from ..planner import PROFILES, plan
@@ -19,16 +18,17 @@ def register(sub):
                        "minimise the integral of max(P, 0) (braking energy is burnt)")
     p.add_argument("--profile", choices=PROFILES, default="optimal",
                    help="plan a baseline instead of the optimum")
+    add_engine_choice(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", metavar="FILE", help="write samples t,pos,vel,acc,jerk")
     p.add_argument("--dt", type=float, default=None, help="CSV sample period, s (default 1 ms)")
     p.set_defaults(func=run)
 
 
-def _planned(axis, regen, profile):
-    t0 = time.perf_counter()
-    traj = plan(axis, regen, profile)
-    return traj, time.perf_counter() - t0
+def _planned(axis, regen, profile, engine):
+    """The trajectory and the engine's own time (the C call, or the Python planner's call)."""
+    traj = plan(axis, regen, profile, engine)
+    return traj, traj.info["solve_time_s"]
 
 
 def run(args) -> int:
@@ -37,7 +37,7 @@ def run(args) -> int:
     if args.dt is not None and args.csv is None:
         raise ConfigError("--dt needs --csv FILE")
     axis = load_axis(args.axis)
-    traj, solve_time = _planned(axis, args.regen, args.profile)
+    traj, solve_time = _planned(axis, args.regen, args.profile, args.engine)
     if args.csv:
         dt = args.dt or 1e-3
         if traj.duration / dt > 1e7:
@@ -47,10 +47,11 @@ def run(args) -> int:
         except OSError as exc:  # atomic: nothing is left behind
             raise EmtrajError(f"cannot write {args.csv}: {exc.strerror or exc}") from None
     rep = trajectory_report(traj, solve_time)
+    rep["engine"] = traj.info["engine"]
     if args.json:
         print(json.dumps(rep, indent=2))
         return 0
-    print(summary(axis, traj, rep))
+    print(summary(axis, traj, rep, args.engine))
     return 0
 
 
@@ -58,10 +59,11 @@ def _mJ(x):
     return f"{1e3 * x:.4f} mJ"
 
 
-def summary(axis, traj, rep) -> str:
+def summary(axis, traj, rep, engine=None) -> str:
     lines = [f"{axis.path}: move {axis.move.start:g} -> {axis.move.end:g} rad in {traj.duration:g} s "
              f"(t_min {traj.tmin:.6g} s)",
-             f"planner    {traj.planner}  ({traj.case}), solved in {1e3 * rep['solve_time_s']:.3f} ms",
+             f"planner    {traj.planner}  ({traj.case}), solved in {1e3 * rep['solve_time_s']:.3f} ms "
+             f"by the {'C' if rep['engine'] == 'c' else 'Python'} engine",
              f"structure  {' -> '.join(traj.structure)}",
              f"peaks      v {rep['peak']['velocity']:.6g} rad/s, a {rep['peak']['acceleration']:.6g} rad/s^2, "
              f"j {rep['peak']['jerk']:.6g} rad/s^3",
@@ -70,13 +72,13 @@ def summary(axis, traj, rep) -> str:
     if traj.planner in ("regenerative", "dissipative") and traj.move.distance != 0.0:
         regen = traj.planner == "regenerative"
         key = "energy_regen_J" if regen else "energy_no_regen_J"
-        trap = plan(axis, profile="trapezoid")
+        trap = plan(axis, profile="trapezoid", engine=engine)
         e_trap = trap.energy(regen)
         lines.append(f"vs trapezoid (tau_a {axis.tau_a:g}): {_mJ(e_trap)} -> saving "
                      f"{100.0 * (1.0 - rep[key] / e_trap):.2f} % "
                      f"({'with' if regen else 'without'} regeneration)")
         if not regen:
-            other = plan(axis, regenerative=True)
+            other = plan(axis, regenerative=True, engine=engine)
             e_other = other.energy(False)
             lines.append(f"vs the regenerative profile on this non-regenerative drive: {_mJ(e_other)} -> "
                          f"saving {100.0 * (1.0 - rep[key] / e_other):.2f} %")

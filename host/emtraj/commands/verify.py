@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import json
 import math
-import time
 
+from . import add_engine_choice
 from ..config import load_axis
 from ..errors import ConfigError, EmtrajError
 from ..planner import plan
@@ -37,6 +37,7 @@ def register(sub):
     p.add_argument("--tolerance", type=float, default=DEFAULT_TOLERANCE_PCT, metavar="PCT",
                    help="largest accepted excess of a planner over the referee, %% "
                         f"(default {DEFAULT_TOLERANCE_PCT:g}); beyond it the exit status is 1")
+    add_engine_choice(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -45,15 +46,14 @@ def _floats(d: dict) -> dict:
     return {k: float(v) for k, v in d.items()}
 
 
-def _planner(axis, regenerative: bool) -> dict:
-    t0 = time.perf_counter()
+def _planner(axis, regenerative: bool, engine: str | None = None) -> dict:
     try:
-        traj = plan(axis, regenerative=regenerative)
+        traj = plan(axis, regenerative=regenerative, engine=engine)
     except EmtrajError as exc:
-        return {"energy_J": None, "solve_time_s": None, "error": str(exc)}
-    dt = time.perf_counter() - t0
-    return {"energy_J": float(traj.energy(regenerative)), "solve_time_s": dt, "case": traj.case,
-            "structure": traj.structure, "peak": _floats(traj.peaks()), "error": None}
+        return {"energy_J": None, "solve_time_s": None, "engine": engine, "error": str(exc)}
+    return {"energy_J": float(traj.energy(regenerative)), "solve_time_s": traj.info["solve_time_s"],
+            "engine": traj.info["engine"], "case": traj.case, "structure": traj.structure,
+            "peak": _floats(traj.peaks()), "error": None}
 
 
 def _referee(axis, regenerative: bool, n: int, warm):
@@ -67,7 +67,8 @@ def _referee(axis, regenerative: bool, n: int, warm):
             "peak": _floats(r.trajectory.peaks()), "error": None}, r
 
 
-def verify(axis, n_intervals: int = DEFAULT_INTERVALS, tolerance_pct: float = DEFAULT_TOLERANCE_PCT) -> dict:
+def verify(axis, n_intervals: int = DEFAULT_INTERVALS, tolerance_pct: float = DEFAULT_TOLERANCE_PCT,
+           engine: str | None = None) -> dict:
     """The verify report (the `--json` object)."""
     require_casadi()
     tm = require_feasible(axis.limits, axis.move)
@@ -77,7 +78,7 @@ def verify(axis, n_intervals: int = DEFAULT_INTERVALS, tolerance_pct: float = DE
     warm = None
     ok = True
     for name, regen in ACCOUNTINGS:
-        pl = _planner(axis, regen)
+        pl = _planner(axis, regen, engine)
         ref, res = _referee(axis, regen, n_intervals, warm)
         if regen:
             warm = res  # the dissipative referee starts from the regenerative one
@@ -108,7 +109,7 @@ def summary(rep: dict) -> str:
         r = rep[name]
         pl, ref = r["planner"], r["referee"]
         p_txt = (f"n/a: {pl['error']}" if pl["error"] else
-                 f"{_energy(pl['energy_J'])} in {_time(pl['solve_time_s'])}")
+                 f"{_energy(pl['energy_J'])} in {_time(pl['solve_time_s'])} ({pl['engine']} engine)")
         r_txt = (f"n/a: {ref['error']}" if ref["error"] else
                  f"{_energy(ref['energy_J'])} in {_time(ref['solve_time_s'])}")
         lines.append(f"{name}:")
@@ -127,7 +128,7 @@ def run(args) -> int:
     if not (math.isfinite(args.tolerance) and args.tolerance >= 0.0):
         raise ConfigError(f"--tolerance must be a non-negative percentage, not {args.tolerance}")
     axis = load_axis(args.axis)
-    rep = verify(axis, args.intervals, args.tolerance)
+    rep = verify(axis, args.intervals, args.tolerance, args.engine)
     if args.json:
         print(json.dumps(rep, indent=2))
     else:

@@ -1,0 +1,270 @@
+"""The C planner engine (firmware/plan, portable C99) through ctypes.
+
+`pip install` compiles firmware/plan/*.c into the shared library emtraj/_cplan<suffix> (setup.py);
+this module loads it, checks that its EMTRAJ_PLAN_ABI_VERSION is the one the structures below
+mirror, and turns a C plan into the same `Trajectory` the Python planners return:
+
+* the C writes its arcs in the world frame, in the layout of firmware/core's emtraj_arc_t in a
+  double build, already cut so that k duration <= 40 (as `profile.split_arcs` does), and it has
+  checked boundary conditions, continuity and limits to EMTRAJ_PLAN_CHECK_TOL before it returns;
+* its exact energies go into the Trajectory's energy cache (info["_energy"]), so that
+  `Trajectory.energy()` returns the engine's own values;
+* info["engine"] = "c", info["solve_time_s"] = the time of the C call alone
+  (time.perf_counter around it), info["family"] and info["fallback"] as the C reports them;
+* a status code becomes the exception the Python planners raise for the same cause
+  (`STATUS_ERRORS`), with the C's one-line reason.
+
+No CPython API is involved: the library is plain C, so the binding needs nothing but ctypes.
+"""
+from __future__ import annotations
+
+import ctypes
+import importlib.machinery
+import struct
+import threading
+import time
+import warnings
+from dataclasses import replace
+from pathlib import Path
+
+from .arcs import Arc
+from .errors import ConfigError, EmtrajError, InfeasibleError, PlannerError
+from .model import Motor
+from .trajectory import Limits, Move, Trajectory, switch_times
+
+# -- the ABI of firmware/plan/emtraj_plan.h (EMTRAJ_PLAN_ABI_VERSION 2) --------------------------
+ABI_VERSION = 2
+MAX_ARCS = 640  # EMTRAJ_PLAN_MAX_ARCS
+TEXT = 320  # EMTRAJ_PLAN_TEXT: bytes of the case and reason strings, with the NUL
+
+# EMTRAJ_PROFILE_*: the profile names of `Trajectory.planner`
+PROFILE_CODES = {"regenerative": 0, "dissipative": 1, "double-s": 2, "trapezoid": 3}
+
+STATUS_OK = 0
+STATUS_UNSUPPORTED = 7
+# EMTRAJ_PLAN_E_* -> (name, the exception the Python planners raise for the same cause)
+STATUS_ERRORS = {
+    1: ("input", ConfigError),
+    2: ("infeasible", InfeasibleError),
+    3: ("range", PlannerError),
+    4: ("no member", PlannerError),
+    5: ("capacity", PlannerError),
+    6: ("invalid", PlannerError),
+    7: ("unsupported", PlannerError),
+}
+
+LIBRARY_STEM = "_cplan"
+
+
+class CMotor(ctypes.Structure):
+    _fields_ = [("inertia", ctypes.c_double), ("viscous_friction", ctypes.c_double),
+                ("constant_torque", ctypes.c_double), ("resistance", ctypes.c_double),
+                ("torque_constant", ctypes.c_double), ("gravity_torque", ctypes.c_double)]
+
+
+class CLimits(ctypes.Structure):
+    _fields_ = [("velocity", ctypes.c_double), ("acceleration", ctypes.c_double),
+                ("jerk", ctypes.c_double)]
+
+
+class CMove(ctypes.Structure):
+    _fields_ = [("start", ctypes.c_double), ("end", ctypes.c_double), ("duration", ctypes.c_double)]
+
+
+class COptions(ctypes.Structure):
+    _fields_ = [("tau_a", ctypes.c_double)]
+
+
+class CArc(ctypes.Structure):
+    """emtraj_plan_arc_t (= firmware/core's emtraj_arc_t with emtraj_real = double)."""
+    _fields_ = [("t0", ctypes.c_double), ("tmid", ctypes.c_double), ("duration", ctypes.c_double),
+                ("k", ctypes.c_double), ("p", ctypes.c_double), ("v", ctypes.c_double),
+                ("a", ctypes.c_double), ("j", ctypes.c_double), ("kind", ctypes.c_uint8)]
+
+
+class CResult(ctypes.Structure):
+    _fields_ = [("status", ctypes.c_int), ("n_arcs", ctypes.c_uint32), ("tmin", ctypes.c_double),
+                ("energy_regen", ctypes.c_double), ("energy_no_regen", ctypes.c_double),
+                ("lam", ctypes.c_double), ("fallback", ctypes.c_int),
+                ("planner", ctypes.c_char * 24), ("family", ctypes.c_char * 48),
+                ("case_name", ctypes.c_char * TEXT), ("reason", ctypes.c_char * TEXT)]
+
+
+# One arc as raw bytes: t0, tmid, duration, k, p, v, a, j, kind (native order and padding).
+_ARC_STRUCT = struct.Struct("@8dB")
+_ARC_SIZE = ctypes.sizeof(CArc)
+assert _ARC_STRUCT.size <= _ARC_SIZE
+
+
+class _Engine:
+    """The loaded library, its ABI checked, and the arc kind names of its codes."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        try:
+            lib = ctypes.CDLL(str(path))
+        except OSError as exc:
+            raise EmtrajError(f"cannot load the C planner engine {path}: {exc}; {FIX}") from None
+        try:
+            abi_fn = lib.emtraj_plan_abi_version
+        except AttributeError:
+            raise EmtrajError(f"{path} is not the C planner engine (no emtraj_plan_abi_version); {FIX}") from None
+        abi_fn.restype, abi_fn.argtypes = ctypes.c_int, []
+        abi = abi_fn()
+        if abi != ABI_VERSION:
+            raise EmtrajError(f"the C planner engine {path} has ABI version {abi}, this emtraj expects "
+                              f"{ABI_VERSION}: the library is stale; {FIX}")
+        try:
+            lib.emtraj_plan.restype = ctypes.c_int
+            lib.emtraj_plan.argtypes = [ctypes.POINTER(CMotor), ctypes.POINTER(CLimits), ctypes.POINTER(CMove),
+                                        ctypes.c_int, ctypes.POINTER(COptions), ctypes.POINTER(CArc),
+                                        ctypes.c_uint32, ctypes.POINTER(CResult)]
+            lib.emtraj_plan_tmin.restype = ctypes.c_double
+            lib.emtraj_plan_tmin.argtypes = [ctypes.c_double, ctypes.POINTER(CLimits)]
+            lib.emtraj_plan_energies.restype = None
+            lib.emtraj_plan_energies.argtypes = [ctypes.POINTER(CMotor), ctypes.POINTER(CMove),
+                                                 ctypes.POINTER(CArc), ctypes.c_uint32,
+                                                 ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double)]
+        except AttributeError as exc:  # a library built from half of the sources
+            raise EmtrajError(f"the C planner engine {path} is incomplete ({exc}); {FIX}") from None
+        self.lib = lib
+        from .codegen import ARC_KINDS  # the kind codes of emtraj_arc_t (EMTRAJ_PLAN_ARC_*)
+        self.kinds = ARC_KINDS
+        self._local = threading.local()  # per-thread output buffers (the C itself is re-entrant)
+
+    def buffers(self):
+        loc = self._local
+        if not hasattr(loc, "arcs"):
+            loc.arcs, loc.res = (CArc * MAX_ARCS)(), CResult()
+            loc.view = memoryview(loc.arcs).cast("B")
+        return loc.arcs, loc.res, loc.view
+
+
+FIX = ("reinstall emtraj with a C compiler present (Debian: apt-get install gcc, then "
+       "pip install -e . in the source tree), or plan with the Python reference (--engine python, "
+       "emtraj.plan(..., engine=\"python\"))")
+
+_ENGINE: _Engine | None = None
+_LOCK = threading.Lock()
+
+
+def library_path() -> Path | None:
+    """The built library inside the package, or None when it was not built."""
+    here = Path(__file__).resolve().parent
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        path = here / f"{LIBRARY_STEM}{suffix}"
+        if path.is_file():
+            return path
+    return None
+
+
+def source_files() -> list[Path]:
+    """firmware/plan's sources when this package runs from the source tree (editable install)."""
+    plan_dir = Path(__file__).resolve().parents[2] / "firmware" / "plan"
+    return sorted(p for p in plan_dir.glob("*") if p.suffix in (".c", ".h")) if plan_dir.is_dir() else []
+
+
+def stale_sources(path: Path) -> list[str]:
+    """Sources newer than the library (an editable install whose C changed since the build)."""
+    built = path.stat().st_mtime
+    return [p.name for p in source_files() if p.stat().st_mtime > built]
+
+
+def engine() -> _Engine:
+    """The loaded C engine (loaded once); EmtrajError with the fix when it is missing."""
+    global _ENGINE
+    if _ENGINE is None:
+        with _LOCK:
+            if _ENGINE is None:
+                path = library_path()
+                if path is None:
+                    raise EmtrajError(f"the C planner engine is not built (no emtraj/{LIBRARY_STEM}*.so: "
+                                      f"emtraj was installed without a C compiler); {FIX}")
+                stale = stale_sources(path)
+                if stale:
+                    warnings.warn(f"the C planner engine {path.name} is older than {', '.join(stale)}: "
+                                  f"rebuild it (python3 setup.py build_ext --inplace, or pip install -e .)",
+                                  RuntimeWarning, stacklevel=3)
+                _ENGINE = _Engine(path)
+    return _ENGINE
+
+
+def available() -> bool:
+    """True when the C engine loads (built, and of this ABI)."""
+    try:
+        engine()
+    except EmtrajError:
+        return False
+    return True
+
+
+def _c_motor(m: Motor) -> CMotor:
+    return CMotor(m.inertia, m.viscous_friction, m.constant_torque, m.resistance, m.torque_constant,
+                  m.gravity_torque)
+
+
+def _text(raw: bytes) -> str:
+    return raw.decode("utf-8", "replace")
+
+
+def plan_c(motor: Motor, limits: Limits, move: Move, profile: str, tau_a: float = 0.2) -> Trajectory:
+    """Plan `profile` ("regenerative", "dissipative", "double-s", "trapezoid") with the C engine.
+
+    Returns the Trajectory the Python planner of that profile returns (module doc), or raises
+    the exception it raises for the same cause, with the C's reason."""
+    code = PROFILE_CODES.get(profile)
+    if code is None:
+        raise ValueError(f"unknown profile {profile!r}")
+    eng = engine()
+    arcs_buf, res, view = eng.buffers()
+    cm, cl, cmv = _c_motor(motor), CLimits(limits.velocity, limits.acceleration, limits.jerk), \
+        CMove(move.start, move.end, move.duration)
+    opt = COptions(tau_a)
+    t0 = time.perf_counter()
+    status = eng.lib.emtraj_plan(cm, cl, cmv, code, opt, arcs_buf, MAX_ARCS, res)
+    solve_time = time.perf_counter() - t0
+    if status != STATUS_OK:
+        name, exc = STATUS_ERRORS.get(status, ("unknown", PlannerError))
+        reason = _text(res.reason) or f"status {status} ({name})"
+        raise exc(reason)
+    n = res.n_arcs
+    kinds = eng.kinds
+    arcs = [Arc(kinds[kind] if kind < len(kinds) else f"kind {kind}", t, d, k, p, v, a, j)
+            for t, _tmid, d, k, p, v, a, j, kind in
+            (_ARC_STRUCT.unpack_from(view, i * _ARC_SIZE) for i in range(n))]
+    traj_motor = motor
+    if move.end == move.start:
+        # a zero-length move holds still: only gravity loads the motor (profile.hold_trajectory)
+        traj_motor = replace(motor, constant_torque=motor.gravity_torque)
+    info = {"engine": "c", "solve_time_s": solve_time, "family": _text(res.family),
+            "fallback": bool(res.fallback),
+            "_energy": {"regen": res.energy_regen, "no_regen": res.energy_no_regen}}
+    return Trajectory(arcs, traj_motor, limits, move, _text(res.planner), _text(res.case_name), res.tmin,
+                      switch_times=switch_times(arcs), info=info)
+
+
+def tmin_c(distance: float, limits: Limits) -> float:
+    """t_min of a move of length |distance| under the limits, s (emtraj_plan_tmin)."""
+    return engine().lib.emtraj_plan_tmin(distance, CLimits(limits.velocity, limits.acceleration, limits.jerk))
+
+
+def energies_c(traj: Trajectory) -> tuple[float, float]:
+    """The C engine's exact energies (with, without regeneration), J, of any Trajectory's arcs
+    (emtraj_plan_energies; the motor as planned, not a hold's)."""
+    eng = engine()
+    n = len(traj.arcs)
+    if n > MAX_ARCS:
+        raise PlannerError(f"{n} arcs exceed the C engine's capacity of {MAX_ARCS}")
+    buf = (CArc * max(n, 1))()
+    for i, a in enumerate(traj.arcs):
+        kind = eng.kinds.index(a.kind) if a.kind in eng.kinds else 255
+        buf[i] = CArc(a.t0, a.t_mid, a.duration, a.k, a.p, a.v, a.a, a.j, kind)
+    er, en = ctypes.c_double(), ctypes.c_double()
+    mv = traj.move
+    eng.lib.emtraj_plan_energies(_c_motor(traj.motor), CMove(mv.start, mv.end, mv.duration), buf, n,
+                                 ctypes.byref(er), ctypes.byref(en))
+    return er.value, en.value
+
+
+__all__ = ["ABI_VERSION", "MAX_ARCS", "PROFILE_CODES", "available", "energies_c", "engine", "library_path",
+           "plan_c", "tmin_c"]

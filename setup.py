@@ -1,0 +1,27 @@
+"""Build hook for the one thing pyproject.toml cannot declare: the C planner engine.
+
+firmware/plan/*.c (portable C99, no CPython API) is compiled into the shared library
+emtraj/_cplan<EXT_SUFFIX>, which emtraj.cplan loads with ctypes.  setuptools' own
+Extension machinery drives the compiler, so `pip install .` and `pip install -e .` build it
+with no other step.  The extension is optional: without a C compiler the install still
+succeeds, and the C engine then reports how to get it (reinstall with gcc, or use
+`--engine python`).  Everything else about the package is in pyproject.toml.
+"""
+from glob import glob
+
+from setuptools import Extension, setup
+
+PLAN_DIR = "firmware/plan"
+SOURCES = sorted(glob(f"{PLAN_DIR}/*.c"))  # relative paths, as setuptools requires
+
+ext_modules = [Extension(
+    "emtraj._cplan",
+    sources=SOURCES,
+    depends=sorted(glob(f"{PLAN_DIR}/*.h")),  # a header change rebuilds the library
+    include_dirs=[PLAN_DIR],
+    extra_compile_args=["-std=c99", "-O2", "-Wall", "-Wextra"],
+    libraries=["m"],
+    optional=True,  # no compiler: a warning, and the C engine says what is missing
+)] if SOURCES else []
+
+setup(ext_modules=ext_modules)
