@@ -14,11 +14,14 @@
 #   scripts/build_teensy_real_core.sh --cores DIR --spi DIR --quadencoder DIR \
 #       [--gen DIR] [--out DIR] [--jobs N]
 #
-# or the same through TEENSY_CORES, TEENSY_SPI, TEENSY_QUADENCODER, EMTRAJ_GEN, OUT and JOBS.
+# or the same through TEENSY_CORES, TEENSY_SPI, TEENSY_QUADENCODER, EMTRAJ_GEN, TEENSY_BUILD_DIR
+# and JOBS (default 2).
 # --cores takes the checkout or its teensy4/ folder.  --gen is the folder of the generated
 # headers (default gen/; `emtraj gen AXIS --out DIR`, or the excitation with `emtraj flash --gen
 # AXIS --excite --dry-run`, which renders into gen/).  Everything is built under --out (default
 # /tmp/emtraj-teensy41-build); the core's archive is reused while its flags and files are unchanged.
+# EMTRAJ_EXTRA_CFLAGS adds flags to this repository's sources (e.g. -DEMTRAJ_TABLE_ATTR= puts the
+# generated tables back into RAM, to see what EMTRAJ_TABLE_ATTR saves).
 #
 # The flags are Teensyduino's for a Teensy 4.1 at its default settings (boards.txt and the core's
 # Makefile: "Faster" = -O2, USB Serial, 600 MHz, US English): -mthumb -mcpu=cortex-m7
@@ -44,12 +47,12 @@ CORES="${TEENSY_CORES:-}"
 SPI_DIR="${TEENSY_SPI:-}"
 QENC_DIR="${TEENSY_QUADENCODER:-}"
 GEN="${EMTRAJ_GEN:-$ROOT/gen}"
-OUT="${OUT:-/tmp/emtraj-teensy41-build}"
+OUT="${TEENSY_BUILD_DIR:-/tmp/emtraj-teensy41-build}"
 JOBS="${JOBS:-2}"
 
 usage() {
-    sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//' >&2
-    exit 2
+    sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'
+    exit 0
 }
 die() { echo "build_teensy_real_core: $*" >&2; exit 2; }
 
@@ -93,9 +96,9 @@ COMMON="-g -O2 -Wall -ffunction-sections -fdata-sections -nostdlib -MMD $CPU $DE
 CXXONLY="-std=gnu++17 -fno-exceptions -fpermissive -fno-rtti -fno-threadsafe-statics -felide-constructors"
 CXXONLY="$CXXONLY -Wno-error=narrowing"
 # Our sources: the project's warnings (what platformio.ini's build_src_flags give), as errors in C.
-# The precision is whatever firmware/core's headers select (EMTRAJ_PREC_FLAGS adds to it).
-OUR_C="-std=c99 -Wextra -Wdouble-promotion -Werror ${EMTRAJ_PREC_FLAGS:-}"
-OUR_CXX="-Wextra ${EMTRAJ_PREC_FLAGS:-}"
+# The precision is whatever firmware/core's headers select; EMTRAJ_EXTRA_CFLAGS adds flags.
+OUR_C="-std=c99 -pedantic -Wextra -Wdouble-promotion -Werror ${EMTRAJ_EXTRA_CFLAGS:-}"
+OUR_CXX="-Wextra ${EMTRAJ_EXTRA_CFLAGS:-}"
 INC_FW="-I$CORES -I$SPI_DIR -I$QENC_DIR"
 INC_OURS="-I$CORE_LIB -I$GEN -I$SKETCH"
 

@@ -495,7 +495,9 @@ def test_the_lab_excitation_fits_in_lut_mode(lab_axis):
     exc = excitation(lab_axis)
     n = codegen.check_lut_size(exc.duration, lab_axis.sections["controller"]["period"])
     assert n == math.floor(exc.duration / 1e-3) + 2 == 30535
-    assert n * 16 > 480_000  # in float: more than a Teensy 4.x's DTCM can hold next to the code
+    # 488,560 B in float: more than the 512 KiB of RAM1 minus the sketch's code (2 x 32 KiB of
+    # ITCM) and variables (50 KB), so it must be in flash, and far below LUT_MAX_BYTES
+    assert n * 16 == 488_560 and n * codegen.LUT_SAMPLE_BYTES < codegen.LUT_MAX_BYTES / 4
 
 
 def _arm_sections(obj: Path) -> dict:
