@@ -268,3 +268,58 @@ def test_stiff_axis_past_lambda_tf_700_against_referee():
         sampled_check(tr)
         ref = solve_referee(p.motor, p.limits, p.move, regen)
         assert tr.energy(regen) == pytest.approx(ref.energy_J, rel=1e-4), regen
+
+
+# A move close to t_min on a lightly damped axis (lambda tf = 39): the optimum brakes its entry
+# past a = 0 (the velocity overshoots) and enters an arc that dips; the double-S costs 0.03 % more.
+NEAR_TMIN_MOTOR = Motor(5.65335153201822e-06, 2.6334224193314943e-05, 0.0, 0.481732514553654,
+                        0.07340516425870913)
+NEAR_TMIN_LIMITS = Limits(106.14768473095043, 9918.300530597739, 26765.155106203063)
+NEAR_TMIN_MOVE = Move(-2.8284689044392195, -31.477034295668908, 0.40256315916704893)  # 1.017 t_min
+
+
+def test_braked_entry_overshoots_into_a_dipping_arc_near_tmin():
+    tr = plan_regenerative(NEAR_TMIN_MOTOR, NEAR_TMIN_LIMITS, NEAR_TMIN_MOVE)
+    sampled_check(tr)
+    assert tr.structure == ["jerk_up", "jerk_down", "optimal", "jerk_down", "jerk_up"]
+    sol = tr.info["solution"]
+    assert sol["c"] < 0.0 and sol["jm"] > 0.0  # entered with a < 0: the arc's velocity dips
+    pk = tr.peaks()
+    assert pk["velocity"] > abs(sol["vm"]) * 1.03  # the overshoot, inside the braking ramp
+    assert pk["jerk"] == pytest.approx(NEAR_TMIN_LIMITS.jerk, rel=1e-12)
+    ds = plan_double_s(NEAR_TMIN_MOTOR, NEAR_TMIN_LIMITS, NEAR_TMIN_MOVE)
+    assert tr.energy(True) < ds.energy(True) * (1.0 - 2.9e-4)
+
+
+@pytest.mark.parametrize("ratio", [1.0005, 1.002, 1.017, 1.05, 1.2])  # 1.0005: the velocity peak meets vlim
+def test_near_tmin_braked_entry_against_referee(ratio):
+    """Near t_min the planner is at most 1e-6 above the referee (the double-S it returned
+    before was 3e-5 to 3e-4 above)."""
+    pytest.importorskip("casadi")
+    from emtraj.referee import solve_referee
+    tm = tmin(abs(NEAR_TMIN_MOVE.distance), NEAR_TMIN_LIMITS.velocity, NEAR_TMIN_LIMITS.acceleration,
+              NEAR_TMIN_LIMITS.jerk)
+    move = Move(NEAR_TMIN_MOVE.start, NEAR_TMIN_MOVE.end, ratio * tm)
+    tr = plan_regenerative(NEAR_TMIN_MOTOR, NEAR_TMIN_LIMITS, move)
+    sampled_check(tr)
+    assert tr.info["solution"]["structure"] == "B"
+    ref = solve_referee(NEAR_TMIN_MOTOR, NEAR_TMIN_LIMITS, move, True)
+    assert tr.energy(True) <= ref.energy_J * (1.0 + 1e-6)
+
+
+@pytest.mark.parametrize("seed", [1587, 1652, 1620])
+def test_braked_entry_with_a_final_jerk_up_piece_against_referee(seed):
+    """Where the best end-jerk ratio is r = -1 (the arc starts at +jlim), the family goes on
+    with a +jlim piece before the arc: [+j, -j, +j] -> arc.  These were 1.3e-4 to 6.6e-4
+    above the referee with the family ending at r = -1 (and dearer still before it)."""
+    pytest.importorskip("casadi")
+    from emtraj.randomcases import bench_problem
+    from emtraj.referee import solve_referee
+    p = bench_problem(seed)
+    tr = plan_regenerative(p.motor, p.limits, p.move)
+    sampled_check(tr)
+    sol = tr.info["solution"]
+    assert sol["structure"] == "B" and sol["pieces"][3] > 0.0
+    assert tr.structure[:4] == ["jerk_up", "jerk_down", "jerk_up", "optimal"]
+    ref = solve_referee(p.motor, p.limits, p.move, True)
+    assert tr.energy(True) <= ref.energy_J * (1.0 + 1e-6)

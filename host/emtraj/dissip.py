@@ -956,7 +956,7 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     prefixes = [("arc", (ts0, c0), (tf, tf))]
     if math.isfinite(lim.jerk):
         if regen_sol["structure"].startswith("B"):
-            ta_b, tp_b, _ = regen_sol["pieces"]
+            ta_b, tp_b = regen_sol["pieces"][:2]
             prefixes.append(("braked", (ta_b + tp_b, regen_sol["h"]), (tf, tf)))
         else:
             a_s = solver.start(ts0)[1][0]

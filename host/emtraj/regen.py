@@ -29,15 +29,30 @@ A+v. Velocity limit (Fig. 2b, section 3.3): the optimal arc is split at its
    continuity v* + a* tanh(lambda h/2)/lambda = vlim gives t* in closed form;
    the residual is the displacement (Eq. 32, with the cruise of Eq. 35).
 
-B. Jerk-saturated entry (not in the paper).  The optimal arc's jerk is
+B. Braked entry (not in the paper).  The optimal arc's jerk is
    lambda^2 (v - v_K) and is largest in magnitude at the arc's ends; close to
-   t_min structure A would need more than jlim there.  The right structure
-   then brakes the acceleration at -jlim before entering the arc, with the
-   jerk continuous (= -jlim) at the junction: [+j, (alim), -j] -> arc.
-   Given h, j_m = -jlim / cosh(lambda h), the entry acceleration is
-   jlim tanh(lambda h)/lambda, the ramps follow in closed form, and the
-   residual is again the position (or displacement, with a cruise).  As
-   h -> 0 this becomes the minimum-time double-S, as it must.
+   t_min structure A would need more than jlim there.  The start then brakes
+   the acceleration at -jlim before entering the arc: [+j ta, (alim tp),
+   -j tb] -> arc.  The family is written by r, minus the arc's end jerk over
+   jlim: j_m cosh(lambda h) = -r jlim, so the arc is entered at acceleration
+   c jlim with c = r tanh(lambda h)/lambda, and the ramps follow in closed
+   form from c and the remaining time; the residual in h is again the
+   position (or displacement, with a cruise).
+   - r = 1: the jerk is continuous (= -jlim) at the junction (structure B
+     proper); as h -> 0 this becomes the minimum-time double-S.
+   - r = 0: j_m = 0, the "arc" is a cruise: the double-S of duration tf.
+   - r < 0 (no cruise): the -jlim ramp takes the acceleration past zero, the
+     velocity overshoots (its peak, where the ramp crosses a = 0, must stay
+     within vlim) and the arc is entered with a < 0 and dips between its ends.
+     Near t_min this is often the optimum (the referee's profiles have this
+     form): 0.03 % below the double-S on an axis with lambda tf = 39 at 1.017
+     t_min, where the family in r >= 0 had nothing cheaper than the double-S.
+   - r = -1 and beyond: a +jlim piece td before the arc, which the arc
+     continues in jerk: [+j, (alim), -j, +j td] -> arc with end jerk +jlim.
+   The member is chosen by bounded 1-D minimisations of the closed-form energy
+   (`braked_entry`): over the interval of r within the limits (its ends by
+   bisection), then over td when the best r is -1.  With a cruise at vlim (B+v)
+   only r in (0, 1] is a member (`braked_entry_cruise`).
 
 The planner tries A, then A+v if the peak velocity exceeds vlim, then B (and
 B+v) if the arc's jerk exceeds jlim; `profile.finish` checks the result.
@@ -56,6 +71,18 @@ from .profile import (ArcFns, chain_arcs, chain_end, check_rate, finish, hold_tr
 from .trajectory import Limits, Move, Trajectory, switch_times
 
 INF = math.inf
+# Halvings that locate an end of the braked-entry family (`fitting_end`): 2^-32 ~ 2e-10 of the
+# bracket (in r, of at most 2; in td, of at most tf/4).
+BISECTIONS = 32
+
+
+def fitting_end(fits, inside, outside):
+    """The last point from `inside` (fits) towards `outside` (does not) that fits, by
+    BISECTIONS halvings of the bracket: the end of a family's members within the limits."""
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (inside + outside)
+        inside, outside = (mid, outside) if fits(mid) else (inside, mid)
+    return inside
 
 
 def _brentq(f, lo, hi, scale):
@@ -199,13 +226,13 @@ class RegenSolver:
         E = self.fn.scale(h)
         return self.fn.S1(h, E) / self.fn.cosh(h, E)
 
-    def piece_B(self, c, T1):
-        """[+j ta, alim tp, -j tb] of total T1 ending at acceleration c jlim."""
-        ta, tb, tp = 0.5 * (T1 + c), 0.5 * (T1 - c), 0.0
+    def piece_B(self, c, T1, td=0.0):
+        """[+j ta, alim tp, -j tb, +j td] of total T1 ending at acceleration c jlim."""
+        ta, tb, tp = 0.5 * (T1 + c) - td, 0.5 * (T1 - c), 0.0
         if self.jlim * ta > self.alim:
-            ta, tb = self.t1, self.t1 - c
-            tp = T1 - ta - tb
-        return ta, tp, tb
+            ta, tb = self.t1, self.t1 + td - c
+            tp = T1 - ta - tb - td
+        return ta, tp, tb, td
 
     def piece_B_to_velocity(self, c, v):
         """[+j ta, alim tp, -j tb] ending at acceleration c jlim and velocity v.
@@ -218,44 +245,58 @@ class RegenSolver:
         if jl * ta > al:
             ta, tb = self.t1, self.t1 - c
             tp = (v - 0.5 * al * self.t1 - 0.5 * jl * (self.t1 ** 2 - c * c)) / al
-        return ta, tp, tb
+        return ta, tp, tb, 0.0
 
-    def segments_B(self, ta, tp, tb):
+    def segments_B(self, ta, tp, tb, td):
         return [("jerk_up", ta, self.jlim, None), ("accel", tp, 0.0, None),
-                ("jerk_down", tb, -self.jlim, None)]
+                ("jerk_down", tb, -self.jlim, None), ("jerk_up", td, self.jlim, None)]
 
-    def member_B(self, h, c, cruise):
-        """Solution dict of the braked-entry structure for half-arc h and entry ratio c
-        (c None: the jerk-continuous junction of structure B); residual in 'res'."""
-        if c is None:
-            c = self.entry_ratio_B(h)
+    def member_B(self, h, r, cruise, td=0.0):
+        """Solution dict of the braked-entry family for half-arc h, end-jerk ratio r and
+        final +jlim piece td (r = 1, td = 0: the jerk-continuous junction of structure B);
+        residual in 'res'.
+
+        r is minus the arc's jerk at its ends over jlim: j_m cosh(lambda h) = -r jlim, so
+        the entry acceleration is c jlim with c = r tanh(lambda h)/lambda (module doc)."""
+        c = r * self.entry_ratio_B(h)
         E = self.fn.scale(h)
         jm = -c * self.jlim / self.fn.S1(h, E) if h > 0.0 else 0.0
         if cruise:
-            ta, tp, tb = self.piece_B_to_velocity(c, self.vlim + jm * self.fn.C2(h, E))
-            p, v, _ = chain_end(self.segments_B(ta, tp, tb))
-            tc = self.tf - 2.0 * (ta + tp + tb + h)
+            pieces = self.piece_B_to_velocity(c, self.vlim + jm * self.fn.C2(h, E))
+            segments = self.segments_B(*pieces)
+            p, v, _ = chain_end(segments)
+            tc = self.tf - 2.0 * (sum(pieces) + h)
             res = 2.0 * (p + self.vlim * h + jm * self.fn.S3(h, E)) + self.vlim * tc - self.D
             vm = self.vlim
         else:
-            ta, tp, tb = self.piece_B(c, 0.5 * self.tf - h)
-            p, v, _ = chain_end(self.segments_B(ta, tp, tb))
+            pieces = self.piece_B(c, 0.5 * self.tf - h, td)
+            segments = self.segments_B(*pieces)
+            p, v, _ = chain_end(segments)
             vm, tc = v - jm * self.fn.C2(h, E), 0.0
             res = p + vm * h + jm * self.fn.S3(h, E) - 0.5 * self.D
-        return {"structure": "B+v" if cruise else "B", "ts": ta + tp + tb, "h": h, "jm": jm, "scale": E,
-                "vm": vm, "segments": self.segments_B(ta, tp, tb), "cruise": tc, "res": res,
-                "pieces": (ta, tp, tb)}
+        # the entry's peak velocity: where its -jlim piece crosses a = 0 when it ends at
+        # a_b < 0, v_b + a_b^2/(2 jlim) (c < 0, or td > 0); else the arc's centre
+        _, v_b, a_b = chain_end(segments[:3])
+        v_peak = v_b + 0.5 * a_b * a_b / self.jlim if a_b < 0.0 else max(v, vm)
+        return {"structure": "B+v" if cruise else "B", "ts": sum(pieces), "h": h, "jm": jm, "scale": E,
+                "vm": vm, "segments": segments, "cruise": tc, "res": res,
+                "pieces": pieces, "c": c, "v_peak": v_peak, "a_low": min(c, c - td) * self.jlim}
 
-    def solve_member(self, c, cruise):
-        """Root in h of the braked-entry structure (c None: structure B)."""
+    def solve_member(self, r, cruise, td=0.0):
+        """Root in h of the braked-entry family for end-jerk ratio r and final +jlim piece td
+        (`member_B`)."""
         tf = self.tf
-        tb_of = lambda h: self.member_B(h, c, cruise)["pieces"][2]  # noqa: E731
+
+        def ramps(h):  # the shorter of ta, tb: both must fit
+            ta, _, tb, _ = self.member_B(h, r, cruise, td)["pieces"]
+            return min(ta, tb)
+
         lo = 1e-12 * tf
         hmax = 0.5 * tf
-        if tb_of(hmax) < 0.0:
-            hmax = _brentq(tb_of, lo, hmax, tf)
-        h = _brentq(lambda h: self.member_B(h, c, cruise)["res"], lo, hmax, tf)
-        sol = self.member_B(h, c, cruise)
+        if ramps(hmax) < 0.0:  # shorten the arc until they do
+            hmax = _brentq(ramps, lo, hmax, tf)
+        h = _brentq(lambda h: self.member_B(h, r, cruise, td)["res"], lo, hmax, tf)
+        sol = self.member_B(h, r, cruise, td)
         if min(sol["pieces"]) < -1e-12 * tf or sol["cruise"] < -1e-12 * tf:
             raise _NoRoot("braked entry does not fit")
         sol["cruise"] = max(sol["cruise"], 0.0)
@@ -263,44 +304,102 @@ class RegenSolver:
         return sol
 
     def member_ok(self, sol):
-        return self.arc_jerk_ok(sol) and sol["vm"] <= self.vlim * (1.0 + 1e-12)
+        """Within the limits: the arc's end jerk, the velocity (at the arc's centre, or the
+        entry's peak where it overshoots) and the lowest acceleration (c jlim at the arc's
+        ends, or (c - td) jlim before the last +jlim piece)."""
+        return (self.arc_jerk_ok(sol) and sol["vm"] <= self.vlim * (1.0 + 1e-12)
+                and sol["v_peak"] <= self.vlim * (1.0 + 1e-12)
+                and -sol["a_low"] <= self.alim * (1.0 + 1e-12))
 
     def solve_B(self):
-        """Braked entry: the minimum-energy member of the family between the jerk-continuous
-        junction (c = c_B) and the double-S (c = 0), by a bounded 1-D minimisation of the
-        energy (scipy minimize_scalar, xatol 1e-10 c_B: the energy is flat to second order
-        at the minimum, so this fixes it to ~1e-15 relative)."""
-        best = None
-        for cruise in (False, True):
-            try:
-                sol_B = self.solve_member(None, cruise)
-            except _NoRoot:
-                continue
-            if not self.member_ok(sol_B):
-                continue
-            c_B = self.entry_ratio_B(sol_B["h"])
-            e_B = self.energy(sol_B)
-            penalty = 10.0 * e_B + 1.0
-
-            def cost(c, cruise=cruise, penalty=penalty):
-                try:
-                    sol = self.solve_member(c, cruise)
-                except _NoRoot:
-                    return penalty
-                return self.energy(sol) if self.member_ok(sol) else penalty
-
-            r = minimize_scalar(cost, bounds=(0.0, c_B), method="bounded",
-                                options={"xatol": 1e-10 * c_B})
-            cands = [(e_B, sol_B)]
-            if r.fun < penalty:
-                sol = self.solve_member(r.x, cruise)
-                cands.append((self.energy(sol), sol))
-            e, sol = min(cands, key=lambda x: x[0])
-            if best is None or e < best[0]:
-                best = (e, sol)
-        if best is None:
+        """Braked entry: the cheaper of the best member without a cruise (`braked_entry`) and
+        with a cruise at vlim (`braked_entry_cruise`)."""
+        cands = [c for c in (self.braked_entry(), self.braked_entry_cruise()) if c is not None]
+        if not cands:
             raise _NoRoot("no braked-entry structure fits")
-        return best[1]
+        return min(cands, key=lambda c: c[0])[1]
+
+    def braked_entry(self):
+        """(energy, solution) of the best braked entry without a cruise, or None.
+
+        The family runs in r over [-1, 1] (`member_B`): from the arc entered with a < 0 and
+        end jerk +jlim (the entry overshoots in velocity and the arc dips), through the
+        double-S (r = 0), to the jerk-continuous junction of structure B (r = 1).  The
+        members within the limits form an interval about r = 0; its ends, where one does
+        not fit, are found by bisection (BISECTIONS halvings: the entry's velocity peak
+        meets vlim, or its lowest acceleration -alim).  On that interval a bounded 1-D
+        minimisation of the energy (scipy minimize_scalar, xatol 1e-10: the energy is flat
+        to second order at the minimum, so this fixes it to ~1e-15 relative) and the two
+        ends are the candidates.  Where the best is r = -1, the family goes on in td, a
+        +jlim piece before the arc, which the arc continues in jerk: the same bisection
+        for the longest td that fits (at most tf/4: ta, tb >= 0), the same minimisation
+        on [0, td_end] (xatol 1e-10 tf), and its end."""
+        solved = {}
+
+        def member(r, td=0.0):  # the member within the limits, or None
+            if (r, td) not in solved:
+                try:
+                    sol = self.solve_member(r, False, td)
+                except _NoRoot:
+                    sol = None
+                solved[(r, td)] = sol if sol is not None and self.member_ok(sol) else None
+            return solved[(r, td)]
+
+        anchor = next((r for r in (0.0, 1.0) if member(r) is not None), None)
+        if anchor is None:
+            return None
+        r_lo = -1.0 if member(-1.0) is not None else fitting_end(lambda r: member(r) is not None, anchor, -1.0)
+        r_hi = 1.0 if member(1.0) is not None else fitting_end(lambda r: member(r) is not None, anchor, 1.0)
+        energies = {}
+
+        def cost(r, td=0.0):
+            if (r, td) not in energies:
+                sol = member(r, td)
+                energies[(r, td)] = self.energy(sol) if sol is not None else math.inf
+            return energies[(r, td)]
+
+        cands = [(cost(r), r, 0.0) for r in (r_lo, r_hi)]
+        if r_hi > r_lo:
+            res = minimize_scalar(cost, bounds=(r_lo, r_hi), method="bounded", options={"xatol": 1e-10})
+            cands.append((cost(res.x), res.x, 0.0))
+        e, r, td = min(cands)
+        if r_lo == -1.0 and (r == -1.0 or r < -1.0 + 1e-6):  # on along td
+            td_hi = 0.25 * self.tf
+            if member(-1.0, td_hi) is None:
+                td_hi = fitting_end(lambda td: member(-1.0, td) is not None, 0.0, td_hi)
+            res = minimize_scalar(lambda td: cost(-1.0, td), bounds=(0.0, td_hi), method="bounded",
+                                  options={"xatol": 1e-10 * self.tf})
+            cands += [(cost(-1.0, td), -1.0, td) for td in (res.x, td_hi)]
+            e, r, td = min(cands)
+        return (e, member(r, td)) if math.isfinite(e) else None
+
+    def braked_entry_cruise(self):
+        """(energy, solution) of the best braked entry with a cruise at vlim, or None: a
+        bounded 1-D minimisation of the energy over r in [0, 1] from the jerk-continuous
+        junction (r = 1), which must fit.  For r < 0 the half arc would fall from above vlim
+        to it; r = 0 is no member (the arc is the cruise)."""
+        try:
+            sol_B = self.solve_member(1.0, True)
+        except _NoRoot:
+            return None
+        if not self.member_ok(sol_B):
+            return None
+        e_B = self.energy(sol_B)
+        penalty = e_B + 10.0 * abs(e_B) + 1.0  # above every member (E < 0 with gravity's help)
+
+        def cost(r):
+            try:
+                sol = self.solve_member(r, True)
+            except _NoRoot:
+                return penalty
+            return self.energy(sol) if self.member_ok(sol) else penalty
+
+        res = minimize_scalar(cost, bounds=(0.0, 1.0), method="bounded", options={"xatol": 1e-10})
+        cands = [(e_B, sol_B)]
+        if res.fun < penalty:
+            sol = self.solve_member(res.x, True)
+            cands.append((self.energy(sol), sol))
+        return min(cands, key=lambda c: c[0])
 
     def energy(self, sol):
         """Regenerative energy of a move-frame solution (for the 1-D minimisation)."""
@@ -362,9 +461,8 @@ def plan_regenerative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
                       switch_times=switch_times(arcs), info={"solution": sol})
     traj = finish(traj)
     if sol["structure"].startswith("B"):
-        # Near t_min with a cruise at vlim the braked-entry family can come out a hair (~1e-5)
-        # above the feasible double-S: the true optimum lies outside it (issue 3/7 notes).
-        # Never return more than a feasible baseline costs.
+        # The family holds the double-S (r = 0), but the minimisation may not land on it where
+        # it is the best member: never return more than this feasible baseline costs.
         from .baselines import plan_double_s
         ds = plan_double_s(motor, limits, move)
         if ds.energy(True) < traj.energy(True):
