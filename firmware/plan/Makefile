@@ -1,0 +1,67 @@
+# firmware/plan/Makefile - the C planner engine: the shared library for ctypes, the cmocka
+# tests, the sanitizers and the Cortex-M7 cross build.
+#
+#   make lib         build/libemtraj_plan.so (-fPIC, -O2): every .c of this folder
+#   make test        build and run the cmocka tests (firmware/tests/test_plan.c), -O2
+#   make test-asan   the same under -fsanitize=address,undefined
+#   make arm         arm-none-eabi-gcc objects for the Teensy 4.1's Cortex-M7 (fpv5-d16, hard
+#                    float, -O2 -Werror); prints arm-none-eabi-size, the largest frames from
+#                    -fstack-usage and the worst-case stack of each public function along its
+#                    call graph (-fcallgraph-info, stack_report.py)
+#   make all         lib, test, test-asan, arm
+#   make clean
+#
+# -ffp-contract=off: no fused multiply-add, so that the host, the Cortex-M7 (whose FPU has
+# VFMA) and the Python reference round every operation alike.
+ifeq ($(origin CC),default)
+  CC = gcc
+endif
+ARM_CC ?= arm-none-eabi-gcc
+ARM_SIZE ?= arm-none-eabi-size
+PYTHON ?= python3
+BUILD ?= build
+
+SRC = $(wildcard *.c)
+HDRS = $(wildcard *.h)
+TEST_SRC = ../tests/test_plan.c
+WARN = -std=c99 -pedantic -Wall -Wextra -Werror -Wdouble-promotion -Wshadow
+FP = -ffp-contract=off
+OPT ?= -O2
+SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g
+ARM_FLAGS = -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -O2 $(WARN) $(FP) \
+            -ffunction-sections -fdata-sections
+LIB ?= $(BUILD)/libemtraj_plan.so
+ARMB = $(BUILD)/arm
+ARM_OBJ = $(addprefix $(ARMB)/,$(SRC:.c=.o))
+
+.PHONY: all lib test test-asan arm clean
+all: lib test test-asan arm
+
+lib: $(LIB)
+$(LIB): $(SRC) $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(FP) $(OPT) -fPIC -shared -o $@ $(SRC) -lm
+
+$(BUILD)/test_plan: $(TEST_SRC) $(SRC) $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(FP) $(OPT) -I. -o $@ $(TEST_SRC) $(SRC) -lcmocka -lm
+$(BUILD)/test_plan_asan: $(TEST_SRC) $(SRC) $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(FP) -O1 $(SAN) -I. -o $@ $(TEST_SRC) $(SRC) -lcmocka -lm
+
+test: $(BUILD)/test_plan
+	$(BUILD)/test_plan
+test-asan: $(BUILD)/test_plan_asan
+	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 $(BUILD)/test_plan_asan
+
+$(ARMB)/%.o: %.c $(HDRS)
+	@mkdir -p $(ARMB)
+	$(ARM_CC) $(ARM_FLAGS) -fstack-usage -fcallgraph-info=su -c $< -o $@
+arm: $(ARM_OBJ)
+	$(ARM_SIZE) -t $(ARM_OBJ)
+	@echo "largest frames (-fstack-usage, bytes):"
+	@cat $(ARM_OBJ:.o=.su) | sort -t'	' -k2 -n -r | head -8
+	$(PYTHON) stack_report.py $(ARM_OBJ:.o=.ci)
+
+clean:
+	rm -rf $(BUILD)

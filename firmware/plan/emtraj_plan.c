@@ -1,0 +1,503 @@
+/*
+ * emtraj_plan.c - the public functions of the C planner (emtraj_plan.h): input validation,
+ * the feasibility and rate checks, the zero-length hold, the dispatch per profile, and
+ * what every Python planner does on the way out (host/emtraj/profile.py and regen.py):
+ *
+ *   1. the planner's move-frame arcs (stack scratch of WORK_ARCS);
+ *   2. to the world frame (profile.to_world: p -> start + d p, v, a, j -> d v, d a, d j);
+ *   3. split into pieces of k duration <= EP_MAX_ARC_KT, each from the state at its own
+ *      midpoint (profile.split_arcs), straight into the caller's table;
+ *   4. checked (profile.finish: boundary conditions, continuity, limits to
+ *      EMTRAJ_PLAN_CHECK_TOL; the trapezoid without the limits);
+ *   5. for the regenerative braked entry ("B" families): the double-S of the same move
+ *      replaces it when it is cheaper (regen.plan_regenerative's guard);
+ *   6. both energies with Trajectory.energy's semantics: the world arcs evaluated in the
+ *      move frame of the motor (C' = C - 2 G for a negative move), the hold with C = G.
+ *
+ * The splitting and the world conversion happen in the same order as in Python, so the
+ * output table equals the Python planners' arcs to the bit wherever the planners agree.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "emtraj_plan_internal.h"
+
+/* Move-frame arcs of one planner result before the split: the regenerative planner needs
+ * at most 41 (emtraj_plan_regen.c), the baselines 7. */
+#define WORK_ARCS 256
+
+void emtraj_plan_default_options(emtraj_plan_options_t *opt)
+{
+    opt->tau_a = 0.2; /* the paper's test 5 */
+}
+
+int emtraj_plan_abi_version(void)
+{
+    return EMTRAJ_PLAN_ABI_VERSION;
+}
+
+double emtraj_plan_tmin(double distance, const emtraj_plan_limits_t *limits)
+{
+    return ep_tmin(distance, limits->velocity, limits->acceleration, limits->jerk);
+}
+
+/* ---- energies ------------------------------------------------------------------------------ */
+
+/* A world arc of a move of direction dir as a move-frame ep_arc_t (p is not used by the
+ * energies: it is only negated, as Trajectory._arc_regen_energy does). */
+static ep_arc_t frame_arc(const emtraj_plan_arc_t *w, double dir)
+{
+    ep_arc_t a;
+    a.kind = w->kind;
+    a.t0 = w->t0;
+    a.duration = w->duration;
+    a.k = w->k;
+    a.p = dir * w->p;
+    a.v = dir * w->v;
+    a.a = dir * w->a;
+    a.j = dir * w->j;
+    a.scale = 0.0;
+    return a;
+}
+
+/* The motor whose power the arcs of `move` are charged with: the move frame's, and at a
+ * zero-length move (the hold) only gravity loads the motor (profile.hold_trajectory). */
+static emtraj_plan_motor_t energy_motor(const emtraj_plan_motor_t *motor,
+                                        const emtraj_plan_move_t *move)
+{
+    emtraj_plan_motor_t m = *motor;
+    if (move->end == move->start)
+        m.constant_torque = m.gravity_torque;
+    return ep_in_move_frame(&m, move->end >= move->start ? 1 : -1);
+}
+
+void emtraj_plan_energies(const emtraj_plan_motor_t *motor, const emtraj_plan_move_t *move,
+                          const emtraj_plan_arc_t *arcs, uint32_t n_arcs,
+                          double *energy_regen, double *energy_no_regen)
+{
+    const emtraj_plan_motor_t m = energy_motor(motor, move);
+    const double dir = move->end >= move->start ? 1.0 : -1.0;
+    ep_coef_t c;
+    double er = 0.0, enr = 0.0;
+    uint32_t i;
+    ep_coefficients(&m, &c);
+    for (i = 0; i < n_arcs; ++i) {
+        const ep_arc_t a = frame_arc(&arcs[i], dir);
+        er += ep_arc_regen_energy(&a, &c);
+        enr += ep_arc_positive_energy(&a, &m);
+    }
+    if (energy_regen != NULL)
+        *energy_regen = er;
+    if (energy_no_regen != NULL)
+        *energy_no_regen = enr;
+}
+
+/* ---- input validation ---------------------------------------------------------------------- */
+
+enum { VAL_REAL, VAL_POS, VAL_NONNEG, VAL_LIMIT };
+
+static const char *nonfinite_name(double x)
+{
+    return isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
+}
+
+/* config._check_value's tests and messages: 0 when x is valid, else 1 with the reason. */
+static int bad_value(const char *where, double x, int kind, char *reason, size_t cap)
+{
+    if (kind == VAL_LIMIT) { /* positive; INFINITY is no limit */
+        if (isnan(x)) {
+            snprintf(reason, cap, "%s must be a number (INFINITY: no limit), not nan", where);
+            return 1;
+        }
+        if (x <= 0.0) {
+            snprintf(reason, cap, "%s must be positive, not %g", where, x);
+            return 1;
+        }
+        return 0;
+    }
+    if (!isfinite(x)) {
+        snprintf(reason, cap, "%s must be finite, not %s", where, nonfinite_name(x));
+        return 1;
+    }
+    if (kind == VAL_POS && x <= 0.0) {
+        snprintf(reason, cap, "%s must be positive, not %g", where, x);
+        return 1;
+    }
+    if (kind == VAL_NONNEG && x < 0.0) {
+        snprintf(reason, cap, "%s must be zero or positive, not %g", where, x);
+        return 1;
+    }
+    return 0;
+}
+
+static int bad_input(const emtraj_plan_motor_t *m, const emtraj_plan_limits_t *lim,
+                     const emtraj_plan_move_t *mv, char *reason, size_t cap)
+{
+    ep_coef_t c;
+    if (bad_value("[motor] inertia", m->inertia, VAL_POS, reason, cap)
+        || bad_value("[motor] viscous_friction", m->viscous_friction, VAL_NONNEG, reason, cap)
+        || bad_value("[motor] constant_torque", m->constant_torque, VAL_REAL, reason, cap)
+        || bad_value("[motor] resistance", m->resistance, VAL_POS, reason, cap)
+        || bad_value("[motor] torque_constant", m->torque_constant, VAL_POS, reason, cap)
+        || bad_value("[motor] gravity_torque", m->gravity_torque, VAL_REAL, reason, cap)
+        || bad_value("[limits] velocity", lim->velocity, VAL_LIMIT, reason, cap)
+        || bad_value("[limits] acceleration", lim->acceleration, VAL_LIMIT, reason, cap)
+        || bad_value("[limits] jerk", lim->jerk, VAL_LIMIT, reason, cap)
+        || bad_value("[move] start", mv->start, VAL_REAL, reason, cap)
+        || bad_value("[move] end", mv->end, VAL_REAL, reason, cap)
+        || bad_value("[move] duration", mv->duration, VAL_POS, reason, cap))
+        return 1;
+    if (!isfinite(mv->end - mv->start)) {
+        snprintf(reason, cap, "[move] distance %g rad is absurd", mv->end - mv->start);
+        return 1;
+    }
+    /* products that overflow in Eq. 5 are absurd too (config.axis_from_dict); so is a
+     * constant torque whose move-frame twin C - 2 G overflows */
+    ep_coefficients(m, &c);
+    if (!(isfinite(c.R) && isfinite(c.Q) && isfinite(c.alpha) && isfinite(c.beta)
+          && isfinite(c.gamma) && isfinite(c.delta) && c.R != 0.0)
+        || !isfinite(m->constant_torque - 2.0 * m->gravity_torque)) {
+        snprintf(reason, cap,
+                 "[motor] values give non-finite power coefficients (Eq. 5): magnitudes are absurd");
+        return 1;
+    }
+    return 0;
+}
+
+/* ---- the steps every planner shares (profile.py) ------------------------------------------- */
+
+/* profile.require_feasible's refusal. */
+static int infeasible(const emtraj_plan_limits_t *lim, double D, double tf, double tm,
+                      char *reason, size_t cap)
+{
+    char active[128];
+    size_t len = 0;
+    const char *names[3] = {"velocity", "acceleration", "jerk"};
+    const double vals[3] = {lim->velocity, lim->acceleration, lim->jerk};
+    int i;
+    if (!(D > 0.0 && tf <= tm))
+        return 0;
+    active[0] = '\0';
+    for (i = 0; i < 3; ++i) {
+        if (!isfinite(vals[i]))
+            continue;
+        len += (size_t)snprintf(active + len, sizeof active - len, "%s%s %g",
+                                len ? ", " : "", names[i], vals[i]);
+        if (len >= sizeof active)
+            len = sizeof active - 1;
+    }
+    snprintf(reason, cap,
+             "move duration %g s is at or below t_min = %.6g s for a move of %g rad under the "
+             "limits (%s)", tf, tm, D, len ? active : "none");
+    return 1;
+}
+
+/* profile.check_rate's refusal. */
+static int rate_out_of_range(double k, double tf, char *reason, size_t cap)
+{
+    if (!(k * tf > EMTRAJ_PLAN_MAX_LAMBDA_TF))
+        return 0;
+    snprintf(reason, cap,
+             "lambda * duration = %.4g exceeds %g: viscous losses dominate so strongly (lambda = "
+             "sqrt(Q/R) = %.4g 1/s) that the optimal arc would be cut into over %.0f pieces, past "
+             "the tested range; shorten the move or check [motor] viscous_friction",
+             k * tf, EMTRAJ_PLAN_MAX_LAMBDA_TF, k, EMTRAJ_PLAN_MAX_LAMBDA_TF / EP_MAX_ARC_KT);
+    return 1;
+}
+
+/* dst = src, truncated to cap bytes with the NUL. */
+static void copy_text(char *dst, size_t cap, const char *src)
+{
+    size_t i = 0;
+    if (cap == 0)
+        return;
+    for (; i + 1 < cap && src[i] != '\0'; ++i)
+        dst[i] = src[i];
+    dst[i] = '\0';
+}
+
+/* dst += src, truncated to cap bytes with the NUL. */
+static void append_text(char *dst, size_t cap, const char *src)
+{
+    const size_t len = strlen(dst);
+    if (len + 1 < cap)
+        copy_text(dst + len, cap - len, src);
+}
+
+static int fail(emtraj_plan_result_t *res, int status)
+{
+    res->status = status;
+    res->n_arcs = 0;
+    return status;
+}
+
+/* profile.to_world, then profile.split_arcs into the caller's table (world emtraj_plan_arc_t).
+ * Returns 0, or EMTRAJ_PLAN_E_CAPACITY with the reason. */
+static int write_world(ep_arc_t *work, size_t n, const emtraj_plan_move_t *move,
+                       emtraj_plan_arc_t *out, uint32_t cap, uint32_t *n_out,
+                       emtraj_plan_result_t *res)
+{
+    const double d = move->end >= move->start ? 1.0 : -1.0;
+    size_t need = 0, i, w = 0;
+    for (i = 0; i < n; ++i) {
+        ep_arc_t *a = &work[i];
+        a->p = move->start + d * a->p;
+        a->v = d * a->v;
+        a->a = d * a->a;
+        a->j = d * a->j;
+        need += (a->scale == 0.0 && !(a->k * a->duration > EP_MAX_ARC_KT))
+                    ? 1 : ep_span_count(a->k, a->duration, EP_MAX_ARC_KT);
+    }
+    if (need > cap) {
+        snprintf(res->reason, sizeof res->reason,
+                 "the profile's %lu arcs do not fit in the caller's table of %lu",
+                 (unsigned long)need, (unsigned long)cap);
+        return EMTRAJ_PLAN_E_CAPACITY;
+    }
+    for (i = 0; i < n; ++i) {
+        const ep_arc_t *a = &work[i];
+        size_t np = 1, q;
+        if (!(a->scale == 0.0 && !(a->k * a->duration > EP_MAX_ARC_KT)))
+            np = ep_span_count(a->k, a->duration, EP_MAX_ARC_KT);
+        for (q = 0; q < np; ++q) {
+            const ep_arc_t piece = np == 1 && a->scale == 0.0
+                                       ? *a
+                                       : ep_span_piece(a, a->kind, a->t0, -0.5 * a->duration,
+                                                       a->duration, np, q);
+            emtraj_plan_arc_t *o = &out[w++];
+            o->t0 = piece.t0;
+            o->tmid = piece.t0 + 0.5 * piece.duration;
+            o->duration = piece.duration;
+            o->k = piece.k;
+            o->p = piece.p;
+            o->v = piece.v;
+            o->a = piece.a;
+            o->j = piece.j;
+            o->kind = (uint8_t)piece.kind;
+        }
+    }
+    *n_out = (uint32_t)w;
+    return 0;
+}
+
+/* Steps 2-4 and the energies for one planner result; EMTRAJ_PLAN_OK or a status. */
+static int finish(ep_arc_t *work, size_t n, const emtraj_plan_motor_t *motor,
+                  const emtraj_plan_limits_t *lim, const emtraj_plan_move_t *move,
+                  int check_limits, emtraj_plan_arc_t *arcs, uint32_t cap,
+                  emtraj_plan_result_t *res)
+{
+    const emtraj_plan_motor_t m_frame = ep_in_move_frame(motor, move->end >= move->start ? 1 : -1);
+    const int jerk_limited = isfinite(lim->jerk) && strcmp(res->planner, "trapezoid") != 0;
+    char why[EMTRAJ_PLAN_TEXT];
+    uint32_t n_out = 0;
+    int st = write_world(work, n, move, arcs, cap, &n_out, res);
+    if (st != 0)
+        return st;
+    if (ep_violations_world(arcs, n_out, &m_frame, lim, move, EMTRAJ_PLAN_CHECK_TOL,
+                            check_limits, jerk_limited, why, sizeof why)) {
+        copy_text(res->reason, sizeof res->reason, res->planner);
+        append_text(res->reason, sizeof res->reason, " planner produced an invalid profile (");
+        append_text(res->reason, sizeof res->reason, res->case_name);
+        append_text(res->reason, sizeof res->reason, "): ");
+        append_text(res->reason, sizeof res->reason, why);
+        return EMTRAJ_PLAN_E_INVALID;
+    }
+    res->n_arcs = n_out;
+    emtraj_plan_energies(motor, move, arcs, n_out, &res->energy_regen, &res->energy_no_regen);
+    return EMTRAJ_PLAN_OK;
+}
+
+/* profile.hold_trajectory: the axis holds still at the start for the whole duration. */
+static int hold(const emtraj_plan_motor_t *motor, const emtraj_plan_move_t *move,
+                emtraj_plan_arc_t *arcs, uint32_t cap, emtraj_plan_result_t *res)
+{
+    emtraj_plan_arc_t *a = arcs;
+    if (cap < 1) {
+        snprintf(res->reason, sizeof res->reason,
+                 "the profile's 1 arcs do not fit in the caller's table of 0");
+        return fail(res, EMTRAJ_PLAN_E_CAPACITY);
+    }
+    a->t0 = 0.0;
+    a->tmid = 0.5 * move->duration;
+    a->duration = move->duration;
+    a->k = 0.0;
+    a->p = move->start;
+    a->v = a->a = a->j = 0.0;
+    a->kind = EMTRAJ_PLAN_ARC_HOLD;
+    res->n_arcs = 1;
+    res->tmin = 0.0;
+    copy_text(res->family, sizeof res->family, "hold");
+    copy_text(res->case_name, sizeof res->case_name, "hold");
+    emtraj_plan_energies(motor, move, arcs, 1, &res->energy_regen, &res->energy_no_regen);
+    res->status = EMTRAJ_PLAN_OK;
+    return EMTRAJ_PLAN_OK;
+}
+
+/* The double-S of exactly the duration, move frame, with its case name; the count or 0. */
+static size_t double_s(const emtraj_plan_limits_t *lim, double D, double tf, ep_arc_t *out,
+                       size_t cap, char *case_name, size_t case_cap)
+{
+    double V, tj, tp, ta;
+    ep_double_s_phases(lim, D, tf, &V, &tj, &tp, &ta);
+    snprintf(case_name, case_cap, "double-S, V = %.6g rad/s", V);
+    return ep_double_s_arcs(lim, D, tf, out, cap);
+}
+
+static int plan_double_s(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *lim,
+                         const emtraj_plan_move_t *move, double D, emtraj_plan_arc_t *arcs,
+                         uint32_t cap, emtraj_plan_result_t *res)
+{
+    ep_arc_t work[7];
+    size_t n;
+    int st;
+    if (isinf(lim->acceleration) && isinf(lim->jerk)) {
+        copy_text(res->reason, sizeof res->reason,
+                  "a double-S profile needs an acceleration or a jerk limit");
+        return fail(res, EMTRAJ_PLAN_E_INFEASIBLE);
+    }
+    n = double_s(lim, D, move->duration, work, 7, res->case_name, sizeof res->case_name);
+    if (n == 0) {
+        copy_text(res->reason, sizeof res->reason,
+                  "double-S: no cruise velocity gives the move's duration");
+        return fail(res, EMTRAJ_PLAN_E_INVALID);
+    }
+    copy_text(res->family, sizeof res->family, "double-s");
+    st = finish(work, n, motor, lim, move, 1, arcs, cap, res);
+    return st == EMTRAJ_PLAN_OK ? (res->status = st) : fail(res, st);
+}
+
+static int plan_trapezoid(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *lim,
+                          const emtraj_plan_move_t *move, double D, double tau_a,
+                          emtraj_plan_arc_t *arcs, uint32_t cap, emtraj_plan_result_t *res)
+{
+    ep_arc_t work[3];
+    const size_t n = ep_trapezoid_arcs(D, move->duration, tau_a, work, 3);
+    int st;
+    snprintf(res->case_name, sizeof res->case_name, "trapezoid, tau_a = %g", tau_a);
+    copy_text(res->family, sizeof res->family, "trapezoid");
+    st = finish(work, n, motor, lim, move, 0, arcs, cap, res);
+    return st == EMTRAJ_PLAN_OK ? (res->status = st) : fail(res, st);
+}
+
+static int plan_regenerative(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *lim,
+                             const emtraj_plan_move_t *move, double D, emtraj_plan_arc_t *arcs,
+                             uint32_t cap, emtraj_plan_result_t *res)
+{
+    const emtraj_plan_motor_t m_frame = ep_in_move_frame(motor, move->end >= move->start ? 1 : -1);
+    ep_arc_t work[WORK_ARCS];
+    ep_out_t out;
+    int st;
+    out.arcs = work;
+    out.cap = WORK_ARCS;
+    out.n = 0;
+    st = ep_plan_regenerative(&m_frame, lim, D, move->duration, &out, res->reason,
+                              sizeof res->reason);
+    if (st != EMTRAJ_PLAN_OK)
+        return fail(res, st);
+    copy_text(res->family, sizeof res->family, out.family);
+    copy_text(res->case_name, sizeof res->case_name, out.case_name);
+    st = finish(work, out.n, motor, lim, move, 1, arcs, cap, res);
+    if (st != EMTRAJ_PLAN_OK)
+        return fail(res, st);
+    if (out.family[0] == 'B') {
+        /* Near t_min with a cruise at vlim the braked-entry family can come out a hair
+         * (~1e-5) above the feasible double-S, whose structure lies outside it: never
+         * return more than a feasible baseline costs.  The double-S's energy is taken from
+         * its move-frame arcs (the same numbers as from its world table). */
+        char ds_case[EMTRAJ_PLAN_TEXT];
+        const size_t n = double_s(lim, D, move->duration, work, WORK_ARCS, ds_case,
+                                  sizeof ds_case);
+        if (n > 0 && ep_energy_regen(work, n, &m_frame) < res->energy_regen) {
+            char opt_case[EMTRAJ_PLAN_TEXT];
+            copy_text(opt_case, sizeof opt_case, res->case_name);
+            copy_text(res->planner, sizeof res->planner, "double-s");
+            copy_text(res->case_name, sizeof res->case_name, ds_case);
+            st = finish(work, n, motor, lim, move, 1, arcs, cap, res);
+            if (st != EMTRAJ_PLAN_OK)
+                return fail(res, st);
+            copy_text(res->planner, sizeof res->planner, "regenerative");
+            copy_text(res->case_name, sizeof res->case_name, opt_case);
+            append_text(res->case_name, sizeof res->case_name, ": the double-S is cheaper here");
+        }
+    }
+    res->status = EMTRAJ_PLAN_OK;
+    return EMTRAJ_PLAN_OK;
+}
+
+/* ---- the public entry point ---------------------------------------------------------------- */
+
+static const char *planner_name(int profile)
+{
+    switch (profile) {
+    case EMTRAJ_PROFILE_REGENERATIVE:
+        return "regenerative";
+    case EMTRAJ_PROFILE_DISSIPATIVE:
+        return "dissipative";
+    case EMTRAJ_PROFILE_DOUBLE_S:
+        return "double-s";
+    default:
+        return "trapezoid";
+    }
+}
+
+int emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *limits,
+                const emtraj_plan_move_t *move, int profile, const emtraj_plan_options_t *opt,
+                emtraj_plan_arc_t *arcs, uint32_t capacity, emtraj_plan_result_t *res)
+{
+    emtraj_plan_options_t defaults;
+    emtraj_plan_motor_t m_frame;
+    ep_coef_t coef;
+    double D, tf;
+    if (res == NULL)
+        return EMTRAJ_PLAN_E_INPUT;
+    memset(res, 0, sizeof *res);
+    res->tmin = NAN;
+    res->energy_regen = res->energy_no_regen = res->lambda = NAN;
+    if (motor == NULL || limits == NULL || move == NULL || (arcs == NULL && capacity > 0)) {
+        copy_text(res->reason, sizeof res->reason, "a NULL motor, limits, move or arc table");
+        return fail(res, EMTRAJ_PLAN_E_INPUT);
+    }
+    if (profile < EMTRAJ_PROFILE_REGENERATIVE || profile > EMTRAJ_PROFILE_TRAPEZOID) {
+        snprintf(res->reason, sizeof res->reason, "unknown profile %d", profile);
+        return fail(res, EMTRAJ_PLAN_E_INPUT);
+    }
+    copy_text(res->planner, sizeof res->planner, planner_name(profile));
+    if (opt == NULL) {
+        emtraj_plan_default_options(&defaults);
+        opt = &defaults;
+    }
+    if (bad_input(motor, limits, move, res->reason, sizeof res->reason))
+        return fail(res, EMTRAJ_PLAN_E_INPUT);
+    D = fabs(move->end - move->start);
+    tf = move->duration;
+    m_frame = ep_in_move_frame(motor, move->end >= move->start ? 1 : -1);
+    ep_coefficients(&m_frame, &coef);
+    res->lambda = sqrt(coef.Q / coef.R);
+    res->tmin = ep_tmin(D, limits->velocity, limits->acceleration, limits->jerk);
+
+    if (profile == EMTRAJ_PROFILE_TRAPEZOID) { /* baselines.plan_trapezoid's order */
+        if (!(opt->tau_a > 0.0 && opt->tau_a <= 0.5)) {
+            snprintf(res->reason, sizeof res->reason,
+                     "trapezoid acceleration ratio tau_a must be in (0, 0.5], not %g", opt->tau_a);
+            return fail(res, EMTRAJ_PLAN_E_INPUT);
+        }
+        if (D == 0.0)
+            return hold(motor, move, arcs, capacity, res);
+        if (infeasible(limits, D, tf, res->tmin, res->reason, sizeof res->reason))
+            return fail(res, EMTRAJ_PLAN_E_INFEASIBLE);
+        return plan_trapezoid(motor, limits, move, D, opt->tau_a, arcs, capacity, res);
+    }
+    if (infeasible(limits, D, tf, res->tmin, res->reason, sizeof res->reason))
+        return fail(res, EMTRAJ_PLAN_E_INFEASIBLE);
+    if (D == 0.0)
+        return hold(motor, move, arcs, capacity, res);
+    if (profile == EMTRAJ_PROFILE_DOUBLE_S)
+        return plan_double_s(motor, limits, move, D, arcs, capacity, res);
+    if (rate_out_of_range(res->lambda, tf, res->reason, sizeof res->reason))
+        return fail(res, EMTRAJ_PLAN_E_RANGE);
+    if (profile == EMTRAJ_PROFILE_REGENERATIVE)
+        return plan_regenerative(motor, limits, move, D, arcs, capacity, res);
+    copy_text(res->reason, sizeof res->reason, "the dissipative planner is not in the C engine yet");
+    return fail(res, EMTRAJ_PLAN_E_UNSUPPORTED);
+}
