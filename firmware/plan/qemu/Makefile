@@ -68,10 +68,17 @@ report: $(BUILD)/harness.elf
 	timeout $(QEMU_TIMEOUT) $(QEMU) $(QEMU_FLAGS) -kernel $< > $(BUILD)/run.log
 	$(PYTHON) qemu_harness.py report $(BUILD)/run.log
 
-# The image, then the engine's objects alone (flash = text + data; RAM = data + bss), then
-# the ten deepest frames of -fstack-usage (bytes, per function, callees not included).
-size: $(BUILD)/harness.elf
-	$(ARM_SIZE) $<
+# the harness with a stub instead of the engine (plan_stub.c), for `make size`
+$(BUILD)/plan_stub.o: plan_stub.c $(PLAN)/emtraj_plan.h
+	$(ARM_CC) $(CFLAGS) -I$(PLAN) -c $< -o $@
+$(BUILD)/baseline.elf: $(HARNESS_OBJ) $(BUILD)/plan_stub.o mps2_an500.ld
+	$(ARM_CC) $(LDFLAGS) -o $@ $(HARNESS_OBJ) $(BUILD)/plan_stub.o -lm
+
+# The image and the same image without the engine (their difference: the engine and the libm
+# it calls; flash = text + data, RAM = data + bss), the engine's objects alone, then the ten
+# deepest frames of -fstack-usage (bytes, per function, callees not included).
+size: $(BUILD)/harness.elf $(BUILD)/baseline.elf
+	$(ARM_SIZE) $(BUILD)/harness.elf $(BUILD)/baseline.elf
 	$(ARM_SIZE) -t $(ENGINE_OBJ)
 	@echo "deepest frames (bytes, -fstack-usage):"
 	@cat $(BUILD)/engine/*.su $(BUILD)/harness.su | sort -t'	' -k2 -n -r | head -10

@@ -27,6 +27,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "emtraj_plan.h"
 
@@ -193,6 +194,7 @@ int main(void)
         emtraj_plan_result_t res;
         measure_t m;
         uint32_t insns;
+        memset(&res, 0, sizeof res); /* a field the engine leaves alone prints as 0 */
         (void)measured_plan(&harness_cases[i], &res, &m);
         insns = ticks_to_insns(m.ticks - overhead);
         if (m.stack_used == 0u) { /* the call must have pushed something */
