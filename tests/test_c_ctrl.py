@@ -17,8 +17,8 @@ from emtraj.model import Motor
 ROOT = Path(__file__).resolve().parents[1]
 SIM = ROOT / "firmware" / "sim"
 CORE = ROOT / "firmware" / "core"
-MY_CORE = ("emtraj_ctrl.c", "emtraj_energy.c")
-SUITES = {"test_ctrl": 14, "test_energy": 5, "test_plant": 12}
+MY_CORE = ("emtraj_ctrl.c", "emtraj_energy.c", "emtraj_safety.c")
+SUITES = {"test_ctrl": 20, "test_energy": 6, "test_plant": 12, "test_safety": 8}
 
 needs_gcc = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
                                reason="gcc and make are needed")
@@ -74,7 +74,7 @@ def test_core_cross_compiles_for_cortex_m7(name, tmp_path):
     size = subprocess.run(["arm-none-eabi-size", str(obj)], capture_output=True, text=True, check=True).stdout
     text, data, bss = (int(x) for x in size.splitlines()[1].split()[:3])
     assert data == 0 and bss == 0  # no globals: all state in the caller's struct
-    assert text < 4096
+    assert text < 6144  # bytes: the controller with its counts path is about 4.2 kB
 
 
 DERIVE_MAIN = r"""
@@ -185,6 +185,42 @@ def test_settings_validation():
         controller_settings(axis_from_dict(dict(base, controller={"bandwidth": 200.0})))
 
 
+LOCK_MAIN = r"""
+#include "emtraj_ctrl.h"
+int main(void)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ctrl_default_config(&cfg);
+    return emtraj_ctrl_init(&c, &cfg);
+}
+"""
+
+
+@needs_gcc
+@pytest.mark.parametrize("main_flags, core_flags, links", [
+    ((), (), True), (("-DEMTRAJ_FLOAT",), ("-DEMTRAJ_FLOAT",), True),
+    (("-DEMTRAJ_FLOAT",), (), False), ((), ("-DEMTRAJ_FLOAT",), False),
+    (("-D__IMXRT1062__",), ("-DEMTRAJ_FLOAT",), True),  # a Teensy 4 build is float without any -D
+    (("-D__IMXRT1062__",), (), False)])
+def test_precision_lock_stops_a_mixed_build(tmp_path, main_flags, core_flags, links):
+    """The precision is decided in emtraj_types.h; a caller and a controller built with different
+    emtraj_real do not link (the init functions carry the precision in their symbol)."""
+    src = tmp_path / "main.c"
+    src.write_text(LOCK_MAIN)
+    base = ["gcc", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", f"-I{CORE}", "-c"]
+    subprocess.run([*base, *main_flags, str(src), "-o", str(tmp_path / "main.o")], check=True)
+    subprocess.run([*base, *core_flags, str(CORE / "emtraj_ctrl.c"), "-o", str(tmp_path / "ctrl.o")], check=True)
+    res = subprocess.run(["gcc", "-o", str(tmp_path / "main"), str(tmp_path / "main.o"), str(tmp_path / "ctrl.o"),
+                          "-lm"], capture_output=True, text=True)
+    assert (res.returncode == 0) == links, res.stderr
+    if not links:
+        assert "undefined reference to `emtraj_ctrl_init_f" in res.stderr
+    both = subprocess.run([*base, "-DEMTRAJ_FLOAT", "-DEMTRAJ_DOUBLE", str(src), "-o", str(tmp_path / "x.o")],
+                          capture_output=True, text=True)
+    assert both.returncode != 0 and "not both" in both.stderr
+
+
 @pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is needed")
 @pytest.mark.parametrize("adc", [False, True])
 def test_teensy_sketch_compiles_against_api_stubs(adc):
@@ -208,4 +244,7 @@ def test_teensy_sketch_compiles_against_api_stubs(adc):
 
 def test_platformio_env():
     ini = (ROOT / "firmware" / "teensy41" / "platformio.ini").read_text()
-    assert "[env:teensy41]" in ini and "board = teensy41" in ini and "-DEMTRAJ_FLOAT" in ini
+    assert "[env:teensy41]" in ini and "board = teensy41" in ini
+    # the precision comes from emtraj_types.h (float on __IMXRT1062__), not from a -D flag
+    types = (CORE / "emtraj_types.h").read_text()
+    assert "defined(__IMXRT1062__)" in types

@@ -29,31 +29,58 @@
  *
  * Coulomb friction in the feed-forward: Cc = C - G is the Coulomb part of the
  * constant torque C (model.py: C is gravity + Coulomb for positive motion, G the
- * gravity part).  sgn(v_bar) is 0 when v_bar == 0 (a reference at rest needs no
- * friction torque: the rotor sticks).
+ * gravity part).  Its sign is sgn(v_bar) through a linear deadband: the term is
+ * Cc clamp(v_bar / coulomb_deadband, -1, 1), so a reference that hovers around
+ * rest (v_bar = +-1e-6 rad/s from rounding) does not flip the friction
+ * feed-forward between +-Ra Cc/kt (73 mV on the lab axis, about six DAC codes,
+ * above its breakaway), and is 0 at v_bar = 0 (a reference at rest needs no
+ * friction torque: the rotor sticks).  coulomb_deadband = 0 gives the plain sgn.
  *
  * Integrator: I_int += ki e T, clamped to +-integral_limit (V), and frozen
  * (conditional integration) while the output is saturated in the direction the
  * error would push it: no windup under saturation.
  *
- * State machine:
+ * Position: emtraj_ctrl_step() takes it in rad; emtraj_ctrl_step_counts() takes
+ * the encoder's integer count and forms the error in double,
+ *   e = ref.pos - (encoder_origin + count * encoder_rad_per_count),
+ * so a float build keeps a whole count's resolution far from the origin (a float
+ * position at 2154 rad has a step of 0.16 count at 4096 counts/rev).  The encoder
+ * jump check then compares whole counts.
+ *
+ * State machine (the drive column: emtraj_ctrl_drive_enabled(); the caller
+ * applies it to the drive's enable pin every tick):
  *
  *   IDLE --arm()--> ARMED --start()--> MOVING --t >= tf--> HOLDING
  *     ^               |                   |                   |
- *     +----stop()-----+-------------------+-------------------+
- *   any state --fault--> FAULT --reset()--> IDLE
+ *     +----stop()-----+-------------------+-------------------+   (stop(): at once)
+ *   MOVING --abort(why)--> STOPPING --at rest--> FAULT(why)
+ *   ARMED, HOLDING --abort(why)--> FAULT(why)   (already at rest)
+ *   any state --trip(why) or a fault in step()--> FAULT --reset()--> IDLE
  *
- *   IDLE     servo off: output 0.
- *   ARMED    servo on, holding the reference the caller passes (the start
- *            state); the move's clock does not run.
- *   MOVING   the move's clock runs: tick k of the move is at t = k T.
- *   HOLDING  t >= tf: the clock stops at tf, the loop holds the end state.
- *   FAULT    latched: output 0 whatever the inputs, until emtraj_ctrl_reset().
+ *   state     drive    output
+ *   IDLE      off      0   servo off
+ *   ARMED     on       servo: holds the reference the caller passes (the start);
+ *                      the move's clock does not run
+ *   MOVING    on       servo: the move's clock runs, tick k of the move at t = k T
+ *   HOLDING   on       servo: t >= tf, the clock stops at tf, holds the end state
+ *   STOPPING  on       servo on the controller's own ramp to rest: from the last
+ *                      reference (position p0, velocity v0) at stop_deceleration,
+ *                      ignoring the caller's reference; at rest -> FAULT(why)
+ *   FAULT     off      0   latched whatever the inputs, until emtraj_ctrl_reset()
  *
  * Fault causes: following error |e| > following_error_limit; a non-finite
  * reference, position or output; an encoder step |pos_k - pos_{k-1}| larger
  * than max_encoder_step (physically impossible in one tick); an invalid config
- * at init (the controller starts in FAULT with EMTRAJ_FAULT_CONFIG).
+ * at init (the controller starts in FAULT with EMTRAJ_FAULT_CONFIG); and the
+ * causes the supervisor (emtraj_safety.h) reports: the drive's own fault output
+ * (trip), the USB host gone or no longer reading, loop() stalled (abort: a
+ * controlled ramp to rest first), the control tick stalled (trip).
+ *
+ * Energy window: emtraj_ctrl_energy_window() is 1 while the interval that ends at
+ * the move's tick k lies in [0, tf + energy_hold] (1 <= k <= round((tf +
+ * energy_hold) / T)), k counted from start() through MOVING, HOLDING and
+ * STOPPING: the window of the simulator and of the planner's prediction (which
+ * covers [0, tf]; the hold at rest adds only the holding loss).
  */
 #ifndef EMTRAJ_CTRL_H
 #define EMTRAJ_CTRL_H
@@ -71,7 +98,8 @@ typedef enum {
     EMTRAJ_STATE_ARMED = 1,
     EMTRAJ_STATE_MOVING = 2,
     EMTRAJ_STATE_HOLDING = 3,
-    EMTRAJ_STATE_FAULT = 4
+    EMTRAJ_STATE_FAULT = 4,
+    EMTRAJ_STATE_STOPPING = 5
 } emtraj_state_t;
 
 typedef enum {
@@ -79,7 +107,12 @@ typedef enum {
     EMTRAJ_FAULT_FOLLOWING = 1,    /* |ref.pos - pos| > following_error_limit */
     EMTRAJ_FAULT_NONFINITE = 2,    /* NaN/inf in the reference, the position or the output */
     EMTRAJ_FAULT_ENCODER_JUMP = 3, /* |pos_k - pos_{k-1}| > max_encoder_step */
-    EMTRAJ_FAULT_CONFIG = 4        /* emtraj_ctrl_init() rejected the config */
+    EMTRAJ_FAULT_CONFIG = 4,       /* emtraj_ctrl_init() rejected the config */
+    EMTRAJ_FAULT_DRIVE = 5,        /* the drive's fault output, debounced (emtraj_safety.h) */
+    EMTRAJ_FAULT_HOST_LOST = 6,    /* the USB host closed the port or went away (DTR low) */
+    EMTRAJ_FAULT_HOST_STALLED = 7, /* the host stopped reading the stream */
+    EMTRAJ_FAULT_LOOP_STALL = 8,   /* the main loop (commands, stream) stopped running */
+    EMTRAJ_FAULT_TICK_STALL = 9    /* the control tick stopped running (seen by the main loop) */
 } emtraj_fault_t;
 
 /* Filled by the caller (the sim main from its command line, the Teensy sketch
@@ -106,6 +139,12 @@ typedef struct {
     /* safety */
     emtraj_real following_error_limit; /* rad (> 0) */
     emtraj_real max_encoder_step;      /* rad per tick (> 0) */
+    emtraj_real stop_deceleration;     /* rad/s^2, the ramp to rest of a controlled stop (> 0) */
+    emtraj_real coulomb_deadband;      /* rad/s, linear zone of the Coulomb feed-forward's sign (>= 0) */
+    emtraj_real energy_hold;           /* s, the energy window runs to tf + energy_hold (>= 0) */
+    /* encoder, for emtraj_ctrl_step_counts() (double: exact far from the origin) */
+    double encoder_rad_per_count;      /* rad per count (> 0) */
+    double encoder_origin;             /* rad, the position at count 0 (finite) */
 } emtraj_ctrl_config_t;
 
 typedef struct {
@@ -119,12 +158,23 @@ typedef struct {
     emtraj_fault_t fault;
     uint32_t tick;            /* ticks since start() (the move's clock) */
     uint32_t duration_ticks;  /* tf / T, rounded up */
+    uint32_t run_ticks;       /* ticks stepped since start() (MOVING, HOLDING, STOPPING) */
+    uint32_t window_ticks;    /* round((tf + energy_hold) / T): the energy window's last tick */
     emtraj_real duration;     /* tf, s */
     emtraj_real integral;     /* V */
     emtraj_real d_filt;       /* rad/s, filtered error derivative */
     emtraj_real e_prev;       /* rad */
     emtraj_real pos_prev;     /* rad */
-    int have_prev;            /* e_prev / pos_prev valid */
+    int32_t count_prev;       /* counts, the last step_counts() count */
+    int have_prev;            /* e_prev / pos_prev / count_prev valid */
+    /* the reference the last step servoed on (the start of a controlled stop) */
+    emtraj_real ref_pos;      /* rad */
+    emtraj_real ref_vel;      /* rad/s */
+    /* controlled stop (STOPPING) */
+    emtraj_fault_t stop_reason; /* latched when the ramp reaches rest */
+    uint32_t stop_tick;       /* ticks since abort() */
+    emtraj_real stop_pos0;    /* rad, ramp start */
+    emtraj_real stop_vel0;    /* rad/s, ramp start */
     /* last tick, for logging */
     emtraj_real error;        /* rad, ref.pos - pos */
     emtraj_real u_ff;         /* V, motor */
@@ -135,8 +185,9 @@ typedef struct {
 } emtraj_ctrl_t;
 
 /* Fill cfg with neutral defaults (1 ms, zero gains, AMC 25A8 +-10 V, Gv 1,
- * 24 V, 0.5 rad following error, 1 rad per tick); the caller then sets the
- * model and its gains. */
+ * 24 V, 0.5 rad following error, 1 rad per tick, a 100 rad/s^2 stop ramp, a
+ * 1e-4 rad/s Coulomb deadband, a 0.1 s energy hold, 4096 counts/rev at origin 0);
+ * the caller then sets the model and its gains. */
 void emtraj_ctrl_default_config(emtraj_ctrl_config_t *cfg);
 
 /* The default gains when the axis file gives none: pole placement of a triple
@@ -152,6 +203,9 @@ int emtraj_ctrl_derive_gains(emtraj_ctrl_config_t *cfg, emtraj_real bandwidth_hz
 /* Check cfg; 0 if valid, else a negative code (which field, see the .c). */
 int emtraj_ctrl_check_config(const emtraj_ctrl_config_t *cfg);
 
+/* The init functions carry the precision in their symbol (emtraj_types.h). */
+#define emtraj_ctrl_init EMTRAJ_PRECISION_NAME(emtraj_ctrl_init)
+
 /* Copy cfg, derive constants, go to IDLE.  Returns 0, or the check's code
  * (then the controller is in FAULT with EMTRAJ_FAULT_CONFIG and outputs 0). */
 int emtraj_ctrl_init(emtraj_ctrl_t *c, const emtraj_ctrl_config_t *cfg);
@@ -166,16 +220,39 @@ int emtraj_ctrl_arm(emtraj_ctrl_t *c, emtraj_real duration);
 /* ARMED -> MOVING: the next step() is tick 0 of the move (t = 0).  Returns 0 or -1. */
 int emtraj_ctrl_start(emtraj_ctrl_t *c);
 
-/* ARMED/MOVING/HOLDING -> IDLE (servo off).  A FAULT stays latched. */
+/* ARMED/MOVING/HOLDING/STOPPING -> IDLE at once (servo off, drive off: the
+ * rotor coasts).  A FAULT stays latched. */
 void emtraj_ctrl_stop(emtraj_ctrl_t *c);
 
+/* A controlled stop for a reason that is not the drive's (the host gone, loop()
+ * stalled): MOVING -> STOPPING (the ramp to rest, then FAULT(why)); ARMED,
+ * HOLDING -> FAULT(why) at once (at rest already).  In STOPPING the first reason
+ * is kept.  IDLE and FAULT: nothing (the drive is off).  Returns 1 if it acted. */
+int emtraj_ctrl_abort(emtraj_ctrl_t *c, emtraj_fault_t why);
+
+/* Latch FAULT(why) now: output 0, drive off (the drive's own fault, a stalled
+ * tick).  A latched fault keeps its first cause. */
+void emtraj_ctrl_trip(emtraj_ctrl_t *c, emtraj_fault_t why);
+
+/* 1 when the drive may be enabled: ARMED, MOVING, HOLDING, STOPPING (the states
+ * that servo); 0 in IDLE and FAULT.  The caller writes it to the enable pin. */
+int emtraj_ctrl_drive_enabled(const emtraj_ctrl_t *c);
+
+/* 1 while the interval that ends at the move's current tick lies in the energy
+ * window [0, tf + energy_hold] (see above): sample the meter when it is 1. */
+int emtraj_ctrl_energy_window(const emtraj_ctrl_t *c);
+
 /* The time at which to evaluate the reference for the next step(): 0 in
- * ARMED (and IDLE/FAULT), k T while MOVING, tf while HOLDING. */
+ * ARMED (and IDLE/FAULT), k T while MOVING, tf while HOLDING (and STOPPING,
+ * whose reference is the controller's own). */
 emtraj_real emtraj_ctrl_ref_time(const emtraj_ctrl_t *c);
 
 /* One tick.  ref: the reference at emtraj_ctrl_ref_time(); pos: the measured
  * position, rad.  Returns the drive reference, V (0 in IDLE and FAULT). */
 emtraj_real emtraj_ctrl_step(emtraj_ctrl_t *c, const emtraj_ref_t *ref, emtraj_real pos);
+
+/* The same tick from the encoder's count (see "Position" above). */
+emtraj_real emtraj_ctrl_step_counts(emtraj_ctrl_t *c, const emtraj_ref_t *ref, int32_t count);
 
 /* The feed-forward motor voltage for a reference sample (exposed for tests and
  * for the LUT generator's cross-check). */

@@ -12,6 +12,9 @@
  *   kp, ki, kd          pole placement at [controller] bandwidth (emtraj_ctrl_derive_gains)
  *   derivative_cutoff   5 x bandwidth
  *   max_encoder_step    1.5 x (supply / kt) x period + 2 counts
+ *   stop_deceleration   [limits] acceleration (the controller's default when absent)
+ *   encoder             2 pi / [encoder] counts_per_rev per count, count 0 at [move] start
+ *                       (the sketch zeroes the encoder there)
  * The feed-forward model is [motor] (the planner's), not [plant] (the simulated truth).
  */
 #ifndef EMTRAJ_CTRL_PARAMS_H
@@ -42,6 +45,11 @@ static inline void emtraj_ctrl_config_from_params(emtraj_ctrl_config_t *cfg)
     cfg->drive_gain = EMTRAJ_DRIVE_GAIN;
     cfg->reference_limit = EMTRAJ_DRIVE_REFERENCE_LIMIT;
     cfg->supply_voltage = EMTRAJ_DRIVE_SUPPLY_VOLTAGE;
+#if EMTRAJ_LIMIT_HAS_ACCELERATION
+    cfg->stop_deceleration = EMTRAJ_LIMIT_ACCELERATION;
+#endif
+    cfg->encoder_rad_per_count = 6.283185307179586 / (double)EMTRAJ_ENCODER_COUNTS_PER_REV;
+    cfg->encoder_origin = (double)EMTRAJ_MOVE_START;
     (void)emtraj_ctrl_derive_gains(cfg, EMTRAJ_CTRL_BANDWIDTH);
 #if EMTRAJ_CTRL_HAS_KP
     cfg->kp = EMTRAJ_CTRL_KP;

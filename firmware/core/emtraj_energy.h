@@ -9,6 +9,12 @@
  * right-endpoint rectangle rule, exact for the drive's zero-order-hold
  * voltage when the current is sampled at the end of each sub-step).
  * Compensated (Kahan) sums keep a float build accurate over 1e5+ samples.
+ *
+ * A sample whose p dt, or whose sum, would not be finite (an overflowing v i
+ * in float, a runaway dt) is refused before it touches the sums: an infinite
+ * term would turn the compensation into inf - inf = NaN and poison every later
+ * sum.  Which samples to feed (the window [move start, tf + hold]) is the
+ * caller's: emtraj_ctrl_energy_window().
  */
 #ifndef EMTRAJ_ENERGY_H
 #define EMTRAJ_ENERGY_H
@@ -33,10 +39,13 @@ typedef struct {
     uint32_t samples;
 } emtraj_energy_t;
 
+/* carries the precision in its symbol (emtraj_types.h) */
+#define emtraj_energy_init EMTRAJ_PRECISION_NAME(emtraj_energy_init)
 void emtraj_energy_init(emtraj_energy_t *m);
 
-/* Add one sample: voltage v (V), current i (A) over dt (s).  Non-finite or
- * negative dt samples are ignored and return -1; otherwise 0. */
+/* Add one sample: voltage v (V), current i (A) over dt (s).  A non-finite
+ * input, a negative dt, or a sample that would overflow a sum is ignored and
+ * returns -1 (the sums are unchanged); otherwise 0. */
 int emtraj_energy_add(emtraj_energy_t *m, emtraj_real v, emtraj_real i, emtraj_real dt);
 
 emtraj_real emtraj_energy_regen(const emtraj_energy_t *m);    /* E, J */

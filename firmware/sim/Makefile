@@ -19,7 +19,7 @@ GEN ?= ../../gen
 CORE = ../core
 TESTS = ../tests
 
-WARN = -std=c99 -Wall -Wextra -Werror
+WARN = -std=c99 -pedantic -Wall -Wextra -Werror
 ifeq ($(MODE),float)
   MODEFLAGS = -DEMTRAJ_FLOAT -Wdouble-promotion
 else ifeq ($(MODE),asan)
@@ -31,11 +31,11 @@ endif
 CFLAGS_ALL = $(WARN) -O2 -g $(MODEFLAGS) -I$(CORE) -I. $(CFLAGS)
 LDLIBS_ALL = $(LDMODE) -lm
 
-CTRL_SRC = $(CORE)/emtraj_ctrl.c $(CORE)/emtraj_energy.c
+CTRL_SRC = $(CORE)/emtraj_ctrl.c $(CORE)/emtraj_energy.c $(CORE)/emtraj_safety.c
 SIM_SRC = emtraj_plant.c emtraj_sim.c
 CLI_SRC = emtraj_sim_cli.c
 HDRS = $(wildcard $(CORE)/*.h) $(wildcard *.h) $(TESTS)/test_support.h
-TEST_BINS = $(BUILD)/test_ctrl $(BUILD)/test_energy $(BUILD)/test_plant
+TEST_BINS = $(BUILD)/test_ctrl $(BUILD)/test_energy $(BUILD)/test_plant $(BUILD)/test_safety
 
 ARM_FLAGS = -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -O2 -Wall -Wextra -Werror \
             -Wdouble-promotion -DEMTRAJ_FLOAT -std=c99 -I$(CORE) -I$(GEN)
@@ -52,6 +52,9 @@ $(BUILD)/test_ctrl: $(TESTS)/test_ctrl.c $(CTRL_SRC) $(SIM_SRC) $(HDRS) | $(BUIL
 
 $(BUILD)/test_energy: $(TESTS)/test_energy.c $(CORE)/emtraj_energy.c $(HDRS) | $(BUILD)
 	$(CC) $(CFLAGS_ALL) -o $@ $(TESTS)/test_energy.c $(CORE)/emtraj_energy.c -lcmocka $(LDLIBS_ALL)
+
+$(BUILD)/test_safety: $(TESTS)/test_safety.c $(CTRL_SRC) $(HDRS) | $(BUILD)
+	$(CC) $(CFLAGS_ALL) -o $@ $(TESTS)/test_safety.c $(CTRL_SRC) -lcmocka $(LDLIBS_ALL)
 
 $(BUILD)/test_plant: $(TESTS)/test_plant.c $(CTRL_SRC) $(SIM_SRC) $(HDRS) | $(BUILD)
 	$(CC) $(CFLAGS_ALL) -o $@ $(TESTS)/test_plant.c $(CTRL_SRC) $(SIM_SRC) -lcmocka $(LDLIBS_ALL)

@@ -16,6 +16,7 @@ int emtraj_sim_run(const emtraj_sim_config_t *cfg, emtraj_sim_ref_fn ref_fn, voi
     emtraj_energy_t meter;
     emtraj_plant_t plant;
     emtraj_plant_params_t pp;
+    emtraj_ctrl_config_t cc;
     const double T = (double)cfg->ctrl.period;
     double v_meas = 0.0, i_meas = 0.0, pos_prev = 0.0, sum2 = 0.0, sum2_true = 0.0;
     uint32_t n_ticks, k, s;
@@ -25,10 +26,17 @@ int emtraj_sim_run(const emtraj_sim_config_t *cfg, emtraj_sim_ref_fn ref_fn, voi
     if (cfg->substeps < 1u || !isfinite(cfg->duration) || cfg->duration < 0.0 || !isfinite(cfg->hold)
         || cfg->hold < 0.0 || !isfinite(cfg->start_pos) || !((cfg->duration + cfg->hold) / T < 1e8))
         return -3;
-    if (emtraj_ctrl_init(&ctrl, &cfg->ctrl) != 0)
-        return -1;
     pp = cfg->plant;
     pp.dt = T / (double)cfg->substeps;
+    /* the controller reads the plant's encoder counts, as on the Teensy, and meters the
+     * window [0, tf + hold] */
+    cc = cfg->ctrl;
+    cc.energy_hold = (emtraj_real)cfg->hold;
+    cc.encoder_origin = cfg->start_pos;
+    if (pp.counts_per_rev > 0u)
+        cc.encoder_rad_per_count = 6.283185307179586 / (double)pp.counts_per_rev;
+    if (emtraj_ctrl_init(&ctrl, &cc) != 0)
+        return -1;
     if (emtraj_plant_init(&plant, &pp, cfg->start_pos, seed) != 0)
         return -2;
     emtraj_energy_init(&meter);
@@ -42,12 +50,17 @@ int emtraj_sim_run(const emtraj_sim_config_t *cfg, emtraj_sim_ref_fn ref_fn, voi
     for (k = 0; k <= n_ticks; k++) {
         const double t = (double)k * T;
         const double pos = emtraj_plant_encoder_pos(&plant);
+        const int64_t count = emtraj_plant_encoder_counts(&plant);
         emtraj_ref_t r;
         double out, err, err_true;
         emtraj_state_t st;
+        int metering;
 
         ref_fn(ctx, emtraj_ctrl_ref_time(&ctrl), &r);
-        out = (double)emtraj_ctrl_step(&ctrl, &r, (emtraj_real)pos);
+        if (count > INT32_MAX || count < INT32_MIN)
+            out = (double)emtraj_ctrl_step(&ctrl, &r, (emtraj_real)NAN); /* beyond a 32-bit decoder: fault */
+        else
+            out = (double)emtraj_ctrl_step_counts(&ctrl, &r, (int32_t)count);
         st = emtraj_ctrl_state(&ctrl);
         if (st == EMTRAJ_STATE_FAULT && res->fault_time < 0.0)
             res->fault_time = t;
@@ -74,13 +87,15 @@ int emtraj_sim_run(const emtraj_sim_config_t *cfg, emtraj_sim_ref_fn ref_fn, voi
         if (k == n_ticks)
             break;
 
+        metering = emtraj_ctrl_energy_window(&ctrl); /* the interval [t_k, t_k+1] */
         emtraj_plant_set_reference(&plant, out);
         if (fabs(plant.voltage) > res->peak_voltage)
             res->peak_voltage = fabs(plant.voltage);
         for (s = 0; s < cfg->substeps; s++) {
             emtraj_plant_step(&plant);
             emtraj_plant_measure(&plant, &v_meas, &i_meas);
-            emtraj_energy_add(&meter, (emtraj_real)v_meas, (emtraj_real)i_meas, (emtraj_real)pp.dt);
+            if (metering)
+                emtraj_energy_add(&meter, (emtraj_real)v_meas, (emtraj_real)i_meas, (emtraj_real)pp.dt);
         }
     }
     res->e_regen = (double)emtraj_energy_regen(&meter);

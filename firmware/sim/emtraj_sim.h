@@ -7,7 +7,10 @@
  *   emtraj_ctrl_step(), write a log row, then apply the output for [t_k, t_k + T)
  *   and advance the plant by `substeps` exact sub-steps.  After each sub-step the
  *   meters sample v and i (with noise) and the energy meter integrates them, like
- *   the paper's NI module at 10 kHz.  The energy window is [0, N T] (move + hold).
+ *   the paper's NI module at 10 kHz.  The energy window is [0, N T] (move + hold),
+ *   decided by emtraj_ctrl_energy_window() as on the Teensy (energy_hold = hold).
+ *   The controller reads the encoder's integer count (emtraj_ctrl_step_counts(),
+ *   origin start_pos), as the Teensy does.
  *
  * Log (CSV, one row per tick, header first); the Teensy streams the first ten
  * columns in the same format:
@@ -19,7 +22,8 @@
  *              the voltage of the previous interval)
  *   current    A, measured armature current at the tick
  *   power      W, voltage * current
- *   state      controller state (0 idle, 1 armed, 2 moving, 3 holding, 4 fault)
+ *   state      controller state (0 idle, 1 armed, 2 moving, 3 holding, 4 fault,
+ *              5 stopping)
  * and, simulator only:
  *   drive_ref  V, the controller's output at this tick
  *   pos_true   rad, vel_true rad/s, current_true A: the plant's state

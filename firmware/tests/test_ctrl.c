@@ -370,6 +370,7 @@ static void expect_latched(emtraj_ctrl_t *c, emtraj_fault_t why)
     assert_int_equal(emtraj_ctrl_state(c), EMTRAJ_STATE_FAULT);
     assert_int_equal(emtraj_ctrl_fault(c), why);
     assert_true(c->drive_ref == EMTRAJ_R(0.0));
+    assert_false(emtraj_ctrl_drive_enabled(c)); /* a fault inhibits the drive */
     /* good inputs do not clear it */
     for (k = 0; k < 10; k++)
         assert_true(emtraj_ctrl_step(c, &r, EMTRAJ_R(-0.2)) == EMTRAJ_R(0.0));
@@ -509,6 +510,292 @@ static void test_hold_after_tf(void **state)
     assert_true(emtraj_ctrl_ref_time(&c) == EMTRAJ_R(0.0)); /* tf = 0 */
 }
 
+/* ---- drive enable: only the states that servo ----------------------------- */
+
+static void test_drive_enabled_only_while_servoing(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    (void)state;
+    simple_config(&cfg);
+    init_ok(&c, &cfg);
+    /* IDLE inhibits, and outputs 0 whatever the error */
+    assert_false(emtraj_ctrl_drive_enabled(&c));
+    assert_true(emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.3)) == EMTRAJ_R(0.0));
+    assert_false(emtraj_ctrl_drive_enabled(&c));
+    emtraj_ctrl_arm(&c, EMTRAJ_R(0.005));
+    assert_true(emtraj_ctrl_drive_enabled(&c)); /* ARMED */
+    emtraj_ctrl_start(&c);
+    assert_true(emtraj_ctrl_drive_enabled(&c)); /* MOVING */
+    while (emtraj_ctrl_state(&c) == EMTRAJ_STATE_MOVING)
+        emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_HOLDING);
+    assert_true(emtraj_ctrl_drive_enabled(&c));
+    /* stop: IDLE at once, drive off, output 0 */
+    emtraj_ctrl_stop(&c);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_IDLE);
+    assert_false(emtraj_ctrl_drive_enabled(&c));
+    assert_true(c.drive_ref == EMTRAJ_R(0.0));
+    /* STOPPING servos (drive on) */
+    emtraj_ctrl_arm(&c, EMTRAJ_R(1.0));
+    emtraj_ctrl_start(&c);
+    r.vel = EMTRAJ_R(1.0);
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+    assert_int_equal(emtraj_ctrl_abort(&c, EMTRAJ_FAULT_HOST_LOST), 1);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_STOPPING);
+    assert_true(emtraj_ctrl_drive_enabled(&c));
+    /* stop from STOPPING: IDLE at once */
+    emtraj_ctrl_stop(&c);
+    assert_false(emtraj_ctrl_drive_enabled(&c));
+    /* FAULT inhibits; reset goes to IDLE, which inhibits */
+    emtraj_ctrl_arm(&c, EMTRAJ_R(1.0));
+    emtraj_ctrl_trip(&c, EMTRAJ_FAULT_DRIVE);
+    assert_false(emtraj_ctrl_drive_enabled(&c));
+    emtraj_ctrl_reset(&c);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_IDLE);
+    assert_false(emtraj_ctrl_drive_enabled(&c));
+    /* a config fault at init (the boot state of a bad build) inhibits */
+    cfg.period = EMTRAJ_R(0.0);
+    assert_true(emtraj_ctrl_init(&c, &cfg) != 0);
+    assert_false(emtraj_ctrl_drive_enabled(&c));
+    assert_string_equal(emtraj_state_name(EMTRAJ_STATE_STOPPING), "stopping");
+    assert_string_equal(emtraj_fault_name(EMTRAJ_FAULT_DRIVE), "drive_fault");
+    assert_string_equal(emtraj_fault_name(EMTRAJ_FAULT_HOST_LOST), "host_lost");
+    assert_string_equal(emtraj_fault_name(EMTRAJ_FAULT_HOST_STALLED), "host_stalled");
+    assert_string_equal(emtraj_fault_name(EMTRAJ_FAULT_LOOP_STALL), "loop_stall");
+    assert_string_equal(emtraj_fault_name(EMTRAJ_FAULT_TICK_STALL), "tick_stall");
+}
+
+/* ---- controlled stop ------------------------------------------------------ */
+
+/* The lab axis under the default-like loop, the septic move 0 -> 100 rad in 2 s; at t = 1 s
+ * (109 rad/s) the host is lost: the controller ramps to rest at stop_deceleration, the
+ * real rotor follows, and only then the fault latches and the drive goes off. */
+static void test_abort_ramps_to_rest_then_latches(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_plant_t pl;
+    emtraj_plant_params_t pp;
+    poly_traj_t tr = {0.0, 100.0, 2.0};
+    emtraj_ref_t r;
+    double v0 = 0.0, t_abort = 0.0, t_fault = -1.0, max_err = 0.0;
+    int k, s, ticks_enabled_after = 0;
+    (void)state;
+    lab_ctrl_config(&cfg);
+    cfg.kp = EMTRAJ_R(2.31);
+    cfg.ki = EMTRAJ_R(14.5);
+    cfg.kd = EMTRAJ_R(0.07);
+    cfg.derivative_cutoff = EMTRAJ_R(15.0);
+    cfg.stop_deceleration = EMTRAJ_R(350.0);
+    lab_plant_params(&pp, 1e-3, 1e-4);
+    assert_int_equal(emtraj_plant_init(&pl, &pp, 0.0, 5u), 0);
+    init_ok(&c, &cfg);
+    emtraj_ctrl_arm(&c, (emtraj_real)tr.tf);
+    emtraj_ctrl_start(&c);
+    for (k = 0; k < 4000; k++) {
+        const double t = 1e-3 * k;
+        double out;
+        if (k == 1000) {
+            v0 = (double)c.ref_vel;
+            t_abort = t;
+            assert_int_equal(emtraj_ctrl_abort(&c, EMTRAJ_FAULT_HOST_LOST), 1);
+            assert_int_equal(emtraj_ctrl_abort(&c, EMTRAJ_FAULT_LOOP_STALL), 1); /* the first reason stays */
+        }
+        poly_ref(&tr, emtraj_ctrl_ref_time(&c), &r);
+        out = (double)emtraj_ctrl_step_counts(&c, &r, (int32_t)emtraj_plant_encoder_counts(&pl));
+        if (emtraj_ctrl_state(&c) == EMTRAJ_STATE_STOPPING && fabs((double)c.error) > max_err)
+            max_err = fabs((double)c.error);
+        if (emtraj_ctrl_state(&c) == EMTRAJ_STATE_FAULT && t_fault < 0.0) {
+            t_fault = t;
+            /* the rotor is at rest when the drive goes off */
+            print_message("controlled stop: from %.1f rad/s in %.3f s (v0/a %.3f s), rotor at %.3g rad/s, max error "
+                          "%.3g rad\n", v0, t_fault - t_abort, v0 / 350.0, pl.omega, max_err);
+            assert_true(fabs(pl.omega) < 1.0);
+        }
+        if (t_fault >= 0.0 && emtraj_ctrl_drive_enabled(&c))
+            ticks_enabled_after++;
+        emtraj_plant_set_reference(&pl, out);
+        for (s = 0; s < 10; s++)
+            emtraj_plant_step(&pl);
+    }
+    assert_true(v0 > 100.0);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_FAULT);
+    assert_int_equal(emtraj_ctrl_fault(&c), EMTRAJ_FAULT_HOST_LOST);
+    assert_int_equal(ticks_enabled_after, 0);
+    /* the ramp takes v0 / a (one tick of slack), and the rotor tracked it */
+    assert_close(t_fault - t_abort, v0 / 350.0, 2e-3);
+    assert_true(max_err < 0.05);
+}
+
+static void test_abort_at_rest_latches_at_once(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    (void)state;
+    simple_config(&cfg);
+    init_ok(&c, &cfg);
+    /* IDLE: nothing to stop, not a fault (the host may close the port while idle) */
+    assert_int_equal(emtraj_ctrl_abort(&c, EMTRAJ_FAULT_HOST_LOST), 0);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_IDLE);
+    /* ARMED: at rest already */
+    emtraj_ctrl_arm(&c, EMTRAJ_R(1.0));
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+    assert_int_equal(emtraj_ctrl_abort(&c, EMTRAJ_FAULT_HOST_STALLED), 1);
+    expect_latched(&c, EMTRAJ_FAULT_HOST_STALLED);
+    /* HOLDING */
+    emtraj_ctrl_reset(&c);
+    emtraj_ctrl_arm(&c, EMTRAJ_R(0.0));
+    emtraj_ctrl_start(&c);
+    emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+    assert_int_equal(emtraj_ctrl_abort(&c, EMTRAJ_FAULT_LOOP_STALL), 1);
+    expect_latched(&c, EMTRAJ_FAULT_LOOP_STALL);
+    /* FAULT: the first cause stays, for abort and trip alike */
+    emtraj_ctrl_reset(&c);
+    emtraj_ctrl_arm(&c, EMTRAJ_R(1.0));
+    emtraj_ctrl_trip(&c, EMTRAJ_FAULT_DRIVE);
+    assert_int_equal(emtraj_ctrl_abort(&c, EMTRAJ_FAULT_HOST_LOST), 0);
+    emtraj_ctrl_trip(&c, EMTRAJ_FAULT_TICK_STALL);
+    expect_latched(&c, EMTRAJ_FAULT_DRIVE);
+    /* MOVING before its first tick: nothing moves yet, latch at once */
+    emtraj_ctrl_reset(&c);
+    emtraj_ctrl_arm(&c, EMTRAJ_R(1.0));
+    emtraj_ctrl_start(&c);
+    assert_int_equal(emtraj_ctrl_abort(&c, EMTRAJ_FAULT_HOST_LOST), 1);
+    expect_latched(&c, EMTRAJ_FAULT_HOST_LOST);
+}
+
+/* ---- integer counts ------------------------------------------------------- */
+
+static void test_step_counts_error_in_double(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r;
+    const double q = 6.283185307179586 / 4096.0;
+    const int32_t n = 1404000; /* 2154 rad from the origin */
+    double e_exact, pos_d;
+    emtraj_real pos_f, e_old;
+    (void)state;
+    simple_config(&cfg);
+    cfg.encoder_rad_per_count = q;
+    cfg.encoder_origin = 0.0;
+    cfg.max_encoder_step = EMTRAJ_R(0.01); /* about 6.5 counts */
+    init_ok(&c, &cfg);
+    emtraj_ctrl_arm(&c, EMTRAJ_R(10.0));
+    emtraj_ctrl_start(&c);
+    /* a reference 0.3 count ahead of count n, rounded to the build's precision */
+    pos_d = (double)n * q;
+    r = rest_at((emtraj_real)(pos_d + 0.3 * q));
+    e_exact = (double)r.pos - pos_d;
+    emtraj_ctrl_step_counts(&c, &r, n);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_MOVING);
+    /* the error is exact to a thousandth of a count, in float as in double */
+    assert_close((double)c.error, e_exact, 1e-3 * q);
+    pos_f = (emtraj_real)pos_d; /* the old way: the position itself in emtraj_real */
+    e_old = r.pos - pos_f;
+    print_message("2154 rad: error from counts %.3g counts off, from a %s position %.3g counts off\n",
+                  fabs((double)c.error - e_exact) / q, EMTRAJ_PRECISION_TEXT, fabs((double)e_old - e_exact) / q);
+    /* jumps are whole counts: 6 counts possible, 7 not */
+    emtraj_ctrl_step_counts(&c, &r, n + 6);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_MOVING);
+    emtraj_ctrl_step_counts(&c, &r, n + 13);
+    expect_latched(&c, EMTRAJ_FAULT_ENCODER_JUMP);
+    /* a count far beyond int32 differences does not wrap */
+    emtraj_ctrl_start(&c);
+    r = rest_at(EMTRAJ_R(0.0));
+    cfg.max_encoder_step = EMTRAJ_R(0.1);
+    cfg.following_error_limit = EMTRAJ_R(1e9);
+    init_ok(&c, &cfg);
+    emtraj_ctrl_arm(&c, EMTRAJ_R(10.0));
+    emtraj_ctrl_start(&c);
+    emtraj_ctrl_step_counts(&c, &r, INT32_MAX);
+    emtraj_ctrl_step_counts(&c, &r, INT32_MIN);
+    expect_latched(&c, EMTRAJ_FAULT_ENCODER_JUMP);
+    /* a bad encoder scale is a config error */
+    cfg.encoder_rad_per_count = 0.0;
+    assert_int_equal(emtraj_ctrl_init(&c, &cfg), -11);
+}
+
+/* ---- Coulomb deadband ----------------------------------------------------- */
+
+static void test_coulomb_deadband(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t up = rest_at(EMTRAJ_R(0.0)), down = rest_at(EMTRAJ_R(0.0));
+    const double full = LAB_RA / LAB_KT * LAB_C; /* V, Ra Cc / kt: 73 mV */
+    double jump;
+    (void)state;
+    lab_ctrl_config(&cfg);
+    init_ok(&c, &cfg);
+    /* a reference hovering around rest, +-1e-6 rad/s: the Coulomb term barely moves */
+    up.vel = EMTRAJ_R(1e-6);
+    down.vel = EMTRAJ_R(-1e-6);
+    jump = (double)(emtraj_ctrl_feedforward(&c, &up) - emtraj_ctrl_feedforward(&c, &down));
+    print_message("Coulomb feed-forward across +-1e-6 rad/s: %.3g mV (plain sgn: %.3g mV)\n", 1e3 * jump,
+                  2e3 * full);
+    assert_true(fabs(jump) < 0.05 * full);
+    /* beyond the band: the full term, with its sign */
+    up.vel = EMTRAJ_R(0.01);
+    down.vel = EMTRAJ_R(-0.01);
+    jump = (double)(emtraj_ctrl_feedforward(&c, &up) - emtraj_ctrl_feedforward(&c, &down));
+    assert_close(jump, 2.0 * full + 2.0 * 0.01 * (LAB_RA * LAB_F / LAB_KT + LAB_KT), 1e-5);
+    /* at rest: no friction feed-forward */
+    up.vel = EMTRAJ_R(0.0);
+    assert_true(EMTRAJ_FABS(emtraj_ctrl_feedforward(&c, &up)) < EMTRAJ_R(1e-9));
+    /* band 0: the plain sgn flips by 2 Ra Cc / kt */
+    cfg.coulomb_deadband = EMTRAJ_R(0.0);
+    init_ok(&c, &cfg);
+    up.vel = EMTRAJ_R(1e-6);
+    down.vel = EMTRAJ_R(-1e-6);
+    jump = (double)(emtraj_ctrl_feedforward(&c, &up) - emtraj_ctrl_feedforward(&c, &down));
+    assert_close(jump, 2.0 * full, 1e-4);
+    cfg.coulomb_deadband = EMTRAJ_R(-1.0);
+    assert_int_equal(emtraj_ctrl_init(&c, &cfg), -10);
+}
+
+/* ---- energy window -------------------------------------------------------- */
+
+static void test_energy_window(void **state)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_ref_t r = rest_at(EMTRAJ_R(0.0));
+    int k, open = 0, first = -1, last = -1;
+    (void)state;
+    simple_config(&cfg);
+    cfg.energy_hold = EMTRAJ_R(0.005);
+    init_ok(&c, &cfg);
+    assert_false(emtraj_ctrl_energy_window(&c));
+    emtraj_ctrl_arm(&c, EMTRAJ_R(0.010));
+    /* the armed wait is outside the window */
+    for (k = 0; k < 50; k++) {
+        emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+        assert_false(emtraj_ctrl_energy_window(&c));
+    }
+    emtraj_ctrl_start(&c);
+    assert_false(emtraj_ctrl_energy_window(&c)); /* tick 0: no interval has ended yet */
+    for (k = 1; k <= 40; k++) {
+        emtraj_ctrl_step(&c, &r, EMTRAJ_R(0.0));
+        if (emtraj_ctrl_energy_window(&c)) { /* the interval [t_k-1, t_k] */
+            open++;
+            if (first < 0)
+                first = k;
+            last = k;
+        }
+    }
+    /* [0, tf + hold] = 15 intervals of 1 ms, then closed while the axis holds on */
+    assert_int_equal(open, 15);
+    assert_int_equal(first, 1);
+    assert_int_equal(last, 15);
+    assert_int_equal(emtraj_ctrl_state(&c), EMTRAJ_STATE_HOLDING);
+    cfg.energy_hold = (emtraj_real)NAN;
+    assert_int_equal(emtraj_ctrl_init(&c, &cfg), -10);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -526,6 +813,12 @@ int main(void)
         cmocka_unit_test(test_fault_nonfinite),
         cmocka_unit_test(test_fault_encoder_jump),
         cmocka_unit_test(test_hold_after_tf),
+        cmocka_unit_test(test_drive_enabled_only_while_servoing),
+        cmocka_unit_test(test_abort_ramps_to_rest_then_latches),
+        cmocka_unit_test(test_abort_at_rest_latches_at_once),
+        cmocka_unit_test(test_step_counts_error_in_double),
+        cmocka_unit_test(test_coulomb_deadband),
+        cmocka_unit_test(test_energy_window),
     };
     return cmocka_run_group_tests_name("emtraj_ctrl", tests, NULL, NULL);
 }

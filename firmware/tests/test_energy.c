@@ -87,6 +87,40 @@ static void test_bad_samples_are_ignored(void **state)
     assert_true(emtraj_energy_no_regen(&m) == EMTRAJ_R(0.0));
 }
 
+/* An overflowing p dt (or sum) must not poison the compensated sums with inf - inf = NaN:
+ * the sample is refused and every sum stays as it was. */
+static void test_overflow_cannot_poison_the_sums(void **state)
+{
+#ifdef EMTRAJ_FLOAT
+    const emtraj_real huge = EMTRAJ_R(1e19), sum_dt = EMTRAJ_R(2.0); /* huge^2 sum_dt: 2e38, twice is inf */
+#else
+    const emtraj_real huge = EMTRAJ_R(1e154), sum_dt = EMTRAJ_R(1.0); /* 1e308, twice is inf */
+#endif
+    emtraj_energy_t m;
+    int k;
+    (void)state;
+    emtraj_energy_init(&m);
+    for (k = 0; k < 10; k++)
+        assert_int_equal(emtraj_energy_add(&m, EMTRAJ_R(2.0), EMTRAJ_R(0.5), EMTRAJ_R(0.1)), 0);
+    /* v i finite, v i dt not (dt 1e4 s: a runaway clock) */
+    assert_int_equal(emtraj_energy_add(&m, huge, huge, EMTRAJ_R(1e4)), -1);
+    /* v i itself overflows */
+    assert_int_equal(emtraj_energy_add(&m, huge * EMTRAJ_R(1e10), huge, EMTRAJ_R(1e-3)), -1);
+    /* a finite term whose sum would overflow */
+    assert_int_equal(emtraj_energy_add(&m, huge, huge, sum_dt), 0);
+    assert_int_equal(emtraj_energy_add(&m, huge, huge, sum_dt), -1);
+    assert_int_equal(m.samples, 11u);
+    assert_true(EMTRAJ_ISFINITE(emtraj_energy_regen(&m)) && EMTRAJ_ISFINITE(emtraj_energy_no_regen(&m)));
+    assert_true(EMTRAJ_ISFINITE(m.regen.comp) && EMTRAJ_ISFINITE(m.no_regen.comp));
+    assert_close(emtraj_energy_time(&m), 1.0 + (double)sum_dt, 1e-5);
+    /* and the meter goes on counting normal samples */
+    emtraj_energy_init(&m);
+    assert_int_equal(emtraj_energy_add(&m, huge, huge, EMTRAJ_R(1e4)), -1);
+    assert_int_equal(emtraj_energy_add(&m, EMTRAJ_R(2.0), EMTRAJ_R(0.5), EMTRAJ_R(0.1)), 0);
+    assert_close(emtraj_energy_regen(&m), 0.1, 1e-7);
+    assert_close(emtraj_energy_time(&m), 0.1, 1e-7);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -95,6 +129,7 @@ int main(void)
         cmocka_unit_test(test_sine_power),
         cmocka_unit_test(test_compensated_sum),
         cmocka_unit_test(test_bad_samples_are_ignored),
+        cmocka_unit_test(test_overflow_cannot_poison_the_sums),
     };
     return cmocka_run_group_tests_name("emtraj_energy", tests, NULL, NULL);
 }
