@@ -41,7 +41,7 @@ QEMU_FLAGS = -M mps2-an500 -display none -serial none -monitor none \
 .PHONY: all run report size clean
 all: $(BUILD)/harness.elf
 
-$(BUILD)/cases.h: qemu_harness.py $(wildcard ../../../examples/*.toml)
+$(BUILD)/cases.h: qemu_harness.py $(wildcard ../../../examples/*.toml ../../../host/emtraj/*.py)
 	@mkdir -p $(BUILD)
 	$(PYTHON) qemu_harness.py cases $@
 

@@ -14,6 +14,7 @@ same list on the host and compare.
 from __future__ import annotations
 
 import math
+import statistics
 import sys
 from pathlib import Path
 
@@ -123,13 +124,27 @@ def parse_output(text: str) -> dict:
 
 
 def report(parsed: dict) -> str:
-    """Per plan: status, family, arcs, instructions and their time at CLOCK_HZ, stack."""
+    """Per plan: status, family, arcs, instructions and their time at CLOCK_HZ, stack; then
+    per profile, over the plans that succeeded: median and largest count, deepest stack."""
     rows = [f"{'plan':<34} {'st':>2} {'family':<14} {'arcs':>4} {'insns':>10} "
             f"{'us@600MHz':>10} {'stack B':>8}"]
     for c in parsed["cases"]:
         us = c["insns"] / CLOCK_HZ * 1e6
         rows.append(f"{c['name']:<34} {c['status']:>2} {c['family'] or '-':<14} {c['n_arcs']:>4} "
                     f"{c['insns']:>10} {us:>10.1f} {c['stack']:>8}")
+    rows.append("")
+    rows.append(f"{'profile (status 0)':<20} {'plans':>5} {'median insns':>12} {'us':>8} "
+                f"{'max insns':>10} {'us':>8} {'max stack B':>11}")
+    for prof in PROFILES:
+        ok = [c for c in parsed["cases"] if c["name"].endswith("/" + prof) and c["status"] == 0]
+        if not ok:
+            continue
+        counts = sorted(c["insns"] for c in ok)
+        med, top = statistics.median(counts), counts[-1]
+        rows.append(f"{prof:<20} {len(ok):>5} {med:>12.0f} {med / CLOCK_HZ * 1e6:>8.1f} "
+                    f"{top:>10} {top / CLOCK_HZ * 1e6:>8.1f} {max(c['stack'] for c in ok):>11}")
+    rows.append(f"(time = instructions / {CLOCK_HZ / 1e6:g} MHz, one instruction per cycle: "
+                "an estimate, see README.md)")
     return "\n".join(rows) + "\n"
 
 
