@@ -16,7 +16,7 @@ import math
 
 from scipy.optimize import brentq
 
-from .errors import InfeasibleError
+from .errors import ConfigError, InfeasibleError
 from .model import Motor
 from .profile import chain_arcs, finish, hold_trajectory, require_feasible, to_world
 from .tmin import accel_phase_time, double_s_duration, peak_velocity_no_cruise
@@ -25,7 +25,7 @@ from .trajectory import Limits, Move, Trajectory, switch_times
 
 def plan_trapezoid(motor: Motor, limits: Limits, move: Move, tau_a: float = 0.2) -> Trajectory:
     if not 0.0 < tau_a <= 0.5:
-        raise InfeasibleError(f"trapezoid acceleration ratio tau_a must be in (0, 0.5], not {tau_a:g}")
+        raise ConfigError(f"trapezoid acceleration ratio tau_a must be in (0, 0.5], not {tau_a:g}")
     D, tf = abs(move.distance), move.duration
     if D == 0.0:
         return hold_trajectory(motor, limits, move, "trapezoid")
