@@ -30,6 +30,17 @@ QEMU_DIR = ROOT / "firmware" / "plan" / "qemu"
 REL_TOL = 1e-12
 TOOLS = ("qemu-system-arm", "arm-none-eabi-gcc", "make")
 MISSING = [t for t in TOOLS if shutil.which(t) is None]
+
+
+def _newlib_missing() -> bool:
+    """True when arm-none-eabi-gcc finds no rdimon (newlib's semihosting) for the M7's multilib."""
+    res = subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard",
+                          "-print-file-name=librdimon.a"], capture_output=True, text=True)
+    return res.returncode != 0 or not Path(res.stdout.strip()).is_absolute()
+
+
+if "arm-none-eabi-gcc" not in MISSING and _newlib_missing():
+    MISSING.append("libnewlib-arm-none-eabi")
 DEBIAN = "apt-get install qemu-system-arm gcc-arm-none-eabi libnewlib-arm-none-eabi make"
 
 pytestmark = pytest.mark.skipif(
