@@ -23,9 +23,9 @@
 
 #include "emtraj_plan_internal.h"
 
-/* Move-frame arcs of one planner result before the split: the regenerative planner needs
- * at most 41 (emtraj_plan_regen.c), the baselines 7. */
-#define WORK_ARCS 256
+/* Move-frame arcs of one planner result before the split (stack scratch, 72 bytes each):
+ * the regenerative planner needs at most 41 (emtraj_plan_regen.c), the baselines 7. */
+#define WORK_ARCS 64
 
 void emtraj_plan_default_options(emtraj_plan_options_t *opt)
 {

@@ -456,6 +456,24 @@ static void test_energy_narrow_negative_dip(void **state)
     check_energy(&arc, &m, 1e-10);
 }
 
+/* k h = 3.7e-7: in the z = e^{k s} form the quadratics' coefficients cancel (v_c - j_c/k^2
+ * with j_c/k^2 ~ 2e15 v_c) and a root of w is lost; the sigma form keeps it. */
+static void test_energy_tiny_rate_arc(void **state)
+{
+    emtraj_plan_motor_t m;
+    ep_arc_t arc;
+    (void)state;
+    m.inertia = 0.00019155645004827331;
+    m.viscous_friction = 1.417421503702842e-05;
+    m.constant_torque = 0.009808824435238884;
+    m.resistance = 0.561640494033579;
+    m.torque_constant = 0.5695682078059873;
+    m.gravity_torque = 0.0;
+    arc = arc_of(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 0.3995372913510707, 1.857291633999426e-06, 0.0,
+                 0.25303775671971634, 25.880910402454287, -5936.938071497456, 0.0);
+    check_energy(&arc, &m, 1e-10);
+}
+
 static void test_energy_zero_power_arcs(void **state)
 {
     const emtraj_plan_motor_t m = test_motor(7.03e-5);
@@ -714,6 +732,7 @@ int main(void)
         cmocka_unit_test(test_energy_exponential_arcs),
         cmocka_unit_test(test_energy_stiff_and_scaled_arcs),
         cmocka_unit_test(test_energy_narrow_negative_dip),
+        cmocka_unit_test(test_energy_tiny_rate_arc),
         cmocka_unit_test(test_energy_zero_power_arcs),
         cmocka_unit_test(test_checks_catch_broken_profiles),
         cmocka_unit_test(test_plan_input_errors),
