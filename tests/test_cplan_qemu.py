@@ -149,7 +149,9 @@ def test_every_plan_on_the_m7_equals_the_host_engine(cplan, qemu_output):
         bad, d = compare(qemu, host_result(cplan, case), cplan.STATUS_ERRORS)
         worst = max(worst, d)
         failures += [f"{case['name']}: {b}" for b in bad]
-    assert not failures, "\n".join(failures[:40])
+    stale = cplan.stale_sources(cplan.library_path())
+    note = f"\n(the host library is older than {', '.join(stale)}: rebuild it)" if stale else ""
+    assert not failures, "\n".join(failures[:40]) + note
     assert worst <= REL_TOL
     # the paper's cases and the flywheel plan their regenerative optimum on the M7
     for name in qh.EXAMPLES:

@@ -86,6 +86,14 @@ void fault_handler(void)
 #define TIMER0_VALUE (*(volatile uint32_t *)0x40000004u)  /* counts down at 25 MHz */
 #define TIMER0_RELOAD (*(volatile uint32_t *)0x40000008u) /* value after reaching 0 */
 #define TIMER_TICK_NS 40u /* ns per tick: the board's 25 MHz SYSCLK */
+/* Timer 0 wraps after 2^32 ticks, 1.3e9 instructions at shift 7.  The dual timer's first
+ * counter, free-running with the clock divided by 256, spans 256 times more; it only tells
+ * whether a plan ran past timer 0's range. */
+#define DUALTIMER1_VALUE (*(volatile uint32_t *)0x40002004u)   /* counts down */
+#define DUALTIMER1_CONTROL (*(volatile uint32_t *)0x40002008u)
+#define DUALTIMER_ENABLE_32BIT_DIV256 0x8Au /* enable, free-running, prescale 256, 32 bit */
+#define DUALTIMER_PRESCALE 256u
+#define TIMER0_SAFE_TICKS 0xF0000000u /* a window this long is near timer 0's wrap */
 
 static void timer_start(void)
 {
@@ -93,6 +101,7 @@ static void timer_start(void)
     TIMER0_RELOAD = 0xFFFFFFFFu;
     TIMER0_VALUE = 0xFFFFFFFFu;
     TIMER0_CTRL = 1u;
+    DUALTIMER1_CONTROL = DUALTIMER_ENABLE_32BIT_DIV256;
 }
 
 /* Instructions in a window of `ticks` timer ticks (the nearest integer; see the top). */
@@ -118,6 +127,7 @@ static uintptr_t stack_pointer(void)
 
 typedef struct {
     uint32_t ticks;      /* timer ticks of the emtraj_plan() call */
+    uint32_t coarse;     /* dual-timer ticks (256 timer ticks each) around it */
     uint32_t stack_used; /* bytes below the caller's stack pointer the call wrote */
 } measure_t;
 
@@ -129,17 +139,20 @@ static __attribute__((noinline)) int measured_plan(const harness_case_t *c,
 {
     volatile uint32_t *w;
     volatile uint32_t *top = (volatile uint32_t *)(stack_pointer() & ~(uintptr_t)3u);
-    uint32_t t0, t1;
+    uint32_t t0, t1, c0, c1;
     int st;
 
     for (w = __stack_bottom; w < top; ++w) {
         *w = STACK_PAINT;
     }
+    c0 = DUALTIMER1_VALUE;
     t0 = TIMER0_VALUE;
     st = emtraj_plan(&c->motor, &c->limits, &c->move, c->profile, NULL, arcs,
                      EMTRAJ_PLAN_MAX_ARCS, res);
     t1 = TIMER0_VALUE;
-    m->ticks = t0 - t1; /* down-counter; unsigned difference survives one wrap */
+    c1 = DUALTIMER1_VALUE;
+    m->ticks = t0 - t1; /* down-counters: the unsigned difference survives one wrap */
+    m->coarse = c0 - c1;
     for (w = __stack_bottom; w < top && *w == STACK_PAINT; ++w) {
     }
     m->stack_used = (uint32_t)((uintptr_t)top - (uintptr_t)w);
@@ -197,6 +210,10 @@ int main(void)
         memset(&res, 0, sizeof res); /* a field the engine leaves alone prints as 0 */
         (void)measured_plan(&harness_cases[i], &res, &m);
         insns = ticks_to_insns(m.ticks - overhead);
+        if (m.coarse >= TIMER0_SAFE_TICKS / DUALTIMER_PRESCALE) {
+            printf("harness: case %u ran past the instruction counter's range\n", i);
+            failed = 1;
+        }
         if (m.stack_used == 0u) { /* the call must have pushed something */
             printf("harness: stack paint found no use in case %u\n", i);
             failed = 1;
