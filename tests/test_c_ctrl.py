@@ -226,14 +226,28 @@ def test_precision_lock_stops_a_mixed_build(tmp_path, main_flags, core_flags, li
 def test_teensy_sketch_compiles_against_api_stubs(adc):
     """The Teensy glue is not built here (no Teensy core); its syntax and its calls are checked
     with g++ against declaration-only stubs of the Teensyduino API it uses (IntervalTimer,
-    QuadEncoder, SPI, Serial), and its C half is cross-compiled for the Cortex-M7."""
+    QuadEncoder, SPI, Serial, and the registers it writes directly: the enable pin's GPIO clear
+    register, the RTWDOG, the RAM vector table), and its C half is cross-compiled for the Cortex-M7.
+    The sketch must apply the core's rules, not its own: the enable pin follows
+    emtraj_ctrl_drive_enabled(), the supervisor runs in the tick, the watchdog is fed there only."""
     sketch = ROOT / "firmware" / "teensy41" / "emtraj_teensy41"
+    # -D__IMXRT1062__ as every Teensy 4 recipe passes it: emtraj_types.h then selects float itself
     cmd = ["g++", "-std=gnu++17", "-fsyntax-only", "-Wall", "-Wextra", "-Werror", "-Wdouble-promotion",
-           "-DEMTRAJ_FLOAT", f"-I{ROOT / 'firmware' / 'tests' / 'arduino_stubs'}", f"-I{CORE}", f"-I{sketch}",
+           "-D__IMXRT1062__", f"-I{ROOT / 'firmware' / 'tests' / 'arduino_stubs'}", f"-I{CORE}", f"-I{sketch}",
            *(["-DPIN_ADC_VOLTAGE=A0", "-DPIN_ADC_CURRENT=A1"] if adc else []),
            "-x", "c++", str(sketch / "emtraj_teensy41.ino")]
     res = subprocess.run(cmd, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
+    ino = (sketch / "emtraj_teensy41.ino").read_text()
+    tick = ino[ino.index("static void control_tick(void)"):ino.index("/* ---- replies")]
+    assert "emtraj_safety_tick(&safety, &ctrl, drive_fault)" in tick
+    assert "emtraj_ctrl_energy_window(&ctrl)" in tick
+    # the ADC is read before this tick's DAC write (identification's --sampling tick)
+    assert tick.index("read_voltage()") < tick.index("drive_apply(out)")
+    assert ino.count("watchdog_feed();") == 1 and "watchdog_feed();" in tick
+    apply = ino[ino.index("static void drive_apply"):ino.index("static float read_voltage")]
+    assert "emtraj_ctrl_drive_enabled(&ctrl)" in apply
+    assert "digitalWriteFast(PIN_DRIVE_INHIBIT" not in ino  # active-high enable only
     if shutil.which("arm-none-eabi-gcc"):
         res = subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-O2",
                               "-Wall", "-Wextra", "-Werror", "-Wdouble-promotion", "-DEMTRAJ_FLOAT", "-std=c99",

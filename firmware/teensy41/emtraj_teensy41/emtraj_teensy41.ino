@@ -1,27 +1,41 @@
 /*
  * emtraj_teensy41.ino - Teensy 4.1 glue for the emtraj position loop (paper Fig. 8).
  *
- * Thin on purpose: every decision (feed-forward, PID, saturation, state machine,
- * faults, energy) lives in firmware/core and is tested natively; this file only
- * moves numbers between the hardware and core.  Wiring and scaling: README.md.
+ * Thin on purpose: every decision (feed-forward, PID, saturation, state machine, faults,
+ * when the drive may be enabled, the supervisor's stops, the energy window) lives in
+ * firmware/core and is tested natively; this file only moves numbers between the hardware
+ * and core, and applies core's decisions to the pins.  Wiring and scaling: README.md.
  *
- *   1 kHz IntervalTimer ISR, NVIC priority 32 (above USB serial and the default 128):
- *     encoder (QuadEncoder, hardware decoder ENC1) -> position, rad
+ * Fail-safe drive enable: pin 9 HIGH enables the AMC 25A8; LOW, floating (reset, the
+ * bootloader during an upload, brown-out, a crash) or an unpowered Teensy inhibits it
+ * (README.md: a pull-down and a normally-closed relay across the drive's INHIBIT input).
+ * The pin follows emtraj_ctrl_drive_enabled() every tick; the DAC is zeroed with it.
+ *
+ *   1 kHz IntervalTimer ISR, NVIC priority 32 (above USB serial and everything else, 128):
+ *     sample at the tick: encoder count, ADC voltage and current (the interval that ends
+ *       now, before this tick's output: identification's `--sampling tick`), drive fault
+ *     energy meter (only inside the window [move start, tf + hold])
+ *     supervisor (drive fault, loop stall, host lost or not reading)
  *     reference = generated trajectory at emtraj_ctrl_ref_time()
- *     drive reference = emtraj_ctrl_step()  -> MCP4822 over SPI -> x10 difference stage
- *                                            -> AMC 25A8 REF+ (+-10 V)
- *     optional ADC samples of armature voltage and current -> energy meter
- *     one log row into a ring buffer
- *   loop(): USB serial commands, and the log rows printed as CSV (same columns as the
- *   simulator's log: t,ref_pos,ref_vel,ref_acc,pos,vel,voltage,current,power,state,drive_ref).
+ *     drive reference = emtraj_ctrl_step_counts() -> MCP4822 over SPI -> x10 difference
+ *       stage -> AMC 25A8 REF+ (+-10 V); enable pin = emtraj_ctrl_drive_enabled()
+ *     one log row into a ring buffer (dropped and counted when full)
+ *     feed the hardware watchdog (RTWDOG): only here, so a stuck tick resets the MCU,
+ *       and a reset inhibits the drive
+ *   loop(), bounded, every pass: the inhibit path (a stalled tick), at most 64 command
+ *   bytes, DTR, at most 8 log rows and only as many as the USB buffers take without
+ *   blocking, then the supervisor's report.
  *
  * USB serial commands (one per line; replies start with '#', so a CSV reader skips them):
  *   move    zero the encoder at the move's start, arm, start; stream the log
  *   arm     zero the encoder, servo on, hold the start
  *   start   start the armed move
- *   stop    servo off (output 0)
- *   reset   clear a latched fault (back to idle)
- *   status  state, fault, energies of the last move
+ *   stop    drive off at once (the rotor coasts)
+ *   reset   clear a latched fault (back to idle, drive off)
+ *   status  state, fault, metered energies of the window, dropped rows, tick timing
+ *   hello   the banner again (it is also sent whenever the host opens the port)
+ * The host must keep the port open (DTR high, as terminals and pyserial do): closing it,
+ * or not reading the stream for 0.25 s, stops a move with a controlled ramp and a fault.
  */
 #include <Arduino.h>
 #include <IntervalTimer.h>
@@ -29,45 +43,117 @@
 #include <SPI.h>
 
 #include "emtraj_glue.h"
+#include "emtraj_safety.h"
 
 /* ---- pins and scaling (README.md) --------------------------------------------------- */
 #define PIN_ENC_A 0          /* ENC1 phase A (XBAR-capable pin) */
 #define PIN_ENC_B 1          /* ENC1 phase B */
+#define PIN_DRIVE_FAULT 2    /* AMC 25A8 FAULT OUT via a 3.3 V buffer; HIGH (or a broken wire): fault */
+#define PIN_DRIVE_ENABLE 9   /* HIGH: drive enabled; pulled down, so LOW/floating inhibits (README.md) */
 #define PIN_DAC_CS 10        /* MCP4822 CS; MOSI 11, SCK 13 (SPI), LDAC tied to GND */
-#define PIN_DRIVE_INHIBIT 9  /* HIGH: an NPN pulls the AMC 25A8's INHIBIT to ground (README.md) */
-#define DAC_SPI_HZ 20000000  /* MCP4822: up to 20 MHz */
+#define DAC_SPI_HZ 20000000  /* Hz, MCP4822: up to 20 MHz */
 #define DAC_MID_CODE 2048    /* channel B holds 1.024 V: the stage's zero */
 #define DAC_STAGE_GAIN 10.0f /* V out per V of (A - B): 100k / 10k; calibrate, see README.md */
-#define DAC_VOLTS_PER_CODE 0.0005f /* MCP4822 at gain 1x (VDD 3.3 V): 0.5 mV per code */
-#define TIMER_PRIORITY 32    /* NVIC: lower is more urgent; USB is 112, default 128 */
-#define TICK_US 1000         /* must equal [controller] period */
+#define DAC_VOLTS_PER_CODE 0.0005f /* V per code, MCP4822 at gain 1x (2.048 V reference) */
+#define TIMER_PRIORITY 32    /* NVIC: lower is more urgent; the core leaves USB and the rest at 128 */
+#define TICK_US 1000         /* us, must equal [controller] period */
+#define WATCHDOG_TIMEOUT_MS 20 /* ms without a tick before the RTWDOG resets the MCU */
+#define RTWDOG_LPO_HZ 32000  /* Hz, the RTWDOG's low-power oscillator clock (CS.CLK = 1) */
+#define COMMAND_BYTES_PER_PASS 64 /* loop(): bytes of commands read per pass */
+#define ROWS_PER_PASS 8      /* loop(): log rows written per pass at most */
 
 /* Optional armature voltage / current monitors on the Teensy ADC (0-3.3 V only!).  Leave
  * undefined when the energy is measured by an external DAQ, as in the paper (NI 9215). */
 /* #define PIN_ADC_VOLTAGE A0 */
 /* #define PIN_ADC_CURRENT A1 */
-#define ADC_VOLTAGE_V_PER_COUNT (0.0f) /* from the divider, README.md */
-#define ADC_VOLTAGE_OFFSET_COUNTS (2048.0f)
-#define ADC_CURRENT_A_PER_COUNT (0.0f) /* from the current monitor's scaling, README.md */
-#define ADC_CURRENT_OFFSET_COUNTS (2048.0f)
+#define ADC_VOLTAGE_V_PER_COUNT (0.0f) /* V per count, from the divider, README.md */
+#define ADC_VOLTAGE_OFFSET_COUNTS (2048.0f) /* counts at 0 V */
+#define ADC_CURRENT_A_PER_COUNT (0.0f) /* A per count, from the current monitor's scaling, README.md */
+#define ADC_CURRENT_OFFSET_COUNTS (2048.0f) /* counts at 0 A */
+
+/* direct register access to the enable pin, for the fault handler (no Arduino call there) */
+#define PIN_PORTCLEAR_(n) CORE_PIN##n##_PORTCLEAR
+#define PIN_PORTCLEAR(n) PIN_PORTCLEAR_(n)
+#define PIN_BITMASK_(n) CORE_PIN##n##_BITMASK
+#define PIN_BITMASK(n) PIN_BITMASK_(n)
 
 /* ---- state -------------------------------------------------------------------------- */
 static QuadEncoder encoder(1, PIN_ENC_A, PIN_ENC_B, 0);
 static IntervalTimer timer;
 static emtraj_ctrl_t ctrl;
 static emtraj_energy_t meter;
-static volatile uint32_t tick_count = 0;
+static emtraj_safety_t safety;
+static volatile uint32_t tick_count = 0; /* ticks since start(), for the log's t */
 static volatile bool logging = false;
+static volatile uint32_t tick_cycles_max = 0;  /* CPU cycles, longest tick */
+static volatile uint32_t output_cycles_max = 0; /* CPU cycles, sampling to DAC write, longest */
 static int32_t count_prev = 0;
 
 typedef struct {
     float t, ref_pos, ref_vel, ref_acc, pos, vel, voltage, current, drive_ref;
     uint8_t state;
 } row_t;
-#define LOG_ROWS 1024 /* about 1 s of rows: loop() drains it far faster */
+#define LOG_ROWS 1024 /* about 1 s of rows */
 static row_t rows[LOG_ROWS];
 static volatile uint32_t row_head = 0, row_tail = 0, rows_dropped = 0;
 
+/* ---- fault handler: inhibit first ------------------------------------------------------
+ * The Teensy 4 core points every exception vector at unused_interrupt_vector(), which saves a
+ * crash report, keeps USB alive for 8 s and reboots.  Ours runs before it: one store to the
+ * GPIO clear register (no stack, no call that could fault again), then the core's handler
+ * with the exception frame untouched.  The DAC is not touched (SPI could fault); the drive
+ * is inhibited, and the watchdog or the reboot brings the MCU back with the drive off. */
+extern "C" void unused_interrupt_vector(void);
+extern "C" __attribute__((used)) volatile uint32_t *const emtraj_fault_inhibit_reg =
+    &PIN_PORTCLEAR(PIN_DRIVE_ENABLE);
+extern "C" __attribute__((used)) const uint32_t emtraj_fault_inhibit_mask = PIN_BITMASK(PIN_DRIVE_ENABLE);
+
+extern "C" __attribute__((naked, used)) void emtraj_fault_isr(void)
+{
+    __asm__ volatile("ldr r0, =emtraj_fault_inhibit_reg\n"
+                     "ldr r0, [r0]\n"
+                     "ldr r1, =emtraj_fault_inhibit_mask\n"
+                     "ldr r1, [r1]\n"
+                     "str r1, [r0]\n"
+                     "dsb\n"
+                     "b unused_interrupt_vector\n"
+                     ".ltorg\n");
+}
+
+static void install_fault_handlers(void)
+{
+    /* HardFault, MemManage, BusFault, UsageFault (vectors 3-6 of the RAM table) */
+    for (int v = 3; v <= 6; v++)
+        _VectorsRam[v] = emtraj_fault_isr;
+    __asm__ volatile("dsb" ::: "memory");
+}
+
+/* ---- hardware watchdog (RTWDOG, the i.MX RT1062's WDOG3) --------------------------------
+ * Clocked from its 32 kHz LPO, timeout WATCHDOG_TIMEOUT_MS, no window, no interrupt, and
+ * locked (CS.UPDATE = 0) until the next reset.  Fed by control_tick() only. */
+static void watchdog_begin(void)
+{
+    CCM_CCGR5 |= CCM_CCGR5_WDOG3(CCM_CCGR_ON);
+    __disable_irq();
+    if (WDOG3_CS & WDOG_CS_CMD32EN) {
+        WDOG3_CNT = 0xD928C520u; /* unlock key, 32-bit write */
+    } else {
+        WDOG3_CNT = 0xC520u; /* the same key as two 16-bit writes */
+        WDOG3_CNT = 0xD928u;
+    }
+    while (!(WDOG3_CS & WDOG_CS_ULK)) {
+    }
+    WDOG3_WIN = 0;
+    WDOG3_TOVAL = (uint32_t)RTWDOG_LPO_HZ * WATCHDOG_TIMEOUT_MS / 1000u;
+    WDOG3_CS = WDOG_CS_EN | WDOG_CS_CLK(1) | WDOG_CS_CMD32EN | WDOG_CS_FLG;
+    while (!(WDOG3_CS & WDOG_CS_RCS)) {
+    }
+    __enable_irq();
+}
+
+static inline void watchdog_feed(void) { WDOG3_CNT = 0xB480A602u; }
+
+/* ---- DAC and drive enable -------------------------------------------------------------- */
 static void dac_write(uint16_t word)
 {
     SPI.beginTransaction(SPISettings(DAC_SPI_HZ, MSBFIRST, SPI_MODE0));
@@ -94,6 +180,25 @@ static void drive_reference(float volts)
     dac_set(0, (int32_t)lroundf(code));
 }
 
+/* Inhibit first (one GPIO store), then the reference to 0 V: the order of every path into a
+ * state that does not servo. */
+static void drive_off(void)
+{
+    digitalWriteFast(PIN_DRIVE_ENABLE, LOW);
+    drive_reference(0.0f);
+}
+
+/* The tick's output: enabled only while the controller servos (emtraj_ctrl_drive_enabled). */
+static void drive_apply(float volts)
+{
+    if (emtraj_ctrl_drive_enabled(&ctrl)) {
+        drive_reference(volts);
+        digitalWriteFast(PIN_DRIVE_ENABLE, HIGH);
+    } else {
+        drive_off();
+    }
+}
+
 static float read_voltage(void)
 {
 #ifdef PIN_ADC_VOLTAGE
@@ -115,33 +220,39 @@ static float read_current(void)
 /* ---- the 1 kHz tick ------------------------------------------------------------------ */
 static void control_tick(void)
 {
+    const uint32_t c0 = ARM_DWT_CYCCNT;
+    /* 1. sample at the tick: everything that describes the interval that ends now */
     const int32_t count = encoder.read();
-    const emtraj_real pos = emtraj_glue_start() + (emtraj_real)count * emtraj_glue_rad_per_count();
-    const emtraj_real t = emtraj_ctrl_ref_time(&ctrl);
+    const float v = read_voltage();
+    const float i = read_current();
+    const int drive_fault = digitalReadFast(PIN_DRIVE_FAULT) == HIGH;
     emtraj_ref_t ref;
     emtraj_real out;
-    float v, i;
+    uint32_t c1, c2;
 
-    emtraj_glue_eval(t, &ref);
-    out = emtraj_ctrl_step(&ctrl, &ref, pos);
-    drive_reference(out);
-
-    v = read_voltage();
-    i = read_current();
-    emtraj_energy_add(&meter, v, i, (emtraj_real)(TICK_US * 1e-6f)); /* NaN samples are ignored */
+    /* 2. the energy of that interval, inside [move start, tf + hold] only (NaN: no ADC) */
+    if (emtraj_ctrl_energy_window(&ctrl))
+        emtraj_energy_add(&meter, v, i, (emtraj_real)(TICK_US * 1e-6f));
+    /* 3. the supervisor may stop the move or latch a fault before this tick's output */
+    emtraj_safety_tick(&safety, &ctrl, drive_fault);
+    /* 4. the loop, and its output for [t_k, t_k+1) */
+    emtraj_glue_eval(emtraj_ctrl_ref_time(&ctrl), &ref);
+    out = emtraj_ctrl_step_counts(&ctrl, &ref, count);
+    drive_apply(out);
+    c1 = ARM_DWT_CYCCNT;
 
     if (logging) {
         const uint32_t next = (row_head + 1u) % LOG_ROWS;
         if (next == row_tail) {
-            rows_dropped++;
+            rows_dropped++; /* the host is slower than the stream: drop, never block */
         } else {
             row_t *r = &rows[row_head];
             r->t = (float)tick_count * (TICK_US * 1e-6f);
             r->ref_pos = ref.pos;
             r->ref_vel = ref.vel;
             r->ref_acc = ref.acc;
-            r->pos = pos;
-            r->vel = (float)(count - count_prev) * emtraj_glue_rad_per_count() / (TICK_US * 1e-6f);
+            r->pos = (float)(ctrl.cfg.encoder_origin + (double)count * ctrl.cfg.encoder_rad_per_count);
+            r->vel = (float)((double)(count - count_prev) * ctrl.cfg.encoder_rad_per_count / (TICK_US * 1e-6));
             r->voltage = v;
             r->current = i;
             r->drive_ref = out;
@@ -151,17 +262,57 @@ static void control_tick(void)
         tick_count++;
     }
     count_prev = count;
+    c2 = ARM_DWT_CYCCNT;
+    if (c1 - c0 > output_cycles_max)
+        output_cycles_max = c1 - c0;
+    if (c2 - c0 > tick_cycles_max)
+        tick_cycles_max = c2 - c0;
+    watchdog_feed(); /* the only feed: a tick that stops resets the MCU, drive inhibited */
+}
+
+/* ---- replies that never block ------------------------------------------------------------ */
+static void reply(const char *text)
+{
+    const int n = (int)strlen(text);
+    if (Serial.availableForWrite() >= n)
+        Serial.write(text);
+}
+
+static void print_banner(void)
+{
+    char buf[200];
+    snprintf(buf, sizeof buf,
+             "# emtraj Teensy 4.1: %s move, tf %.4f s, core in %s; commands: move arm start stop reset status "
+             "hello\n",
+             emtraj_glue_planner(), (double)emtraj_glue_duration(), EMTRAJ_PRECISION_TEXT);
+    reply(buf);
+}
+
+static void print_status(void)
+{
+    emtraj_ctrl_t c;
+    emtraj_energy_t m;
+    uint32_t dropped, tick_cyc, out_cyc;
+    char buf[320];
+    /* one consistent snapshot of what the tick writes */
+    noInterrupts();
+    c = ctrl;
+    m = meter;
+    dropped = rows_dropped;
+    tick_cyc = tick_cycles_max;
+    out_cyc = output_cycles_max;
+    interrupts();
+    snprintf(buf, sizeof buf,
+             "# state %s fault %s t %.4f s E %.6f J E_no_regen %.6f J window %.4f s (%s) rows_dropped %lu "
+             "tick_max %.1f us output_after %.1f us\n",
+             emtraj_state_name(emtraj_ctrl_state(&c)), emtraj_fault_name(emtraj_ctrl_fault(&c)),
+             (double)emtraj_ctrl_ref_time(&c), (double)emtraj_energy_regen(&m), (double)emtraj_energy_no_regen(&m),
+             (double)emtraj_energy_time(&m), emtraj_ctrl_energy_window(&c) ? "open" : "closed",
+             (unsigned long)dropped, tick_cyc * 1e6 / (double)F_CPU_ACTUAL, out_cyc * 1e6 / (double)F_CPU_ACTUAL);
+    reply(buf);
 }
 
 /* ---- commands ------------------------------------------------------------------------- */
-static void print_status(void)
-{
-    Serial.printf("# state %s fault %s t %.4f s E %.6f J E_no_regen %.6f J rows_dropped %lu\n",
-                  emtraj_state_name(emtraj_ctrl_state(&ctrl)), emtraj_fault_name(emtraj_ctrl_fault(&ctrl)),
-                  (double)emtraj_ctrl_ref_time(&ctrl), (double)emtraj_energy_regen(&meter),
-                  (double)emtraj_energy_no_regen(&meter), (unsigned long)rows_dropped);
-}
-
 static bool arm(void)
 {
     bool ok;
@@ -185,36 +336,40 @@ static bool start(void)
     logging = ok;
     interrupts();
     if (ok)
-        Serial.print("t,ref_pos,ref_vel,ref_acc,pos,vel,voltage,current,power,state,drive_ref\n");
+        reply("t,ref_pos,ref_vel,ref_acc,pos,vel,voltage,current,power,state,drive_ref\n");
     return ok;
 }
 
 static void command(const char *cmd)
 {
-    if (!strcmp(cmd, "move")) {
-        if (!arm() || !start())
-            Serial.println("# refused: not idle (stop or reset first)");
-    } else if (!strcmp(cmd, "arm")) {
-        Serial.println(arm() ? "# armed" : "# refused: not idle");
-    } else if (!strcmp(cmd, "start")) {
-        if (!start())
-            Serial.println("# refused: not armed");
-    } else if (!strcmp(cmd, "stop")) {
+    if (!strcmp(cmd, "stop")) {
         noInterrupts();
+        drive_off(); /* at once, not at the next tick */
         emtraj_ctrl_stop(&ctrl);
         logging = false;
         interrupts();
-        Serial.println("# stopped");
+        reply("# stopped\n");
     } else if (!strcmp(cmd, "reset")) {
         noInterrupts();
+        drive_off();
         emtraj_ctrl_reset(&ctrl);
         logging = false;
         interrupts();
-        Serial.println("# reset");
+        reply("# reset\n");
+    } else if (!strcmp(cmd, "move")) {
+        if (!arm() || !start())
+            reply("# refused: not idle (stop or reset first)\n");
+    } else if (!strcmp(cmd, "arm")) {
+        reply(arm() ? "# armed\n" : "# refused: not idle\n");
+    } else if (!strcmp(cmd, "start")) {
+        if (!start())
+            reply("# refused: not armed\n");
     } else if (!strcmp(cmd, "status")) {
         print_status();
+    } else if (!strcmp(cmd, "hello")) {
+        print_banner();
     } else if (cmd[0] != '\0') {
-        Serial.println("# commands: move arm start stop reset status");
+        reply("# commands: move arm start stop reset status hello\n");
     }
 }
 
@@ -222,14 +377,18 @@ static void command(const char *cmd)
 void setup()
 {
     emtraj_ctrl_config_t cfg;
-    Serial.begin(115200); /* USB: the rate is ignored */
+    emtraj_safety_config_t scfg;
+    /* the drive stays inhibited (the pull-down held it so through reset and boot) */
+    pinMode(PIN_DRIVE_ENABLE, OUTPUT);
+    digitalWriteFast(PIN_DRIVE_ENABLE, LOW);
+    install_fault_handlers();
+    pinMode(PIN_DRIVE_FAULT, INPUT_PULLUP);
     pinMode(PIN_DAC_CS, OUTPUT);
     digitalWriteFast(PIN_DAC_CS, HIGH);
-    pinMode(PIN_DRIVE_INHIBIT, OUTPUT);
-    digitalWriteFast(PIN_DRIVE_INHIBIT, HIGH); /* drive inhibited until the DAC sits at 0 V */
     SPI.begin();
     dac_set(1, DAC_MID_CODE); /* channel B: the stage's zero */
     drive_reference(0.0f);
+    Serial.begin(115200); /* USB: the rate is ignored */
 #if defined(PIN_ADC_VOLTAGE) || defined(PIN_ADC_CURRENT)
     analogReadResolution(12);
     analogReadAveraging(1);
@@ -238,27 +397,40 @@ void setup()
     encoder.init();
 
     emtraj_glue_config(&cfg);
-    if (fabsf(cfg.period - TICK_US * 1e-6f) > 1e-7f)
-        cfg.period = 0.0f; /* [controller] period differs from the timer: refuse (config fault) */
-    if (emtraj_ctrl_init(&ctrl, &cfg) != 0)
-        Serial.println("# error: the controller config is invalid (emtraj_ctrl_check_config; is [controller] "
-                       "period = TICK_US?): the output stays at 0 V");
+    if (EMTRAJ_FABS(cfg.period - (emtraj_real)(TICK_US * 1e-6)) > EMTRAJ_R(1e-7))
+        cfg.period = EMTRAJ_R(0.0); /* [controller] period differs from the timer: refuse (config fault) */
+    emtraj_ctrl_init(&ctrl, &cfg); /* a bad config starts in FAULT: drive off; `status` says config */
     emtraj_energy_init(&meter);
-    digitalWriteFast(PIN_DRIVE_INHIBIT, LOW);
+    emtraj_safety_default_config(&scfg);
+    emtraj_safety_init(&safety, &scfg);
 
     timer.priority(TIMER_PRIORITY);
-    if (!timer.begin(control_tick, TICK_US))
-        Serial.println("# error: no IntervalTimer available");
-    Serial.printf("# emtraj Teensy 4.1: %s move, tf %.4f s; commands: move arm start stop reset status\n",
-                  emtraj_glue_planner(), (double)emtraj_glue_duration());
+    if (timer.begin(control_tick, TICK_US))
+        watchdog_begin(); /* from now on a tick that stops resets the MCU */
+    else
+        emtraj_ctrl_trip(&ctrl, EMTRAJ_FAULT_TICK_STALL); /* no timer: never servo; `status` says so */
 }
 
 void loop()
 {
     static char line[32];
     static size_t len = 0;
+    static bool dtr_prev = false;
     char buf[200];
-    while (Serial.available() > 0) {
+    bool dtr, progress;
+    int k;
+
+    /* 1. the inhibit path first: a tick that stopped firing means nobody servos */
+    noInterrupts();
+    if (emtraj_safety_tick_stalled(&safety, micros()) && emtraj_ctrl_state(&ctrl) != EMTRAJ_STATE_FAULT) {
+        drive_off();
+        emtraj_ctrl_trip(&ctrl, EMTRAJ_FAULT_TICK_STALL);
+        logging = false;
+    }
+    interrupts();
+
+    /* 2. commands (stop and reset act before any streaming), a bounded number of bytes */
+    for (k = 0; k < COMMAND_BYTES_PER_PASS && Serial.available() > 0; k++) {
         int c = Serial.read();
         if (c == '\n' || c == '\r') {
             line[len] = '\0';
@@ -268,32 +440,53 @@ void loop()
             line[len++] = (char)c;
         }
     }
-    while (row_tail != row_head) {
+
+    /* 3. the host: the banner whenever it opens the port */
+    dtr = Serial.dtr();
+    if (dtr && !dtr_prev)
+        print_banner();
+    dtr_prev = dtr;
+
+    /* 4. stream at most ROWS_PER_PASS rows, each only if the USB buffers take it now */
+    progress = row_tail == row_head; /* nothing waiting counts as progress */
+    for (k = 0; k < ROWS_PER_PASS && row_tail != row_head; k++) {
         row_t r;
+        int n;
         noInterrupts();
         r = rows[row_tail];
+        interrupts();
+        n = snprintf(buf, sizeof buf, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%.9g\n", (double)r.t,
+                     (double)r.ref_pos, (double)r.ref_vel, (double)r.ref_acc, (double)r.pos, (double)r.vel,
+                     (double)r.voltage, (double)r.current, (double)(r.voltage * r.current), (int)r.state,
+                     (double)r.drive_ref);
+        if (Serial.availableForWrite() < n)
+            break; /* the host is behind: try again next pass (the ring drops rows meanwhile) */
+        Serial.write(buf);
+        noInterrupts();
         row_tail = (row_tail + 1u) % LOG_ROWS;
         interrupts();
-        snprintf(buf, sizeof buf, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%.9g\n", (double)r.t,
-                 (double)r.ref_pos, (double)r.ref_vel, (double)r.ref_acc, (double)r.pos, (double)r.vel,
-                 (double)r.voltage, (double)r.current, (double)(r.voltage * r.current), (int)r.state,
-                 (double)r.drive_ref);
-        Serial.write(buf);
+        progress = true;
     }
-    /* stop streaming a second after the move ends (the hold goes on) */
-    if (logging && emtraj_ctrl_state(&ctrl) != EMTRAJ_STATE_MOVING
-        && tick_count * (TICK_US * 1e-6f) > emtraj_glue_duration() + 1.0f) {
-        logging = false;
-        print_status();
-    }
-    /* a latched fault also inhibits the drive (core already outputs 0 V); reset re-enables it */
-    if (emtraj_ctrl_state(&ctrl) == EMTRAJ_STATE_FAULT) {
-        digitalWriteFast(PIN_DRIVE_INHIBIT, HIGH);
-        if (logging) {
+
+    /* 5. the end of streaming: a second after the move ends (the hold goes on), or a fault */
+    {
+        emtraj_state_t st;
+        bool was_logging;
+        noInterrupts();
+        st = emtraj_ctrl_state(&ctrl);
+        was_logging = logging;
+        if (logging && (st == EMTRAJ_STATE_FAULT || st == EMTRAJ_STATE_IDLE
+                        || (st == EMTRAJ_STATE_HOLDING
+                            && (emtraj_real)tick_count * (emtraj_real)(TICK_US * 1e-6)
+                                   > emtraj_glue_duration() + EMTRAJ_R(1.0))))
             logging = false;
+        interrupts();
+        if (was_logging && !logging)
             print_status();
-        }
-    } else {
-        digitalWriteFast(PIN_DRIVE_INHIBIT, LOW);
     }
+
+    /* 6. tell the supervisor this pass happened, and what it saw of the host */
+    noInterrupts();
+    emtraj_safety_loop(&safety, dtr, logging || row_tail != row_head, progress);
+    interrupts();
 }
