@@ -52,8 +52,7 @@ typedef struct {
 
 #define SEMIHOST_SYS_WRITE0 0x04 /* print a NUL-terminated string */
 #define SEMIHOST_SYS_EXIT 0x18   /* end the program: r1 is the stop reason */
-#define SEMIHOST_APP_EXIT 0x20026u         /* ADP_Stopped_ApplicationExit: exit status 0 */
-#define SEMIHOST_RUNTIME_ERROR 0x20023u    /* ADP_Stopped_RunTimeErrorUnknown: status 1 */
+#define SEMIHOST_RUNTIME_ERROR 0x20023u /* ADP_Stopped_RunTimeErrorUnknown: QEMU exits with 1 */
 
 static uint32_t semihost_call(uint32_t op, const void *arg)
 {
@@ -114,7 +113,7 @@ static uint32_t ticks_to_insns(uint32_t ticks)
 /* ---- the stack painter -------------------------------------------------------------------- */
 
 extern uint32_t __stack_bottom[]; /* mps2_an500.ld: lowest word of the main stack */
-#define STACK_PAINT 0xC5AC5AC5u   /* a pattern no plan writes by chance (checked below) */
+#define STACK_PAINT 0xC5AC5AC5u   /* not a small integer, address or common double half */
 
 static uintptr_t stack_pointer(void)
 {
