@@ -20,6 +20,4 @@ int emtraj_glue_eval(emtraj_real t, emtraj_ref_t *out)
 }
 
 emtraj_real emtraj_glue_duration(void) { return EMTRAJ_TRAJ_DURATION; }
-emtraj_real emtraj_glue_start(void) { return EMTRAJ_TRAJ_START; }
-emtraj_real emtraj_glue_rad_per_count(void) { return EMTRAJ_ENCODER_RAD_PER_COUNT; }
 const char *emtraj_glue_planner(void) { return EMTRAJ_TRAJ_PLANNER; }

@@ -9,11 +9,9 @@
 extern "C" {
 #endif
 
-void emtraj_glue_config(emtraj_ctrl_config_t *cfg);     /* from gen/emtraj_params.h */
+void emtraj_glue_config(emtraj_ctrl_config_t *cfg);     /* from gen/emtraj_params.h, encoder scale included */
 int emtraj_glue_eval(emtraj_real t, emtraj_ref_t *out);  /* the generated trajectory at t */
 emtraj_real emtraj_glue_duration(void);                 /* s, tf */
-emtraj_real emtraj_glue_start(void);                    /* rad, the move's start */
-emtraj_real emtraj_glue_rad_per_count(void);            /* rad per encoder count */
 const char *emtraj_glue_planner(void);
 
 #ifdef __cplusplus
