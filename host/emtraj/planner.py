@@ -34,12 +34,9 @@ def planner_name(axis: Axis, regenerative: bool | None = None, profile: str = "o
     return "regenerative" if (axis.regenerative if regenerative is None else regenerative) else "dissipative"
 
 
-_DEFAULT_C = False  # TEMPORARY while firmware/plan is being written
-
-
 def default_engine(planner: str) -> str:
     """The engine that plans `planner` when none is asked for (module doc)."""
-    return "c" if _DEFAULT_C and planner in C_PLANNERS else "python"
+    return "c" if planner in C_PLANNERS else "python"
 
 
 def plan(axis: Axis, regenerative: bool | None = None, profile: str = "optimal",
