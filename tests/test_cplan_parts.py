@@ -242,6 +242,24 @@ def test_narrow_dip_is_found(lib):
     assert rel(tr.energy(False), dense, abs_int) < 1e-10
 
 
+def test_narrow_dip_of_a_planned_move(lib):
+    """A regenerative optimum with P < 0 only on 0.0471-0.0476 s of 0.0917 s (down to -1.9 mW
+    against a peak of 18 W): the C's integral of max(P, 0) exceeds that of P by the dip's
+    area, as a dense integral says (a sampling scan missed it)."""
+    m = Motor(0.0005798457021794742, 0.0014008451423965721, 0.0, 12.290911544292022, 0.07949804968830972)
+    lim = Limits(10.333747883142959, 160.83377049240715, 7440.274121058222)
+    mv = Move(19.523507451861278, 19.701440794458946, 0.09166110209484823)
+    st, res, arcs = _plan_c(lib, m, lim, mv, 0)
+    assert st == 0, res.reason
+    traj = Trajectory([A.Arc(KINDS[a.kind], a.t0, a.duration, a.k, a.p, a.v, a.a, a.j) for a in arcs[:res.n_arcs]],
+                      m, lim, mv, "regenerative", "", 0.0)
+    t = np.linspace(0.0, mv.duration, 400001)
+    P = traj.power(t)
+    dip = float(np.trapezoid(np.maximum(P, 0.0), t) - np.trapezoid(P, t))
+    assert 5e-7 < dip < 7e-7
+    assert res.energy_no_regen - res.energy_regen == pytest.approx(dip, rel=1e-4)
+
+
 def test_tiny_rate_arc(lib):
     """k h = 3.7e-7: in the z = e^{k s} form of the two factors the coefficients cancel
     (j_c/k^2 ~ 2e15 v_c) and a root of w can be lost; the C (sigma form) keeps it."""

@@ -142,7 +142,10 @@ int emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *li
 /* t_min, s, of a rest-to-rest move of length |distance| (0 without limits). */
 double emtraj_plan_tmin(double distance, const emtraj_plan_limits_t *limits);
 
-/* Energies of any arc table of this move, J (the exact integrals of the planner). */
+/* Energies of any world arc table of this move, J: the integral of P and of max(P, 0), exact
+ * to rounding (the planner's own integrals).  P is taken in the move frame (the constant
+ * torque C - 2 G for a negative move); for a zero-length move (the hold) only gravity loads
+ * the motor, C = G.  Either output pointer may be NULL. */
 void emtraj_plan_energies(const emtraj_plan_motor_t *motor, const emtraj_plan_move_t *move,
                           const emtraj_plan_arc_t *arcs, uint32_t n_arcs,
                           double *energy_regen, double *energy_no_regen);
