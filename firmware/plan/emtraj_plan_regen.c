@@ -30,19 +30,31 @@
  *      alim) the half arcs start with an acceleration step from rest: j_m = -vlim/C2(h).
  * B    The braked entry (not in the paper).  The optimal arc's jerk lambda^2 (v - v_K) is
  *      largest at the arc's ends, so close to t_min structure A needs more than jlim there;
- *      the start is then [+j ta, alim tp, -j tb] ending at acceleration c jlim, and the arc
- *      follows with j_m = -c jlim / S1(h).  c = c_B = tanh(lambda h)/lambda makes the jerk
- *      continuous (-jlim) at the junction; c = 0 is the double-S.  For each c the residual
- *      in h is the position (or, B+v, the displacement with a cruise), and the member of
- *      least energy is found by a bounded 1-D minimisation over c in [0, c_B]
- *      (ep_brent_min, xatol 1e-10 c_B: the energy is flat to second order at the minimum,
- *      so this fixes it to about 1e-15 relative), a member that fails the jerk or velocity
- *      limit costing 10 E_B + 1.
+ *      the start then brakes the acceleration at -jlim before the arc: [+j ta, (alim tp),
+ *      -j tb, (+j td)] -> arc.  The family is written by r, minus the arc's end jerk over
+ *      jlim: j_m cosh(lambda h) = -r jlim, so the arc is entered at acceleration c jlim,
+ *      c = r tanh(lambda h)/lambda, and the ramps follow in closed form from c and the time
+ *      left; the residual in h is the position (B+v: the displacement with a cruise).
+ *      r = 1 makes the jerk continuous (-jlim) at the junction; r = 0 is the double-S of
+ *      duration tf; r < 0 takes a below 0 on the -jlim ramp, so the velocity overshoots
+ *      (its peak v_b + a_b^2/(2 jlim), where the ramp crosses a = 0, must stay within vlim)
+ *      and the arc dips between its ends (near t_min often the optimum); past r = -1 a +jlim
+ *      piece td before the arc continues the family, the arc keeping the jerk continuous.
+ *      The member is chosen by bounded 1-D minimisations of the closed-form energy
+ *      (ep_brent_min): over the interval of r within the limits (its ends, where a member
+ *      stops fitting, by 32 bisections), plus both ends; then over td in [0, td_end] when
+ *      the best r is -1.  With a cruise (B+v) r runs over [0, 1] from the r = 1 member, a
+ *      member outside the limits costing E_1 + 10 |E_1| + 1.  xatol is 1e-10 in r and
+ *      1e-10 tf in td: the energy is flat to second order at the minimum, so this fixes it
+ *      to about 1e-15 relative (and leaves the member itself free within that flat
+ *      valley: where the minimum is flat, two engines whose roots differ in the last bit
+ *      return members of the same energy whose arcs differ).
  *
  * The driver tries A, then A+v if the peak velocity exceeds vlim, then B (and B+v) if the
  * arc's jerk exceeds jlim.  Tolerances: every root to xtol 1e-30 tf, rtol 8.9e-16 (machine
- * precision on the unknown), at most 200 iterations; the jerk and velocity limits hold to
- * 1e-12 relative; a negative phase duration above -1e-12 tf is rounding, clamped to 0.
+ * precision on the unknown), at most 200 iterations; a member's jerk, velocity and
+ * acceleration hold to 1e-12 relative; a negative phase duration above -1e-12 tf is
+ * rounding, clamped to 0.
  * The caller (emtraj_plan.c) checks feasibility, splits the arcs, converts them to the world
  * frame, guards the braked entry against the double-S and checks the result.
  */
@@ -60,13 +72,19 @@
 #define RS_LIMIT_SLACK 1e-12
 /* A phase or cruise shorter than -RS_NEG_TOL tf (s) means the structure does not fit. */
 #define RS_NEG_TOL 1e-12
-/* The bounded minimiser over c: xatol = RS_C_XATOL c_B (s), at most RS_MIN_MAXITER
- * evaluations (scipy's default). */
-#define RS_C_XATOL 1e-10
+/* The bounded minimisers of the braked entry: xatol RS_R_XATOL in r (dimensionless), RS_TD_XATOL
+ * tf in td (s), at most RS_MIN_MAXITER evaluations (scipy's default). */
+#define RS_R_XATOL 1e-10
+#define RS_TD_XATOL 1e-10
 #define RS_MIN_MAXITER 500
-/* Arcs of one solution before splitting: two halves of at most 3 chain segments and
+/* Halvings that locate an end of the braked-entry family (fitting_end): 2^-32 ~ 2e-10 of the
+ * bracket (in r, of at most 2; in td, of at most tf/4). */
+#define RS_BISECTIONS 32
+/* A best r within this of -1 (dimensionless) goes on along td. */
+#define RS_R_ON_TD 1e-6
+/* Arcs of one solution before splitting: two halves of at most 4 chain segments and
  * ceil(lambda h / 600) probe pieces, a centre of ceil(2 lambda h / 600) pieces; with lambda tf
- * <= EMTRAJ_PLAN_MAX_LAMBDA_TF = 2e4 at most 2 (3 + 17) + 1 = 41 or 3 + 34 + 3 = 40. */
+ * <= EMTRAJ_PLAN_MAX_LAMBDA_TF = 2e4 at most 2 (4 + 17) + 1 = 43 or 4 + 34 + 4 = 42. */
 #define RS_SCRATCH_ARCS 64
 
 enum { RS_A, RS_AV, RS_B, RS_BV };
@@ -92,8 +110,10 @@ typedef struct {
     double cruise;  /* s, cruise duration (+v) */
     double a_entry; /* rad/s^2, entry acceleration of the free start */
     double res;     /* residual of a braked-entry member (rad) */
-    double pieces[3]; /* s, ta, tp, tb of a braked entry */
-    ep_seg_t seg[3];
+    double pieces[4]; /* s, ta, tp, tb, td of a braked entry */
+    double v_peak;  /* rad/s, the highest velocity of the half (vm but for a braked entry) */
+    double a_low;   /* rad/s^2, the lowest acceleration of a braked entry (0 otherwise) */
+    ep_seg_t seg[4];
     size_t nseg;
 } rs_sol_t;
 
@@ -140,17 +160,6 @@ static double fn_T2(const rs_t *rs, double h)
 static double py_max0(double x)
 {
     return 0.0 > x ? 0.0 : x;
-}
-
-/* Python's min() of three: the first unless a later one is smaller. */
-static double py_min3(const double x[3])
-{
-    double m = x[0];
-    if (x[1] < m)
-        m = x[1];
-    if (x[2] < m)
-        m = x[2];
-    return m;
 }
 
 /* ---- roots with regen._brentq's tolerances -------------------------------------------------- */
@@ -409,30 +418,31 @@ static int solve_Av(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
 
 /* ---- structure B: braked entry ---------------------------------------------------------------- */
 
-/* c = a_entry/jlim when the junction jerk is exactly -jlim: tanh(lambda h)/lambda. */
+/* tanh(lambda h)/lambda: the entry ratio c of the jerk-continuous junction (r = 1). */
 static double entry_ratio_B(const rs_t *rs, double h)
 {
     const double E = fn_scale(rs, h);
     return fn_S1(rs, h, E) / fn_cosh(rs, h, E);
 }
 
-/* [+j ta, alim tp, -j tb] of total T1 ending at acceleration c jlim. */
-static void piece_B(const rs_t *rs, double c, double T1, double pieces[3])
+/* [+j ta, alim tp, -j tb, +j td] of total T1 ending at acceleration c jlim. */
+static void piece_B(const rs_t *rs, double c, double T1, double td, double pieces[4])
 {
-    double ta = 0.5 * (T1 + c), tb = 0.5 * (T1 - c), tp = 0.0;
+    double ta = 0.5 * (T1 + c) - td, tb = 0.5 * (T1 - c), tp = 0.0;
     if (rs->jlim * ta > rs->alim) {
         ta = rs->t1;
-        tb = rs->t1 - c;
-        tp = T1 - ta - tb;
+        tb = rs->t1 + td - c;
+        tp = T1 - ta - tb - td;
     }
     pieces[0] = ta;
     pieces[1] = tp;
     pieces[2] = tb;
+    pieces[3] = td;
 }
 
 /* [+j ta, alim tp, -j tb] ending at acceleration c jlim and velocity v.  Without the
  * plateau, tb = ta - c and v = jlim (ta^2 - c^2/2). */
-static void piece_B_to_velocity(const rs_t *rs, double c, double v, double pieces[3])
+static void piece_B_to_velocity(const rs_t *rs, double c, double v, double pieces[4])
 {
     const double jl = rs->jlim, al = rs->alim;
     double ta = sqrt(py_max0(v / jl + 0.5 * c * c)), tb = ta - c, tp = 0.0;
@@ -444,92 +454,124 @@ static void piece_B_to_velocity(const rs_t *rs, double c, double v, double piece
     pieces[0] = ta;
     pieces[1] = tp;
     pieces[2] = tb;
+    pieces[3] = 0.0;
 }
 
-static void segments_B(const rs_t *rs, double ta, double tp, double tb, rs_sol_t *sol)
+static void segments_B(const rs_t *rs, const double pieces[4], rs_sol_t *sol)
 {
-    set_seg(&sol->seg[0], EMTRAJ_PLAN_ARC_JERK_UP, ta, rs->jlim, (double)NAN);
-    set_seg(&sol->seg[1], EMTRAJ_PLAN_ARC_ACCEL, tp, 0.0, (double)NAN);
-    set_seg(&sol->seg[2], EMTRAJ_PLAN_ARC_JERK_DOWN, tb, -rs->jlim, (double)NAN);
-    sol->nseg = 3;
+    set_seg(&sol->seg[0], EMTRAJ_PLAN_ARC_JERK_UP, pieces[0], rs->jlim, (double)NAN);
+    set_seg(&sol->seg[1], EMTRAJ_PLAN_ARC_ACCEL, pieces[1], 0.0, (double)NAN);
+    set_seg(&sol->seg[2], EMTRAJ_PLAN_ARC_JERK_DOWN, pieces[2], -rs->jlim, (double)NAN);
+    set_seg(&sol->seg[3], EMTRAJ_PLAN_ARC_JERK_UP, pieces[3], rs->jlim, (double)NAN);
+    sol->nseg = 4;
 }
 
-/* A braked-entry member: half arc h, entry ratio c (NAN: c_B, the jerk-continuous junction
- * of structure B); its residual in sol->res. */
-static void member_B(const rs_t *rs, double h, double c, int cruise, rs_sol_t *sol)
+/* Python's sum() of the four pieces (from 0, left to right). */
+static double pieces_sum(const double pieces[4])
 {
-    double E, jm, end[3];
-    if (isnan(c))
-        c = entry_ratio_B(rs, h);
-    E = fn_scale(rs, h);
-    jm = h > 0.0 ? -c * rs->jlim / fn_S1(rs, h, E) : 0.0;
+    return 0.0 + pieces[0] + pieces[1] + pieces[2] + pieces[3];
+}
+
+/* A member of the braked-entry family: half arc h, end-jerk ratio r (j_m cosh(lambda h) =
+ * -r jlim, so the arc is entered at acceleration c jlim, c = r tanh(lambda h)/lambda), and
+ * a final +jlim piece td before the arc (r = 1, td = 0: the jerk-continuous junction of
+ * structure B; r = 0: the double-S; r < 0: the -jlim ramp takes a below 0, the velocity
+ * overshoots and the arc dips).  Its residual in sol->res. */
+static void member_B(const rs_t *rs, double h, double r, int cruise, double td, rs_sol_t *sol)
+{
+    const double c = r * entry_ratio_B(rs, h);
+    const double E = fn_scale(rs, h);
+    const double jm = h > 0.0 ? -c * rs->jlim / fn_S1(rs, h, E) : 0.0;
+    double end[3], entry[3], v_b, a_b;
     memset(sol, 0, sizeof *sol);
     if (cruise) {
         double tc;
         piece_B_to_velocity(rs, c, rs->vlim + jm * fn_C2(rs, h, E), sol->pieces);
-        segments_B(rs, sol->pieces[0], sol->pieces[1], sol->pieces[2], sol);
-        ep_chain_end(sol->seg, 3, 0.0, 0.0, 0.0, end);
-        tc = rs->tf - 2.0 * (sol->pieces[0] + sol->pieces[1] + sol->pieces[2] + h);
+        segments_B(rs, sol->pieces, sol);
+        ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
+        tc = rs->tf - 2.0 * (pieces_sum(sol->pieces) + h);
         sol->res = 2.0 * (end[0] + rs->vlim * h + jm * fn_S3(rs, h, E)) + rs->vlim * tc - rs->D;
         sol->vm = rs->vlim;
         sol->cruise = tc;
     } else {
-        piece_B(rs, c, 0.5 * rs->tf - h, sol->pieces);
-        segments_B(rs, sol->pieces[0], sol->pieces[1], sol->pieces[2], sol);
-        ep_chain_end(sol->seg, 3, 0.0, 0.0, 0.0, end);
+        piece_B(rs, c, 0.5 * rs->tf - h, td, sol->pieces);
+        segments_B(rs, sol->pieces, sol);
+        ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
         sol->vm = end[1] - jm * fn_C2(rs, h, E);
         sol->cruise = 0.0;
         sol->res = end[0] + sol->vm * h + jm * fn_S3(rs, h, E) - 0.5 * rs->D;
     }
+    /* the entry's peak velocity: where its -jlim piece crosses a = 0 when it ends at
+     * a_b < 0, v_b + a_b^2/(2 jlim) (c < 0, or td > 0); else the arc's centre */
+    ep_chain_end(sol->seg, 3, 0.0, 0.0, 0.0, entry);
+    v_b = entry[1];
+    a_b = entry[2];
+    sol->v_peak = a_b < 0.0 ? v_b + 0.5 * a_b * a_b / rs->jlim : (sol->vm > end[1] ? sol->vm : end[1]);
+    sol->a_low = (c - td < c ? c - td : c) * rs->jlim;
     sol->structure = cruise ? RS_BV : RS_B;
-    sol->ts = sol->pieces[0] + sol->pieces[1] + sol->pieces[2];
+    sol->ts = pieces_sum(sol->pieces);
     sol->h = h;
     sol->jm = jm;
     sol->scale = E;
 }
 
 typedef struct {
-    double c; /* NAN: c_B */
+    double r, td;
     int cruise;
 } rs_member_arg_t;
 
-static double member_tb(const rs_t *rs, double h, const void *arg)
+/* The shorter of ta, tb (both must fit). */
+static double member_ramps(const rs_t *rs, double h, const void *arg)
 {
     const rs_member_arg_t *m = (const rs_member_arg_t *)arg;
     rs_sol_t sol;
-    member_B(rs, h, m->c, m->cruise, &sol);
-    return sol.pieces[2];
+    member_B(rs, h, m->r, m->cruise, m->td, &sol);
+    return sol.pieces[2] < sol.pieces[0] ? sol.pieces[2] : sol.pieces[0];
 }
 
 static double member_res(const rs_t *rs, double h, const void *arg)
 {
     const rs_member_arg_t *m = (const rs_member_arg_t *)arg;
     rs_sol_t sol;
-    member_B(rs, h, m->c, m->cruise, &sol);
+    member_B(rs, h, m->r, m->cruise, m->td, &sol);
     return sol.res;
 }
 
-/* The root in h of the braked-entry structure (c NAN: structure B). */
-static int solve_member(const rs_t *rs, double c, int cruise, rs_sol_t *sol, rs_err_t *err)
+/* Python's min() of n values: the first unless a later one is smaller. */
+static double py_min(const double *x, int n)
+{
+    double m = x[0];
+    int i;
+    for (i = 1; i < n; ++i)
+        if (x[i] < m)
+            m = x[i];
+    return m;
+}
+
+/* The root in h of the braked-entry family for end-jerk ratio r and final piece td. */
+static int solve_member(const rs_t *rs, double r, int cruise, double td, rs_sol_t *sol,
+                        rs_err_t *err)
 {
     const double tf = rs->tf, lo = 1e-12 * tf;
     rs_member_arg_t arg;
     double hmax = 0.5 * tf, h;
     int i;
-    arg.c = c;
+    arg.r = r;
+    arg.td = td;
     arg.cruise = cruise;
-    if (member_tb(rs, hmax, &arg) < 0.0 && rs_root(rs, member_tb, &arg, lo, hmax, &hmax, err))
+    /* shorten the arc until both ramps fit */
+    if (member_ramps(rs, hmax, &arg) < 0.0 &&
+        rs_root(rs, member_ramps, &arg, lo, hmax, &hmax, err))
         return -1;
     if (rs_root(rs, member_res, &arg, lo, hmax, &h, err))
         return -1;
-    member_B(rs, h, c, cruise, sol);
-    if (py_min3(sol->pieces) < -RS_NEG_TOL * tf ||
-        sol->cruise < -RS_NEG_TOL * tf) {
+    member_B(rs, h, r, cruise, td, sol);
+    if (py_min(sol->pieces, 4) < -RS_NEG_TOL * tf || sol->cruise < -RS_NEG_TOL * tf) {
         rs_fail(err, "braked entry does not fit");
         return -1;
     }
     sol->cruise = py_max0(sol->cruise);
-    for (i = 0; i < 3; ++i)
+    for (i = 0; i < 4; ++i)
         sol->seg[i].duration = py_max0(sol->pieces[i]);
     return 0;
 }
@@ -541,9 +583,15 @@ static int arc_jerk_ok(const rs_t *rs, const rs_sol_t *sol)
     return fabs(sol->jm) * fn_cosh(rs, sol->h, sol->scale) <= rs->jlim * (1.0 + RS_LIMIT_SLACK);
 }
 
+/* Within the limits: the arc's end jerk, the velocity (at the arc's centre, or the entry's
+ * peak where it overshoots) and the lowest acceleration (c jlim at the arc's ends, or
+ * (c - td) jlim before the last +jlim piece).  Plain members (A, A+v) have v_peak = vm and
+ * a_low = 0. */
 static int member_ok(const rs_t *rs, const rs_sol_t *sol)
 {
-    return arc_jerk_ok(rs, sol) && sol->vm <= rs->vlim * (1.0 + RS_LIMIT_SLACK);
+    return arc_jerk_ok(rs, sol) && sol->vm <= rs->vlim * (1.0 + RS_LIMIT_SLACK) &&
+           sol->v_peak <= rs->vlim * (1.0 + RS_LIMIT_SLACK) &&
+           -sol->a_low <= rs->alim * (1.0 + RS_LIMIT_SLACK);
 }
 
 /* ---- arcs and energy ------------------------------------------------------------------------ */
@@ -622,62 +670,202 @@ static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
     return ep_energy_regen(buf, n, rs->motor);
 }
 
-/* ---- the braked-entry minimisation ---------------------------------------------------------- */
+/* ---- the braked-entry minimisations --------------------------------------------------------- */
+
+/* The last point from `inside` (fits) towards `outside` (does not) that fits, by
+ * RS_BISECTIONS halvings of the bracket (regen.fitting_end). */
+typedef int (*rs_fits_fn)(const rs_t *rs, double x);
+
+static double fitting_end(const rs_t *rs, rs_fits_fn fits, double inside, double outside)
+{
+    int i;
+    for (i = 0; i < RS_BISECTIONS; ++i) {
+        const double mid = 0.5 * (inside + outside);
+        if (fits(rs, mid))
+            inside = mid;
+        else
+            outside = mid;
+    }
+    return inside;
+}
+
+/* The member without a cruise within the limits (regen.braked_entry's member()); 0 when it
+ * fits. */
+static int entry_member(const rs_t *rs, double r, double td, rs_sol_t *sol)
+{
+    if (solve_member(rs, r, 0, td, sol, NULL))
+        return -1;
+    return member_ok(rs, sol) ? 0 : -1;
+}
+
+static int fits_r(const rs_t *rs, double r)
+{
+    rs_sol_t sol;
+    return entry_member(rs, r, 0.0, &sol) == 0;
+}
+
+static int fits_td(const rs_t *rs, double td)
+{
+    rs_sol_t sol;
+    return entry_member(rs, -1.0, td, &sol) == 0;
+}
+
+/* Energy of the member (r, td), J; INFINITY when it does not fit. */
+static double entry_cost(const rs_t *rs, double r, double td)
+{
+    rs_sol_t sol;
+    return entry_member(rs, r, td, &sol) == 0 ? sol_energy(rs, &sol) : (double)INFINITY;
+}
 
 typedef struct {
     const rs_t *rs;
-    int cruise;
-    double penalty; /* J, the cost of a member that does not fit */
+    double r;       /* the fixed r of a minimisation over td */
+    double penalty; /* J, the cost of a B+v member that does not fit */
 } rs_cost_ctx_t;
 
-static double member_cost(double c, void *ctx)
+static double cost_in_r(double r, void *ctx)
+{
+    return entry_cost(((const rs_cost_ctx_t *)ctx)->rs, r, 0.0);
+}
+
+static double cost_in_td(double td, void *ctx)
+{
+    const rs_cost_ctx_t *cc = (const rs_cost_ctx_t *)ctx;
+    return entry_cost(cc->rs, cc->r, td);
+}
+
+/* A candidate (energy, r, td), ordered as Python orders tuples. */
+typedef struct {
+    double e, r, td;
+} rs_cand_t;
+
+static int cand_less(const rs_cand_t *x, const rs_cand_t *y)
+{
+    if (x->e != y->e)
+        return x->e < y->e;
+    if (x->r != y->r)
+        return x->r < y->r;
+    return x->td < y->td;
+}
+
+static rs_cand_t cand_min(const rs_cand_t *c, int n)
+{
+    rs_cand_t m = c[0];
+    int i;
+    for (i = 1; i < n; ++i)
+        if (cand_less(&c[i], &m))
+            m = c[i];
+    return m;
+}
+
+/* The best braked entry without a cruise (regen.braked_entry); 0 with its energy in *e.
+ * The family runs in r over [-1, 1]; the members within the limits form an interval about
+ * r = 0 whose ends, where one does not fit, are found by bisection.  The candidates are a
+ * bounded minimisation of the energy over that interval (xatol 1e-10) and its two ends;
+ * where the best is r = -1 the family goes on in td (a +jlim piece before the arc, at most
+ * tf/4), with the same bisection for its end and a minimisation over [0, td_end] (xatol
+ * 1e-10 tf). */
+static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
+{
+    rs_cand_t cands[5], best;
+    rs_cost_ctx_t cc;
+    double anchor, r_lo, r_hi;
+    int n = 0;
+    rs_sol_t probe;
+    if (entry_member(rs, 0.0, 0.0, &probe) == 0)
+        anchor = 0.0;
+    else if (entry_member(rs, 1.0, 0.0, &probe) == 0)
+        anchor = 1.0;
+    else
+        return -1;
+    r_lo = fits_r(rs, -1.0) ? -1.0 : fitting_end(rs, fits_r, anchor, -1.0);
+    r_hi = fits_r(rs, 1.0) ? 1.0 : fitting_end(rs, fits_r, anchor, 1.0);
+    cc.rs = rs;
+    cc.r = -1.0;
+    cc.penalty = 0.0;
+    cands[n].e = entry_cost(rs, r_lo, 0.0);
+    cands[n].r = r_lo;
+    cands[n++].td = 0.0;
+    cands[n].e = entry_cost(rs, r_hi, 0.0);
+    cands[n].r = r_hi;
+    cands[n++].td = 0.0;
+    if (r_hi > r_lo) {
+        const double r = ep_brent_min(cost_in_r, &cc, r_lo, r_hi, RS_R_XATOL, RS_MIN_MAXITER,
+                                      NULL);
+        cands[n].e = entry_cost(rs, r, 0.0);
+        cands[n].r = r;
+        cands[n++].td = 0.0;
+    }
+    best = cand_min(cands, n);
+    if (r_lo == -1.0 && (best.r == -1.0 || best.r < -1.0 + RS_R_ON_TD)) {
+        /* on along td */
+        double td_hi = 0.25 * rs->tf, td;
+        if (!fits_td(rs, td_hi))
+            td_hi = fitting_end(rs, fits_td, 0.0, td_hi);
+        td = ep_brent_min(cost_in_td, &cc, 0.0, td_hi, RS_TD_XATOL * rs->tf, RS_MIN_MAXITER,
+                          NULL);
+        cands[n].e = entry_cost(rs, -1.0, td);
+        cands[n].r = -1.0;
+        cands[n++].td = td;
+        cands[n].e = entry_cost(rs, -1.0, td_hi);
+        cands[n].r = -1.0;
+        cands[n++].td = td_hi;
+        best = cand_min(cands, n);
+    }
+    if (!isfinite(best.e) || entry_member(rs, best.r, best.td, sol))
+        return -1;
+    *e_out = best.e;
+    return 0;
+}
+
+static double cost_cruise(double r, void *ctx)
 {
     const rs_cost_ctx_t *cc = (const rs_cost_ctx_t *)ctx;
     rs_sol_t sol;
-    if (solve_member(cc->rs, c, cc->cruise, &sol, NULL))
+    if (solve_member(cc->rs, r, 1, 0.0, &sol, NULL))
         return cc->penalty;
     return member_ok(cc->rs, &sol) ? sol_energy(cc->rs, &sol) : cc->penalty;
 }
 
-static int solve_B(const rs_t *rs, rs_sol_t *best_sol, rs_err_t *err)
+/* The best braked entry with a cruise at vlim (regen.braked_entry_cruise): a bounded
+ * minimisation over r in [0, 1] from the jerk-continuous junction (r = 1), which must fit;
+ * a member that does not fit costs E_B + 10 |E_B| + 1, above every member. */
+static int braked_entry_cruise(const rs_t *rs, double *e_out, rs_sol_t *sol)
 {
-    double best_e = 0.0;
-    int found = 0, cruise;
-    for (cruise = 0; cruise <= 1; ++cruise) {
-        rs_sol_t sol_B, sol;
-        rs_cost_ctx_t cc;
-        double c_B, e_B, e, c_min, f_min;
-        const rs_sol_t *pick;
-        if (solve_member(rs, (double)NAN, cruise, &sol_B, NULL))
-            continue;
-        if (!member_ok(rs, &sol_B))
-            continue;
-        c_B = entry_ratio_B(rs, sol_B.h);
-        e_B = sol_energy(rs, &sol_B);
-        cc.rs = rs;
-        cc.cruise = cruise;
-        cc.penalty = 10.0 * e_B + 1.0;
-        c_min = ep_brent_min(member_cost, &cc, 0.0, c_B, RS_C_XATOL * c_B, RS_MIN_MAXITER,
-                             &f_min);
-        pick = &sol_B;
-        e = e_B;
-        if (f_min < cc.penalty && solve_member(rs, c_min, cruise, &sol, NULL) == 0) {
-            const double e_min = sol_energy(rs, &sol);
-            if (e_min < e_B) { /* min() keeps the first of equals: the c_B member */
-                pick = &sol;
-                e = e_min;
-            }
-        }
-        if (!found || e < best_e) {
-            best_e = e;
-            *best_sol = *pick;
-            found = 1;
+    rs_cost_ctx_t cc;
+    rs_sol_t sol_r;
+    double e_B, r, f_min;
+    if (solve_member(rs, 1.0, 1, 0.0, sol, NULL) || !member_ok(rs, sol))
+        return -1;
+    e_B = sol_energy(rs, sol);
+    cc.rs = rs;
+    cc.r = 0.0;
+    cc.penalty = e_B + 10.0 * fabs(e_B) + 1.0;
+    r = ep_brent_min(cost_cruise, &cc, 0.0, 1.0, RS_R_XATOL, RS_MIN_MAXITER, &f_min);
+    *e_out = e_B;
+    if (f_min < cc.penalty && solve_member(rs, r, 1, 0.0, &sol_r, NULL) == 0) {
+        const double e_r = sol_energy(rs, &sol_r);
+        if (e_r < e_B) { /* min() keeps the first of equals: the r = 1 member */
+            *sol = sol_r;
+            *e_out = e_r;
         }
     }
-    if (!found) {
+    return 0;
+}
+
+/* The cheaper of the two (the first of equals: without a cruise). */
+static int solve_B(const rs_t *rs, rs_sol_t *best, rs_err_t *err)
+{
+    rs_sol_t sol_v;
+    double e, e_v;
+    const int have = braked_entry(rs, &e, best) == 0;
+    const int have_v = braked_entry_cruise(rs, &e_v, &sol_v) == 0;
+    if (!have && !have_v) {
         rs_fail(err, "no braked-entry structure fits");
         return -1;
     }
+    if (!have || (have_v && e_v < e))
+        *best = sol_v;
     return 0;
 }
 
