@@ -24,6 +24,7 @@ BUILD ?= build
 SRC = $(wildcard *.c)
 HDRS = $(wildcard *.h)
 TEST_SRC = ../tests/test_plan.c
+NUM_TEST_SRC = ../tests/test_plan_num.c
 WARN = -std=c99 -pedantic -Wall -Wextra -Werror -Wdouble-promotion -Wshadow
 FP = -ffp-contract=off
 OPT ?= -O2
@@ -49,10 +50,19 @@ $(BUILD)/test_plan_asan: $(TEST_SRC) $(SRC) $(HDRS)
 	@mkdir -p $(dir $@)
 	$(CC) $(WARN) $(FP) -O1 $(SAN) -I. -o $@ $(TEST_SRC) $(SRC) -lcmocka -lm
 
-test: $(BUILD)/test_plan
+$(BUILD)/test_plan_num: $(NUM_TEST_SRC) emtraj_plan_num.c $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(FP) $(OPT) -I. -o $@ $(NUM_TEST_SRC) emtraj_plan_num.c -lcmocka -lm
+$(BUILD)/test_plan_num_asan: $(NUM_TEST_SRC) emtraj_plan_num.c $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(FP) -O1 $(SAN) -I. -o $@ $(NUM_TEST_SRC) emtraj_plan_num.c -lcmocka -lm
+
+test: $(BUILD)/test_plan $(BUILD)/test_plan_num
 	$(BUILD)/test_plan
-test-asan: $(BUILD)/test_plan_asan
+	$(BUILD)/test_plan_num
+test-asan: $(BUILD)/test_plan_asan $(BUILD)/test_plan_num_asan
 	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 $(BUILD)/test_plan_asan
+	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 $(BUILD)/test_plan_num_asan
 
 $(ARMB)/%.o: %.c $(HDRS)
 	@mkdir -p $(ARMB)
