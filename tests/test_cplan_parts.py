@@ -99,7 +99,8 @@ def lib():
     run = subprocess.run(["make", "-s", "-C", str(PLAN), "test", "test-asan", "lib"],
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
-    assert (run.stdout + run.stderr).count("[  PASSED  ]") == 2, run.stdout[-2000:] + run.stderr[-2000:]
+    out = run.stdout + run.stderr
+    assert out.count("[  PASSED  ]") >= 2 and "[  FAILED  ]" not in out, out[-3000:]
     so = ctypes.CDLL(str(LIB))
     so.ep_basis.argtypes = [ctypes.c_double] * 3 + [D4]
     so.ep_arc_state.argtypes = [ctypes.POINTER(EpArc), ctypes.c_double, D4]

@@ -2,8 +2,9 @@
 # tests, the sanitizers and the Cortex-M7 cross build.
 #
 #   make lib         build/libemtraj_plan.so (-fPIC, -O2): every .c of this folder
-#   make test        build and run the cmocka tests (firmware/tests/test_plan.c), -O2
-#   make test-asan   the same under -fsanitize=address,undefined
+#   make test        build and run the cmocka tests (firmware/tests/test_plan.c and
+#                    test_plan_num.c), -O2
+#   make test-asan   the same under -fsanitize=address,undefined,float-cast-overflow
 #   make arm         arm-none-eabi-gcc objects for the Teensy 4.1's Cortex-M7 (fpv5-d16, hard
 #                    float, -O2 -Werror); prints arm-none-eabi-size, the largest frames from
 #                    -fstack-usage and the worst-case stack of each public function along its
@@ -28,7 +29,9 @@ NUM_TEST_SRC = ../tests/test_plan_num.c
 WARN = -std=c99 -pedantic -Wall -Wextra -Werror -Wdouble-promotion -Wshadow
 FP = -ffp-contract=off
 OPT ?= -O2
-SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g
+# float-cast-overflow is not in GCC's "undefined" group: a double out of an integer's range
+SAN = -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all \
+      -fno-omit-frame-pointer -g
 ARM_FLAGS = -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -O2 $(WARN) $(FP) \
             -ffunction-sections -fdata-sections
 LIB ?= $(BUILD)/libemtraj_plan.so

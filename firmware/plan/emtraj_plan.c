@@ -102,9 +102,18 @@ static const char *nonfinite_name(double x)
     return isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
 }
 
+/* The magnitudes an axis file may hold (config.MIN_MAGNITUDE, MAX_MAGNITUDE); zero too. */
+#define MIN_MAGNITUDE 1e-100
+#define MAX_MAGNITUDE 1e100
+
 /* config._check_value's tests and messages: 0 when x is valid, else 1 with the reason. */
 static int bad_value(const char *where, double x, int kind, char *reason, size_t cap)
 {
+    if (isfinite(x) && (fabs(x) > MAX_MAGNITUDE || (x != 0.0 && fabs(x) < MIN_MAGNITUDE))) {
+        snprintf(reason, cap, "%s = %g is outside the supported magnitude range [%g, %g]", where,
+                 x, MIN_MAGNITUDE, MAX_MAGNITUDE);
+        return 1;
+    }
     if (kind == VAL_LIMIT) { /* positive; INFINITY is no limit */
         if (isnan(x)) {
             snprintf(reason, cap, "%s must be a number (INFINITY: no limit), not nan", where);
@@ -148,7 +157,7 @@ static int bad_input(const emtraj_plan_motor_t *m, const emtraj_plan_limits_t *l
         || bad_value("[move] end", mv->end, VAL_REAL, reason, cap)
         || bad_value("[move] duration", mv->duration, VAL_POS, reason, cap))
         return 1;
-    if (!isfinite(mv->end - mv->start)) {
+    if (!(fabs(mv->end - mv->start) <= MAX_MAGNITUDE)) {
         snprintf(reason, cap, "[move] distance %g rad is absurd", mv->end - mv->start);
         return 1;
     }
@@ -303,8 +312,15 @@ static int finish(ep_arc_t *work, size_t n, const emtraj_plan_motor_t *motor,
         append_text(res->reason, sizeof res->reason, why);
         return EMTRAJ_PLAN_E_INVALID;
     }
-    res->n_arcs = n_out;
     emtraj_plan_energies(motor, move, arcs, n_out, &res->energy_regen, &res->energy_no_regen);
+    if (!(isfinite(res->energy_regen) && isfinite(res->energy_no_regen))) {
+        copy_text(res->reason, sizeof res->reason, res->planner);
+        append_text(res->reason, sizeof res->reason, " planner produced an invalid profile (");
+        append_text(res->reason, sizeof res->reason, res->case_name);
+        append_text(res->reason, sizeof res->reason, "): its energy is not finite");
+        return EMTRAJ_PLAN_E_INVALID;
+    }
+    res->n_arcs = n_out;
     return EMTRAJ_PLAN_OK;
 }
 

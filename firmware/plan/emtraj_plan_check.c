@@ -11,7 +11,8 @@
  * end accelerations when the jerk is limited, continuity of position and velocity (and of
  * acceleration when the jerk is limited) at every join, joins without gaps (1e-12 tf), the
  * tiling of [0, tf], zero torque on coasts and zero voltage on shorts (to tol of the largest
- * at any arc end), and the limits (to tol relative).
+ * at any arc end), and the limits (to tol relative).  Every test is written so that a NaN
+ * fails it (the Python reference's `>` lets a NaN pass).
  */
 #include <math.h>
 #include <stdio.h>
@@ -123,28 +124,28 @@ static int violations_of(const arc_src_t *src, size_t n, const emtraj_plan_motor
     arcn = arc_at(src, n - 1);
     ep_arc_start_state(&arc0, first);
     ep_arc_end_state(&arcn, last);
-    if (fabs(first[0] - start) > tol * scale_p)
+    if (!(fabs(first[0] - start) <= tol * scale_p))
         FAIL("start position off by %.3g rad", first[0] - start);
-    if (fabs(last[0] - end) > tol * scale_p)
+    if (!(fabs(last[0] - end) <= tol * scale_p))
         FAIL("end position off by %.3g rad", last[0] - end);
-    if (fabs(first[1]) > tol * vscale || fabs(last[1]) > tol * vscale)
+    if (!(fabs(first[1]) <= tol * vscale && fabs(last[1]) <= tol * vscale))
         FAIL("end velocities %.3g, %.3g rad/s are not zero", first[1], last[1]);
-    if (jerk_limited && (fabs(first[2]) > tol * ascale || fabs(last[2]) > tol * ascale))
+    if (jerk_limited && !(fabs(first[2]) <= tol * ascale && fabs(last[2]) <= tol * ascale))
         FAIL("end accelerations %.3g, %.3g rad/s^2 are not zero", first[2], last[2]);
     for (i = 0; i + 1 < n; ++i) {
         const ep_arc_t prev = arc_at(src, i), nxt = arc_at(src, i + 1);
         double e[4], s0[4];
-        if (fabs((prev.t0 + prev.duration) - nxt.t0) > TILE_TOL * tf)
+        if (!(fabs((prev.t0 + prev.duration) - nxt.t0) <= TILE_TOL * tf))
             FAIL("gap between arcs at t=%.6g s", prev.t0 + prev.duration);
         ep_arc_end_state(&prev, e);
         ep_arc_start_state(&nxt, s0);
-        if (fabs(e[0] - s0[0]) > tol * scale_p || fabs(e[1] - s0[1]) > tol * vscale)
+        if (!(fabs(e[0] - s0[0]) <= tol * scale_p && fabs(e[1] - s0[1]) <= tol * vscale))
             FAIL("discontinuity at t=%.6g s", nxt.t0);
-        if (jerk_limited && fabs(e[2] - s0[2]) > tol * ascale)
+        if (jerk_limited && !(fabs(e[2] - s0[2]) <= tol * ascale))
             FAIL("acceleration jump at t=%.6g s", nxt.t0);
         t_prev = nxt.t0;
     }
-    if (fabs((arcn.t0 + arcn.duration) - tf) > TILE_TOL * tf || arc0.t0 != 0.0 || t_prev < 0)
+    if (!(fabs((arcn.t0 + arcn.duration) - tf) <= TILE_TOL * tf) || arc0.t0 != 0.0 || t_prev < 0)
         FAIL("arcs do not tile [0, duration]");
     for (i = 0; i < n; ++i) {
         const ep_arc_t a = arc_at(src, i);
@@ -188,11 +189,11 @@ static int violations_of(const arc_src_t *src, size_t n, const emtraj_plan_motor
     }
     if (!check_limits)
         return 0;
-    if (isfinite(lim->velocity) && pv > lim->velocity * (1.0 + tol))
+    if (isfinite(lim->velocity) && !(pv <= lim->velocity * (1.0 + tol)))
         FAIL("velocity %.10g exceeds the limit %.10g", pv, lim->velocity);
-    if (isfinite(lim->acceleration) && pa > lim->acceleration * (1.0 + tol))
+    if (isfinite(lim->acceleration) && !(pa <= lim->acceleration * (1.0 + tol)))
         FAIL("acceleration %.10g exceeds the limit %.10g", pa, lim->acceleration);
-    if (isfinite(lim->jerk) && pj > lim->jerk * (1.0 + tol))
+    if (isfinite(lim->jerk) && !(pj <= lim->jerk * (1.0 + tol)))
         FAIL("jerk %.10g exceeds the limit %.10g", pj, lim->jerk);
     return 0;
 }

@@ -80,7 +80,9 @@ static const double GL_WEIGHTS[16] = {
 
 #define GL_MAX_KL 0.5         /* k length of one quadrature sub-interval (dimensionless) */
 #define ROOT_PIECE_KD 40.0    /* k d of the pieces whose roots are found at once */
-#define NEWTON_STEPS 4        /* polishing steps per root (each at most halves |f|'s error) */
+/* Newton steps that polish a closed-form root (quadratic convergence from a root good to a
+ * few ulp, except near a double root, where a step is kept only if it reduces |f|). */
+#define NEWTON_STEPS 4
 
 static double series(const double *c, int n, double x2)
 {

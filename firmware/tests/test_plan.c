@@ -717,6 +717,49 @@ static void test_plan_regenerative_lab(void **state)
     assert_int_equal(emtraj_plan_abi_version(), EMTRAJ_PLAN_ABI_VERSION);
 }
 
+/* Absurd, extreme and non-finite inputs in every field: a status and a reason, never a
+ * crash (and, under the sanitizers, no undefined behaviour). */
+static void test_plan_never_crashes(void **state)
+{
+    const double vals[] = {NAN,  -INFINITY, -1.0, 0.0,  1e-300, 1e-99, 1e-12,
+                           0.5,  3.0,       1e12, 1e99, 1e300,  INFINITY};
+    const size_t nv = sizeof vals / sizeof vals[0];
+    const emtraj_plan_motor_t base = lab_motor();
+    const emtraj_plan_limits_t lim0 = limits(130.0, 350.0, 8000.0);
+    const emtraj_plan_move_t mv0 = move_of(0.0, 230.0, 2.3);
+    size_t field, i;
+    int profile, n_ok = 0;
+    (void)state;
+    for (field = 0; field < 12; ++field) {
+        for (i = 0; i < nv; ++i) {
+            for (profile = 0; profile < 4; ++profile) {
+                emtraj_plan_motor_t m = base;
+                emtraj_plan_limits_t lim = lim0;
+                emtraj_plan_move_t mv = mv0;
+                emtraj_plan_result_t res;
+                double *f[12] = {&m.inertia, &m.viscous_friction, &m.constant_torque,
+                                 &m.resistance, &m.torque_constant, &m.gravity_torque,
+                                 &lim.velocity, &lim.acceleration, &lim.jerk,
+                                 &mv.start, &mv.end, &mv.duration};
+                int st;
+                *f[field] = vals[i];
+                st = emtraj_plan(&m, &lim, &mv, profile, NULL, table, EMTRAJ_PLAN_MAX_ARCS, &res);
+                assert_int_equal(st, res.status);
+                assert_true(st >= EMTRAJ_PLAN_OK && st <= EMTRAJ_PLAN_E_UNSUPPORTED);
+                if (st != EMTRAJ_PLAN_OK) {
+                    assert_true(res.reason[0] != '\0');
+                    assert_int_equal(res.n_arcs, 0);
+                } else {
+                    ++n_ok;
+                    assert_true(res.n_arcs >= 1 && isfinite(res.energy_regen)
+                                && isfinite(res.energy_no_regen));
+                }
+            }
+        }
+    }
+    assert_true(n_ok > 100);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -740,6 +783,7 @@ int main(void)
         cmocka_unit_test(test_plan_hold),
         cmocka_unit_test(test_plan_baselines),
         cmocka_unit_test(test_plan_regenerative_lab),
+        cmocka_unit_test(test_plan_never_crashes),
     };
     return cmocka_run_group_tests_name("plan", tests, NULL, NULL);
 }
