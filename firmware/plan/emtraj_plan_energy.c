@@ -35,7 +35,8 @@
  *   it moves is below eps^1.5 of the arc's.  The cuts (the roots and the grid below) split
  *   the arc into pieces of one sign; P is evaluated at each piece's middle and every
  *   positive one is integrated with 16-point Gauss-Legendre on sub-intervals of
- *   k length <= 1/2 (trajectory.py's grid): P is a combination of e^{+-k s}, e^{+-2 k s}
+ *   k length <= 1/2 (trajectory.py's grid; each node from the state at the piece's middle
+ *   in the centred basis, whose node values are shared by all whole sub-intervals): P is a combination of e^{+-k s}, e^{+-2 k s}
  *   and 1, which the rule integrates there to about 1e-30 relative, so the energy is exact
  *   to rounding (~1e-14 relative).  Stiff (scaled) arcs and arcs of k d > 40 are taken
  *   piece by piece (k d <= 40), each from the state at its own midpoint, so nothing
@@ -210,15 +211,6 @@ static power_law_t power_law(const emtraj_plan_motor_t *m)
     return pl;
 }
 
-/* P, W, at local time s (Motor.power: tau (v + kr tau)). */
-static double power_at(const ep_arc_t *arc, const power_law_t *pl, double s)
-{
-    double st[4], tau;
-    ep_arc_state(arc, s, st);
-    tau = pl->I * st[2] + pl->F * st[1] + pl->C;
-    return tau * (st[1] + pl->kr * tau);
-}
-
 /* Factor `which` of P (0: tau, N m; 1: w = v + kr tau, rad/s) and its derivative at s. */
 static void factor_at(const ep_arc_t *arc, const power_law_t *pl, int which, double s,
                       double *f, double *df)
@@ -291,15 +283,53 @@ static int factor_roots(double k, double h, double f0, double f1, double f2, dou
     return n;
 }
 
-static double gauss_legendre(const ep_arc_t *arc, const power_law_t *pl, double lo, double hi)
+/* The basis (cosh, S1, C2) at the 16 nodes of a piece of half-length `half`: the nodes are
+ * symmetric, so nodes 15 - i have the same cosh and C2 and the opposite S1. */
+typedef struct {
+    double half; /* s */
+    double ch[8], S1[8], C2[8];
+} gl_basis_t;
+
+static void gl_basis(double k, double half, gl_basis_t *b)
+{
+    int i;
+    b->half = half;
+    for (i = 0; i < 8; ++i) {
+        double bs[4];
+        ep_basis(k, half * GL_NODES[15 - i], 0.0, bs);
+        b->ch[i] = bs[0];
+        b->S1[i] = bs[1];
+        b->C2[i] = bs[2];
+    }
+}
+
+/* max(P, 0) over [lo, hi] when P > 0 at its middle (the piece has one sign): 16-point
+ * Gauss-Legendre, each node evaluated from the piece's own midpoint state in the centred
+ * basis (b: the nodes' basis for this half-length, or NULL to compute it). */
+static double gl_piece(const ep_arc_t *arc, const power_law_t *pl, double lo, double hi,
+                       const gl_basis_t *b)
 {
     const double mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
-    double acc = 0.0;
+    gl_basis_t own;
+    double st[4], tau, acc = 0.0;
     int i;
     if (!(hi > lo))
         return 0.0;
-    for (i = 0; i < 16; ++i)
-        acc += GL_WEIGHTS[i] * power_at(arc, pl, mid + half * GL_NODES[i]);
+    ep_arc_state(arc, mid, st);
+    tau = pl->I * st[2] + pl->F * st[1] + pl->C;
+    if (!(tau * (st[1] + pl->kr * tau) > 0.0))
+        return 0.0;
+    if (b == NULL) {
+        gl_basis(arc->k, half, &own);
+        b = &own;
+    }
+    for (i = 0; i < 8; ++i) { /* nodes 15 - i (u = +...) and i (u = -...) */
+        const double vs = st[1] + st[3] * b->C2[i], as = st[2] * b->ch[i];
+        const double dv = st[2] * b->S1[i], da = st[3] * b->S1[i];
+        const double vp = vs + dv, ap = as + da, vm = vs - dv, am = as - da;
+        const double tp = pl->I * ap + pl->F * vp + pl->C, tm = pl->I * am + pl->F * vm + pl->C;
+        acc += GL_WEIGHTS[15 - i] * (tp * (vp + pl->kr * tp)) + GL_WEIGHTS[i] * (tm * (vm + pl->kr * tm));
+    }
     return half * acc;
 }
 
@@ -311,6 +341,7 @@ static double positive_piece(const ep_arc_t *arc, const power_law_t *pl)
     const double t1 = pl->I * arc->j + pl->F * arc->a;
     const double t2 = pl->I * k * k * arc->a + pl->F * arc->j;
     double roots[8], tmp[4], total = 0.0, step;
+    gl_basis_t grid_basis;
     int nr = 0, n, i, j, r = 0;
     size_t ngrid, g;
     n = factor_roots(k, h, t0, t1, t2, tmp);
@@ -329,16 +360,20 @@ static double positive_piece(const ep_arc_t *arc, const power_law_t *pl)
      * roots: every consecutive pair of cuts is one piece */
     ngrid = ep_span_count(k, arc->duration, GL_MAX_KL);
     step = (h - -h) / (double)ngrid;
+    gl_basis(k, 0.5 * step, &grid_basis); /* once for every whole grid sub-interval */
     for (g = 0; g < ngrid; ++g) {
         const double glo = (double)g * step + -h;
         const double ghi = g + 1 == ngrid ? h : (double)(g + 1) * step + -h;
         double lo = glo;
         while (r < nr && roots[r] <= glo)
             ++r;
+        if (!(r < nr && roots[r] < ghi)) { /* no root inside: a whole sub-interval */
+            total += gl_piece(arc, pl, glo, ghi, &grid_basis);
+            continue;
+        }
         for (;;) {
             const double hi = (r < nr && roots[r] < ghi) ? roots[r] : ghi;
-            if (hi > lo && power_at(arc, pl, 0.5 * (lo + hi)) > 0.0)
-                total += gauss_legendre(arc, pl, lo, hi);
+            total += gl_piece(arc, pl, lo, hi, NULL);
             if (hi == ghi)
                 break;
             lo = hi;
