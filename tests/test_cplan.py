@@ -39,13 +39,6 @@ from emtraj.trajectory import Limits, Move, Trajectory
 TOL = 1e-9  # boundary conditions, limits, energies (relative)
 TIE = 1e-9  # two families whose energies differ by less than this are the same optimum
 
-# A known gap of the C engine: its braked entry (emtraj_plan_regen.c, family "B") searches the
-# entry acceleration c jlim over c in [0, c_B]; the Python reference (regen.py) now searches
-# r = -(arc end jerk)/jlim over [-1, 1], where the -jlim ramp may take the acceleration below
-# zero and a +jlim piece may precede the arc, and finds cheaper members near t_min (up to
-# 7e-4 relative on the 2,200 problems).  compare() classes such a plan "C dearer: braked entry";
-# test_braked_entry_gap (xfail, strict) fails as soon as the C closes it.
-BRAKED_ENTRY_GAP = "C dearer: braked entry"
 
 @pytest.fixture(scope="module", autouse=True)
 def _engine():
@@ -204,10 +197,9 @@ def _fresh_energies(traj):
     return t.energy(True), t.energy(False)
 
 
-def compare(motor, limits, move, planner, where="", allow_gap=True):
+def compare(motor, limits, move, planner, where=""):
     """Plan with both engines; assert parity; return the tolerance class of the agreement:
-    "refused alike", "equal to 1e-12", "within 1e-9", "C cheaper" (or BRAKED_ENTRY_GAP, the
-    known gap, unless allow_gap is False)."""
+    "refused alike", "equal to 1e-12", "within 1e-9", "C cheaper"."""
     tag = f"{planner} {where}: {_axis_text(motor, limits, move)}"
     outs = {}
     for eng in ("python", "c"):
@@ -235,9 +227,6 @@ def compare(motor, limits, move, planner, where="", allow_gap=True):
     ec, ep = c.energy(regen), py.energy(regen)
     scale = max(abs(ep), 1e-300)
     fam_c, fam_p = c.info.get("family"), _family(py)
-    if allow_gap and planner == "regenerative" and ec > ep + TOL * scale and \
-            str(fam_c).startswith("B") and str(fam_p).startswith("B"):
-        return BRAKED_ENTRY_GAP
     assert ec <= ep + TOL * scale, f"{tag}: C {ec!r} J above the Python reference {ep!r} J " \
                                    f"({(ec - ep) / scale:.3g} relative; families {fam_c!r}, {fam_p!r})"
     if planner in ("regenerative", "dissipative") and fam_p is not None:
@@ -342,9 +331,8 @@ def _sweep(problems, planners=C_PLANNERS):
     lines = []
     for planner, by in counts.items():
         lines.append(f"{planner}: " + ", ".join(f"{k} {len(v)}" for k, v in sorted(by.items())))
-        for k in ("C cheaper", BRAKED_ENTRY_GAP):
-            if k in by:
-                lines.append(f"  {k}: {', '.join(by[k])}")
+        if "C cheaper" in by:
+            lines.append(f"  C cheaper: {', '.join(by['C cheaper'])}")
     print("\nparity counts by tolerance\n" + "\n".join(lines))
     assert not failures, f"{len(failures)} disagreements:\n" + "\n".join(failures)
     return counts
@@ -360,21 +348,6 @@ def test_parity_on_random_and_bench_problems():
     n = len(DEFAULT_RANDOM) + len(DEFAULT_BENCH)
     for planner in C_PLANNERS:
         assert sum(len(v) for v in counts[planner].values()) == n
-
-
-# Plans where the C's braked entry is dearer than the Python reference's (BRAKED_ENTRY_GAP):
-# 34 of the 2,200 (bench 9, 142, 301, ..., random 9, 142); these are in the default sample.
-BRAKED_ENTRY_CASES = {"stiff": NAMED["stiff"],
-                      **{f"bench_problem({s})": (lambda p: (p.motor, p.limits, p.move))(bench_problem(s))
-                         for s in (920, 1008, 1056, 1652)}}
-
-
-@pytest.mark.xfail(strict=True, reason="the C braked entry searches c in [0, c_B], the Python reference "
-                                       "r in [-1, 1] (a dip below zero acceleration, a +jlim piece before "
-                                       "the arc), and finds cheaper members near t_min")
-@pytest.mark.parametrize("name", sorted(BRAKED_ENTRY_CASES))
-def test_braked_entry_gap(name):
-    compare(*BRAKED_ENTRY_CASES[name], "regenerative", name, allow_gap=False)
 
 
 @pytest.mark.slow
