@@ -11,9 +11,12 @@ Rows, each with and without the velocity limit:
 * N seeded bench problems (`emtraj.randomcases.bench_problem(seed)`, seeds 0..N-1), planned once
   on each engine, regenerative, grouped by whether the velocity limit is active in the plan.
 
-Two times per plan: the engine's own (`Trajectory.info["solve_time_s"]`: the C call alone, or
-the Python planner's call) and the whole `emtraj.planner.plan_move()` call, which includes
-the conversion to a Trajectory.  The referee (CasADi + IPOPT, the optional `verify` extra) is
+Three times per plan: the engine's own (`Trajectory.info["solve_time_s"]`: the C call alone, or
+the Python planner's call), the whole `emtraj.planner.plan_move()` call, which includes the
+conversion to a Trajectory, and that call followed by both energies (`Trajectory.energy(True)`
+and `(False)`).  The C engine computes both exact energies (and checks the profile) inside its
+own time, the Python reference only when they are asked for, so the last time is the one that
+compares the same work.  The referee (CasADi + IPOPT, the optional `verify` extra) is
 timed K times on each paper case.  The ratios are of medians measured in this one run.
 """
 from __future__ import annotations
@@ -49,15 +52,19 @@ TARGET_OVER_PYTHON = 50.0
 TARGET_OVER_REFEREE = 500.0
 
 
+def timed_plan(motor, limits, move, planner, engine):
+    """(trajectory, engine time, whole-call time, call and both energies time), s."""
+    t0 = time.perf_counter()
+    tr = plan_move(motor, limits, move, planner, engine)
+    t1 = time.perf_counter()
+    tr.energy(True), tr.energy(False)
+    return tr, tr.info["solve_time_s"], t1 - t0, time.perf_counter() - t0
+
+
 def timed_plans(motor, limits, move, planner, engine, repeat):
-    """(engine times, whole-call times) of `repeat` plans, s."""
-    eng, call = [], []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        tr = plan_move(motor, limits, move, planner, engine)
-        call.append(time.perf_counter() - t0)
-        eng.append(tr.info["solve_time_s"])
-    return np.array(eng), np.array(call)
+    """(engine times, whole-call times, with-energies times) of `repeat` plans, s."""
+    out = [timed_plan(motor, limits, move, planner, engine)[1:] for _ in range(repeat)]
+    return tuple(np.array(x) for x in zip(*out))
 
 
 def stats(x):
@@ -80,7 +87,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=200)
     ap.add_argument("--referee", type=int, default=2)
     args = ap.parse_args()
-    rows = []  # (name, planner, vlim, engine, n, engine stats, call stats)
+    rows = []  # (name, planner, vlim, engine, n, engine stats, call stats, with-energies stats)
     referee = {}
     for planner in ("regenerative", "dissipative"):
         for vlim, tf in ((False, 0.20), (True, 0.185)):
@@ -90,8 +97,8 @@ def main():
                     continue
                 rep = args.repeat if engine == "c" or planner == "regenerative" else max(3, args.repeat // 40)
                 plan_move(MOTOR, LIMITS, mv, planner, engine)  # warm-up (imports, buffers)
-                e, c = timed_plans(MOTOR, LIMITS, mv, planner, engine, rep)
-                rows.append(("paper case", planner, vlim, engine, len(e), stats(e), stats(c)))
+                e, c, w = timed_plans(MOTOR, LIMITS, mv, planner, engine, rep)
+                rows.append(("paper case", planner, vlim, engine, len(e), stats(e), stats(c), stats(w)))
             if args.referee:
                 try:
                     from emtraj.referee import solve_referee
@@ -101,38 +108,36 @@ def main():
                 except EmtrajError as exc:  # casadi missing
                     print(f"referee skipped: {exc}", file=sys.stderr)
                     args.referee = 0
-    times = {}  # (vlim, engine) -> (engine times, call times)
+    times = {}  # (vlim, engine) -> (engine times, call times, with-energies times)
     for seed in range(args.problems):
         p = bench_problem(seed)
         if p.motor.coefficients.lam * p.move.duration > MAX_LAMBDA_TF:
             continue
         vl = None
         for engine in ("c", "python"):
-            t0 = time.perf_counter()
-            tr = plan_move(p.motor, p.limits, p.move, "regenerative", engine)
-            call = time.perf_counter() - t0
+            tr, *ts = timed_plan(p.motor, p.limits, p.move, "regenerative", engine)
             if vl is None:
                 vl = math.isfinite(p.limits.velocity) and tr.peaks()["velocity"] >= p.limits.velocity * (1 - 1e-9)
-            e, c = times.setdefault((vl, engine), ([], []))
-            e.append(tr.info["solve_time_s"])
-            c.append(call)
-    for (vl, engine), (e, c) in sorted(times.items()):
-        rows.append((f"bench problems 0..{args.problems - 1}", "regenerative", vl, engine, len(e),
-                     stats(np.array(e)), stats(np.array(c))))
+            for acc, t in zip(times.setdefault((vl, engine), ([], [], [])), ts):
+                acc.append(t)
+    for (vl, engine), ts in sorted(times.items()):
+        rows.append((f"bench problems 0..{args.problems - 1}", "regenerative", vl, engine, len(ts[0]),
+                     *(stats(np.array(t)) for t in ts)))
 
     print("| problems | planner | vlim active | engine | n | engine median | p99 | max | plan() median | p99 "
-          "| max | paper (MATLAB) | referee | paper ICLOCS2 |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, planner, vl, engine, n, es, cs in rows:
+          "| max | with energies median | p99 | max | paper (MATLAB) | referee | paper ICLOCS2 |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, planner, vl, engine, n, es, cs, ws in rows:
         key = (planner, vl)
         ref = referee.get(key) if name == "paper case" else None
         print(f"| {name} | {planner} | {'yes' if vl else 'no'} | {engine} | {n} | {fmt(es[0])} | {fmt(es[1])} | "
-              f"{fmt(es[2])} | {fmt(cs[0])} | {fmt(cs[1])} | {fmt(cs[2])} | {PAPER_MS[key]:g} ms | {fmt(ref)} | "
+              f"{fmt(es[2])} | {fmt(cs[0])} | {fmt(cs[1])} | {fmt(cs[2])} | {fmt(ws[0])} | {fmt(ws[1])} | "
+              f"{fmt(ws[2])} | {PAPER_MS[key]:g} ms | {fmt(ref)} | "
               f"{PAPER_ICLOCS_S[key]:g} s |")
     print()
     print("| problems | planner | vlim active | C engine median | C plan() median | Python / C (engine) | "
-          "Python / C (plan()) | referee / C | paper / C |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "Python / C (plan()) | Python / C (with energies) | referee / C | paper / C |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     verdicts = []
     by = {(r[0], r[1], r[2], r[3]): r for r in rows}
     for (name, planner, vl, engine), r in by.items():
@@ -142,16 +147,18 @@ def main():
         ce, cc = r[5][0], r[6][0]
         ref = referee.get((planner, vl)) if name == "paper case" else None
         print(f"| {name} | {planner} | {'yes' if vl else 'no'} | {fmt(ce)} | {fmt(cc)} | "
-              f"{ratio(py[5][0], ce) if py else ''} | {ratio(py[6][0], cc) if py else ''} | {ratio(ref, ce)} | "
+              f"{ratio(py[5][0], ce) if py else ''} | {ratio(py[6][0], cc) if py else ''} | "
+              f"{ratio(py[7][0], r[7][0]) if py else ''} | {ratio(ref, ce)} | "
               f"{ratio(PAPER_MS[(planner, vl)] * 1e-3, ce)} |")
         if planner == "regenerative":
             verdicts.append((f"{name}, vlim {'on' if vl else 'off'}", ce, cc, py[5][0] / ce if py else None,
-                             ref / ce if ref else None))
+                             py[7][0] / r[7][0] if py else None, ref / ce if ref else None))
     print()
-    for name, ce, cc, over_py, over_ref in verdicts:
+    for name, ce, cc, over_py, over_py_e, over_ref in verdicts:
         ok = [ce <= TARGET_ENGINE_S, cc <= TARGET_CALL_S, over_py is not None and over_py >= TARGET_OVER_PYTHON]
         txt = (f"regenerative, {name}: engine {fmt(ce)} (target <= {fmt(TARGET_ENGINE_S)}), plan() {fmt(cc)} "
-               f"(<= {fmt(TARGET_CALL_S)}), {over_py:,.0f}x Python (>= {TARGET_OVER_PYTHON:g}x)"
+               f"(<= {fmt(TARGET_CALL_S)}), {over_py:,.0f}x Python's engine time (>= {TARGET_OVER_PYTHON:g}x; "
+               f"{over_py_e:,.0f}x with both energies)"
                if over_py else f"regenerative, {name}: engine {fmt(ce)}, plan() {fmt(cc)}")
         if over_ref is not None:
             ok.append(over_ref >= TARGET_OVER_REFEREE)
