@@ -251,18 +251,19 @@ static int write_world(ep_arc_t *work, size_t n, const emtraj_plan_move_t *move,
     size_t need = 0, i, w = 0;
     for (i = 0; i < n; ++i) {
         ep_arc_t *a = &work[i];
+        const size_t pieces = (a->scale == 0.0 && !(a->k * a->duration > EP_MAX_ARC_KT))
+                                  ? 1 : ep_span_count(a->k, a->duration, EP_MAX_ARC_KT);
         a->p = move->start + d * a->p;
         a->v = d * a->v;
         a->a = d * a->a;
         a->j = d * a->j;
-        need += (a->scale == 0.0 && !(a->k * a->duration > EP_MAX_ARC_KT))
-                    ? 1 : ep_span_count(a->k, a->duration, EP_MAX_ARC_KT);
-    }
-    if (need > cap) {
-        snprintf(res->reason, sizeof res->reason,
-                 "the profile's %lu arcs do not fit in the caller's table of %lu",
-                 (unsigned long)need, (unsigned long)cap);
-        return EMTRAJ_PLAN_E_CAPACITY;
+        if (pieces > (size_t)cap - need) { /* need <= cap: no overflow */
+            snprintf(res->reason, sizeof res->reason,
+                     "the profile's arcs do not fit in the caller's table of %lu",
+                     (unsigned long)cap);
+            return EMTRAJ_PLAN_E_CAPACITY;
+        }
+        need += pieces;
     }
     for (i = 0; i < n; ++i) {
         const ep_arc_t *a = &work[i];
@@ -290,6 +291,17 @@ static int write_world(ep_arc_t *work, size_t n, const emtraj_plan_move_t *move,
     return 0;
 }
 
+/* profile.finish's refusal: "<planner> planner produced an invalid profile (<case>): why". */
+static int invalid_profile(emtraj_plan_result_t *res, const char *why)
+{
+    copy_text(res->reason, sizeof res->reason, res->planner);
+    append_text(res->reason, sizeof res->reason, " planner produced an invalid profile (");
+    append_text(res->reason, sizeof res->reason, res->case_name);
+    append_text(res->reason, sizeof res->reason, "): ");
+    append_text(res->reason, sizeof res->reason, why);
+    return EMTRAJ_PLAN_E_INVALID;
+}
+
 /* Steps 2-4 and the energies for one planner result; EMTRAJ_PLAN_OK or a status. */
 static int finish(ep_arc_t *work, size_t n, const emtraj_plan_motor_t *motor,
                   const emtraj_plan_limits_t *lim, const emtraj_plan_move_t *move,
@@ -304,22 +316,11 @@ static int finish(ep_arc_t *work, size_t n, const emtraj_plan_motor_t *motor,
     if (st != 0)
         return st;
     if (ep_violations_world(arcs, n_out, &m_frame, lim, move, EMTRAJ_PLAN_CHECK_TOL,
-                            check_limits, jerk_limited, why, sizeof why)) {
-        copy_text(res->reason, sizeof res->reason, res->planner);
-        append_text(res->reason, sizeof res->reason, " planner produced an invalid profile (");
-        append_text(res->reason, sizeof res->reason, res->case_name);
-        append_text(res->reason, sizeof res->reason, "): ");
-        append_text(res->reason, sizeof res->reason, why);
-        return EMTRAJ_PLAN_E_INVALID;
-    }
+                            check_limits, jerk_limited, why, sizeof why))
+        return invalid_profile(res, why);
     emtraj_plan_energies(motor, move, arcs, n_out, &res->energy_regen, &res->energy_no_regen);
-    if (!(isfinite(res->energy_regen) && isfinite(res->energy_no_regen))) {
-        copy_text(res->reason, sizeof res->reason, res->planner);
-        append_text(res->reason, sizeof res->reason, " planner produced an invalid profile (");
-        append_text(res->reason, sizeof res->reason, res->case_name);
-        append_text(res->reason, sizeof res->reason, "): its energy is not finite");
-        return EMTRAJ_PLAN_E_INVALID;
-    }
+    if (!(isfinite(res->energy_regen) && isfinite(res->energy_no_regen)))
+        return invalid_profile(res, "its energy is not finite");
     res->n_arcs = n_out;
     return EMTRAJ_PLAN_OK;
 }
@@ -330,8 +331,8 @@ static int hold(const emtraj_plan_motor_t *motor, const emtraj_plan_move_t *move
 {
     emtraj_plan_arc_t *a = arcs;
     if (cap < 1) {
-        snprintf(res->reason, sizeof res->reason,
-                 "the profile's 1 arcs do not fit in the caller's table of 0");
+        copy_text(res->reason, sizeof res->reason,
+                  "the profile's arcs do not fit in the caller's table of 0");
         return fail(res, EMTRAJ_PLAN_E_CAPACITY);
     }
     a->t0 = 0.0;

@@ -717,6 +717,39 @@ static void test_plan_regenerative_lab(void **state)
     assert_int_equal(emtraj_plan_abi_version(), EMTRAJ_PLAN_ABI_VERSION);
 }
 
+/* lambda tf = 8200: the optimal arc leaves the planner in pieces of k d <= 40, which tile the
+ * move; a table too small for them is a capacity error. */
+static void test_plan_stiff_split(void **state)
+{
+    emtraj_plan_motor_t m;
+    const emtraj_plan_limits_t lim = limits(100.0 * 3.141592653589793, 1e4, 1.5e6);
+    const emtraj_plan_move_t mv = move_of(0.0, -31.4, 150.0);
+    emtraj_plan_result_t res, ds;
+    uint32_t i;
+    (void)state;
+    m.inertia = 7.2e-5; /* the paper's numerical axis */
+    m.viscous_friction = 1e-3;
+    m.constant_torque = 0.0;
+    m.resistance = 5.0;
+    m.torque_constant = 0.27;
+    m.gravity_torque = 0.0;
+    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_DOUBLE_S, NULL, table,
+                                 EMTRAJ_PLAN_MAX_ARCS, &ds), EMTRAJ_PLAN_OK);
+    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_REGENERATIVE, NULL, table,
+                                 EMTRAJ_PLAN_MAX_ARCS, &res), EMTRAJ_PLAN_OK);
+    assert_true(res.lambda * 150.0 > 8000.0);
+    assert_true(res.n_arcs > 200);
+    for (i = 0; i < res.n_arcs; ++i) {
+        assert_true(table[i].k * table[i].duration <= EP_MAX_ARC_KT * (1.0 + 1e-12));
+        if (i > 0)
+            assert_close(table[i].t0, table[i - 1].t0 + table[i - 1].duration, 1e-12 * 150.0);
+    }
+    assert_true(res.energy_regen <= ds.energy_regen);
+    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_REGENERATIVE, NULL, table, 50,
+                                 &res), EMTRAJ_PLAN_E_CAPACITY);
+    assert_string_equal(res.reason, "the profile's arcs do not fit in the caller's table of 50");
+}
+
 /* Absurd, extreme and non-finite inputs in every field: a status and a reason, never a
  * crash (and, under the sanitizers, no undefined behaviour). */
 static void test_plan_never_crashes(void **state)
@@ -783,6 +816,7 @@ int main(void)
         cmocka_unit_test(test_plan_hold),
         cmocka_unit_test(test_plan_baselines),
         cmocka_unit_test(test_plan_regenerative_lab),
+        cmocka_unit_test(test_plan_stiff_split),
         cmocka_unit_test(test_plan_never_crashes),
     };
     return cmocka_run_group_tests_name("plan", tests, NULL, NULL);
