@@ -542,3 +542,31 @@ def test_tables_go_to_flash_on_a_teensy4(tiny, tmp_path):
                 assert rodata < table  # the emtraj_traj_t object itself
             else:
                 assert ".progmem" not in sec and rodata >= table, (mode, sec)
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is needed")
+@pytest.mark.parametrize("table_flags, eval_flags, links", [
+    ((), (), True), (("-DEMTRAJ_FLOAT",), ("-DEMTRAJ_FLOAT",), True),
+    (("-DEMTRAJ_FLOAT",), (), False), ((), ("-DEMTRAJ_FLOAT",), False)])
+def test_a_table_and_an_evaluator_of_different_precisions_do_not_link(tmp_path, table_flags, eval_flags, links):
+    """emtraj_traj_t's layout depends on emtraj_real: the evaluator's symbols carry the precision."""
+    import subprocess
+    core = ROOT / "firmware" / "core"
+    main = tmp_path / "main.c"
+    main.write_text('#include "emtraj_trajectory.h"\n'
+                    "int main(void)\n{\n    emtraj_ref_t r;\n    emtraj_real v;\n"
+                    "    return emtraj_traj_eval(&emtraj_trajectory, EMTRAJ_R(0.5), &r)\n"
+                    "        + emtraj_traj_eval_ff(&emtraj_trajectory, EMTRAJ_R(0.5), &r, &v)\n"
+                    "        + !emtraj_traj_valid(&emtraj_trajectory);\n}\n")
+    base = ["gcc", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", f"-I{core}", f"-I{ROOT / 'gen'}", "-c"]
+    subprocess.run([*base, *table_flags, str(main), "-o", str(tmp_path / "main.o")], check=True)
+    subprocess.run([*base, *eval_flags, str(core / "emtraj_traj.c"), "-o", str(tmp_path / "traj.o")], check=True)
+    res = subprocess.run(["gcc", "-o", str(tmp_path / "main"), str(tmp_path / "main.o"), str(tmp_path / "traj.o"),
+                          "-lm"], capture_output=True, text=True)
+    assert (res.returncode == 0) == links, res.stderr
+    if links:
+        assert subprocess.run([str(tmp_path / "main")]).returncode == 0  # moving (0) + moving (0) + valid
+    else:
+        suffix = "_f32" if table_flags else "_f64"
+        for f in ("emtraj_traj_eval", "emtraj_traj_eval_ff", "emtraj_traj_valid"):
+            assert f"undefined reference to `{f}{suffix}'" in res.stderr

@@ -40,8 +40,8 @@
  * cubic Hermite and two linear interpolations).  No state is kept between calls:
  * the evaluator is re-entrant and may be called from an interrupt.
  *
- * Precision: emtraj_real is float with -DEMTRAJ_FLOAT, else double (emtraj_types.h).
- * Float error bounds are derived in docs/codegen.md.
+ * Precision: emtraj_types.h decides it (float with -DEMTRAJ_FLOAT and on every Teensy 4
+ * build, else double).  Float error bounds are derived in docs/codegen.md.
  *
  * Modes (chosen by `emtraj gen --mode`, see docs/codegen.md):
  *   coeffs  a table of arcs, each stored by its midpoint state in the centred
@@ -154,6 +154,14 @@ typedef struct {
     emtraj_real last_width;    /* s, tf - (n_samples - 2) period, in (0, period] */
     const emtraj_lut_sample_t *samples;
 } emtraj_traj_t;
+
+/* The functions carry the precision in their symbol (emtraj_types.h): a table generated and
+ * compiled in one precision cannot reach an evaluator compiled in the other, whose
+ * emtraj_traj_t has another layout; the link stops at "undefined reference to
+ * emtraj_traj_eval_f32" instead. */
+#define emtraj_traj_eval EMTRAJ_PRECISION_NAME(emtraj_traj_eval)
+#define emtraj_traj_eval_ff EMTRAJ_PRECISION_NAME(emtraj_traj_eval_ff)
+#define emtraj_traj_valid EMTRAJ_PRECISION_NAME(emtraj_traj_valid)
 
 /* pos, vel, acc, jerk at t (s since the start of the move); see the top of this file. */
 int emtraj_traj_eval(const emtraj_traj_t *tr, emtraj_real t, emtraj_ref_t *out);
