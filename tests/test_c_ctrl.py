@@ -248,6 +248,16 @@ def test_teensy_sketch_compiles_against_api_stubs(adc):
     apply = ino[ino.index("static void drive_apply"):ino.index("static float read_voltage")]
     assert "emtraj_ctrl_drive_enabled(&ctrl)" in apply
     assert "digitalWriteFast(PIN_DRIVE_INHIBIT" not in ino  # active-high enable only
+    # status reports a consistent snapshot of what the tick writes
+    status = ino[ino.index("static void print_status"):ino.index("/* ---- commands")]
+    assert status.index("noInterrupts();") < status.index("c = ctrl;") < status.index("m = meter;") \
+        < status.index("interrupts();\n    snprintf")
+    # the banner goes out when the host opens the port, and on `hello`
+    assert "if (dtr && !dtr_prev)\n        print_banner();" in ino and '"hello"' in ino
+    # every pass of loop() is bounded: no draining until empty, no blocking write
+    loop = ino[ino.index("void loop()"):]
+    assert "k < COMMAND_BYTES_PER_PASS" in loop and "k < ROWS_PER_PASS" in loop
+    assert "Serial.availableForWrite() < n" in loop and "while (row_tail != row_head)" not in loop
     if shutil.which("arm-none-eabi-gcc"):
         res = subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-O2",
                               "-Wall", "-Wextra", "-Werror", "-Wdouble-promotion", "-DEMTRAJ_FLOAT", "-std=c99",

@@ -36,6 +36,8 @@ static const option_t OPTIONS[] = {
     {"supply_voltage", K_REAL, OFF(ctrl.supply_voltage), "V"},
     {"following_error_limit", K_REAL, OFF(ctrl.following_error_limit), "rad"},
     {"max_encoder_step", K_REAL, OFF(ctrl.max_encoder_step), "rad per tick"},
+    {"stop_deceleration", K_REAL, OFF(ctrl.stop_deceleration), "rad/s^2, ramp of a controlled stop"},
+    {"coulomb_deadband", K_REAL, OFF(ctrl.coulomb_deadband), "rad/s, linear zone of the Coulomb feed-forward"},
     {"plant_inertia", K_DOUBLE, OFF(plant.inertia), "kg m^2 (nan: the model's)"},
     {"plant_viscous_friction", K_DOUBLE, OFF(plant.viscous_friction), "N m s/rad"},
     {"plant_coulomb_torque", K_DOUBLE, OFF(plant.coulomb_torque), "N m (nan: C - G)"},

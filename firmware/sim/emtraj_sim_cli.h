@@ -9,7 +9,8 @@
  * with their current values).  Controller and feed-forward model: period kp ki
  * kd derivative_cutoff integral_limit output_delay inertia viscous_friction
  * constant_torque gravity_torque resistance torque_constant drive_gain
- * reference_limit supply_voltage following_error_limit max_encoder_step.
+ * reference_limit supply_voltage following_error_limit max_encoder_step
+ * stop_deceleration coulomb_deadband.
  * Plant (default: the feed-forward model, i.e. the nominal plant):
  * plant_inertia plant_viscous_friction plant_coulomb_torque
  * plant_gravity_torque plant_resistance plant_torque_constant inductance
