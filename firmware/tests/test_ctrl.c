@@ -1,7 +1,9 @@
 /*
  * test_ctrl.c - cmocka tests of firmware/core/emtraj_ctrl: feed-forward
  * exactness on the nominal plant, anti-windup, every fault cause and its
- * latch, the hold after tf, and the state machine.
+ * latch, the hold after tf, the state machine, the drive-enable rule of every
+ * state, the controlled stop (on the plant, and at rest), the count-based
+ * error far from the origin, the Coulomb deadband and the energy window.
  *
  * Stated bounds (lab flywheel model, the septic test move 0 -> 100 rad in
  * 2 s, peak 109 rad/s, 1 kHz, 10 exact plant sub-steps per tick, no noise,
