@@ -84,6 +84,24 @@ def test_no_negative_power_returns_the_regenerative_optimum():
     assert "regenerative optimum" in tr.case
 
 
+def test_narrow_negative_power_dip_is_not_the_regenerative_optimum():
+    """The regenerative optimum has P < 0 on 0.4 ms of a 92 ms move (down to -1.9 mW, peak 18 W):
+    the dissipative planner must see it (it said "no negative power" when the roots of P were
+    bracketed by sampling) and beat that profile, as the referee does (at N = 600 the referee
+    is 9e-9 below the regenerative profile and 2e-9 above the planner)."""
+    from test_regen import DIP_LIMITS, DIP_MOTOR, DIP_MOVE
+    regen = plan_regenerative(DIP_MOTOR, DIP_LIMITS, DIP_MOVE)
+    assert regen.energy(False) > regen.energy(True) * (1.0 + 1e-6)
+    tr = plan_dissipative(DIP_MOTOR, DIP_LIMITS, DIP_MOVE)
+    sampled_check(tr)
+    assert "no negative power" not in tr.case
+    assert tr.structure == ["jerk_up", "accel", "optimal", "coast", "jerk_down", "short", "optimal",
+                            "decel", "jerk_up"]
+    assert tr.energy(False) < regen.energy(False) * (1.0 - 1e-8)
+    ref = solve_referee(DIP_MOTOR, DIP_LIMITS, DIP_MOVE, regenerative=False)
+    assert tr.energy(False) <= ref.energy_J
+
+
 def test_without_jerk_and_acceleration_limits():
     """No jerk or acceleration limit (the acceleration steps at both ends): the arc, the
     coast, zero-voltage braking and a second arc -- the referee's optimum (it was a flagged

@@ -323,3 +323,78 @@ def test_braked_entry_with_a_final_jerk_up_piece_against_referee(seed):
     assert tr.structure[:4] == ["jerk_up", "jerk_down", "jerk_up", "optimal"]
     ref = solve_referee(p.motor, p.limits, p.move, True)
     assert tr.energy(True) <= ref.energy_J * (1.0 + 1e-6)
+
+
+# An axis and move whose regenerative optimum has P < 0 on 0.4 ms only (0.0471-0.0476 s, down to
+# -1.9 mW against a peak of 18 W), inside one optimal arc of 44 ms.
+DIP_MOTOR = Motor(0.0005798457021794742, 0.0014008451423965721, 0.0, 12.290911544292022, 0.07949804968830972)
+DIP_LIMITS = Limits(10.333747883142959, 160.83377049240715, 7440.274121058222)
+DIP_MOVE = Move(19.523507451861278, 19.701440794458946, 0.09166110209484823)
+
+
+def dense_positive_energy(tr, arc, n=4000):
+    """The integral of max(P, 0) over an arc by adaptive quadrature on n equal pieces."""
+    f = lambda t: max(float(tr.power(t)[0]), 0.0)  # noqa: E731
+    edges = np.linspace(arc.t0, arc.t1, n + 1)
+    return sum(quad(f, lo, hi, epsabs=0, epsrel=1e-13)[0] for lo, hi in zip(edges[:-1], edges[1:]))
+
+
+def test_narrow_negative_power_dip_is_found():
+    tr = plan_regenerative(DIP_MOTOR, DIP_LIMITS, DIP_MOVE)
+    (arc,) = [a for a in tr.arcs if a.kind == "optimal"]
+    roots = [arc.t_mid + s for s in tr.power_roots(arc)]
+    assert len(roots) == 2 and 0.04709 < roots[0] < 0.04711 and 0.04756 < roots[1] < 0.04757
+    for t in roots:  # each is a sign change of P, to rounding
+        p = tr.power(np.array([t - 1e-9, t + 1e-9]))
+        assert p[0] * p[1] < 0.0
+    ref = sum(dense_positive_energy(tr, a) if a.k > 0 else
+              quad(lambda t: max(float(tr.power(t)[0]), 0.0), a.t0, a.t1, epsabs=0, epsrel=1e-13, limit=200)[0]
+              for a in tr.arcs)
+    assert tr.energy(False) == pytest.approx(ref, rel=1e-12)
+    assert tr.energy(False) > tr.energy(True) * (1.0 + 1e-6)  # the dip's generated energy
+
+
+def _arc_with_torque_roots(rng, m, k, s1, s2, scale):
+    """An arc of rate k whose torque is zero exactly at local times s1, s2: z tau is a quadratic in
+    z = e^{k s} (trajectory module doc), here scale (z - z1)(z - z2)."""
+    from emtraj.arcs import Arc
+    z1, z2 = math.exp(k * s1), math.exp(k * s2)
+    t2, t1, t0 = scale, -scale * (z1 + z2), scale * z1 * z2
+    A = t2 / (m.inertia + m.viscous_friction / k)
+    B = t0 / (m.inertia - m.viscous_friction / k)
+    v0 = (t1 - m.constant_torque) / m.viscous_friction
+    ac, jc = A + B, k * (A - B)
+    return Arc("optimal", 0.0, 0.0, k, 0.0, v0 + jc / (k * k), ac, jc)
+
+
+@pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")  # kinks of random arcs' P
+def test_power_roots_of_exponential_arcs_against_quadrature():
+    """max(P, 0) on k > 0 arcs: 60 random arcs, and 60 built with a torque dip of 1e-3 to 1e-6
+    of the arc's length (or a torque that touches zero), against adaptive quadrature."""
+    from dataclasses import replace
+    from emtraj.trajectory import Trajectory
+    rng = np.random.default_rng(11)
+    for i in range(120):
+        m = Motor(10 ** rng.uniform(-6, -3), 10 ** rng.uniform(-6, -3), 10 ** rng.uniform(-4, -2) * rng.integers(0, 2),
+                  10 ** rng.uniform(-1, 1.5), 10 ** rng.uniform(-2, 0))
+        k = m.coefficients.lam * 10 ** rng.uniform(-0.5, 0.5)
+        h = 10 ** rng.uniform(-1, 1) / k
+        if i < 60:
+            from emtraj.arcs import Arc
+            arc = Arc("optimal", 0.0, 0.0, k, 0.0, rng.normal() * 50, rng.normal() * 500, rng.normal() * 500 * k)
+            dips = []
+        else:
+            s1 = rng.uniform(-0.8, 0.8) * h
+            s2 = s1 + (0.0 if i % 10 == 0 else 2.0 * h * 10 ** rng.uniform(-6, -3))
+            arc = _arc_with_torque_roots(rng, m, k, s1, s2, 10 ** rng.uniform(-4, 0))
+            dips = [s1, s2]
+        arc = replace(arc, duration=2.0 * h)
+        tr = Trajectory([arc], m, Limits(), Move(0.0, 1.0, 2.0 * h), "regenerative", "", 0.0)
+        f = lambda s: max(float(m.power(arc.state(s)[1], arc.state(s)[2])), 0.0)  # noqa: E731
+        edges = sorted(set(np.linspace(-h, h, 401)) | set(dips))
+        ref = sum(quad(f, lo, hi, epsabs=0, epsrel=1e-13, limit=200)[0] for lo, hi in zip(edges[:-1], edges[1:]))
+        scale = quad(lambda s: abs(float(m.power(arc.state(s)[1], arc.state(s)[2]))), -h, h, limit=200)[0]
+        assert tr.energy(False) == pytest.approx(ref, rel=1e-11, abs=1e-13 * scale), i
+        if dips and dips[1] > dips[0]:  # both ends of the dip are found (to a fraction of its width:
+            w = dips[1] - dips[0]  # the torque is a sum of large terms there, so that well posed)
+            assert len([r for r in tr.power_roots(arc) if dips[0] - 0.1 * w < r < dips[1] + 0.1 * w]) == 2, i

@@ -7,10 +7,33 @@ short enough (k * length <= 1/2) that the rule is exact to rounding: on an arc
 P is a combination of exp(+-k s), exp(+-2 k s) and polynomials of degree <= 4,
 and a 16-point rule integrates exp(2 k s) over such an interval with a relative
 error below 1e-30.  Without regeneration the cost max(P, 0) has kinks where P
-changes sign; the roots of P are bracketed on each arc and refined with
-brentq, and each positive piece is integrated with the same rule.  Both
-accountings are therefore exact to ~1e-13 relative, which the test suite
-checks against scipy.integrate.quad.
+changes sign, and every sign change is found in closed form, so none can be
+missed however narrow the dip (`exp_arc_factor_roots`, `poly_positive_energy`):
+
+P = tau w, with the torque tau = I a + F v + C and w = v + (Ra/kt^2) tau = v_a/kt,
+in the move frame, and P changes sign only where tau or w does.  On an arc with
+k > 0, with z = e^{k s} and the centred state (v_c, a_c, j_c) at s = 0,
+
+    a(s) = A z + B/z,   v(s) = v0 + (A z - B/z)/k,
+    A = (a_c + j_c/k)/2,  B = (a_c - j_c/k)/2,  v0 = v_c - j_c/k^2
+
+(the cosh/sinh basis of `emtraj.arcs` written in exponentials), so
+
+    z tau = A (I + F/k) z^2 + (F v0 + C) z + B (I - F/k)
+    z w   = (A/k + kr A (I + F/k)) z^2 + (v0 + kr (F v0 + C)) z + (kr B (I - F/k) - B/k)
+
+with kr = Ra/kt^2: two quadratics in z > 0, so tau and w have at most two sign
+changes each on an arc, at the logs of the quadratics' positive roots
+(`arcs.log_positive_quadratic_roots`).  Those inside the arc are polished by
+brentq on tau or w from the stable evaluation `Arc.state` (the closed-form
+coefficients can lose digits to cancellation in A or B; the root of the centred
+evaluation cannot): the bracket grows from 1e-12 of the arc about the
+closed-form root by x8 until the factor changes sign.  A root with no sign
+change in reach (a double root: tau or w touches zero) stays as a cut, which
+does no harm.  On k = 0 arcs tau and w are quadratics in s (closed form,
+`poly_positive_energy`).  Each positive piece is integrated with the same
+rule.  Both accountings are therefore exact to ~1e-13 relative, which the test
+suite checks against scipy.integrate.quad.
 """
 from __future__ import annotations
 
@@ -20,14 +43,16 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .arcs import Arc, real_quadratic_roots
+from .arcs import ENERGY_MAX_KH, Arc, log_positive_quadratic_roots, real_quadratic_roots
 from .model import Motor
 
 GL_NODES, GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
 # Sub-interval criterion for the quadrature: k * length <= GL_MAX_KL.
 GL_MAX_KL = 0.5
-# Samples per sub-interval used to bracket sign changes of P.
-ROOT_SCAN = 48
+# Polishing a closed-form root of tau or w (module doc): the first half-width of the bracket,
+# relative to the arc's duration, and its growth factor.
+ROOT_BRACKET_START = 1e-12
+ROOT_BRACKET_GROWTH = 8.0
 
 
 @dataclass(frozen=True)
@@ -163,26 +188,29 @@ class Trajectory:
         return poly_positive_energy(self._frame_motor, d * arc.v, d * arc.a, d * arc.j, 0.5 * arc.duration)
 
     def power_roots(self, arc: Arc) -> list[float]:
-        """Sign changes of P inside an arc (local times), refined with brentq."""
-        roots = []
-        grid = self._arc_pieces(arc)
-        scan = np.concatenate([np.linspace(grid[i], grid[i + 1], ROOT_SCAN, endpoint=False)
-                               for i in range(len(grid) - 1)] + [grid[-1:]])
-        p = self._arc_power(arc, scan)
-        scale = max(float(np.max(np.abs(p))), self._power_scale())
-        sign = np.sign(np.where(np.abs(p) <= 1e-13 * scale, 0.0, p))
-        f = lambda s: self.power_at(*arc.state(s)[1:3])  # noqa: E731
-        for i in range(len(scan) - 1):
-            if sign[i] * sign[i + 1] < 0 and f(scan[i]) * f(scan[i + 1]) < 0:
-                roots.append(brentq(f, scan[i], scan[i + 1], xtol=1e-15, rtol=8.9e-16))
-        return roots
+        """The local times inside an arc where P may change sign: the roots of the torque and
+        of w = v_a/kt, in closed form (module doc), polished when k > 0."""
+        h = 0.5 * arc.duration
+        d, m = self._dir, self._frame_motor
+        if arc.k == 0.0:
+            return sorted(r for rs in poly_factor_roots(m, d * arc.v, d * arc.a, d * arc.j, h) for r in rs)
+        if arc.k * h > ENERGY_MAX_KH:  # z^2 = e^{2 k s} would overflow: piece by piece
+            pieces = arc.span(arc.kind, arc.t0, -h, arc.duration)
+            return [piece.t_mid - arc.t_mid + s for piece in pieces for s in self.power_roots(piece)]
+        kr = m.resistance / m.torque_constant ** 2
 
-    def _power_scale(self) -> float:
-        """Peak |P| at the arc ends: the scale below which P counts as zero."""
-        if "_pscale" not in self.info:
-            vals = [abs(self.power_at(*st[1:3])) for a in self.arcs for st in (a.start_state(), a.end_state())]
-            self.info["_pscale"] = max(vals, default=0.0)
-        return self.info["_pscale"]
+        def tau(s):
+            _, v, a, _ = arc.state(s)
+            return float(m.torque(d * v, d * a))
+
+        def w(s):
+            _, v, a, _ = arc.state(s)
+            return d * v + kr * float(m.torque(d * v, d * a))
+
+        roots = []
+        for factor, guesses in zip((tau, w), exp_arc_factor_roots(m, d * arc.v, d * arc.a, d * arc.j, arc.k, h)):
+            roots += [polish_root(factor, s, -h, h) for s in guesses]
+        return sorted(roots)
 
     def energy(self, regenerative: bool) -> float:
         """Electric energy, J: the integral of P (regenerative) or of max(P, 0)."""
@@ -295,16 +323,12 @@ def poly_positive_energy(m: Motor, vc: float, ac: float, jc: float, h: float) ->
     pieces of one sign; the positive ones are integrated exactly with the quartic's
     antiderivative (Horner).
     """
-    kr = m.resistance / m.torque_constant ** 2
-    t0 = m.inertia * ac + m.viscous_friction * vc + m.constant_torque
-    t1 = m.inertia * jc + m.viscous_friction * ac
-    t2 = 0.5 * m.viscous_friction * jc
-    w0, w1, w2 = vc + kr * t0, ac + kr * t1, 0.5 * jc + kr * t2
+    (t0, t1, t2), (w0, w1, w2) = _poly_factors(m, vc, ac, jc)
     p = (t0 * w0, t0 * w1 + t1 * w0, t0 * w2 + t1 * w1 + t2 * w0, t1 * w2 + t2 * w1, t2 * w2)
     if not any(p):
         return 0.0
-    cuts = sorted([-h, h] + [r for r in real_quadratic_roots(t2, t1, t0) + real_quadratic_roots(w2, w1, w0)
-                             if -h < r < h])
+    tau_roots, w_roots = poly_factor_roots(m, vc, ac, jc, h)
+    cuts = sorted([-h, h] + tau_roots + w_roots)
 
     def power(x):
         return (((p[4] * x + p[3]) * x + p[2]) * x + p[1]) * x + p[0]
@@ -317,3 +341,58 @@ def poly_positive_energy(m: Motor, vc: float, ac: float, jc: float, h: float) ->
         if hi > lo and power(0.5 * (lo + hi)) > 0.0:
             total += anti(hi) - anti(lo)
     return float(total)
+
+
+def exp_arc_factor_roots(m: Motor, vc: float, ac: float, jc: float, k: float, h: float):
+    """The roots in s in (-h, h) of the torque tau and of w = v + (Ra/kt^2) tau on an arc with
+    rate k > 0 and centred state (vc, ac, jc), move frame: ([tau roots], [w roots]).
+
+    z tau and z w are quadratics in z = e^{k s} (module doc); their positive roots are every
+    sign change of the two factors, so of P = tau w."""
+    kr = m.resistance / m.torque_constant ** 2
+    A, B = 0.5 * (ac + jc / k), 0.5 * (ac - jc / k)
+    v0 = vc - jc / (k * k)
+    t2, t1, t0 = A * (m.inertia + m.viscous_friction / k), m.viscous_friction * v0 + m.constant_torque, \
+        B * (m.inertia - m.viscous_friction / k)
+    w2, w1, w0 = A / k + kr * t2, v0 + kr * t1, kr * t0 - B / k
+    out = []
+    for c2, c1, c0 in ((t2, t1, t0), (w2, w1, w0)):
+        out.append([lz / k for lz in log_positive_quadratic_roots(c2, c1, c0) if -h < lz / k < h])
+    return out
+
+
+def polish_root(f, s: float, lo: float, hi: float) -> float:
+    """The root of f next to its estimate s in [lo, hi], by brentq on the nearest bracket: the
+    half-width grows from ROOT_BRACKET_START (hi - lo) by ROOT_BRACKET_GROWTH until f changes
+    sign on one side of s.  Without a sign change in reach (f touches zero), s itself."""
+    fs = f(s)
+    if fs == 0.0:
+        return s
+    span = hi - lo
+    half = ROOT_BRACKET_START * span
+    while True:
+        a, b = max(lo, s - half), min(hi, s + half)
+        fa, fb = f(a), f(b)
+        if fa * fs < 0.0:
+            return brentq(f, a, s, xtol=1e-15 * span, rtol=8.9e-16)
+        if fs * fb < 0.0:
+            return brentq(f, s, b, xtol=1e-15 * span, rtol=8.9e-16)
+        if a == lo and b == hi:
+            return s
+        half *= ROOT_BRACKET_GROWTH
+
+
+def _poly_factors(m: Motor, vc: float, ac: float, jc: float):
+    """Coefficients (c0, c1, c2) in s of tau and of w = v + (Ra/kt^2) tau on a k = 0 arc."""
+    kr = m.resistance / m.torque_constant ** 2
+    t0 = m.inertia * ac + m.viscous_friction * vc + m.constant_torque
+    t1 = m.inertia * jc + m.viscous_friction * ac
+    t2 = 0.5 * m.viscous_friction * jc
+    return (t0, t1, t2), (vc + kr * t0, ac + kr * t1, 0.5 * jc + kr * t2)
+
+
+def poly_factor_roots(m: Motor, vc: float, ac: float, jc: float, h: float):
+    """The roots in s in (-h, h) of tau and of w on a k = 0 arc (quadratics in s), move frame:
+    ([tau roots], [w roots])."""
+    return [[r for r in real_quadratic_roots(c2, c1, c0) if -h < r < h]
+            for c0, c1, c2 in _poly_factors(m, vc, ac, jc)]
