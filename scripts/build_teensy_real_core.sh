@@ -17,9 +17,9 @@
 # or the same through TEENSY_CORES, TEENSY_SPI, TEENSY_QUADENCODER, EMTRAJ_GEN, TEENSY_BUILD_DIR
 # and JOBS (default 2).
 # --cores takes the checkout or its teensy4/ folder.  --gen is the folder of the generated
-# headers (default gen/; `emtraj gen AXIS --out DIR`, or the excitation with `emtraj flash --gen
-# AXIS --excite --dry-run`, which renders into gen/).  Everything is built under --out (default
-# /tmp/emtraj-teensy41-build); the core's archive is reused while its flags and files are unchanged.
+# headers (default gen/; any `emtraj gen AXIS --out DIR`, or the identification excitation, see
+# docs/firmware.md).  Everything is built under --out (default /tmp/emtraj-teensy41-build); the
+# core's archive is reused while its flags and files are unchanged.
 # EMTRAJ_EXTRA_CFLAGS adds flags to this repository's sources (e.g. -DEMTRAJ_TABLE_ATTR= puts the
 # generated tables back into RAM, to see what EMTRAJ_TABLE_ATTR saves).
 #
