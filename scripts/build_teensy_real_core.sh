@@ -98,7 +98,7 @@ CXXONLY="$CXXONLY -Wno-error=narrowing"
 # Our sources: the project's warnings (what platformio.ini's build_src_flags give), as errors in C.
 # The precision is whatever firmware/core's headers select; EMTRAJ_EXTRA_CFLAGS adds flags.
 OUR_C="-std=c99 -pedantic -Wextra -Wdouble-promotion -Werror ${EMTRAJ_EXTRA_CFLAGS:-}"
-OUR_CXX="-Wextra ${EMTRAJ_EXTRA_CFLAGS:-}"
+OUR_CXX="-Wextra -Wdouble-promotion ${EMTRAJ_EXTRA_CFLAGS:-}"
 INC_FW="-I$CORES -I$SPI_DIR -I$QENC_DIR"
 INC_OURS="-I$CORE_LIB -I$GEN -I$SKETCH"
 
