@@ -106,16 +106,16 @@ class CEngine:
         self.max_arcs = int(_define("EMTRAJ_PLAN_MAX_ARCS"))
         self.profile = int(_define("EMTRAJ_PROFILE_REGENERATIVE"))
         self.lib.emtraj_plan.restype = ctypes.c_int
-        self.lib.emtraj_plan.argtypes = [ctypes.POINTER(_Motor), ctypes.POINTER(_Limits), ctypes.POINTER(_Move),
-                                         ctypes.c_int, ctypes.c_void_p, ctypes.POINTER(_Arc), ctypes.c_uint32,
-                                         ctypes.POINTER(self.Result)]
+        self.lib.emtraj_plan.argtypes = [
+            ctypes.POINTER(_Motor), ctypes.POINTER(_Limits), ctypes.POINTER(_Move), ctypes.c_int,
+            ctypes.c_void_p, ctypes.POINTER(_Arc), ctypes.c_uint32, ctypes.POINTER(self.Result)]
         self.arcs = (_Arc * self.max_arcs)()
 
     def plan(self, motor: Motor, limits: Limits, move: Move):
         res = self.Result()
         st = self.lib.emtraj_plan(
-            ctypes.byref(_Motor(motor.inertia, motor.viscous_friction, motor.constant_torque, motor.resistance,
-                                motor.torque_constant, motor.gravity_torque)),
+            ctypes.byref(_Motor(motor.inertia, motor.viscous_friction, motor.constant_torque,
+                                motor.resistance, motor.torque_constant, motor.gravity_torque)),
             ctypes.byref(_Limits(limits.velocity, limits.acceleration, limits.jerk)),
             ctypes.byref(_Move(move.start, move.end, move.duration)), self.profile, None, self.arcs,
             self.max_arcs, ctypes.byref(res))
@@ -226,7 +226,8 @@ def special_problems(slow=False):
             tag = f"{name} {'+' if d > 0 else '-'}"
             out += [(f"{tag} {r} t_min", m, lim, mv(r * tm))
                     for r in (1.001, 1.003, 1.01, 1.02, 1.05, 1.2, 2.0, 5.0)]
-            out += [(f"{tag} F = 0 {r} t_min", replace(m, viscous_friction=0.0), lim, mv(r * tm)) for r in (1.01, 1.3)]
+            out += [(f"{tag} F = 0 {r} t_min", replace(m, viscous_friction=0.0), lim, mv(r * tm))
+                    for r in (1.01, 1.3)]
             out += [(f"{tag} hoist {r} t_min", hoist, lim, mv(r * tm)) for r in (1.02, 1.5)]
             out.append((f"{tag} no limits", m, Limits(), mv(0.2)))
             for key, one in (("velocity", Limits(velocity=lim.velocity)),
@@ -243,8 +244,8 @@ def special_problems(slow=False):
                     # over hundreds of pieces): one of each in the default run, all when slow
                     if lam_tf > 1e3 and not slow and (name, d, r) != ("numerical", +1, 1.01):
                         continue
-                    out.append((f"{tag} stiff lambda tf {lam_tf:g}, {r} t_min", _stiff_motor(m, lam_tf, r * tm),
-                                lim, mv(r * tm)))
+                    out.append((f"{tag} stiff lambda tf {lam_tf:g}, {r} t_min",
+                                _stiff_motor(m, lam_tf, r * tm), lim, mv(r * tm)))
             # refusals and the hold
             out += [(f"{tag} at t_min", m, lim, mv(tm)),
                     (f"{tag} lambda tf 3e4", _stiff_motor(m, 3e4, 2.0 * tm), lim, mv(2.0 * tm)),
@@ -281,7 +282,8 @@ def test_random_problems(engine):
 
 
 def test_bench_problems(engine):
-    run(engine, [_problem(bench_problem(s)) for s in range(BENCH_DEFAULT)], f"bench_problem 0-{BENCH_DEFAULT - 1}")
+    run(engine, [_problem(bench_problem(s)) for s in range(BENCH_DEFAULT)],
+        f"bench_problem 0-{BENCH_DEFAULT - 1}")
 
 
 @pytest.mark.slow

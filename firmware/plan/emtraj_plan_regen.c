@@ -63,6 +63,7 @@
 #include <string.h>
 
 #include "emtraj_plan_internal.h"
+#include "emtraj_plan_dissip.h"
 
 /* Root tolerances (regen._brentq): xtol = RS_XTOL tf (s), rtol (dimensionless). */
 #define RS_XTOL 1e-30
@@ -82,10 +83,10 @@
 #define RS_BISECTIONS 32
 /* A best r within this of -1 (dimensionless) goes on along td. */
 #define RS_R_ON_TD 1e-6
-/* Arcs of one solution before splitting: two halves of at most 4 chain segments and
- * ceil(lambda h / 600) probe pieces, a centre of ceil(2 lambda h / 600) pieces; with lambda tf
- * <= EMTRAJ_PLAN_MAX_LAMBDA_TF = 2e4 at most 2 (4 + 17) + 1 = 43 or 4 + 34 + 4 = 42. */
-#define RS_SCRATCH_ARCS 64
+/* The first half of a solution, before splitting: at most 4 chain segments and ceil(lambda h
+ * / 600) probe pieces, 4 + 17 with lambda tf <= EMTRAJ_PLAN_MAX_LAMBDA_TF = 2e4 (the energy
+ * of a member holds only this half; the output table is the caller's). */
+#define RS_HALF_ARCS 24
 
 enum { RS_A, RS_AV, RS_B, RS_BV };
 static const char *const RS_NAMES[] = {"A", "A+v", "B", "B+v"};
@@ -93,6 +94,7 @@ static const char *const RS_NAMES[] = {"A", "A+v", "B", "B+v"};
 /* The solver's constants (RegenSolver.__init__). */
 typedef struct {
     const emtraj_plan_motor_t *motor; /* move frame */
+    ep_coef_t coef;                   /* its coefficients of Eq. 5 */
     double lam;                       /* 1/s, lambda = sqrt(Q/R) */
     double vlim, alim, jlim;          /* rad/s, rad/s^2, rad/s^3 (INFINITY: none) */
     double D, tf;                     /* rad, s */
@@ -264,6 +266,35 @@ static void start_segments(const rs_t *rs, double ts, rs_sol_t *sol)
     }
 }
 
+/* RegenSolver.start_state / start_segments for the dissipative planner (emtraj_plan_dissip.h):
+ * the same start, given only the limits it depends on. */
+static rs_t start_solver(double jlim, double alim)
+{
+    rs_t rs;
+    memset(&rs, 0, sizeof rs);
+    rs.jlim = jlim;
+    rs.alim = alim;
+    rs.t1 = isfinite(jlim) ? alim / jlim : 0.0;
+    return rs;
+}
+
+void ep_regen_start_state(double jlim, double alim, double ts, double avp[3])
+{
+    const rs_t rs = start_solver(jlim, alim);
+    start_state(&rs, ts, &avp[0], &avp[1], &avp[2]);
+}
+
+size_t ep_regen_start_segments(double jlim, double alim, double ts, ep_seg_t segs[2])
+{
+    const rs_t rs = start_solver(jlim, alim);
+    rs_sol_t sol;
+    start_segments(&rs, ts, &sol);
+    segs[0] = sol.seg[0];
+    if (sol.nseg > 1)
+        segs[1] = sol.seg[1];
+    return sol.nseg;
+}
+
 static double residual_A(const rs_t *rs, double ts, const void *arg)
 {
     const double h = 0.5 * rs->tf - ts;
@@ -416,7 +447,7 @@ static int solve_Av(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
     return 0;
 }
 
-/* ---- structure B: braked entry ---------------------------------------------------------------- */
+/* ---- structure B: braked entry ------------------------------------------------------------- */
 
 /* tanh(lambda h)/lambda: the entry ratio c of the jerk-continuous junction (r = 1). */
 static double entry_ratio_B(const rs_t *rs, double h)
@@ -506,7 +537,10 @@ static void member_B(const rs_t *rs, double h, double r, int cruise, double td, 
     ep_chain_end(sol->seg, 3, 0.0, 0.0, 0.0, entry);
     v_b = entry[1];
     a_b = entry[2];
-    sol->v_peak = a_b < 0.0 ? v_b + 0.5 * a_b * a_b / rs->jlim : (sol->vm > end[1] ? sol->vm : end[1]);
+    if (a_b < 0.0)
+        sol->v_peak = v_b + 0.5 * a_b * a_b / rs->jlim;
+    else /* Python's max(v, vm) */
+        sol->v_peak = sol->vm > end[1] ? sol->vm : end[1];
     sol->a_low = (c - td < c ? c - td : c) * rs->jlim;
     sol->structure = cruise ? RS_BV : RS_B;
     sol->ts = pieces_sum(sol->pieces);
@@ -660,14 +694,52 @@ static size_t build_arcs(const rs_t *rs, const rs_sol_t *sol, ep_arc_t *out, siz
     return n + n_half;
 }
 
-/* Regenerative energy of a move-frame solution, J (NAN when its arcs do not fit). */
+/* Regenerative energy of a move-frame solution, J (RegenSolver.energy): the closed-form
+ * integral of P over the arcs of build_arcs, summed in their order, but with only the half
+ * held (the centre pieces and the mirrored half are integrated as they are made, so that
+ * the stack holds RS_HALF_ARCS arcs, not the whole table).  NAN when the half does not fit. */
 static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
 {
-    ep_arc_t buf[RS_SCRATCH_ARCS];
-    const size_t n = build_arcs(rs, sol, buf, RS_SCRATCH_ARCS);
-    if (n == 0)
+    const double tf = rs->tf, D = rs->D, lam = rs->lam;
+    const double ts = sol->ts, h = sol->h, jm = sol->jm, vm = sol->vm, E = sol->scale;
+    const int plus_v = sol->structure == RS_AV || sol->structure == RS_BV;
+    const int whole_centre = sol->cruise <= 0.0 && !plus_v;
+    ep_arc_t half[RS_HALF_ARCS];
+    size_t n_half, n, i;
+    double total = 0.0;
+    if (sol->nseg > RS_HALF_ARCS)
         return (double)NAN;
-    return ep_energy_regen(buf, n, rs->motor);
+    n_half = ep_chain_arcs(sol->seg, sol->nseg, 0.0, 0.0, 0.0, 0.0, half, RS_HALF_ARCS);
+    if (!whole_centre && h > 0.0) {
+        const ep_arc_t probe = rs_arc(EMTRAJ_PLAN_ARC_OPTIMAL, ts, h, lam,
+                                      0.5 * D - 0.5 * sol->cruise * vm, vm, 0.0, jm, E);
+        n = ep_span_count(lam, h, 0.0);
+        if (n > RS_HALF_ARCS - n_half)
+            return (double)NAN;
+        for (i = 0; i < n; ++i)
+            half[n_half++] = ep_span_piece(&probe, EMTRAJ_PLAN_ARC_OPTIMAL, ts, -h, h, n, i);
+    }
+    for (i = 0; i < n_half; ++i)
+        total += ep_arc_regen_energy(&half[i], &rs->coef);
+    if (whole_centre && h > 0.0) {
+        const ep_arc_t centre = rs_arc(EMTRAJ_PLAN_ARC_OPTIMAL, ts, 2.0 * h, lam, 0.5 * D, vm, 0.0,
+                                       jm, E);
+        n = ep_span_count(lam, 2.0 * h, 0.0);
+        for (i = 0; i < n; ++i) {
+            const ep_arc_t piece = ep_span_piece(&centre, EMTRAJ_PLAN_ARC_OPTIMAL, ts, -h, 2.0 * h,
+                                                 n, i);
+            total += ep_arc_regen_energy(&piece, &rs->coef);
+        }
+    } else if (!whole_centre && sol->cruise > 0.0) {
+        const ep_arc_t cruise = rs_arc(EMTRAJ_PLAN_ARC_CRUISE, ts + h, sol->cruise, 0.0, 0.5 * D,
+                                       vm, 0.0, 0.0, 0.0);
+        total += ep_arc_regen_energy(&cruise, &rs->coef);
+    }
+    for (i = n_half; i-- > 0;) {
+        const ep_arc_t mirrored = ep_mirror_arc(&half[i], tf, D);
+        total += ep_arc_regen_energy(&mirrored, &rs->coef);
+    }
+    return total;
 }
 
 /* ---- the braked-entry minimisations --------------------------------------------------------- */
@@ -869,7 +941,7 @@ static int solve_B(const rs_t *rs, rs_sol_t *best, rs_err_t *err)
     return 0;
 }
 
-/* ---- driver ----------------------------------------------------------------------------------- */
+/* ---- driver -------------------------------------------------------------------------------- */
 
 static int rs_solve(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
 {
@@ -922,11 +994,10 @@ int ep_plan_regenerative(const emtraj_plan_motor_t *m_frame, const emtraj_plan_l
     rs_t rs;
     rs_sol_t sol;
     rs_err_t err;
-    ep_coef_t coef;
     size_t n;
-    ep_coefficients(m_frame, &coef);
+    ep_coefficients(m_frame, &rs.coef);
     rs.motor = m_frame;
-    rs.lam = sqrt(coef.Q / coef.R);
+    rs.lam = sqrt(rs.coef.Q / rs.coef.R);
     rs.vlim = lim->velocity;
     rs.alim = lim->acceleration;
     rs.jlim = lim->jerk;
