@@ -23,24 +23,29 @@
  *   With z = e^{k s}, z f is a quadratic in z (the form a = A z + B/z, v = v0 + (A z -
  *   B/z)/k with A, B = (a_c +- j_c/k)/2, v0 = v_c - j_c/k^2), so f has at most two real
  *   roots and all of them are its roots in closed form: P cannot change sign anywhere
- *   else, however narrow a dip.  The quadratic is solved in sigma = (z - 1)/kappa, for
- *   kappa = +k (the roots with s >= 0) and kappa = -k (s <= 0):
- *       z f = ((f2 + kappa f1) sigma^2 + 2 (f1 + kappa f0) sigma + 2 f0) / 2,
+ *   else, however narrow a dip.  The quadratic is solved in sigma = (z - 1)/kappa
+ *   (substituting z = 1 + kappa sigma, with S1 = (z - 1/z)/(2 kappa) and
+ *   C2 = (z - 1)^2/(2 kappa^2 z)), for kappa = +k (the roots with s >= 0) and kappa = -k
+ *   (s <= 0):
+ *       2 z f = (f2 + kappa f1) sigma^2 + 2 (f1 + kappa f0) sigma + 2 f0,
  *       s = log1p(kappa sigma)/kappa,
  *   which holds the roots to rounding both when k h is small (z near 1: the z form would
- *   lose eps/(k h)) and when it is large (z near 0 on the other side).  Each root inside
- *   the arc is polished by Newton's method on the stable evaluation (ep_arc_state) to a
- *   few ulp of s.  Rounding can merge two roots only when they are within about
- *   4 sqrt(eps) |sigma| of each other, where f stays within eps of its scale: the energy
- *   it moves is below eps^1.5 of the arc's.  The cuts (the roots and the grid below) split
- *   the arc into pieces of one sign; P is evaluated at each piece's middle and every
- *   positive one is integrated with 16-point Gauss-Legendre on sub-intervals of
- *   k length <= 1/2 (trajectory.py's grid; each node from the state at the piece's middle
- *   in the centred basis, whose node values are shared by all whole sub-intervals): P is a combination of e^{+-k s}, e^{+-2 k s}
+ *   lose eps/(k h) of h, and its coefficient v0 cancels) and when it is large (z near 0 on
+ *   the other side).  Each root inside the arc is polished by Newton's method on the stable
+ *   evaluation (ep_arc_state) to a few ulp of s.  Rounding can merge two roots only when
+ *   they are within about 4 sqrt(eps) |sigma| of each other, where f stays within eps of
+ *   its scale: the energy it moves is below eps^1.5 of the arc's.
+ *
+ *   The cuts (the roots and the grid below) split the arc into pieces of one sign; P is
+ *   evaluated at each piece's middle, and every positive piece is integrated with 16-point
+ *   Gauss-Legendre on sub-intervals of k length <= 1/2 (trajectory.py's grid), each node
+ *   from the state at the piece's middle in the centred basis (the node values of the basis
+ *   are shared by all whole sub-intervals).  P is a combination of e^{+-k s}, e^{+-2 k s}
  *   and 1, which the rule integrates there to about 1e-30 relative, so the energy is exact
- *   to rounding (~1e-14 relative).  Stiff (scaled) arcs and arcs of k d > 40 are taken
- *   piece by piece (k d <= 40), each from the state at its own midpoint, so nothing
- *   overflows.  Coast (tau = 0) and short (v_a = 0) arcs have P = 0 exactly: 0.
+ *   to rounding (~1e-14 relative).  Stiff (scaled) arcs and arcs of k d > 40 are taken piece
+ *   by piece (k d <= 40), each from the state at its own midpoint, so nothing overflows.
+ *
+ *   Coast (tau = 0) and short (v_a = 0) arcs have P = 0 exactly: 0.
  */
 #include <math.h>
 
