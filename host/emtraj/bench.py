@@ -1,4 +1,4 @@
-"""`emtraj bench`: the planners on N seeded random problems, as one performance report (issue 7).
+"""`emtraj bench`: the planners on N seeded random problems, as one performance report.
 
 Every problem (`emtraj.randomcases.bench_problem(seed)`, seeds S .. S+N-1)
 is planned both ways, the regenerative and the dissipative optimum, through
@@ -70,7 +70,7 @@ DEFAULT_SEED = 0
 DEFAULT_REFEREE = 50
 DEFAULT_JOBS = 2
 TAU_A = 0.2
-TOL = 1e-9  # the bar of issue 7 for boundary conditions and limits
+TOL = 1e-9  # the bar for boundary conditions and limits (relative)
 SAMPLES = 2000
 REPORT_MD = "bench.md"
 REPORT_JSON = "bench.json"

@@ -1,7 +1,9 @@
 """`emtraj verify AXIS.toml`: check the planners against the referee.
 
 For each accounting (regenerative: the integral of P; dissipative: the
-integral of max(P, 0)) this plans the axis' move with the analytic planner,
+integral of max(P, 0)) this plans the axis' move with the analytic planner
+(on the engine of --engine: the C engine, or the Python reference; by default
+each profile's default engine, emtraj.planner),
 solves the same problem with the independent direct transcription of
 `emtraj.referee`, and prints both energies, the gap and both solve times.
 
