@@ -60,6 +60,7 @@
  */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "emtraj_plan_internal.h"
@@ -187,6 +188,31 @@ static double rs_root_eval(double x, void *ctx)
     return y;
 }
 
+/* x as Python's repr() prints a float: the shortest digits that read back as x, positional
+ * for decimal exponents -4 .. 15 (with ".0" when integral), else d.ddde+XX. */
+static void py_repr(double x, char *out, size_t cap)
+{
+    char buf[40];
+    int p, e;
+    if (!isfinite(x)) {
+        snprintf(out, cap, "%s", isnan(x) ? "nan" : x > 0.0 ? "inf" : "-inf");
+        return;
+    }
+    for (p = 1; p < 17; ++p) {
+        snprintf(buf, sizeof buf, "%.*e", p - 1, x);
+        if (strtod(buf, NULL) == x)
+            break;
+    }
+    snprintf(buf, sizeof buf, "%.*e", p - 1, x);
+    e = atoi(strchr(buf, 'e') + 1);
+    if (e >= -4 && e < 16) {
+        snprintf(buf, sizeof buf, "%.*f", p - 1 - e > 0 ? p - 1 - e : 0, x);
+        if (!strchr(buf, '.'))
+            strcat(buf, ".0");
+    }
+    snprintf(out, cap, "%s", buf);
+}
+
 /* The root of f on [lo, hi]; 0, or -1 with the reason (scipy's wording) in err. */
 static int rs_root(const rs_t *rs, rs_fn f, const void *arg, double lo, double hi, double *x,
                    rs_err_t *err)
@@ -202,9 +228,12 @@ static int rs_root(const rs_t *rs, rs_fn f, const void *arg, double lo, double h
     if (st == 0)
         return 0;
     if (err) {
-        if (c.saw_nan)
+        if (c.saw_nan) {
+            char at[40];
+            py_repr(c.nan_x, at, sizeof at);
             snprintf(err->text, sizeof err->text,
-                     "The function value at x=%.17g is NaN; solver cannot continue.", c.nan_x);
+                     "The function value at x=%s is NaN; solver cannot continue.", at);
+        }
         else if (st == -2)
             snprintf(err->text, sizeof err->text, "Failed to converge after %d iterations.",
                      RS_MAXITER);
