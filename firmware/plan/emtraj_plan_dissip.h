@@ -62,6 +62,11 @@ typedef struct {
     double pieces[4];  /* s: ta, tp, tb, td of a braked entry (B, B+v) */
 } ep_regen_sol_t;
 
+/* RegenSolver.start_state / start_segments (emtraj_plan_regen.c): the constrained start of
+ * length ts under (jlim, alim): its end state (a, v, p), and its segments (returns 1 or 2). */
+void ep_regen_start_state(double jlim, double alim, double ts, double avp[3]);
+size_t ep_regen_start_segments(double jlim, double alim, double ts, ep_seg_t segs[2]);
+
 /* ---- the solver (DissipSolver) ------------------------------------------------------------- */
 
 typedef struct {
