@@ -252,8 +252,8 @@ def test_narrow_dip_of_a_planned_move(lib):
     mv = Move(19.523507451861278, 19.701440794458946, 0.09166110209484823)
     st, res, arcs = _plan_c(lib, m, lim, mv, 0)
     assert st == 0, res.reason
-    traj = Trajectory([A.Arc(KINDS[a.kind], a.t0, a.duration, a.k, a.p, a.v, a.a, a.j) for a in arcs[:res.n_arcs]],
-                      m, lim, mv, "regenerative", "", 0.0)
+    world = [A.Arc(KINDS[a.kind], a.t0, a.duration, a.k, a.p, a.v, a.a, a.j) for a in arcs[:res.n_arcs]]
+    traj = Trajectory(world, m, lim, mv, "regenerative", "", 0.0)
     t = np.linspace(0.0, mv.duration, 400001)
     P = traj.power(t)
     dip = float(np.trapezoid(np.maximum(P, 0.0), t) - np.trapezoid(P, t))
@@ -288,7 +288,8 @@ def test_tmin_matches(lib):
 def _plan_c(lib, m, lim, mv, profile):
     arcs = (CArc * MAX_ARCS)()
     res = CResult()
-    st = lib.emtraj_plan(ctypes.byref(c_motor(m)), ctypes.byref(CLimits(lim.velocity, lim.acceleration, lim.jerk)),
+    c_lim = CLimits(lim.velocity, lim.acceleration, lim.jerk)
+    st = lib.emtraj_plan(ctypes.byref(c_motor(m)), ctypes.byref(c_lim),
                          ctypes.byref(CMove(mv.start, mv.end, mv.duration)), profile, None, arcs, MAX_ARCS,
                          ctypes.byref(res))
     return st, res, arcs

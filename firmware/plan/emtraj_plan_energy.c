@@ -154,6 +154,12 @@ double ep_arc_regen_energy(const ep_arc_t *arc, const ep_coef_t *c)
 
 /* ---- without regeneration ------------------------------------------------------------------- */
 
+/* The antiderivative of p[0] + p[1] x + ... + p[4] x^4 that is 0 at 0 (Horner). */
+static double quartic_antiderivative(const double p[5], double x)
+{
+    return x * (p[0] + x * (p[1] / 2.0 + x * (p[2] / 3.0 + x * (p[3] / 4.0 + x * p[4] / 5.0))));
+}
+
 /* trajectory.poly_positive_energy: max(P, 0) over s in [-h, h] of a k = 0 arc. */
 static double poly_positive_energy(const emtraj_plan_motor_t *m, double vc, double ac,
                                    double jc, double h)
@@ -191,11 +197,8 @@ static double poly_positive_energy(const emtraj_plan_motor_t *m, double vc, doub
     for (i = 0; i + 1 < nc; ++i) {
         const double lo = cuts[i], hi = cuts[i + 1], x = 0.5 * (lo + hi);
         const double pw = (((p[4] * x + p[3]) * x + p[2]) * x + p[1]) * x + p[0];
-        if (hi > lo && pw > 0.0) {
-            const double ahi = hi * (p[0] + hi * (p[1] / 2.0 + hi * (p[2] / 3.0 + hi * (p[3] / 4.0 + hi * p[4] / 5.0))));
-            const double alo = lo * (p[0] + lo * (p[1] / 2.0 + lo * (p[2] / 3.0 + lo * (p[3] / 4.0 + lo * p[4] / 5.0))));
-            total += ahi - alo;
-        }
+        if (hi > lo && pw > 0.0)
+            total += quartic_antiderivative(p, hi) - quartic_antiderivative(p, lo);
     }
     return total;
 }

@@ -3,18 +3,18 @@
 Usage: python3 stack_report.py build/arm/*.ci   (the .o files must sit beside the .ci files)
 
 Each .ci file (gcc -fcallgraph-info=su) lists the functions of one object with their frame
-sizes (-fstack-usage) and their direct calls.  An indirect call (the root finder's and the
+sizes (-fstack-usage) and their direct calls. An indirect call (the root finder's and the
 minimiser's callback) reaches a function whose address is taken, read from the object's
 relocations (arm-none-eabi-readelf -r: every reference to a function that is not a call or a
-tail call, in the section -ffunction-sections gives the taking function).  A callback is
-handed down to the function that calls it (possibly through a wrapper that is itself a
-callback, as the regenerative planner's root wrapper is), so an indirect call reaches the
-callbacks taken by the nearest function on the path that takes any, other than the caller
-itself.  Inlining can merge several takers into one function, so a candidate that would
-lead back into a function already on the path is dropped: the engine has no recursion (a
-direct call back into the path is reported), so such a path cannot occur.  The worst case of a function is its frame plus the worst of its
-callees; a cycle (recursion) would make it unbounded and is reported.  Library functions
-(libm, snprintf) have no frame in the dumps: they are listed, not counted.
+tail call, in the section -ffunction-sections gives the taking function). A callback is handed
+down to the function that calls it (possibly through a wrapper that is itself a callback, as
+the regenerative planner's root wrapper is), so an indirect call reaches the callbacks taken
+by the nearest function on the path that takes any, other than the caller itself. Inlining can
+merge several takers into one function, so a candidate that would lead back into a function
+already on the path is dropped: the engine has no recursion (a direct call back into the path
+is reported), so such a path cannot occur. The worst case of a function is its frame plus the
+worst of its callees; a cycle (recursion) would make it unbounded and is reported. Library
+functions (libm, snprintf) have no frame in the dumps: they are listed, not counted.
 """
 from __future__ import annotations
 
