@@ -272,3 +272,46 @@ def test_platformio_env():
     # the precision comes from emtraj_types.h (float on __IMXRT1062__), not from a -D flag
     types = (CORE / "emtraj_types.h").read_text()
     assert "defined(__IMXRT1062__)" in types
+
+
+SKETCH_SCENARIOS = ("boot", "move", "host_stops_reading", "usb_loss", "drive_fault", "stop", "loop_stall",
+                    "tick_stall", "slow_host", "crash", "banner")
+
+
+@pytest.fixture(scope="module")
+def sketch_harness(tmp_path_factory):
+    """The sketch itself, compiled natively with firmware/tests/sketch_harness.cpp, which
+    implements the Teensyduino stubs and closes the loop with the simulated plant."""
+    if shutil.which("g++") is None or shutil.which("gcc") is None:
+        pytest.skip("gcc and g++ are needed")
+    d = tmp_path_factory.mktemp("sketch")
+    sketch = ROOT / "firmware" / "teensy41" / "emtraj_teensy41"
+    inc = [f"-I{CORE}", f"-I{ROOT / 'gen'}", f"-I{ROOT / 'firmware' / 'sim'}", f"-I{sketch}",
+           f"-I{ROOT / 'firmware' / 'tests' / 'arduino_stubs'}"]
+    flags = ["-O1", "-Wall", "-Wextra", "-Werror", "-D__IMXRT1062__"]  # the Teensy's precision: float
+    objs = []
+    for src in [*sorted(CORE.glob("*.c")), sketch / "emtraj_glue.c", ROOT / "firmware" / "sim" / "emtraj_plant.c"]:
+        obj = d / (src.stem + ".o")
+        subprocess.run(["gcc", "-std=c99", "-pedantic", *flags, *inc, "-c", str(src), "-o", str(obj)], check=True)
+        objs.append(obj)
+    for src, lang in ((sketch / "emtraj_teensy41.ino", ["-x", "c++"]),
+                      (ROOT / "firmware" / "tests" / "sketch_harness.cpp", [])):
+        obj = d / (src.stem + "_cxx.o")
+        subprocess.run(["g++", "-std=gnu++17", *flags, *inc, "-c", *lang, str(src), "-o", str(obj)], check=True)
+        objs.append(obj)
+    exe = d / "sketch_harness"
+    subprocess.run(["g++", "-o", str(exe), *map(str, objs), "-lm"], check=True)
+    return exe
+
+
+@pytest.mark.parametrize("scenario", SKETCH_SCENARIOS)
+def test_sketch_on_the_simulated_rig(sketch_harness, scenario):
+    """The sketch's own code on a simulated rig: boot inhibits and starts the watchdog; a move
+    reaches 230 rad and streams every row; a host that stops reading, a USB loss and a loop()
+    stall end in a controlled stop with the rotor at rest and the drive off; a drive fault
+    and `stop` turn the drive off at once; a stopped tick is caught by loop() and starves the
+    watchdog; a slow host loses rows but never blocks; a crash clears the enable pin first;
+    the banner follows the host opening the port."""
+    res = subprocess.run([str(sketch_harness), scenario], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert res.stdout.startswith(f"{scenario}: ok")

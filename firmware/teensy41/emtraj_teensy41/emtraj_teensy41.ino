@@ -108,6 +108,7 @@ extern "C" __attribute__((used)) volatile uint32_t *const emtraj_fault_inhibit_r
     &PIN_PORTCLEAR(PIN_DRIVE_ENABLE);
 extern "C" __attribute__((used)) const uint32_t emtraj_fault_inhibit_mask = PIN_BITMASK(PIN_DRIVE_ENABLE);
 
+#if defined(__arm__)
 extern "C" __attribute__((naked, used)) void emtraj_fault_isr(void)
 {
     __asm__ volatile("ldr r0, =emtraj_fault_inhibit_reg\n"
@@ -119,13 +120,23 @@ extern "C" __attribute__((naked, used)) void emtraj_fault_isr(void)
                      "b unused_interrupt_vector\n"
                      ".ltorg\n");
 }
+#else
+/* the native test build (firmware/tests/sketch_harness.cpp): the same store, then the same handler */
+extern "C" void emtraj_fault_isr(void)
+{
+    *emtraj_fault_inhibit_reg = emtraj_fault_inhibit_mask;
+    unused_interrupt_vector();
+}
+#endif
 
 static void install_fault_handlers(void)
 {
     /* HardFault, MemManage, BusFault, UsageFault (vectors 3-6 of the RAM table) */
     for (int v = 3; v <= 6; v++)
         _VectorsRam[v] = emtraj_fault_isr;
-    __asm__ volatile("dsb" ::: "memory");
+#if defined(__arm__)
+    __asm__ volatile("dsb" ::: "memory"); /* the table is in use before the next instruction */
+#endif
 }
 
 /* ---- hardware watchdog (RTWDOG, the i.MX RT1062's WDOG3) --------------------------------
@@ -292,8 +303,8 @@ static void print_status(void)
 {
     emtraj_ctrl_t c;
     emtraj_energy_t m;
-    uint32_t dropped, tick_cyc, out_cyc;
-    char buf[320];
+    uint32_t dropped, tick_cyc, out_cyc, window_ticks;
+    char buf[352];
     /* one consistent snapshot of what the tick writes */
     noInterrupts();
     c = ctrl;
@@ -302,12 +313,15 @@ static void print_status(void)
     tick_cyc = tick_cycles_max;
     out_cyc = output_cycles_max;
     interrupts();
+    /* the window so far: the ticks since start, up to its end at tf + hold */
+    window_ticks = c.run_ticks < c.window_ticks ? c.run_ticks : c.window_ticks;
     snprintf(buf, sizeof buf,
-             "# state %s fault %s t %.4f s E %.6f J E_no_regen %.6f J window %.4f s (%s) rows_dropped %lu "
-             "tick_max %.1f us output_after %.1f us\n",
+             "# state %s fault %s t %.4f s E %.6f J E_no_regen %.6f J window %.4f s (%s) metered %.4f s "
+             "rows_dropped %lu tick_max %.1f us output_after %.1f us\n",
              emtraj_state_name(emtraj_ctrl_state(&c)), emtraj_fault_name(emtraj_ctrl_fault(&c)),
              (double)emtraj_ctrl_ref_time(&c), (double)emtraj_energy_regen(&m), (double)emtraj_energy_no_regen(&m),
-             (double)emtraj_energy_time(&m), emtraj_ctrl_energy_window(&c) ? "open" : "closed",
+             (double)window_ticks * (double)c.cfg.period, emtraj_ctrl_energy_window(&c) ? "open" : "closed",
+             (double)emtraj_energy_time(&m),
              (unsigned long)dropped, tick_cyc * 1e6 / (double)F_CPU_ACTUAL, out_cyc * 1e6 / (double)F_CPU_ACTUAL);
     reply(buf);
 }

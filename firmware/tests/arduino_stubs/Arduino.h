@@ -1,7 +1,8 @@
 /*
  * Arduino.h (test stub) - declarations only, with the signatures of the Teensyduino API
  * that firmware/teensy41 uses, so that the sketch can be syntax-checked with g++ here
- * (tests/test_c_ctrl.py).  Nothing is implemented: the sketch is never linked against it.
+ * (tests/test_c_ctrl.py).  Nothing is implemented here; firmware/tests/sketch_harness.cpp
+ * implements these declarations to run the sketch natively (tests/test_sketch.py).
  * The i.MX RT1062 registers the sketch touches directly (GPIO clear register of the enable
  * pin, RTWDOG, clock gate, cycle counter, RAM vector table) are declared as plain volatile
  * objects with the core's names; their values are the core's business (imxrt.h).
@@ -41,11 +42,19 @@ extern volatile uint32_t GPIO7_DR_CLEAR;
 #define CORE_PIN9_BIT 11
 #define CORE_PIN9_BITMASK (1 << (CORE_PIN9_BIT))
 #define CORE_PIN9_PORTCLEAR GPIO7_DR_CLEAR
-extern volatile uint32_t ARM_DWT_CYCCNT;
-extern volatile uint32_t CCM_CCGR5;
+/* A 32-bit peripheral register: reads and writes go through the harness
+ * (firmware/tests/sketch_harness.cpp), so a write can have an effect (a watchdog feed) and a
+ * read a state (the RTWDOG's ready bits, a running cycle counter). */
+struct emtraj_stub_reg32 {
+    uint32_t value;
+    void operator=(uint32_t v) volatile;
+    void operator|=(uint32_t v) volatile;
+    operator uint32_t() const volatile;
+};
+extern volatile emtraj_stub_reg32 ARM_DWT_CYCCNT, CCM_CCGR5;
 #define CCM_CCGR_ON 3
 #define CCM_CCGR5_WDOG3(n) ((uint32_t)(((n) & 0x03) << 4))
-extern volatile uint32_t WDOG3_CS, WDOG3_CNT, WDOG3_TOVAL, WDOG3_WIN;
+extern volatile emtraj_stub_reg32 WDOG3_CS, WDOG3_CNT, WDOG3_TOVAL, WDOG3_WIN;
 #define WDOG_CS_EN ((uint16_t)(1 << 7))
 #define WDOG_CS_CLK(n) ((uint16_t)(((n) & 0x03) << 8))
 #define WDOG_CS_RCS ((uint16_t)(1 << 10))

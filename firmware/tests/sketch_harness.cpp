@@ -1,0 +1,462 @@
+/*
+ * sketch_harness.cpp - runs the Teensy sketch (firmware/teensy41/emtraj_teensy41.ino)
+ * natively: it implements the declaration-only stubs of firmware/tests/arduino_stubs/ and
+ * closes the loop around the sketch with the simulated plant (firmware/sim/emtraj_plant).
+ *
+ *   sketch_harness SCENARIO       exit 0 if every check of the scenario holds
+ *
+ * The harness plays the hardware: a 1 kHz tick that calls the sketch's IntervalTimer
+ * callback, five loop() passes per millisecond, the MCP4822 (channel A code -> drive
+ * reference through the x10 stage), the AMC 25A8 (enable pin 9, fault output on pin 2; an
+ * inhibited drive is modelled as 0 V), the quadrature decoder (the plant's count), the USB
+ * host (DTR, a reading speed, typed commands) and the RTWDOG (feeds counted).  The
+ * scenarios are the situations of the issue: boot, a move with a good host, a host that stops
+ * reading, a USB loss, a drive fault, `stop`, a loop() stall, a tick stall, a slow host, a
+ * crash, and the banner when the host opens the port.
+ */
+#include <Arduino.h>
+#include <IntervalTimer.h>
+#include <QuadEncoder.h>
+#include <SPI.h>
+
+#include <stdarg.h>
+#include <stdlib.h>
+
+#include <string>
+
+#include "emtraj_plant.h"
+
+/* ---- the rig ---------------------------------------------------------------------------- */
+static const double TICK_S = 1e-3;
+static const double CODE_V = 0.0005 * 10.0; /* V of drive reference per DAC code (x10 stage) */
+
+static uint8_t pin_level[64], pin_mode[64];
+static uint32_t micros_now = 0;
+static uint32_t cycles = 0;
+static void (*tick_fn)() = nullptr;
+static uint16_t dac_code[2] = {0, 0};
+static emtraj_plant_t plant;
+static int64_t enc_offset = 0;
+static std::string host_in, host_out;
+static int host_capacity = 1 << 20; /* bytes the USB buffers take now */
+static int host_rate = 1 << 20;     /* bytes the host reads per ms */
+static bool host_dtr = true;
+static uint32_t feeds = 0, wdog_unlocks = 0;
+static bool fault_handler_ran = false;
+
+volatile uint32_t F_CPU_ACTUAL = 600000000u;
+volatile uint32_t GPIO7_DR_CLEAR = 0;
+volatile emtraj_stub_reg32 ARM_DWT_CYCCNT = {0}, CCM_CCGR5 = {0};
+volatile emtraj_stub_reg32 WDOG3_CS = {WDOG_CS_CMD32EN}, WDOG3_CNT = {0}, WDOG3_TOVAL = {0}, WDOG3_WIN = {0};
+extern "C" {
+void (*volatile _VectorsRam[160 + 16])(void);
+}
+extern "C" void unused_interrupt_vector(void) { fault_handler_ran = true; }
+
+void emtraj_stub_reg32::operator=(uint32_t v) volatile
+{
+    if (this == &WDOG3_CNT) {
+        if (v == 0xB480A602u)
+            feeds++;
+        if (v == 0xD928C520u)
+            wdog_unlocks++;
+    }
+    if (this == &WDOG3_CS)
+        v |= WDOG_CS_ULK | WDOG_CS_RCS; /* always ready, unlocked and reconfigured at once */
+    value = v;
+}
+void emtraj_stub_reg32::operator|=(uint32_t v) volatile { value = value | v; }
+emtraj_stub_reg32::operator uint32_t() const volatile
+{
+    if (this == &ARM_DWT_CYCCNT)
+        return cycles += 600u; /* 1 us per read */
+    if (this == &WDOG3_CS)
+        return value | WDOG_CS_ULK | WDOG_CS_RCS;
+    return value;
+}
+
+void pinMode(uint8_t pin, uint8_t mode) { pin_mode[pin] = mode; }
+void digitalWriteFast(uint8_t pin, uint8_t value) { pin_level[pin] = value; }
+uint8_t digitalReadFast(uint8_t pin) { return pin_level[pin]; }
+int analogRead(uint8_t) { return 2048; }
+void analogReadResolution(unsigned int) {}
+void analogReadAveraging(unsigned int) {}
+void noInterrupts(void) {}
+void interrupts(void) {}
+void __disable_irq(void) {}
+void __enable_irq(void) {}
+uint32_t micros(void) { return micros_now; }
+
+bool IntervalTimer::begin(void (*funct)(), unsigned int) { tick_fn = funct; return true; }
+void IntervalTimer::end() { tick_fn = nullptr; }
+void IntervalTimer::priority(uint8_t) {}
+
+QuadEncoder::QuadEncoder(uint8_t, uint8_t, uint8_t, uint8_t, uint8_t, uint8_t, uint8_t) {}
+void QuadEncoder::setInitConfig() {}
+void QuadEncoder::init() {}
+int32_t QuadEncoder::read() { return (int32_t)(emtraj_plant_encoder_counts(&plant) - enc_offset); }
+void QuadEncoder::write(uint32_t value) { enc_offset = emtraj_plant_encoder_counts(&plant) - (int32_t)value; }
+
+SPISettings::SPISettings(uint32_t, uint8_t, uint8_t) {}
+void SPIClass::begin() {}
+void SPIClass::beginTransaction(SPISettings) {}
+uint16_t SPIClass::transfer16(uint16_t data)
+{
+    dac_code[(data & 0x8000u) ? 1 : 0] = data & 0x0FFFu;
+    return 0;
+}
+void SPIClass::endTransaction(void) {}
+SPIClass SPI;
+
+void usb_serial_class::begin(long) {}
+int usb_serial_class::available(void) { return (int)host_in.size(); }
+int usb_serial_class::read(void)
+{
+    int c;
+    if (host_in.empty())
+        return -1;
+    c = (unsigned char)host_in[0];
+    host_in.erase(0, 1);
+    return c;
+}
+int usb_serial_class::availableForWrite(void) { return host_capacity; }
+uint8_t usb_serial_class::dtr(void) { return host_dtr; }
+size_t usb_serial_class::write(const char *s)
+{
+    const size_t n = strlen(s);
+    host_out += s;
+    host_capacity -= (int)n; /* a write past the capacity would have blocked: checked below */
+    return n;
+}
+size_t usb_serial_class::print(const char *s) { return write(s); }
+size_t usb_serial_class::println(const char *s) { return write(s) + write("\n"); }
+int usb_serial_class::printf(const char *format, ...)
+{
+    char buf[512];
+    va_list ap;
+    va_start(ap, format);
+    vsnprintf(buf, sizeof buf, format, ap);
+    va_end(ap);
+    return (int)write(buf);
+}
+usb_serial_class Serial;
+
+void setup();
+void loop();
+
+/* ---- running it ------------------------------------------------------------------------- */
+static int failures = 0;
+#define CHECK(cond)                                                                           \
+    do {                                                                                      \
+        if (!(cond)) {                                                                        \
+            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond);          \
+            failures++;                                                                       \
+        }                                                                                     \
+    } while (0)
+
+static const int PIN_ENABLE = 9, PIN_FAULT = 2;
+static bool loop_runs = true, tick_runs = true;
+static int max_overdraw = 0; /* bytes written beyond what the USB buffers took */
+static uint32_t ticks_enabled = 0;
+
+static double drive_volts(void) { return ((double)dac_code[0] - 2048.0) * CODE_V; }
+
+/* one millisecond: the tick (if it runs), the plant under the drive, five loop() passes */
+static void run_ms(void)
+{
+    int s;
+    if (tick_runs && tick_fn)
+        tick_fn();
+    if (pin_level[PIN_ENABLE])
+        ticks_enabled++;
+    emtraj_plant_set_reference(&plant, pin_level[PIN_ENABLE] ? drive_volts() : 0.0);
+    for (s = 0; s < 10; s++)
+        emtraj_plant_step(&plant);
+    for (s = 0; s < 5; s++) {
+        micros_now += 200u;
+        if (loop_runs)
+            loop();
+        if (host_capacity < 0 && -host_capacity > max_overdraw)
+            max_overdraw = -host_capacity;
+    }
+    /* the host reads: the buffers drain at its rate, up to the four 2 KiB USB buffers */
+    host_capacity += host_rate;
+    if (host_capacity > 6144)
+        host_capacity = 6144;
+}
+
+static void run_for(double seconds)
+{
+    long n = (long)(seconds / TICK_S + 0.5), k;
+    for (k = 0; k < n; k++)
+        run_ms();
+}
+
+static void type(const char *line) { host_in += line; }
+
+/* the last "# state S fault F" of the output */
+static std::string last_status(void)
+{
+    size_t at = host_out.rfind("# state ");
+    if (at == std::string::npos)
+        return "";
+    return host_out.substr(at, host_out.find('\n', at) - at);
+}
+
+static bool status_is(const char *state, const char *fault)
+{
+    char want[96];
+    snprintf(want, sizeof want, "# state %s fault %s ", state, fault);
+    return last_status().compare(0, strlen(want), want) == 0;
+}
+
+static long rows_out(void)
+{
+    long n = 0;
+    size_t at = 0;
+    while ((at = host_out.find('\n', at)) != std::string::npos) {
+        at++;
+        if (at < host_out.size() && host_out[at] >= '0' && host_out[at] <= '9')
+            n++;
+    }
+    return n;
+}
+
+static void boot(void)
+{
+    emtraj_plant_params_t pp;
+    pp.inertia = 2.08e-6;
+    pp.viscous_friction = 3.37e-7;
+    pp.coulomb_torque = 7.03e-5;
+    pp.gravity_torque = 0.0;
+    pp.resistance = 53.9;
+    pp.torque_constant = 5.18e-2;
+    pp.inductance = 1e-3;
+    pp.drive_gain = 2.4;
+    pp.supply_voltage = 24.0;
+    pp.reference_lsb = 0.0;
+    pp.counts_per_rev = 4096u;
+    pp.voltage_noise = 0.0;
+    pp.current_noise = 0.0;
+    pp.dt = 1e-4;
+    if (emtraj_plant_init(&plant, &pp, 0.0, 3u) != 0)
+        abort();
+    pin_level[PIN_ENABLE] = 1; /* whatever the pin did before reset: setup() must clear it */
+    pin_level[PIN_FAULT] = 0;
+    setup();
+}
+
+static void status_now(void)
+{
+    type("status\n");
+    run_ms();
+}
+
+/* ---- scenarios -------------------------------------------------------------------------- */
+static void scenario_boot(void)
+{
+    int v;
+    boot();
+    CHECK(pin_mode[PIN_ENABLE] == OUTPUT && pin_level[PIN_ENABLE] == LOW);
+    CHECK(pin_mode[PIN_FAULT] == INPUT_PULLUP);
+    CHECK(dac_code[0] == 2048 && dac_code[1] == 2048); /* 0 V, and the stage's zero */
+    for (v = 3; v <= 6; v++)
+        CHECK(_VectorsRam[v] != nullptr);
+    CHECK(wdog_unlocks == 1 && (WDOG3_CS.value & WDOG_CS_EN) && WDOG3_TOVAL.value == 640u);
+    CHECK((WDOG3_CS.value & (1u << 5)) == 0); /* UPDATE clear: locked until reset */
+    run_for(1.0);
+    CHECK(ticks_enabled == 0); /* IDLE inhibits */
+    CHECK(feeds == 1000u);     /* one feed per tick */
+    status_now();
+    CHECK(status_is("idle", "none"));
+}
+
+static void scenario_move(void)
+{
+    boot();
+    type("move\n");
+    run_for(0.005);
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    run_for(3.5); /* tf 2.3 s, streaming ends 1 s later */
+    CHECK(pin_level[PIN_ENABLE] == HIGH); /* holding */
+    status_now();
+    CHECK(status_is("holding", "none"));
+    CHECK(last_status().find("rows_dropped 0 ") != std::string::npos);
+    /* the window [0, tf + 0.1 s], closed; nothing metered without the ADC (NaN samples) */
+    CHECK(last_status().find("window 2.4000 s (closed) metered 0.0000 s") != std::string::npos);
+    CHECK(rows_out() > 3290 && rows_out() < 3310);
+    CHECK(fabs(plant.theta - 230.0) < 0.01);
+    CHECK(max_overdraw == 0);
+    type("stop\n");
+    run_ms();
+    CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048);
+}
+
+static void scenario_host_stops_reading(void)
+{
+    boot();
+    type("move\n");
+    run_for(1.0);
+    host_rate = 0; /* the host stops reading mid-move, at full speed */
+    run_for(0.2);
+    CHECK(pin_level[PIN_ENABLE] == HIGH); /* still moving: 0.25 s of grace */
+    run_for(1.0);                          /* then a ramp from 130 rad/s at 350 rad/s^2: 0.37 s */
+    CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048);
+    CHECK(fabs(plant.omega) < 1.0); /* at rest when the drive went off */
+    CHECK(max_overdraw == 0);       /* and nothing ever blocked */
+    host_rate = 1 << 20; /* the host reads again: the log drains, then the status */
+    run_for(0.1);
+    status_now();
+    CHECK(status_is("fault", "host_stalled"));
+}
+
+static void scenario_usb_loss(void)
+{
+    boot();
+    type("move\n");
+    run_for(1.0);
+    host_dtr = false;
+    run_for(0.002);
+    CHECK(pin_level[PIN_ENABLE] == HIGH); /* ramping down, servoed */
+    run_for(1.0);
+    CHECK(pin_level[PIN_ENABLE] == LOW);
+    CHECK(fabs(plant.omega) < 1.0);
+    host_dtr = true;
+    status_now();
+    CHECK(status_is("fault", "host_lost"));
+    type("reset\n");
+    run_ms();
+    CHECK(status_is("fault", "host_lost")); /* (the status line is the old one) */
+    status_now();
+    CHECK(status_is("idle", "none"));
+}
+
+static void scenario_drive_fault(void)
+{
+    boot();
+    type("move\n");
+    run_for(0.5);
+    pin_level[PIN_FAULT] = HIGH;
+    run_for(0.002);
+    CHECK(pin_level[PIN_ENABLE] == HIGH); /* 2 ticks: debounced */
+    run_ms();
+    CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048); /* the 3rd tick: off at once */
+    status_now();
+    CHECK(status_is("fault", "drive_fault"));
+}
+
+static void scenario_stop(void)
+{
+    boot();
+    type("move\n");
+    run_for(1.0);
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    type("stop\n");
+    micros_now += 100u;
+    loop(); /* the command alone, between two ticks */
+    CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048);
+    run_for(0.1);
+    CHECK(ticks_enabled < 1005u); /* stayed off */
+    status_now();
+    CHECK(status_is("idle", "none"));
+}
+
+static void scenario_loop_stall(void)
+{
+    boot();
+    type("move\n");
+    run_for(1.0);
+    loop_runs = false; /* loop() hangs: the tick goes on */
+    run_for(1.0);
+    CHECK(pin_level[PIN_ENABLE] == LOW);
+    CHECK(fabs(plant.omega) < 1.0);
+    loop_runs = true;
+    status_now();
+    CHECK(status_is("fault", "loop_stall"));
+}
+
+static void scenario_tick_stall(void)
+{
+    uint32_t fed;
+    boot();
+    type("move\n");
+    run_for(1.0);
+    fed = feeds;
+    tick_runs = false; /* the timer stops: loop() notices within 5 ms */
+    run_for(0.006);
+    CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048);
+    CHECK(feeds == fed); /* and the RTWDOG starves: a reset, drive still off */
+    status_now();
+    CHECK(status_is("fault", "tick_stall"));
+}
+
+static void scenario_slow_host(void)
+{
+    boot();
+    host_rate = 40; /* 40 kB/s: a third of the stream */
+    type("move\n");
+    run_for(3.5);
+    host_rate = 1 << 20;
+    run_for(0.1);
+    status_now();
+    CHECK(status_is("holding", "none")); /* rows dropped, but the move ran */
+    CHECK(last_status().find("rows_dropped 0 ") == std::string::npos);
+    CHECK(max_overdraw == 0);
+    type("stop\n"); /* and a command still gets through at once */
+    run_ms();
+    CHECK(pin_level[PIN_ENABLE] == LOW);
+}
+
+static void scenario_crash(void)
+{
+    boot();
+    type("move\n");
+    run_for(0.5);
+    GPIO7_DR_CLEAR = 0;
+    _VectorsRam[3](); /* a HardFault */
+    CHECK(GPIO7_DR_CLEAR == (1u << 11)); /* pin 9's bit in the clear register, first */
+    CHECK(fault_handler_ran);            /* then the core's handler */
+}
+
+static void scenario_banner(void)
+{
+    host_dtr = false;
+    boot();
+    run_for(0.1);
+    CHECK(host_out.find("# emtraj Teensy 4.1") == std::string::npos);
+    host_dtr = true; /* the host opens the port */
+    run_for(0.01);
+    CHECK(host_out.find("# emtraj Teensy 4.1") != std::string::npos);
+    CHECK(host_out.find("core in float") != std::string::npos);
+    host_out.clear();
+    type("hello\n");
+    run_ms();
+    CHECK(host_out.find("# emtraj Teensy 4.1") != std::string::npos);
+}
+
+int main(int argc, char **argv)
+{
+    static const struct {
+        const char *name;
+        void (*run)(void);
+    } scenarios[] = {{"boot", scenario_boot},           {"move", scenario_move},
+                     {"host_stops_reading", scenario_host_stops_reading},
+                     {"usb_loss", scenario_usb_loss},   {"drive_fault", scenario_drive_fault},
+                     {"stop", scenario_stop},           {"loop_stall", scenario_loop_stall},
+                     {"tick_stall", scenario_tick_stall}, {"slow_host", scenario_slow_host},
+                     {"crash", scenario_crash},         {"banner", scenario_banner}};
+    size_t k;
+    if (argc != 2) {
+        fprintf(stderr, "usage: sketch_harness SCENARIO\n");
+        return 2;
+    }
+    for (k = 0; k < sizeof scenarios / sizeof scenarios[0]; k++) {
+        if (!strcmp(argv[1], scenarios[k].name)) {
+            scenarios[k].run();
+            printf("%s: %s; %s\n", argv[1], failures ? "FAILED" : "ok", last_status().c_str());
+            return failures != 0;
+        }
+    }
+    fprintf(stderr, "sketch_harness: no scenario %s\n", argv[1]);
+    return 2;
+}
