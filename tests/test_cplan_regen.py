@@ -286,6 +286,46 @@ def test_bench_problems(engine):
         f"bench_problem 0-{BENCH_DEFAULT - 1}")
 
 
+class _PlanArc(ctypes.Structure):  # ep_arc_t of emtraj_plan_internal.h
+    _fields_ = [("kind", ctypes.c_int)] + [(n, ctypes.c_double) for n in (
+        "t0", "duration", "k", "p", "v", "a", "j", "scale")]
+
+
+def test_no_member_is_the_python_refusal(engine):
+    """Below t_min (which emtraj_plan() refuses before planning) no structure fits: the move-frame
+    planner itself (ep_plan_regenerative, exported by the library) fails with the Python's
+    PlannerError text, from a root without a sign change or from the braked entry."""
+    from emtraj.regen import RegenSolver, _NoRoot
+    text = int(_define("EMTRAJ_PLAN_TEXT"))
+
+    class _Out(ctypes.Structure):  # ep_out_t
+        _fields_ = [("arcs", ctypes.POINTER(_PlanArc)), ("cap", ctypes.c_size_t), ("n", ctypes.c_size_t),
+                    ("family", ctypes.c_char * 48), ("case_name", ctypes.c_char * text),
+                    ("fallback", ctypes.c_int)]
+
+    fn = engine.lib.ep_plan_regenerative
+    fn.restype = ctypes.c_int
+    no_member = int(_define("EMTRAJ_PLAN_E_NO_MEMBER"))
+    motor, limits, D = NUMERICAL
+    seen = set()
+    for lim in (limits, Limits(acceleration=limits.acceleration)):
+        for r in (0.5, 0.9, 0.999):
+            tf = r * tmin(D, lim.velocity, lim.acceleration, lim.jerk)
+            with pytest.raises(_NoRoot) as exc:
+                RegenSolver(motor, lim, D, tf).solve()
+            expected = f"regenerative planner found no profile structure for this move ({exc.value})"
+            buf = (_PlanArc * 64)()
+            out = _Out(buf, 64, 0)
+            reason = ctypes.create_string_buffer(text)
+            st = fn(ctypes.byref(_Motor(motor.inertia, motor.viscous_friction, motor.constant_torque,
+                                        motor.resistance, motor.torque_constant, motor.gravity_torque)),
+                    ctypes.byref(_Limits(lim.velocity, lim.acceleration, lim.jerk)), ctypes.c_double(D),
+                    ctypes.c_double(tf), ctypes.byref(out), reason, ctypes.c_size_t(text))
+            assert (st, reason.value.decode(), out.n) == (no_member, expected, 0), (lim, r)
+            seen.add(str(exc.value))
+    assert seen == {"f(a) and f(b) must have different signs", "no braked-entry structure fits"}
+
+
 @pytest.mark.slow
 def test_special_axes_all_stiff(engine):
     run(engine, special_problems(slow=True), "special with every stiff axis")
