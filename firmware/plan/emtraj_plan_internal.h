@@ -146,13 +146,14 @@ typedef double (*ep_fn1)(double x, void *ctx);
 
 /* Brent's root of f on [lo, hi] (a sign change is required), to |dx| <= xtol + rtol |x|,
  * at most maxiter iterations (scipy.optimize.brentq's contract).  Returns 0 and *root, or
- * -1 when f(lo) and f(hi) have the same sign or an iterate is not finite, -2 when maxiter
- * is reached (the last iterate in *root). */
+ * -1 when f(lo) and f(hi) have the same sign or a value of f is NaN (scipy raises then),
+ * -2 when maxiter is reached (the last iterate in *root). */
 int ep_brent_root(ep_fn1 f, void *ctx, double lo, double hi, double xtol, double rtol,
                   int maxiter, double *root);
 
 /* Brent's bounded minimiser of f on [lo, hi] to xatol (scipy's minimize_scalar "bounded":
- * golden section and parabolic steps, Brent 1973).  Returns the minimiser, *fmin its value. */
+ * golden section and parabolic steps, Brent 1973; the same iterates).  Returns the minimiser,
+ * *fmin its value (fmin may be NULL). */
 double ep_brent_min(ep_fn1 f, void *ctx, double lo, double hi, double xatol, int maxiter,
                     double *fmin);
 
