@@ -250,8 +250,8 @@ def test_teensy_sketch_compiles_against_api_stubs(adc):
     assert "digitalWriteFast(PIN_DRIVE_INHIBIT" not in ino  # active-high enable only
     # status reports a consistent snapshot of what the tick writes
     status = ino[ino.index("static void print_status"):ino.index("/* ---- commands")]
-    assert status.index("noInterrupts();") < status.index("c = ctrl;") < status.index("m = meter;") \
-        < status.index("interrupts();\n    snprintf")
+    masked = status[status.index("noInterrupts();"):status.index("\n    interrupts();")]
+    assert "c = ctrl;" in masked and "m = meter;" in masked and "snprintf" not in masked
     # the banner goes out when the host opens the port, and on `hello`
     assert "if (dtr && !dtr_prev)\n        print_banner();" in ino and '"hello"' in ino
     # every pass of loop() is bounded: no draining until empty, no blocking write

@@ -343,6 +343,7 @@ static void scenario_drive_fault(void)
     CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048); /* the 3rd tick: off at once */
     status_now();
     CHECK(status_is("fault", "drive_fault"));
+    CHECK(last_status().find("drive_fault_in 1") != std::string::npos);
 }
 
 static void scenario_stop(void)
@@ -427,7 +428,7 @@ static void scenario_banner(void)
     host_dtr = true; /* the host opens the port */
     run_for(0.01);
     CHECK(host_out.find("# emtraj Teensy 4.1") != std::string::npos);
-    CHECK(host_out.find("core in float") != std::string::npos);
+    CHECK(host_out.find("core in float, state idle fault none") != std::string::npos);
     host_out.clear();
     type("hello\n");
     run_ms();

@@ -291,11 +291,18 @@ static void reply(const char *text)
 
 static void print_banner(void)
 {
-    char buf[200];
+    char buf[240];
+    emtraj_state_t st;
+    emtraj_fault_t f;
+    noInterrupts();
+    st = emtraj_ctrl_state(&ctrl);
+    f = emtraj_ctrl_fault(&ctrl);
+    interrupts();
     snprintf(buf, sizeof buf,
-             "# emtraj Teensy 4.1: %s move, tf %.4f s, core in %s; commands: move arm start stop reset status "
-             "hello\n",
-             emtraj_glue_planner(), (double)emtraj_glue_duration(), EMTRAJ_PRECISION_TEXT);
+             "# emtraj Teensy 4.1: %s move, tf %.4f s, core in %s, state %s fault %s; commands: move arm start "
+             "stop reset status hello\n",
+             emtraj_glue_planner(), (double)emtraj_glue_duration(), EMTRAJ_PRECISION_TEXT, emtraj_state_name(st),
+             emtraj_fault_name(f));
     reply(buf);
 }
 
@@ -317,12 +324,13 @@ static void print_status(void)
     window_ticks = c.run_ticks < c.window_ticks ? c.run_ticks : c.window_ticks;
     snprintf(buf, sizeof buf,
              "# state %s fault %s t %.4f s E %.6f J E_no_regen %.6f J window %.4f s (%s) metered %.4f s "
-             "rows_dropped %lu tick_max %.1f us output_after %.1f us\n",
+             "rows_dropped %lu tick_max %.1f us output_after %.1f us drive_fault_in %d\n",
              emtraj_state_name(emtraj_ctrl_state(&c)), emtraj_fault_name(emtraj_ctrl_fault(&c)),
              (double)emtraj_ctrl_ref_time(&c), (double)emtraj_energy_regen(&m), (double)emtraj_energy_no_regen(&m),
              (double)window_ticks * (double)c.cfg.period, emtraj_ctrl_energy_window(&c) ? "open" : "closed",
              (double)emtraj_energy_time(&m),
-             (unsigned long)dropped, tick_cyc * 1e6 / (double)F_CPU_ACTUAL, out_cyc * 1e6 / (double)F_CPU_ACTUAL);
+             (unsigned long)dropped, tick_cyc * 1e6 / (double)F_CPU_ACTUAL, out_cyc * 1e6 / (double)F_CPU_ACTUAL,
+             digitalReadFast(PIN_DRIVE_FAULT) == HIGH); /* the raw input: read while idle too */
     reply(buf);
 }
 
