@@ -102,6 +102,38 @@ def test_narrow_negative_power_dip_is_not_the_regenerative_optimum():
     assert tr.energy(False) <= ref.energy_J
 
 
+# F = 0 and no jerk limit: the stop steps to -alim, and plugs at its end unless it rides the
+# zero-voltage bound onto a second arc (0.12 % cheaper, the referee's profile)
+NO_JERK_F0 = (Motor(6.740015863112551e-05, 0.0, 0.0037326099914025885, 0.17379033370039737,
+                    0.11030827397015765),
+              Limits(117.94611747356298, 886.1640584943333, math.inf),
+              Move(-13.587823940242039, -11.635214619950622, 0.24911077548549324))
+
+
+def test_no_jerk_limit_coast_then_zero_voltage_stop_against_referee():
+    motor, limits, move = NO_JERK_F0
+    tr = plan_dissipative(motor, limits, move)
+    sampled_check(tr)
+    assert tr.structure == ["optimal", "coast", "decel", "short", "optimal"]
+    assert tr.info["family"] == "arc/short"
+    ref = solve_referee(motor, limits, move, regenerative=False)
+    assert tr.energy(False) <= ref.energy_J * (1.0 + 1e-6), (tr.energy(False), ref.energy_J)
+
+
+@pytest.mark.parametrize("seed", [492, 1505, 88])
+def test_no_jerk_limit_short_family_against_referee(seed):
+    """Without a jerk limit the short family is solved however little the stop costs: these
+    were 0.02-0.24 % above the referee with the stop at -alim to the end."""
+    from emtraj.randomcases import bench_problem
+    p = bench_problem(seed)
+    assert math.isinf(p.limits.jerk)
+    tr = plan_dissipative(p.motor, p.limits, p.move)
+    sampled_check(tr)
+    assert tr.info["family"].endswith("/short")
+    ref = solve_referee(p.motor, p.limits, p.move, regenerative=False)
+    assert tr.energy(False) <= ref.energy_J * (1.0 + 1e-6), (tr.energy(False), ref.energy_J)
+
+
 def test_without_jerk_and_acceleration_limits():
     """No jerk or acceleration limit (the acceleration steps at both ends): the arc, the
     coast, zero-voltage braking and a second arc -- the referee's optimum (it was a flagged
@@ -232,15 +264,17 @@ BEYOND_THE_PAPER = {
         ["optimal", "cruise", "coast", "short", "optimal"], "cruise/short"),
     # randomcases.bench_problem(1073): vlim and alim, no jerk limit, gravity and C > 0 (lambda
     # tf = 1.9): an arc up to vlim, the cruise, a step onto the coast (over 53 % of the move),
-    # -alim.  The cruise family splits: the member with no coast, its first anchor, is
-    # not continued to the long coasts, so each coast length of the starts anchors it (was
-    # the "arc/brake" member just touching vlim, 2.1 % above the referee)
+    # -alim, and (no jerk limit: the "short" family is always solved) the zero-voltage ride and
+    # a second arc, 5.5e-6 below -alim to the end.  The cruise family splits: the member with
+    # no coast, its first anchor, is not continued to the long coasts, so each coast length of
+    # the starts anchors it (was the "arc/brake" member just touching vlim, 2.1 % above the
+    # referee)
     "cruise, step onto a long coast, no jerk limit (bench seed 1073)": (
         Motor(3.320274886067805e-07, 3.795501835834603e-09, 9.490844124420302e-05,
               47.586502993627676, 0.027681263484813295, 3.376044000056508e-05),
         Limits(149.90961598771798, 454.227563308849, math.inf),
         Move(-67.86797981366553, -334.65486949029594, 2.6080482730641164),
-        ["optimal", "cruise", "coast", "decel"], "cruise/brake"),
+        ["optimal", "cruise", "coast", "decel", "short", "optimal"], "cruise/short"),
     # randomcases.bench_problem(345): a stiff axis (lambda tf = 84, C/I = 455 rad/s^2) with all
     # three limits: the braked entry, an arc whose jerk would reach lambda C/I = 4.5e4 rad/s^3
     # at the switch, so it leaves where its jerk is -jlim on a -jlim ramp to zero torque

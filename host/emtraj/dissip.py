@@ -110,8 +110,8 @@ seeding its neighbours (continuation); the free lengths -- T_b for "brake",
 (sigma, sigma2) for "short" -- by Eq. 48: a bounded scalar minimisation (1-D) or
 Powell's cycle of line searches (2-D, `_descend_plane`) of the exact energy.  The
 cheapest feasible member of all families wins.  Families are skipped when they cannot
-matter: "short" when the best "brake" member spends less than SHORT_GAIN_MIN of its
-energy braking (and "braked/short" when no "braked/brake" member fits), "cruise" when
+matter: "short" when the jerk is limited and the best "brake" member spends less than
+SHORT_GAIN_MIN of its energy braking (and "braked/short" when no "braked/brake" member fits), "cruise" when
 the best "arc" member stays CRUISE_MARGIN below vlim, and "braked" unless the
 regenerative optimum has a braked entry or the best "arc" member starts with a jerk
 near jlim (BRAKED_ENTRY_JERK).
@@ -869,10 +869,16 @@ class Family:
 SHORT_RIDE_MAX = 40.0
 
 
-# The short family only saves energy spent while braking (plugging near the stop): it is
-# skipped when that is below this fraction of the best coast member's energy.  A cost
-# heuristic, not a bound (the prefix changes too); at 0.3 % it stays inside the 0.5 %
-# accuracy bar and skips the short families on the paper's axes (0.24-0.27 % there).
+# The short family only saves energy spent while braking (plugging near the stop): with a
+# jerk limit it is skipped when that is below this fraction of the best coast member's
+# energy.  A cost heuristic, not a bound (the prefix changes too); at 0.3 % it skips the
+# short families on the paper's axes (0.24-0.27 % there, where they gain nothing: the
+# +jlim ramp that ends the stop cannot ride the zero-voltage bound).  Without a jerk limit
+# the family is always solved: the stop at -alim plugs at its end (P > 0 below
+# v = kr |tau|), and the acceleration can step onto the zero-voltage bound instead; that
+# recovers about half of the braking cost (an F = 0 axis spent 0.26 % of its energy there
+# and came out 0.12 % above the referee), on 74 of the 452 bench and random problems without
+# a jerk limit by up to 0.24 %.
 SHORT_GAIN_MIN = 3e-3
 
 
@@ -1030,7 +1036,7 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
                     a_s = solver.start(x[0])[1][0]
                     lc = solver.lam * x[1]
                     arc_j0 = -a_s / x[1] * (lc / math.tanh(lc) if lc > 0.0 else 1.0)
-                if _braking_cost(solver, arcs) < SHORT_GAIN_MIN * e:
+                if math.isfinite(lim.jerk) and _braking_cost(solver, arcs) < SHORT_GAIN_MIN * e:
                     continue  # braking is (almost) free already: the short family cannot gain
             except _Infeasible as exc:
                 why.append(str(exc))
