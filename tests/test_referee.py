@@ -278,10 +278,10 @@ def test_verify_cli_reports_an_unavailable_planner(capsys, monkeypatch):
 
     real = verify_cmd.plan
 
-    def fake(axis, regenerative=None, profile="optimal"):
+    def fake(axis, regenerative=None, profile="optimal", engine=None):
         if regenerative is False:
             raise PlannerError("the dissipative planner is not available yet: use --regenerative")
-        return real(axis, regenerative, profile)
+        return real(axis, regenerative, profile, engine)
 
     monkeypatch.setattr(verify_cmd, "plan", fake)
     rc = main(["verify", str(EXAMPLES / "lab_flywheel.toml"), "--intervals", "100"])
