@@ -332,11 +332,11 @@ DIP_LIMITS = Limits(10.333747883142959, 160.83377049240715, 7440.274121058222)
 DIP_MOVE = Move(19.523507451861278, 19.701440794458946, 0.09166110209484823)
 
 
-def dense_positive_energy(tr, arc, n=4000):
+def dense_positive_energy(tr, arc, n=400):
     """The integral of max(P, 0) over an arc by adaptive quadrature on n equal pieces."""
     f = lambda t: max(float(tr.power(t)[0]), 0.0)  # noqa: E731
     edges = np.linspace(arc.t0, arc.t1, n + 1)
-    return sum(quad(f, lo, hi, epsabs=0, epsrel=1e-13)[0] for lo, hi in zip(edges[:-1], edges[1:]))
+    return sum(quad(f, lo, hi, epsabs=0, epsrel=1e-13, limit=200)[0] for lo, hi in zip(edges[:-1], edges[1:]))
 
 
 def test_narrow_negative_power_dip_is_found():
