@@ -9,6 +9,9 @@
 #                    float, -O2 -Werror); prints arm-none-eabi-size, the largest frames from
 #                    -fstack-usage and the worst-case stack of each public function along its
 #                    call graph (-fcallgraph-info, stack_report.py)
+#   make pieces-lib  build/libdissip_pieces_test.so: the dissipative planner's geometry and the
+#                    blocks it uses, with the test-only ctypes wrappers of
+#                    firmware/tests/dissip_pieces_ctypes.c (tests/test_cplan_dissip_pieces.py)
 #   make all         lib, test, test-asan, arm
 #   make clean
 #
@@ -35,16 +38,25 @@ SAN = -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
 ARM_FLAGS = -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -O2 $(WARN) $(FP) \
             -ffunction-sections -fdata-sections
 LIB ?= $(BUILD)/libemtraj_plan.so
+# The geometry's test library leaves out the search and the public entry point, so that it
+# builds while those are being written.
+PIECES_LIB = $(BUILD)/libdissip_pieces_test.so
+PIECES_SRC = $(filter-out emtraj_plan.c emtraj_plan_dissip.c,$(SRC)) ../tests/dissip_pieces_ctypes.c
 ARMB = $(BUILD)/arm
 ARM_OBJ = $(addprefix $(ARMB)/,$(SRC:.c=.o))
 
-.PHONY: all lib test test-asan arm clean
+.PHONY: all lib pieces-lib test test-asan arm clean
 all: lib test test-asan arm
 
 lib: $(LIB)
 $(LIB): $(SRC) $(HDRS)
 	@mkdir -p $(dir $@)
 	$(CC) $(WARN) $(FP) $(OPT) -fPIC -shared -o $@ $(SRC) -lm
+
+pieces-lib: $(PIECES_LIB)
+$(PIECES_LIB): $(PIECES_SRC) $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(FP) $(OPT) -I. -fPIC -shared -Wl,--no-undefined -o $@ $(PIECES_SRC) -lm
 
 $(BUILD)/test_plan: $(TEST_SRC) $(SRC) $(HDRS)
 	@mkdir -p $(dir $@)
