@@ -564,10 +564,72 @@ def recorded_search(lib, tally, probs, limit=200):
                          s, cs, s.D, s.tf)
 
 
+# Bench problems whose optimum is a member outside the families (one of each, and the hold at
+# -alim of _down_to_zero_torque, the jerk-limited exit, the stiff ramp-cruise).
+MEMBER_SEEDS = (909, 798, 1370, 1776, 1479, 1825, 671, 345, 1576)
+RISE_SHORT_MODES = {"rise/short": 0, "rise/short (no cruise)": 1, "rise/short (at vlim)": 2}
+
+
+def recorded_members(lib, tally, seeds, limit=150):
+    """The points a real Python plan visits in the member builders (hybr's evaluations),
+    recorded by wrapping the builds handed to _isolated_member / _free_length_member."""
+    calls, per_family = [], Counter()
+    o_iso, o_free = dissip._isolated_member, dissip._free_length_member
+
+    def tag(build, family, x):
+        def rec(z, arcs):
+            if per_family[family] < limit:
+                per_family[family] += 1
+                calls.append((family, x, tuple(float(v) for v in z), build))
+            return build(z, arcs)
+        return rec
+
+    def iso(s_, build, guesses, family):
+        return o_iso(s_, tag(build, family, None), guesses, family)
+
+    def free(s_, build_at, guesses_at, anchors, lo, hi, scale, family, unknown_scale=None):
+        return o_free(s_, lambda x: tag(build_at(x), family, float(x)), guesses_at, anchors, lo, hi, scale,
+                      family, unknown_scale)
+
+    for seed in seeds:
+        p = bench_problem(seed)
+        got = setup(lib, p.motor, p.limits, p.move)
+        if got is None:
+            continue
+        s, cs, sol = got
+        calls.clear()
+        per_family.clear()
+        dissip._isolated_member, dissip._free_length_member = iso, free
+        try:
+            dissip.plan_dissipative(p.motor, p.limits, p.move)
+        finally:
+            dissip._isolated_member, dissip._free_length_member = o_iso, o_free
+        s.start_guess(sol)
+        lib.dpt_set_a_ref(cs.buf, s.a_ref)
+        ride = min(dissip.SHORT_RIDE / s.mu2, 0.2 * s.tf)
+        for family, x, z, build in calls:
+            if family in RISE_SHORT_MODES:
+                mode = RISE_SHORT_MODES[family]
+                sigma_v = _free_var(build, "sigma_v") if mode == 2 else 0.0
+                member, params = 5, (mode, x, ride, sigma_v)
+            elif family in ("ramp-cruise/brake", "step-cruise/brake"):
+                member, params = 1, (s.vlim if x is None else x,)
+            elif family == "driven-arc-rise/brake":
+                member, params = 4, (x,)
+            else:
+                member, params = MEMBER_IDS[family], ()
+            tally.both["searched member"] += 1
+            tally.both["member " + family] += 1
+            check_member(tally, f"bench {seed}", f"searched {family}", cs.build(member, params, z),
+                         py_build(build, z), s, cs, s.D, s.tf)
+
+
 def test_pieces_match_python(lib):
     probs = problems()
     tally, n_probs = run_points(lib, probs, n_family=40, n_member=6, seed=1)
     recorded_search(lib, tally, [p for p in probs if p[0].startswith("random")][:12])
+    recorded_members(lib, tally, MEMBER_SEEDS)
+    print({k: v for k, v in tally.both.items() if k.startswith("member ")})
     print(f"\n{n_probs} problems; members built on both sides {tally.both['built']} "
           f"({tally.both['peak ok']} within the limits), infeasible on both {tally.both['infeasible']}, "
           f"disagreements {len(tally.disagree)}; {tally.both['searched']} points from Python searches")
@@ -577,6 +639,7 @@ def test_pieces_match_python(lib):
         print("disagreement:", d)
     assert n_probs > 120
     assert tally.both["built"] > 3000 and tally.both["peak ok"] > 1000 and tally.both["searched"] > 1000
+    assert sum(1 for k in tally.both if k.startswith("member ")) >= 8  # every builder visited
     assert not tally.disagree, tally.disagree[:10]
     for what, (r, c, p) in tally.worst.items():
         bound = 1e-9 if what in ("sigma_v", "cruise start", "energy") else 1e-12
