@@ -47,6 +47,14 @@ def _engine():
     cplan.engine()
 
 
+def test_library_is_current():
+    """In a source checkout the library must be built from the sources in the tree (the parity
+    tests below are about the C that is there)."""
+    stale = cplan.stale_sources(cplan.library_path())
+    assert not stale, (f"the C engine is older than {', '.join(stale)}: rebuild it "
+                       f"(python3 setup.py build_ext --inplace, or pip install -e .)")
+
+
 # -- the arc layout ------------------------------------------------------------------------------
 
 LAYOUT_C = r"""

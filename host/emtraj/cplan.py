@@ -23,7 +23,6 @@ import importlib.machinery
 import struct
 import threading
 import time
-import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -165,7 +164,8 @@ def source_files() -> list[Path]:
 
 
 def stale_sources(path: Path) -> list[str]:
-    """Sources newer than the library (an editable install whose C changed since the build)."""
+    """Sources newer than the library (an editable install whose C changed since the build:
+    rebuild with `python3 setup.py build_ext --inplace`; tests/test_cplan.py checks it)."""
     built = path.stat().st_mtime
     return [p.name for p in source_files() if p.stat().st_mtime > built]
 
@@ -180,11 +180,6 @@ def engine() -> _Engine:
                 if path is None:
                     raise EmtrajError(f"the C planner engine is not built (no emtraj/{LIBRARY_STEM}*.so: "
                                       f"emtraj was installed without a C compiler); {FIX}")
-                stale = stale_sources(path)
-                if stale:
-                    warnings.warn(f"the C planner engine {path.name} is older than {', '.join(stale)}: "
-                                  f"rebuild it (python3 setup.py build_ext --inplace, or pip install -e .)",
-                                  RuntimeWarning, stacklevel=3)
                 _ENGINE = _Engine(path)
     return _ENGINE
 
