@@ -245,7 +245,7 @@ def tmin_c(distance: float, limits: Limits) -> float:
 
 def energies_c(traj: Trajectory) -> tuple[float, float]:
     """The C engine's exact energies (with, without regeneration), J, of any Trajectory's arcs
-    (emtraj_plan_energies; the motor as planned, not a hold's)."""
+    (emtraj_plan_energies, on the Trajectory's own motor)."""
     eng = engine()
     n = len(traj.arcs)
     if n > MAX_ARCS:
