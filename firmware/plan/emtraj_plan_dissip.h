@@ -87,7 +87,9 @@ void ep_dsolver_init(ep_dsolver_t *s, const emtraj_plan_motor_t *m_frame,
                      const emtraj_plan_limits_t *lim, double D, double tf);
 /* DissipSolver.start_guess (sets s->a_ref as Python does). */
 double ep_ds_start_guess(ep_dsolver_t *s, const ep_regen_sol_t *regen);
-/* DissipSolver.start: segments (at most 2) and the end state (a, v, p) for ts. */
+/* DissipSolver.start: segments (at most 2) and the end state (a, v, p) for ts.  Without a
+ * jerk limit and ts < 0 (or no acceleration limit) a is ref e^{10 ts/tf}, +inf where Python's
+ * math.exp overflows and raises (the pieces below then return EP_INFEASIBLE). */
 void ep_ds_start(const ep_dsolver_t *s, double ts, ep_seg_t segs[2], size_t *nseg, double avp[3]);
 double ep_ds_torque(const ep_dsolver_t *s, double v, double a);
 double ep_ds_a_short(const ep_dsolver_t *s, double v);
@@ -124,7 +126,8 @@ int ep_ds_prefix(const ep_dsolver_t *s, int prefix, const double x[2], int lengt
 int ep_ds_suffix(const ep_dsolver_t *s, int suffix, ep_ds_state_t *st, const double *y,
                  double sigma2, ep_arcs_t *arcs, double res[3], int *nres);
 
-/* DissipSolver.energy (the integral of max(P, 0) of a member, by pieces) and peak_ok. */
+/* DissipSolver.energy (the integral of max(P, 0) of a member, by pieces) and peak_ok (0 also
+ * where an arc's end state overflows: Python's peaks raise there, and the member is out). */
 double ep_ds_energy(const ep_dsolver_t *s, const ep_arc_t *arcs, size_t n);
 int ep_ds_peak_ok(const ep_dsolver_t *s, const ep_arc_t *arcs, size_t n);
 /* _peak_velocity, _braking_cost, _coast_start. */

@@ -1406,9 +1406,13 @@ int ep_ds_build_rise_short(const ep_dsolver_t *s, const void *ctx, const double 
 
 /* _rise_short_member "at vlim": the end speed of _rise minus vlim (NAN where _rise raises,
  * which stops the root search as Python's exception does). */
+typedef struct {
+    const ep_dsolver_t *s;
+} rise_ctx_t;
+
 static double rise_over_vlim(double sigma, void *ctx)
 {
-    const ep_dsolver_t *s = (const ep_dsolver_t *)ctx;
+    const ep_dsolver_t *s = ((const rise_ctx_t *)ctx)->s;
     double tpv[3];
     dmin_t dm = {0.0, 0};
     if (rise(s, sigma, NULL, tpv, &dm))
@@ -1418,18 +1422,18 @@ static double rise_over_vlim(double sigma, void *ctx)
 
 int ep_ds_rise_sigma_at_vlim(const ep_dsolver_t *s, double *sigma_v)
 {
-    ep_dsolver_t copy;
+    rise_ctx_t c;
     double lo, hi;
     if (isinf(s->vlim))
         return 1;
-    copy = *s; /* the root finder's context is not const */
-    lo = rise_over_vlim(0.0, &copy);
+    c.s = s;
+    lo = rise_over_vlim(0.0, &c);
     if (isnan(lo) || lo >= 0.0)
         return 1;
-    hi = rise_over_vlim(s->tf, &copy);
+    hi = rise_over_vlim(s->tf, &c);
     if (isnan(hi) || hi <= 0.0)
         return 1;
-    return ep_brent_root(rise_over_vlim, &copy, 0.0, s->tf, DS_FALL_XTOL * s->tf, DS_FALL_RTOL,
+    return ep_brent_root(rise_over_vlim, &c, 0.0, s->tf, DS_FALL_XTOL * s->tf, DS_FALL_RTOL,
                          DS_BRENT_MAXITER, sigma_v)
                ? 1
                : 0;
