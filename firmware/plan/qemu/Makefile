@@ -28,8 +28,10 @@ vpath %.c $(sort $(dir $(ENGINE_SRC)))
 HARNESS_OBJ = $(BUILD)/harness.o $(BUILD)/startup.o
 
 ARCH = -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb
-CFLAGS = $(ARCH) -O2 -Wall -Wextra -Werror -std=c99 -pedantic -ffunction-sections \
-         -fdata-sections -fstack-usage
+# the engine's own flags (firmware/plan/Makefile): -ffp-contract=off, so that no fused
+# multiply-add (the M7's FPU has VFMA) rounds differently from the host
+CFLAGS = $(ARCH) -O2 -std=c99 -pedantic -Wall -Wextra -Werror -Wdouble-promotion -Wshadow \
+         -ffp-contract=off -ffunction-sections -fdata-sections -fstack-usage
 HARNESS_CFLAGS = $(CFLAGS) -DICOUNT_SHIFT=$(ICOUNT_SHIFT) -I$(PLAN) -I$(BUILD)
 # own startup (startup.S) instead of rdimon's crt0; rdimon.specs still links newlib and the
 # semihosting syscalls (librdimon)
