@@ -10,9 +10,11 @@ Python search visits (recorded from Family.build): the same members infeasible, 
 both build one, the residuals, the arcs (count, kind, every field), the shortest piece, the
 energy, peak_ok, the braking cost and the coast start, compared relative to the move's scales
 (D, D/tf, ... for the states, tf for the times).  The formulas and their order are the same,
-so nearly everything agrees bit for bit; the rest is libm's last bit (exp, log, sinh) carried
-through a chain of operations, and a few root finds (brentq and the C Brent differ in their
-steps), which the bounds below leave room for.
+so nearly everything agrees bit for bit.  The exceptions: the driven-rise members' coast to
+vlim, a brentq root (scipy's and the C Brent take different steps: the arcs then differ by a
+few 1e-16), and the energy of the same arcs where the integral of max(P, 0) is rounding
+(1e-28 J against 0, relative to the move's kinetic energy scale) -- the bounds leave room
+for those.  The slow variant runs the 2,000 bench problems and 200 random ones.
 """
 from __future__ import annotations
 
@@ -207,13 +209,13 @@ def compare_arcs(tally, what, ca, pa, D, tf):
             tally.rel("arc field", c[1 + i], p[1 + i], sc)
 
 
-def problems():
+def problems(n_random=60, n_bench=40):
     """(label, motor, limits, move): random and bench problems, the examples, and edge axes."""
     out = []
-    for seed in range(60):
+    for seed in range(n_random):
         p = random_problem(seed)
         out.append((f"random {seed}", p.motor, p.limits, p.move))
-    for seed in range(40):
+    for seed in range(n_bench):
         p = bench_problem(seed)
         out.append((f"bench {seed}", p.motor, p.limits, p.move))
     for path in sorted((ROOT / "examples").glob("*.toml")):
@@ -245,7 +247,7 @@ def problems():
         elif kind == 3:
             lim = Limits(lim.velocity, math.inf, lim.jerk if math.isfinite(lim.jerk) else 1e5)
         else:  # stiff: lambda tf up to 2e4 (the viscous friction raised)
-            lam_tf = float(np.exp(rng.uniform(math.log(50.0), math.log(1.9e4))))
+            lam_tf = 50.0 * (1.95e4 / 50.0) ** ((i // 5) / 7.0)  # 50 .. 1.95e4, log-spaced
             m = Motor(m.inertia, m.viscous_friction, m.constant_torque, m.resistance, m.torque_constant,
                       m.gravity_torque)
             # Q = F + F^2 Ra/kt^2 = (lam tf / tf)^2 R: solve for F
@@ -640,6 +642,23 @@ def test_pieces_match_python(lib):
     assert n_probs > 120
     assert tally.both["built"] > 3000 and tally.both["peak ok"] > 1000 and tally.both["searched"] > 1000
     assert sum(1 for k in tally.both if k.startswith("member ")) >= 8  # every builder visited
+    assert not tally.disagree, tally.disagree[:10]
+    for what, (r, c, p) in tally.worst.items():
+        bound = 1e-9 if what in ("sigma_v", "cruise start", "energy") else 1e-12
+        assert r <= bound, f"{what}: {r:.3g} relative (C {c!r}, Python {p!r})"
+
+
+@pytest.mark.slow
+def test_pieces_match_python_many(lib):
+    """The same on the 2,000 bench problems and 200 random ones (about 40 s)."""
+    probs = problems(200, 2000)
+    tally, n_probs = run_points(lib, probs, n_family=40, n_member=6, seed=2)
+    print(f"\n{n_probs} problems; members built on both sides {tally.both['built']} "
+          f"({tally.both['peak ok']} within the limits), infeasible on both {tally.both['infeasible']}, "
+          f"disagreements {len(tally.disagree)}")
+    print(tally.summary())
+    for d in tally.disagree[:20]:
+        print("disagreement:", d)
     assert not tally.disagree, tally.disagree[:10]
     for what, (r, c, p) in tally.worst.items():
         bound = 1e-9 if what in ("sigma_v", "cruise start", "energy") else 1e-12
