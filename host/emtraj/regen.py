@@ -350,12 +350,14 @@ class RegenSolver:
             return None
         r_lo = -1.0 if member(-1.0) is not None else fitting_end(lambda r: member(r) is not None, anchor, -1.0)
         r_hi = 1.0 if member(1.0) is not None else fitting_end(lambda r: member(r) is not None, anchor, 1.0)
+        e_anchor = self.energy(member(anchor))
+        penalty = e_anchor + 10.0 * abs(e_anchor) + 1.0  # above every member (E < 0 with gravity's help)
         energies = {}
 
-        def cost(r, td=0.0):
+        def cost(r, td=0.0):  # the energy, or the penalty where no member fits
             if (r, td) not in energies:
                 sol = member(r, td)
-                energies[(r, td)] = self.energy(sol) if sol is not None else math.inf
+                energies[(r, td)] = self.energy(sol) if sol is not None else penalty
             return energies[(r, td)]
 
         cands = [(cost(r), r, 0.0) for r in (r_lo, r_hi)]
@@ -363,7 +365,7 @@ class RegenSolver:
             res = minimize_scalar(cost, bounds=(r_lo, r_hi), method="bounded", options={"xatol": 1e-10})
             cands.append((cost(res.x), res.x, 0.0))
         e, r, td = min(cands)
-        if r_lo == -1.0 and (r == -1.0 or r < -1.0 + 1e-6):  # on along td
+        if r_lo == -1.0 and r < -1.0 + 1e-6:  # on along td
             td_hi = 0.25 * self.tf
             if member(-1.0, td_hi) is None:
                 td_hi = fitting_end(lambda td: member(-1.0, td) is not None, 0.0, td_hi)
@@ -371,7 +373,7 @@ class RegenSolver:
                                   options={"xatol": 1e-10 * self.tf})
             cands += [(cost(-1.0, td), -1.0, td) for td in (res.x, td_hi)]
             e, r, td = min(cands)
-        return (e, member(r, td)) if math.isfinite(e) else None
+        return (e, member(r, td)) if e < penalty else None
 
     def braked_entry_cruise(self):
         """(energy, solution) of the best braked entry with a cruise at vlim, or None: a
