@@ -22,6 +22,7 @@
 #include <string.h>
 
 #include "emtraj_plan_internal.h"
+#include "emtraj_plan_dissip.h"
 
 /* Move-frame arcs of one planner result before the split (stack scratch, 72 bytes each):
  * the regenerative planner needs at most 41 (emtraj_plan_regen.c), the baselines 7. */
@@ -397,9 +398,14 @@ static int plan_trapezoid(const emtraj_plan_motor_t *motor, const emtraj_plan_li
     return st == EMTRAJ_PLAN_OK ? (res->status = st) : fail(res, st);
 }
 
-static int plan_regenerative(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *lim,
-                             const emtraj_plan_move_t *move, double D, emtraj_plan_arc_t *arcs,
-                             uint32_t cap, emtraj_plan_result_t *res)
+/* The regenerative plan into the caller's table; keep (WORK_ARCS, or NULL) gets a copy of its
+ * move-frame arcs (*n_keep of them: the double-S's when the guard below takes it; finish
+ * turns its input into the world frame) and sol (or NULL) its solution, for the dissipative
+ * planner. */
+static int plan_regen_into(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *lim,
+                           const emtraj_plan_move_t *move, double D, emtraj_plan_arc_t *arcs,
+                           uint32_t cap, emtraj_plan_result_t *res, ep_arc_t *keep,
+                           size_t *n_keep, ep_regen_sol_t *sol)
 {
     const emtraj_plan_motor_t m_frame = ep_in_move_frame(motor, move->end >= move->start ? 1 : -1);
     ep_arc_t work[WORK_ARCS];
@@ -408,12 +414,16 @@ static int plan_regenerative(const emtraj_plan_motor_t *motor, const emtraj_plan
     out.arcs = work;
     out.cap = WORK_ARCS;
     out.n = 0;
-    st = ep_plan_regenerative(&m_frame, lim, D, move->duration, &out, res->reason,
-                              sizeof res->reason);
+    *n_keep = 0;
+    st = ep_plan_regenerative_sol(&m_frame, lim, D, move->duration, &out, sol, res->reason,
+                                  sizeof res->reason);
     if (st != EMTRAJ_PLAN_OK)
         return fail(res, st);
     copy_text(res->family, sizeof res->family, out.family);
     copy_text(res->case_name, sizeof res->case_name, out.case_name);
+    *n_keep = out.n;
+    if (keep != NULL)
+        memcpy(keep, work, out.n * sizeof *work);
     st = finish(work, out.n, motor, lim, move, 1, arcs, cap, res);
     if (st != EMTRAJ_PLAN_OK)
         return fail(res, st);
@@ -430,6 +440,9 @@ static int plan_regenerative(const emtraj_plan_motor_t *motor, const emtraj_plan
             copy_text(opt_case, sizeof opt_case, res->case_name);
             copy_text(res->planner, sizeof res->planner, "double-s");
             copy_text(res->case_name, sizeof res->case_name, ds_case);
+            *n_keep = n;
+            if (keep != NULL)
+                memcpy(keep, work, n * sizeof *work);
             st = finish(work, n, motor, lim, move, 1, arcs, cap, res);
             if (st != EMTRAJ_PLAN_OK)
                 return fail(res, st);
@@ -437,6 +450,153 @@ static int plan_regenerative(const emtraj_plan_motor_t *motor, const emtraj_plan
             copy_text(res->case_name, sizeof res->case_name, opt_case);
             append_text(res->case_name, sizeof res->case_name, ": the double-S is cheaper here");
         }
+    }
+    res->status = EMTRAJ_PLAN_OK;
+    return EMTRAJ_PLAN_OK;
+}
+
+static int plan_regenerative(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *lim,
+                             const emtraj_plan_move_t *move, double D, emtraj_plan_arc_t *arcs,
+                             uint32_t cap, emtraj_plan_result_t *res)
+{
+    size_t n;
+    return plan_regen_into(motor, lim, move, D, arcs, cap, res, NULL, &n, NULL);
+}
+/* ---- the dissipative profile (dissip.plan_dissipative) ------------------------------------- */
+
+/* Members within this (relative) of each other are the same optimum (dissip.TIE_REL). */
+#define DISSIP_TIE_REL 1e-9
+/* The regenerative optimum has no negative power when its energy without regeneration is
+ * within this (relative) of its regenerative energy. */
+#define NO_NEGATIVE_POWER_REL 1e-14
+
+/* A baseline (the regenerative plan, or the double-S) as the dissipative result: its
+ * move-frame arcs finished into the caller's table, the case "<case> (<note>)". */
+static int from_baseline(ep_arc_t *work, size_t n, const char *case_name, const char *note,
+                         int fallback, const emtraj_plan_motor_t *motor,
+                         const emtraj_plan_limits_t *lim, const emtraj_plan_move_t *move,
+                         emtraj_plan_arc_t *arcs, uint32_t cap, emtraj_plan_result_t *res)
+{
+    char text[EMTRAJ_PLAN_TEXT];
+    int st;
+    ep_arc_t copy[WORK_ARCS];
+    if (n > WORK_ARCS)
+        n = WORK_ARCS;
+    memcpy(copy, work, n * sizeof *work); /* finish turns its input into the world frame */
+    snprintf(text, sizeof text, "%s (%s)", case_name, note);
+    copy_text(res->case_name, sizeof res->case_name, text);
+    copy_text(res->planner, sizeof res->planner, "dissipative");
+    res->family[0] = '\0'; /* no dissipative family */
+    res->fallback = fallback;
+    st = finish(copy, n, motor, lim, move, 1, arcs, cap, res);
+    if (st != EMTRAJ_PLAN_OK)
+        return fail(res, st);
+    res->status = EMTRAJ_PLAN_OK;
+    return EMTRAJ_PLAN_OK;
+}
+
+/* dissip._fallback: the cheaper without regeneration of the regenerative plan (energy e_regen)
+ * and the double-S (when a jerk or an acceleration limit makes one); *e_out its energy.
+ * Only chooses (ds_work holds the double-S's arcs, *use_ds says which). */
+static void choose_fallback(const emtraj_plan_limits_t *lim, const emtraj_plan_motor_t *m_frame,
+                            double D, double tf, double e_regen, ep_arc_t *ds_work, size_t *n_ds,
+                            char *ds_case, size_t ds_cap, int *use_ds, double *e_out)
+{
+    *use_ds = 0;
+    *e_out = e_regen;
+    *n_ds = 0;
+    if (isfinite(lim->jerk) || isfinite(lim->acceleration)) {
+        *n_ds = double_s(lim, D, tf, ds_work, 7, ds_case, ds_cap);
+        if (*n_ds > 0) {
+            const double e_ds = ep_energy_no_regen(ds_work, *n_ds, m_frame);
+            if (e_ds < e_regen) {
+                *use_ds = 1;
+                *e_out = e_ds;
+            }
+        }
+    }
+}
+
+static int fallback(ep_arc_t *regen_work, size_t n_regen, const char *regen_case,
+                    double e_regen, const char *why, const emtraj_plan_motor_t *motor,
+                    const emtraj_plan_limits_t *lim, const emtraj_plan_move_t *move, double D,
+                    emtraj_plan_arc_t *arcs, uint32_t cap, emtraj_plan_result_t *res)
+{
+    const emtraj_plan_motor_t m_frame = ep_in_move_frame(motor, move->end >= move->start ? 1 : -1);
+    ep_arc_t ds[7];
+    size_t n_ds;
+    char ds_case[EMTRAJ_PLAN_TEXT], note[EMTRAJ_PLAN_TEXT];
+    int use_ds;
+    double e;
+    choose_fallback(lim, &m_frame, D, move->duration, e_regen, ds, &n_ds, ds_case,
+                    sizeof ds_case, &use_ds, &e);
+    snprintf(note, sizeof note, "fallback to the %s: %s",
+             use_ds ? "double-S" : "regenerative profile", why);
+    if (use_ds)
+        return from_baseline(ds, n_ds, ds_case, note, 1, motor, lim, move, arcs, cap, res);
+    return from_baseline(regen_work, n_regen, regen_case, note, 1, motor, lim, move, arcs, cap,
+                         res);
+}
+
+static int plan_dissipative(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *lim,
+                            const emtraj_plan_move_t *move, double D, emtraj_plan_arc_t *arcs,
+                            uint32_t cap, emtraj_plan_result_t *res)
+{
+    const emtraj_plan_motor_t m_frame = ep_in_move_frame(motor, move->end >= move->start ? 1 : -1);
+    ep_arc_t regen_work[WORK_ARCS], work[WORK_ARCS];
+    size_t n_regen;
+    ep_regen_sol_t sol;
+    ep_out_t out;
+    char regen_case[EMTRAJ_PLAN_TEXT], why[EMTRAJ_PLAN_TEXT];
+    double e_regen_nr, e_fb;
+    int st;
+    /* the regenerative plan of the move (with its double-S guard) */
+    copy_text(res->planner, sizeof res->planner, "regenerative");
+    st = plan_regen_into(motor, lim, move, D, arcs, cap, res, regen_work, &n_regen, &sol);
+    copy_text(res->planner, sizeof res->planner, "dissipative");
+    if (st != EMTRAJ_PLAN_OK)
+        return fail(res, st);
+    copy_text(regen_case, sizeof regen_case, res->case_name);
+    e_regen_nr = res->energy_no_regen;
+    if (res->energy_no_regen <= res->energy_regen * (1 + NO_NEGATIVE_POWER_REL) + 1e-300)
+        /* no negative power anywhere: the regenerative optimum is also this one */
+        return from_baseline(regen_work, n_regen, regen_case,
+                             "no negative power: the regenerative optimum", 0, motor, lim, move,
+                             arcs, cap, res);
+    out.arcs = work;
+    out.cap = WORK_ARCS;
+    out.n = 0;
+    why[0] = '\0';
+    st = ep_plan_dissipative(&m_frame, lim, D, move->duration, &sol, e_regen_nr, &out, why,
+                             sizeof why);
+    if (st == EMTRAJ_PLAN_E_NO_MEMBER) {
+        char text[EMTRAJ_PLAN_TEXT];
+        snprintf(text, sizeof text, "no structure fits: %s", why);
+        return fallback(regen_work, n_regen, regen_case, e_regen_nr, text, motor, lim, move, D,
+                        arcs, cap, res);
+    }
+    if (st != EMTRAJ_PLAN_OK) {
+        copy_text(res->reason, sizeof res->reason, why);
+        return fail(res, st);
+    }
+    copy_text(res->family, sizeof res->family, out.family);
+    copy_text(res->case_name, sizeof res->case_name, out.case_name);
+    res->fallback = 0;
+    st = finish(work, out.n, motor, lim, move, 1, arcs, cap, res);
+    if (st != EMTRAJ_PLAN_OK)
+        return fail(res, st);
+    {
+        /* never worse than the feasible baselines, to TIE_REL: a member that degenerates to
+         * the double-S is kept, not flagged as a fallback */
+        ep_arc_t ds[7];
+        size_t n_ds;
+        char ds_case[EMTRAJ_PLAN_TEXT];
+        int use_ds;
+        choose_fallback(lim, &m_frame, D, move->duration, e_regen_nr, ds, &n_ds, ds_case,
+                        sizeof ds_case, &use_ds, &e_fb);
+        if (e_fb < res->energy_no_regen * (1 - DISSIP_TIE_REL))
+            return fallback(regen_work, n_regen, regen_case, e_regen_nr,
+                            "the best member costs more", motor, lim, move, D, arcs, cap, res);
     }
     res->status = EMTRAJ_PLAN_OK;
     return EMTRAJ_PLAN_OK;
@@ -515,6 +675,5 @@ int emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *li
         return fail(res, EMTRAJ_PLAN_E_RANGE);
     if (profile == EMTRAJ_PROFILE_REGENERATIVE)
         return plan_regenerative(motor, limits, move, D, arcs, capacity, res);
-    copy_text(res->reason, sizeof res->reason, "the dissipative planner is not in the C engine yet");
-    return fail(res, EMTRAJ_PLAN_E_UNSUPPORTED);
+    return plan_dissipative(motor, limits, move, D, arcs, capacity, res);
 }

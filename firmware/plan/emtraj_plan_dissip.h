@@ -3,8 +3,9 @@
  *
  * The C twin of host/emtraj/dissip.py, in three layers, each in its own file:
  *
- *   emtraj_plan_num.c            the root finder and minimisers (Powell's hybrid method for the
- *                                member unknowns, Powell's bounded direction-set search);
+ *   emtraj_plan_hybr.c           the root finder and minimiser of the members (Powell's hybrid
+ *                                method for the member unknowns, Powell's bounded direction-set
+ *                                search; Brent's are in emtraj_plan_num.c);
  *   emtraj_plan_dissip_pieces.c  the geometry: DissipSolver's start, switch time, prefixes,
  *                                suffixes, energy and checks, and the builders of the members
  *                                outside the families (ramp, ramp-cruise, rise, driven rise,
@@ -66,6 +67,10 @@ typedef struct {
  * length ts under (jlim, alim): its end state (a, v, p), and its segments (returns 1 or 2). */
 void ep_regen_start_state(double jlim, double alim, double ts, double avp[3]);
 size_t ep_regen_start_segments(double jlim, double alim, double ts, ep_seg_t segs[2]);
+/* ep_plan_regenerative, and (sol, or NULL) the solution it planned. */
+int ep_plan_regenerative_sol(const emtraj_plan_motor_t *m_frame, const emtraj_plan_limits_t *lim,
+                             double D, double tf, ep_out_t *out, ep_regen_sol_t *sol,
+                             char *reason, size_t cap);
 
 /* ---- the solver (DissipSolver) ------------------------------------------------------------- */
 
@@ -177,19 +182,22 @@ int ep_ds_ramp_no_coast_guess(const ep_dsolver_t *s, double ts, double guess[2])
 /* _cruise_start. */
 double ep_ds_cruise_start(const ep_dsolver_t *s, double ts0);
 
-/* ---- numerics for the members (emtraj_plan_num.c) -------------------------------------------- */
+/* ---- numerics for the members (emtraj_plan_hybr.c) ------------------------------------------- */
 
-/* n residuals of n unknowns (n <= 3); nonzero return: not defined there (Python's F then
- * returns 1e3 for each: the caller's wrapper does that). */
+/* n residuals of n unknowns (n <= 3), written to fx.  Where a member is not defined there,
+ * the caller's wrapper writes 1e3 for each, as Python's F returns. */
 typedef void (*ep_fnn)(const double *x, double *fx, void *ctx);
 
 /* Powell's hybrid method on n <= 3 equations (MINPACK hybrd's algorithm, as scipy.optimize.root
  * method "hybr" runs it: dogleg steps in a trust region, a forward-difference Jacobian, rank-1
  * Broyden updates, the step test xtol), from x (overwritten by the last iterate).  ftol (or
  * NULL): stop as soon as an evaluated point has |f_i| <= ftol[i] for every i, and return it
- * (dissip._hybr's early exit).  At most maxfev evaluations.  Returns 0 on convergence (xtol or
- * ftol), 1 when maxfev is reached, 2 when the iteration makes no progress, 3 on a non-finite
- * value; fx (or NULL) gets the residuals at x. */
+ * (dissip._hybr's early exit).  maxfev: hybrd's budget (checked after each step, so a
+ * Jacobian may pass it by up to n).  Returns 0 on convergence (xtol or ftol), 1 when maxfev
+ * is reached, 2 when the iteration makes no progress, 3 when f(x0) is not finite, -1 on bad
+ * arguments (n outside 1..3, maxfev < 1, xtol < 0 or NaN); x is the best point (the one
+ * that met ftol), fx (or NULL) gets its residuals.  Convergence says nothing about the
+ * residuals' size: the caller checks them (dissip._hybr's 1e-10). */
 int ep_hybr(ep_fnn f, void *ctx, int n, double *x, double xtol, int maxfev, const double *ftol,
             double *fx);
 
@@ -198,8 +206,10 @@ typedef double (*ep_fnv)(const double *x, void *ctx);
 
 /* Powell's direction-set method with bounds (scipy.optimize.minimize method "Powell" with
  * bounds: bounded Brent line searches along each direction, conjugate direction updates),
- * xtol, ftol (relative), at most maxfev evaluations; x in: start, out: the best point.
- * Returns f at x. */
+ * xtol (each line search's xatol), ftol (relative), at most maxfev evaluations (maxfev < 1:
+ * scipy's default, 1000 n); lo and hi finite (NAN returned otherwise, and for n outside
+ * 1..3).  x in: the start, out: scipy's result x (the last line search's point: as in scipy
+ * it need not be the lowest point evaluated).  Returns f at x. */
 double ep_powell(ep_fnv f, void *ctx, int n, double *x, const double *lo, const double *hi,
                  double xtol, double ftol, int maxfev);
 

@@ -1020,6 +1020,13 @@ static void case_name(const rs_sol_t *sol, char *out, size_t cap)
 int ep_plan_regenerative(const emtraj_plan_motor_t *m_frame, const emtraj_plan_limits_t *lim,
                          double D, double tf, ep_out_t *out, char *reason, size_t cap)
 {
+    return ep_plan_regenerative_sol(m_frame, lim, D, tf, out, NULL, reason, cap);
+}
+
+int ep_plan_regenerative_sol(const emtraj_plan_motor_t *m_frame, const emtraj_plan_limits_t *lim,
+                             double D, double tf, ep_out_t *out, ep_regen_sol_t *sol_out,
+                             char *reason, size_t cap)
+{
     rs_t rs;
     rs_sol_t sol;
     rs_err_t err;
@@ -1052,5 +1059,17 @@ int ep_plan_regenerative(const emtraj_plan_motor_t *m_frame, const emtraj_plan_l
     out->n = n;
     snprintf(out->family, sizeof out->family, "%s", RS_NAMES[sol.structure]);
     case_name(&sol, out->case_name, sizeof out->case_name);
+    if (sol_out != NULL) { /* the solution dict the dissipative planner starts from */
+        memset(sol_out, 0, sizeof *sol_out);
+        snprintf(sol_out->structure, sizeof sol_out->structure, "%s", RS_NAMES[sol.structure]);
+        sol_out->ts = sol.ts;
+        sol_out->h = sol.h;
+        sol_out->jm = sol.jm;
+        sol_out->scale = sol.scale;
+        sol_out->cruise = sol.cruise;
+        /* only the free start has an entry acceleration (the others leave it 0) */
+        sol_out->a_entry = sol.a_entry != 0.0 ? sol.a_entry : (double)NAN;
+        memcpy(sol_out->pieces, sol.pieces, sizeof sol_out->pieces);
+    }
     return EMTRAJ_PLAN_OK;
 }
