@@ -156,6 +156,9 @@ class CSolver:
     def braking_cost(self, arcs):
         return self.lib.dpt_braking_cost(self.buf, *self.c_arcs(arcs))
 
+    def peak_velocity(self, arcs):
+        return self.lib.dpt_peak_velocity(self.buf, *self.c_arcs(arcs))
+
     def coast_start(self, arcs):
         return self.lib.dpt_coast_start(*self.c_arcs(arcs))
 
@@ -380,6 +383,7 @@ def check_member(tally, ctx, what, c_out, p_out, s, cs, D, tf):
         tally.rel("energy", e_c, float(s.energy(parcs)), 1e-300 + s.I * (D / tf) ** 2 * 1e-15)
         tally.rel("braking cost", cs.braking_cost(pa), dissip._braking_cost(s, parcs), 0.0)
         tally.rel("coast start", cs.coast_start(pa), dissip._coast_start(parcs), tf)
+        tally.rel("peak velocity", cs.peak_velocity(pa), dissip._peak_velocity(s, parcs), D / tf)
 
 
 MEMBER_IDS = {"ramp/brake": 0, "step/brake": 0, "ramp-cruise/brake": 1, "step-cruise/brake": 1,
@@ -629,7 +633,8 @@ def recorded_members(lib, tally, seeds, limit=150):
 def test_pieces_match_python(lib):
     probs = problems()
     tally, n_probs = run_points(lib, probs, n_family=40, n_member=6, seed=1)
-    recorded_search(lib, tally, [p for p in probs if p[0].startswith("random")][:12])
+    recorded_search(lib, tally, [p for p in probs if p[0].startswith("random")][:12]
+                    + [p for p in probs if p[0].split()[0] in ("edge0", "edge2", "edge3", "hoist")][::3])
     recorded_members(lib, tally, MEMBER_SEEDS)
     print({k: v for k, v in tally.both.items() if k.startswith("member ")})
     print(f"\n{n_probs} problems; members built on both sides {tally.both['built']} "
