@@ -1,0 +1,287 @@
+"""The members' numerics in C (firmware/plan/emtraj_plan_hybr.c: ep_hybr, ep_powell) against
+the scipy routines the Python planner calls, through ctypes.
+
+The test library (`make -C firmware/plan hybr-lib`) holds ep_hybr, ep_powell, Brent's
+bounded minimiser they use, and the test functions of firmware/tests/hybr_ctypes.c; scipy
+runs on those same C functions (hyt_eval, hyt_value), so that the two sides differ only in
+the solver.  Both are the same algorithms with the same operations in the same order, so
+each test asserts that the C evaluates exactly the points scipy evaluates, in the same order
+(hence the same result, status and evaluation count):
+
+- ep_hybr against scipy.optimize.root(method="hybr") on classic systems (Rosenbrock, Powell's
+  badly scaled function, Freudenstein-Roth, the helical valley, Broyden's tridiagonal
+  function, systems of one to three unknowns with known roots, one with no root, one whose
+  domain is cut by the planner's 1e3 answer, one with a NaN region), at the planner's
+  tolerance and budgets, scipy's defaults and a small budget, and from random starts.
+  scipy calls the function twice at x0 before MINPACK's first evaluation (its shape check,
+  and its wrapper's first call) and counts both in nfev: the C's count is nfev - 2.
+- ep_hybr with ftol against dissip._hybr itself (its early exit, its cache and its 1e-10
+  acceptance): the same answer after the same number of evaluations of F.
+- ep_powell against scipy.optimize.minimize(method="Powell", bounds=...) on 2-D and 3-D
+  functions (quadratics, Rosenbrock in a box, a minimum on a bound, a penalty outside a
+  region as the planner's search uses, +inf outside a region), at the planner's options
+  (xtol 1e-6, ftol 1e-8, maxfev 400), scipy's defaults and small budgets, and random boxes.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+import subprocess
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize, root
+
+from emtraj import dissip
+
+ROOT = Path(__file__).resolve().parents[1]
+PLAN = ROOT / "firmware" / "plan"
+LIB = PLAN / "build" / "libhybr_test.so"
+CAP = 5000  # evaluations traced
+
+pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
+                                reason="needs gcc and make")
+
+# ep_hybr's status for each of hybrd's (scipy's sol.status)
+STATUS = {1: 0, 2: 1, 3: 2, 4: 2, 5: 2}
+
+# (system, start): hybr_ctypes.c's systems
+SYSTEMS = {
+    "rosenbrock": (0, [-1.2, 1.0]),
+    "powell_badly_scaled": (1, [0.0, 1.0]),
+    "freudenstein_roth": (2, [0.5, -2.0]),
+    "freudenstein_roth_far": (2, [15.0, -2.0]),
+    "helical_valley": (3, [-1.0, 0.0, 0.0]),
+    "wallis_cubic": (4, [1.0]),
+    "cos_minus_x_from_0": (5, [0.0]),
+    "sum_product_squares": (6, [0.5, 2.5, 3.2]),
+    "no_root": (7, [1.0, 1.0]),
+    "member_domain_1e3": (8, [4.0, 1.0]),
+    "nan_region": (9, [1.0, 3.0]),
+    "nan_region_recovers": (9, [0.5, 0.1]),
+    "broyden_tridiagonal": (10, [-1.0, -1.0, -1.0]),
+}
+# (xtol, maxfev or None: scipy's default 200 (n + 1)): the planner's cold and warm solves,
+# scipy's defaults, a budget that runs out
+HYBR_SETTINGS = {"planner": (dissip.ROOT_XTOL, dissip.ROOT_MAXFEV),
+                 "warm": (dissip.ROOT_XTOL, dissip.ROOT_MAXFEV_WARM),
+                 "scipy_default": (1.49012e-08, None), "budget_12": (dissip.ROOT_XTOL, 12)}
+
+# (function, n, start, lo, hi): hybr_ctypes.c's functions
+FUNCTIONS = {
+    "quadratic": (0, [2.5, 2.0], [-3.0, -3.0], [3.0, 3.0]),
+    "rosenbrock_box": (1, [-1.2, 1.0], [-2.0, -1.0], [2.0, 3.0]),
+    "minimum_on_bound": (2, [0.5, 0.5], [0.0, -2.0], [2.0, 2.0]),
+    "penalty_outside_disc": (3, [0.0, 0.0], [-2.0, -2.0], [2.0, 2.0]),
+    "inf_outside_halfplane": (4, [0.0, 0.0], [-2.0, -2.0], [2.0, 2.0]),
+    "quadratic_3d": (5, [0.0, 0.0, 0.0], [-3.0, -3.0, -3.0], [3.0, 3.0, 3.0]),
+}
+# (xtol, ftol, maxfev or None)
+POWELL_SETTINGS = {"planner": (dissip.LENGTH_XTOL, dissip.PLANE_FTOL, 400),
+                   "scipy_default": (1e-4, 1e-4, None), "budget_37": (1e-6, 1e-8, 37),
+                   "budget_5": (1e-6, 1e-8, 5)}
+
+D = ctypes.c_double
+DP = ctypes.POINTER(D)
+IP = ctypes.POINTER(ctypes.c_int)
+
+
+@pytest.fixture(scope="module")
+def lib():
+    subprocess.run(["make", "-s", "-C", str(PLAN), "hybr-lib"], check=True)
+    L = ctypes.CDLL(str(LIB))
+    L.hyt_eval.argtypes = [ctypes.c_int, DP, DP]
+    L.hyt_eval.restype = None
+    L.hyt_solve.argtypes = [ctypes.c_int, ctypes.c_int, DP, D, ctypes.c_int, DP, DP, DP,
+                            ctypes.c_int, IP]
+    L.hyt_solve.restype = ctypes.c_int
+    L.hyt_value.argtypes = [ctypes.c_int, DP]
+    L.hyt_value.restype = D
+    L.hyt_minimise.argtypes = [ctypes.c_int, ctypes.c_int, DP, DP, DP, D, D, ctypes.c_int, DP,
+                               ctypes.c_int, IP]
+    L.hyt_minimise.restype = D
+    return L
+
+
+def _arr(values):
+    return (D * len(values))(*[float(v) for v in values])
+
+
+def c_hybr(lib, sys, x0, xtol, maxfev, ftol=None):
+    n = len(x0)
+    x, fx, trace, nfev = _arr(x0), (D * n)(), (D * (CAP * n))(), ctypes.c_int()
+    status = lib.hyt_solve(sys, n, x, xtol, maxfev, _arr(ftol) if ftol else None, fx, trace,
+                           CAP, ctypes.byref(nfev))
+    points = np.array(trace[:min(nfev.value, CAP) * n]).reshape(-1, n)
+    return status, np.array(x[:]), np.array(fx[:]), points, nfev.value
+
+
+def c_residuals(lib, sys, n):
+    def F(z):
+        f = (D * n)()
+        lib.hyt_eval(sys, _arr(z), f)
+        return np.array(f[:])
+    return F
+
+
+def scipy_hybr(lib, sys, x0, xtol, maxfev):
+    F, calls = c_residuals(lib, sys, len(x0)), []
+
+    def traced(z):
+        calls.append([float(v) for v in z])
+        return F(z)
+
+    options = {"xtol": xtol} if maxfev is None else {"xtol": xtol, "maxfev": maxfev}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        sol = root(traced, x0, method="hybr", options=options)
+    return sol, np.array(calls).reshape(-1, len(x0))
+
+
+def same_points(a, b):
+    return a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
+
+
+@pytest.mark.parametrize("setting", HYBR_SETTINGS)
+@pytest.mark.parametrize("name", SYSTEMS)
+def test_hybr_evaluates_the_points_scipy_does(lib, name, setting):
+    sys, x0 = SYSTEMS[name]
+    xtol, maxfev = HYBR_SETTINGS[setting]
+    sol, calls = scipy_hybr(lib, sys, x0, xtol, maxfev)
+    status, x, fx, points, nfev = c_hybr(lib, sys, x0, xtol, maxfev or 200 * (len(x0) + 1))
+    # scipy's two extra calls at x0 come first
+    assert same_points(calls[:2], np.array([x0, x0]))
+    assert same_points(points, calls[2:]), f"{name}: C and scipy part at evaluation " \
+        f"{next((i for i, (a, b) in enumerate(zip(points, calls[2:])) if not np.array_equal(a, b, equal_nan=True)), min(len(points), len(calls) - 2))}"
+    assert nfev == sol.nfev - 2
+    assert status == STATUS[sol.status]
+    assert np.array_equal(x, sol.x) and np.array_equal(fx, sol.fun, equal_nan=True)
+
+
+def test_hybr_known_roots_and_exits(lib):
+    """The outcomes themselves, at the planner's tolerance and budget."""
+    expect = {"rosenbrock": [1.0, 1.0], "helical_valley": [1.0, 0.0, 0.0],
+              "wallis_cubic": [2.0945514815423265], "cos_minus_x_from_0": [0.7390851332151607],
+              "sum_product_squares": [1.0, 2.0, 3.0], "member_domain_1e3": [0.09, 0.09]}
+    for name, root_x in expect.items():
+        sys, x0 = SYSTEMS[name]
+        status, x, fx, _, _ = c_hybr(lib, sys, x0, dissip.ROOT_XTOL, dissip.ROOT_MAXFEV)
+        assert status == 0 and np.allclose(x, root_x, rtol=0, atol=2e-15), name
+        assert max(abs(fx)) <= 1e-14, name
+    for name in ("freudenstein_roth", "no_root", "nan_region"):
+        sys, x0 = SYSTEMS[name]
+        status, x, fx, _, _ = c_hybr(lib, sys, x0, dissip.ROOT_XTOL, dissip.ROOT_MAXFEV)
+        assert status == 2 and max(abs(fx)) > 0.5, name  # no progress, no root
+    status, *_ = c_hybr(lib, *SYSTEMS["powell_badly_scaled"], dissip.ROOT_XTOL, 40)
+    assert status == 1
+
+
+@pytest.mark.parametrize("name", [k for k, (_, x0) in SYSTEMS.items() if len(x0) >= 2])
+def test_hybr_early_exit_as_dissip_hybr(lib, name):
+    """ep_hybr with ftol = ROOT_FTOL is dissip._hybr: the same z (or the same refusal) after
+    the same number of evaluations of F."""
+    sys, x0 = SYSTEMS[name]
+    n = len(x0)
+    F, count = c_residuals(lib, sys, n), [0]
+
+    def counted(z):
+        count[0] += 1
+        return list(F(z))
+
+    for maxfev in (dissip.ROOT_MAXFEV, dissip.ROOT_MAXFEV_WARM, 12):
+        count[0] = 0
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            z, _ = dissip._hybr(counted, list(x0), maxfev)
+        status, x, fx, _, nfev = c_hybr(lib, sys, x0, dissip.ROOT_XTOL, maxfev,
+                                        ftol=list(dissip.ROOT_FTOL[:n]))
+        accepted = bool(np.all(np.abs(fx) <= 1e-10))
+        assert nfev == count[0], (name, maxfev)
+        assert accepted == (z is not None), (name, maxfev)
+        if accepted:
+            assert np.array_equal(x, np.asarray(z, dtype=float)), (name, maxfev)
+
+
+def test_hybr_random_starts(lib):
+    """From seeded random starts around each system's root the two evaluate the same points
+    (but where f(x0) is not finite: ep_hybr's status 3 at once, where scipy goes on failing
+    every step)."""
+    rng = np.random.default_rng(20261217)
+    for name, (sys, x0) in SYSTEMS.items():
+        for _ in range(6):
+            start = [v + rng.normal(0.0, 1.0 + abs(v)) for v in x0]
+            sol, calls = scipy_hybr(lib, sys, start, dissip.ROOT_XTOL, dissip.ROOT_MAXFEV)
+            status, x, _, points, nfev = c_hybr(lib, sys, start, dissip.ROOT_XTOL,
+                                                dissip.ROOT_MAXFEV)
+            if status == 3:
+                # f(x0) not finite: the C stops at once; scipy cannot move from there either
+                assert np.array_equal(x, start) and not np.all(np.isfinite(sol.fun))
+                assert np.array_equal(sol.x, start) and nfev == 1
+                continue
+            assert same_points(points, calls[2:]), (name, start)
+            assert status == STATUS[sol.status] and np.array_equal(x, sol.x), (name, start)
+
+
+def c_powell(lib, fn, x0, lo, hi, xtol, ftol, maxfev):
+    n = len(x0)
+    x, trace, nfev = _arr(x0), (D * (CAP * n))(), ctypes.c_int()
+    f = lib.hyt_minimise(fn, n, x, _arr(lo), _arr(hi), xtol, ftol, maxfev or 0, trace, CAP,
+                         ctypes.byref(nfev))
+    return f, np.array(x[:]), np.array(trace[:min(nfev.value, CAP) * n]).reshape(-1, n), nfev.value
+
+
+def scipy_powell(lib, fn, x0, lo, hi, xtol, ftol, maxfev):
+    calls = []
+
+    def traced(z):
+        calls.append([float(v) for v in z])
+        return lib.hyt_value(fn, _arr(z))
+
+    options = {"xtol": xtol, "ftol": ftol}
+    if maxfev is not None:
+        options["maxfev"] = maxfev
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = minimize(traced, x0, method="Powell", bounds=list(zip(lo, hi)), options=options)
+    return res, np.array(calls).reshape(-1, len(x0))
+
+
+@pytest.mark.parametrize("setting", POWELL_SETTINGS)
+@pytest.mark.parametrize("name", FUNCTIONS)
+def test_powell_evaluates_the_points_scipy_does(lib, name, setting):
+    fn, x0, lo, hi = FUNCTIONS[name]
+    xtol, ftol, maxfev = POWELL_SETTINGS[setting]
+    res, calls = scipy_powell(lib, fn, x0, lo, hi, xtol, ftol, maxfev)
+    f, x, points, nfev = c_powell(lib, fn, x0, lo, hi, xtol, ftol, maxfev)
+    assert same_points(points, calls)
+    assert nfev == res.nfev and f == res.fun and np.array_equal(x, res.x)
+    assert np.all(points >= np.array(lo)) and np.all(points <= np.array(hi))
+
+
+def test_powell_known_minima(lib):
+    """The minima themselves with the planner's options."""
+    expect = {"quadratic": ([1.0, -0.5], 1e-12), "rosenbrock_box": ([1.0, 1.0], 1e-6),
+              "minimum_on_bound": ([2.0, 0.75], 1e-9), "quadratic_3d": ([0.5, -1.0, 2.0], 1e-8)}
+    for name, (xmin, tol) in expect.items():
+        fn, x0, lo, hi = FUNCTIONS[name]
+        _, x, _, _ = c_powell(lib, fn, x0, lo, hi, dissip.LENGTH_XTOL, dissip.PLANE_FTOL, 400)
+        assert np.allclose(x, xmin, rtol=0, atol=tol), name
+
+
+def test_powell_random_boxes(lib):
+    """Seeded random boxes and starts inside them: the same points as scipy."""
+    rng = np.random.default_rng(1217)
+    for name, (fn, x0, lo, hi) in FUNCTIONS.items():
+        for _ in range(4):
+            a = [rng.uniform(l, 0.5 * (l + h)) for l, h in zip(lo, hi)]
+            b = [rng.uniform(0.5 * (l + h), h) for l, h in zip(lo, hi)]
+            start = [rng.uniform(p, q) for p, q in zip(a, b)]
+            res, calls = scipy_powell(lib, fn, start, a, b, dissip.LENGTH_XTOL,
+                                      dissip.PLANE_FTOL, 400)
+            f, x, points, nfev = c_powell(lib, fn, start, a, b, dissip.LENGTH_XTOL,
+                                          dissip.PLANE_FTOL, 400)
+            assert same_points(points, calls), (name, a, b, start)
+            assert f == res.fun or (math.isnan(f) and math.isnan(res.fun))
