@@ -94,6 +94,16 @@ static double hy_norm(int n, const double *v)
     double big_max = 0.0, small_max = 0.0;
     int i;
 
+    /* the usual case, every component in the middle range: the plain sum (the same value) */
+    for (i = 0; i < n; ++i) {
+        double a = fabs(v[i]);
+        if (!(a > dwarf && a < giant))
+            break;
+        mid += a * a;
+    }
+    if (i == n)
+        return sqrt(mid);
+    mid = 0.0;
     for (i = 0; i < n; ++i) {
         double a = fabs(v[i]);
         if (!(a <= dwarf || a >= giant)) {
@@ -280,36 +290,41 @@ static void hy_rank1(int n, double r[HY_NMAX][HY_NMAX], const double *u, double 
     r[n - 1][n - 1] = w[n - 1];
 }
 
-/* The rotations coded in v and w (hy_rank1) applied to the columns of a row vector
- * (MINPACK's r1mpyq, one row at a time: each row is rotated on its own). */
-static void hy_rotations(int n, double *row, const double *v, const double *w)
+/* One rotation's (c, s) from its code (hy_givens' tau). */
+static void hy_decode(double tau, double *c, double *s)
 {
-    int j;
-    for (j = n - 2; j >= 0; --j) {
-        double c, s, t;
-        if (fabs(v[j]) > 1.0) {
-            c = 1.0 / v[j];
-            s = sqrt(1.0 - c * c);
-        } else {
-            s = v[j];
-            c = sqrt(1.0 - s * s);
-        }
-        t = c * row[j] - s * row[n - 1];
-        row[n - 1] = s * row[j] + c * row[n - 1];
-        row[j] = t;
+    if (fabs(tau) > 1.0) {
+        *c = 1.0 / tau;
+        *s = sqrt(1.0 - *c * *c);
+    } else {
+        *s = tau;
+        *c = sqrt(1.0 - *s * *s);
     }
+}
+
+/* The rotations coded in v and w (hy_rank1) applied to the columns of Q and of the row
+ * vector qtf (MINPACK's r1mpyq; each row is rotated on its own, so row by row is the same). */
+static void hy_rotations(int n, double q[HY_NMAX][HY_NMAX], double *qtf, const double *v,
+                         const double *w)
+{
+    double cv[HY_NMAX], sv[HY_NMAX], cw[HY_NMAX], sw[HY_NMAX];
+    int i, j;
     for (j = 0; j < n - 1; ++j) {
-        double c, s, t;
-        if (fabs(w[j]) > 1.0) {
-            c = 1.0 / w[j];
-            s = sqrt(1.0 - c * c);
-        } else {
-            s = w[j];
-            c = sqrt(1.0 - s * s);
+        hy_decode(v[j], &cv[j], &sv[j]);
+        hy_decode(w[j], &cw[j], &sw[j]);
+    }
+    for (i = 0; i <= n; ++i) {
+        double *row = i < n ? q[i] : qtf;
+        for (j = n - 2; j >= 0; --j) {
+            double t = cv[j] * row[j] - sv[j] * row[n - 1];
+            row[n - 1] = sv[j] * row[j] + cv[j] * row[n - 1];
+            row[j] = t;
         }
-        t = c * row[j] + s * row[n - 1];
-        row[n - 1] = -s * row[j] + c * row[n - 1];
-        row[j] = t;
+        for (j = 0; j < n - 1; ++j) {
+            double t = cw[j] * row[j] + sw[j] * row[n - 1];
+            row[n - 1] = -sw[j] * row[j] + cw[j] * row[n - 1];
+            row[j] = t;
+        }
     }
 }
 
@@ -551,9 +566,7 @@ int ep_hybr(ep_fnn f, void *ctx, int n, double *x, double xtol, int maxfev, cons
                     qtf[j] = sum;
             }
             hy_rank1(n, r, u, v, w);
-            for (i = 0; i < n; ++i)
-                hy_rotations(n, q[i], v, w);
-            hy_rotations(n, qtf, v, w);
+            hy_rotations(n, q, qtf, v, w);
             jeval = 0;
         }
     }
