@@ -156,16 +156,11 @@ def test_default_engine_and_info():
     for profile in ("double-s", "trapezoid"):
         b = plan(axis, profile=profile)
         assert (b.info["engine"], b.planner) == ("c", profile)
-    lab = load_axis(EXAMPLES / "lab_flywheel.toml")  # a dissipative drive: the Python reference
+    lab = load_axis(EXAMPLES / "lab_flywheel.toml")  # a dissipative drive
     assert plan(lab, profile="double-s").info["engine"] == "c"
-
-
-def test_dissipative_on_the_c_engine_is_a_clear_error():
-    lab = load_axis(EXAMPLES / "lab_flywheel.toml")
-    with pytest.raises(EmtrajError, match="does not plan the dissipative profile yet.*--engine python"):
-        plan(lab, engine="c")
-    with pytest.raises(EmtrajError, match="not planned|unsupported|dissipative"):
-        cplan.plan_c(lab.motor, lab.limits, lab.move, "dissipative")
+    tr = plan(lab)
+    assert (tr.info["engine"], tr.planner, tr.info["fallback"]) == ("c", "dissipative", False)
+    assert plan(lab, engine="python").info["engine"] == "python"
 
 
 def test_tmin_and_energies_of_the_library():
@@ -293,7 +288,7 @@ NAMED["at t_min"] = _near_tmin(NUMERICAL_MOTOR, NUMERICAL_LIMITS, Move(0.0, 44.0
 def test_parity_named(name, planner):
     motor, limits, move = NAMED[name]
     verdict = compare(motor, limits, move, planner, name)
-    refused = name == "at t_min" or (name == "lambda tf out of range" and planner == "regenerative") or (
+    refused = name == "at t_min" or (name == "lambda tf out of range" and planner in ("regenerative", "dissipative")) or (
         planner == "double-s" and not (math.isfinite(limits.acceleration) or math.isfinite(limits.jerk)))
     assert (verdict == "refused alike") == refused, (name, verdict)
 
@@ -324,7 +319,12 @@ DEFAULT_RANDOM = RANDOM_SEEDS[::4]  # 50
 DEFAULT_BENCH = BENCH_SEEDS[::8]  # 250
 
 
-def _sweep(problems, planners=C_PLANNERS):
+# The sweeps plan every C planner but the dissipative one, whose Python reference takes 0.05-1 s a
+# plan: its parity over the bench and random problems is tests/test_cplan_dissip.py's.
+SWEPT = tuple(p for p in C_PLANNERS if p != "dissipative")
+
+
+def _sweep(problems, planners=SWEPT):
     """compare() on every problem and planner; prints the counts by tolerance class (and the
     problems where the C is cheaper), then fails with every disagreement found."""
     counts, failures = {}, []
@@ -354,14 +354,14 @@ def _problems(random_seeds, bench_seeds):
 def test_parity_on_random_and_bench_problems():
     counts = _sweep(_problems(DEFAULT_RANDOM, DEFAULT_BENCH))
     n = len(DEFAULT_RANDOM) + len(DEFAULT_BENCH)
-    for planner in C_PLANNERS:
+    for planner in SWEPT:
         assert sum(len(v) for v in counts[planner].values()) == n
 
 
 @pytest.mark.slow
 def test_parity_on_all_2200_problems():
     counts = _sweep(_problems(RANDOM_SEEDS, BENCH_SEEDS))
-    for planner in C_PLANNERS:
+    for planner in SWEPT:
         assert sum(len(v) for v in counts[planner].values()) == 2200
 
 
@@ -442,10 +442,9 @@ def test_plan_default_engine_and_dissipative_on_c():
     r = run("plan", EXAMPLES / "numerical_200ms.toml", "--json")
     assert r.returncode == 0 and json.loads(r.stdout)["engine"] == "c"
     r = run("plan", EXAMPLES / "lab_flywheel.toml", "--json")
-    assert r.returncode == 0 and json.loads(r.stdout)["engine"] == "python"  # dissipative: the reference
-    r = run("plan", EXAMPLES / "lab_flywheel.toml", "--engine", "c")
-    assert r.returncode == 2 and r.stdout == ""
-    assert len(r.stderr.strip().splitlines()) == 1 and "--engine python" in r.stderr
+    assert r.returncode == 0 and json.loads(r.stdout)["engine"] == "c"  # dissipative, on the C too
+    r = run("plan", EXAMPLES / "lab_flywheel.toml", "--json", "--engine", "python")
+    assert r.returncode == 0 and json.loads(r.stdout)["engine"] == "python"
     r = run("plan", EXAMPLES / "lab_flywheel.toml", "--engine", "rust")
     assert r.returncode == 2
 
@@ -464,8 +463,7 @@ def test_verify_takes_the_engine():
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["regenerative"]["planner"]["engine"] == "c"
-    assert d["dissipative"]["planner"]["energy_J"] is None  # not planned by the C engine yet
-    assert "--engine python" in d["dissipative"]["planner"]["error"]
+    assert d["dissipative"]["planner"]["energy_J"] > 0.0  # planned by the C engine too
 
 
 def test_bench_takes_the_engine(tmp_path):

@@ -237,8 +237,10 @@ static int solve_end_conditions(const ep_dsolver_t *s, raw_build_fn build, const
     h.res_scale[1] = s->D;
     h.res_scale[2] = s->tf;
     h.n = n;
-    for (i = 0; i < n; ++i)
+    for (i = 0; i < n; ++i) {
         z[i] = x[i] / scale[i];
+        fz[i] = (double)NAN; /* rejected unless the solve writes its residuals */
+    }
     (void)ep_hybr(hybr_residuals, &h, n, z, ROOT_XTOL, maxfev, ROOT_FTOL, fz);
     for (i = 0; i < n; ++i)
         if (!(fabs(fz[i]) <= ROOT_ACCEPT))

@@ -1,11 +1,11 @@
 """Entry points: plan an axis with the optimal planner its drive needs, or a baseline, with the
 C engine (firmware/plan, `emtraj.cplan`) or the Python reference (regen, dissip, baselines).
 
-The default engine is the C engine for every profile it plans (`C_PLANNERS`: the regenerative
-optimum, the double-S and the trapezoid) and the Python reference for the rest (the dissipative
-optimum, whose port to C is not done yet).  Either way the result is the same `Trajectory`, with
-info["engine"] ("c" or "python") and info["solve_time_s"] (the engine's own time: the C call
-alone, or the Python planner's call).
+The default engine is the C engine for every profile (`C_PLANNERS`: the regenerative and the
+dissipative optimum, the double-S and the trapezoid); engine="python" selects the Python
+reference.  Either way the result is the same `Trajectory`, with info["engine"] ("c" or
+"python") and info["solve_time_s"] (the engine's own time: the C call alone, or the Python
+planner's call).
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ PROFILES = ("optimal", "trapezoid", "double-s")
 ENGINES = ("c", "python")
 # The planners (Trajectory.planner names) of each engine.
 PLANNERS = ("regenerative", "dissipative", "double-s", "trapezoid")
-C_PLANNERS = ("regenerative", "double-s", "trapezoid")
+C_PLANNERS = ("regenerative", "dissipative", "double-s", "trapezoid")
 DEFAULT_TAU_A = 0.2
 
 
