@@ -61,7 +61,7 @@ SYSTEMS = {
     "no_root": (7, [1.0, 1.0]),
     "member_domain_1e3": (8, [4.0, 1.0]),
     "nan_region": (9, [1.0, 3.0]),
-    "nan_region_recovers": (9, [0.5, 0.1]),
+    "nan_region_from_the_left": (9, [0.5, 0.1]),
     "broyden_tridiagonal": (10, [-1.0, -1.0, -1.0]),
 }
 # (xtol, maxfev or None: scipy's default 200 (n + 1)): the planner's cold and warm solves,
