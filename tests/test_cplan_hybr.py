@@ -13,8 +13,8 @@ each test asserts that the C evaluates exactly the points scipy evaluates, in th
   function, systems of one to three unknowns with known roots, one with no root, one whose
   domain is cut by the planner's 1e3 answer, one with a NaN region), at the planner's
   tolerance and budgets, scipy's defaults and a small budget, and from random starts.
-  scipy calls the function twice at x0 before MINPACK's first evaluation (its shape check,
-  and its wrapper's first call) and counts both in nfev: the C's count is nfev - 2.
+  scipy evaluates x0 before MINPACK's first evaluation (its shape check; scipy 1.17 also its
+  wrapper's first call, and counts both in nfev: the C's count is then nfev - 2).
 - ep_hybr with ftol against dissip._hybr itself (its early exit, its cache and its 1e-10
   acceptance): the same answer after the same number of evaluations of F.
 - ep_powell against scipy.optimize.minimize(method="Powell", bounds=...) on 2-D and 3-D
@@ -145,6 +145,16 @@ def same_points(a, b):
     return a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
 
 
+def minpack_calls(calls, x0):
+    """scipy's calls from MINPACK's own first evaluation on: scipy evaluates x0 before it
+    (its shape check; 1.17 also its wrapper's first call), and MINPACK's next point is
+    x0 + h e_1."""
+    k = 0
+    while k + 1 < len(calls) and np.array_equal(calls[k + 1], x0):
+        k += 1
+    return calls[k:], k
+
+
 @pytest.mark.parametrize("setting", HYBR_SETTINGS)
 @pytest.mark.parametrize("name", SYSTEMS)
 def test_hybr_evaluates_the_points_scipy_does(lib, name, setting):
@@ -152,11 +162,12 @@ def test_hybr_evaluates_the_points_scipy_does(lib, name, setting):
     xtol, maxfev = HYBR_SETTINGS[setting]
     sol, calls = scipy_hybr(lib, sys, x0, xtol, maxfev)
     status, x, fx, points, nfev = c_hybr(lib, sys, x0, xtol, maxfev or 200 * (len(x0) + 1))
-    # scipy's two extra calls at x0 come first
-    assert same_points(calls[:2], np.array([x0, x0]))
-    assert same_points(points, calls[2:]), f"{name}: C and scipy part at evaluation " \
-        f"{next((i for i, (a, b) in enumerate(zip(points, calls[2:])) if not np.array_equal(a, b, equal_nan=True)), min(len(points), len(calls) - 2))}"
-    assert nfev == sol.nfev - 2
+    ours, extra = minpack_calls(calls, x0)
+    assert extra >= 1 and np.array_equal(calls[0], x0)
+    part = next((i for i, (a, b) in enumerate(zip(points, ours))
+                 if not np.array_equal(a, b, equal_nan=True)), min(len(points), len(ours)))
+    assert same_points(points, ours), f"{name}: C and scipy part at evaluation {part}"
+    assert nfev == len(ours) and sol.nfev in (nfev, nfev + extra)
     assert status == STATUS[sol.status]
     assert np.array_equal(x, sol.x) and np.array_equal(fx, sol.fun, equal_nan=True)
 
@@ -221,7 +232,7 @@ def test_hybr_random_starts(lib):
                 assert np.array_equal(x, start) and not np.all(np.isfinite(sol.fun))
                 assert np.array_equal(sol.x, start) and nfev == 1
                 continue
-            assert same_points(points, calls[2:]), (name, start)
+            assert same_points(points, minpack_calls(calls, start)[0]), (name, start)
             assert status == STATUS[sol.status] and np.array_equal(x, sol.x), (name, start)
 
 
