@@ -43,8 +43,9 @@
  *      The member is chosen by bounded 1-D minimisations of the closed-form energy
  *      (ep_brent_min): over the interval of r within the limits (its ends, where a member
  *      stops fitting, by 32 bisections), plus both ends; then over td in [0, td_end] when
- *      the best r is -1.  With a cruise (B+v) r runs over [0, 1] from the r = 1 member, a
- *      member outside the limits costing E_1 + 10 |E_1| + 1.  xatol is 1e-10 in r and
+ *      the best r is -1.  With a cruise (B+v) r runs over [0, 1] from the r = 1 member.  A
+ *      member outside the limits costs E + 10 |E| + 1, E the energy of the member the
+ *      search starts from (r = 0 or 1; with a cruise r = 1).  xatol is 1e-10 in r and
  *      1e-10 tf in td: the energy is flat to second order at the minimum, so this fixes it
  *      to about 1e-15 relative (and leaves the member itself free within that flat
  *      valley: where the minimum is flat, two engines whose roots differ in the last bit
@@ -811,28 +812,35 @@ static int fits_td(const rs_t *rs, double td)
     return entry_member(rs, -1.0, td, &sol) == 0;
 }
 
-/* Energy of the member (r, td), J; INFINITY when it does not fit. */
-static double entry_cost(const rs_t *rs, double r, double td)
-{
-    rs_sol_t sol;
-    return entry_member(rs, r, td, &sol) == 0 ? sol_energy(rs, &sol) : (double)INFINITY;
-}
-
 typedef struct {
     const rs_t *rs;
     double r;       /* the fixed r of a minimisation over td */
-    double penalty; /* J, the cost of a B+v member that does not fit */
+    double penalty; /* J, the cost of a member that does not fit: above every member */
 } rs_cost_ctx_t;
+
+/* Energy of the member (r, td), J; the penalty when it does not fit. */
+static double entry_cost(const rs_cost_ctx_t *cc, double r, double td)
+{
+    rs_sol_t sol;
+    return entry_member(cc->rs, r, td, &sol) == 0 ? sol_energy(cc->rs, &sol) : cc->penalty;
+}
 
 static double cost_in_r(double r, void *ctx)
 {
-    return entry_cost(((const rs_cost_ctx_t *)ctx)->rs, r, 0.0);
+    return entry_cost((const rs_cost_ctx_t *)ctx, r, 0.0);
 }
 
 static double cost_in_td(double td, void *ctx)
 {
     const rs_cost_ctx_t *cc = (const rs_cost_ctx_t *)ctx;
-    return entry_cost(cc->rs, cc->r, td);
+    return entry_cost(cc, cc->r, td);
+}
+
+/* E + 10 |E| + 1, J: above every member of a family whose member of energy E fits (E < 0
+ * with gravity's help). */
+static double penalty_above(double e)
+{
+    return e + 10.0 * fabs(e) + 1.0;
 }
 
 /* A candidate (energy, r, td), ordered as Python orders tuples. */
@@ -861,11 +869,12 @@ static rs_cand_t cand_min(const rs_cand_t *c, int n)
 
 /* The best braked entry without a cruise (regen.braked_entry); 0 with its energy in *e.
  * The family runs in r over [-1, 1]; the members within the limits form an interval about
- * r = 0 whose ends, where one does not fit, are found by bisection.  The candidates are a
- * bounded minimisation of the energy over that interval (xatol 1e-10) and its two ends;
- * where the best is r = -1 the family goes on in td (a +jlim piece before the arc, at most
- * tf/4), with the same bisection for its end and a minimisation over [0, td_end] (xatol
- * 1e-10 tf). */
+ * r = 0 (the anchor: r = 0, else r = 1) whose ends, where one does not fit, are found by
+ * bisection; a member that does not fit costs penalty_above(the anchor's energy).  The
+ * candidates are a bounded minimisation of the energy over that interval (xatol 1e-10) and
+ * its two ends; where the best is r = -1 the family goes on in td (a +jlim piece before the
+ * arc, at most tf/4), with the same bisection for its end and a minimisation over
+ * [0, td_end] (xatol 1e-10 tf). */
 static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
 {
     rs_cand_t cands[5], best;
@@ -883,37 +892,37 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
     r_hi = fits_r(rs, 1.0) ? 1.0 : fitting_end(rs, fits_r, anchor, 1.0);
     cc.rs = rs;
     cc.r = -1.0;
-    cc.penalty = 0.0;
-    cands[n].e = entry_cost(rs, r_lo, 0.0);
+    cc.penalty = penalty_above(sol_energy(rs, &probe)); /* the anchor's */
+    cands[n].e = entry_cost(&cc, r_lo, 0.0);
     cands[n].r = r_lo;
     cands[n++].td = 0.0;
-    cands[n].e = entry_cost(rs, r_hi, 0.0);
+    cands[n].e = entry_cost(&cc, r_hi, 0.0);
     cands[n].r = r_hi;
     cands[n++].td = 0.0;
     if (r_hi > r_lo) {
         const double r = ep_brent_min(cost_in_r, &cc, r_lo, r_hi, RS_R_XATOL, RS_MIN_MAXITER,
                                       NULL);
-        cands[n].e = entry_cost(rs, r, 0.0);
+        cands[n].e = entry_cost(&cc, r, 0.0);
         cands[n].r = r;
         cands[n++].td = 0.0;
     }
     best = cand_min(cands, n);
-    if (r_lo == -1.0 && (best.r == -1.0 || best.r < -1.0 + RS_R_ON_TD)) {
+    if (r_lo == -1.0 && best.r < -1.0 + RS_R_ON_TD) {
         /* on along td */
         double td_hi = 0.25 * rs->tf, td;
         if (!fits_td(rs, td_hi))
             td_hi = fitting_end(rs, fits_td, 0.0, td_hi);
         td = ep_brent_min(cost_in_td, &cc, 0.0, td_hi, RS_TD_XATOL * rs->tf, RS_MIN_MAXITER,
                           NULL);
-        cands[n].e = entry_cost(rs, -1.0, td);
+        cands[n].e = entry_cost(&cc, -1.0, td);
         cands[n].r = -1.0;
         cands[n++].td = td;
-        cands[n].e = entry_cost(rs, -1.0, td_hi);
+        cands[n].e = entry_cost(&cc, -1.0, td_hi);
         cands[n].r = -1.0;
         cands[n++].td = td_hi;
         best = cand_min(cands, n);
     }
-    if (!isfinite(best.e) || entry_member(rs, best.r, best.td, sol))
+    if (!(best.e < cc.penalty) || entry_member(rs, best.r, best.td, sol))
         return -1;
     *e_out = best.e;
     return 0;
@@ -941,7 +950,7 @@ static int braked_entry_cruise(const rs_t *rs, double *e_out, rs_sol_t *sol)
     e_B = sol_energy(rs, sol);
     cc.rs = rs;
     cc.r = 0.0;
-    cc.penalty = e_B + 10.0 * fabs(e_B) + 1.0;
+    cc.penalty = penalty_above(e_B);
     r = ep_brent_min(cost_cruise, &cc, 0.0, 1.0, RS_R_XATOL, RS_MIN_MAXITER, &f_min);
     *e_out = e_B;
     if (f_min < cc.penalty && solve_member(rs, r, 1, 0.0, &sol_r, NULL) == 0) {
