@@ -63,6 +63,7 @@ SYSTEMS = {
     "nan_region": (9, [1.0, 3.0]),
     "nan_region_from_the_left": (9, [0.5, 0.1]),
     "broyden_tridiagonal": (10, [-1.0, -1.0, -1.0]),
+    "singular_jacobian": (11, [3.0, 2.0]),
 }
 # (xtol, maxfev or None: scipy's default 200 (n + 1)): the planner's cold and warm solves,
 # scipy's defaults, a budget that runs out
@@ -98,6 +99,10 @@ def lib():
     L.hyt_solve.argtypes = [ctypes.c_int, ctypes.c_int, DP, D, ctypes.c_int, DP, DP, DP,
                             ctypes.c_int, IP]
     L.hyt_solve.restype = ctypes.c_int
+    L.hyt_eval_poly.argtypes = [ctypes.c_int, DP, DP, DP]
+    L.hyt_eval_poly.restype = None
+    L.hyt_solve_poly.argtypes = [ctypes.c_int, DP, DP, D, ctypes.c_int, DP, DP, ctypes.c_int, IP]
+    L.hyt_solve_poly.restype = ctypes.c_int
     L.hyt_value.argtypes = [ctypes.c_int, DP]
     L.hyt_value.restype = D
     L.hyt_minimise.argtypes = [ctypes.c_int, ctypes.c_int, DP, DP, DP, D, D, ctypes.c_int, DP,
@@ -234,6 +239,45 @@ def test_hybr_random_starts(lib):
                 continue
             assert same_points(points, minpack_calls(calls, start)[0]), (name, start)
             assert status == STATUS[sol.status] and np.array_equal(x, sol.x), (name, start)
+
+
+def test_hybr_random_quadratic_systems(lib):
+    """Seeded random quadratic systems of 1-3 unknowns (roots or none, well or badly scaled)
+    from random starts: the same points as scipy, whatever the path (steps that fail, new
+    Jacobians, the budget, no progress)."""
+    rng = np.random.default_rng(15)
+    statuses = set()
+    for trial in range(150):
+        n = 1 + trial % 3
+        per = 1 + n + n * (n + 1) // 2
+        coef = rng.normal(0.0, 1.0, n * per) * 10.0 ** rng.integers(-3, 4, n * per)
+        start = list(rng.normal(0.0, 2.0, n))
+        c = _arr(coef)
+
+        def F(z):
+            f = (D * n)()
+            lib.hyt_eval_poly(n, c, _arr(z), f)
+            return np.array(f[:])
+
+        calls = []
+
+        def traced(z):
+            calls.append([float(v) for v in z])
+            return F(z)
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            sol = root(traced, start, method="hybr",
+                       options={"xtol": dissip.ROOT_XTOL, "maxfev": dissip.ROOT_MAXFEV})
+        x, fx, trace, nfev = _arr(start), (D * n)(), (D * (CAP * n))(), ctypes.c_int()
+        status = lib.hyt_solve_poly(n, c, x, dissip.ROOT_XTOL, dissip.ROOT_MAXFEV, fx, trace,
+                                    CAP, ctypes.byref(nfev))
+        points = np.array(trace[:nfev.value * n]).reshape(-1, n)
+        ours, _ = minpack_calls(np.array(calls).reshape(-1, n), start)
+        assert same_points(points, ours), (trial, list(coef), start)
+        assert status == STATUS[sol.status] and np.array_equal(np.array(x[:]), sol.x), trial
+        statuses.add(status)
+    assert statuses == {0, 1, 2}  # every exit was exercised
 
 
 def c_powell(lib, fn, x0, lo, hi, xtol, ftol, maxfev):

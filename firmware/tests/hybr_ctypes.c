@@ -20,6 +20,8 @@
  *                            planner's wrapper answers an infeasible member)  root (0.09, 0.09)
  *   9 a NaN region           x1^2 - 2, x2 - x1 / 2; NaN for x1 > 1.45  root (sqrt 2, sqrt 2 / 2)
  *  10 Broyden tridiagonal    (3 - 2 x_i) x_i - x_{i-1} - 2 x_{i+1} + 1 (n = 3)
+ *  11 a singular Jacobian    x1 - 1, 2 (x1 - 1) (x2 absent: a zero column, zero pivots)
+ * and hyt_eval_poly: quadratic systems with given coefficients (random ones in the test).
  * The functions (hyt_value: one value of n variables, for the bounded Powell search):
  *   0 a tilted quadratic, 1 Rosenbrock, 2 a minimum beyond the box (on a bound),
  *   3 a penalty outside the unit disc growing with the distance to the origin (as the
@@ -32,6 +34,9 @@
 #include "emtraj_plan_dissip.h"
 
 void hyt_eval(int sys, const double *x, double *f);
+void hyt_eval_poly(int n, const double *coef, const double *x, double *f);
+int hyt_solve_poly(int n, const double *coef, double *x, double xtol, int maxfev, double *fx,
+                   double *trace, int cap, int *nfev);
 int hyt_solve(int sys, int n, double *x, double xtol, int maxfev, const double *ftol, double *fx,
               double *trace, int cap, int *nfev);
 double hyt_value(int fn, const double *x);
@@ -99,8 +104,28 @@ void hyt_eval(int sys, const double *x, double *f)
         f[1] = (3.0 - 2.0 * x[1]) * x[1] - x[0] - 2.0 * x[2] + 1.0;
         f[2] = (3.0 - 2.0 * x[2]) * x[2] - x[1] + 1.0;
         break;
+    case 11:
+        f[0] = x[0] - 1.0;
+        f[1] = 2.0 * (x[0] - 1.0);
+        break;
     default:
         f[0] = (double)NAN;
+    }
+}
+
+/* f_i = c_i + sum_j b_ij x_j + sum_{j <= k} a_ijk x_j x_k, the coefficients of each f_i in
+ * that order (1 + n + n (n + 1) / 2 of them), summed in that order. */
+void hyt_eval_poly(int n, const double *coef, const double *x, double *f)
+{
+    int i, j, k;
+    for (i = 0; i < n; ++i) {
+        double sum = *coef++;
+        for (j = 0; j < n; ++j)
+            sum += *coef++ * x[j];
+        for (j = 0; j < n; ++j)
+            for (k = j; k < n; ++k)
+                sum += *coef++ * x[j] * x[k];
+        f[i] = sum;
     }
 }
 
@@ -137,6 +162,34 @@ int hyt_solve(int sys, int n, double *x, double xtol, int maxfev, const double *
     c.trace = trace;
     status = ep_hybr(system_fn, &c, n, x, xtol, maxfev, ftol, fx);
     *nfev = c.nfev;
+    return status;
+}
+
+typedef struct {
+    hyt_ctx_t base;
+    const double *coef;
+} hyt_poly_ctx_t;
+
+static void poly_fn(const double *x, double *fx, void *ctx)
+{
+    hyt_poly_ctx_t *c = ctx;
+    record(&c->base, x);
+    hyt_eval_poly(c->base.n, c->coef, x, fx);
+}
+
+int hyt_solve_poly(int n, const double *coef, double *x, double xtol, int maxfev, double *fx,
+                   double *trace, int cap, int *nfev)
+{
+    hyt_poly_ctx_t c;
+    int status;
+    c.base.sys = -1;
+    c.base.n = n;
+    c.base.nfev = 0;
+    c.base.cap = cap;
+    c.base.trace = trace;
+    c.coef = coef;
+    status = ep_hybr(poly_fn, &c, n, x, xtol, maxfev, NULL, fx);
+    *nfev = c.base.nfev;
     return status;
 }
 
