@@ -33,8 +33,10 @@
  *     row) lets delta grow to 2 ||D p||, and |rho - 1| <= 0.1 sets it there.  The step is
  *     taken when rho >= 1e-4 (f then strictly decreases: x is always the best point).
  *   - After each step, Broyden's rank-1 update of Q and R (Givens rotations), so that most
- *     steps cost one evaluation; a new forward-difference Jacobian after two failures in a
- *     row.
+ *     steps cost one evaluation; a new forward-difference Jacobian when a second step in a
+ *     row fails (only then: the new Jacobian does not reset the count of failures, so a
+ *     third one goes on with Broyden updates, as in hybrd).  While no step has been taken,
+ *     a new Jacobian also restarts D and delta.
  *   - Stops: delta <= xtol ||D x|| or f = 0 (converged, status 0); at least maxfev
  *     evaluations at the end of a step (status 1; the Jacobian's n evaluations may pass the
  *     budget by up to n); no progress (status 2): 0.1 max(0.1 delta, ||D p||) <= eps ||D x||
@@ -43,9 +45,11 @@
  *   - ftol (dissip._hybr's early exit): every evaluated point -- steps and Jacobian columns
  *     alike -- with |f_i| <= ftol[i] for each i is returned at once (status 0).  The step
  *     test alone would go on for 5-15 evaluations in the rounding around a root.
- * A non-finite residual at a trial point fails the step as it does in scipy (and the
- * Broyden update then carries the NaN, until the next Jacobian); a non-finite f(x0) stops
- * at once with status 3 (scipy cannot move from such a point either: every step fails).
+ * A non-finite residual at a trial point fails the step as it does in scipy, and the
+ * Broyden update then carries the NaN into Q R (the next steps are NaN, and fail, until a new
+ * Jacobian or the "no progress" exit): the same points as scipy, NaN included.  A non-finite
+ * f(x0) stops at once with status 3 (scipy cannot move from such a point either: every step
+ * fails, and its result is that f(x0)).
  * With n <= 3 the linear algebra is a few dozen operations on fixed 3 x 3 arrays.
  *
  * Powell's direction-set method with bounds (ep_powell)
