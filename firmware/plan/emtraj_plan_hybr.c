@@ -24,10 +24,12 @@
  *   - D: the column norms of the first Jacobian (1 for a zero column), then the largest
  *     column norm met so far at every new Jacobian.  delta starts at 100 ||D x|| (100 when
  *     that is 0) and is lowered to the length of the first step.
- *   - The step: the dogleg of the Gauss-Newton step R^-1 Q^T f (when inside the region),
- *     else of the scaled steepest descent step (Cauchy point) and the Gauss-Newton step,
- *     on the boundary of the region.  A zero diagonal element of R is replaced by eps times
- *     the largest element of its column.
+ *   - The step: the Gauss-Newton step -R^-1 Q^T f when it is inside the region; else the
+ *     point where the dogleg path (from x along the scaled steepest descent to the model's
+ *     least value on it, the Cauchy point, then straight to the Gauss-Newton point) leaves
+ *     the region, or the steepest descent step of length delta when the Cauchy point is
+ *     already outside.  A zero diagonal element of R is replaced by eps times the largest
+ *     element of its column.
  *   - The ratio rho of the actual reduction 1 - (||f(x+p)|| / ||f(x)||)^2 to the one the
  *     linear model predicts: rho < 0.1 halves delta; rho >= 0.5 (or a second success in a
  *     row) lets delta grow to 2 ||D p||, and |rho - 1| <= 0.1 sets it there.  The step is

@@ -113,7 +113,7 @@ static void test_hybr_no_progress(void **state)
 static void test_hybr_budget(void **state)
 {
     static const hybr_case_t cases[] = {
-        /* the budget is checked after a step: the last Jacobian may pass it by up to n - 1 */
+        /* the budget is checked after a step: a Jacobian before it may pass it by up to n */
         {0, 2, {-1.2, 1.0, 0}, 1e-13, 12, 1, 12, {0.4262405371620297, 0.21093598890693843, 0},
          0.0},
         {3, 3, {-1.0, 0.0, 0.0}, 1e-13, 12, 1, 15,
