@@ -483,7 +483,10 @@ static int from_baseline(ep_arc_t *work, size_t n, const char *case_name, const 
     if (n > WORK_ARCS)
         n = WORK_ARCS;
     memcpy(copy, work, n * sizeof *work); /* finish turns its input into the world frame */
-    snprintf(text, sizeof text, "%s (%s)", case_name, note);
+    copy_text(text, sizeof text, case_name); /* "<case> (<note>)", truncated to the text */
+    append_text(text, sizeof text, " (");
+    append_text(text, sizeof text, note);
+    append_text(text, sizeof text, ")");
     copy_text(res->case_name, sizeof res->case_name, text);
     copy_text(res->planner, sizeof res->planner, "dissipative");
     res->family[0] = '\0'; /* no dissipative family */
@@ -530,8 +533,9 @@ static int fallback(ep_arc_t *regen_work, size_t n_regen, const char *regen_case
     double e;
     choose_fallback(lim, &m_frame, D, move->duration, e_regen, ds, &n_ds, ds_case,
                     sizeof ds_case, &use_ds, &e);
-    snprintf(note, sizeof note, "fallback to the %s: %s",
-             use_ds ? "double-S" : "regenerative profile", why);
+    copy_text(note, sizeof note, use_ds ? "fallback to the double-S: "
+                                        : "fallback to the regenerative profile: ");
+    append_text(note, sizeof note, why);
     if (use_ds)
         return from_baseline(ds, n_ds, ds_case, note, 1, motor, lim, move, arcs, cap, res);
     return from_baseline(regen_work, n_regen, regen_case, note, 1, motor, lim, move, arcs, cap,
@@ -571,7 +575,8 @@ static int plan_dissipative(const emtraj_plan_motor_t *motor, const emtraj_plan_
                              sizeof why);
     if (st == EMTRAJ_PLAN_E_NO_MEMBER) {
         char text[EMTRAJ_PLAN_TEXT];
-        snprintf(text, sizeof text, "no structure fits: %s", why);
+        copy_text(text, sizeof text, "no structure fits: "); /* truncated to the text's size */
+        append_text(text, sizeof text, why);
         return fallback(regen_work, n_regen, regen_case, e_regen_nr, text, motor, lim, move, D,
                         arcs, cap, res);
     }

@@ -114,10 +114,11 @@ static const double FRACS[12] = {0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0
 
 /* Arcs of one member before splitting (72 bytes each; see the header comment). */
 #define MEMBER_ARCS 64
-/* Solved members in a family's continuation table (40 bytes each). */
-#define SOLVED_CAP 384
-/* Memoised energies of one line descent (16 bytes each). */
-#define DESCENT_MEMO 192
+/* Solved members in a family's continuation table (40 bytes each; the most seen on the 2,000
+ * bench problems is 665, where Powell's search runs its 400 evaluations). */
+#define SOLVED_CAP 768
+/* Memoised energies of one line descent (16 bytes each; the most seen is 208). */
+#define DESCENT_MEMO 256
 /* Solved lengths of a member with one free length (32 bytes each). */
 #define FREE_CAP 160
 /* Candidates (members that won their family) and the distinct reasons collected. */
@@ -426,13 +427,15 @@ typedef struct {
     int thorough;
 } cost_t;
 
-/* cost_function's solve(params, depth): 0 and the member's arcs in f->sink, or nonzero. */
-static int cost_solve(cost_t *c, const double *params, int depth)
+/* cost_function's solve(params, depth) without its halving: the member from the nearest solved
+ * one (predicted), then, at the first and the last depth, from the cold guess.  0 and the
+ * member's arcs in f->sink, or nonzero with *near the nearest solved member (-1: none). */
+static int solve_attempt(cost_t *c, const double *params, int depth, long *near_out)
 {
     family_t *f = c->f;
-    double guess[3], x[3], mid[2];
-    long near = c->solved->n ? nearest(c->solved, params, f->np, -1) : -1;
-    int i;
+    double guess[3], x[3];
+    const long near = c->solved->n ? nearest(c->solved, params, f->np, -1) : -1;
+    *near_out = near;
     if (near >= 0) {
         predict(c->solved, near, params, f->np, f->nx, guess);
         if (solve_member(f, params, guess, ROOT_MAXFEV_WARM, x) == 0) {
@@ -450,15 +453,63 @@ static int cost_solve(cost_t *c, const double *params, int depth)
             return 0;
         }
     }
-    if (near >= 0 && depth < HALVING_DEPTH && c->thorough) {
-        const double *q = c->solved->tab[near].params;
-        for (i = 0; i < f->np; ++i)
-            mid[i] = 0.5 * (params[i] + q[i]);
-        if (i < 2)
-            mid[1] = 0.0;
-        if (cost_solve(c, mid, depth + 1) == 0)
-            return cost_solve(c, params, depth + 1);
-    }
+    return EP_INFEASIBLE;
+}
+
+/* The midpoint of params and the solved member `near`; nonzero when the gap is not halved
+ * (no solved member, the last depth, or the walk). */
+static int halve(const cost_t *c, const double *params, long near, int depth, double mid[2])
+{
+    const double *q;
+    int i;
+    if (near < 0 || depth >= HALVING_DEPTH || !c->thorough)
+        return 1;
+    q = c->solved->tab[near].params;
+    mid[1] = 0.0;
+    for (i = 0; i < c->f->np; ++i)
+        mid[i] = 0.5 * (params[i] + q[i]);
+    return 0;
+}
+
+/* solve(params, depth) for each depth (HALVING_DEPTH = 3): when the attempt fails, the gap to
+ * the nearest solved member is halved and the midpoint solved first, one depth deeper.  Written
+ * out per depth so that the call graph has no recursion (its stack is bounded statically). */
+static int solve_d3(cost_t *c, const double *params)
+{
+    long near;
+    return solve_attempt(c, params, 3, &near);
+}
+
+static int solve_d2(cost_t *c, const double *params)
+{
+    long near;
+    double mid[2];
+    if (solve_attempt(c, params, 2, &near) == 0)
+        return 0;
+    if (halve(c, params, near, 2, mid) == 0 && solve_d3(c, mid) == 0)
+        return solve_d3(c, params);
+    return EP_INFEASIBLE;
+}
+
+static int solve_d1(cost_t *c, const double *params)
+{
+    long near;
+    double mid[2];
+    if (solve_attempt(c, params, 1, &near) == 0)
+        return 0;
+    if (halve(c, params, near, 1, mid) == 0 && solve_d2(c, mid) == 0)
+        return solve_d2(c, params);
+    return EP_INFEASIBLE;
+}
+
+static int cost_solve(cost_t *c, const double *params)
+{
+    long near;
+    double mid[2];
+    if (solve_attempt(c, params, 0, &near) == 0)
+        return 0;
+    if (halve(c, params, near, 0, mid) == 0 && solve_d1(c, mid) == 0)
+        return solve_d1(c, params);
     return EP_INFEASIBLE;
 }
 
@@ -470,7 +521,7 @@ static double cost_eval(cost_t *c, const double *params_in)
     const ep_dsolver_t *s = f->s;
     double params[2] = {params_in[0], f->np == 2 ? params_in[1] : 0.0};
     double e;
-    if (cost_solve(c, params, 0))
+    if (cost_solve(c, params))
         return (double)INFINITY;
     if (!ep_ds_peak_ok(s, f->sink.a, f->sink.n))
         return (double)INFINITY;
@@ -1327,8 +1378,7 @@ static size_t sorted_unique(double *v, size_t n)
 
 /* The fixed-size scratch of _families, kept out of its frame's locals for clarity. */
 typedef struct {
-    ep_arc_t member[MEMBER_ARCS]; /* a family's member arcs */
-    ep_arc_t other[MEMBER_ARCS];  /* members outside the families, and rebuilds */
+    ep_arc_t arcs[MEMBER_ARCS]; /* the member being solved or rebuilt (one at a time) */
 } scratch_t;
 
 static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baseline, cands_t *C,
@@ -1345,7 +1395,7 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
     family_t fam;
     double starts[18][2];
 
-    sink_init(&other, sc->other, MEMBER_ARCS);
+    sink_init(&other, sc->arcs, MEMBER_ARCS);
     ts0 = ep_ds_start_guess(s, rg);
     c0 = rg->h > 0.0 ? rg->h : 0.25 * tf; /* the regen arc: a = 0 at its centre */
     tc0 = rg->cruise > 0.0 ? rg->cruise : 0.05 * tf;
@@ -1492,7 +1542,7 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
                 starts[i][0] = FRACS[i] * tf;
                 starts[i][1] = 0.0;
             }
-            family_init(&fam, s, p->prefix, EP_SUFFIX_BRAKE, sc->member);
+            family_init(&fam, s, p->prefix, EP_SUFFIX_BRAKE, sc->arcs);
             if (run_family(C, &fam, p->guess, (const double(*)[2])starts, 12, 1, p->direct,
                            p->ndirect, &fam.sink) == 0) {
                 const double e = fam.best_e;
@@ -1550,7 +1600,7 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
             starts[nst++][1] = s2_short;
         }
         for (ic = 0; ic < ncold; ++ic) {
-            family_init(&fam, s, p->prefix, EP_SUFFIX_SHORT, sc->member);
+            family_init(&fam, s, p->prefix, EP_SUFFIX_SHORT, sc->arcs);
             if (run_family(C, &fam, colds[ic], (const double(*)[2])starts, nst, 0, NULL, 0,
                            &fam.sink) == 0)
                 break;
@@ -1566,7 +1616,7 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
                 d[i].guess[1] = pre[ip].guess[1];
                 d[i].guess[2] = 0.0;
             }
-            family_init(&fam, s, pre[ip].prefix, EP_SUFFIX_BRAKE, sc->member);
+            family_init(&fam, s, pre[ip].prefix, EP_SUFFIX_BRAKE, sc->arcs);
             (void)run_family(C, &fam, pre[ip].guess, NULL, 0, 1, d, 3, &fam.sink);
         }
     }
@@ -1587,7 +1637,7 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
                 g[0] = pre[ip].guess[0];
                 g[1] = pre[ip].guess[1];
                 g[2] = py_max(0.5 * tf - ts0, 0.05 * tf);
-                family_init(&fam, s, pre[ip].prefix, EP_SUFFIX_ARC2, sc->member);
+                family_init(&fam, s, pre[ip].prefix, EP_SUFFIX_ARC2, sc->arcs);
                 (void)run_family(C, &fam, g, (const double(*)[2])starts, 12, 1, NULL, 0,
                                  &fam.sink);
             }
@@ -1645,7 +1695,7 @@ int ep_plan_dissipative(const emtraj_plan_motor_t *m_frame, const emtraj_plan_li
         if (C.c[i].e <= e_min + TIE_REL * fabs(e_min)
             && (best == C.n || C.c[i].narcs < C.c[best].narcs))
             best = i;
-    sink_init(&sink, sc.other, MEMBER_ARCS);
+    sink_init(&sink, sc.arcs, MEMBER_ARCS);
     if (cand_rebuild(&s, &C.c[best], &sink)) {
         snprintf(reason, cap, "the dissipative member %s does not rebuild", C.c[best].name);
         return EMTRAJ_PLAN_E_INVALID;

@@ -618,7 +618,9 @@ static void test_plan_refusals(void **state)
     assert_int_equal(emtraj_plan(&m, &lim, &(emtraj_plan_move_t){0.0, 230.0, 2.3},
                                  EMTRAJ_PROFILE_DISSIPATIVE, NULL, table, EMTRAJ_PLAN_MAX_ARCS,
                                  &res),
-                     EMTRAJ_PLAN_E_UNSUPPORTED);
+                     EMTRAJ_PLAN_OK);
+    assert_string_equal(res.planner, "dissipative");
+    assert_true(res.family[0] != '\0' && res.fallback == 0);
 }
 
 static void test_plan_hold(void **state)
