@@ -15,5 +15,4 @@ def add_engine_choice(parser) -> None:
     shared by plan, verify and bench."""
     from ..planner import ENGINES
     parser.add_argument("--engine", choices=ENGINES, default=None,
-                        help="planner engine: c (firmware/plan, the default wherever it plans the profile) "
-                             "or python (the reference; the default for the dissipative optimum)")
+                        help="planner engine: c (firmware/plan, the default) or python (the reference)")
