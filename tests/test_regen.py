@@ -398,3 +398,22 @@ def test_power_roots_of_exponential_arcs_against_quadrature():
         if dips and dips[1] > dips[0]:  # both ends of the dip are found (to a fraction of its width:
             w = dips[1] - dips[0]  # the torque is a sum of large terms there, so that well posed)
             assert len([r for r in tr.power_roots(arc) if dips[0] - 0.1 * w < r < dips[1] + 0.1 * w]) == 2, i
+
+
+def test_power_roots_of_a_tiny_rate_arc():
+    """k h = 3.7e-7: solved in z = e^{k s} the factors' quadratic cancels (j_c/k^2 is 2e15
+    times v_c) and a root of w is lost (E-hat 6.4e-6 low); in sigma = (z - 1)/k it is kept."""
+    from emtraj.arcs import Arc
+    from emtraj.trajectory import Limits, Move, Trajectory
+    m = Motor(0.00019155645004827331, 1.417421503702842e-05, 0.009808824435238884,
+              0.561640494033579, 0.5695682078059873)
+    arc = Arc("optimal", 0.0, 0.3995372913510707, 1.857291633999426e-06, 0.0,
+              0.25303775671971634, 25.880910402454287, -5936.938071497456)
+    traj = Trajectory([arc], m, Limits(), Move(0.0, 1.0, arc.duration), "regenerative", "", 0.0)
+    roots = traj.power_roots(arc)
+    assert len(roots) == 3
+    h = 0.5 * arc.duration
+    cuts = sorted(r + h for r in roots)
+    ref = quad(lambda t: max(float(traj.power(t)[0]), 0.0), 0.0, arc.duration, points=cuts,
+               limit=500, epsabs=0.0, epsrel=1e-13)[0]
+    assert traj.energy(False) == pytest.approx(ref, rel=1e-12)

@@ -23,8 +23,9 @@ k > 0, with z = e^{k s} and the centred state (v_c, a_c, j_c) at s = 0,
     z w   = (A/k + kr A (I + F/k)) z^2 + (v0 + kr (F v0 + C)) z + (kr B (I - F/k) - B/k)
 
 with kr = Ra/kt^2: two quadratics in z > 0, so tau and w have at most two sign
-changes each on an arc, at the logs of the quadratics' positive roots
-(`arcs.log_positive_quadratic_roots`).  Those inside the arc are polished by
+changes each on an arc.  They are solved in sigma = (z - 1)/(+-k) rather than in z
+itself (`exp_arc_factor_roots`: near z = 1, on arcs with a small k h, the plain z form
+cancels).  Those inside the arc are polished by
 brentq on tau or w from the stable evaluation `Arc.state` (the closed-form
 coefficients can lose digits to cancellation in A or B; the root of the centred
 evaluation cannot): the bracket grows from 1e-12 of the arc about the
@@ -43,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .arcs import ENERGY_MAX_KH, Arc, log_positive_quadratic_roots, real_quadratic_roots
+from .arcs import ENERGY_MAX_KH, Arc, real_quadratic_roots
 from .model import Motor
 
 GL_NODES, GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
@@ -347,17 +348,37 @@ def exp_arc_factor_roots(m: Motor, vc: float, ac: float, jc: float, k: float, h:
     """The roots in s in (-h, h) of the torque tau and of w = v + (Ra/kt^2) tau on an arc with
     rate k > 0 and centred state (vc, ac, jc), move frame: ([tau roots], [w roots]).
 
-    z tau and z w are quadratics in z = e^{k s} (module doc); their positive roots are every
-    sign change of the two factors, so of P = tau w."""
+    On the arc every linear function of (v, a) is f(s) = f0 + f1 S1(s) + f2 C2(s), with f0,
+    f1, f2 its value and first two derivatives at the midpoint, and z f is a quadratic in
+    z = e^{k s} (module doc): its real roots are every sign change of the two factors, so of
+    P = tau w.  The quadratic is solved in sigma = (z - 1)/kappa for kappa = +k (the roots
+    with s >= 0) and kappa = -k (s <= 0): with S1 = (z - 1/z)/(2 kappa) and
+    C2 = (z - 1)^2/(2 kappa^2 z),
+
+        2 z f = (f2 + kappa f1) sigma^2 + 2 (f1 + kappa f0) sigma + 2 f0,  s = log1p(kappa sigma)/kappa,
+
+    which keeps the roots to rounding when k h is small (z near 1, where the plain z form
+    loses eps/(k h) of h to cancellation) as well as when it is large.  The C engine
+    (firmware/plan/emtraj_plan_energy.c) solves the same quadratics."""
     kr = m.resistance / m.torque_constant ** 2
-    A, B = 0.5 * (ac + jc / k), 0.5 * (ac - jc / k)
-    v0 = vc - jc / (k * k)
-    t2, t1, t0 = A * (m.inertia + m.viscous_friction / k), m.viscous_friction * v0 + m.constant_torque, \
-        B * (m.inertia - m.viscous_friction / k)
-    w2, w1, w0 = A / k + kr * t2, v0 + kr * t1, kr * t0 - B / k
+    I, F, C = m.inertia, m.viscous_friction, m.constant_torque
+    tau = (I * ac + F * vc + C, I * jc + F * ac, I * k * k * ac + F * jc)
+    w = (vc + kr * tau[0], ac + kr * tau[1], jc + kr * tau[2])
     out = []
-    for c2, c1, c0 in ((t2, t1, t0), (w2, w1, w0)):
-        out.append([lz / k for lz in log_positive_quadratic_roots(c2, c1, c0) if -h < lz / k < h])
+    for f0, f1, f2 in (tau, w):
+        roots = []
+        for kappa in (k, -k):
+            c2, c1, c0 = f2 + kappa * f1, 2.0 * (f1 + kappa * f0), 2.0 * f0
+            big = max(abs(c2), abs(c1), abs(c0))
+            if not 0.0 < big < math.inf:
+                continue
+            for sig in real_quadratic_roots(c2 / big, c1 / big, c0 / big):  # scaled: no overflow
+                ks = kappa * sig
+                if ks >= 0.0:
+                    s = math.log1p(ks) / kappa
+                    if -h < s < h:
+                        roots.append(s)
+        out.append(roots)
     return out
 
 
