@@ -71,7 +71,8 @@ def qemu_output(tmp_path_factory):
     build = tmp_path_factory.mktemp("qemu_build")
     res = subprocess.run(["make", "-s", "-C", str(QEMU_DIR), f"BUILD={build}", f"PYTHON={sys.executable}",
                           "run"], capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, f"make run failed ({res.returncode}):\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}"
+    assert res.returncode == 0, \
+        f"make run failed ({res.returncode}):\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}"
     return qh.parse_output(res.stdout)
 
 
