@@ -102,6 +102,10 @@ def _named_cases():
         ("acceleration alone", num, Limits(INF, 1e4, INF), fwd),
         ("jerk alone", num, Limits(INF, INF, 1.5e6), fwd),
         ("lab at 150 rad", lab, LAB_LIMITS, Move(0.0, 150.0, 2.0)),
+        ("narrow negative-power dip",  # P < 0 on 0.5 ms only: not "no negative power"
+         Motor(0.0005798457021794742, 0.0014008451423965721, 0.0, 12.290911544292022, 0.07949804968830972),
+         Limits(10.333747883142959, 160.83377049240715, 7440.274121058222),
+         Move(19.523507451861278, 19.701440794458946, 0.09166110209484823)),
         ("F = 0 coast without a jerk limit",
          Motor(6.740015863112551e-05, 0.0, 0.0037326099914025885, 0.17379033370039737, 0.11030827397015765),
          Limits(117.94611747356298, 886.1640584943333, INF),
