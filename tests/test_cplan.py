@@ -467,9 +467,15 @@ def test_verify_takes_the_engine():
 
 
 def test_bench_takes_the_engine(tmp_path):
-    r = run("bench", "--problems", "3", "--referee", "0", "--jobs", "1", "--quiet", "--engine", "python",
-            "--out", tmp_path, "--json")
+    r = run("bench", "--problems", "4", "--referee", "0", "--jobs", "1", "--quiet", "--engine", "python",
+            "--compare", "2", "--out", tmp_path, "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["engines"]["main"] == "python"
     assert {row["engine"] for row in d["engines"]["rows"]} == {"c", "python"}
+    records = json.loads((tmp_path / "bench.json").read_text())["records"]
+    assert [r["regenerative"]["engine"] for r in records] == ["python"] * 4
+    compared = [r["seed"] for r in records if "engines" in r]
+    assert compared == [0, 2]  # evenly spaced
+    assert all(r["engines"]["regenerative"]["c"]["status"] == "ok" for r in records if "engines" in r)
+    assert sum(q["paired"] for q in d["engines"]["ratios"] if q["planner"] == "regenerative") == 2

@@ -21,11 +21,13 @@ each outcome is measured here, independently of the planners' own checks
   dissipative one;
 * the latency of each call (time.perf_counter, in the worker process), by
   planner case;
-* the engines side by side: each problem is also planned on every other engine
-  that plans the profile (the C engine and the Python reference), timing both the
-  engine's own time (Trajectory.info["solve_time_s"]: the C call alone, or the
-  Python planner) and the whole `plan_move()` call (with the conversion to a
-  Trajectory), next to the referee's time and the paper's Table 2.
+* the engines side by side: C of the problems (--compare C, evenly spaced) are
+  also planned on every other engine that plans the profile (the C engine and the
+  Python reference), timing both the engine's own time
+  (Trajectory.info["solve_time_s"]: the C call alone, or the Python planner) and
+  the whole `plan_move()` call (with the conversion to a Trajectory), next to the
+  referee's time and the paper's Table 2; the ratios are of medians over those
+  same problems.
 
 Outcomes: success (a profile came back), failure (an EmtrajError or any other
 exception: listed with its seed), out of range (the documented limit
@@ -68,6 +70,7 @@ from .randomcases import BENCH_TF_HI, BENCH_TF_LO, bench_problem
 DEFAULT_PROBLEMS = 2000
 DEFAULT_SEED = 0
 DEFAULT_REFEREE = 50
+DEFAULT_COMPARE = 50  # problems also planned on the other engine
 DEFAULT_JOBS = 2
 TAU_A = 0.2
 TOL = 1e-9  # the bar for boundary conditions and limits (relative)
@@ -268,8 +271,8 @@ def bench_one(seed: int, engine: str | None = None, compare: bool = True) -> dic
     return rec
 
 
-def _bench_chunk(seeds, engine=None, compare=True):
-    return [bench_one(s, engine, compare) for s in seeds]
+def _bench_chunk(seeds, engine=None, compare_seeds=frozenset()):
+    return [bench_one(s, engine, s in compare_seeds) for s in seeds]
 
 
 def referee_one(seed: int) -> dict:
@@ -379,16 +382,16 @@ def _run(fn, items, jobs, progress, weight=lambda item: 1):
 
 
 def run_bench(problems=DEFAULT_PROBLEMS, seed=DEFAULT_SEED, referee=DEFAULT_REFEREE, jobs=DEFAULT_JOBS,
-              quiet=False, command=None, engine=None, compare=True) -> dict:
+              quiet=False, command=None, engine=None, compare=DEFAULT_COMPARE) -> dict:
     """Run the benchmark; returns the report (see `summarise`), with the per-problem records.
-    `engine`: "c", "python" or None (each profile's default engine); `compare`: also time the
-    other engines on the same plans."""
+    `engine`: "c", "python" or None (each profile's default engine); `compare`: how many of the
+    problems (evenly spaced) are also planned on the other engine."""
     from functools import partial
     seeds = list(range(seed, seed + problems))
     if not quiet:
         print(f"emtraj bench: {problems} problems (seeds {seed}..{seed + problems - 1}) both ways on "
               f"{jobs} process{'es' if jobs > 1 else ''} ({engine or 'default'} engine"
-              f"{', the other engines timed alongside' if compare else ''}); referee on {referee}",
+              f"; the other engine on {min(compare, problems)}); referee on {referee}",
               file=sys.stderr, flush=True)
     if jobs <= 1:
         _warm_up()
@@ -397,8 +400,9 @@ def run_bench(problems=DEFAULT_PROBLEMS, seed=DEFAULT_SEED, referee=DEFAULT_REFE
     chunks = [seeds[i:i + chunk] for i in range(0, len(seeds), chunk)]
     prog = _Progress(problems, "planning", quiet)
     try:
-        records = [r for part in _run(partial(_bench_chunk, engine=engine, compare=compare), chunks, jobs, prog,
-                                      weight=len) for r in part]
+        compare_seeds = frozenset(seeds[(i * problems) // compare] for i in range(min(compare, problems)))
+        records = [r for part in _run(partial(_bench_chunk, engine=engine, compare_seeds=compare_seeds), chunks,
+                                      jobs, prog, weight=len) for r in part]
     finally:
         prog.close()
     wall_plan = time.perf_counter() - t0
@@ -642,29 +646,50 @@ def engine_table(records, refs, engine=None) -> dict:
             recs = [r for r in records if r[planner]["status"] == "ok" and r[planner]["vlim_active"] == vl]
             med = {}
             for eng in _engines(planner):
-                eng_t, call_t = [], []
-                for r in recs:
-                    o = r[planner]
-                    q = o if o["engine"] == eng else r.get("engines", {}).get(planner, {}).get(eng)
-                    if q and q["status"] == "ok":
-                        eng_t.append(q["engine_time_s"])
-                        call_t.append(q["time_s"] if q is o else q["call_time_s"])
+                ts = [t for t in (_engine_times(r, planner, eng) for r in recs) if t]
+                eng_t, call_t = [t[0] for t in ts], [t[1] for t in ts]
                 if eng_t:
                     med[eng] = float(np.median(eng_t)), float(np.median(call_t))
                     rows.append({"planner": planner, "vlim": vl, "engine": eng, "engine_s": _stats(eng_t),
                                  "call_s": _stats(call_t), "paper_s": PAPER_TABLE2[(planner, vl)]["proposed_s"]})
-            rt = [ref_by_seed[r["seed"]][planner]["time_s"] for r in recs
-                  if r["seed"] in ref_by_seed and ref_by_seed[r["seed"]][planner]["status"] == "ok"]
+            refd = [r for r in recs if r["seed"] in ref_by_seed and ref_by_seed[r["seed"]][planner]["status"] == "ok"]
+            rt = [ref_by_seed[r["seed"]][planner]["time_s"] for r in refd]
+            c_refd = [t[0] for t in (_engine_times(r, planner, "c") for r in refd) if t]
             if rt:
                 rows.append({"planner": planner, "vlim": vl, "engine": "referee", "engine_s": _stats(rt),
                              "call_s": _stats(rt), "paper_s": PAPER_TABLE2[(planner, vl)]["iclocs2_s"]})
             c = med.get("c")
-            ratios.append({"planner": planner, "vlim": vl,
-                           "python_over_c": med["python"][0] / c[0] if c and "python" in med else None,
-                           "python_over_c_call": med["python"][1] / c[1] if c and "python" in med else None,
-                           "referee_over_c": float(np.median(rt)) / c[0] if c and rt else None,
+            both = _paired(recs, planner)  # the problems planned on both engines
+            ratios.append({"planner": planner, "vlim": vl, "paired": len(both.get("c", [])),
+                           "python_over_c": _median_ratio(both, 0),
+                           "python_over_c_call": _median_ratio(both, 1),
+                           "refereed": len(rt),
+                           "referee_over_c": float(np.median(rt)) / float(np.median(c_refd)) if c_refd and rt
+                           else None,
                            "paper_over_c": PAPER_TABLE2[(planner, vl)]["proposed_s"] / c[0] if c else None})
     return {"main": engine or "default", "rows": rows, "ratios": ratios}
+
+
+def _engine_times(rec, planner, eng):
+    """(engine time, whole-call time) of one record's plan on `eng`, or None."""
+    o = rec[planner]
+    q = o if o["engine"] == eng else rec.get("engines", {}).get(planner, {}).get(eng)
+    if not q or q["status"] != "ok":
+        return None
+    return q["engine_time_s"], (q["time_s"] if q is o else q["call_time_s"])
+
+
+def _paired(recs, planner):
+    """{engine: [(engine time, call time)]} over the records planned on both engines."""
+    pairs = [(_engine_times(r, planner, "c"), _engine_times(r, planner, "python")) for r in recs]
+    pairs = [pq for pq in pairs if pq[0] and pq[1]]
+    return {"c": [p for p, _ in pairs], "python": [q for _, q in pairs]} if pairs else {}
+
+
+def _median_ratio(both, i):
+    if not both:
+        return None
+    return float(np.median([t[i] for t in both["python"]])) / float(np.median([t[i] for t in both["c"]]))
 
 
 def _t(x):
@@ -689,8 +714,9 @@ def _engine_lines(rep) -> list[str]:
         parts = [f"{e} {_t(by[e]['engine_s']['median'])}" + (f" (plan() {_t(by[e]['call_s']['median'])})"
                                                              if e != "referee" else "")
                  for e in ("c", "python", "referee") if e in by]
-        ratio_txt = (f"; C {_x(ratio['python_over_c'])} faster than Python, {_x(ratio['referee_over_c'])} than "
-                     f"the referee" if ratio["python_over_c"] is not None else "")
+        ratio_txt = (f"; C {_x(ratio['python_over_c'])} faster than Python (on {ratio['paired']} problems), "
+                     f"{_x(ratio['referee_over_c'])} than the referee (on {ratio['refereed']})"
+                     if ratio["python_over_c"] is not None else "")
         out.append(f"{planner}, velocity limit {'active' if vl else 'inactive'}: median {', '.join(parts)}"
                    f"{ratio_txt}")
     return out
@@ -890,8 +916,8 @@ def markdown(rep) -> str:
                          f"{st['max']:.3f} | {_g(ref['speedup_median'][planner], '.3g')} |")
     eng = rep["engines"]
     L += ["", "## Engines side by side", "",
-          f"The same plans on the C engine (firmware/plan through ctypes) and on the Python reference "
-          f"(main engine of this run: {eng['main']}): the engine's own time (`solve_time_s`: the C call alone, "
+          f"Plans on the C engine (firmware/plan through ctypes) and on the Python reference "
+          f"(main engine of this run: {eng['main']}; the other engine on evenly spaced problems): the engine's own time (`solve_time_s`: the C call alone, "
           f"or the Python planner) and the whole `plan()` call (with the conversion to a Trajectory), per "
           f"call in a worker process; the referee on its problems; the paper's Table 2 (means, MATLAB on a "
           f"Ryzen 4500U; its ICLOCS2 column beside the referee).", "",
@@ -904,13 +930,16 @@ def markdown(rep) -> str:
                  + (f"{_t(c['median'])} | {_t(c['p99'])} | {_t(c['max'])} | " if row["engine"] != "referee"
                     else "| | | ")
                  + f"{_t(row['paper_s'])} |")
-    L += ["", "| planner | vlim active | Python / C (engine) | Python / C (plan()) | referee / C | paper / C |",
-          "|---|---|---|---|---|---|"]
+    L += ["", "Ratios of medians over the same problems: Python / C on the problems planned on both engines, "
+          "referee / C on the refereed ones.", "",
+          "| planner | vlim active | problems on both | Python / C (engine) | Python / C (plan()) | refereed | "
+          "referee / C | paper / C |", "|---|---|---|---|---|---|---|---|"]
     for r in eng["ratios"]:
         if r["paper_over_c"] is None:
             continue
-        L.append(f"| {r['planner']} | {'yes' if r['vlim'] else 'no'} | {_x(r['python_over_c'])} | "
-                 f"{_x(r['python_over_c_call'])} | {_x(r['referee_over_c'])} | {_x(r['paper_over_c'])} |")
+        L.append(f"| {r['planner']} | {'yes' if r['vlim'] else 'no'} | {r['paired']} | {_x(r['python_over_c'])} | "
+                 f"{_x(r['python_over_c_call'])} | {r['refereed']} | {_x(r['referee_over_c'])} | "
+                 f"{_x(r['paper_over_c'])} |")
     th = rep["throughput"]
     L += ["", "## Throughput", "",
           f"{th['plans']} plans (every attempt, both planners) in {th['cpu_s']:.1f} s of planner time: "

@@ -1,5 +1,5 @@
-"""`emtraj bench [--problems N] [--seed S] [--referee K] [--engine c|python] [--out DIR] [--json]`:
-the performance report.
+"""`emtraj bench [--problems N] [--seed S] [--referee K] [--engine c|python] [--compare C]
+[--out DIR] [--json]`: the performance report.
 
 Plans N seeded random problems both ways, measures boundary conditions,
 limits, energy (against the baselines and, on K problems, the referee) and
@@ -18,7 +18,7 @@ from ..errors import ConfigError
 
 
 def register(sub):
-    from ..bench import DEFAULT_JOBS, DEFAULT_PROBLEMS, DEFAULT_REFEREE, DEFAULT_SEED
+    from ..bench import DEFAULT_COMPARE, DEFAULT_JOBS, DEFAULT_PROBLEMS, DEFAULT_REFEREE, DEFAULT_SEED
     p = sub.add_parser("bench", help="benchmark both planners on seeded random problems (one report)",
                        description="Plan N seeded random feasible problems both ways; report success, "
                                    "boundary-condition and limit errors, the energy against the baselines "
@@ -34,6 +34,9 @@ def register(sub):
     p.add_argument("--jobs", type=int, default=None, metavar="J",
                    help=f"worker processes (default {DEFAULT_JOBS}, at most the core count)")
     add_engine_choice(p)
+    p.add_argument("--compare", type=int, default=DEFAULT_COMPARE, metavar="C",
+                   help=f"problems (evenly spaced) also planned on the other engine, timed side by side "
+                        f"(default {DEFAULT_COMPARE})")
     p.add_argument("--out", default="out", metavar="DIR", help="where bench.md and bench.json go (default: out)")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -48,12 +51,14 @@ def run(args) -> int:
         raise ConfigError(f"--seed must be non-negative, not {args.seed}")
     if args.referee < 0:
         raise ConfigError(f"--referee must be zero or positive, not {args.referee}")
+    if args.compare < 0:
+        raise ConfigError(f"--compare must be zero or positive, not {args.compare}")
     jobs = args.jobs if args.jobs is not None else min(bench.DEFAULT_JOBS, os.cpu_count() or 1)
     if jobs < 1:
         raise ConfigError(f"--jobs must be positive, not {jobs}")
     command = "emtraj bench " + " ".join(shlex.quote(a) for a in _argv(args))
     rep = bench.run_bench(args.problems, args.seed, args.referee, jobs, quiet=args.quiet, command=command.strip(),
-                          engine=args.engine)
+                          engine=args.engine, compare=args.compare)
     files = bench.write_report(rep, args.out)
     if args.json:
         print(json.dumps(bench._finite(bench.public(rep)), indent=1, allow_nan=False, default=bench._json_default))
@@ -71,6 +76,9 @@ def _argv(args):
         out += ["--jobs", str(args.jobs)]
     if args.engine is not None:
         out += ["--engine", args.engine]
+    from ..bench import DEFAULT_COMPARE
+    if args.compare != DEFAULT_COMPARE:
+        out += ["--compare", str(args.compare)]
     if args.out != "out":
         out += ["--out", args.out]
     if args.json:
