@@ -2,14 +2,15 @@
 """Planning latency of the C engine, the Python reference and the referee, next to the paper's
 Table 2 (a script, not a test).
 
-    python3 benchmarks/bench_plan.py [--problems N] [--repeat R] [--referee K]
+    python3 benchmarks/bench_plan.py [--problems N] [--dissipative M] [--repeat R] [--referee K]
 
 Rows, each with and without the velocity limit:
 
 * the paper's cases (the numerical axis of Table 1, 44 rad: 0.20 s, where the velocity limit is
   inactive, and 0.185 s, where it is active), planned R times on each engine, both ways;
 * N seeded bench problems (`emtraj.randomcases.bench_problem(seed)`, seeds 0..N-1), planned once
-  on each engine, regenerative, grouped by whether the velocity limit is active in the plan.
+  on each engine, regenerative, and the first M of them dissipative (the Python reference takes
+  0.05-1 s a plan), grouped by whether the velocity limit is active in the plan.
 
 Three times per plan: the engine's own (`Trajectory.info["solve_time_s"]`: the C call alone, or
 the Python planner's call), the whole `emtraj.planner.plan_move()` call, which includes the
@@ -45,9 +46,12 @@ PAPER_MS = {("regenerative", False): 1.73, ("regenerative", True): 5.87,
             ("dissipative", False): 23.3, ("dissipative", True): 47.3}
 PAPER_ICLOCS_S = {("regenerative", False): 224.6, ("regenerative", True): 1786.6,
                   ("dissipative", False): 34.2, ("dissipative", True): 30.8}
-# Targets on this machine for the regenerative optimum
+# Targets on this machine: the regenerative optimum's engine median and whole plan() call, the
+# dissipative optimum's engine median and p99, and the C against the Python engine and the referee
 TARGET_ENGINE_S = 20e-6
 TARGET_CALL_S = 100e-6
+TARGET_DISSIP_MEDIAN_S = 1e-3
+TARGET_DISSIP_P99_S = 10e-3
 TARGET_OVER_PYTHON = 50.0
 TARGET_OVER_REFEREE = 500.0
 
@@ -84,6 +88,8 @@ def ratio(a, b):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problems", type=int, default=1000)
+    ap.add_argument("--dissipative", type=int, default=100, metavar="M",
+                    help="bench problems also planned dissipative on both engines (default 100)")
     ap.add_argument("--repeat", type=int, default=200)
     ap.add_argument("--referee", type=int, default=2)
     args = ap.parse_args()
@@ -95,7 +101,7 @@ def main():
             for engine in ("c", "python"):
                 if engine == "c" and planner not in C_PLANNERS:
                     continue
-                rep = args.repeat if engine == "c" or planner == "regenerative" else max(3, args.repeat // 40)
+                rep = args.repeat if planner == "regenerative" else max(3, args.repeat // (10 if engine == "c" else 40))
                 plan_move(MOTOR, LIMITS, mv, planner, engine)  # warm-up (imports, buffers)
                 e, c, w = timed_plans(MOTOR, LIMITS, mv, planner, engine, rep)
                 rows.append(("paper case", planner, vlim, engine, len(e), stats(e), stats(c), stats(w)))
@@ -108,20 +114,25 @@ def main():
                 except EmtrajError as exc:  # casadi missing
                     print(f"referee skipped: {exc}", file=sys.stderr)
                     args.referee = 0
-    times = {}  # (vlim, engine) -> (engine times, call times, with-energies times)
+    times = {}  # (planner, vlim, engine) -> (engine times, call times, with-energies times)
     for seed in range(args.problems):
         p = bench_problem(seed)
         if p.motor.coefficients.lam * p.move.duration > MAX_LAMBDA_TF:
             continue
-        vl = None
-        for engine in ("c", "python"):
-            tr, *ts = timed_plan(p.motor, p.limits, p.move, "regenerative", engine)
-            if vl is None:
-                vl = math.isfinite(p.limits.velocity) and tr.peaks()["velocity"] >= p.limits.velocity * (1 - 1e-9)
-            for acc, t in zip(times.setdefault((vl, engine), ([], [], [])), ts):
-                acc.append(t)
-    for (vl, engine), ts in sorted(times.items()):
-        rows.append((f"bench problems 0..{args.problems - 1}", "regenerative", vl, engine, len(ts[0]),
+        for planner in ("regenerative", "dissipative") if seed < args.dissipative else ("regenerative",):
+            vl = None
+            for engine in ("c", "python"):
+                if engine == "c" and planner not in C_PLANNERS:
+                    continue
+                tr, *ts = timed_plan(p.motor, p.limits, p.move, planner, engine)
+                if vl is None:
+                    vl = math.isfinite(p.limits.velocity) and \
+                        tr.peaks()["velocity"] >= p.limits.velocity * (1 - 1e-9)
+                for acc, t in zip(times.setdefault((planner, vl, engine), ([], [], [])), ts):
+                    acc.append(t)
+    for (planner, vl, engine), ts in sorted(times.items()):
+        n = args.problems if planner == "regenerative" else min(args.dissipative, args.problems)
+        rows.append((f"bench problems 0..{n - 1}", planner, vl, engine, len(ts[0]),
                      *(stats(np.array(t)) for t in ts)))
 
     print("| problems | planner | vlim active | engine | n | engine median | p99 | max | plan() median | p99 "
@@ -150,16 +161,23 @@ def main():
               f"{ratio(py[5][0], ce) if py else ''} | {ratio(py[6][0], cc) if py else ''} | "
               f"{ratio(py[7][0], r[7][0]) if py else ''} | {ratio(ref, ce)} | "
               f"{ratio(PAPER_MS[(planner, vl)] * 1e-3, ce)} |")
-        if planner == "regenerative":
-            verdicts.append((f"{name}, vlim {'on' if vl else 'off'}", ce, cc, py[5][0] / ce if py else None,
-                             py[7][0] / r[7][0] if py else None, ref / ce if ref else None))
+        verdicts.append((planner, f"{name}, vlim {'on' if vl else 'off'}", r[5], cc, py[5][0] / ce if py else None,
+                         py[7][0] / r[7][0] if py else None, ref / ce if ref else None))
     print()
-    for name, ce, cc, over_py, over_py_e, over_ref in verdicts:
-        ok = [ce <= TARGET_ENGINE_S, cc <= TARGET_CALL_S, over_py is not None and over_py >= TARGET_OVER_PYTHON]
-        txt = (f"regenerative, {name}: engine {fmt(ce)} (target <= {fmt(TARGET_ENGINE_S)}), plan() {fmt(cc)} "
-               f"(<= {fmt(TARGET_CALL_S)}), {over_py:,.0f}x Python's engine time (>= {TARGET_OVER_PYTHON:g}x; "
-               f"{over_py_e:,.0f}x with both energies)"
-               if over_py else f"regenerative, {name}: engine {fmt(ce)}, plan() {fmt(cc)}")
+    for planner, name, es, cc, over_py, over_py_e, over_ref in verdicts:
+        ce = es[0]
+        if planner == "regenerative":
+            ok = [ce <= TARGET_ENGINE_S, cc <= TARGET_CALL_S]
+            txt = (f"{planner}, {name}: engine median {fmt(ce)} (target <= {fmt(TARGET_ENGINE_S)}), plan() "
+                   f"{fmt(cc)} (<= {fmt(TARGET_CALL_S)})")
+        else:
+            ok = [ce <= TARGET_DISSIP_MEDIAN_S, es[1] <= TARGET_DISSIP_P99_S]
+            txt = (f"{planner}, {name}: engine median {fmt(ce)} (target <= {fmt(TARGET_DISSIP_MEDIAN_S)}), p99 "
+                   f"{fmt(es[1])} (<= {fmt(TARGET_DISSIP_P99_S)})")
+        if over_py is not None:
+            ok.append(over_py >= TARGET_OVER_PYTHON)
+            txt += (f", {over_py:,.0f}x Python's engine time (>= {TARGET_OVER_PYTHON:g}x; {over_py_e:,.0f}x with "
+                    f"both energies)")
         if over_ref is not None:
             ok.append(over_ref >= TARGET_OVER_REFEREE)
             txt += f", {over_ref:,.0f}x the referee (>= {TARGET_OVER_REFEREE:g}x)"
