@@ -70,7 +70,7 @@ from .randomcases import BENCH_TF_HI, BENCH_TF_LO, bench_problem
 DEFAULT_PROBLEMS = 2000
 DEFAULT_SEED = 0
 DEFAULT_REFEREE = 50
-DEFAULT_COMPARE = 50  # problems also planned on the other engine
+DEFAULT_COMPARE = 20  # problems also planned on the other engine (the Python dissipative: ~0.1 s each)
 DEFAULT_JOBS = 2
 TAU_A = 0.2
 TOL = 1e-9  # the bar for boundary conditions and limits (relative)
