@@ -169,8 +169,12 @@ def _compare(motor, limits, move, where):
         if c.info.get("fallback"):
             assert py.case.startswith(c.case[:-3] if len(c.case) >= 300 else c.case), \
                 f"{tag}: case python {py.case!r}, c {c.case!r}"
-        elif abs(rel) <= ENERGY_TOL:
-            assert py.case == c.case, f"{tag}: case python {py.case!r}, c {c.case!r}"
+        elif py.case != c.case and rel >= -ENERGY_TOL:
+            # the same family and energy, pieces of another kind: a flat direction of the family
+            # (a cruise at zero torque costs what a coast does: bench 877 coasts 1.7e-4 s in the
+            # Python and cruises instead in the C, the energies equal to 1e-15)
+            assert abs(rel) <= TIE, f"{tag}: case python {py.case!r}, c {c.case!r} ({rel:.3e})"
+            return "tie, other case", f"{where}: {py.case!r} / {c.case!r} {rel:.1e}"
     if rel < -ENERGY_TOL:
         return "cheaper", f"{where}: C {fam_c} {rel:.3e} below Python {fam_py} ({c.case} / {py.case})"
     if fam_py != fam_c:

@@ -195,7 +195,8 @@ static const char *const SUFFIX_NAMES[3] = {"brake", "short", "arc2"};
 
 /* ---- _hybr ------------------------------------------------------------------------------------ */
 
-/* A member build with scaled unknowns: the residual function the root finder solves. */
+/* A member's build from its unknowns x (unscaled): its end-condition residuals (v, p[, t]),
+ * its shortest piece, its arcs into a sink (or none); nonzero where it is not defined. */
 typedef int (*raw_build_fn)(const void *ctx, const double *x, ep_arcs_t *arcs, double res[3],
                             int *nres, double *dmin);
 
