@@ -11,11 +11,12 @@ the binding).  For each problem both engines plan the same move:
 * the same arcs: the same count and kinds, and every arc's start time, duration, rate and
   midpoint state within ARC_TOL of the Python's (time over tf, position over D, v, a, j over
   the profile's peaks).  The one exception is a braked entry ("B", "B+v") whose energy is flat
-  around its minimum: the minimiser over the entry ratio c then settles wherever rounding
+  around its minimum: the minimiser over the family's parameter then settles wherever rounding
   steers it (the two engines' root finders differ in the last bit, and the energy is flat to
   second order), so two members with the same energy to about 1e-13 and different arcs are
-  both the optimum.  Such a problem passes when its energies agree to FLAT_TIE and is counted
-  as "flat".
+  both the optimum.  Such a problem passes when its energies agree to FLAT_TIE, and its energy
+  without regeneration (which moves with the member) equals the Python integral of the C's
+  own arcs; it is counted as "flat" (or "arcs to 1e-9" when its arcs still agree to that).
 
 The counts by tolerance (arcs to 1e-12, to 1e-9, flat) are printed (pytest -s).  The default
 run covers the paper's cases both ways, F = 0, a hoist, stiff axes (lambda tf to 2e4), no
@@ -169,19 +170,20 @@ def compare(engine, name, motor, limits, move) -> str:
     assert len(c_arcs) == len(traj.arcs), f"{len(c_arcs)} arcs against {len(traj.arcs)}: {where}"
     assert [c[0] for c in c_arcs] == [a.kind for a in traj.arcs], where
     err = _arc_error(traj.arcs, c_arcs, move, traj.peaks())
-    if err <= ARC_TOL:
+    braked = sol is not None and sol["structure"].startswith("B")
+    if err <= 1e-12 or (err <= ARC_TOL and not braked):
         en_py = traj.energy(False)
         assert abs(res.energy_no_regen - en_py) <= ENERGY_TOL * max(abs(en_py), 1e-300), where
         return "arcs to 1e-12" if err <= 1e-12 else "arcs to 1e-9"
-    # a flat braked-entry minimum: another member of the same energy (module doc); its
-    # energy without regeneration is its own, checked against the Python integral of its arcs
-    assert sol is not None and sol["structure"].startswith("B") and gap <= FLAT_TIE, (
-        f"arcs differ by {err:.3g} (energies by {gap:.3g}): {where}")
+    # a braked entry's flat minimum: another member of the same energy (module doc), whose
+    # energy without regeneration is its own (it moves with the member, to first order),
+    # checked against the Python integral of its arcs
+    assert braked and gap <= FLAT_TIE, f"arcs differ by {err:.3g} (energies by {gap:.3g}): {where}"
     c_traj = Trajectory([Arc(*c) for c in c_arcs], motor, limits, move, "regenerative", traj.case, traj.tmin)
     en_c = c_traj.energy(False)
     assert abs(res.energy_no_regen - en_c) <= ENERGY_TOL * max(abs(en_c), 1e-300), where
     assert not c_traj.violations(ENERGY_TOL), where
-    return "flat"
+    return "arcs to 1e-9" if err <= ARC_TOL else "flat"
 
 
 def run(engine, problems, label):
