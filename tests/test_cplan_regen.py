@@ -12,8 +12,8 @@ the binding).  For each problem both engines plan the same move:
   midpoint state within ARC_TOL of the Python's (time over tf, position over D, v, a, j over
   the profile's peaks).  The one exception is a braked entry ("B", "B+v") whose energy is flat
   around its minimum: the minimiser over the family's parameter then settles wherever rounding
-  steers it (the two engines' root finders differ in the last bit, and the energy is flat to
-  second order), so two members with the same energy to about 1e-13 and different arcs are
+  steers it (the two engines' root finders differ in the last bit, and so may their arc
+  bases; the energy is flat to second order), so two members with the same energy to about 1e-13 and different arcs are
   both the optimum.  Such a problem passes when its energies agree to FLAT_TIE, and its energy
   without regeneration (which moves with the member) equals the Python integral of the C's
   own arcs; it is counted as "flat" (or "arcs to 1e-9" when its arcs still agree to that).
