@@ -31,10 +31,10 @@ within its boundary conditions and limits to 1e-9 and with an energy without reg
 higher than the double-S's and the regenerative profile's (1e-9 relative).  A dissipative C
 plan takes about 1.2 ms (median; 8 ms p99: it runs a regenerative plan, the family search and
 the double-S), so the default run plans SCALE_DEFAULT = 20,000 of them (about 40 s with the
-checks) and the slow set SCALE_SLOW = 200,000 (about 6 minutes).  A C plan that fails its check passes only where
-the Python reference fails alike (the gap is the method's, and both engines hold it: seed 19478,
-whose last +jlim ramp, snapped to tf, ends 3.7e-9 rad/s^2 off zero, one ulp of tf times jlim;
-13 of the 200,000 slow-set problems), or on KNOWN_GAP_SEEDS.
+checks) and the slow set SCALE_SLOW = 200,000 (about 6 minutes).  A C plan that fails its
+check passes only where the Python reference fails alike (the gap is the method's, and both
+engines hold it: seed 19478, whose last +jlim ramp, snapped to tf, ends 3.7e-9 rad/s^2 off
+zero, one ulp of tf times jlim; 13 of the 200,000 slow-set problems), or on KNOWN_GAP_SEEDS.
 """
 from __future__ import annotations
 
@@ -256,7 +256,8 @@ def _scale(n, first_seed=0):
     t0 = time.perf_counter()
     for seed in range(first_seed, first_seed + n):
         p = bench_problem(seed)
-        where = f"seed {seed} (emtraj.randomcases.bench_problem({seed})): {_axis_text(p.motor, p.limits, p.move)}"
+        where = (f"seed {seed} (emtraj.randomcases.bench_problem({seed})): "
+                 f"{_axis_text(p.motor, p.limits, p.move)}")
         try:
             tr = plan_move(p.motor, p.limits, p.move, "dissipative", "c")
         except EmtrajError as exc:
