@@ -149,11 +149,14 @@ static void seg_end(const seglist_t *l, double p, double v, double a, double out
 }
 
 /* Arc.state where Python's math.cosh / math.sinh (plain) or math.exp (scaled) would raise
- * OverflowError: EP_INFEASIBLE. */
+ * OverflowError: EP_INFEASIBLE.  Neither overflows below an argument of STATE_OVERFLOW_FROM,
+ * so the libm call (a third of a state's cost) is made only above it. */
+#define STATE_OVERFLOW_FROM 709.0 /* dimensionless: exp and cosh overflow past 709.78, 710.48 */
 static int state_at(const ep_arc_t *arc, double s, double out[4])
 {
     const double x = arc->k * s;
-    if (arc->scale == 0.0 ? isinf(cosh(x)) : isinf(exp(fabs(x) - arc->scale)))
+    if (arc->scale == 0.0 ? fabs(x) > STATE_OVERFLOW_FROM && isinf(cosh(x))
+                          : fabs(x) - arc->scale > STATE_OVERFLOW_FROM && isinf(exp(fabs(x) - arc->scale)))
         return EP_INFEASIBLE;
     ep_arc_state(arc, s, out);
     return 0;
