@@ -80,12 +80,7 @@ SCALE_SLOW = 200_000
 # is accepted at 1e-10 tf when the solve stops short of the 1e-15 early exit, and snapping the
 # end to tf then moves the end speed by a dt, 1-3e-6 rad/s.  On 93018 both engines refuse (with
 # other digits), on 84026 the Python's solve happens to reach the early exit.
-# The snap-to-tf gap ends a plan at the 1e-9 check's edge, so a seed's side of it moves with the
-# last ulp of the arc basis (the C forms it from the half angle, arcs.py by libm's cosh and sinh).
-KNOWN_GAP_SEEDS = {84026: "end speed after the snap to tf", 93018: "end speed after the snap to tf",
-                   716: "end speed after the snap to tf",
-                   19478: "end acceleration after the snap to tf, as the reference's"}
-KNOWN_GAP_REASONS = ("end velocities", "end accelerations")
+KNOWN_GAP_SEEDS = {84026: "end speed after the snap to tf", 93018: "end speed after the snap to tf"}
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -274,7 +269,7 @@ def _scale(n, first_seed=0):
             if isinstance(py, Exception) and str(py) == str(exc):
                 counts["reference fails alike"] += 1
                 alike.append(f"seed {seed}: {exc}")
-            elif seed in KNOWN_GAP_SEEDS and any(r in str(exc) for r in KNOWN_GAP_REASONS):
+            elif seed in KNOWN_GAP_SEEDS and "end velocities" in str(exc):
                 counts["reference fails alike"] += 1
                 alike.append(f"seed {seed} (known: {KNOWN_GAP_SEEDS[seed]}): {exc}")
             else:

@@ -2,8 +2,8 @@
 
 Runs the cmocka tests (plain and under ASan + UBSan), then loads the engine's shared library
 (`make -C firmware/plan lib`) with ctypes and compares its internal blocks with the Python
-functions they mirror at thousands of random points: the arc basis and arc states (to a few
-ulp: the plain basis from one half-angle sinh; bit for bit where scaled), the closed-form regenerative
+functions they mirror at thousands of random points: the arc basis and arc states (bit for
+bit: the same formulas in the same order, on the same libm), the closed-form regenerative
 energy, the exact integral of max(P, 0), t_min, and the double-S and trapezoid through
 `emtraj_plan()` (arcs, energies, case names).
 
@@ -131,48 +131,21 @@ def rel(a, b, scale):
     return abs(a - b) / scale if scale > 0 else abs(a - b)
 
 
-# The C forms the plain basis from one sinh(x/2) (cosh x = 1 + 2 sh^2, sinh x / x = shc(x/2)
-# cosh(x/2), cosh(x/2) = sqrt(1 + sh^2)) where arcs.py calls cosh, sinh and sinh(x/2): every term
-# of one sign, so each basis value is within a few ulp of the reference's (the scaled basis is the
-# same formula and stays bit-identical); the reference's own sh3 = (sinh x - x)/x^3 loses up to
-# 6.7 ulp just above |x| = 1 (sinh 1 / (sinh 1 - 1)), hence 8.  States are sums, held to the same
-# bound relative to the sum of their terms' magnitudes.
-BASIS_ULPS = 8.0
-EPS = 2.0 ** -52
-
-
-def state_scales(arc: A.Arc, s: float) -> list[float]:
-    ch, S1, C2, S3 = (abs(b) for b in A.basis(arc.k, s, arc.scale))
-    p, v, a, j = (abs(x) for x in (arc.p, arc.v, arc.a, arc.j))
-    return [p + v * abs(s) + a * C2 + j * S3, v + a * S1 + j * C2, a * ch + j * S1,
-            j * ch + a * arc.k * arc.k * S1]
-
-
-def test_basis_and_state_within_ulps(lib):
+def test_basis_and_state_bit_identical(lib):
     rng = np.random.default_rng(11)
     out = D4()
-    worst_basis = worst_state = 0.0
-    scaled_mismatches = 0
+    mismatches = 0
     for _ in range(4000):
         k = 0.0 if rng.uniform() < 0.15 else float(10 ** rng.uniform(-3, 3))
         h = float(10 ** rng.uniform(-4, 1))
         E = A.centre_scale(k, h)  # stiff ones held scaled
         s = float(rng.uniform(-h, h))
         lib.ep_basis(k, s, E, out)
-        ref = A.basis(k, s, E)
-        if E > 0.0:
-            scaled_mismatches += list(out) != list(ref)
-        worst_basis = max([worst_basis] + [rel(c, r, abs(r)) / EPS for c, r in zip(out, ref)])
+        mismatches += list(out) != list(A.basis(k, s, E))
         arc = A.Arc("optimal", 0.0, 2 * h, k, *(float(x) for x in rng.normal(0, 10, 4)), E)
         lib.ep_arc_state(ctypes.byref(c_arc(arc)), s, out)
-        ref = arc.state(s)
-        if E > 0.0:
-            scaled_mismatches += list(out) != list(ref)
-        worst_state = max([worst_state] + [rel(c, r, sc) / EPS
-                                           for c, r, sc in zip(out, ref, state_scales(arc, s))])
-    assert scaled_mismatches == 0
-    assert worst_basis <= BASIS_ULPS, worst_basis
-    assert worst_state <= BASIS_ULPS, worst_state
+        mismatches += list(out) != list(arc.state(s))
+    assert mismatches == 0
 
 
 def _planned_arcs(n):

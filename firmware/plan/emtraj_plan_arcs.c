@@ -76,68 +76,17 @@ double ep_chc(double x)
     return 0.5 * h * h;
 }
 
-/* sh3 by its series, |x| < SH3_SERIES_RADIUS. */
-static double sh3_series(double x)
-{
-    const double x2 = x * x;
-    double acc = SH3_SERIES[8];
-    int i;
-    for (i = 7; i >= 0; --i)
-        acc = acc * x2 + SH3_SERIES[i];
-    return acc;
-}
-
 double ep_sh3(double x)
 {
-    if (-SH3_SERIES_RADIUS < x && x < SH3_SERIES_RADIUS)
-        return sh3_series(x);
-    return (sinh(x) - x) / (x * x * x);
-}
-
-/* The plain basis (cosh x, S1, C2, S3) at s, x = k s, from the half angle y = x/2 without
- * libm's cosh and sinh.  With sh = sinh y, ch = cosh y and hc = sh/y:
- *     cosh x = 1 + 2 sh^2,   sinh x / x = hc ch,   chc(x) = hc^2 / 2,
- *     sh3(x) = sh3(y)/4 + 2 sh^2 (sh/(ch + 1)) / x^3      (from sinh x - x = 2 (sh - y)
- *            = sh3(y)/4 + hc^3 / (4 (ch + 1))              + 2 sh (ch - 1), ch - 1 = sh^2/(ch + 1));
- * for |y| < 1, hc = 1 + y^2 sh3(y) by sh3's series and ch = sqrt(1 + sh^2); for |y| >= 1,
- * sh and ch from one e^|y| (sh = (e - 1/e)/2 loses at most a factor 1.2 to cancellation) and
- * sh3(y) = (sh - y)/y^3 (at most 6.7: it weighs at most a fifth of the sum).  Every sum is
- * of terms of one sign, so each value is within a few ulp of libm's cosh, sinh and the series
- * the reference uses (tests/test_cplan_parts.py bounds it), at one series or one exp a state
- * where the direct forms cost three libm calls.  No libm call for |y| < 1 also means no
- * platform's libm rounding in it: the Cortex-M7 build forms the same bits as the host.
- * Past |x| = PLAIN_HALF_ANGLE_MAX, sh^2 would overflow before cosh x does: there the libm
- * functions are called as before. */
-#define PLAIN_HALF_ANGLE_MAX 700.0 /* |x|, dimensionless: sinh(350)^2 ~ 1e303 < DBL_MAX */
-static void plain_basis(double x, double s, double *ch, double *S1, double *C2, double *S3)
-{
-    const double y = 0.5 * x;
-    if (fabs(x) <= PLAIN_HALF_ANGLE_MAX) {
-        double sh, chh, hc, sh3;
-        if (-SH3_SERIES_RADIUS < y && y < SH3_SERIES_RADIUS) {
-            const double sh3y = sh3_series(y);
-            hc = 1.0 + y * y * sh3y;
-            sh = y * hc;
-            chh = sqrt(1.0 + sh * sh);
-            sh3 = 0.25 * sh3y + hc * hc * hc / (4.0 * (chh + 1.0));
-        } else {
-            const double e = exp(fabs(y)), ie = 1.0 / e;
-            sh = copysign(0.5 * (e - ie), y);
-            chh = 0.5 * (e + ie);
-            hc = sh / y;
-            sh3 = 0.25 * ((sh - y) / (y * y * y)) + 2.0 * sh * sh * (sh / (chh + 1.0)) / (x * x * x);
-        }
-        *ch = 1.0 + 2.0 * sh * sh;
-        *S1 = s * (hc * chh);
-        *C2 = s * s * (0.5 * hc * hc);
-        *S3 = s * s * s * sh3;
-    } else {
-        const double h = sinh(y) / y;
-        *ch = cosh(x);
-        *S1 = s * (sinh(x) / x);
-        *C2 = s * s * (0.5 * h * h);
-        *S3 = s * s * s * ep_sh3(x);
+    if (-SH3_SERIES_RADIUS < x && x < SH3_SERIES_RADIUS) {
+        const double x2 = x * x;
+        double acc = SH3_SERIES[8];
+        int i;
+        for (i = 7; i >= 0; --i)
+            acc = acc * x2 + SH3_SERIES[i];
+        return acc;
     }
+    return (sinh(x) - x) / (x * x * x);
 }
 
 double ep_centre_scale(double k, double h)
@@ -151,7 +100,10 @@ void ep_basis(double k, double s, double E, double out[4])
     const double x = k * s;
     double ep, em, ch, sh, e;
     if (E == 0.0) {
-        plain_basis(x, s, &out[0], &out[1], &out[2], &out[3]);
+        out[0] = cosh(x);
+        out[1] = s * ep_shc(x);
+        out[2] = s * s * ep_chc(x);
+        out[3] = s * s * s * ep_sh3(x);
         return;
     }
     /* E > 0 only for k h > EP_SCALE_FROM_KH (so k > 0): the e^{-E} terms that cosh x - 1 and
@@ -170,8 +122,18 @@ void ep_basis(double k, double s, double E, double out[4])
 void ep_arc_state(const ep_arc_t *arc, double s, double out[4])
 {
     double ch, S1, C2, S3;
-    if (arc->scale == 0.0) {
-        plain_basis(arc->k * s, s, &ch, &S1, &C2, &S3);
+    if (arc->scale == 0.0) { /* the plain basis inline, as Arc.state */
+        const double x = arc->k * s, xh = 0.5 * x;
+        if (xh != 0.0) {
+            const double h = sinh(xh) / xh;
+            S1 = s * (sinh(x) / x);
+            C2 = s * s * (0.5 * h * h);
+        } else {
+            S1 = s;
+            C2 = s * s * 0.5;
+        }
+        ch = cosh(x);
+        S3 = s * s * s * ep_sh3(x);
     } else {
         double b[4];
         ep_basis(arc->k, s, arc->scale, b);
