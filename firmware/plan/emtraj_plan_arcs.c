@@ -76,7 +76,9 @@ double ep_chc(double x)
     return 0.5 * h * h;
 }
 
-double ep_sh3(double x)
+/* sh3 of x; sinh_x = sinh(x) is read only for |x| >= SH3_SERIES_RADIUS, so that a caller that
+ * has it already does not compute it twice (the same value: the result is unchanged). */
+static double sh3_given_sinh(double x, double sinh_x)
 {
     if (-SH3_SERIES_RADIUS < x && x < SH3_SERIES_RADIUS) {
         const double x2 = x * x;
@@ -86,7 +88,12 @@ double ep_sh3(double x)
             acc = acc * x2 + SH3_SERIES[i];
         return acc;
     }
-    return (sinh(x) - x) / (x * x * x);
+    return (sinh_x - x) / (x * x * x);
+}
+
+double ep_sh3(double x)
+{
+    return sh3_given_sinh(x, -SH3_SERIES_RADIUS < x && x < SH3_SERIES_RADIUS ? 0.0 : sinh(x));
 }
 
 double ep_centre_scale(double k, double h)
@@ -99,11 +106,12 @@ void ep_basis(double k, double s, double E, double out[4])
 {
     const double x = k * s;
     double ep, em, ch, sh, e;
-    if (E == 0.0) {
+    if (E == 0.0) { /* ep_shc, ep_chc and ep_sh3 with sinh x formed once */
+        const double sx = sinh(x);
         out[0] = cosh(x);
-        out[1] = s * ep_shc(x);
+        out[1] = s * (x != 0.0 ? sx / x : 1.0);
         out[2] = s * s * ep_chc(x);
-        out[3] = s * s * s * ep_sh3(x);
+        out[3] = s * s * s * sh3_given_sinh(x, sx);
         return;
     }
     /* E > 0 only for k h > EP_SCALE_FROM_KH (so k > 0): the e^{-E} terms that cosh x - 1 and
@@ -124,16 +132,18 @@ void ep_arc_state(const ep_arc_t *arc, double s, double out[4])
     double ch, S1, C2, S3;
     if (arc->scale == 0.0) { /* the plain basis inline, as Arc.state */
         const double x = arc->k * s, xh = 0.5 * x;
+        double sx = 0.0; /* sinh x, formed once for S1 and S3 */
         if (xh != 0.0) {
             const double h = sinh(xh) / xh;
-            S1 = s * (sinh(x) / x);
+            sx = sinh(x);
+            S1 = s * (sx / x);
             C2 = s * s * (0.5 * h * h);
         } else {
             S1 = s;
             C2 = s * s * 0.5;
         }
         ch = cosh(x);
-        S3 = s * s * s * ep_sh3(x);
+        S3 = s * s * s * sh3_given_sinh(x, sx);
     } else {
         double b[4];
         ep_basis(arc->k, s, arc->scale, b);
