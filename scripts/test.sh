@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Install what the test suite needs on a Debian machine, then run it.
-#   Debian packages: gcc, libcmocka-dev (C unit tests), gcc-arm-none-eabi +
+#   Debian packages: gcc, g++ (the sketch on a simulated rig), libcmocka-dev (C unit tests), gcc-arm-none-eabi +
 #   libnewlib-arm-none-eabi (Cortex-M7 cross-check), qemu-system-arm (the planner on an
 #   emulated Cortex-M7, firmware/plan/qemu); installed with apt-get
 #   when missing and running as root.
@@ -8,7 +8,7 @@
 # Extra arguments go to pytest (e.g. -m slow, -k regen).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-debs="gcc make libcmocka-dev gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm"
+debs="gcc g++ make libcmocka-dev gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm"
 missing=""
 for d in $debs; do dpkg -s "$d" >/dev/null 2>&1 || missing="$missing $d"; done
 if [ -n "$missing" ]; then
