@@ -190,8 +190,8 @@ void ep_decay_state(double k, double p, double v, double a, double s, double out
     out[3] = -k * ae;
 }
 
-static ep_arc_t make_arc(int kind, double t0, double duration, double k, double p, double v,
-                         double a, double j, double scale)
+ep_arc_t ep_arc_make(int kind, double t0, double duration, double k, double p, double v,
+                     double a, double j, double scale)
 {
     ep_arc_t arc;
     arc.kind = kind;
@@ -214,10 +214,10 @@ ep_arc_t ep_arc_from_start(int kind, double t0, double duration, double k,
     if (k > 0.0 && j0 == -k * a0) {
         ep_decay_state(k, p0, v0, a0, h, st);
     } else {
-        const ep_arc_t start = make_arc(kind, t0, duration, k, p0, v0, a0, j0, 0.0);
+        const ep_arc_t start = ep_arc_make(kind, t0, duration, k, p0, v0, a0, j0, 0.0);
         ep_arc_state(&start, h, st);
     }
-    return make_arc(kind, t0, duration, k, st[0], st[1], st[2], st[3], 0.0);
+    return ep_arc_make(kind, t0, duration, k, st[0], st[1], st[2], st[3], 0.0);
 }
 
 /* v and j are stationary where a = 0 (v' = a, j' = k^2 a): tanh(x) = -k a_c/j_c; a is
@@ -272,7 +272,7 @@ ep_arc_t ep_span_piece(const ep_arc_t *arc, int kind, double t0, double s0, doub
     const double d = duration / (double)n;
     double st[4];
     ep_arc_state(arc, s0 + ((double)i + 0.5) * d, st);
-    return make_arc(kind, t0 + (double)i * d, d, arc->k, st[0], st[1], st[2], st[3], 0.0);
+    return ep_arc_make(kind, t0 + (double)i * d, d, arc->k, st[0], st[1], st[2], st[3], 0.0);
 }
 
 size_t ep_arc_span(const ep_arc_t *arc, int kind, double t0, double s0, double duration,
@@ -376,6 +376,6 @@ ep_arc_t ep_mirror_arc(const ep_arc_t *arc, double tf, double D)
         kind = EMTRAJ_PLAN_ARC_DECEL;
     else if (kind == EMTRAJ_PLAN_ARC_DECEL)
         kind = EMTRAJ_PLAN_ARC_ACCEL;
-    return make_arc(kind, tf - (arc->t0 + arc->duration), arc->duration, arc->k, D - arc->p,
+    return ep_arc_make(kind, tf - (arc->t0 + arc->duration), arc->duration, arc->k, D - arc->p,
                     arc->v, -arc->a, arc->j, arc->scale);
 }

@@ -162,25 +162,10 @@ static int state_at(const ep_arc_t *arc, double s, double out[4])
     return 0;
 }
 
-static ep_arc_t probe_arc(int kind, double k, double p, double v, double a, double j, double E)
-{
-    ep_arc_t arc;
-    arc.kind = kind;
-    arc.t0 = 0.0;
-    arc.duration = 0.0;
-    arc.k = k;
-    arc.p = p;
-    arc.v = v;
-    arc.a = a;
-    arc.j = j;
-    arc.scale = E;
-    return arc;
-}
-
 /* _state_after: the state s after a start state on an arc of rate k. */
 static int state_after(double k, double p, double v, double a, double j, double s, double out[4])
 {
-    const ep_arc_t arc = probe_arc(EMTRAJ_PLAN_ARC_OPTIMAL, k, p, v, a, j, 0.0);
+    const ep_arc_t arc = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 0.0, k, p, v, a, j, 0.0);
     return state_at(&arc, s, out);
 }
 
@@ -425,8 +410,8 @@ static int arc_to_switch(const ep_dsolver_t *s, ep_arcs_t *arcs, double t, const
                          double s0, int length_kind, double length, double s_max,
                          double tpva[4], double *s_end_out)
 {
-    const ep_arc_t probe = probe_arc(EMTRAJ_PLAN_ARC_OPTIMAL, s->lam, centre[0], centre[1],
-                                     centre[2], centre[3], centre[4]);
+    const ep_arc_t probe = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 0.0, s->lam, centre[0],
+                                       centre[1], centre[2], centre[3], centre[4]);
     double tm = 0.0, j_m = 0.0, s_exit, ramp = 0.0, sigma, s_end, st[4], p, v, a;
     int rc = switch_time(s, &probe, s0, s_max, &tm, &j_m);
     if (rc)
@@ -629,7 +614,7 @@ static int prefix_cruise(const ep_dsolver_t *s, const double x[2], int length_ki
     /* the arc about its end (a = 0 at vlim), as in arc_centre: stable however stiff */
     pe = p + vl * h + jm * fn_basis(s, h, E, 3);
     if (arcs) {
-        const ep_arc_t probe = probe_arc(EMTRAJ_PLAN_ARC_OPTIMAL, lam, pe, vl, 0.0, jm, E);
+        const ep_arc_t probe = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 0.0, lam, pe, vl, 0.0, jm, E);
         chain_into(arcs, &segs, 0.0, 0.0, 0.0, 0.0);
         ep_arcs_span(arcs, &probe, EMTRAJ_PLAN_ARC_OPTIMAL, t0, -h, h);
     }
@@ -637,8 +622,8 @@ static int prefix_cruise(const ep_dsolver_t *s, const double x[2], int length_ki
         return EP_INFEASIBLE; /* negative cruise */
     t = t0 + h;
     if (arcs && tc > 0.0) {
-        ep_arc_t cruise = probe_arc(EMTRAJ_PLAN_ARC_CRUISE, 0.0, pe + 0.5 * vl * tc, vl, 0.0, 0.0,
-                                    0.0);
+        ep_arc_t cruise = ep_arc_make(EMTRAJ_PLAN_ARC_CRUISE, 0.0, 0.0, 0.0, pe + 0.5 * vl * tc, vl,
+                                      0.0, 0.0, 0.0);
         cruise.t0 = t;
         cruise.duration = tc;
         ep_arcs_push(arcs, &cruise);

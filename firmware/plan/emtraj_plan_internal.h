@@ -54,6 +54,9 @@ void ep_arc_start_state(const ep_arc_t *arc, double out[4]);
 void ep_arc_end_state(const ep_arc_t *arc, double out[4]);
 /* The state s after the start of a decaying arc a' = -k a, exactly (arcs.decay_state). */
 void ep_decay_state(double k, double p, double v, double a, double s, double out[4]);
+/* An arc from its fields (Arc(...)): midpoint state (p, v, a, j) held times e^{scale}. */
+ep_arc_t ep_arc_make(int kind, double t0, double duration, double k, double p, double v,
+                     double a, double j, double scale);
 /* An arc from its start state (arcs.arc_from_start). */
 ep_arc_t ep_arc_from_start(int kind, double t0, double duration, double k,
                            double p0, double v0, double a0, double j0);

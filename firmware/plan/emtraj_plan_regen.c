@@ -660,22 +660,6 @@ static int member_ok(const rs_t *rs, const rs_sol_t *sol)
 
 /* ---- arcs and energy ------------------------------------------------------------------------ */
 
-static ep_arc_t rs_arc(int kind, double t0, double duration, double k, double p, double v,
-                       double a, double j, double scale)
-{
-    ep_arc_t arc;
-    arc.kind = kind;
-    arc.t0 = t0;
-    arc.duration = duration;
-    arc.k = k;
-    arc.p = p;
-    arc.v = v;
-    arc.a = a;
-    arc.j = j;
-    arc.scale = scale;
-    return arc;
-}
-
 /* Move-frame arcs of a solution (first half, centre, mirrored second half; RegenSolver.arcs).
  * Returns the count, or 0 when they do not fit in cap. */
 static size_t build_arcs(const rs_t *rs, const rs_sol_t *sol, ep_arc_t *out, size_t cap)
@@ -691,7 +675,7 @@ static size_t build_arcs(const rs_t *rs, const rs_sol_t *sol, ep_arc_t *out, siz
     if (sol->cruise <= 0.0 && !plus_v) {
         /* the centre arc, whole, then the mirrored start */
         if (h > 0.0) {
-            const ep_arc_t centre = rs_arc(EMTRAJ_PLAN_ARC_OPTIMAL, ts, 2.0 * h, lam, 0.5 * D,
+            const ep_arc_t centre = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, ts, 2.0 * h, lam, 0.5 * D,
                                            vm, 0.0, jm, E);
             need = ep_arc_span(&centre, EMTRAJ_PLAN_ARC_OPTIMAL, ts, -h, 2.0 * h, 0.0, out + n,
                                cap - n);
@@ -703,7 +687,7 @@ static size_t build_arcs(const rs_t *rs, const rs_sol_t *sol, ep_arc_t *out, siz
         /* the half arc ends at the cruise: anchor state (pc, vlim, 0, jm) at its end */
         const double pc = 0.5 * D - 0.5 * sol->cruise * vm;
         if (h > 0.0) {
-            const ep_arc_t probe = rs_arc(EMTRAJ_PLAN_ARC_OPTIMAL, ts, h, lam, pc, vm, 0.0, jm, E);
+            const ep_arc_t probe = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, ts, h, lam, pc, vm, 0.0, jm, E);
             need = ep_arc_span(&probe, EMTRAJ_PLAN_ARC_OPTIMAL, ts, -h, h, 0.0, out + n, cap - n);
             if (need > cap - n)
                 return 0;
@@ -713,7 +697,7 @@ static size_t build_arcs(const rs_t *rs, const rs_sol_t *sol, ep_arc_t *out, siz
         if (sol->cruise > 0.0) {
             if (n >= cap)
                 return 0;
-            out[n++] = rs_arc(EMTRAJ_PLAN_ARC_CRUISE, ts + h, sol->cruise, 0.0, 0.5 * D, vm, 0.0,
+            out[n++] = ep_arc_make(EMTRAJ_PLAN_ARC_CRUISE, ts + h, sol->cruise, 0.0, 0.5 * D, vm, 0.0,
                               0.0, 0.0);
         }
     }
@@ -741,7 +725,7 @@ static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
         return (double)NAN;
     n_half = ep_chain_arcs(sol->seg, sol->nseg, 0.0, 0.0, 0.0, 0.0, half, RS_HALF_ARCS);
     if (!whole_centre && h > 0.0) {
-        const ep_arc_t probe = rs_arc(EMTRAJ_PLAN_ARC_OPTIMAL, ts, h, lam,
+        const ep_arc_t probe = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, ts, h, lam,
                                       0.5 * D - 0.5 * sol->cruise * vm, vm, 0.0, jm, E);
         n = ep_span_count(lam, h, 0.0);
         if (n > RS_HALF_ARCS - n_half)
@@ -752,7 +736,7 @@ static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
     for (i = 0; i < n_half; ++i)
         total += ep_arc_regen_energy(&half[i], &rs->coef);
     if (whole_centre && h > 0.0) {
-        const ep_arc_t centre = rs_arc(EMTRAJ_PLAN_ARC_OPTIMAL, ts, 2.0 * h, lam, 0.5 * D, vm, 0.0,
+        const ep_arc_t centre = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, ts, 2.0 * h, lam, 0.5 * D, vm, 0.0,
                                        jm, E);
         n = ep_span_count(lam, 2.0 * h, 0.0);
         for (i = 0; i < n; ++i) {
@@ -761,7 +745,7 @@ static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
             total += ep_arc_regen_energy(&piece, &rs->coef);
         }
     } else if (!whole_centre && sol->cruise > 0.0) {
-        const ep_arc_t cruise = rs_arc(EMTRAJ_PLAN_ARC_CRUISE, ts + h, sol->cruise, 0.0, 0.5 * D,
+        const ep_arc_t cruise = ep_arc_make(EMTRAJ_PLAN_ARC_CRUISE, ts + h, sol->cruise, 0.0, 0.5 * D,
                                        vm, 0.0, 0.0, 0.0);
         total += ep_arc_regen_energy(&cruise, &rs->coef);
     }
