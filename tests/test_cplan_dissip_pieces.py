@@ -40,6 +40,8 @@ from emtraj.randomcases import bench_problem, random_problem
 from emtraj.regen import plan_regenerative
 from emtraj.trajectory import Limits, Move
 
+from ep_structs import KINDS, CLimits, CMotor, EpArc
+
 ROOT = Path(__file__).resolve().parents[1]
 PLAN = ROOT / "firmware" / "plan"
 LIB = PLAN / "build" / "libdissip_pieces_test.so"
@@ -47,26 +49,10 @@ LIB = PLAN / "build" / "libdissip_pieces_test.so"
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
                                 reason="needs gcc and make")
 
-KINDS = ["hold", "jerk_up", "jerk_down", "accel", "decel", "optimal", "cruise", "coast", "short"]
 PREFIXES = ["arc", "braked", "cruise"]
 SUFFIXES = ["brake", "short", "arc2"]
 NUMERIC = (_Infeasible, ArithmeticError, ValueError)
 CAP = 256
-
-
-class EpArc(ctypes.Structure):
-    _fields_ = [("kind", ctypes.c_int), ("t0", ctypes.c_double), ("duration", ctypes.c_double),
-                ("k", ctypes.c_double), ("p", ctypes.c_double), ("v", ctypes.c_double),
-                ("a", ctypes.c_double), ("j", ctypes.c_double), ("scale", ctypes.c_double)]
-
-
-class CMotor(ctypes.Structure):
-    _fields_ = [(n, ctypes.c_double) for n in ("inertia", "viscous_friction", "constant_torque",
-                                                "resistance", "torque_constant", "gravity_torque")]
-
-
-class CLimits(ctypes.Structure):
-    _fields_ = [(n, ctypes.c_double) for n in ("velocity", "acceleration", "jerk")]
 
 
 D3 = ctypes.c_double * 3

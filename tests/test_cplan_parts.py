@@ -32,42 +32,14 @@ from emtraj.regen import plan_regenerative
 from emtraj.tmin import tmin as py_tmin
 from emtraj.trajectory import Limits, Move, Trajectory
 
+from ep_structs import KINDS, CArc, CCoef, CLimits, CMotor, CMove, EpArc
+
 ROOT = Path(__file__).resolve().parents[1]
 PLAN = ROOT / "firmware" / "plan"
 LIB = PLAN / "build" / "libemtraj_plan.so"
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
                                 reason="needs gcc and make")
-
-KINDS = ["hold", "jerk_up", "jerk_down", "accel", "decel", "optimal", "cruise", "coast", "short"]
-
-
-class EpArc(ctypes.Structure):
-    _fields_ = [("kind", ctypes.c_int), ("t0", ctypes.c_double), ("duration", ctypes.c_double),
-                ("k", ctypes.c_double), ("p", ctypes.c_double), ("v", ctypes.c_double),
-                ("a", ctypes.c_double), ("j", ctypes.c_double), ("scale", ctypes.c_double)]
-
-
-class CMotor(ctypes.Structure):
-    _fields_ = [(n, ctypes.c_double) for n in ("inertia", "viscous_friction", "constant_torque",
-                                                "resistance", "torque_constant", "gravity_torque")]
-
-
-class CLimits(ctypes.Structure):
-    _fields_ = [(n, ctypes.c_double) for n in ("velocity", "acceleration", "jerk")]
-
-
-class CMove(ctypes.Structure):
-    _fields_ = [(n, ctypes.c_double) for n in ("start", "end", "duration")]
-
-
-class CCoef(ctypes.Structure):
-    _fields_ = [(n, ctypes.c_double) for n in ("R", "Q", "alpha", "beta", "gamma", "delta")]
-
-
-class CArc(ctypes.Structure):
-    _fields_ = [(n, ctypes.c_double) for n in ("t0", "tmid", "duration", "k", "p", "v", "a", "j")] \
-        + [("kind", ctypes.c_uint8)]
 
 
 def _header_int(name: str) -> int:

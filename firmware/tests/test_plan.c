@@ -52,22 +52,6 @@ static emtraj_plan_limits_t limits(double v, double a, double j)
     return l;
 }
 
-static ep_arc_t arc_of(int kind, double t0, double d, double k, double p, double v, double a,
-                       double j, double E)
-{
-    ep_arc_t arc;
-    arc.kind = kind;
-    arc.t0 = t0;
-    arc.duration = d;
-    arc.k = k;
-    arc.p = p;
-    arc.v = v;
-    arc.a = a;
-    arc.j = j;
-    arc.scale = E;
-    return arc;
-}
-
 static double power(const emtraj_plan_motor_t *m, double v, double a)
 {
     const double tau = m->inertia * a + m->viscous_friction * v + m->constant_torque;
@@ -168,7 +152,7 @@ static void test_arc_state_and_span(void **state)
 {
     /* a stiff optimal arc, k h = 500, held scaled: a = j_m S1 is moderate at the ends */
     const double k = 100.0, h = 5.0, E = ep_centre_scale(k, h);
-    const ep_arc_t arc = arc_of(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 2.0 * h, k, 1.0, 2.0, 0.0, 3.0, E);
+    const ep_arc_t arc = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 2.0 * h, k, 1.0, 2.0, 0.0, 3.0, E);
     ep_arc_t pieces[32];
     double st[4], e0[4], s0[4];
     size_t n, i;
@@ -203,8 +187,8 @@ static void test_arc_state_and_span(void **state)
 static void test_interior_extrema(void **state)
 {
     /* k = 0: v peaks where a = a_c + j_c s = 0 */
-    const ep_arc_t poly = arc_of(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 2.0, 0.0, 0.0, 1.0, 0.5, -1.0, 0.0);
-    const ep_arc_t hyp = arc_of(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 2.0, 2.0, 0.0, 1.0, 0.5, -0.5, 0.0);
+    const ep_arc_t poly = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 2.0, 0.0, 0.0, 1.0, 0.5, -1.0, 0.0);
+    const ep_arc_t hyp = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 2.0, 2.0, 0.0, 1.0, 0.5, -0.5, 0.0);
     double s[2], st[4];
     int n, i;
     (void)state;
@@ -374,11 +358,11 @@ static void test_energy_polynomial_arcs(void **state)
     ep_arc_t arc;
     (void)state;
     /* a jerk ramp whose velocity and torque change sign: both factors have roots */
-    arc = arc_of(EMTRAJ_PLAN_ARC_JERK_UP, 0.0, 0.4, 0.0, 0.0, -2.0, -30.0, 400.0, 0.0);
+    arc = ep_arc_make(EMTRAJ_PLAN_ARC_JERK_UP, 0.0, 0.4, 0.0, 0.0, -2.0, -30.0, 400.0, 0.0);
     check_energy(&arc, &m, 1e-10);
-    arc = arc_of(EMTRAJ_PLAN_ARC_CRUISE, 0.0, 1.0, 0.0, 0.0, 50.0, 0.0, 0.0, 0.0);
+    arc = ep_arc_make(EMTRAJ_PLAN_ARC_CRUISE, 0.0, 1.0, 0.0, 0.0, 50.0, 0.0, 0.0, 0.0);
     check_energy(&arc, &m, 1e-12);
-    arc = arc_of(EMTRAJ_PLAN_ARC_DECEL, 0.0, 0.2, 0.0, 0.0, 20.0, -300.0, 0.0, 0.0);
+    arc = ep_arc_make(EMTRAJ_PLAN_ARC_DECEL, 0.0, 0.2, 0.0, 0.0, 20.0, -300.0, 0.0, 0.0);
     check_energy(&arc, &m, 1e-10);
 }
 
@@ -391,7 +375,7 @@ static void test_energy_exponential_arcs(void **state)
     for (i = 0; i < sizeof ks / sizeof ks[0]; ++i) {
         const double k = ks[i], d = fmin(1.0, 39.0 / k);
         /* an optimal-like arc: accelerating, then braking through negative power */
-        const ep_arc_t arc = arc_of(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, d, k, 0.0, 40.0, -15.0,
+        const ep_arc_t arc = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, d, k, 0.0, 40.0, -15.0,
                                     -200.0 * (1.0 + k), 0.0);
         check_energy(&arc, &m, 1e-9);
     }
@@ -402,7 +386,7 @@ static void test_energy_stiff_and_scaled_arcs(void **state)
     const emtraj_plan_motor_t m = test_motor(7.03e-5);
     const double k = 80.0, h = 6.0; /* k h = 480: held scaled */
     const double E = ep_centre_scale(k, h);
-    ep_arc_t arc = arc_of(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 2.0 * h, k, 0.0, 30.0, 0.0, -400.0, E);
+    ep_arc_t arc = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 2.0 * h, k, 0.0, 30.0, 0.0, -400.0, E);
     ep_arc_t pieces[32];
     ep_coef_t c;
     double ref_r = 0.0, ref_p = 0.0, scale = 0.0, sc;
@@ -420,7 +404,7 @@ static void test_energy_stiff_and_scaled_arcs(void **state)
     assert_close(ep_arc_regen_energy(&arc, &c), ref_r, 1e-9 * scale);
     assert_close(ep_arc_positive_energy(&arc, &m), ref_p, 1e-9 * scale);
     /* a plain arc of k d = 500 > 2 EP_ENERGY_MAX_KH is summed over pieces as well */
-    arc = arc_of(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 1.0, 500.0, 0.0, 30.0, 1e-3, -2e-3, 0.0);
+    arc = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 1.0, 500.0, 0.0, 30.0, 1e-3, -2e-3, 0.0);
     check_energy(&arc, &m, 1e-9);
 }
 
@@ -433,7 +417,7 @@ static void test_energy_narrow_negative_dip(void **state)
     const double k = 4.0, d = 0.1, s_dip = 0.013, halfwidth = 4e-4;
     /* choose the centre state so that w(s) = v + kr tau ~ c ((s - s_dip)^2 - halfwidth^2):
      * set v, a, j from the wanted w0, w1, w2 (tau's share is small at these values) */
-    ep_arc_t arc = arc_of(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, d, k, 0.0, 0.0, 0.0, 0.0, 0.0);
+    ep_arc_t arc = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, d, k, 0.0, 0.0, 0.0, 0.0, 0.0);
     double w0, w1, w2, cw = 4000.0, ref_neg, scale, st[4];
     int iter;
     (void)state;
@@ -469,7 +453,7 @@ static void test_energy_tiny_rate_arc(void **state)
     m.resistance = 0.561640494033579;
     m.torque_constant = 0.5695682078059873;
     m.gravity_torque = 0.0;
-    arc = arc_of(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 0.3995372913510707, 1.857291633999426e-06, 0.0,
+    arc = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 0.3995372913510707, 1.857291633999426e-06, 0.0,
                  0.25303775671971634, 25.880910402454287, -5936.938071497456, 0.0);
     check_energy(&arc, &m, 1e-10);
 }
@@ -477,7 +461,7 @@ static void test_energy_tiny_rate_arc(void **state)
 static void test_energy_zero_power_arcs(void **state)
 {
     const emtraj_plan_motor_t m = test_motor(7.03e-5);
-    const ep_arc_t coast = arc_of(EMTRAJ_PLAN_ARC_COAST, 0.0, 0.3, 0.16, 0.0, 10.0, -1.0, 0.16, 0.0);
+    const ep_arc_t coast = ep_arc_make(EMTRAJ_PLAN_ARC_COAST, 0.0, 0.3, 0.16, 0.0, 10.0, -1.0, 0.16, 0.0);
     (void)state;
     assert_close(ep_arc_positive_energy(&coast, &m), 0.0, 0.0);
 }
@@ -661,7 +645,7 @@ static void test_plan_baselines(void **state)
     assert_non_null(strstr(res.case_name, "double-S, V = "));
     assert_close(table[6].t0 + table[6].duration, 2.3, 1e-15);
     for (i = 0; i < res.n_arcs; ++i) {
-        const ep_arc_t a = arc_of(table[i].kind, table[i].t0, table[i].duration, table[i].k,
+        const ep_arc_t a = ep_arc_make(table[i].kind, table[i].t0, table[i].duration, table[i].k,
                                   table[i].p, table[i].v, table[i].a, table[i].j, 0.0);
         assert_close(table[i].tmid, table[i].t0 + 0.5 * table[i].duration, 0.0);
         ref += simpson(&a, &m, 0, 20000, NULL);
@@ -674,7 +658,7 @@ static void test_plan_baselines(void **state)
     assert_int_equal(rb.status, EMTRAJ_PLAN_OK);
     assert_rel(rb.energy_regen, res.energy_regen, 1e-14);
     {
-        const ep_arc_t a0 = arc_of(table[0].kind, table[0].t0, table[0].duration, table[0].k,
+        const ep_arc_t a0 = ep_arc_make(table[0].kind, table[0].t0, table[0].duration, table[0].k,
                                    table[0].p, table[0].v, table[0].a, table[0].j, 0.0);
         double st[4];
         ep_arc_start_state(&a0, st);
