@@ -1,4 +1,4 @@
-"""Shared fixtures: the paper's two axes (ERRATA.md)."""
+"""Shared fixtures: the paper's two axes (docs/method.md, Errata)."""
 from __future__ import annotations
 
 import math

@@ -1,4 +1,4 @@
-"""`emtraj plan`: JSON/CSV interface of DESIGN.md and bad input (exit 2, one line, no file)."""
+"""`emtraj plan`: the stable JSON/CSV interface and bad input (exit 2, one line, no file)."""
 from __future__ import annotations
 
 import json

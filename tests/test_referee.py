@@ -71,7 +71,7 @@ def test_numerical_velocity_limit_active_only_at_185ms(numerical):
     peak_185 = numerical[0.185][1].trajectory.peaks()["velocity"]
     assert abs(peak_185 - vlim) <= 5e-3 * vlim
     assert peak_185 <= vlim * (1.0 + FEASIBILITY_TOL)
-    # at 0.20 s only the jerk and acceleration limits are active (ERRATA.md)
+    # at 0.20 s only the jerk and acceleration limits are active (docs/method.md, Errata)
     pk = numerical[0.20][1].trajectory.peaks()
     assert pk["velocity"] < 0.95 * vlim
     assert pk["acceleration"] == pytest.approx(NUMERICAL_LIMITS.acceleration, rel=1e-4)
@@ -137,7 +137,7 @@ def test_dissipative_referee_improves_on_the_regenerative_profile():
     # each optimum is the best in its own accounting
     assert dis.energy_J < reg.trajectory.energy(False) * (1.0 - 0.01)
     assert reg.energy_J <= dis.trajectory.energy(True) * (1.0 + 1e-9)
-    # the lab case has a zero-torque coast (ERRATA.md, section 4.2): P ~ 0 over a stretch
+    # the lab case has a zero-torque coast (section 4.2): P ~ 0 over a stretch
     p = dis.trajectory.power(np.linspace(0.0, 2.3, 2301))
     assert np.mean(np.abs(p) < 1e-3 * np.max(p)) > 0.05
 

@@ -1,6 +1,6 @@
 """emtraj: minimum-energy point-to-point moves for a 1-DOF servo axis.
 
-Python API (DESIGN.md): `emtraj.plan(axis) -> Trajectory`, with
+Python API (stable): `emtraj.plan(axis) -> Trajectory`, with
 `Trajectory.sample(t)`, `.energy(regenerative)` and `.arcs`.
 """
 from .config import Axis, load_axis

@@ -2,7 +2,7 @@
 
 Everything is solved in the move frame (positive displacement D from 0, see
 `emtraj.model`).  With regeneration the cost is time-reversal symmetric, so
-the optimum is antisymmetric in acceleration about tf/2 (ERRATA.md): the
+the optimum is antisymmetric in acceleration about tf/2 (docs/method.md, Errata): the
 second half is the mirror image of the first and the central optimal arc has
 zero acceleration at its centre.
 
@@ -16,7 +16,7 @@ solution["scale"] is E, so that stiff arcs neither overflow nor underflow).  Eve
 reduces to one unknown and a scalar root (scipy brentq):
 
 A. Paper structure (Fig. 2a): constrained start of length t* (jerk ramp,
-   then constant alim when t* >= t1 = alim/jlim: Eqs. 25/26 with ERRATA's
+   then constant alim when t* >= t1 = alim/jlim: Eqs. 25/26 with the errata's
    swap), then the optimal arc on [t*, tf - t*].  With h = tf/2 - t*:
    a(-h) = a*  gives  j_m = -a*/S1(h);  v(-h) = v*  gives v_m = v* - j_m C2(h);
    the residual is the position at the centre minus D/2 (Eq. 23/27).

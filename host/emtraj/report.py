@@ -11,7 +11,7 @@ from .trajectory import Trajectory
 
 
 def trajectory_report(traj: Trajectory, solve_time_s: float) -> dict:
-    """The `emtraj plan --json` object (DESIGN.md: keep these keys stable)."""
+    """The `emtraj plan --json` object (a stable interface: keep these keys)."""
     pk = traj.peaks()
     return {
         "planner": traj.planner,
