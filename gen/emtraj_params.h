@@ -37,6 +37,8 @@
 #define EMTRAJ_DRIVE_GAIN EMTRAJ_R(2.4) /* Gv, V of motor voltage per V of reference */
 #define EMTRAJ_DRIVE_REFERENCE_LIMIT EMTRAJ_R(10.0) /* V, the AMC 25A8 reference range (+-) */
 #define EMTRAJ_DRIVE_SUPPLY_VOLTAGE EMTRAJ_R(24.0) /* V, bus voltage: the motor voltage saturates here */
+/* EMTRAJ_DRIVE_CURRENT_LIMIT is not defined: not set in the axis file (A, the drive's peak current; unset: no limit) */
+#define EMTRAJ_DRIVE_HAS_CURRENT_LIMIT 0
 
 /* [limits] */
 #define EMTRAJ_LIMIT_VELOCITY EMTRAJ_R(130.0) /* rad/s */

@@ -38,6 +38,7 @@ SCHEMA: dict[str, list[tuple]] = {
         ("gain", "pos", False, 2.4, "Gv, V of motor voltage per V of reference"),
         ("reference_limit", "pos", False, 10.0, "V, the AMC 25A8 reference range (+-)"),
         ("supply_voltage", "pos", False, 24.0, "V, bus voltage: the motor voltage saturates here"),
+        ("current_limit", "pos", False, None, "A, the drive's peak current; unset: no limit"),
     ],
     "limits": [
         ("velocity", "pos", False, math.inf, "rad/s"),

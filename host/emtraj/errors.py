@@ -15,3 +15,11 @@ class InfeasibleError(EmtrajError):
 
 class PlannerError(EmtrajError):
     """The planner could not produce a profile that passes its own checks."""
+
+
+class DriveLimitError(EmtrajError):
+    """The planned move needs more voltage or current than the axis' drive gives."""
+
+
+class OutputError(EmtrajError):
+    """An output (a file, a folder, stdout) cannot be written."""
