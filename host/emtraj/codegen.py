@@ -468,6 +468,8 @@ def _params(axis: Axis) -> list[dict]:
             else:
                 row["finite"] = math.isfinite(value)
                 row["value"] = c_real(value)
+                # the double literal, for the on-target planner (firmware/core/emtraj_move_params.h)
+                row["double"] = float_literal(value) if row["finite"] else "INFINITY"
             rows.append(row)
         sections.append({"name": sec, "rows": rows})
     return sections
