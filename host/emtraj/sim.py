@@ -336,24 +336,31 @@ def simulate(axis: Axis, profile: str = "optimal", regenerative: bool | None = N
     return report
 
 
+# Why a plot is skipped without the [plots] extra (write_plot, and emtraj.demo's figures).
+PLOTS_UNAVAILABLE = "matplotlib is not installed (pip install 'emtraj[plots]')"
+
+
 def write_plot(log_path, png_path, title: str) -> str | None:
-    """Position, velocity, voltage, current and power against t; None, or why it was skipped."""
+    """Position, tracking error, velocity, voltage, current and power against t; None, or why it was
+    skipped.  The tracking error has a panel of its own (on a twin axis it would cover the position)."""
     try:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        return "matplotlib is not installed (pip install 'emtraj[plots]')"
+        return PLOTS_UNAVAILABLE
     d = read_log(log_path)
     t = d["t"]
-    fig, axes = plt.subplots(5, 1, figsize=(8, 10), sharex=True)
-    axes[0].plot(t, d["ref_pos"], "k--", lw=1, label="reference")
-    axes[0].plot(t, d["pos"], lw=1, label="encoder")
-    axes[0].set_ylabel("position, rad")
-    ax_err = axes[0].twinx()
-    ax_err.plot(t, 1e3 * (d["ref_pos"] - d["pos"]), color="tab:red", lw=0.6, alpha=0.6)
-    ax_err.set_ylabel("error, mrad", color="tab:red")
-    axes[0].legend(loc="upper left", fontsize=8)
+    fig, (ax_pos, ax_err, *axes) = plt.subplots(
+        6, 1, figsize=(8, 11), sharex=True, gridspec_kw={"height_ratios": [1.0, 0.6, 1.0, 1.0, 1.0, 1.0]})
+    ax_pos.plot(t, d["ref_pos"], "k--", lw=1, label="reference")
+    ax_pos.plot(t, d["pos"], lw=1, label="encoder")
+    ax_pos.set_ylabel("position, rad")
+    ax_pos.legend(loc="upper left", fontsize=8)
+    ax_err.plot(t, 1e3 * (d["ref_pos"] - d["pos"]), color="tab:red", lw=0.6)
+    ax_err.axhline(0.0, color="k", lw=0.5)
+    ax_err.set_ylabel("tracking error, mrad")
+    axes = [ax_pos, *axes]  # axes[1:]: velocity, voltage, current, power, as before
     axes[1].plot(t, d["ref_vel"], "k--", lw=1, label="reference")
     axes[1].plot(t, d["vel_true"] if "vel_true" in d else d["vel"], lw=1, label="plant")
     axes[1].set_ylabel("velocity, rad/s")
@@ -366,7 +373,7 @@ def write_plot(log_path, png_path, title: str) -> str | None:
     axes[4].axhline(0.0, color="k", lw=0.5)
     axes[4].set_ylabel("power, mW")
     axes[4].set_xlabel("t, s")
-    axes[0].set_title(title)
+    ax_pos.set_title(title)
     fig.tight_layout()
     fd, tmp = tempfile.mkstemp(prefix=".plot.", suffix=".png", dir=Path(png_path).parent)
     os.close(fd)
