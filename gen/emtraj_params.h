@@ -51,7 +51,9 @@
 /* [move] */
 #define EMTRAJ_MOVE_START EMTRAJ_R(0.0) /* rad */
 #define EMTRAJ_MOVE_END EMTRAJ_R(230.0) /* rad */
-#define EMTRAJ_MOVE_DURATION EMTRAJ_R(2.3) /* s */
+#define EMTRAJ_MOVE_DURATION EMTRAJ_R(2.3) /* s, or "auto": the duration of least energy */
+/* EMTRAJ_MOVE_MAX_DURATION is not defined: not set in the axis file (s, upper bound of duration = "auto" (default 10 t_min)) */
+#define EMTRAJ_MOVE_HAS_MAX_DURATION 0
 
 /* [controller] */
 #define EMTRAJ_CTRL_PERIOD EMTRAJ_R(0.001) /* s, control tick */

@@ -22,7 +22,8 @@ from .errors import ConfigError
 from .model import Motor
 from .trajectory import Limits, Move
 
-# kind: "pos" (> 0), "nonneg" (>= 0), "real" (finite), "bool", "int_pos", "str"
+# kind: "pos" (> 0), "nonneg" (>= 0), "real" (finite), "bool", "int_pos", "str",
+# "pos_or_auto" (> 0, or the string "auto")
 # (key, kind, required, default, unit/help)
 SCHEMA: dict[str, list[tuple]] = {
     "motor": [
@@ -48,7 +49,8 @@ SCHEMA: dict[str, list[tuple]] = {
     "move": [
         ("start", "real", True, None, "rad"),
         ("end", "real", True, None, "rad"),
-        ("duration", "pos", True, None, "s"),
+        ("duration", "pos_or_auto", True, None, "s, or \"auto\": the duration of least energy"),
+        ("max_duration", "pos", False, None, "s, upper bound of duration = \"auto\" (default 10 t_min)"),
     ],
     "baseline": [
         ("tau_a", "pos", False, 0.2, "trapezoid acceleration time / duration, in (0, 0.5]"),
@@ -101,6 +103,8 @@ class Axis:
     sections: dict = field(default_factory=dict)  # every section, defaults filled in
     source_sha256: str = ""
     path: Path | None = None
+    # [move] duration = "auto": how the duration was chosen (emtraj.duration.DurationChoice)
+    duration_choice: object = None
 
     def section(self, name: str) -> dict:
         return self.sections[name]
@@ -120,6 +124,12 @@ def _check_value(sec, key, kind, value):
         if not isinstance(value, str):
             raise ConfigError(f"{where} must be a string, not {_show(value)}")
         return value
+    if kind == "pos_or_auto":
+        if value == "auto":
+            return value
+        if isinstance(value, str):
+            raise ConfigError(f"{where} must be a number of seconds or \"auto\", not {_show(value)}")
+        kind = "pos"
     if kind == "int_pos":
         if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
             raise ConfigError(f"{where} must be a positive integer, not {_show(value)}")
@@ -202,7 +212,10 @@ def axis_from_dict(data: dict, source: bytes = b"", path: Path | None = None) ->
     lim = sec["limits"]
     limits = Limits(lim["velocity"], lim["acceleration"], lim["jerk"])
     mv = sec["move"]
-    move = Move(mv["start"], mv["end"], mv["duration"])
+    auto = mv["duration"] == "auto"
+    if not auto and mv["max_duration"] is not None and mv["max_duration"] < mv["duration"]:
+        raise ConfigError(f"[move] max_duration {mv['max_duration']:g} s is below duration {mv['duration']:g} s")
+    move = Move(mv["start"], mv["end"], 1.0 if auto else mv["duration"])
     if motor.constant_torque - motor.gravity_torque < 0.0:
         raise ConfigError(f"[motor] constant_torque {motor.constant_torque:g} N m is below gravity_torque "
                           f"{motor.gravity_torque:g} N m: its Coulomb part C - G would be negative")
@@ -213,8 +226,15 @@ def axis_from_dict(data: dict, source: bytes = b"", path: Path | None = None) ->
         raise ConfigError("[motor] values give non-finite power coefficients (Eq. 5): magnitudes are absurd")
     if abs(move.distance) > MAX_MAGNITUDE:
         raise ConfigError(f"[move] distance {move.distance:g} rad is absurd")
+    choice = None
+    if auto:  # the duration of least energy for the drive's accounting
+        from .duration import resolve_auto_duration
+        choice = resolve_auto_duration(motor, limits, move.start, move.end, sec["drive"]["regenerative"],
+                                       mv["max_duration"])
+        mv["duration"] = choice.duration
+        move = Move(move.start, move.end, choice.duration)
     return Axis(motor, limits, move, sec["drive"]["regenerative"], sec,
-                hashlib.sha256(source).hexdigest(), path)
+                hashlib.sha256(source).hexdigest(), path, choice)
 
 
 def load_axis(path) -> Axis:
