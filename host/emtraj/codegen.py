@@ -42,7 +42,7 @@ import numpy as np
 from . import __version__
 from .config import SCHEMA, Axis
 from .errors import EmtrajError, PlannerError
-from .fileio import atomic_write_text
+from .fileio import atomic_write_files, atomic_write_text
 from .planner import plan
 from .trajectory import Trajectory
 
@@ -527,19 +527,9 @@ def write_text(path: Path, text: str) -> None:
 
 
 def write(out_dir, files: dict) -> list[str]:
-    """Write the files atomically (each one); unchanged files are not touched. Returns those written."""
-    out_dir = Path(out_dir)
-    written = []
-    for name, text in files.items():
-        path = out_dir / name
-        try:
-            if path.read_text(encoding="utf-8") == text:
-                continue
-        except (OSError, UnicodeDecodeError):
-            pass
-        write_text(path, text)
-        written.append(name)
-    return written
+    """Write the files together: all of them or none (fileio.atomic_write_files); unchanged files
+    are not touched. Returns those written."""
+    return atomic_write_files(out_dir, files)
 
 
 def stale(out_dir, files: dict) -> list[str]:
