@@ -48,6 +48,8 @@ def run(args) -> int:
             raise EmtrajError(f"cannot write {args.csv}: {exc.strerror or exc}") from None
     rep = trajectory_report(traj, solve_time)
     rep["engine"] = traj.info["engine"]
+    if axis.duration_choice is not None:  # [move] duration = "auto"
+        rep["duration_auto"] = axis.duration_choice.as_dict()
     if args.json:
         print(json.dumps(rep, indent=2))
         return 0
@@ -57,6 +59,17 @@ def run(args) -> int:
 
 def _mJ(x):
     return f"{1e3 * x:.4f} mJ"
+
+
+def auto_duration_line(choice) -> str:
+    """How `[move] duration = "auto"` chose the duration (emtraj.duration.DurationChoice)."""
+    acc = "with regeneration" if choice.regenerative else "without regeneration"
+    where = {"t_min": ", at t_min", "max_duration": ", at max_duration"}.get(choice.at_bound, "")
+    shape = "" if choice.unimodal else "; the scanned energy is not unimodal: the best scanned bracket was refined"
+    return (f"duration   auto: {choice.duration:.6g} s of least energy {acc}{where} "
+            f"({_mJ(choice.energy)}; at t_min {_mJ(choice.energy_at_tmin)}, at max_duration "
+            f"{choice.upper:.6g} s {_mJ(choice.energy_at_upper)}; duration to {choice.tolerance:g} relative, "
+            f"{choice.evaluations} plans{shape})")
 
 
 def summary(axis, traj, rep, engine=None) -> str:
@@ -69,6 +82,8 @@ def summary(axis, traj, rep, engine=None) -> str:
              f"j {rep['peak']['jerk']:.6g} rad/s^3",
              f"energy     with regeneration {_mJ(rep['energy_regen_J'])}, "
              f"without {_mJ(rep['energy_no_regen_J'])}"]
+    if axis.duration_choice is not None:
+        lines.append(auto_duration_line(axis.duration_choice))
     if traj.planner in ("regenerative", "dissipative") and traj.move.distance != 0.0:
         regen = traj.planner == "regenerative"
         key = "energy_regen_J" if regen else "energy_no_regen_J"
