@@ -92,6 +92,19 @@
 #define EMTRAJ_PLANT_CURRENT_NOISE EMTRAJ_R(0.0002) /* A, std of the current measurement */
 #define EMTRAJ_PLANT_SUBSTEPS 10 /* plant integration steps per control tick */
 
+/* The planner's model and limits in double: firmware/core/emtraj_move_params.h plans with them
+ * on the target (the emtraj_real values above are float on a Teensy, which would round the
+ * identified model).  INFINITY: no limit. */
+#define EMTRAJ_PLAN_MOTOR_INERTIA 2.08e-06 /* I, kg m^2 */
+#define EMTRAJ_PLAN_MOTOR_VISCOUS_FRICTION 3.37e-07 /* F, N m s/rad */
+#define EMTRAJ_PLAN_MOTOR_CONSTANT_TORQUE 7.03e-05 /* C, N m (gravity + Coulomb, Eq. 3) */
+#define EMTRAJ_PLAN_MOTOR_RESISTANCE 53.9 /* Ra, ohm */
+#define EMTRAJ_PLAN_MOTOR_TORQUE_CONSTANT 0.0518 /* kt = kv, N m/A */
+#define EMTRAJ_PLAN_MOTOR_GRAVITY_TORQUE 0.0 /* G, N m: the part of C that is gravity */
+#define EMTRAJ_PLAN_LIMIT_VELOCITY 130.0 /* rad/s */
+#define EMTRAJ_PLAN_LIMIT_ACCELERATION 350.0 /* rad/s^2 */
+#define EMTRAJ_PLAN_LIMIT_JERK 8000.0 /* rad/s^3 */
+
 /* Derived from the above */
 #define EMTRAJ_MODEL_LAMBDA EMTRAJ_R(1.9758411510720615) /* 1/s, sqrt(Q/R) of Eq. 5: the rate of the optimal arcs */
 #define EMTRAJ_ENCODER_RAD_PER_COUNT EMTRAJ_R(0.0015339807878856412) /* rad, 2 pi / counts_per_rev */
