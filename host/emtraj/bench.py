@@ -319,8 +319,8 @@ def _warm_up():
 class _Progress:
     """tqdm on a TTY when it is installed; otherwise a line with the ETA every 30 s (or nothing)."""
 
-    def __init__(self, total, desc, quiet):
-        self.total, self.desc, self.done = total, desc, 0
+    def __init__(self, total, desc, quiet, command="bench", unit="problem"):
+        self.total, self.desc, self.done, self.command = total, desc, 0, command
         self.t0 = self.last = time.monotonic()
         self.bar = None
         self.quiet = quiet
@@ -332,7 +332,7 @@ class _Progress:
             tqdm = None
         if tqdm is not None and sys.stderr.isatty():
             import shutil  # a terminal that reports 0 columns would get an empty bar
-            self.bar = tqdm(total=total, desc=desc, unit="problem", file=sys.stderr,
+            self.bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr,
                             ncols=min(shutil.get_terminal_size((100, 24)).columns, 120))
 
     def update(self, n):
@@ -345,7 +345,7 @@ class _Progress:
             self.last = now
             rate = self.done / (now - self.t0)
             eta = (self.total - self.done) / rate if rate > 0 else math.inf
-            print(f"emtraj bench: {self.desc} {self.done}/{self.total}, {now - self.t0:.0f} s, "
+            print(f"emtraj {self.command}: {self.desc} {self.done}/{self.total}, {now - self.t0:.0f} s, "
                   f"ETA {_duration(eta)}", file=sys.stderr, flush=True)
 
     def close(self):
