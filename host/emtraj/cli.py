@@ -18,7 +18,7 @@ from . import __version__
 from .errors import EmtrajError
 from .fileio import describe_os_error
 
-COMMANDS = ("plan", "verify", "gen", "sim", "identify", "demo", "flash", "bench")
+COMMANDS = ("plan", "verify", "gen", "sim", "identify", "demo", "flash", "bench", "sweep", "cycle")
 
 
 def build_parser() -> argparse.ArgumentParser:
