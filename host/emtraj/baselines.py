@@ -2,8 +2,9 @@
 
 * `plan_trapezoid`: the symmetric trapezoidal velocity law with acceleration
   ratio tau_a (acceleration time / duration; 0.2 is the paper's test 5 and a
-  common servo default).  It has acceleration steps and ignores every limit:
-  it is compared with the optimum, not bounded by it.
+  common servo default).  It has acceleration steps (unbounded jerk) and
+  ignores every limit: `trapezoid_breaches` says which it breaks, and a
+  saving against it is claimed only when it breaks none.
 * `plan_double_s`: the 7-segment jerk-limited double-S that takes exactly the
   given duration under the given limits.  It keeps amax and jmax and lowers
   the cruise velocity V until T(V) = D/V + Ta(V) equals the duration (see
@@ -38,6 +39,25 @@ def plan_trapezoid(motor: Motor, limits: Limits, move: Move, tau_a: float = 0.2)
     traj = Trajectory(arcs, motor, limits, move, "trapezoid", f"trapezoid, tau_a = {tau_a:g}", tm,
                       switch_times=switch_times(arcs))
     return finish(traj, check_limits=False)
+
+
+def trapezoid_breaches(traj: Trajectory, tol: float = 1e-9) -> list[dict]:
+    """The limits a trapezoid breaks, each {"limit", "peak", "limit_value", "excess_percent"}.
+
+    Its acceleration steps have unbounded jerk: any finite jerk limit is broken (peak None,
+    excess_percent None).  Velocity and acceleration count past a relative `tol`."""
+    if traj.move.distance == 0.0:
+        return []
+    out = []
+    pk = traj.peaks()
+    for name in ("velocity", "acceleration"):
+        lim = getattr(traj.limits, name)
+        if math.isfinite(lim) and pk[name] > lim * (1.0 + tol):
+            out.append({"limit": name, "peak": pk[name], "limit_value": lim,
+                        "excess_percent": 100.0 * (pk[name] / lim - 1.0)})
+    if math.isfinite(traj.limits.jerk):
+        out.append({"limit": "jerk", "peak": None, "limit_value": traj.limits.jerk, "excess_percent": None})
+    return out
 
 
 def double_s_phases(limits: Limits, D: float, tf: float):

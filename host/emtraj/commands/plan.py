@@ -3,16 +3,23 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 
 from . import add_engine_choice, add_planner_choice
+from .. import drive
 from ..config import load_axis
 from ..errors import ConfigError, EmtrajError
 from ..planner import PROFILES, plan
-from ..report import trajectory_report, write_csv
+from ..baselines import trapezoid_breaches
+from ..report import breach_text, comparison_lines, comparisons, format_energy, format_power, trajectory_report, write_csv
 
 
 def register(sub):
-    p = sub.add_parser("plan", help="plan a minimum-energy move (or a baseline) and report it")
+    p = sub.add_parser("plan", help="plan a minimum-energy move (or a baseline) and report it",
+                       description="Plan the axis file's move with the optimal planner its drive needs (or a "
+                                   "baseline) and print the case, the arc structure, the peaks, both energies, "
+                                   "what the move asks of the drive, and the savings against the baselines "
+                                   "within the limits.")
     p.add_argument("axis", help="axis file (TOML)")
     add_planner_choice(p, "minimise the integral of P (the drive regenerates)",
                        "minimise the integral of max(P, 0) (braking energy is burnt)")
@@ -43,11 +50,20 @@ def run(args) -> int:
         if traj.duration / dt > 1e7:
             raise ConfigError(f"--dt {dt:g} s gives more than 1e7 samples over {traj.duration:g} s")
         try:
-            write_csv(traj, args.csv, dt)
+            rows = write_csv(traj, args.csv, dt)
         except OSError as exc:  # atomic: nothing is left behind
             raise EmtrajError(f"cannot write {args.csv}: {exc.strerror or exc}") from None
+        print(f"wrote {args.csv} ({rows} rows, every {dt:g} s)", file=sys.stderr if args.json else sys.stdout)
     rep = trajectory_report(traj, solve_time)
     rep["engine"] = traj.info["engine"]
+    rep["drive"] = drive.report(axis, traj)
+    if traj.planner == "trapezoid":
+        rep["breaks"] = trapezoid_breaches(traj)
+    if traj.planner in ("regenerative", "dissipative") and traj.move.distance != 0.0:
+        rep["baselines"] = comparisons(axis, traj, args.engine)
+    for line in rep["drive"]["violations"]:
+        print(f"emtraj plan: warning: {line} (gen, sim and flash refuse this move without {drive.ALLOW_FLAG})",
+              file=sys.stderr)
     if axis.duration_choice is not None:  # [move] duration = "auto"
         rep["duration_auto"] = axis.duration_choice.as_dict()
     if args.json:
@@ -58,7 +74,8 @@ def run(args) -> int:
 
 
 def _mJ(x):
-    return f"{1e3 * x:.4f} mJ"
+    """An energy in mJ, or in J from 1 J up (report.format_energy)."""
+    return format_energy(x)
 
 
 def auto_duration_line(choice) -> str:
@@ -73,28 +90,44 @@ def auto_duration_line(choice) -> str:
 
 
 def summary(axis, traj, rep, engine=None) -> str:
+    case = traj.case
+    opt = rep.get("baselines", {}).get("optimality")
+    if opt and opt["fallback"] and opt["reaches_bound"] and "(fallback to the " in case:
+        case = case[:case.index("(fallback to the ")].rstrip() + " (the regenerative optimum: it reaches the lower bound, " \
+            "so it is the dissipative optimum)"
+    pk = rep["peak"]
+    jerk = "unbounded (acceleration steps)" if rep["jerk_unbounded"] else f"{pk['jerk']:.6g} rad/s^3"
     lines = [f"{axis.path}: move {axis.move.start:g} -> {axis.move.end:g} rad in {traj.duration:g} s "
              f"(t_min {traj.tmin:.6g} s)",
-             f"planner    {traj.planner}  ({traj.case}), solved in {1e3 * rep['solve_time_s']:.3f} ms "
+             f"planner    {traj.planner}  ({case}), solved in {1e3 * rep['solve_time_s']:.3f} ms "
              f"by the {'C' if rep['engine'] == 'c' else 'Python'} engine",
              f"structure  {' -> '.join(traj.structure)}",
-             f"peaks      v {rep['peak']['velocity']:.6g} rad/s, a {rep['peak']['acceleration']:.6g} rad/s^2, "
-             f"j {rep['peak']['jerk']:.6g} rad/s^3",
+             f"peaks      v {pk['velocity']:.6g} rad/s, a {pk['acceleration']:.6g} rad/s^2, j {jerk}",
              f"energy     with regeneration {_mJ(rep['energy_regen_J'])}, "
-             f"without {_mJ(rep['energy_no_regen_J'])}"]
+             f"without {_mJ(rep['energy_no_regen_J'])}",
+             drive_line(rep["drive"])]
     if axis.duration_choice is not None:
         lines.append(auto_duration_line(axis.duration_choice))
-    if traj.planner in ("regenerative", "dissipative") and traj.move.distance != 0.0:
-        regen = traj.planner == "regenerative"
-        key = "energy_regen_J" if regen else "energy_no_regen_J"
-        trap = plan(axis, profile="trapezoid", engine=engine)
-        e_trap = trap.energy(regen)
-        lines.append(f"vs trapezoid (tau_a {axis.tau_a:g}): {_mJ(e_trap)} -> saving "
-                     f"{100.0 * (1.0 - rep[key] / e_trap):.2f} % "
-                     f"({'with' if regen else 'without'} regeneration)")
-        if not regen:
-            other = plan(axis, regenerative=True, engine=engine)
-            e_other = other.energy(False)
-            lines.append(f"vs the regenerative profile on this non-regenerative drive: {_mJ(e_other)} -> "
-                         f"saving {100.0 * (1.0 - rep[key] / e_other):.2f} %")
+    if "baselines" in rep:
+        lines += comparison_lines(traj, rep["baselines"])
+    if rep.get("breaks"):
+        lines.append("limits     this trapezoid breaks " + " and ".join(breach_text(b) for b in rep["breaks"]))
     return "\n".join(lines)
+
+
+def drive_line(d: dict) -> str:
+    """Peak motor voltage, current and power, and the drive's headroom (emtraj.drive.report)."""
+    h = d["headroom"]
+    volt = (f"peak motor voltage {d['peak_voltage_V']:.4g} V of {d['voltage_limit_V']:.4g} V "
+            f"({'headroom' if h['voltage_V'] >= 0 else 'SHORT BY'} {abs(h['voltage_V']):.4g} V, "
+            f"{abs(h['voltage_percent']):.0f} %)")
+    if d["current_limit_A"] is None:
+        cur = f"current {d['peak_current_A']:.4g} A (no [drive] current_limit)"
+    else:
+        cur = (f"current {d['peak_current_A']:.4g} A of {d['current_limit_A']:.4g} A "
+               f"({'headroom' if h['current_A'] >= 0 else 'SHORT BY'} {abs(h['current_A']):.4g} A, "
+               f"{abs(h['current_percent']):.0f} %)")
+    power = f"power {format_power(d['peak_power_W'])} drawn"
+    if d["peak_regen_power_W"] > 0.0:
+        power += f", {format_power(d['peak_regen_power_W'])} returned"
+    return f"drive      {volt}, {cur}, {power}"
