@@ -3,7 +3,8 @@
 #
 #   make lib [PREC=double|float] [GEN=dir] [LIB=file]   shared library for ctypes
 #                     (core/emtraj_traj.c + tests/emtraj_traj_ctypes.c; default build/traj/PREC/)
-#   make test         build and run the cmocka tests, double and float
+#   make test         build and run the cmocka tests, double and float (the evaluator, and
+#                     the on-target move command core/emtraj_move.c with the planner of plan/)
 #   make test-asan    the same under -fsanitize=address,undefined
 #   make arm          cross-compile for the Teensy 4.1's Cortex-M7 (float and double) and
 #                     print arm-none-eabi-size: the evaluator's object, the generated
@@ -42,10 +43,18 @@ ARM_LINK = --specs=nano.specs --specs=nosys.specs -ffunction-sections -fdata-sec
            -Wl,--gc-sections
 
 TRAJ_SRC = $(CORE)/emtraj_traj.c
+# the move command: the planner (its own flag: no fused multiply-add, as in plan/Makefile),
+# the controller and the evaluator
+PLAN = plan
+MOVE_SRC = $(CORE)/emtraj_move.c $(CORE)/emtraj_ctrl.c $(TRAJ_SRC) $(wildcard $(PLAN)/*.c)
+MOVE_HDRS = $(CORE)/emtraj_move.h $(CORE)/emtraj_ctrl.h $(CORE)/emtraj_traj.h $(CORE)/emtraj_types.h \
+            $(wildcard $(PLAN)/*.h)
+MOVE_FLAGS = -I$(CORE) -I$(PLAN) -ffp-contract=off
 HDRS = $(CORE)/emtraj_traj.h $(CORE)/emtraj_types.h $(GEN)/emtraj_trajectory.h $(GEN)/emtraj_params.h
 LIB ?= $(BUILD)/$(PREC)/libemtraj_traj.so
-TESTBINS = $(BUILD)/test_traj_double $(BUILD)/test_traj_float
-ASANBINS = $(BUILD)/test_traj_double_asan $(BUILD)/test_traj_float_asan
+TESTBINS = $(BUILD)/test_traj_double $(BUILD)/test_traj_float $(BUILD)/test_move_double $(BUILD)/test_move_float
+ASANBINS = $(BUILD)/test_traj_double_asan $(BUILD)/test_traj_float_asan $(BUILD)/test_move_double_asan \
+           $(BUILD)/test_move_float_asan
 ARMB = $(BUILD)/arm
 
 .PHONY: all lib libs test test-asan arm clean
@@ -72,6 +81,19 @@ $(BUILD)/test_traj_double_asan: $(TESTS)/test_traj.c $(TRAJ_SRC) $(HDRS)
 $(BUILD)/test_traj_float_asan: $(TESTS)/test_traj.c $(TRAJ_SRC) $(HDRS)
 	@mkdir -p $(dir $@)
 	$(CC) $(WARN) -O1 $(SAN) -DEMTRAJ_FLOAT $(INC) -o $@ $(TESTS)/test_traj.c $(TRAJ_SRC) -lcmocka -lm
+
+$(BUILD)/test_move_double: $(TESTS)/test_move.c $(MOVE_SRC) $(MOVE_HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(OPT) $(MOVE_FLAGS) -o $@ $(TESTS)/test_move.c $(MOVE_SRC) -lcmocka -lm
+$(BUILD)/test_move_float: $(TESTS)/test_move.c $(MOVE_SRC) $(MOVE_HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(OPT) -DEMTRAJ_FLOAT $(MOVE_FLAGS) -o $@ $(TESTS)/test_move.c $(MOVE_SRC) -lcmocka -lm
+$(BUILD)/test_move_double_asan: $(TESTS)/test_move.c $(MOVE_SRC) $(MOVE_HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) -O1 $(SAN) $(MOVE_FLAGS) -o $@ $(TESTS)/test_move.c $(MOVE_SRC) -lcmocka -lm
+$(BUILD)/test_move_float_asan: $(TESTS)/test_move.c $(MOVE_SRC) $(MOVE_HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) -O1 $(SAN) -DEMTRAJ_FLOAT $(MOVE_FLAGS) -o $@ $(TESTS)/test_move.c $(MOVE_SRC) -lcmocka -lm
 
 test: $(TESTBINS)
 	@set -e; for t in $(TESTBINS); do echo "== $$t"; $$t; done

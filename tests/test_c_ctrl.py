@@ -287,10 +287,12 @@ def sketch_harness(tmp_path_factory):
     d = tmp_path_factory.mktemp("sketch")
     sketch = ROOT / "firmware" / "teensy41" / "emtraj_teensy41"
     inc = [f"-I{CORE}", f"-I{ROOT / 'gen'}", f"-I{ROOT / 'firmware' / 'sim'}", f"-I{sketch}",
-           f"-I{ROOT / 'firmware' / 'tests' / 'arduino_stubs'}"]
+           f"-I{ROOT / 'firmware' / 'tests' / 'arduino_stubs'}", f"-I{ROOT / 'firmware' / 'plan'}"]
     flags = ["-O1", "-Wall", "-Wextra", "-Werror", "-D__IMXRT1062__"]  # the Teensy's precision: float
     objs = []
-    for src in [*sorted(CORE.glob("*.c")), sketch / "emtraj_glue.c", ROOT / "firmware" / "sim" / "emtraj_plant.c"]:
+    plan_c = sorted((ROOT / "firmware" / "plan").glob("*.c"))  # the sketch's `plan` command
+    for src in [*sorted(CORE.glob("*.c")), *plan_c, sketch / "emtraj_glue.c",
+                ROOT / "firmware" / "sim" / "emtraj_plant.c"]:
         obj = d / (src.stem + ".o")
         subprocess.run(["gcc", "-std=c99", "-pedantic", *flags, *inc, "-c", str(src), "-o", str(obj)], check=True)
         objs.append(obj)

@@ -37,9 +37,13 @@ CLI_SRC = emtraj_sim_cli.c
 HDRS = $(wildcard $(CORE)/*.h) $(wildcard *.h) $(TESTS)/test_support.h
 TEST_BINS = $(BUILD)/test_ctrl $(BUILD)/test_energy $(BUILD)/test_plant $(BUILD)/test_safety
 
+PLAN = ../plan
 ARM_FLAGS = -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -O2 -Wall -Wextra -Werror \
-            -Wdouble-promotion -DEMTRAJ_FLOAT -std=c99 -I$(CORE) -I$(GEN)
+            -Wdouble-promotion -DEMTRAJ_FLOAT -std=c99 -I$(CORE) -I$(GEN) -I$(PLAN)
 ARM_SRC = $(wildcard $(CORE)/*.c)
+# the simulator of a generated move: core without the on-target move command (which needs the
+# planner: the on-target build is emtraj sim --on-target, emtraj/sim.py)
+SIM_CORE_SRC = $(filter-out $(CORE)/emtraj_move.c,$(ARM_SRC))
 
 .PHONY: all test sim cross clean
 all: $(TEST_BINS) $(BUILD)/sim_table
@@ -67,8 +71,8 @@ test: $(TEST_BINS)
 
 # the native simulator: core (controller, meter, trajectory evaluator) + plant + generated headers
 sim: $(BUILD)/emtraj_sim
-$(BUILD)/emtraj_sim: sim_main.c $(ARM_SRC) $(SIM_SRC) $(CLI_SRC) $(HDRS) $(wildcard $(GEN)/*.h) | $(BUILD)
-	$(CC) $(CFLAGS_ALL) -I$(GEN) -o $@ sim_main.c $(ARM_SRC) $(SIM_SRC) $(CLI_SRC) $(LDLIBS_ALL)
+$(BUILD)/emtraj_sim: sim_main.c $(SIM_CORE_SRC) $(SIM_SRC) $(CLI_SRC) $(HDRS) $(wildcard $(GEN)/*.h) | $(BUILD)
+	$(CC) $(CFLAGS_ALL) -I$(GEN) -o $@ sim_main.c $(SIM_CORE_SRC) $(SIM_SRC) $(CLI_SRC) $(LDLIBS_ALL)
 
 cross: | $(BUILD)
 	@set -e; objs=""; for f in $(ARM_SRC); do o=$(BUILD)/arm_$$(basename $$f .c).o; \

@@ -106,7 +106,8 @@ def build_simulator(gen_dir, precision: str = "float", cache_dir=None, cc: str =
     root = source_root()
     gen_dir = Path(gen_dir)
     cc_path, cc_version = _compiler(cc)
-    core_c = sorted((root / "firmware" / "core").glob("*.c"))
+    # the on-target move command (emtraj_move.c) needs the planner; this build has none
+    core_c = sorted(p for p in (root / "firmware" / "core").glob("*.c") if p.name != "emtraj_move.c")
     headers = sorted((root / "firmware" / "core").glob("*.h")) + sorted((root / "firmware" / "sim").glob("*.h"))
     gen_files = sorted(p for p in gen_dir.iterdir() if p.suffix in (".c", ".h"))
     sources = core_c + [root / s for s in SIM_C] + [p for p in gen_files if p.suffix == ".c"]
