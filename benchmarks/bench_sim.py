@@ -122,7 +122,8 @@ def arm_sizes() -> dict:
     if shutil.which("arm-none-eabi-gcc") is None:
         return {"skipped": "arm-none-eabi-gcc is not installed"}
     flags = ["-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-mthumb", "-O2", "-Wall", "-Wextra", "-Werror",
-             "-Wdouble-promotion", "-DEMTRAJ_FLOAT", "-std=c99", f"-I{CORE}", f"-I{GEN}"]
+             "-Wdouble-promotion", "-DEMTRAJ_FLOAT", "-std=c99", f"-I{CORE}", f"-I{GEN}",
+             f"-I{ROOT / 'firmware' / 'plan'}"]  # core/emtraj_move.c includes the planner's header
     out = {}
     with tempfile.TemporaryDirectory() as d:
         objs = []
