@@ -237,10 +237,38 @@ double emtraj_plant_set_reference(emtraj_plant_t *pl, double reference)
     pl->voltage = v;
     if (pl->p.inductance == 0.0)
         pl->current = (v - pl->p.torque_constant * pl->omega) / pl->p.resistance;
+    if (pl->time == 0.0)
+        pl->current_mean = pl->current; /* no sub-step yet: the current now */
     return v;
 }
 
 static double sgn(double x) { return (x > 0.0) ? 1.0 : ((x < 0.0) ? -1.0 : 0.0); }
+
+/* The integral of max(v i, 0) over a sub-step in which v i changes sign, from
+ * i0 to pl->current; e is the sub-step's integral of v i.  At La = 0 on a
+ * moving rotor the current is exactly exponential, i(t) = i_inf + (i0 - i_inf)
+ * exp(-lambda t), lambda = (kt^2 / Ra + F) / I, so the crossing t0 and the
+ * signed part before it are closed forms; otherwise (La > 0: second order, or
+ * the rotor stuck or stopping inside the sub-step) P is taken as linear. */
+static double positive_part(const emtraj_plant_t *pl, double i0, double e)
+{
+    const emtraj_plant_params_t *p = &pl->p;
+    const double v = pl->voltage, i1 = pl->current, h = p->dt;
+    const double p0 = v * i0, p1 = v * i1;
+    if (p->inductance == 0.0 && !pl->stuck) {
+        const double kt = p->torque_constant, lambda = (kt * kt / p->resistance + p->viscous_friction) / p->inertia;
+        const double decay = exp(-lambda * h);
+        const double i_inf = (i1 - i0 * decay) / (1.0 - decay);
+        const double ratio = -i_inf / (i0 - i_inf); /* exp(-lambda t0), in (decay, 1) */
+        if (decay < 1.0 && ratio > decay && ratio < 1.0) {
+            const double t0 = -log(ratio) / lambda;
+            const double before = v * (i_inf * t0 + (i0 - i_inf) * (1.0 - ratio) / lambda);
+            /* the part before t0 has the sign of p0, the rest is e - before */
+            return p0 > 0.0 ? before : e - before;
+        }
+    }
+    return h * 0.5 * (p0 > p1 ? p0 * p0 : p1 * p1) / fabs(p1 - p0); /* positive part of a linear P */
+}
 
 void emtraj_plant_step(emtraj_plant_t *pl)
 {
@@ -301,14 +329,15 @@ void emtraj_plant_step(emtraj_plant_t *pl)
         pl->current = (v - p->torque_constant * pl->omega) / p->resistance;
 
     /* the truth: exact integral of v i over the sub-step (v is constant) */
+    pl->current_mean = xn[X_Q] / p->dt;
     e = v * xn[X_Q];
     pl->e_true_regen += e;
     p0 = v * i0;
     p1 = v * pl->current;
     if (p0 >= 0.0 && p1 >= 0.0)
         pl->e_true_no_regen += e;
-    else if (p0 > 0.0 || p1 > 0.0) /* a sign change: positive part of a linear P */
-        pl->e_true_no_regen += p->dt * 0.5 * (p0 > p1 ? p0 * p0 : p1 * p1) / fabs(p1 - p0);
+    else if (p0 > 0.0 || p1 > 0.0) /* a sign change */
+        pl->e_true_no_regen += positive_part(pl, i0, e);
     pl->time += p->dt;
 }
 
@@ -325,5 +354,5 @@ double emtraj_plant_encoder_pos(const emtraj_plant_t *pl)
 void emtraj_plant_measure(emtraj_plant_t *pl, double *v, double *i)
 {
     *v = pl->voltage + pl->p.voltage_noise * emtraj_rng_gauss(&pl->rng);
-    *i = pl->current + pl->p.current_noise * emtraj_rng_gauss(&pl->rng);
+    *i = pl->current_mean + pl->p.current_noise * emtraj_rng_gauss(&pl->rng);
 }

@@ -8,7 +8,8 @@
  *   drive      v = clamp(Gv * q(reference), +-supply)  (voltage mode, ideal otherwise;
  *              q rounds to the DAC's resolution reference_lsb, when > 0)
  *   encoder    count = floor((theta - theta_start) / q + phase),  q = 2 pi / counts_per_rev
- *   meters     v_meas = v + N(0, voltage_noise^2),  i_meas = i + N(0, current_noise^2)
+ *   meters     v_meas = v + N(0, voltage_noise^2),  i_meas = i_bar + N(0, current_noise^2),
+ *              i_bar = the mean current over the last sub-step (its charge / h)
  *
  * Integration: within one sub-step h = T / substeps (10 kHz by default) the
  * input voltage and the load torque Cc sgn(w) + G are constant, and the linear
@@ -18,6 +19,18 @@
  * linear part at any La: La / Ra = 18.5 us on the lab motor, far below h, where
  * RK4 would be unstable (|lambda h| = 5.4).  La = 0 is its own case: i is then
  * algebraic, i = (v - kt w) / Ra.
+ *
+ * Measurement: the current meter reports the mean current over the sub-step
+ * that ends at the sample (an integrating converter: the sub-step's exact
+ * charge q / h), not the instantaneous current.  v is constant over a sub-step,
+ * so v_meas i_meas h is then the sub-step's exact energy, and the metered E
+ * does not depend on the number of sub-steps, even at La = 0, where the
+ * current jumps at each tick and decays with the mechanical time constant
+ * I Ra / kt^2 (0.125 ms on a 400 W servo): an instantaneous sample at the end
+ * of a 0.1 ms sub-step misses most of that spike.  E-hat = the integral of
+ * max(v i, 0) is rectified per sub-step, so a sub-step in which i changes sign
+ * is counted by its net charge; the plant's own e_true_no_regen splits it at
+ * the zero crossing of the exact current (see emtraj_plant_step).
  *
  * Friction at w ~ 0 (Karnopp-style stiction, no chatter at rest): the rotor
  * has a "stuck" flag.  While stuck, w = 0, theta is frozen and only the
@@ -82,6 +95,7 @@ typedef struct {
     double phase;       /* initial fractional count, [0, 1) */
     /* state */
     double theta, omega, current;
+    double current_mean; /* A, mean current over the last sub-step (its charge / dt) */
     int stuck;
     double voltage;     /* V, applied motor voltage (after drive saturation) */
     double time;        /* s since init */
@@ -107,7 +121,8 @@ void emtraj_plant_step(emtraj_plant_t *pl);
 int64_t emtraj_plant_encoder_counts(const emtraj_plant_t *pl);
 double emtraj_plant_encoder_pos(const emtraj_plant_t *pl);
 
-/* One noisy sample of the armature voltage and current now. */
+/* One noisy sample of the armature voltage now and of the mean current over
+ * the last sub-step (the current now before the first sub-step). */
 void emtraj_plant_measure(emtraj_plant_t *pl, double *v, double *i);
 
 /* The matrix exponential used at init, exposed for tests: out = exp(a), n <= 8,

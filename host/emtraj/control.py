@@ -49,6 +49,10 @@ from .errors import ConfigError
 from .model import Motor
 
 DERIVATIVE_CUTOFF_FACTOR = 5.0  # default derivative filter: this times the bandwidth
+# The period rule: [controller] period at most tau_m / PERIOD_RATIO (docs/method.md, "Fast axes":
+# on the 400 W servo with La = 0 the measured E-hat is +2.4 % above the plan at T = tau_m,
+# +1.5 % at tau_m / 2 and +1.2 % at tau_m / 4, where the encoder's quantisation sets the floor).
+PERIOD_RATIO = 2.0
 ENCODER_STEP_MARGIN = 1.5  # max_encoder_step: this times the no-load speed at the supply
 ENCODER_STEP_COUNTS = 2  # plus this many counts
 
@@ -64,6 +68,33 @@ def plant_constants(motor: Motor) -> tuple[float, float]:
     """(K, tau_m): theta/u = K / (s (tau_m s + 1)), La neglected."""
     den = motor.torque_constant ** 2 + motor.resistance * motor.viscous_friction
     return motor.torque_constant / den, motor.resistance * motor.inertia / den
+
+
+def recommended_period(motor: Motor) -> float:
+    """The longest control period the period rule allows, rounded down to 1, 2 or 5 x 10^n s.
+
+    The drive holds the voltage for a tick; the planned voltage ramps.  Within a
+    tick the current then ramps too, by kt a T / Ra (La = 0), so where the plan
+    has zero current (the dissipative coast) the current swings around zero and
+    max(P, 0) counts the positive half.  That excess grows as T / tau_m; the
+    inductance, which the planner's model neglects, only smooths it.
+    """
+    _, tau = plant_constants(motor)
+    limit = tau / PERIOD_RATIO
+    decade = 10.0 ** math.floor(math.log10(limit))
+    return max(m * decade for m in (1.0, 2.0, 5.0) if m * decade <= limit * (1.0 + 1e-12))
+
+
+def period_warning(axis: Axis) -> str | None:
+    """One line when [controller] period is not well below the mechanical time constant, else None."""
+    period = axis.section("controller")["period"]
+    _, tau = plant_constants(axis.motor)
+    if period <= tau / PERIOD_RATIO * (1.0 + 1e-9):
+        return None
+    use = recommended_period(axis.motor)
+    return (f"warning: [controller] period {period:g} s is not well below the axis' mechanical time constant "
+            f"I Ra/(kt^2 + Ra F) = {tau:.3g} s: the drive's zero-order hold adds to the measured energy "
+            f"(docs/method.md, \"Fast axes\"); set period = {use:g} (at most tau_m/{PERIOD_RATIO:g})")
 
 
 def derive_gains(motor: Motor, bandwidth_hz: float) -> Gains:
