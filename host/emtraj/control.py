@@ -39,6 +39,7 @@ filtered-derivative PID exactly as the C runs it) is checked for stability:
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -95,6 +96,13 @@ def period_warning(axis: Axis) -> str | None:
     return (f"warning: [controller] period {period:g} s is not well below the axis' mechanical time constant "
             f"I Ra/(kt^2 + Ra F) = {tau:.3g} s: the drive's zero-order hold adds to the measured energy "
             f"(docs/method.md, \"Fast axes\"); set period = {use:g} (at most tau_m/{PERIOD_RATIO:g})")
+
+
+def warn_period(axis: Axis, command: str) -> None:
+    """Print period_warning(axis), if any, as `emtraj COMMAND: warning: ...` on stderr."""
+    line = period_warning(axis)
+    if line is not None:
+        print(f"emtraj {command}: {line}", file=sys.stderr)
 
 
 def derive_gains(motor: Motor, bandwidth_hz: float) -> Gains:

@@ -8,6 +8,7 @@ import sys
 from . import add_engine_choice, add_planner_choice
 from .. import drive
 from ..config import load_axis
+from ..control import warn_period
 from ..errors import ConfigError, EmtrajError
 from ..planner import PROFILES, plan
 from ..baselines import trapezoid_breaches
@@ -64,6 +65,7 @@ def run(args) -> int:
     for line in rep["drive"]["violations"]:
         print(f"emtraj plan: warning: {line} (gen, sim and flash refuse this move without {drive.ALLOW_FLAG})",
               file=sys.stderr)
+    warn_period(axis, "plan")  # [controller] period against the axis' time constant (emtraj.control)
     if axis.duration_choice is not None:  # [move] duration = "auto"
         rep["duration_auto"] = axis.duration_choice.as_dict()
     if args.json:
