@@ -492,6 +492,7 @@ def context(axis: Axis, traj: Trajectory, mode: str, lut_period: float | None = 
              "duration": a.duration, "k": a.k, "p": a.p, "v": a.v, "a": a.a, "j": a.j} for a in traj.arcs]
     lut = None
     if mode == "lut":
+        check_lut_period(traj.duration, period, ctrl["period"])
         check_lut_size(traj.duration, period)
         lut = lut_samples(traj, period)
     coef = traj.motor.coefficients
@@ -513,10 +514,49 @@ def context(axis: Axis, traj: Trajectory, mode: str, lut_period: float | None = 
     }
 
 
+def gen_flags(axis: Axis, traj: Trajectory, mode: str, lut_period: float | None = None, note: str = "",
+              allow_saturation: bool = False) -> list[str]:
+    """The `emtraj gen` options that make this output again from the axis file: the planner when
+    it is not the drive's own (and not a fallback, which regenerates by itself), the baseline,
+    the mode, an explicit LUT period, --allow-saturation.  The banner and `gen --check` print them."""
+    flags = []
+    if traj.planner in ("trapezoid", "double-s"):
+        flags += ["--profile", traj.planner]
+    elif traj.planner == "regenerative" and not axis.regenerative and not note:
+        flags.append("--regenerative")
+    elif traj.planner == "dissipative" and axis.regenerative:
+        flags.append("--dissipative")
+    flags += ["--mode", mode]
+    if mode == "lut" and lut_period is not None:
+        flags += ["--lut-period", repr(float(lut_period))]
+    if allow_saturation:
+        flags.append("--allow-saturation")
+    return flags
+
+
+# A lookup table coarser than the control period must still cut the move into this many intervals
+# (a 0.3 s move at a 5 s period would otherwise be a 2-sample table: a straight line).
+MIN_LUT_INTERVALS = 8
+
+
+def check_lut_period(duration: float, period: float, control_period: float) -> None:
+    """EmtrajError when a LUT period longer than the control period leaves fewer than
+    MIN_LUT_INTERVALS intervals over the move."""
+    if period > control_period and duration / period < MIN_LUT_INTERVALS:
+        raise EmtrajError(f"a LUT period of {period:g} s gives {len(lut_times(duration, period))} samples over "
+                          f"this {duration:g} s move: use --lut-period {duration / MIN_LUT_INTERVALS:.3g} or "
+                          f"shorter (at least {MIN_LUT_INTERVALS} intervals), or --mode coeffs")
+
+
 def render(axis: Axis, traj: Trajectory, mode: str = "coeffs", lut_period: float | None = None,
-           note: str = "", schema_version: int = SCHEMA_VERSION, directory: Path | None = None) -> dict:
-    """{file name: text} of every output file (nothing is written)."""
+           note: str = "", schema_version: int = SCHEMA_VERSION, directory: Path | None = None,
+           flags: list[str] | None = None) -> dict:
+    """{file name: text} of every output file (nothing is written).  `flags`: the gen options the
+    banner's regenerate hint shows (default: gen_flags without --allow-saturation)."""
     ctx = context(axis, traj, mode, lut_period, note, schema_version)
+    if flags is None:
+        flags = gen_flags(axis, traj, mode, lut_period, note)
+    ctx["gen_flags"] = c_comment(" ".join(flags))
     env = environment(directory)
     return {name: env.get_template(tpl).render(ctx) for name, tpl in OUTPUTS.items()}
 

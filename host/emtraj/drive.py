@@ -127,3 +127,10 @@ def require_within_drive(axis, traj: Trajectory, allow: bool) -> list[str]:
     if errs and not allow:
         raise DriveLimitError("; ".join(errs) + f" (or pass {ALLOW_FLAG} to go ahead saturated)")
     return errs
+
+
+def add_allow_saturation(parser) -> None:
+    """--allow-saturation into args.allow_saturation, shared by gen, sim and flash."""
+    parser.add_argument(ALLOW_FLAG, action="store_true",
+                        help="go ahead when the move needs more voltage or current than [drive] gives "
+                             "(refused otherwise)")

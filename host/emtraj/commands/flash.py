@@ -15,8 +15,10 @@ teensy_loader_cli.  A missing tool is one line on stderr and exit status 2
 
 --gen AXIS.toml first renders the axis' move into gen/ (as `emtraj gen AXIS
 --out gen`), or with --excite the identification excitation (emtraj.excite),
-whose log is the input of `emtraj identify`.  --dry-run prints the commands
-and runs nothing.
+whose log is the input of `emtraj identify`; a move that needs more voltage or
+current than [drive] gives is refused unless --allow-saturation (emtraj.drive).
+--dry-run prints the commands and runs nothing, also when the tools are not
+installed (it names them and how to install them).
 """
 from __future__ import annotations
 
@@ -26,6 +28,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from ..drive import add_allow_saturation
 from ..errors import EmtrajError
 
 FQBN = "teensy:avr:teensy41"
@@ -48,31 +51,42 @@ def register(sub):
                    help="render this axis' move into gen/ first (as emtraj gen AXIS --out gen)")
     p.add_argument("--excite", action="store_true",
                    help="with --gen: render the identification excitation instead of the move")
-    p.add_argument("--dry-run", action="store_true", help="print the commands, run nothing")
+    p.add_argument("--dry-run", action="store_true",
+                   help="print the commands, run nothing (tools not installed are named, not required)")
+    add_allow_saturation(p)
     p.set_defaults(func=run)
 
 
-def _which(name: str) -> str:
+def _which(name: str, missing: list | None = None) -> str:
+    """The tool's path; when it is not on PATH, EmtrajError, or (a dry run: `missing` given) its bare
+    name, noted in `missing`."""
     path = shutil.which(name)
     if path is None:
-        raise EmtrajError(f"`{name}` is not on PATH: {INSTALL[name]}")
+        if missing is None:
+            raise EmtrajError(f"`{name}` is not on PATH: {INSTALL[name]}")
+        missing.append(name)
+        return name
     return path
 
 
-def commands(tool: str, root: Path) -> tuple[str, list[tuple[list[str], Path]]]:
-    """(the tool chosen, [(argv, cwd)]) for a build + upload; EmtrajError when a tool is missing."""
+def commands(tool: str, root: Path, missing: list | None = None) -> tuple[str, list[tuple[list[str], Path]]]:
+    """(the tool chosen, [(argv, cwd)]) for a build + upload; EmtrajError when a tool is missing,
+    unless `missing` is a list (a dry run): then the commands name the tools and `missing` lists
+    those not on PATH."""
     if tool == "auto":
         if shutil.which("pio"):
             tool = "pio"
         elif shutil.which("arduino-cli") and shutil.which("teensy_loader_cli"):
             tool = "arduino"
+        elif missing is not None:
+            tool = "pio"
         else:
             raise EmtrajError("no upload tool found: install PlatformIO (pip install platformio, for `pio`), "
                               "or arduino-cli with the Teensy platform and teensy_loader_cli")
     fw = root / "firmware" / "teensy41"
     if tool == "pio":
-        return tool, [([_which("pio"), "run", "-e", "teensy41", "-t", "upload"], fw)]
-    cli, loader = _which("arduino-cli"), _which("teensy_loader_cli")
+        return tool, [([_which("pio", missing), "run", "-e", "teensy41", "-t", "upload"], fw)]
+    cli, loader = _which("arduino-cli", missing), _which("teensy_loader_cli", missing)
     build = root / "firmware" / "build" / "teensy41"
     sketch = fw / "emtraj_teensy41"
     return tool, [
@@ -83,9 +97,13 @@ def commands(tool: str, root: Path) -> tuple[str, list[tuple[list[str], Path]]]:
     ]
 
 
-def render_gen(axis_path: str, excite: bool, gen_dir: Path) -> list[str]:
+def render_gen(axis_path: str, excite: bool, gen_dir: Path, allow_saturation: bool = False,
+               write: bool = True) -> list[str]:
+    """Plan (or the excitation), check it against the drive (emtraj.drive), render and write gen/
+    (all files or none); with write=False only the checks run (a dry run)."""
     from .. import codegen
     from ..config import load_axis
+    from ..drive import ALLOW_FLAG, require_within_drive
     axis = load_axis(axis_path)
     mode = axis.section("gen")["mode"]
     if excite:
@@ -93,8 +111,12 @@ def render_gen(axis_path: str, excite: bool, gen_dir: Path) -> list[str]:
         traj, note = excitation(axis), ""
     else:
         traj, note = codegen.plan_for_gen(axis)
-    files = codegen.render(axis, traj, mode, None, note)
-    codegen.write(gen_dir, files)
+    for line in require_within_drive(axis, traj, allow_saturation):
+        print(f"emtraj flash: warning: {line} (flashed anyway: {ALLOW_FLAG})", file=sys.stderr)
+    flags = codegen.gen_flags(axis, traj, mode, None, note, allow_saturation)
+    files = codegen.render(axis, traj, mode, None, note, flags=flags)
+    if write:
+        codegen.write(gen_dir, files)
     return [str(gen_dir / name) for name in files]
 
 
@@ -103,13 +125,18 @@ def run(args) -> int:
     if args.excite and not args.gen:
         raise EmtrajError("--excite renders the excitation into gen/: give the axis with --gen AXIS.toml")
     root = source_root()
-    tool, cmds = commands(args.tool, root)
+    missing = [] if args.dry_run else None
+    tool, cmds = commands(args.tool, root, missing)
     if args.gen:
+        files = render_gen(args.gen, args.excite, root / "gen", args.allow_saturation, write=not args.dry_run)
         if args.dry_run:
-            print(f"# would render {'the excitation of ' if args.excite else ''}{args.gen} into {root / 'gen'}")
+            print(f"# would render {'the excitation of ' if args.excite else ''}{args.gen} into {root / 'gen'}: "
+                  + ", ".join(Path(f).name for f in files))
         else:
-            for f in render_gen(args.gen, args.excite, root / "gen"):
+            for f in files:
                 print(f"wrote {f}")
+    for name in missing or []:
+        print(f"# `{name}` is not on PATH: {INSTALL[name]}")
     for argv, cwd in cmds:
         line = f"(cd {shlex.quote(str(cwd))} && {shlex.join(argv)})"
         print(line, flush=True)

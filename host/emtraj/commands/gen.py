@@ -3,8 +3,10 @@
 Plans the axis' move (its own planner, as `emtraj plan`) and renders
 templates/ into DIR: emtraj_params.h, emtraj_trajectory.h and
 emtraj_trajectory.c (emtraj.codegen, docs/codegen.md).  Every file is
-rendered before any is written, and each is written atomically.  --check
-writes nothing and exits 1 when DIR differs from what would be written.
+rendered before any is written, and they land together or not at all.  A move
+that needs more voltage or current than the drive gives is refused (emtraj.drive)
+unless --allow-saturation.  --check writes nothing and exits 1 when DIR differs
+from what would be written.
 """
 from __future__ import annotations
 
@@ -13,6 +15,8 @@ import os
 import sys
 
 from . import add_planner_choice
+from ..drive import ALLOW_FLAG, add_allow_saturation, require_within_drive
+from ..fileio import check_output_dir
 from ..config import load_axis
 from ..errors import ConfigError, EmtrajError
 from ..planner import PROFILES
@@ -35,6 +39,7 @@ def register(sub):
     p.add_argument("--no-fallback", action="store_true",
                    help="fail when the axis' dissipative planner fails, instead of generating the "
                         "regenerative optimum (which is noted in the headers)")
+    add_allow_saturation(p)
     p.set_defaults(func=run)
 
 
@@ -44,22 +49,28 @@ def run(args) -> int:
         raise ConfigError(f"--lut-period must be a positive number of seconds, not {args.lut_period}")
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         raise ConfigError(f"--out {args.out} is a file, not a folder")
+    if not args.check:
+        check_output_dir(args.out)
     axis = load_axis(args.axis)
     mode = args.mode or axis.sections["gen"]["mode"]
     traj, note = codegen.plan_for_gen(axis, args.regen, args.profile, fallback=not args.no_fallback)
-    files = codegen.render(axis, traj, mode, args.lut_period, note)
+    over = require_within_drive(axis, traj, args.allow_saturation)
+    flags = codegen.gen_flags(axis, traj, mode, args.lut_period, note, args.allow_saturation)
+    files = codegen.render(axis, traj, mode, args.lut_period, note, flags=flags)
     if note:
         print(f"emtraj gen: warning: {note}", file=sys.stderr)
+    for line in over:
+        print(f"emtraj gen: warning: {line} (generated anyway: {ALLOW_FLAG})", file=sys.stderr)
     if args.check:
         bad = codegen.stale(args.out, files)
         if bad:
             print(f"emtraj gen: {args.out} is stale ({', '.join(bad)}): run emtraj gen {args.axis} "
-                  f"--out {args.out}", file=sys.stderr)
+                  f"--out {args.out} {' '.join(flags)}", file=sys.stderr)
             return 1
         return 0
     try:
         written = codegen.write(args.out, files)
-    except OSError as exc:  # each file is written atomically: none is left half-written
+    except OSError as exc:  # the files land together or not at all (fileio.atomic_write_files)
         raise EmtrajError(f"cannot write to {args.out}: {exc.strerror or exc}"
                           + (f" ({exc.filename})" if exc.filename else "")) from None
     for name in files:

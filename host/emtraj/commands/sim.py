@@ -2,19 +2,27 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 
 from . import add_planner_choice
+from ..drive import ALLOW_FLAG, add_allow_saturation, require_within_drive
+from ..fileio import check_output_dir
 from ..config import load_axis
 from ..errors import ConfigError
-from ..planner import PROFILES
+from ..planner import PROFILES, plan
 from ..sim import DEFAULT_HOLD, DEFAULT_RUNS, DEFAULT_SEED, PRECISIONS, simulate
 
 
 def register(sub):
     p = sub.add_parser("sim", help="run the firmware's closed loop against the simulated plant and "
-                       "compare the measured energy with the planner's prediction")
+                       "compare the measured energy with the planner's prediction",
+                       description="Plan the move (or a baseline, or the identification excitation), generate "
+                                   "its C, build firmware/core natively against the simulated DC-motor plant, "
+                                   "run the 1 kHz loop N times with seeded noise and report the predicted and "
+                                   "measured E and E-hat, the tracking error and the drive's use, with a log, "
+                                   "a plot and a JSON report in --out.")
     p.add_argument("axis", help="axis file (TOML)")
     p.add_argument("--profile", choices=PROFILES, default="optimal",
                    help="the optimum (default) or a baseline")
@@ -38,13 +46,32 @@ def register(sub):
     p.add_argument("--hold", type=float, default=DEFAULT_HOLD,
                    help=f"s simulated after tf, inside the energy window (default {DEFAULT_HOLD:g})")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    add_allow_saturation(p)
     p.set_defaults(func=run)
 
 
 def _check_out(out) -> None:
-    """--out must be a folder (or not exist yet): checked before planning and building."""
+    """--out must be a folder (or not exist yet) that can be written: checked before planning and building."""
     if out is not None and os.path.exists(out) and not os.path.isdir(out):
         raise ConfigError(f"--out {out} is a file, not a folder")
+    if out is not None:
+        check_output_dir(out)
+
+
+def _finite(x):
+    """The report with NaN (an error in % of a 0 J prediction) as null: JSON has no NaN."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_finite(v) for v in x]
+    return None if isinstance(x, float) and not math.isfinite(x) else x
+
+
+def _within_drive(axis, traj, allow: bool):
+    """The trajectory, refused (DriveLimitError) when it needs more than [drive] gives, unless allowed."""
+    for line in require_within_drive(axis, traj, allow):
+        print(f"emtraj sim: warning: {line} (simulated anyway: {ALLOW_FLAG})", file=sys.stderr)
+    return traj
 
 
 def run(args) -> int:
@@ -66,10 +93,12 @@ def run(args) -> int:
         raise ConfigError("--regenerative/--dissipative choose the optimum: drop them with --profile "
                           f"{args.profile}")
     axis = load_axis(args.axis)
+    traj = _within_drive(axis, plan(axis, args.regen, args.profile), args.allow_saturation)
     rep = simulate(axis, args.profile, args.regen, args.runs, args.seed, args.out, args.precision, args.hold,
+                   traj=traj,
                    plot=args.plot)
     if args.json:
-        print(json.dumps(rep, indent=2))
+        print(json.dumps(_finite(rep), indent=2, allow_nan=False))
     else:
         print(summary(rep))
     for f in rep["faults"]:
@@ -78,27 +107,39 @@ def run(args) -> int:
     return 1 if rep["faults"] else 0
 
 
-def _mJ(x):
-    return f"{1e3 * x:9.4f}"
+def _energy_unit(rep) -> tuple[str, float]:
+    """mJ, or J when the move needs 1 J or more (the paper's numerical cases): (unit, scale)."""
+    big = max(abs(rep["predicted"]["energy_regen_J"]), abs(rep["predicted"]["energy_no_regen_J"]))
+    return ("J", 1.0) if big >= 1.0 else ("mJ", 1e3)
+
+
+def _pct_text(x) -> str:
+    """The error in %, or why there is none (a zero-length move without gravity predicts 0 J)."""
+    return f"{x:+7.2f} %" if x is not None and math.isfinite(x) else "    n/a (0 predicted)"
 
 
 def summary(rep) -> str:
     p, m, e = rep["predicted"], rep["measured"], rep["error_pct"]
     c = rep["controller"]
+    unit, scale = _energy_unit(rep)
+
+    def _mJ(x):  # noqa: N802 - the table's energy column, in `unit`
+        return f"{scale * x:9.4f}"
+
     lines = [f"{rep['axis']}: {rep['profile']} ({rep['planner']}: {' -> '.join(rep['structure'])}), "
              f"{rep['runs']} runs from seed {rep['seed']}, core in {rep['precision']}",
              f"controller kp {c['kp']:.4g} V/rad, ki {c['ki']:.4g} V/(rad s), kd {c['kd']:.4g} V s/rad "
              f"({'derived at ' + format(c['bandwidth_hz'], 'g') + ' Hz' if c['gains_derived'] else 'from the axis file'}"
              f", derivative filter {c['derivative_cutoff_hz']:g} Hz)",
-             "                      predicted mJ   measured mJ (std)        error",
+             f"                      predicted {unit:<3}  measured {unit:<3} (std)        error",
              f"  with regeneration    {_mJ(p['energy_regen_J'])}     {_mJ(m['energy_regen_J'])} "
-             f"({1e3 * m['energy_regen_J_std']:.4f})   {e['energy_regen']:+7.2f} %",
+             f"({scale * m['energy_regen_J_std']:.4f})   {_pct_text(e['energy_regen'])}",
              f"  without              {_mJ(p['energy_no_regen_J'])}     {_mJ(m['energy_no_regen_J'])} "
-             f"({1e3 * m['energy_no_regen_J_std']:.4f})   {e['energy_no_regen']:+7.2f} %"]
+             f"({scale * m['energy_no_regen_J_std']:.4f})   {_pct_text(e['energy_no_regen'])}"]
     if "predicted_on_plant" in rep:
         pp = rep["predicted_on_plant"]
         lines.append(f"  [plant] overrides {', '.join(rep['plant_overrides'])}: the true plant needs "
-                     f"{_mJ(pp['energy_regen_J']).strip()} / {_mJ(pp['energy_no_regen_J']).strip()} mJ on this profile")
+                     f"{_mJ(pp['energy_regen_J']).strip()} / {_mJ(pp['energy_no_regen_J']).strip()} {unit} on this profile")
     lines.append(f"tracking   RMS {1e3 * rep['tracking_rms_rad']:.4f} mrad ({rep['tracking_rms_counts']:.2f} counts), "
                  f"max {1e3 * rep['tracking_max_rad']:.4f} mrad ({rep['tracking_max_counts']:.2f} counts)")
     lines.append(f"drive      peak reference {rep['peak_drive_reference_V']:.3f} V, peak motor voltage "
@@ -121,13 +162,14 @@ def run_excite(args) -> int:
     if args.seed < 0:
         raise ConfigError(f"--seed must be non-negative, not {args.seed}")
     axis = load_axis(args.axis)
-    traj = excitation(axis, ExcitationSpec(bidirectional=args.bidirectional))
+    traj = _within_drive(axis, excitation(axis, ExcitationSpec(bidirectional=args.bidirectional)),
+                         args.allow_saturation)
     rep = simulate(axis, runs=args.runs, seed=args.seed, out_dir=args.out, precision=args.precision,
                    hold=args.hold, plot=args.plot, traj=traj, tag="excite")
     ident = identify(rep["files"]["log"], counts_per_rev=axis.section("encoder")["counts_per_rev"])
     rep["identification"] = ident.as_dict()
     if args.json:
-        print(json.dumps(rep, indent=2))
+        print(json.dumps(_finite(rep), indent=2, allow_nan=False))
     else:
         info = traj.info["excitation"]
         print(f"{rep['axis']}: {traj.case}; {traj.duration:.4g} s, seed {rep['seed']}")
