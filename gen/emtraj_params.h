@@ -92,8 +92,8 @@
 #define EMTRAJ_PLANT_CURRENT_NOISE EMTRAJ_R(0.0002) /* A, std of the current measurement */
 #define EMTRAJ_PLANT_SUBSTEPS 10 /* plant integration steps per control tick */
 
-/* The planner's model and limits in double: firmware/core/emtraj_move_params.h plans with them
- * on the target (the emtraj_real values above are float on a Teensy, which would round the
+/* The planner's model, limits and move in double: firmware/core/emtraj_move_params.h plans with
+ * them on the target (the emtraj_real values above are float on a Teensy, which would round the
  * identified model).  INFINITY: no limit. */
 #define EMTRAJ_PLAN_MOTOR_INERTIA 2.08e-06 /* I, kg m^2 */
 #define EMTRAJ_PLAN_MOTOR_VISCOUS_FRICTION 3.37e-07 /* F, N m s/rad */
@@ -104,6 +104,9 @@
 #define EMTRAJ_PLAN_LIMIT_VELOCITY 130.0 /* rad/s */
 #define EMTRAJ_PLAN_LIMIT_ACCELERATION 350.0 /* rad/s^2 */
 #define EMTRAJ_PLAN_LIMIT_JERK 8000.0 /* rad/s^3 */
+#define EMTRAJ_PLAN_MOVE_START 0.0 /* rad */
+#define EMTRAJ_PLAN_MOVE_END 230.0 /* rad */
+#define EMTRAJ_PLAN_MOVE_DURATION 2.3 /* s, or "auto": the duration of least energy */
 
 /* Derived from the above */
 #define EMTRAJ_MODEL_LAMBDA EMTRAJ_R(1.9758411510720615) /* 1/s, sqrt(Q/R) of Eq. 5: the rate of the optimal arcs */
