@@ -388,10 +388,18 @@ def run_bench(problems=DEFAULT_PROBLEMS, seed=DEFAULT_SEED, referee=DEFAULT_REFE
     problems (evenly spaced) are also planned on the other engine."""
     from functools import partial
     seeds = list(range(seed, seed + problems))
+    ref_note = None
+    if referee > 0:  # checked first, so that the start line does not promise a referee that cannot run
+        from .referee import require_casadi
+        try:
+            require_casadi()
+        except EmtrajError as exc:
+            ref_note = str(exc)
     if not quiet:
+        ref_text = f"referee on {referee}" if ref_note is None else f"no referee ({ref_note})"
         print(f"emtraj bench: {problems} problems (seeds {seed}..{seed + problems - 1}) both ways on "
               f"{jobs} process{'es' if jobs > 1 else ''} ({engine or 'default'} engine"
-              f"; the other engine on {min(compare, problems)}); referee on {referee}",
+              f"; the other engine on {min(compare, problems)}); {ref_text}",
               file=sys.stderr, flush=True)
     if jobs <= 1:
         _warm_up()
@@ -407,16 +415,9 @@ def run_bench(problems=DEFAULT_PROBLEMS, seed=DEFAULT_SEED, referee=DEFAULT_REFE
         prog.close()
     wall_plan = time.perf_counter() - t0
     ok = [r["seed"] for r in records if all(r[p]["status"] == "ok" for p in PLANNERS)]
-    ref_seeds = [ok[(i * len(ok)) // referee] for i in range(min(referee, len(ok)))] if referee > 0 else []
+    ref_seeds = [ok[(i * len(ok)) // referee] for i in range(min(referee, len(ok)))] \
+        if referee > 0 and ref_note is None else []
     refs = []
-    ref_note = None
-    if ref_seeds:
-        from .referee import require_casadi
-        try:
-            require_casadi()
-        except EmtrajError as exc:
-            ref_note = str(exc)
-            ref_seeds = []
     if ref_seeds:
         prog = _Progress(len(ref_seeds), "referee", quiet)
         try:
@@ -758,8 +759,9 @@ def summary_lines(rep) -> list[str]:
         f"range (lambda tf > {MAX_LAMBDA_TF:g}) {len(rep['out_of_range'])} problems",
         f"worst boundary-condition error {_g(rep['max_bc_error'])}, worst limit overshoot "
         f"{_g(rep['max_limit_overshoot'])} (bar {TOL:g}; {len(rep['out_of_tolerance'])} plans over it)",
-        f"referee ({rep['referee']['problems']} problems): max gap regenerative {_gap(gap['regen'])}, "
-        f"dissipative {_gap(gap['dissip'])}",
+        (f"referee ({rep['referee']['problems']} problems): max gap regenerative {_gap(gap['regen'])}, "
+         f"dissipative {_gap(gap['dissip'])}") if not rep["referee"].get("note") else
+        f"referee skipped: {rep['referee']['note']}",
         f"vs trapezoid (tau_a {TAU_A:g}): regenerative beats it on {b['regenerative']['trapezoid']['beats']}/"
         f"{b['regenerative']['trapezoid']['compared']} (median saving "
         f"{_pct(b['regenerative']['trapezoid']['median_saving'])}), dissipative on "

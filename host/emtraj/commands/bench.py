@@ -15,6 +15,7 @@ import sys
 
 from . import add_engine_choice
 from ..errors import ConfigError
+from ..fileio import check_output_dir
 
 
 def register(sub):
@@ -56,6 +57,7 @@ def run(args) -> int:
     jobs = args.jobs if args.jobs is not None else min(bench.DEFAULT_JOBS, os.cpu_count() or 1)
     if jobs < 1:
         raise ConfigError(f"--jobs must be positive, not {jobs}")
+    check_output_dir(args.out)  # before minutes of planning
     command = "emtraj bench " + " ".join(shlex.quote(a) for a in _argv(args))
     rep = bench.run_bench(args.problems, args.seed, args.referee, jobs, quiet=args.quiet, command=command.strip(),
                           engine=args.engine, compare=args.compare)

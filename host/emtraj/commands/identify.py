@@ -12,6 +12,7 @@ import json
 import math
 
 from ..errors import ConfigError
+from ..fileio import check_output_file
 from ..identify import (DEFAULT_POLYORDER, DEFAULT_WINDOW_S, MAX_REL_ERROR, SAMPLINGS, identify, motor_section,
                         read_log, write_axis)
 
@@ -43,6 +44,8 @@ def run(args) -> int:
         raise ConfigError(f"--window must be a positive number of seconds, not {args.window}")
     if not (math.isfinite(args.max_rel_error) and args.max_rel_error > 0.0):
         raise ConfigError(f"--max-rel-error must be positive, not {args.max_rel_error}")
+    if args.out:
+        check_output_file(args.out, "--out")
     counts = None
     if args.axis:
         from ..config import load_axis

@@ -32,7 +32,11 @@ DEFAULT_TOLERANCE_PCT = 0.1
 
 
 def register(sub):
-    p = sub.add_parser("verify", help="compare the planners' energies with the direct-transcription referee")
+    p = sub.add_parser("verify", help="compare the planners' energies with the direct-transcription referee",
+                       description="Plan the move both ways (with and without regeneration) and solve the same "
+                                   "optimal-control problems with an independent direct transcription (CasADi + "
+                                   "IPOPT, the verify extra); print both energies, the gap and both solve times. "
+                                   "Exit status 1 when a planner is above the referee by more than the tolerance.")
     p.add_argument("axis", help="axis file (TOML)")
     p.add_argument("--intervals", type=int, default=DEFAULT_INTERVALS, metavar="N",
                    help=f"referee intervals (default {DEFAULT_INTERVALS})")
