@@ -110,7 +110,8 @@ static int set(emtraj_sim_config_t *cfg, const option_t *o, const char *text)
 static void usage(FILE *f, const emtraj_sim_config_t *cfg)
 {
     size_t k;
-    fprintf(f, "usage: emtraj_sim [--NAME VALUE ...] [--runs N] [--seed S] [--log FILE] [--quiet]\n");
+    fprintf(f, "usage: emtraj_sim [--NAME VALUE ...] [--runs N] [--seed S] [--log FILE] [--quiet]\n"
+               "                  [--on-target [--moves END:DURATION,...] [--plan_profile 0-3] [--plan_log FILE]]\n");
     for (k = 0; k < N_OPTIONS; k++)
         fprintf(f, "  --%-24s %-14.9g %s\n", OPTIONS[k].name, get(cfg, &OPTIONS[k]), OPTIONS[k].help);
 }
@@ -139,11 +140,12 @@ static void resolve_plant(emtraj_sim_config_t *cfg)
     p->supply_voltage = (double)c->supply_voltage;
 }
 
-int emtraj_sim_cli_main(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj_sim_ref_fn ref, void *ctx)
+int emtraj_sim_cli_parse(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj_sim_cli_opts_t *opts)
 {
-    unsigned long long runs = 1, seed = 1, r;
-    const char *log_path = NULL;
-    int quiet = 0, i;
+    int i;
+    memset(opts, 0, sizeof *opts);
+    opts->runs = 1;
+    opts->seed = 1;
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         size_t k;
@@ -153,7 +155,11 @@ int emtraj_sim_cli_main(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj_
             return 0;
         }
         if (!strcmp(a, "--quiet")) {
-            quiet = 1;
+            opts->quiet = 1;
+            continue;
+        }
+        if (!strcmp(a, "--on-target")) {
+            opts->on_target = 1;
             continue;
         }
         if (strncmp(a, "--", 2) != 0 || i + 1 >= argc) {
@@ -161,21 +167,38 @@ int emtraj_sim_cli_main(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj_
             return 2;
         }
         if (!strcmp(a, "--runs")) {
-            if (parse_u64(argv[++i], &runs) || runs < 1 || runs > 1000000) {
+            if (parse_u64(argv[++i], &opts->runs) || opts->runs < 1 || opts->runs > 1000000) {
                 fprintf(stderr, "emtraj_sim: error: --runs must be an integer in [1, 1e6], not '%s'\n", argv[i]);
                 return 2;
             }
             continue;
         }
         if (!strcmp(a, "--seed")) {
-            if (parse_u64(argv[++i], &seed)) {
+            if (parse_u64(argv[++i], &opts->seed)) {
                 fprintf(stderr, "emtraj_sim: error: --seed must be a non-negative integer, not '%s'\n", argv[i]);
                 return 2;
             }
             continue;
         }
         if (!strcmp(a, "--log")) {
-            log_path = argv[++i];
+            opts->log_path = argv[++i];
+            continue;
+        }
+        if (!strcmp(a, "--moves")) {
+            opts->moves = argv[++i];
+            continue;
+        }
+        if (!strcmp(a, "--plan_log")) {
+            opts->plan_log_path = argv[++i];
+            continue;
+        }
+        if (!strcmp(a, "--plan_profile")) {
+            unsigned long long p;
+            if (parse_u64(argv[++i], &p) || p > 3u) {
+                fprintf(stderr, "emtraj_sim: error: --plan_profile must be 0-3, not '%s'\n", argv[i]);
+                return 2;
+            }
+            opts->plan_profile = (int)p;
             continue;
         }
         for (k = 0; k < N_OPTIONS; k++) {
@@ -195,25 +218,57 @@ int emtraj_sim_cli_main(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj_
             return 2;
         }
     }
+    if ((opts->moves || opts->plan_log_path) && !opts->on_target) {
+        fprintf(stderr, "emtraj_sim: error: --moves and --plan_log plan on the target: add --on-target\n");
+        return 2;
+    }
     resolve_plant(cfg);
-    if (!quiet)
-        printf("run,seed,e_regen,e_no_regen,e_true_regen,e_true_no_regen,rms_err,max_err,rms_err_true,"
+    return -1;
+}
+
+void emtraj_sim_cli_print_header(FILE *f, const char *first_columns)
+{
+    fprintf(f, "%se_regen,e_no_regen,e_true_regen,e_true_no_regen,rms_err,max_err,rms_err_true,"
                "max_err_true,final_err,peak_drive_ref,peak_voltage,saturated_ticks,ticks,final_state,fault,"
-               "fault_time\n");
-    for (r = 0; r < runs; r++) {
+               "fault_time\n", first_columns);
+}
+
+void emtraj_sim_cli_print_row(FILE *f, const emtraj_sim_result_t *res)
+{
+    fprintf(f, "%.12g,%.12g,%.12g,%.12g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%u,%s,%s,%.9g\n", res->e_regen,
+            res->e_no_regen, res->e_true_regen, res->e_true_no_regen, res->rms_err, res->max_err, res->rms_err_true,
+            res->max_err_true, res->final_err, res->peak_drive_ref, res->peak_voltage,
+            (unsigned)res->saturated_ticks, (unsigned)res->ticks, emtraj_state_name(res->final_state),
+            emtraj_fault_name(res->fault), res->fault_time);
+}
+
+int emtraj_sim_cli_main(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj_sim_ref_fn ref, void *ctx)
+{
+    emtraj_sim_cli_opts_t o;
+    unsigned long long r;
+    int rc = emtraj_sim_cli_parse(argc, argv, cfg, &o);
+    if (rc >= 0)
+        return rc;
+    if (o.on_target) {
+        fprintf(stderr, "emtraj_sim: error: this simulator runs a generated move: --on-target needs the build "
+                        "with the planner (emtraj sim --on-target)\n");
+        return 2;
+    }
+    if (!o.quiet)
+        emtraj_sim_cli_print_header(stdout, "run,seed,");
+    for (r = 0; r < o.runs; r++) {
         emtraj_sim_result_t res;
         FILE *log = NULL;
-        int rc;
-        if (r == 0 && log_path) {
-            log = fopen(log_path, "w");
+        if (r == 0 && o.log_path) {
+            log = fopen(o.log_path, "w");
             if (!log) {
-                fprintf(stderr, "emtraj_sim: error: cannot write %s: %s\n", log_path, strerror(errno));
+                fprintf(stderr, "emtraj_sim: error: cannot write %s: %s\n", o.log_path, strerror(errno));
                 return 2;
             }
         }
-        rc = emtraj_sim_run(cfg, ref, ctx, (uint64_t)(seed + r), log, &res);
+        rc = emtraj_sim_run(cfg, ref, ctx, (uint64_t)(o.seed + r), log, &res);
         if (log && fclose(log) != 0) {
-            fprintf(stderr, "emtraj_sim: error: cannot write %s\n", log_path);
+            fprintf(stderr, "emtraj_sim: error: cannot write %s\n", o.log_path);
             return 2;
         }
         if (rc != 0) {
@@ -222,12 +277,10 @@ int emtraj_sim_cli_main(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj_
                     rc == -1 ? emtraj_ctrl_check_config(&cfg->ctrl) : rc);
             return 2;
         }
-        if (!quiet)
-            printf("%llu,%llu,%.12g,%.12g,%.12g,%.12g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%u,%s,%s,%.9g\n", r,
-                   seed + r, res.e_regen, res.e_no_regen, res.e_true_regen, res.e_true_no_regen, res.rms_err,
-                   res.max_err, res.rms_err_true, res.max_err_true, res.final_err, res.peak_drive_ref,
-                   res.peak_voltage, (unsigned)res.saturated_ticks, (unsigned)res.ticks,
-                   emtraj_state_name(res.final_state), emtraj_fault_name(res.fault), res.fault_time);
+        if (!o.quiet) {
+            printf("%llu,%llu,", r, o.seed + r);
+            emtraj_sim_cli_print_row(stdout, &res);
+        }
     }
     return 0;
 }

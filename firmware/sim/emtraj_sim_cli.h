@@ -4,6 +4,7 @@
  * trajectories).
  *
  *   emtraj_sim [--NAME VALUE ...] [--runs N] [--seed S] [--log FILE] [--quiet]
+ *              [--on-target [--moves END:DURATION,...] [--plan_profile P] [--plan_log FILE]]
  *
  * NAME is any field of the config (see emtraj_sim_cli.c: `--help` lists them
  * with their current values).  Controller and feed-forward model: period kp ki
@@ -35,9 +36,31 @@ extern "C" {
  * 10 sub-steps, 0.1 s hold; the model fields are left for the caller. */
 void emtraj_sim_cli_defaults(emtraj_sim_config_t *cfg);
 
-/* Parse argv over cfg (whose fields are the defaults), run, print.  NaN in a
- * plant_* field means "same as the feed-forward model". */
+/* The options that are not config fields. */
+typedef struct {
+    unsigned long long runs;   /* --runs N (default 1) */
+    unsigned long long seed;   /* --seed S (default 1); run r uses S + r */
+    const char *log_path;      /* --log FILE: the tick log of run 0 (NULL: none) */
+    int quiet;                 /* --quiet: no summary */
+    /* planning on the target (sim_main.c built with EMTRAJ_SIM_ON_TARGET; emtraj_sim_moves.h) */
+    int on_target;             /* --on-target: plan in the simulated firmware */
+    const char *moves;         /* --moves END:DURATION,...: the sequence (NULL: the [move]) */
+    int plan_profile;          /* --plan_profile P: EMTRAJ_PROFILE_* code (default 0) */
+    const char *plan_log_path; /* --plan_log FILE: every plan's result and arcs */
+} emtraj_sim_cli_opts_t;
+
+/* Parse argv over cfg (whose fields are the defaults) and opts.  NaN in a plant_* field
+ * means "same as the feed-forward model" (resolved here).  Returns -1 to go on, 0 when
+ * --help was printed (exit 0), 2 on a bad argument (one line on stderr). */
+int emtraj_sim_cli_parse(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj_sim_cli_opts_t *opts);
+
+/* Parse argv over cfg (whose fields are the defaults), run, print.  Refuses --on-target
+ * (this entry runs the caller's reference). */
 int emtraj_sim_cli_main(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj_sim_ref_fn ref, void *ctx);
+
+/* The summary's header line (with the newline) and one run's row. */
+void emtraj_sim_cli_print_header(FILE *f, const char *first_columns);
+void emtraj_sim_cli_print_row(FILE *f, const emtraj_sim_result_t *res);
 
 #ifdef __cplusplus
 }

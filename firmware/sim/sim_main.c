@@ -5,6 +5,11 @@
  *
  *   emtraj_sim [--NAME VALUE ...] [--runs N] [--seed S] [--log FILE]   (see emtraj_sim_cli.h)
  *
+ * Built with -DEMTRAJ_SIM_ON_TARGET (and firmware/plan, core/emtraj_move.c,
+ * emtraj_sim_moves.c), `--on-target [--moves END:DURATION,...]` plans each move in the
+ * simulated firmware instead (emtraj_sim_moves.h), with the planner's model and limits of the
+ * generated emtraj_params.h (emtraj_move_params.h), as the Teensy does.
+ *
  * Defaults come from the generated emtraj_params.h, exactly as on the Teensy
  * (emtraj_ctrl_params.h), with the [plant] section for the simulated truth;
  * every value can be overridden on the command line (`emtraj sim` passes all
@@ -18,6 +23,10 @@
 #include "emtraj_ctrl_params.h"
 #include "emtraj_sim_cli.h"
 #include "emtraj_traj.h"
+#ifdef EMTRAJ_SIM_ON_TARGET
+#include "emtraj_move_params.h"
+#include "emtraj_sim_moves.h"
+#endif
 
 /* The reference for the controller; a status < 0 (NaN time, bad table)
  * becomes a NaN reference, which the controller turns into a fault. */
@@ -60,5 +69,29 @@ int main(int argc, char **argv)
     cfg.substeps = (uint32_t)EMTRAJ_PLANT_SUBSTEPS;
     cfg.start_pos = (double)EMTRAJ_TRAJ_START;
     cfg.duration = (double)EMTRAJ_TRAJ_DURATION;
+#ifdef EMTRAJ_SIM_ON_TARGET
+    {
+        static emtraj_move_t mv; /* the firmware's move command (static: it is large) */
+        emtraj_sim_config_t planned = cfg;
+        emtraj_sim_cli_opts_t opts;
+        emtraj_plan_motor_t motor;
+        emtraj_plan_limits_t limits;
+        int rc;
+        /* the [move] in double, as the target plans it */
+        planned.start_pos = EMTRAJ_PLAN_MOVE_START;
+#ifdef EMTRAJ_PLAN_MOVE_DURATION
+        planned.duration = EMTRAJ_PLAN_MOVE_DURATION;
+#endif
+        rc = emtraj_sim_cli_parse(argc, argv, &planned, &opts);
+        if (rc >= 0)
+            return rc;
+        if (opts.on_target) {
+            emtraj_move_model_from_params(&motor, &limits);
+            /* no generated move in the tables: the first plan's start is the encoder's */
+            (void)emtraj_move_init(&mv, &motor, &limits, NULL, planned.ctrl.encoder_rad_per_count);
+            return emtraj_sim_moves_main(&planned, &opts, &mv, EMTRAJ_PLAN_MOVE_END);
+        }
+    }
+#endif
     return emtraj_sim_cli_main(argc, argv, &cfg, gen_ref, (void *)&emtraj_trajectory);
 }
