@@ -53,6 +53,9 @@ SIM_C = ("firmware/sim/emtraj_plant.c", "firmware/sim/emtraj_sim.c", "firmware/s
          "firmware/sim/sim_main.c")
 CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror")
 FLOAT_FLAGS = ("-DEMTRAJ_FLOAT", "-Wdouble-promotion")
+# --on-target: the planner in the simulated firmware; no fused multiply-add, as the host engine
+ON_TARGET_C = ("firmware/sim/emtraj_sim_moves.c",)
+ON_TARGET_FLAGS = ("-DEMTRAJ_SIM_ON_TARGET", "-ffp-contract=off")
 SUMMARY_FLOATS = ("e_regen", "e_no_regen", "e_true_regen", "e_true_no_regen", "rms_err", "max_err",
                   "rms_err_true", "max_err_true", "final_err", "peak_drive_ref", "peak_voltage", "fault_time")
 SUMMARY_INTS = ("run", "seed", "saturated_ticks", "ticks")
@@ -99,19 +102,27 @@ def _compiler(cc: str) -> tuple[str, str]:
     return path, version.splitlines()[0] if version else ""
 
 
-def build_simulator(gen_dir, precision: str = "float", cache_dir=None, cc: str = "gcc") -> Path:
-    """Compile the native simulator for the generated files in gen_dir; returns the executable."""
+def build_simulator(gen_dir, precision: str = "float", cache_dir=None, cc: str = "gcc",
+                    on_target: bool = False) -> Path:
+    """Compile the native simulator for the generated files in gen_dir; returns the executable.
+
+    on_target: the build that plans in the simulated firmware (`--on-target`): firmware/plan,
+    core/emtraj_move.c and sim/emtraj_sim_moves.c join it, with the planner's flag."""
     if precision not in PRECISIONS:
         raise EmtrajError(f"precision must be one of {', '.join(PRECISIONS)}, not {precision!r}")
     root = source_root()
     gen_dir = Path(gen_dir)
     cc_path, cc_version = _compiler(cc)
-    # the on-target move command (emtraj_move.c) needs the planner; this build has none
-    core_c = sorted(p for p in (root / "firmware" / "core").glob("*.c") if p.name != "emtraj_move.c")
+    # the on-target move command (emtraj_move.c) needs the planner: only the on-target build has it
+    core_c = sorted(p for p in (root / "firmware" / "core").glob("*.c") if on_target or p.name != "emtraj_move.c")
     headers = sorted((root / "firmware" / "core").glob("*.h")) + sorted((root / "firmware" / "sim").glob("*.h"))
     gen_files = sorted(p for p in gen_dir.iterdir() if p.suffix in (".c", ".h"))
     sources = core_c + [root / s for s in SIM_C] + [p for p in gen_files if p.suffix == ".c"]
     flags = list(CFLAGS) + (list(FLOAT_FLAGS) if precision == "float" else [])
+    if on_target:
+        sources += sorted((root / "firmware" / "plan").glob("*.c")) + [root / s for s in ON_TARGET_C]
+        headers += sorted((root / "firmware" / "plan").glob("*.h"))
+        flags += list(ON_TARGET_FLAGS)
     h = hashlib.sha256()
     h.update(("\0".join([cc_version] + flags)).encode())
     for p in sources + headers + gen_files:
@@ -126,7 +137,7 @@ def build_simulator(gen_dir, precision: str = "float", cache_dir=None, cc: str =
     fd, tmp = tempfile.mkstemp(prefix=".emtraj_sim.", dir=exe.parent)
     os.close(fd)
     cmd = [cc_path, *flags, f"-I{root / 'firmware' / 'core'}", f"-I{root / 'firmware' / 'sim'}", f"-I{gen_dir}",
-           "-o", tmp, *map(str, sources), "-lm"]
+           *([f"-I{root / 'firmware' / 'plan'}"] if on_target else []), "-o", tmp, *map(str, sources), "-lm"]
     try:
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
