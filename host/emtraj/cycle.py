@@ -507,3 +507,12 @@ def allocation_table(alloc: Allocation) -> str:
     lines.append(f"method: {alloc.method}; {alloc.plans} plans")
     lines += [f"note: {n}" for n in alloc.notes]
     return "\n".join(lines)
+
+
+def planned_cycle(path, regenerative: bool | None = None, profile: str = "optimal",
+                  engine=None) -> tuple[Axis, CycleTrajectory]:
+    """A cycle file's axis and its whole cycle as one trajectory (`emtraj gen` and `emtraj sim`)."""
+    if profile != "optimal":
+        raise ConfigError(f"a cycle is planned with the optimal profile: drop --profile {profile}")
+    cycle = load_cycle(path)
+    return cycle.axis, cycle_trajectory(allocate(cycle, regenerative, engine), engine)

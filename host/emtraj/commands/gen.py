@@ -51,9 +51,14 @@ def run(args) -> int:
         raise ConfigError(f"--out {args.out} is a file, not a folder")
     if not args.check:
         check_output_dir(args.out)
-    axis = load_axis(args.axis)
+    from ..cycle import is_cycle_file, planned_cycle
+    if is_cycle_file(args.axis):  # a machine cycle: one table, moves and dwells in sequence
+        axis, traj = planned_cycle(args.axis, args.regen, args.profile)
+        note = ""
+    else:
+        axis = load_axis(args.axis)
+        traj, note = codegen.plan_for_gen(axis, args.regen, args.profile, fallback=not args.no_fallback)
     mode = args.mode or axis.sections["gen"]["mode"]
-    traj, note = codegen.plan_for_gen(axis, args.regen, args.profile, fallback=not args.no_fallback)
     over = require_within_drive(axis, traj, args.allow_saturation)
     flags = codegen.gen_flags(axis, traj, mode, args.lut_period, note, args.allow_saturation)
     files = codegen.render(axis, traj, mode, args.lut_period, note, flags=flags)
