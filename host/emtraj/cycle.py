@@ -438,6 +438,7 @@ class CycleTrajectory(Trajectory):
     segments' (each move in its own frame: Coulomb friction reverses, gravity does not)."""
 
     segments: list = field(default_factory=list)
+    hold_power: float = 0.0  # W, P_hold: the copper loss of holding still against gravity
 
     def energy(self, regenerative: bool) -> float:
         return sum(s.energy(regenerative) for s in self.segments)
@@ -477,7 +478,7 @@ def cycle_trajectory(alloc: Allocation, engine=None) -> CycleTrajectory:
     tmin = sum(alloc.tmins) + cycle.dwell_time
     from .trajectory import switch_times
     return CycleTrajectory(arcs, axis.motor, axis.limits, move, alloc.planner, case, tmin,
-                           switch_times=switch_times(arcs), segments=segments)
+                           switch_times=switch_times(arcs), segments=segments, hold_power=p_hold)
 
 
 def allocation_table(alloc: Allocation) -> str:
@@ -516,3 +517,70 @@ def planned_cycle(path, regenerative: bool | None = None, profile: str = "optima
         raise ConfigError(f"a cycle is planned with the optimal profile: drop --profile {profile}")
     cycle = load_cycle(path)
     return cycle.axis, cycle_trajectory(allocate(cycle, regenerative, engine), engine)
+
+
+def simulate_cycle(axis: Axis, traj: CycleTrajectory, runs: int, seed: int, out_dir, precision: str = "float",
+                   hold: float | None = None, plot: bool = True) -> dict:
+    """`emtraj sim CYCLE.toml`: the whole cycle's table in the closed loop (emtraj.sim.simulate), with
+    the predicted against the measured energy per step and per cycle.
+
+    Per cycle: the simulator's meter, mean and std over the runs, on [0, cycle_time + hold] (the
+    prediction adds the hold's P_hold hold).  Per step: the log of run 0 (one sample of the measured
+    v i per control tick), summed over the step's window; the same sum over the whole log is given
+    beside it."""
+    from .sim import DEFAULT_HOLD, read_log, simulate
+    hold = DEFAULT_HOLD if hold is None else hold
+    rep = simulate(axis, "optimal", traj.planner == "regenerative", runs, seed, out_dir, precision, hold,
+                   plot=plot, traj=traj, tag="cycle")
+    p_hold = traj.hold_power
+    rep["cycle"] = {"predicted": {"energy_regen_J": traj.energy(True) + p_hold * hold,
+                                  "energy_no_regen_J": traj.energy(False) + p_hold * hold},
+                    "measured": dict(rep["measured"]), "cycle_time_s": traj.duration, "hold_s": hold}
+    steps = []
+    log = rep["files"].get("log")
+    d = read_log(log) if log else None
+    if d is not None:
+        t, power = d["t"], d["power"]
+        dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    windows = [(seg, seg.t0, seg.t0 + seg.duration) for seg in traj.segments]
+    windows.append((None, traj.duration, traj.duration + hold))
+    for seg, a, b in windows:
+        row = {"step": None if seg is None or seg.step is None else seg.step.index,
+               "label": ("hold after the cycle" if seg is None else
+                         ("idle (held at the end)" if seg.step is None else seg.step.label())),
+               "t0_s": a, "duration_s": b - a,
+               "predicted": {"energy_regen_J": seg.energy_regen if seg else p_hold * hold,
+                             "energy_no_regen_J": seg.energy_no_regen if seg else p_hold * hold}}
+        if d is not None:
+            last = seg is None
+            m = (t >= a) & ((t <= b + 0.5 * dt) if last else (t < b))
+            row["measured_run0"] = {"energy_regen_J": float(np.sum(power[m]) * dt),
+                                    "energy_no_regen_J": float(np.sum(np.maximum(power[m], 0.0)) * dt)}
+        steps.append(row)
+    rep["steps"] = steps
+    if d is not None:
+        rep["cycle"]["measured_run0_log"] = {"energy_regen_J": float(np.sum(power) * dt),
+                                             "energy_no_regen_J": float(np.sum(np.maximum(power, 0.0)) * dt)}
+    return rep
+
+
+def cycle_sim_lines(rep) -> str:
+    """Predicted against measured energy per step (run 0's log) and per cycle (all runs), mJ."""
+    lines = [f"{'step':<40} {'predicted E / Ê, mJ':>22} {'measured (run 0) E / Ê, mJ':>28}"]
+    for r in rep["steps"]:
+        p = r["predicted"]
+        m = r.get("measured_run0")
+        meas = "" if m is None else f"{1e3 * m['energy_regen_J']:12.4f} / {1e3 * m['energy_no_regen_J']:10.4f}"
+        lines.append(f"{r['label'][:40]:<40} {1e3 * p['energy_regen_J']:10.4f} / {1e3 * p['energy_no_regen_J']:9.4f} "
+                     f"{meas:>28}")
+    c = rep["cycle"]
+    p, m = c["predicted"], c["measured"]
+    lines.append(f"{'cycle + hold, all runs (mean, std)':<40} {1e3 * p['energy_regen_J']:10.4f} / "
+                 f"{1e3 * p['energy_no_regen_J']:9.4f} {1e3 * m['energy_regen_J']:12.4f} / "
+                 f"{1e3 * m['energy_no_regen_J']:10.4f}  (std {1e3 * m['energy_regen_J_std']:.4f} / "
+                 f"{1e3 * m['energy_no_regen_J_std']:.4f})")
+    if "measured_run0_log" in c:
+        lg = c["measured_run0_log"]
+        lines.append(f"{'  the steps summed (run 0 log)':<40} {'':>22} {1e3 * lg['energy_regen_J']:12.4f} / "
+                     f"{1e3 * lg['energy_no_regen_J']:10.4f}")
+    return "\n".join(lines)

@@ -92,15 +92,23 @@ def run(args) -> int:
     if args.regen is not None and args.profile != "optimal":
         raise ConfigError("--regenerative/--dissipative choose the optimum: drop them with --profile "
                           f"{args.profile}")
-    axis = load_axis(args.axis)
-    traj = _within_drive(axis, plan(axis, args.regen, args.profile), args.allow_saturation)
-    rep = simulate(axis, args.profile, args.regen, args.runs, args.seed, args.out, args.precision, args.hold,
-                   traj=traj,
-                   plot=args.plot)
+    from ..cycle import cycle_sim_lines, is_cycle_file, planned_cycle, simulate_cycle
+    if is_cycle_file(args.axis):  # a machine cycle: its whole table in one run, energies per step
+        axis, traj = planned_cycle(args.axis, args.regen, args.profile)
+        rep = simulate_cycle(axis, _within_drive(axis, traj, args.allow_saturation), args.runs, args.seed,
+                             args.out, args.precision, args.hold, args.plot)
+    else:
+        axis = load_axis(args.axis)
+        traj = _within_drive(axis, plan(axis, args.regen, args.profile), args.allow_saturation)
+        rep = simulate(axis, args.profile, args.regen, args.runs, args.seed, args.out, args.precision, args.hold,
+                       traj=traj,
+                       plot=args.plot)
     if args.json:
         print(json.dumps(_finite(rep), indent=2, allow_nan=False))
     else:
         print(summary(rep))
+        if "steps" in rep:
+            print(cycle_sim_lines(rep))
     for f in rep["faults"]:
         print(f"emtraj sim: run {f['run']} (seed {f['seed']}) faulted: {f['fault']} at t = {f['time_s']:.4g} s",
               file=sys.stderr)
