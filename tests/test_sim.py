@@ -108,7 +108,7 @@ def test_files_are_written(lab_runs):
         assert col in log
     assert log["t"][0] == 0.0 and log["t"][-1] == pytest.approx(2.3 + 0.1)
     assert set(log["state"]) <= {2.0, 3.0}
-    assert log["ref_pos"][-1] == pytest.approx(230.0)
+    assert log["ref_pos"][-1] == pytest.approx(load_axis(LAB).move.end)
     assert json.loads(Path(files["report"]).read_text())["measured"] == rep["measured"]
     if "plot" in files:
         assert Path(files["plot"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

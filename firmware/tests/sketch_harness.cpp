@@ -24,6 +24,7 @@
 
 #include <string>
 
+#include "emtraj_params.h" /* EMTRAJ_MOVE_END: where the generated move ends */
 #include "emtraj_plant.h"
 
 /* ---- the rig ---------------------------------------------------------------------------- */
@@ -285,7 +286,7 @@ static void scenario_move(void)
     /* the window [0, tf + 0.1 s], closed; nothing metered without the ADC (NaN samples) */
     CHECK(last_status().find("window 2.4000 s (closed) metered 0.0000 s") != std::string::npos);
     CHECK(rows_out() > 3290 && rows_out() < 3310);
-    CHECK(fabs(plant.theta - 230.0) < 0.01);
+    CHECK(fabs(plant.theta - (double)EMTRAJ_MOVE_END) < 0.01);
     CHECK(max_overdraw == 0);
     type("stop\n");
     run_ms();
