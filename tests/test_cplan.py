@@ -17,6 +17,7 @@ Python reference, and a Ruckig-style scale test.
 """
 from __future__ import annotations
 
+import ctypes
 import json
 import math
 import shutil
@@ -114,6 +115,7 @@ def test_binding_constants_are_the_header_s():
     d = _defines((ROOT / "firmware" / "plan" / "emtraj_plan.h").read_text())
     assert int(d["EMTRAJ_PLAN_ABI_VERSION"]) == cplan.ABI_VERSION
     assert int(d["EMTRAJ_PLAN_MAX_ARCS"]) == cplan.MAX_ARCS
+    assert int(d["EMTRAJ_PLAN_WORKSPACE_BYTES"]) == cplan.WORKSPACE_BYTES == ctypes.sizeof(cplan.CWorkspace)
     assert int(d["EMTRAJ_PLAN_TEXT"]) == cplan.TEXT
     assert int(d["EMTRAJ_PLAN_OK"]) == cplan.STATUS_OK
     for name, code in cplan.PROFILE_CODES.items():

@@ -83,8 +83,8 @@ def lib():
     so.ep_tmin.argtypes = [ctypes.c_double] * 4
     so.ep_tmin.restype = ctypes.c_double
     so.emtraj_plan.argtypes = [ctypes.POINTER(CMotor), ctypes.POINTER(CLimits), ctypes.POINTER(CMove),
-                               ctypes.c_int, ctypes.c_void_p, ctypes.POINTER(CArc), ctypes.c_uint32,
-                               ctypes.POINTER(CResult)]
+                               ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CArc),
+                               ctypes.c_uint32, ctypes.POINTER(CResult)]
     so.emtraj_plan_abi_version.restype = ctypes.c_int
     assert so.emtraj_plan_abi_version() == _header_int("EMTRAJ_PLAN_ABI_VERSION")
     return so
@@ -261,9 +261,10 @@ def _plan_c(lib, m, lim, mv, profile):
     arcs = (CArc * MAX_ARCS)()
     res = CResult()
     c_lim = CLimits(lim.velocity, lim.acceleration, lim.jerk)
+    ws = (ctypes.c_double * (_header_int("EMTRAJ_PLAN_WORKSPACE_BYTES") // 8))()  # the planner's scratch
     st = lib.emtraj_plan(ctypes.byref(c_motor(m)), ctypes.byref(c_lim),
-                         ctypes.byref(CMove(mv.start, mv.end, mv.duration)), profile, None, arcs, MAX_ARCS,
-                         ctypes.byref(res))
+                         ctypes.byref(CMove(mv.start, mv.end, mv.duration)), profile, None, ws, arcs,
+                         MAX_ARCS, ctypes.byref(res))
     return st, res, arcs
 
 

@@ -109,8 +109,11 @@ class CEngine:
         self.lib.emtraj_plan.restype = ctypes.c_int
         self.lib.emtraj_plan.argtypes = [
             ctypes.POINTER(_Motor), ctypes.POINTER(_Limits), ctypes.POINTER(_Move), ctypes.c_int,
-            ctypes.c_void_p, ctypes.POINTER(_Arc), ctypes.c_uint32, ctypes.POINTER(self.Result)]
+            ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(_Arc), ctypes.c_uint32,
+            ctypes.POINTER(self.Result)]
         self.arcs = (_Arc * self.max_arcs)()
+        # the planner's scratch, aligned as a double
+        self.ws = (ctypes.c_double * (int(_define("EMTRAJ_PLAN_WORKSPACE_BYTES")) // 8))()
 
     def plan(self, motor: Motor, limits: Limits, move: Move):
         res = self.Result()
@@ -118,8 +121,8 @@ class CEngine:
             ctypes.byref(_Motor(motor.inertia, motor.viscous_friction, motor.constant_torque,
                                 motor.resistance, motor.torque_constant, motor.gravity_torque)),
             ctypes.byref(_Limits(limits.velocity, limits.acceleration, limits.jerk)),
-            ctypes.byref(_Move(move.start, move.end, move.duration)), self.profile, None, self.arcs,
-            self.max_arcs, ctypes.byref(res))
+            ctypes.byref(_Move(move.start, move.end, move.duration)), self.profile, None, self.ws,
+            self.arcs, self.max_arcs, ctypes.byref(res))
         assert st == res.status
         arcs = [(KINDS[a.kind], a.t0, a.duration, a.k, a.p, a.v, a.a, a.j) for a in self.arcs[:res.n_arcs]]
         return res, arcs

@@ -3,7 +3,7 @@
  * the feasibility and rate checks, the zero-length hold, the dispatch per profile, and
  * what every Python planner does on the way out (host/emtraj/profile.py and regen.py):
  *
- *   1. the planner's move-frame arcs (stack scratch of WORK_ARCS);
+ *   1. the planner's move-frame arcs (WORK_ARCS of them, in the caller's workspace);
  *   2. to the world frame (profile.to_world: p -> start + d p, v, a, j -> d v, d a, d j);
  *   3. split into pieces of k duration <= EP_MAX_ARC_KT, each from the state at its own
  *      midpoint (profile.split_arcs), straight into the caller's table;
@@ -24,9 +24,32 @@
 #include "emtraj_plan_internal.h"
 #include "emtraj_plan_dissip.h"
 
-/* Move-frame arcs of one planner result before the split (stack scratch, 72 bytes each):
- * the regenerative planner needs at most 41 (emtraj_plan_regen.c), the baselines 7. */
+/* Move-frame arcs of one planner result before the split (72 bytes each on the host, 64 on
+ * the Cortex-M7): the regenerative planner needs at most 41 (emtraj_plan_regen.c), the
+ * baselines 7, a dissipative member MEMBER_ARCS = 64 (emtraj_plan_dissip.c). */
 #define WORK_ARCS 64
+
+/* The caller's workspace (emtraj_plan_workspace_t) as the planner uses it: the arc tables,
+ * and the texts and the double-S of the dissipative plan's fallbacks (kept off the stack,
+ * which a plan nests deepest under plan_dissipative). */
+typedef struct {
+    ep_arc_t work[WORK_ARCS];      /* the planner's move-frame arcs before the split */
+    ep_arc_t regen[WORK_ARCS];     /* the dissipative plan: the regenerative plan's arcs */
+    ep_arc_t ds[7];                /* the double-S of the dissipative plan's fallback */
+    ep_out_t out;                  /* the planner's output (its arcs: work) */
+    char regen_case[EMTRAJ_PLAN_TEXT]; /* the regenerative plan's case */
+    char why[EMTRAJ_PLAN_TEXT];        /* why the dissipative search found no member */
+    char no_member[EMTRAJ_PLAN_TEXT];  /* "no structure fits: <why>" */
+    char ds_case[EMTRAJ_PLAN_TEXT];    /* the double-S's case */
+    char opt_case[EMTRAJ_PLAN_TEXT];   /* the regenerative case while the double-S guard runs */
+    char note[EMTRAJ_PLAN_TEXT];       /* the fallback's note */
+    ep_dissip_workspace_t dissip;  /* the dissipative search's scratch */
+} plan_ws_t;
+
+/* The layout fits the public size (a negative array size otherwise: C99 has no
+ * _Static_assert). */
+typedef char emtraj_plan_workspace_fits[sizeof(plan_ws_t) <= sizeof(emtraj_plan_workspace_t) ? 1
+                                                                                          : -1];
 
 void emtraj_plan_default_options(emtraj_plan_options_t *opt)
 {
@@ -363,10 +386,10 @@ static size_t double_s(const emtraj_plan_limits_t *lim, double D, double tf, ep_
 }
 
 static int plan_double_s(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *lim,
-                         const emtraj_plan_move_t *move, double D, emtraj_plan_arc_t *arcs,
-                         uint32_t cap, emtraj_plan_result_t *res)
+                         const emtraj_plan_move_t *move, double D, plan_ws_t *ws,
+                         emtraj_plan_arc_t *arcs, uint32_t cap, emtraj_plan_result_t *res)
 {
-    ep_arc_t work[7];
+    ep_arc_t *const work = ws->work;
     size_t n;
     int st;
     if (isinf(lim->acceleration) && isinf(lim->jerk)) {
@@ -386,10 +409,10 @@ static int plan_double_s(const emtraj_plan_motor_t *motor, const emtraj_plan_lim
 }
 
 static int plan_trapezoid(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *lim,
-                          const emtraj_plan_move_t *move, double D, double tau_a,
+                          const emtraj_plan_move_t *move, double D, double tau_a, plan_ws_t *ws,
                           emtraj_plan_arc_t *arcs, uint32_t cap, emtraj_plan_result_t *res)
 {
-    ep_arc_t work[3];
+    ep_arc_t *const work = ws->work;
     const size_t n = ep_trapezoid_arcs(D, move->duration, tau_a, work, 3);
     int st;
     snprintf(res->case_name, sizeof res->case_name, "trapezoid, tau_a = %g", tau_a);
@@ -398,46 +421,45 @@ static int plan_trapezoid(const emtraj_plan_motor_t *motor, const emtraj_plan_li
     return st == EMTRAJ_PLAN_OK ? (res->status = st) : fail(res, st);
 }
 
-/* The regenerative plan into the caller's table; keep (WORK_ARCS, or NULL) gets a copy of its
- * move-frame arcs (*n_keep of them: the double-S's when the guard below takes it; finish
- * turns its input into the world frame) and sol (or NULL) its solution, for the dissipative
- * planner. */
+/* The regenerative plan into the caller's table, its move-frame arcs made in ws->work; keep
+ * (ws->regen, or NULL) gets a copy of them (*n_keep of them: the double-S's when the guard
+ * below takes it; finish turns its input into the world frame) and sol (or NULL) its
+ * solution, for the dissipative planner. */
 static int plan_regen_into(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *lim,
-                           const emtraj_plan_move_t *move, double D, emtraj_plan_arc_t *arcs,
-                           uint32_t cap, emtraj_plan_result_t *res, ep_arc_t *keep,
-                           size_t *n_keep, ep_regen_sol_t *sol)
+                           const emtraj_plan_move_t *move, double D, plan_ws_t *ws,
+                           emtraj_plan_arc_t *arcs, uint32_t cap, emtraj_plan_result_t *res,
+                           ep_arc_t *keep, size_t *n_keep, ep_regen_sol_t *sol)
 {
     const emtraj_plan_motor_t m_frame = ep_in_move_frame(motor, move->end >= move->start ? 1 : -1);
-    ep_arc_t work[WORK_ARCS];
-    ep_out_t out;
+    ep_arc_t *const work = ws->work;
+    ep_out_t *const out = &ws->out;
     int st;
-    out.arcs = work;
-    out.cap = WORK_ARCS;
-    out.n = 0;
+    out->arcs = work;
+    out->cap = WORK_ARCS;
+    out->n = 0;
     *n_keep = 0;
-    st = ep_plan_regenerative_sol(&m_frame, lim, D, move->duration, &out, sol, res->reason,
+    st = ep_plan_regenerative_sol(&m_frame, lim, D, move->duration, out, sol, res->reason,
                                   sizeof res->reason);
     if (st != EMTRAJ_PLAN_OK)
         return fail(res, st);
-    copy_text(res->family, sizeof res->family, out.family);
-    copy_text(res->case_name, sizeof res->case_name, out.case_name);
-    *n_keep = out.n;
+    copy_text(res->family, sizeof res->family, out->family);
+    copy_text(res->case_name, sizeof res->case_name, out->case_name);
+    *n_keep = out->n;
     if (keep != NULL)
-        memcpy(keep, work, out.n * sizeof *work);
-    st = finish(work, out.n, motor, lim, move, 1, arcs, cap, res);
+        memcpy(keep, work, out->n * sizeof *work);
+    st = finish(work, out->n, motor, lim, move, 1, arcs, cap, res);
     if (st != EMTRAJ_PLAN_OK)
         return fail(res, st);
-    if (out.family[0] == 'B') {
+    if (out->family[0] == 'B') {
         /* Near t_min with a cruise at vlim the braked-entry family can come out a hair
          * (~1e-5) above the feasible double-S, whose structure lies outside it: never
          * return more than a feasible baseline costs.  The double-S's energy is taken from
          * its move-frame arcs (the same numbers as from its world table). */
-        char ds_case[EMTRAJ_PLAN_TEXT];
+        char *const ds_case = ws->ds_case, *const opt_case = ws->opt_case;
         const size_t n = double_s(lim, D, move->duration, work, WORK_ARCS, ds_case,
-                                  sizeof ds_case);
+                                  EMTRAJ_PLAN_TEXT);
         if (n > 0 && ep_energy_regen(work, n, &m_frame) < res->energy_regen) {
-            char opt_case[EMTRAJ_PLAN_TEXT];
-            copy_text(opt_case, sizeof opt_case, res->case_name);
+            copy_text(opt_case, EMTRAJ_PLAN_TEXT, res->case_name);
             copy_text(res->planner, sizeof res->planner, "double-s");
             copy_text(res->case_name, sizeof res->case_name, ds_case);
             *n_keep = n;
@@ -456,11 +478,11 @@ static int plan_regen_into(const emtraj_plan_motor_t *motor, const emtraj_plan_l
 }
 
 static int plan_regenerative(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *lim,
-                             const emtraj_plan_move_t *move, double D, emtraj_plan_arc_t *arcs,
-                             uint32_t cap, emtraj_plan_result_t *res)
+                             const emtraj_plan_move_t *move, double D, plan_ws_t *ws,
+                             emtraj_plan_arc_t *arcs, uint32_t cap, emtraj_plan_result_t *res)
 {
     size_t n;
-    return plan_regen_into(motor, lim, move, D, arcs, cap, res, NULL, &n, NULL);
+    return plan_regen_into(motor, lim, move, D, ws, arcs, cap, res, NULL, &n, NULL);
 }
 /* ---- the dissipative profile (dissip.plan_dissipative) ------------------------------------- */
 
@@ -470,24 +492,26 @@ static int plan_regenerative(const emtraj_plan_motor_t *motor, const emtraj_plan
  * within this (relative) of its regenerative energy. */
 #define NO_NEGATIVE_POWER_REL 1e-14
 
-/* A baseline (the regenerative plan, or the double-S) as the dissipative result: its
- * move-frame arcs finished into the caller's table, the case "<case> (<note>)". */
-static int from_baseline(ep_arc_t *work, size_t n, const char *case_name, const char *note,
+/* A baseline (the regenerative plan in ws->regen, or the double-S) as the dissipative result:
+ * its move-frame arcs finished into the caller's table (from a copy in ws->work), the case
+ * "<case> (<note>)". */
+static int from_baseline(const ep_arc_t *work, size_t n, const char *case_name, const char *note,
                          int fallback, const emtraj_plan_motor_t *motor,
                          const emtraj_plan_limits_t *lim, const emtraj_plan_move_t *move,
-                         emtraj_plan_arc_t *arcs, uint32_t cap, emtraj_plan_result_t *res)
+                         plan_ws_t *ws, emtraj_plan_arc_t *arcs, uint32_t cap,
+                         emtraj_plan_result_t *res)
 {
-    char text[EMTRAJ_PLAN_TEXT];
     int st;
-    ep_arc_t copy[WORK_ARCS];
+    ep_arc_t *const copy = ws->work;
     if (n > WORK_ARCS)
         n = WORK_ARCS;
-    memcpy(copy, work, n * sizeof *work); /* finish turns its input into the world frame */
-    copy_text(text, sizeof text, case_name); /* "<case> (<note>)", truncated to the text */
-    append_text(text, sizeof text, " (");
-    append_text(text, sizeof text, note);
-    append_text(text, sizeof text, ")");
-    copy_text(res->case_name, sizeof res->case_name, text);
+    if (copy != work) /* finish turns its input into the world frame */
+        memcpy(copy, work, n * sizeof *work);
+    /* "<case> (<note>)", truncated to the text (case_name and note are not res's) */
+    copy_text(res->case_name, sizeof res->case_name, case_name);
+    append_text(res->case_name, sizeof res->case_name, " (");
+    append_text(res->case_name, sizeof res->case_name, note);
+    append_text(res->case_name, sizeof res->case_name, ")");
     copy_text(res->planner, sizeof res->planner, "dissipative");
     res->family[0] = '\0'; /* no dissipative family */
     res->fallback = fallback;
@@ -520,88 +544,88 @@ static void choose_fallback(const emtraj_plan_limits_t *lim, const emtraj_plan_m
     }
 }
 
-static int fallback(ep_arc_t *regen_work, size_t n_regen, const char *regen_case,
+static int fallback(const ep_arc_t *regen_work, size_t n_regen, const char *regen_case,
                     double e_regen, const char *why, const emtraj_plan_motor_t *motor,
                     const emtraj_plan_limits_t *lim, const emtraj_plan_move_t *move, double D,
-                    emtraj_plan_arc_t *arcs, uint32_t cap, emtraj_plan_result_t *res)
+                    plan_ws_t *ws, emtraj_plan_arc_t *arcs, uint32_t cap,
+                    emtraj_plan_result_t *res)
 {
     const emtraj_plan_motor_t m_frame = ep_in_move_frame(motor, move->end >= move->start ? 1 : -1);
-    ep_arc_t ds[7];
+    ep_arc_t *const ds = ws->ds;
     size_t n_ds;
-    char ds_case[EMTRAJ_PLAN_TEXT], note[EMTRAJ_PLAN_TEXT];
+    char *const ds_case = ws->ds_case, *const note = ws->note;
     int use_ds;
     double e;
     choose_fallback(lim, &m_frame, D, move->duration, e_regen, ds, &n_ds, ds_case,
-                    sizeof ds_case, &use_ds, &e);
-    copy_text(note, sizeof note, use_ds ? "fallback to the double-S: "
-                                        : "fallback to the regenerative profile: ");
-    append_text(note, sizeof note, why);
+                    EMTRAJ_PLAN_TEXT, &use_ds, &e);
+    copy_text(note, EMTRAJ_PLAN_TEXT, use_ds ? "fallback to the double-S: "
+                                             : "fallback to the regenerative profile: ");
+    append_text(note, EMTRAJ_PLAN_TEXT, why);
     if (use_ds)
-        return from_baseline(ds, n_ds, ds_case, note, 1, motor, lim, move, arcs, cap, res);
-    return from_baseline(regen_work, n_regen, regen_case, note, 1, motor, lim, move, arcs, cap,
-                         res);
+        return from_baseline(ds, n_ds, ds_case, note, 1, motor, lim, move, ws, arcs, cap, res);
+    return from_baseline(regen_work, n_regen, regen_case, note, 1, motor, lim, move, ws, arcs,
+                         cap, res);
 }
 
 static int plan_dissipative(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *lim,
-                            const emtraj_plan_move_t *move, double D, emtraj_plan_arc_t *arcs,
-                            uint32_t cap, emtraj_plan_result_t *res)
+                            const emtraj_plan_move_t *move, double D, plan_ws_t *ws,
+                            emtraj_plan_arc_t *arcs, uint32_t cap, emtraj_plan_result_t *res)
 {
     const emtraj_plan_motor_t m_frame = ep_in_move_frame(motor, move->end >= move->start ? 1 : -1);
-    ep_arc_t regen_work[WORK_ARCS], work[WORK_ARCS];
+    ep_arc_t *const regen_work = ws->regen, *const work = ws->work;
     size_t n_regen;
     ep_regen_sol_t sol;
-    ep_out_t out;
-    char regen_case[EMTRAJ_PLAN_TEXT], why[EMTRAJ_PLAN_TEXT];
+    ep_out_t *const out = &ws->out;
+    char *const regen_case = ws->regen_case, *const why = ws->why;
     double e_regen_nr, e_fb;
     int st;
     /* the regenerative plan of the move (with its double-S guard) */
     copy_text(res->planner, sizeof res->planner, "regenerative");
-    st = plan_regen_into(motor, lim, move, D, arcs, cap, res, regen_work, &n_regen, &sol);
+    st = plan_regen_into(motor, lim, move, D, ws, arcs, cap, res, regen_work, &n_regen, &sol);
     copy_text(res->planner, sizeof res->planner, "dissipative");
     if (st != EMTRAJ_PLAN_OK)
         return fail(res, st);
-    copy_text(regen_case, sizeof regen_case, res->case_name);
+    copy_text(regen_case, EMTRAJ_PLAN_TEXT, res->case_name);
     e_regen_nr = res->energy_no_regen;
     if (res->energy_no_regen <= res->energy_regen * (1 + NO_NEGATIVE_POWER_REL) + 1e-300)
         /* no negative power anywhere: the regenerative optimum is also this one */
         return from_baseline(regen_work, n_regen, regen_case,
                              "no negative power: the regenerative optimum", 0, motor, lim, move,
-                             arcs, cap, res);
-    out.arcs = work;
-    out.cap = WORK_ARCS;
-    out.n = 0;
+                             ws, arcs, cap, res);
+    out->arcs = work;
+    out->cap = WORK_ARCS;
+    out->n = 0;
     why[0] = '\0';
-    st = ep_plan_dissipative(&m_frame, lim, D, move->duration, &sol, e_regen_nr, &out, why,
-                             sizeof why);
+    st = ep_plan_dissipative(&m_frame, lim, D, move->duration, &sol, e_regen_nr, &ws->dissip,
+                             out, why, EMTRAJ_PLAN_TEXT);
     if (st == EMTRAJ_PLAN_E_NO_MEMBER) {
-        char text[EMTRAJ_PLAN_TEXT];
-        copy_text(text, sizeof text, "no structure fits: "); /* truncated to the text's size */
-        append_text(text, sizeof text, why);
+        char *const text = ws->no_member;
+        copy_text(text, EMTRAJ_PLAN_TEXT, "no structure fits: "); /* truncated to the text */
+        append_text(text, EMTRAJ_PLAN_TEXT, why);
         return fallback(regen_work, n_regen, regen_case, e_regen_nr, text, motor, lim, move, D,
-                        arcs, cap, res);
+                        ws, arcs, cap, res);
     }
     if (st != EMTRAJ_PLAN_OK) {
         copy_text(res->reason, sizeof res->reason, why);
         return fail(res, st);
     }
-    copy_text(res->family, sizeof res->family, out.family);
-    copy_text(res->case_name, sizeof res->case_name, out.case_name);
+    copy_text(res->family, sizeof res->family, out->family);
+    copy_text(res->case_name, sizeof res->case_name, out->case_name);
     res->fallback = 0;
-    st = finish(work, out.n, motor, lim, move, 1, arcs, cap, res);
+    st = finish(work, out->n, motor, lim, move, 1, arcs, cap, res);
     if (st != EMTRAJ_PLAN_OK)
         return fail(res, st);
     {
         /* never worse than the feasible baselines, to TIE_REL: a member that degenerates to
          * the double-S is kept, not flagged as a fallback */
-        ep_arc_t ds[7];
         size_t n_ds;
-        char ds_case[EMTRAJ_PLAN_TEXT];
         int use_ds;
-        choose_fallback(lim, &m_frame, D, move->duration, e_regen_nr, ds, &n_ds, ds_case,
-                        sizeof ds_case, &use_ds, &e_fb);
+        choose_fallback(lim, &m_frame, D, move->duration, e_regen_nr, ws->ds, &n_ds,
+                        ws->ds_case, EMTRAJ_PLAN_TEXT, &use_ds, &e_fb);
         if (e_fb < res->energy_no_regen * (1 - DISSIP_TIE_REL))
             return fallback(regen_work, n_regen, regen_case, e_regen_nr,
-                            "the best member costs more", motor, lim, move, D, arcs, cap, res);
+                            "the best member costs more", motor, lim, move, D, ws, arcs, cap,
+                            res);
     }
     res->status = EMTRAJ_PLAN_OK;
     return EMTRAJ_PLAN_OK;
@@ -625,8 +649,10 @@ static const char *planner_name(int profile)
 
 int emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *limits,
                 const emtraj_plan_move_t *move, int profile, const emtraj_plan_options_t *opt,
+                emtraj_plan_workspace_t *workspace,
                 emtraj_plan_arc_t *arcs, uint32_t capacity, emtraj_plan_result_t *res)
 {
+    plan_ws_t *const ws = (plan_ws_t *)(void *)workspace;
     emtraj_plan_options_t defaults;
     emtraj_plan_motor_t m_frame;
     ep_coef_t coef;
@@ -638,6 +664,12 @@ int emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *li
     res->energy_regen = res->energy_no_regen = res->lambda = NAN;
     if (motor == NULL || limits == NULL || move == NULL || (arcs == NULL && capacity > 0)) {
         copy_text(res->reason, sizeof res->reason, "a NULL motor, limits, move or arc table");
+        return fail(res, EMTRAJ_PLAN_E_INPUT);
+    }
+    if (workspace == NULL) {
+        copy_text(res->reason, sizeof res->reason,
+                  "a NULL workspace: the caller provides one emtraj_plan_workspace_t per plan "
+                  "running at a time");
         return fail(res, EMTRAJ_PLAN_E_INPUT);
     }
     if (profile < EMTRAJ_PROFILE_REGENERATIVE || profile > EMTRAJ_PROFILE_TRAPEZOID) {
@@ -668,17 +700,17 @@ int emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *li
             return hold(motor, move, arcs, capacity, res);
         if (infeasible(limits, D, tf, res->tmin, res->reason, sizeof res->reason))
             return fail(res, EMTRAJ_PLAN_E_INFEASIBLE);
-        return plan_trapezoid(motor, limits, move, D, opt->tau_a, arcs, capacity, res);
+        return plan_trapezoid(motor, limits, move, D, opt->tau_a, ws, arcs, capacity, res);
     }
     if (infeasible(limits, D, tf, res->tmin, res->reason, sizeof res->reason))
         return fail(res, EMTRAJ_PLAN_E_INFEASIBLE);
     if (D == 0.0)
         return hold(motor, move, arcs, capacity, res);
     if (profile == EMTRAJ_PROFILE_DOUBLE_S)
-        return plan_double_s(motor, limits, move, D, arcs, capacity, res);
+        return plan_double_s(motor, limits, move, D, ws, arcs, capacity, res);
     if (rate_out_of_range(res->lambda, tf, res->reason, sizeof res->reason))
         return fail(res, EMTRAJ_PLAN_E_RANGE);
     if (profile == EMTRAJ_PROFILE_REGENERATIVE)
-        return plan_regenerative(motor, limits, move, D, arcs, capacity, res);
-    return plan_dissipative(motor, limits, move, D, arcs, capacity, res);
+        return plan_regenerative(motor, limits, move, D, ws, arcs, capacity, res);
+    return plan_dissipative(motor, limits, move, D, ws, arcs, capacity, res);
 }

@@ -5,9 +5,10 @@
  *
  * API
  * ---
+ *   static emtraj_plan_workspace_t ws;                 // the planner's scratch (below)
  *   emtraj_plan_arc_t arcs[EMTRAJ_PLAN_MAX_ARCS];
  *   emtraj_plan_result_t res;
- *   int st = emtraj_plan(&motor, &limits, &move, EMTRAJ_PROFILE_REGENERATIVE, NULL,
+ *   int st = emtraj_plan(&motor, &limits, &move, EMTRAJ_PROFILE_REGENERATIVE, NULL, &ws,
  *                        arcs, EMTRAJ_PLAN_MAX_ARCS, &res);
  *   if (st != EMTRAJ_PLAN_OK) puts(res.reason);        // one line, why
  *
@@ -21,7 +22,15 @@
  * The arc layout equals firmware/core's emtraj_arc_t in a double build (field for field;
  * tests/test_cplan.py checks the offsets), so the table runs in emtraj_traj_eval() as it is.
  *
- * Re-entrant: all state lives in the caller's buffers and on the stack.
+ * Memory.  No heap and no globals: everything large a plan needs (the move-frame arcs before
+ * the split, the dissipative search's table of solved members, its candidates, the member
+ * being built, the fallbacks' texts) lives in the caller's workspace,
+ * EMTRAJ_PLAN_WORKSPACE_BYTES; the rest is on the stack.  On the Cortex-M7 (arm-none-eabi-gcc
+ * -O2) a plan's worst case along the call graph is 5.1 KB without the libm and libc frames
+ * (-fstack-usage, firmware/plan/stack_report.py), and the deepest stack painted in QEMU over
+ * the paper's cases, the lab flywheel and 20 bench problems, libm and snprintf included, is
+ * 5.7 KB: give a plan 8 KB.  Re-entrant: two calls at the same time need two workspaces (the
+ * host binding keeps one per thread; a sketch a static one).
  */
 #ifndef EMTRAJ_PLAN_H
 #define EMTRAJ_PLAN_H
@@ -33,7 +42,7 @@ extern "C" {
 #endif
 
 /* Bump with every change of a struct below or of its meaning (the host checks it). */
-#define EMTRAJ_PLAN_ABI_VERSION 2
+#define EMTRAJ_PLAN_ABI_VERSION 3
 
 /* The arc capacity that holds every plan: an optimal arc over the whole move at the largest
  * lambda tf planned (2e4) is cut into 500 pieces of k d <= 40, plus the other arcs. */
@@ -134,9 +143,24 @@ typedef struct {
 
 void emtraj_plan_default_options(emtraj_plan_options_t *opt);
 
-/* Plan `profile` for the move; see the top of this file.  Returns res->status. */
+/* The planner's scratch, bytes: two tables of 64 move-frame arcs (9.2 KB), the dissipative
+ * search's 768 solved members (30.7 KB), its member, candidates, descent memo and free-length
+ * member (21.8 KB), the planner's output record and the fallbacks' texts and double-S
+ * (2.8 KB).  emtraj_plan() checks at compile time that its private layout fits.  This is the
+ * size of the host's 64-bit layout; the Cortex-M7's 32-bit one takes 64,592 of it. */
+#define EMTRAJ_PLAN_WORKSPACE_BYTES 64608
+/* The workspace: caller-owned, uninitialised, reused from call to call (a plan keeps
+ * nothing in it between calls); the double aligns it for the engine's doubles. */
+typedef union {
+    unsigned char bytes[EMTRAJ_PLAN_WORKSPACE_BYTES];
+    double align_;
+} emtraj_plan_workspace_t;
+
+/* Plan `profile` for the move into the caller's arc table, with the caller's workspace ws
+ * (NULL: EMTRAJ_PLAN_E_INPUT); see the top of this file.  Returns res->status. */
 int emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *limits,
                 const emtraj_plan_move_t *move, int profile, const emtraj_plan_options_t *opt,
+                emtraj_plan_workspace_t *ws,
                 emtraj_plan_arc_t *arcs, uint32_t capacity, emtraj_plan_result_t *res);
 
 /* t_min, s, of a rest-to-rest move of length |distance| (0 without limits). */

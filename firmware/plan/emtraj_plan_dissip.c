@@ -39,10 +39,11 @@
  * are tried when nothing beats the regenerative profile.  The cheapest member wins; members
  * within TIE_REL of it tie, and the one with the fewest arcs is taken.
  *
- * Memory.  No heap, no globals: everything is in fixed arrays on the stack.  A member has at
- * most MEMBER_ARCS arcs before splitting (an optimal arc spans ceil(k d / 600) pieces, and the
- * optimal arcs of a member together last at most tf, lambda tf <= 2e4: at most 37 pieces, plus
- * a dozen polynomial pieces); a member that would need more is infeasible.  The candidates keep
+ * Memory.  No heap, no globals: the fixed arrays (scratch_t) are in the caller's workspace,
+ * the rest on the stack.  A member has at most MEMBER_ARCS arcs before splitting (an optimal arc
+ * spans ceil(k d / 600) pieces, and the optimal arcs of a member together last at most tf,
+ * lambda tf <= 2e4: at most 37 pieces, plus a dozen polynomial pieces); a member that would
+ * need more is infeasible.  The candidates keep
  * their unknowns and free lengths, not their arcs: the winner (and the few members whose arcs
  * the family rules read) is rebuilt from them, which gives the same arcs to the bit (the build
  * is deterministic).  A family's solved-member table holds SOLVED_CAP members (past that the
@@ -119,6 +120,8 @@ static const double FRACS[12] = {0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0
 #define SOLVED_CAP 768
 /* Memoised energies of one line descent (16 bytes each; the most seen is 208). */
 #define DESCENT_MEMO 256
+/* Anchors of one family (48 bytes each): one per start, and one per direct anchor. */
+#define MAX_ANCHORS 24
 /* Solved lengths of a member with one free length (32 bytes each). */
 #define FREE_CAP 160
 /* Candidates (members that won their family) and the distinct reasons collected. */
@@ -264,6 +267,31 @@ typedef struct {
     size_t n, cap, next; /* next: the slot overwritten once full */
 } solved_tab_t;
 
+/* A line descent's memoised energies. */
+typedef double (*line_fn)(double t, void *ctx);
+
+typedef struct {
+    line_fn f;
+    void *ctx;
+    double x[DESCENT_MEMO], e[DESCENT_MEMO];
+    size_t n;
+} memo_t;
+
+/* A family's anchor: a member solved at a start of the search. */
+typedef struct {
+    double params[2];
+    double e;
+    double x[3];
+} anchor_t;
+
+/* The search's buffers in the caller's workspace, shared by every family (one family is
+ * solved at a time, and one line descent runs at a time inside it). */
+typedef struct {
+    solved_t *solved;  /* SOLVED_CAP */
+    anchor_t *anchors; /* MAX_ANCHORS */
+    memo_t *memo;
+} family_bufs_t;
+
 typedef struct {
     const ep_dsolver_t *s;
     int prefix, suffix;
@@ -272,6 +300,7 @@ typedef struct {
     int by_sigma;        /* the first free length: sigma, or T_b */
     double last_T_b;     /* s, tf - t after the prefix of the last build */
     ep_arcs_t sink;      /* the member's arcs */
+    family_bufs_t bufs;  /* the continuation table, the anchors, the descent's memo */
     /* the cheapest member (Family.members' minimum) */
     int have_best;
     double best_e, best_params[2], best_x[3], best_T_b;
@@ -542,15 +571,6 @@ static double cost_eval(cost_t *c, const double *params_in)
 
 /* ---- the line and plane descents --------------------------------------------------------- */
 
-typedef double (*line_fn)(double t, void *ctx);
-
-typedef struct {
-    line_fn f;
-    void *ctx;
-    double x[DESCENT_MEMO], e[DESCENT_MEMO];
-    size_t n;
-} memo_t;
-
 static double memo_f(memo_t *m, double x)
 {
     size_t i;
@@ -594,20 +614,19 @@ static double clip(double x, double lo, double hi)
     return py_min(py_max(x, lo), hi);
 }
 
-/* dissip._descend: the cheapest (x, e) along one line from x0 (energy e0); nonzero when no
- * neighbour follows from x0. */
-static int descend(line_fn fn, void *ctx, double x0, double e0, double lo, double hi,
-                   double scale, double *x_out, double *e_out)
+/* dissip._descend: the cheapest (x, e) along one line from x0 (energy e0), its energies
+ * memoised in m; nonzero when no neighbour follows from x0. */
+static int descend(memo_t *m, line_fn fn, void *ctx, double x0, double e0, double lo,
+                   double hi, double scale, double *x_out, double *e_out)
 {
-    memo_t m;
     const double tol = LENGTH_XTOL * scale;
     double xp = x0, hp = 0.0, xm = x0, hm = 0.0, a, b, y = x0;
     int side;
-    m.f = fn;
-    m.ctx = ctx;
-    m.x[0] = x0;
-    m.e[0] = e0;
-    m.n = 1;
+    m->f = fn;
+    m->ctx = ctx;
+    m->x[0] = x0;
+    m->e[0] = e0;
+    m->n = 1;
     for (side = 0; side < 2; ++side) { /* first_member(+1), first_member(-1) */
         const double d = side == 0 ? 1.0 : -1.0;
         double step = DESCENT_STEP * scale, xr = x0, hr = 0.0;
@@ -615,7 +634,7 @@ static int descend(line_fn fn, void *ctx, double x0, double e0, double lo, doubl
             const double x = clip(x0 + d * step, lo, hi);
             if (x == x0)
                 break;
-            if (isfinite(memo_f(&m, x))) {
+            if (isfinite(memo_f(m, x))) {
                 xr = x;
                 hr = step;
                 break;
@@ -632,33 +651,33 @@ static int descend(line_fn fn, void *ctx, double x0, double e0, double lo, doubl
     }
     if (xp == x0 && xm == x0)
         return 1;
-    if (memo_f(&m, xp) >= e0 && memo_f(&m, xm) >= e0) {
+    if (memo_f(m, xp) >= e0 && memo_f(m, xm) >= e0) {
         a = xm;
         b = xp;
     } else {
-        const int up = memo_f(&m, xp) < memo_f(&m, xm);
+        const int up = memo_f(m, xp) < memo_f(m, xm);
         const double d = up ? 1.0 : -1.0;
         double x = up ? xp : xm, step = up ? hp : hm, ex;
         a = x0;
-        ex = memo_f(&m, x);
+        ex = memo_f(m, x);
         for (;;) {
             step = py_min(2.0 * step, DESCENT_STEP_MAX * scale);
             for (;;) {
                 y = clip(x + d * step, lo, hi);
-                if (y == x || isfinite(memo_f(&m, y)) || step < tol)
+                if (y == x || isfinite(memo_f(m, y)) || step < tol)
                     break;
                 step *= 0.5;
             }
-            if (y == x || !isfinite(memo_f(&m, y))) {
+            if (y == x || !isfinite(memo_f(m, y))) {
                 *x_out = x; /* at the bound, or the family's end */
                 *e_out = ex;
                 return 0;
             }
-            if (memo_f(&m, y) >= ex)
+            if (memo_f(m, y) >= ex)
                 break;
             a = x;
             x = y;
-            ex = memo_f(&m, y);
+            ex = memo_f(m, y);
         }
         if (d > 0) {
             b = y;
@@ -670,13 +689,13 @@ static int descend(line_fn fn, void *ctx, double x0, double e0, double lo, doubl
     if (!(b - a <= tol)) {
         descend_pen_t p;
         double e_best;
-        p.m = &m;
-        memo_best(&m, &p.x_best, &e_best);
+        p.m = m;
+        memo_best(m, &p.x_best, &e_best);
         p.big = PENALTY_FACTOR * e0 + PENALTY_FLOOR;
         p.scale = scale;
         (void)ep_brent_min(descend_penalised, &p, a, b, tol, BOUNDED_MAXITER, NULL);
     }
-    memo_best(&m, x_out, e_out);
+    memo_best(m, x_out, e_out);
     return 0;
 }
 
@@ -714,7 +733,8 @@ static int descend_line(cost_t *walk, const double p[2], double e, const double 
     l.p[1] = p[1];
     l.d[0] = d[0];
     l.d[1] = d[1];
-    if (descend(line_cost, &l, 0.0, e, py_min(lo, 0.0), py_max(hi, 0.0), scale, &t, &e_t))
+    if (descend(walk->f->bufs.memo, line_cost, &l, 0.0, e, py_min(lo, 0.0), py_max(hi, 0.0),
+                scale, &t, &e_t))
         return 1;
     q[0] = p[0] + t * d[0];
     q[1] = p[1] + t * d[1];
@@ -769,12 +789,6 @@ static int descend_plane(cost_t *walk, const double p0[2], double e0, const doub
 
 /* ---- Family.minimise (Eq. 48) --------------------------------------------------------------- */
 
-typedef struct {
-    double params[2];
-    double e;
-    double x[3];
-} anchor_t;
-
 /* An anchor solved in T_b directly: the braking time and the guess of the unknowns. */
 typedef struct {
     double T_b;
@@ -814,13 +828,12 @@ static int minimise(family_t *f, const double *cold, const double (*starts)[2], 
 {
     const ep_dsolver_t *s = f->s;
     const double tf = s->tf;
-    solved_t tab[SOLVED_CAP];
     solved_tab_t solved;
     cost_t cost;
-    anchor_t anchors[24];
+    anchor_t *const anchors = f->bufs.anchors;
     size_t na = 0, i, ia;
     pen_ctx_t pen;
-    solved.tab = tab;
+    solved.tab = f->bufs.solved;
     solved.n = solved.next = 0;
     solved.cap = SOLVED_CAP;
     f->have_best = 0;
@@ -832,7 +845,7 @@ static int minimise(family_t *f, const double *cold, const double (*starts)[2], 
     cost.thorough = 1;
     for (i = 0; i < nstarts; ++i) {
         const double e = cost_eval(&cost, starts[i]);
-        if (isfinite(e) && na < 24) {
+        if (isfinite(e) && na < MAX_ANCHORS) {
             anchor_t *a = &anchors[na++];
             a->params[0] = by_braking_time ? f->last_T_b : starts[i][0];
             a->params[1] = f->np == 2 ? starts[i][1] : 0.0;
@@ -854,7 +867,7 @@ static int minimise(family_t *f, const double *cold, const double (*starts)[2], 
                 continue;
             solved_put(&solved, params, f->np, x, f->nx);
             e = cost_eval(&cost, params);
-            if (isfinite(e) && na < 24) {
+            if (isfinite(e) && na < MAX_ANCHORS) {
                 anchor_t *a = &anchors[na++];
                 memcpy(a->params, params, sizeof params);
                 a->e = e;
@@ -899,9 +912,10 @@ static int minimise(family_t *f, const double *cold, const double (*starts)[2], 
 }
 
 static void family_init(family_t *f, const ep_dsolver_t *s, int prefix, int suffix,
-                        ep_arc_t *buf)
+                        ep_arc_t *buf, const family_bufs_t *bufs)
 {
     memset(f, 0, sizeof *f);
+    f->bufs = *bufs;
     f->s = s;
     f->prefix = prefix;
     f->suffix = suffix;
@@ -1377,10 +1391,19 @@ static size_t sorted_unique(double *v, size_t n)
     return m;
 }
 
-/* The fixed-size scratch of _families, kept out of its frame's locals for clarity. */
+/* The search's scratch, in the caller's workspace (ep_dissip_workspace_t). */
 typedef struct {
-    ep_arc_t arcs[MEMBER_ARCS]; /* the member being solved or rebuilt (one at a time) */
+    ep_arc_t arcs[MEMBER_ARCS];    /* the member being solved or rebuilt (one at a time) */
+    solved_t solved[SOLVED_CAP];   /* the family's continuation table */
+    anchor_t anchors[MAX_ANCHORS]; /* the family's anchors */
+    memo_t memo;                   /* the line descent's energies */
+    cands_t cands;                 /* the members that won their family */
+    free_t free_member;            /* a member with one free length */
 } scratch_t;
+
+/* The scratch fits the workspace (a negative array size otherwise: C99 has no
+ * _Static_assert). */
+typedef char ep_dissip_workspace_fits[sizeof(scratch_t) <= sizeof(ep_dissip_workspace_t) ? 1 : -1];
 
 static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baseline, cands_t *C,
                      scratch_t *sc)
@@ -1392,10 +1415,14 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
     double ts0, c0, tc0, v_ds = 0.0, tj = 0.0, tp = 0.0, ta = 0.0, arc_j0 = 0.0;
     int have_arc_j0 = 0;
     ep_arcs_t other;
-    free_t fm;
+    free_t *const fm = &sc->free_member;
     family_t fam;
+    family_bufs_t bufs;
     double starts[18][2];
 
+    bufs.solved = sc->solved;
+    bufs.anchors = sc->anchors;
+    bufs.memo = &sc->memo;
     sink_init(&other, sc->arcs, MEMBER_ARCS);
     ts0 = ep_ds_start_guess(s, rg);
     c0 = rg->h > 0.0 ? rg->h : 0.25 * tf; /* the regen arc: a = 0 at its centre */
@@ -1465,7 +1492,7 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
                 ++ng;
             ramp_members(C, s, (const double(*)[2])g, ng, 0, &other);
         }
-        ramp_cruise_member(C, s, &fm, &other);
+        ramp_cruise_member(C, s, fm, &other);
         if (isfinite(vl)) {
             const double ta_v = ep_accel_phase_time(vl, al, jl);
             const double tv = py_max(tf - 2.0 * ta_v, 0.0); /* room for a coast */
@@ -1496,18 +1523,18 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
             rg3.g[i][0] = f * v_ds / a_c;
             rg3.g[i][1] = (1.0 - f * v_ds / a_c / tf) * 0.8 * tf;
         }
-        rise_short_member(C, s, &fm, &rg3, EP_RISE_SHORT_CRUISE, &other);
+        rise_short_member(C, s, fm, &rg3, EP_RISE_SHORT_CRUISE, &other);
         ride = py_min(1.0 / s->mu2, 0.05 * tf); /* a few time constants of the short */
         rg3.n = 3; /* the rise over a third to half of tf, then the stop */
         rg3.g[0][0] = 0.4 * tf;
         rg3.g[1][0] = 0.3 * tf;
         rg3.g[2][0] = 0.2 * tf;
         rg3.g[0][1] = rg3.g[1][1] = rg3.g[2][1] = ride;
-        rise_short_member(C, s, &fm, &rg3, EP_RISE_SHORT_NO_CRUISE, &other);
+        rise_short_member(C, s, fm, &rg3, EP_RISE_SHORT_NO_CRUISE, &other);
         rg3.g[0][0] = 0.6 * tf; /* a cruise at vlim over most of what is left */
         rg3.g[1][0] = 0.4 * tf;
         rg3.g[2][0] = 0.2 * tf;
-        rise_short_member(C, s, &fm, &rg3, EP_RISE_SHORT_AT_VLIM, &other);
+        rise_short_member(C, s, fm, &rg3, EP_RISE_SHORT_AT_VLIM, &other);
         if (isfinite(vl) && !unlimited) {
             const double t_stop = ep_accel_phase_time(vl, al, jl); /* from vlim */
             const double g[5][2] = {{tj + tp, 1.0 * ta}, {tj + tp, 0.5 * ta},
@@ -1518,8 +1545,8 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
                             &other);
             fg.n = 3;
             memcpy(fg.g, g + 2, sizeof fg.g);
-            free_init(&fm, s, ep_ds_build_driven_arc_rise, 2, 1, fixed_guesses, &fg, &other);
-            free_length_member(C, &fm, c_starts, 4, 0.0, tf, tf, "driven-arc-rise/brake");
+            free_init(fm, s, ep_ds_build_driven_arc_rise, 2, 1, fixed_guesses, &fg, &other);
+            free_length_member(C, fm, c_starts, 4, 0.0, tf, tf, "driven-arc-rise/brake");
         }
     }
     for (ip = 0; ip < npre; ++ip) {
@@ -1543,7 +1570,7 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
                 starts[i][0] = FRACS[i] * tf;
                 starts[i][1] = 0.0;
             }
-            family_init(&fam, s, p->prefix, EP_SUFFIX_BRAKE, sc->arcs);
+            family_init(&fam, s, p->prefix, EP_SUFFIX_BRAKE, sc->arcs, &bufs);
             if (run_family(C, &fam, p->guess, (const double(*)[2])starts, 12, 1, p->direct,
                            p->ndirect, &fam.sink) == 0) {
                 const double e = fam.best_e;
@@ -1601,7 +1628,7 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
             starts[nst++][1] = s2_short;
         }
         for (ic = 0; ic < ncold; ++ic) {
-            family_init(&fam, s, p->prefix, EP_SUFFIX_SHORT, sc->arcs);
+            family_init(&fam, s, p->prefix, EP_SUFFIX_SHORT, sc->arcs, &bufs);
             if (run_family(C, &fam, colds[ic], (const double(*)[2])starts, nst, 0, NULL, 0,
                            &fam.sink) == 0)
                 break;
@@ -1617,7 +1644,7 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
                 d[i].guess[1] = pre[ip].guess[1];
                 d[i].guess[2] = 0.0;
             }
-            family_init(&fam, s, pre[ip].prefix, EP_SUFFIX_BRAKE, sc->arcs);
+            family_init(&fam, s, pre[ip].prefix, EP_SUFFIX_BRAKE, sc->arcs, &bufs);
             (void)run_family(C, &fam, pre[ip].guess, NULL, 0, 1, d, 3, &fam.sink);
         }
     }
@@ -1638,7 +1665,7 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
                 g[0] = pre[ip].guess[0];
                 g[1] = pre[ip].guess[1];
                 g[2] = py_max(0.5 * tf - ts0, 0.05 * tf);
-                family_init(&fam, s, pre[ip].prefix, EP_SUFFIX_ARC2, sc->arcs);
+                family_init(&fam, s, pre[ip].prefix, EP_SUFFIX_ARC2, sc->arcs, &bufs);
                 (void)run_family(C, &fam, g, (const double(*)[2])starts, 12, 1, NULL, 0,
                                  &fam.sink);
             }
@@ -1664,11 +1691,12 @@ static void case_name(const ep_arc_t *arcs, size_t n, double vlim, char *out, si
 
 int ep_plan_dissipative(const emtraj_plan_motor_t *m_frame, const emtraj_plan_limits_t *lim,
                         double D, double tf, const ep_regen_sol_t *regen, double e_baseline,
-                        ep_out_t *out, char *reason, size_t cap)
+                        ep_dissip_workspace_t *ws, ep_out_t *out, char *reason,
+                        size_t cap)
 {
     ep_dsolver_t s;
-    cands_t C;
-    scratch_t sc;
+    scratch_t *const sc = (scratch_t *)ws->bytes;
+    cands_t *const C = &sc->cands;
     ep_arcs_t sink;
     size_t i, best = 0, w = 0;
     double e_min;
@@ -1677,28 +1705,28 @@ int ep_plan_dissipative(const emtraj_plan_motor_t *m_frame, const emtraj_plan_li
     out->family[0] = '\0';
     out->case_name[0] = '\0';
     ep_dsolver_init(&s, m_frame, lim, D, tf);
-    C.n = 0;
-    C.nwhy = 0;
-    families(&s, regen, e_baseline, &C, &sc);
-    if (C.n == 0) {
+    C->n = 0;
+    C->nwhy = 0;
+    families(&s, regen, e_baseline, C, sc);
+    if (C->n == 0) {
         size_t len = 0;
         if (cap > 0)
             reason[0] = '\0';
-        for (i = 0; i < C.nwhy && len + 1 < cap; ++i)
-            len += (size_t)snprintf(reason + len, cap - len, "%s%s", i ? "; " : "", C.why[i]);
+        for (i = 0; i < C->nwhy && len + 1 < cap; ++i)
+            len += (size_t)snprintf(reason + len, cap - len, "%s%s", i ? "; " : "", C->why[i]);
         return EMTRAJ_PLAN_E_NO_MEMBER;
     }
     /* the cheapest member; among members equal to rounding the one with the fewest arcs */
-    e_min = C.c[0].e;
-    for (i = 1; i < C.n; ++i)
-        e_min = py_min(e_min, C.c[i].e);
-    for (i = 0, best = C.n; i < C.n; ++i)
-        if (C.c[i].e <= e_min + TIE_REL * fabs(e_min)
-            && (best == C.n || C.c[i].narcs < C.c[best].narcs))
+    e_min = C->c[0].e;
+    for (i = 1; i < C->n; ++i)
+        e_min = py_min(e_min, C->c[i].e);
+    for (i = 0, best = C->n; i < C->n; ++i)
+        if (C->c[i].e <= e_min + TIE_REL * fabs(e_min)
+            && (best == C->n || C->c[i].narcs < C->c[best].narcs))
             best = i;
-    sink_init(&sink, sc.arcs, MEMBER_ARCS);
-    if (cand_rebuild(&s, &C.c[best], &sink)) {
-        snprintf(reason, cap, "the dissipative member %s does not rebuild", C.c[best].name);
+    sink_init(&sink, sc->arcs, MEMBER_ARCS);
+    if (cand_rebuild(&s, &C->c[best], &sink)) {
+        snprintf(reason, cap, "the dissipative member %s does not rebuild", C->c[best].name);
         return EMTRAJ_PLAN_E_INVALID;
     }
     for (i = 0; i < sink.n && w < out->cap; ++i) /* the zero-length arcs dropped */
@@ -1720,7 +1748,7 @@ int ep_plan_dissipative(const emtraj_plan_motor_t *m_frame, const emtraj_plan_li
         }
     }
     out->n = w;
-    snprintf(out->family, sizeof out->family, "%s", C.c[best].name);
+    snprintf(out->family, sizeof out->family, "%s", C->c[best].name);
     case_name(out->arcs, w, lim->velocity, out->case_name, sizeof out->case_name);
     return EMTRAJ_PLAN_OK;
 }

@@ -215,13 +215,23 @@ double ep_powell(ep_fnv f, void *ctx, int n, double *x, const double *lo, const 
 
 /* ---- the search (emtraj_plan_dissip.c) ------------------------------------------------------ */
 
+/* The search's scratch, bytes: the member being built, the continuation table of solved
+ * members, the anchors, a line descent's memo, the candidates and the member with one free
+ * length (emtraj_plan_dissip.c's scratch_t, which is checked at compile time to fit). */
+#define EP_DISSIP_WORKSPACE_BYTES 52568
+typedef union {
+    unsigned char bytes[EP_DISSIP_WORKSPACE_BYTES];
+    double align_;
+} ep_dissip_workspace_t;
+
 /* The dissipative planner (dissip.plan_dissipative) for a move-frame motor, D > 0, given the
  * regenerative plan of the same move (its solution, and its energy without regeneration, the
- * baseline to beat).  Writes the winning member's arcs (move frame, unsplit) to out, its
- * family to out->family, its case to out->case_name; returns EMTRAJ_PLAN_OK, or
- * EMTRAJ_PLAN_E_NO_MEMBER with the reasons (each once) in `reason` (the caller falls back). */
+ * baseline to beat), with the scratch ws (uninitialised; nothing is kept in it between calls).
+ * Writes the winning member's arcs (move frame, unsplit) to out, its family to out->family,
+ * its case to out->case_name; returns EMTRAJ_PLAN_OK, or EMTRAJ_PLAN_E_NO_MEMBER with the
+ * reasons (each once) in `reason` (the caller falls back). */
 int ep_plan_dissipative(const emtraj_plan_motor_t *m_frame, const emtraj_plan_limits_t *lim,
                         double D, double tf, const ep_regen_sol_t *regen, double e_baseline,
-                        ep_out_t *out, char *reason, size_t cap);
+                        ep_dissip_workspace_t *ws, ep_out_t *out, char *reason, size_t cap);
 
 #endif /* EMTRAJ_PLAN_DISSIP_H */

@@ -533,74 +533,83 @@ static emtraj_plan_arc_t table[EMTRAJ_PLAN_MAX_ARCS];
 
 static void test_plan_input_errors(void **state)
 {
+    emtraj_plan_workspace_t ws; /* the planner's scratch */
     emtraj_plan_motor_t m = lab_motor();
     const emtraj_plan_limits_t lim = limits(130.0, 350.0, 8000.0);
     const emtraj_plan_move_t mv = move_of(0.0, 230.0, 2.3);
     emtraj_plan_result_t res;
     (void)state;
     m.inertia = NAN;
-    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_DOUBLE_S, NULL, table,
+    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_DOUBLE_S, NULL, &ws, table,
                                  EMTRAJ_PLAN_MAX_ARCS, &res), EMTRAJ_PLAN_E_INPUT);
     assert_string_equal(res.reason, "[motor] inertia must be finite, not nan");
     m = lab_motor();
     m.resistance = -1.0;
-    emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_DOUBLE_S, NULL, table, EMTRAJ_PLAN_MAX_ARCS, &res);
+    emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_DOUBLE_S, NULL, &ws, table, EMTRAJ_PLAN_MAX_ARCS, &res);
     assert_int_equal(res.status, EMTRAJ_PLAN_E_INPUT);
     assert_string_equal(res.reason, "[motor] resistance must be positive, not -1");
     m = lab_motor();
     emtraj_plan(&m, &(emtraj_plan_limits_t){130.0, NAN, 8000.0}, &mv, EMTRAJ_PROFILE_DOUBLE_S,
-                NULL, table, EMTRAJ_PLAN_MAX_ARCS, &res);
+                NULL, &ws, table, EMTRAJ_PLAN_MAX_ARCS, &res);
     assert_int_equal(res.status, EMTRAJ_PLAN_E_INPUT);
     assert_non_null(strstr(res.reason, "[limits] acceleration"));
     emtraj_plan(&m, &lim, &(emtraj_plan_move_t){0.0, 1.0, 0.0}, EMTRAJ_PROFILE_DOUBLE_S, NULL,
-                table, EMTRAJ_PLAN_MAX_ARCS, &res);
+                &ws, table, EMTRAJ_PLAN_MAX_ARCS, &res);
     assert_string_equal(res.reason, "[move] duration must be positive, not 0");
-    assert_int_equal(emtraj_plan(&m, &lim, &mv, 9, NULL, table, EMTRAJ_PLAN_MAX_ARCS, &res),
+    assert_int_equal(emtraj_plan(&m, &lim, &mv, 9, NULL, &ws, table, EMTRAJ_PLAN_MAX_ARCS, &res),
                      EMTRAJ_PLAN_E_INPUT);
     assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_TRAPEZOID,
-                                 &(emtraj_plan_options_t){0.7}, table, EMTRAJ_PLAN_MAX_ARCS, &res),
+                                 &(emtraj_plan_options_t){0.7}, &ws, table, EMTRAJ_PLAN_MAX_ARCS,
+                                 &res),
                      EMTRAJ_PLAN_E_INPUT);
     assert_string_equal(res.reason, "trapezoid acceleration ratio tau_a must be in (0, 0.5], not 0.7");
-    assert_int_equal(emtraj_plan(NULL, &lim, &mv, 0, NULL, table, 1, &res), EMTRAJ_PLAN_E_INPUT);
-    assert_int_equal(emtraj_plan(&m, &lim, &mv, 0, NULL, table, 1, NULL), EMTRAJ_PLAN_E_INPUT);
+    assert_int_equal(emtraj_plan(NULL, &lim, &mv, 0, NULL, &ws, table, 1, &res), EMTRAJ_PLAN_E_INPUT);
+    assert_int_equal(emtraj_plan(&m, &lim, &mv, 0, NULL, &ws, table, 1, NULL), EMTRAJ_PLAN_E_INPUT);
+    /* no workspace: refused with the reason, whatever the profile */
+    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_DISSIPATIVE, NULL, NULL, table,
+                                 EMTRAJ_PLAN_MAX_ARCS, &res),
+                     EMTRAJ_PLAN_E_INPUT);
+    assert_int_equal(res.status, EMTRAJ_PLAN_E_INPUT);
+    assert_non_null(strstr(res.reason, "a NULL workspace"));
 }
 
 static void test_plan_refusals(void **state)
 {
+    emtraj_plan_workspace_t ws; /* the planner's scratch */
     emtraj_plan_motor_t m = lab_motor();
     const emtraj_plan_limits_t lim = limits(130.0, 350.0, 8000.0);
     emtraj_plan_result_t res;
     (void)state;
     /* at t_min: infeasible, t_min filled, Python's message */
     emtraj_plan(&m, &lim, &(emtraj_plan_move_t){0.0, 230.0, 1.0}, EMTRAJ_PROFILE_REGENERATIVE,
-                NULL, table, EMTRAJ_PLAN_MAX_ARCS, &res);
+                NULL, &ws, table, EMTRAJ_PLAN_MAX_ARCS, &res);
     assert_int_equal(res.status, EMTRAJ_PLAN_E_INFEASIBLE);
     assert_close(res.tmin, 230.0 / 130.0 + 130.0 / 350.0 + 350.0 / 8000.0, 1e-14);
     assert_string_equal(res.reason, "move duration 1 s is at or below t_min = 2.18441 s for a move "
                                     "of 230 rad under the limits (velocity 130, acceleration 350, "
                                     "jerk 8000)");
     emtraj_plan(&m, &(emtraj_plan_limits_t){INFINITY, INFINITY, INFINITY},
-                &(emtraj_plan_move_t){0.0, 1.0, 1.0}, EMTRAJ_PROFILE_DOUBLE_S, NULL, table,
+                &(emtraj_plan_move_t){0.0, 1.0, 1.0}, EMTRAJ_PROFILE_DOUBLE_S, NULL, &ws, table,
                 EMTRAJ_PLAN_MAX_ARCS, &res);
     assert_int_equal(res.status, EMTRAJ_PLAN_E_INFEASIBLE);
     assert_string_equal(res.reason, "a double-S profile needs an acceleration or a jerk limit");
     /* capacity: the double-S has 7 arcs */
     assert_int_equal(emtraj_plan(&m, &lim, &(emtraj_plan_move_t){0.0, 230.0, 2.3},
-                                 EMTRAJ_PROFILE_DOUBLE_S, NULL, table, 6, &res),
+                                 EMTRAJ_PROFILE_DOUBLE_S, NULL, &ws, table, 6, &res),
                      EMTRAJ_PLAN_E_CAPACITY);
     assert_int_equal(res.n_arcs, 0);
     /* lambda tf beyond 2e4 */
     m.viscous_friction = 1.0;
     assert_int_equal(emtraj_plan(&m, &(emtraj_plan_limits_t){INFINITY, INFINITY, INFINITY},
                                  &(emtraj_plan_move_t){0.0, 1.0, 10.0},
-                                 EMTRAJ_PROFILE_REGENERATIVE, NULL, table,
+                                 EMTRAJ_PROFILE_REGENERATIVE, NULL, &ws, table,
                                  EMTRAJ_PLAN_MAX_ARCS, &res),
                      EMTRAJ_PLAN_E_RANGE);
     assert_non_null(strstr(res.reason, "exceeds 20000: viscous losses dominate"));
     assert_non_null(strstr(res.reason, "check [motor] viscous_friction"));
     m = lab_motor();
     assert_int_equal(emtraj_plan(&m, &lim, &(emtraj_plan_move_t){0.0, 230.0, 2.3},
-                                 EMTRAJ_PROFILE_DISSIPATIVE, NULL, table, EMTRAJ_PLAN_MAX_ARCS,
+                                 EMTRAJ_PROFILE_DISSIPATIVE, NULL, &ws, table, EMTRAJ_PLAN_MAX_ARCS,
                                  &res),
                      EMTRAJ_PLAN_OK);
     assert_string_equal(res.planner, "dissipative");
@@ -609,13 +618,14 @@ static void test_plan_refusals(void **state)
 
 static void test_plan_hold(void **state)
 {
+    emtraj_plan_workspace_t ws; /* the planner's scratch */
     emtraj_plan_motor_t m = lab_motor();
     emtraj_plan_result_t res;
     (void)state;
     m.gravity_torque = 5e-5;
     assert_int_equal(emtraj_plan(&m, &(emtraj_plan_limits_t){1.0, 1.0, 1.0},
                                  &(emtraj_plan_move_t){2.0, 2.0, 3.0}, EMTRAJ_PROFILE_REGENERATIVE,
-                                 NULL, table, EMTRAJ_PLAN_MAX_ARCS, &res),
+                                 NULL, &ws, table, EMTRAJ_PLAN_MAX_ARCS, &res),
                      EMTRAJ_PLAN_OK);
     assert_int_equal(res.n_arcs, 1);
     assert_int_equal(table[0].kind, EMTRAJ_PLAN_ARC_HOLD);
@@ -630,6 +640,7 @@ static void test_plan_hold(void **state)
 /* The baselines through the entry point: world arcs, strings, energies against Simpson. */
 static void test_plan_baselines(void **state)
 {
+    emtraj_plan_workspace_t ws; /* the planner's scratch */
     emtraj_plan_motor_t m = lab_motor();
     const emtraj_plan_limits_t lim = limits(130.0, 350.0, 8000.0);
     const emtraj_plan_move_t fwd = move_of(1.0, 231.0, 2.3), back = move_of(231.0, 1.0, 2.3);
@@ -637,7 +648,7 @@ static void test_plan_baselines(void **state)
     double ref = 0.0, ref_p = 0.0;
     uint32_t i;
     (void)state;
-    assert_int_equal(emtraj_plan(&m, &lim, &fwd, EMTRAJ_PROFILE_DOUBLE_S, NULL, table,
+    assert_int_equal(emtraj_plan(&m, &lim, &fwd, EMTRAJ_PROFILE_DOUBLE_S, NULL, &ws, table,
                                  EMTRAJ_PLAN_MAX_ARCS, &res), EMTRAJ_PLAN_OK);
     assert_int_equal(res.n_arcs, 7);
     assert_string_equal(res.planner, "double-s");
@@ -654,7 +665,7 @@ static void test_plan_baselines(void **state)
     assert_rel(res.energy_regen, ref, 1e-10);
     assert_rel(res.energy_no_regen, ref_p, 1e-10);
     /* the same move backwards: the same energies (no gravity) */
-    emtraj_plan(&m, &lim, &back, EMTRAJ_PROFILE_DOUBLE_S, NULL, table, EMTRAJ_PLAN_MAX_ARCS, &rb);
+    emtraj_plan(&m, &lim, &back, EMTRAJ_PROFILE_DOUBLE_S, NULL, &ws, table, EMTRAJ_PLAN_MAX_ARCS, &rb);
     assert_int_equal(rb.status, EMTRAJ_PLAN_OK);
     assert_rel(rb.energy_regen, res.energy_regen, 1e-14);
     {
@@ -666,7 +677,7 @@ static void test_plan_baselines(void **state)
     }
     assert_true(table[2].v < 0.0);
     /* the trapezoid ignores the limits, but not t_min */
-    assert_int_equal(emtraj_plan(&m, &lim, &fwd, EMTRAJ_PROFILE_TRAPEZOID, NULL, table,
+    assert_int_equal(emtraj_plan(&m, &lim, &fwd, EMTRAJ_PROFILE_TRAPEZOID, NULL, &ws, table,
                                  EMTRAJ_PLAN_MAX_ARCS, &res), EMTRAJ_PLAN_OK);
     assert_string_equal(res.case_name, "trapezoid, tau_a = 0.2");
     assert_int_equal(res.n_arcs, 3);
@@ -674,22 +685,23 @@ static void test_plan_baselines(void **state)
     /* with gravity: up costs more than down */
     m.gravity_torque = 5e-5;
     m.constant_torque = 7.03e-5 + 5e-5;
-    emtraj_plan(&m, &lim, &fwd, EMTRAJ_PROFILE_DOUBLE_S, NULL, table, EMTRAJ_PLAN_MAX_ARCS, &res);
-    emtraj_plan(&m, &lim, &back, EMTRAJ_PROFILE_DOUBLE_S, NULL, table, EMTRAJ_PLAN_MAX_ARCS, &rb);
+    emtraj_plan(&m, &lim, &fwd, EMTRAJ_PROFILE_DOUBLE_S, NULL, &ws, table, EMTRAJ_PLAN_MAX_ARCS, &res);
+    emtraj_plan(&m, &lim, &back, EMTRAJ_PROFILE_DOUBLE_S, NULL, &ws, table, EMTRAJ_PLAN_MAX_ARCS, &rb);
     assert_true(res.energy_regen > rb.energy_regen);
 }
 
 static void test_plan_regenerative_lab(void **state)
 {
+    emtraj_plan_workspace_t ws; /* the planner's scratch */
     const emtraj_plan_motor_t m = lab_motor();
     const emtraj_plan_limits_t lim = limits(130.0, 350.0, 8000.0);
     const emtraj_plan_move_t mv = move_of(0.0, 230.0, 2.3);
     emtraj_plan_result_t res, ds;
     double er, enr;
     (void)state;
-    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_DOUBLE_S, NULL, table,
+    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_DOUBLE_S, NULL, &ws, table,
                                  EMTRAJ_PLAN_MAX_ARCS, &ds), EMTRAJ_PLAN_OK);
-    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_REGENERATIVE, NULL, table,
+    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_REGENERATIVE, NULL, &ws, table,
                                  EMTRAJ_PLAN_MAX_ARCS, &res), EMTRAJ_PLAN_OK);
     assert_string_equal(res.planner, "regenerative");
     assert_true(res.n_arcs >= 3);
@@ -707,6 +719,7 @@ static void test_plan_regenerative_lab(void **state)
  * move; a table too small for them is a capacity error. */
 static void test_plan_stiff_split(void **state)
 {
+    emtraj_plan_workspace_t ws; /* the planner's scratch */
     emtraj_plan_motor_t m;
     const emtraj_plan_limits_t lim = limits(100.0 * 3.141592653589793, 1e4, 1.5e6);
     const emtraj_plan_move_t mv = move_of(0.0, -31.4, 150.0);
@@ -719,9 +732,9 @@ static void test_plan_stiff_split(void **state)
     m.resistance = 5.0;
     m.torque_constant = 0.27;
     m.gravity_torque = 0.0;
-    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_DOUBLE_S, NULL, table,
+    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_DOUBLE_S, NULL, &ws, table,
                                  EMTRAJ_PLAN_MAX_ARCS, &ds), EMTRAJ_PLAN_OK);
-    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_REGENERATIVE, NULL, table,
+    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_REGENERATIVE, NULL, &ws, table,
                                  EMTRAJ_PLAN_MAX_ARCS, &res), EMTRAJ_PLAN_OK);
     assert_true(res.lambda * 150.0 > 8000.0);
     assert_true(res.n_arcs > 200);
@@ -731,7 +744,7 @@ static void test_plan_stiff_split(void **state)
             assert_close(table[i].t0, table[i - 1].t0 + table[i - 1].duration, 1e-12 * 150.0);
     }
     assert_true(res.energy_regen <= ds.energy_regen);
-    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_REGENERATIVE, NULL, table, 50,
+    assert_int_equal(emtraj_plan(&m, &lim, &mv, EMTRAJ_PROFILE_REGENERATIVE, NULL, &ws, table, 50,
                                  &res), EMTRAJ_PLAN_E_CAPACITY);
     assert_string_equal(res.reason, "the profile's arcs do not fit in the caller's table of 50");
 }
@@ -740,6 +753,7 @@ static void test_plan_stiff_split(void **state)
  * crash (and, under the sanitizers, no undefined behaviour). */
 static void test_plan_never_crashes(void **state)
 {
+    emtraj_plan_workspace_t ws; /* the planner's scratch */
     const double vals[] = {NAN,  -INFINITY, -1.0, 0.0,  1e-300, 1e-99, 1e-12,
                            0.5,  3.0,       1e12, 1e99, 1e300,  INFINITY};
     const size_t nv = sizeof vals / sizeof vals[0];
@@ -762,7 +776,7 @@ static void test_plan_never_crashes(void **state)
                                  &mv.start, &mv.end, &mv.duration};
                 int st;
                 *f[field] = vals[i];
-                st = emtraj_plan(&m, &lim, &mv, profile, NULL, table, EMTRAJ_PLAN_MAX_ARCS, &res);
+                st = emtraj_plan(&m, &lim, &mv, profile, NULL, &ws, table, EMTRAJ_PLAN_MAX_ARCS, &res);
                 assert_int_equal(st, res.status);
                 assert_true(st >= EMTRAJ_PLAN_OK && st <= EMTRAJ_PLAN_E_UNSUPPORTED);
                 if (st != EMTRAJ_PLAN_OK) {

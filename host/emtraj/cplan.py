@@ -31,9 +31,10 @@ from .errors import ConfigError, EmtrajError, InfeasibleError, PlannerError
 from .model import Motor
 from .trajectory import Limits, Move, Trajectory, switch_times
 
-# -- the ABI of firmware/plan/emtraj_plan.h (EMTRAJ_PLAN_ABI_VERSION 2) --------------------------
-ABI_VERSION = 2
+# -- the ABI of firmware/plan/emtraj_plan.h (EMTRAJ_PLAN_ABI_VERSION 3) --------------------------
+ABI_VERSION = 3
 MAX_ARCS = 640  # EMTRAJ_PLAN_MAX_ARCS
+WORKSPACE_BYTES = 64608  # EMTRAJ_PLAN_WORKSPACE_BYTES: the planner's scratch, one per thread
 TEXT = 320  # EMTRAJ_PLAN_TEXT: bytes of the case and reason strings, with the NUL
 
 # EMTRAJ_PROFILE_*: the profile names of `Trajectory.planner`
@@ -81,6 +82,14 @@ class CArc(ctypes.Structure):
                 ("a", ctypes.c_double), ("j", ctypes.c_double), ("kind", ctypes.c_uint8)]
 
 
+class CWorkspace(ctypes.Structure):
+    """emtraj_plan_workspace_t: WORKSPACE_BYTES the C uses as its own scratch (aligned as a double)."""
+    _fields_ = [("words", ctypes.c_double * (WORKSPACE_BYTES // 8))]
+
+
+assert ctypes.sizeof(CWorkspace) == WORKSPACE_BYTES
+
+
 class CResult(ctypes.Structure):
     _fields_ = [("status", ctypes.c_int), ("n_arcs", ctypes.c_uint32), ("tmin", ctypes.c_double),
                 ("energy_regen", ctypes.c_double), ("energy_no_regen", ctypes.c_double),
@@ -116,8 +125,8 @@ class _Engine:
         try:
             lib.emtraj_plan.restype = ctypes.c_int
             lib.emtraj_plan.argtypes = [ctypes.POINTER(CMotor), ctypes.POINTER(CLimits), ctypes.POINTER(CMove),
-                                        ctypes.c_int, ctypes.POINTER(COptions), ctypes.POINTER(CArc),
-                                        ctypes.c_uint32, ctypes.POINTER(CResult)]
+                                        ctypes.c_int, ctypes.POINTER(COptions), ctypes.POINTER(CWorkspace),
+                                        ctypes.POINTER(CArc), ctypes.c_uint32, ctypes.POINTER(CResult)]
             lib.emtraj_plan_tmin.restype = ctypes.c_double
             lib.emtraj_plan_tmin.argtypes = [ctypes.c_double, ctypes.POINTER(CLimits)]
             lib.emtraj_plan_energies.restype = None
@@ -129,14 +138,15 @@ class _Engine:
         self.lib = lib
         from .codegen import ARC_KINDS  # the kind codes of emtraj_arc_t (EMTRAJ_PLAN_ARC_*)
         self.kinds = ARC_KINDS
-        self._local = threading.local()  # per-thread output buffers (the C itself is re-entrant)
+        self._local = threading.local()  # per-thread buffers and workspace (the C is re-entrant)
 
     def buffers(self):
+        """This thread's arc table, result, a byte view of the table, and the workspace."""
         loc = self._local
         if not hasattr(loc, "arcs"):
-            loc.arcs, loc.res = (CArc * MAX_ARCS)(), CResult()
+            loc.arcs, loc.res, loc.ws = (CArc * MAX_ARCS)(), CResult(), CWorkspace()
             loc.view = memoryview(loc.arcs).cast("B")
-        return loc.arcs, loc.res, loc.view
+        return loc.arcs, loc.res, loc.view, loc.ws
 
 
 FIX = ("reinstall emtraj with a C compiler present (Debian: apt-get install gcc, then "
@@ -211,12 +221,12 @@ def plan_c(motor: Motor, limits: Limits, move: Move, profile: str, tau_a: float 
     if code is None:
         raise ValueError(f"unknown profile {profile!r}")
     eng = engine()
-    arcs_buf, res, view = eng.buffers()
+    arcs_buf, res, view, ws = eng.buffers()
     cm, cl, cmv = _c_motor(motor), CLimits(limits.velocity, limits.acceleration, limits.jerk), \
         CMove(move.start, move.end, move.duration)
     opt = COptions(tau_a)
     t0 = time.perf_counter()
-    status = eng.lib.emtraj_plan(cm, cl, cmv, code, opt, arcs_buf, MAX_ARCS, res)
+    status = eng.lib.emtraj_plan(cm, cl, cmv, code, opt, ws, arcs_buf, MAX_ARCS, res)
     solve_time = time.perf_counter() - t0
     if status != STATUS_OK:
         name, exc = STATUS_ERRORS.get(status, ("unknown", PlannerError))
@@ -261,5 +271,5 @@ def energies_c(traj: Trajectory) -> tuple[float, float]:
     return er.value, en.value
 
 
-__all__ = ["ABI_VERSION", "MAX_ARCS", "PROFILE_CODES", "available", "energies_c", "engine", "library_path",
+__all__ = ["ABI_VERSION", "MAX_ARCS", "WORKSPACE_BYTES", "PROFILE_CODES", "available", "energies_c", "engine", "library_path",
            "plan_c", "tmin_c"]

@@ -131,6 +131,7 @@ typedef struct {
 } measure_t;
 
 static emtraj_plan_arc_t arcs[EMTRAJ_PLAN_MAX_ARCS]; /* the output table (not on the stack) */
+static emtraj_plan_workspace_t workspace;            /* the planner's scratch (not on the stack) */
 
 /* noinline: its frame is the reference the stack depth is measured from. */
 static __attribute__((noinline)) int measured_plan(const harness_case_t *c,
@@ -146,7 +147,7 @@ static __attribute__((noinline)) int measured_plan(const harness_case_t *c,
     }
     c0 = DUALTIMER1_VALUE;
     t0 = TIMER0_VALUE;
-    st = emtraj_plan(&c->motor, &c->limits, &c->move, c->profile, NULL, arcs,
+    st = emtraj_plan(&c->motor, &c->limits, &c->move, c->profile, NULL, &workspace, arcs,
                      EMTRAJ_PLAN_MAX_ARCS, res);
     t1 = TIMER0_VALUE;
     c1 = DUALTIMER1_VALUE;

@@ -7,9 +7,11 @@
 
 int emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *limits,
                 const emtraj_plan_move_t *move, int profile, const emtraj_plan_options_t *opt,
+                emtraj_plan_workspace_t *ws,
                 emtraj_plan_arc_t *arcs, uint32_t capacity, emtraj_plan_result_t *res)
 {
-    (void)motor, (void)limits, (void)move, (void)profile, (void)opt, (void)arcs, (void)capacity;
+    (void)motor, (void)limits, (void)move, (void)profile, (void)opt, (void)ws, (void)arcs,
+        (void)capacity;
     res->status = EMTRAJ_PLAN_E_UNSUPPORTED;
     return res->status;
 }
