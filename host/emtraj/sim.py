@@ -352,6 +352,160 @@ def simulate(axis: Axis, profile: str = "optimal", regenerative: bool | None = N
 PLOTS_UNAVAILABLE = "matplotlib is not installed (pip install 'emtraj[plots]')"
 
 
+# -- planning on the target (--on-target, --moves) ---------------------------------------------
+PLAN_PROFILE_CODES = {"regenerative": 0, "dissipative": 1, "double-s": 2, "trapezoid": 3}  # EMTRAJ_PROFILE_*
+PLAN_ARC_FIELDS = ("t0", "tmid", "duration", "k", "p", "v", "a", "j")
+
+
+def parse_moves(text: str) -> list[tuple[float, float]]:
+    """`END:DURATION,...` (rad:s) as [(end, duration)]; an EmtrajError names a bad item."""
+    moves = []
+    for item in text.split(","):
+        end, sep, dur = item.partition(":")
+        try:
+            if not sep:
+                raise ValueError
+            e, d = float(end), float(dur)
+        except ValueError:
+            raise EmtrajError(f"--moves must be END:DURATION[,END:DURATION...] (rad:s), not {item!r}") from None
+        if not (math.isfinite(e) and math.isfinite(d) and d > 0.0):
+            raise EmtrajError(f"--moves {item}: the end and the duration must be finite, the duration > 0")
+        moves.append((e, d))
+    if not 1 <= len(moves) <= 64:
+        raise EmtrajError(f"--moves holds 1 to 64 moves, not {len(moves)}")
+    return moves
+
+
+def parse_plan_log(path) -> list[dict]:
+    """The simulator's --plan_log: per move its result (floats, ints, texts) and its double arcs."""
+    plans: list[dict] = []
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            word, _, rest = line.rstrip("\n").partition(" ")
+            if word == "plan":
+                idx, *tokens = rest.split(" ")
+                kv = dict(t.split("=", 1) for t in tokens)
+                rec = {k: (int(v) if k in ("status", "plan_status", "n_arcs", "fallback") else
+                           (v if k in ("planner", "family") else float(v))) for k, v in kv.items()}
+                rec["arcs"], rec["reason"] = [], ""
+                plans.append(rec)
+            elif word == "reason":
+                plans[int(rest.split(" ", 1)[0])]["reason"] = rest.partition(" ")[2]
+            elif word == "arc":
+                idx, _, *tokens = rest.split(" ")
+                kv = dict(t.split("=", 1) for t in tokens)
+                arc = {"kind": int(kv["kind"])}
+                arc.update({k: float(kv[k]) for k in PLAN_ARC_FIELDS})
+                plans[int(idx)]["arcs"].append(arc)
+    return plans
+
+
+def simulate_on_target(axis: Axis, profile: str = "optimal", regenerative: bool | None = None,
+                       runs: int = DEFAULT_RUNS, seed: int = DEFAULT_SEED, out_dir=None, precision: str = "float",
+                       hold: float = DEFAULT_HOLD, moves: list[tuple[float, float]] | None = None,
+                       cache_dir=None, plot: bool = True) -> dict:
+    """`emtraj sim --on-target [--moves]`: the simulated firmware plans every move itself
+    (firmware/core/emtraj_move.h with firmware/plan and the model of the generated
+    emtraj_params.h), from where the axis holds, one after another in one run.
+
+    Without `moves` the sequence is the axis' own [move].  The report has the usual fields for
+    the whole run (predicted: the sum of the on-target plans' energies) and "moves": per move
+    the on-target plan (t_min, energies, family, arcs count) and the measured energies (mean
+    and std over the runs) of its own window [0, tf + hold]."""
+    from .planner import planner_name
+
+    if not (isinstance(runs, int) and 1 <= runs <= 100000):
+        raise EmtrajError(f"--runs must be an integer in [1, 100000], not {runs}")
+    if not (isinstance(seed, int) and 0 <= seed < 2 ** 63):
+        raise EmtrajError(f"--seed must be a non-negative integer below 2^63, not {seed}")
+    if not (math.isfinite(hold) and hold >= 0.0):
+        raise EmtrajError(f"hold must be a non-negative number of seconds, not {hold}")
+    planner = planner_name(axis, regenerative, profile)
+    if moves is None:
+        moves = [(axis.move.end, axis.move.duration)]
+    traj = plan(axis, regenerative, profile)  # the generated default move (gen/ must build)
+    ctrl = controller_settings(axis)
+    plant = plant_settings(axis)
+    tag = "on-target-" + planner
+    with tempfile.TemporaryDirectory(prefix="emtraj-gen-") as gen_dir:
+        generate(axis, traj, gen_dir, "coeffs")
+        exe = build_simulator(gen_dir, precision, cache_dir, on_target=True)
+    with tempfile.TemporaryDirectory(prefix="emtraj-ontarget-") as tmp:
+        plan_log = Path(tmp) / "plans.txt"
+        log_tmp = Path(tmp) / "log.csv"
+        args = sim_arguments(ctrl, plant, hold) + [
+            "--on-target", "--plan_profile", str(PLAN_PROFILE_CODES[planner]), "--plan_log", str(plan_log),
+            "--start_pos", repr(float(axis.move.start)), "--duration", repr(float(moves[0][1])),
+            "--moves", ",".join(f"{e!r}:{d!r}" for e, d in moves)]
+        rows = run_simulator(exe, args, runs, seed, log_tmp if out_dir is not None else None)
+        plans = parse_plan_log(plan_log)
+        files = {}
+        if out_dir is not None:
+            out_dir = Path(out_dir)
+            try:
+                out_dir.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise EmtrajError(f"cannot write to {out_dir}: {exc.strerror or exc}") from None
+            log_path = out_dir / f"sim_{tag}.csv"
+            replace_into(log_tmp, log_path)
+            files["log"] = str(log_path)
+    totals = [r for r in rows if r["move"] == "all"]
+    per_move = []
+    for i, (pl, (end, dur)) in enumerate(zip(plans, moves)):
+        mine = [r for r in rows if r["move"] == str(i)]
+        m_reg, s_reg = _stats(mine, "e_regen")
+        m_nrg, s_nrg = _stats(mine, "e_no_regen")
+        per_move.append({
+            "move": i + 1, "start_rad": pl["start"], "end_rad": end, "duration_s": dur, "tmin_s": pl["tmin"],
+            "planner": pl["planner"], "family": pl["family"], "fallback": bool(pl["fallback"]),
+            "n_arcs": pl["n_arcs"], "arcs": pl["arcs"],
+            "predicted": {"energy_regen_J": pl["energy_regen"], "energy_no_regen_J": pl["energy_no_regen"]},
+            "measured": {"energy_regen_J": m_reg, "energy_regen_J_std": s_reg,
+                         "energy_no_regen_J": m_nrg, "energy_no_regen_J_std": s_nrg},
+            "error_pct": {"energy_regen": _pct(m_reg, pl["energy_regen"]),
+                          "energy_no_regen": _pct(m_nrg, pl["energy_no_regen"])},
+            "tracking_rms_rad": math.sqrt(float(np.mean([r["rms_err"] ** 2 for r in mine]))),
+        })
+    p_reg = sum(m["predicted"]["energy_regen_J"] for m in per_move)
+    p_nrg = sum(m["predicted"]["energy_no_regen_J"] for m in per_move)
+    e_reg, s_reg = _stats(totals, "e_regen")
+    e_nrg, s_nrg = _stats(totals, "e_no_regen")
+    q = 2.0 * math.pi / plant.counts_per_rev
+    rms = math.sqrt(float(np.mean([r["rms_err"] ** 2 for r in totals])))
+    mx = float(max(r["max_err"] for r in totals))
+    faults = [r for r in totals if r["fault"] != "none"]
+    report = {
+        "axis": str(axis.path) if axis.path else None, "profile": profile, "planner": planner,
+        "on_target": True, "regenerative": planner == "regenerative", "drive_regenerative": axis.regenerative,
+        "runs": runs, "seed": seed, "precision": precision, "hold_s": hold,
+        "duration_s": sum(d for _, d in moves), "moves": per_move,
+        "predicted": {"energy_regen_J": p_reg, "energy_no_regen_J": p_nrg},
+        "measured": {"energy_regen_J": e_reg, "energy_regen_J_std": s_reg, "energy_no_regen_J": e_nrg,
+                     "energy_no_regen_J_std": s_nrg, "tracking_rms_rad": rms, "tracking_max_rad": mx, "runs": runs},
+        "error_pct": {"energy_regen": _pct(e_reg, p_reg), "energy_no_regen": _pct(e_nrg, p_nrg)},
+        "tracking_rms_rad": rms, "tracking_max_rad": mx,
+        "tracking_rms_counts": rms / q, "tracking_max_counts": mx / q,
+        "peak_drive_reference_V": float(max(r["peak_drive_ref"] for r in totals)),
+        "peak_motor_voltage_V": float(max(r["peak_voltage"] for r in totals)),
+        "saturated_ticks": int(max(r["saturated_ticks"] for r in totals)),
+        "faults": [{"run": r["run"], "seed": r["seed"], "fault": r["fault"], "time_s": r["fault_time"]}
+                   for r in faults],
+        "final_state": totals[0]["final_state"], "files": files,
+    }
+    if out_dir is not None:
+        if plot and "log" in files:
+            png = out_dir / f"sim_{tag}.png"
+            note = write_plot(files["log"], png, f"{planner}, planned on the target, seed {seed}")
+            if note is None:
+                files["plot"] = str(png)
+            else:
+                report["plot_skipped"] = note
+        js = out_dir / f"sim_{tag}.json"
+        files["report"] = str(js)
+        atomic_write_text(js, json.dumps(report, indent=2) + "\n")
+    return report
+
+
 def write_plot(log_path, png_path, title: str) -> str | None:
     """Position, tracking error, velocity, voltage, current and power against t; None, or why it was
     skipped.  The tracking error has a panel of its own (on a twin axis it would cover the position)."""

@@ -12,7 +12,7 @@ from ..fileio import check_output_dir
 from ..config import load_axis
 from ..errors import ConfigError
 from ..planner import PROFILES, plan
-from ..sim import DEFAULT_HOLD, DEFAULT_RUNS, DEFAULT_SEED, PRECISIONS, simulate
+from ..sim import DEFAULT_HOLD, DEFAULT_RUNS, DEFAULT_SEED, PRECISIONS, parse_moves, simulate, simulate_on_target
 
 
 def register(sub):
@@ -47,6 +47,12 @@ def register(sub):
                    help=f"s simulated after tf, inside the energy window (default {DEFAULT_HOLD:g})")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     add_allow_saturation(p)
+    p.add_argument("--on-target", dest="on_target", action="store_true",
+                   help="plan in the simulated firmware (firmware/plan inside it, the model of the generated "
+                        "emtraj_params.h), not on the host, as the Teensy's `plan` command does")
+    p.add_argument("--moves", metavar="END:DURATION,...", default=None,
+                   help="with --on-target: a sequence of moves (rad:s), each planned on the target from where the "
+                        "last one ended, in one simulation; the energy per move and in total")
     p.set_defaults(func=run)
 
 
@@ -85,6 +91,8 @@ def run(args) -> int:
             raise ConfigError("--excite runs the identification excitation: drop --profile/--regenerative/"
                               "--dissipative")
         return run_excite(args)
+    if args.on_target or args.moves is not None:
+        return run_on_target(args)
     if args.runs < 1 or args.runs > 100000:
         raise ConfigError(f"--runs must be in [1, 100000], not {args.runs}")
     if args.seed < 0:
@@ -156,6 +164,52 @@ def summary(rep) -> str:
         lines.append("wrote      " + ", ".join(rep["files"].values()))
     if rep.get("plot_skipped"):
         lines.append(f"plot skipped: {rep['plot_skipped']}")
+    return "\n".join(lines)
+
+
+def run_on_target(args) -> int:
+    """`emtraj sim AXIS --on-target [--moves END:DURATION,...]`: the firmware plans each move."""
+    if not args.on_target:
+        raise ConfigError("--moves plans on the target: add --on-target")
+    if args.runs < 1 or args.runs > 100000:
+        raise ConfigError(f"--runs must be in [1, 100000], not {args.runs}")
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be non-negative, not {args.seed}")
+    if args.regen is not None and args.profile != "optimal":
+        raise ConfigError("--regenerative/--dissipative choose the optimum: drop them with --profile "
+                          f"{args.profile}")
+    moves = parse_moves(args.moves) if args.moves is not None else None
+    axis = load_axis(args.axis)
+    _within_drive(axis, plan(axis, args.regen, args.profile), args.allow_saturation)  # the generated default
+    rep = simulate_on_target(axis, args.profile, args.regen, args.runs, args.seed, args.out, args.precision,
+                             args.hold, moves, plot=args.plot)
+    print(json.dumps(_finite(rep), indent=2, allow_nan=False) if args.json else summary_on_target(rep))
+    for f in rep["faults"]:
+        print(f"emtraj sim: run {f['run']} (seed {f['seed']}) faulted: {f['fault']} at t = {f['time_s']:.4g} s",
+              file=sys.stderr)
+    return 1 if rep["faults"] else 0
+
+
+def summary_on_target(rep) -> str:
+    """The --on-target report: one line per move (planned on the target, measured), then the total."""
+    unit, k = _energy_unit(rep)
+    lines = [f"{rep['axis']}: {rep['planner']} planned on the target, {len(rep['moves'])} move(s), "
+             f"{rep['runs']} runs from seed {rep['seed']}, core in {rep['precision']}",
+             f"move      from ->       to  tf (s)  t_min (s)  family          E pred / meas ({unit})   "
+             f"Ê pred / meas ({unit})"]
+    for m in rep["moves"]:
+        p, q = m["predicted"], m["measured"]
+        lines.append(f"{m['move']:>4}  {m['start_rad']:8.3f} -> {m['end_rad']:8.3f}  {m['duration_s']:6.4g}  "
+                     f"{m['tmin_s']:9.4f}  {m['family']:<14}  {k * p['energy_regen_J']:9.4f} "
+                     f"{k * q['energy_regen_J']:9.4f}  {k * p['energy_no_regen_J']:9.4f} {k * q['energy_no_regen_J']:9.4f}")
+    p, q, e = rep["predicted"], rep["measured"], rep["error_pct"]
+    lines.append(f"total {'':>49}  {k * p['energy_regen_J']:9.4f} {k * q['energy_regen_J']:9.4f}  "
+                 f"{k * p['energy_no_regen_J']:9.4f} {k * q['energy_no_regen_J']:9.4f}  "
+                 f"(error {_pct_text(e['energy_regen']).strip()}, {_pct_text(e['energy_no_regen']).strip()})")
+    lines.append(f"tracking   RMS {1e3 * rep['tracking_rms_rad']:.4f} mrad ({rep['tracking_rms_counts']:.2f} counts), "
+                 f"max {1e3 * rep['tracking_max_rad']:.4f} mrad; peak motor voltage {rep['peak_motor_voltage_V']:.3f} V")
+    if rep["files"]:
+        lines.append("wrote      " + ", ".join(rep["files"].values()))
     return "\n".join(lines)
 
 
