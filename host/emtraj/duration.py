@@ -246,21 +246,24 @@ def least_energy_duration(motor: Motor, limits: Limits, start: float, end: float
     planner = planner or ("regenerative" if regenerative else "dissipative")
     tm, lo, hi = duration_bounds(limits, end - start, max_duration)
     cache: dict = {}
+    errors: list = []
 
     def energy(t: float) -> float:
         t = float(t)
         if t not in cache:
             try:
                 cache[t] = plan_move(motor, limits, Move(start, end, t), planner, engine).energy(regenerative)
-            except EmtrajError:
+            except EmtrajError as exc:
                 cache[t] = math.inf
+                errors.append(str(exc))
         return cache[t]
 
     ts = geometric_durations(lo, hi, scan_points)
     es = np.array([energy(t) for t in ts])
     failed = int(np.sum(~np.isfinite(es)))
     if failed == len(es):
-        raise EmtrajError(f"the {planner} planner failed at every scanned duration in [{lo:.6g}, {hi:.6g}] s")
+        raise EmtrajError(f"the {planner} planner failed at every scanned duration in [{lo:.6g}, {hi:.6g}] s "
+                          f"({errors[-1]})")
     i = int(np.argmin(es))
     a, b = ts[max(i - 1, 0)], ts[min(i + 1, len(ts) - 1)]
     res = minimize_scalar(energy, bounds=(a, b), method="bounded",
