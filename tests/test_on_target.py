@@ -1,0 +1,115 @@
+"""Planning on the controller: `emtraj sim --on-target [--moves]` (firmware/core/emtraj_move.h
+with firmware/plan compiled into the simulated firmware).
+
+The plans the simulated firmware makes must be the host C engine's (the same code: arcs and
+energies to 1e-12 relative, in practice bit for bit), and a move planned on the target must
+track and meter as the same move planned on the host and generated into gen/ (the table is the
+same doubles rounded to float either way).  A sequence of moves starts each one where the last
+one ended.  Run time: about 25 s (two on-target builds, one host build, a few short runs).
+"""
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from emtraj.config import load_axis
+from emtraj.errors import EmtrajError
+from emtraj.planner import plan_move
+from emtraj.sim import parse_moves, simulate, simulate_on_target
+from emtraj.trajectory import Move
+
+ROOT = Path(__file__).resolve().parents[1]
+LAB = ROOT / "examples" / "lab_flywheel.toml"
+ARC_FIELDS = ("t0", "duration", "k", "p", "v", "a", "j")
+
+pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is needed")
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("sim-cache")
+
+
+def rel(a: float, b: float) -> float:
+    return abs(a - b) / max(abs(a), abs(b), 1e-300) if a != b else 0.0
+
+
+def plan_parity(axis, planner: str, move_rep: dict) -> float:
+    """Largest relative difference between an on-target plan and the host C engine's."""
+    mv = Move(move_rep["start_rad"], move_rep["end_rad"], move_rep["duration_s"])
+    host = plan_move(axis.motor, axis.limits, mv, planner, "c", axis.tau_a)
+    assert len(host.arcs) == move_rep["n_arcs"] == len(move_rep["arcs"])
+    worst = max(rel(move_rep["predicted"]["energy_regen_J"], host.info["_energy"]["regen"]),
+                rel(move_rep["predicted"]["energy_no_regen_J"], host.info["_energy"]["no_regen"]),
+                rel(move_rep["tmin_s"], host.tmin))
+    scale = max(abs(move_rep["end_rad"]), abs(move_rep["start_rad"]), 1.0)
+    for a, h in zip(move_rep["arcs"], host.arcs):
+        for f in ARC_FIELDS:
+            x, y = a[f], getattr(h, f)
+            # relative, with the move's scale as the floor for values that cross zero
+            worst = max(worst, abs(x - y) / max(abs(y), scale * 1e-12 if f == "p" else abs(y), 1e-300)
+                        if x != y else 0.0)
+        worst = max(worst, rel(a["tmid"], h.t_mid))
+        assert a["kind"] >= 0
+    assert move_rep["family"] == (host.info["family"] or "-")
+    return worst
+
+
+@pytest.mark.parametrize("regen", [True, False], ids=["regenerative", "dissipative"])
+def test_on_target_plan_and_closed_loop_equal_the_host(regen, cache):
+    axis = load_axis(LAB)
+    planner = "regenerative" if regen else "dissipative"
+    ont = simulate_on_target(axis, regenerative=regen, runs=2, seed=3, cache_dir=cache)
+    assert ont["planner"] == planner and len(ont["moves"]) == 1
+    m = ont["moves"][0]
+    assert m["start_rad"] == axis.move.start and m["end_rad"] == axis.move.end
+    assert plan_parity(axis, planner, m) <= 1e-12
+    host = simulate(axis, regenerative=regen, runs=2, seed=3, cache_dir=cache, plot=False)
+    # the prediction, the meter and the tracking: the host-planned run's
+    for key in ("energy_regen_J", "energy_no_regen_J"):
+        assert rel(ont["predicted"][key], host["predicted"][key]) <= 1e-12
+        assert rel(ont["measured"][key], host["measured"][key]) <= 1e-9
+    assert rel(ont["tracking_rms_rad"], host["tracking_rms_rad"]) <= 1e-6
+    assert not ont["faults"] and ont["final_state"] == "holding"
+
+
+def test_sequence_of_moves_planned_on_the_target(cache):
+    axis = load_axis(LAB)
+    moves = parse_moves("100:1.5,-20:2,50:1.0")
+    rep = simulate_on_target(axis, regenerative=False, runs=2, seed=1, moves=moves, cache_dir=cache)
+    assert [m["start_rad"] for m in rep["moves"]] == [axis.move.start, 100.0, -20.0]
+    assert [m["end_rad"] for m in rep["moves"]] == [100.0, -20.0, 50.0]
+    for m in rep["moves"]:
+        assert plan_parity(axis, "dissipative", m) <= 1e-12
+        # each move's own window meters close to its own prediction (Ê: the rectified noise)
+        assert abs(m["error_pct"]["energy_regen"]) < 0.5
+        assert 0.0 < m["error_pct"]["energy_no_regen"] < 3.0
+    total = sum(m["measured"]["energy_regen_J"] for m in rep["moves"])
+    assert rel(rep["measured"]["energy_regen_J"], total) <= 1e-9
+    assert rel(rep["predicted"]["energy_no_regen_J"],
+               sum(m["predicted"]["energy_no_regen_J"] for m in rep["moves"])) <= 1e-15
+    assert not rep["faults"] and rep["final_state"] == "holding"
+    assert rep["tracking_max_counts"] < 2.0
+
+
+def test_refused_move_names_its_reason(cache):
+    axis = load_axis(LAB)
+    with pytest.raises(EmtrajError, match=r"move 2 .*refused: .*t_min"):
+        simulate_on_target(axis, regenerative=True, runs=1, moves=[(50.0, 1.0), (200.0, 0.5)], cache_dir=cache)
+
+
+@pytest.mark.parametrize("text", ["100", "100:", "a:1", "100:-1", "100:1,", "1:nan"])
+def test_bad_moves_text(text):
+    with pytest.raises(EmtrajError, match="--moves"):
+        parse_moves(text)
+
+
+def test_cli_moves_needs_on_target(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "emtraj", "sim", str(LAB), "--moves", "10:1", "--out",
+                          str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 2
+    assert res.stderr.count("\n") == 1 and "--on-target" in res.stderr
