@@ -2,7 +2,9 @@
 
 Asserted: each test's measured E and E-hat within 2 % of the prediction of the identified model,
 every optimum below the trapezoid on E-hat, the identified parameters within 2 % of the plant,
-and the table, the figures and a loadable identified.toml in DIR.
+the optima within 2.5 % of the paper's measured Table 4 (the fitted displacement), the table,
+the figures and a loadable identified.toml in DIR, and the note that names the [plots] extra
+when matplotlib is missing.  The module's demo fixture takes about 15 s.
 """
 from __future__ import annotations
 
@@ -15,15 +17,21 @@ import pytest
 
 from emtraj.cli import main
 from emtraj.config import load_axis
-from emtraj.demo import TESTS, _Progress
+from emtraj.demo import PAPER_TABLE4, TESTS, _Progress
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is needed")
 
 
 @pytest.fixture(scope="module")
-def demo(tmp_path_factory):
+def demo_cache(tmp_path_factory):
+    """The build cache of this module's demo runs (the first run builds, the others reuse)."""
+    return tmp_path_factory.mktemp("demo-cache")
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory, demo_cache):
     out = tmp_path_factory.mktemp("demo")
-    cache = tmp_path_factory.mktemp("demo-cache")
+    cache = demo_cache
     mp = pytest.MonkeyPatch()
     mp.setenv("EMTRAJ_CACHE", str(cache))
     from io import StringIO
@@ -77,13 +85,16 @@ def test_every_optimum_beats_the_trapezoid_on_e_hat(demo):
 
 
 def test_tests_are_numbered_as_the_papers_table(demo):
-    """Table 4: tests 1 and 3 with v_lim, 2 and 4 without; 1-2 regenerative, 3-4 dissipative."""
+    """Table 4's numbering: 1-2 regenerative, 3-4 dissipative; v_lim on tests 2 and 4 (the captions
+    of Figs. 10-13 and the measured energies; the table's marks are swapped), and binding there."""
     _, _, _, summary = demo
     rows = {t["test"]: t for t in summary["tests"]}
     assert [rows[k]["type"] for k in range(1, 6)] == ["optreg", "optreg", "optdis", "optdis", "trap"]
-    assert [rows[k]["vlim"] for k in range(1, 5)] == [True, False, True, False]
-    assert rows[1]["peak_velocity"] == pytest.approx(130.0) and rows[3]["peak_velocity"] == pytest.approx(130.0)
-    assert rows[2]["peak_velocity"] > 131.0 and rows[4]["peak_velocity"] > 131.0
+    assert [rows[k]["vlim"] for k in range(1, 5)] == [False, True, False, True]
+    assert rows[2]["peak_velocity"] == pytest.approx(130.0) and rows[4]["peak_velocity"] == pytest.approx(130.0)
+    assert rows[1]["peak_velocity"] > 135.0 and rows[3]["peak_velocity"] > 140.0
+    # the limit raises what each optimum minimises, as the paper measured (test 2 > 1 on E, 4 > 3 on E-hat)
+    assert rows[2]["E_pred_mJ"] > rows[1]["E_pred_mJ"] and rows[4]["Ehat_pred_mJ"] > rows[3]["Ehat_pred_mJ"]
     assert [r["report"]["planner"] for r in (rows[1], rows[2], rows[3], rows[4], rows[5])] == \
         ["regenerative", "regenerative", "dissipative", "dissipative", "trapezoid"]
     assert all(r["tf_s"] == 2.3 for r in rows.values())
@@ -101,8 +112,38 @@ def test_identification_and_outputs(demo, lab_axis):
     assert [r["test"] for r in rows] == ["1", "2", "3", "4", "5"]
     assert float(rows[0]["E_mJ"]) == pytest.approx(summary["tests"][0]["E_mJ"])
     md = (out / "table4.md").read_text()
-    assert "| Test # | 1 | 2 | 3 | 4 | 5 |" in md and "| v_lim | ✓ | × | ✓ | × | - |" in md
+    assert "| Test # | 1 | 2 | 3 | 4 | 5 |" in md and "| v_lim | × | ✓ | × | ✓ | - |" in md
+    assert "| paper: E (mJ) | 29.03 | 29.49 | 30.02 | 29.65 | 34.18 |" in md
     assert "Wall time" in md
+
+
+def test_optima_are_beside_the_papers_measured_table(demo):
+    """At the fitted displacement the simulated optima land within 2.5 % of the paper's measured
+    energies (at 230 rad they were 4-6 % above); the trapezoid stays 12-14 % below its row."""
+    _, _, text, summary = demo
+    for t in summary["tests"]:
+        paper = PAPER_TABLE4[t["test"]]
+        assert t["paper_E_mJ"] == paper[1] and t["paper_Ehat_mJ"] == paper[3]
+        assert t["E_vs_paper_pct"] == pytest.approx(100 * (t["E_mJ"] / paper[1] - 1), rel=1e-12)
+        assert t["Ehat_vs_paper_pct"] == pytest.approx(100 * (t["Ehat_mJ"] / paper[3] - 1), rel=1e-12)
+        if t["type"] == "trap":
+            assert -15.0 < t["E_vs_paper_pct"] < -10.0 and -15.0 < t["Ehat_vs_paper_pct"] < -10.0
+        else:
+            assert abs(t["E_vs_paper_pct"]) < 2.5 and abs(t["Ehat_vs_paper_pct"]) < 2.5, t
+    for label in ("paper: E (mJ)", "E vs paper (%)", "paper: E-hat (mJ)", "E-hat vs paper (%)"):
+        assert label in text or label.replace("E-hat", "Ê") in text, label
+
+
+def test_no_matplotlib_names_the_extra(demo_cache, tmp_path, monkeypatch, capsys):
+    """Without matplotlib the figures are skipped with a note that names the [plots] extra."""
+    import emtraj.demo as d
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib -> ImportError
+    res = d.run_demo(tmp_path / "demo", runs=1, progress=False, plots=True, cache_dir=demo_cache)
+    printed = capsys.readouterr().out
+    assert res["plots_skipped"] == "matplotlib is not installed (pip install 'emtraj[plots]')"
+    assert "no figures: matplotlib is not installed (pip install 'emtraj[plots]')" in printed
+    assert not list((tmp_path / "demo").glob("*.png"))
+    assert (tmp_path / "demo" / "table4.md").is_file()
 
 
 def test_progress_degrades_to_no_bar_without_tqdm(monkeypatch):
@@ -177,3 +218,35 @@ def test_table_falls_back_to_ascii(demo, monkeypatch):
     text = d.table_text(summary["tests"], 3)
     text.encode("ascii")
     assert "E-hat (mJ)" in text and "sigma-hat (mJ)" in text and " yes " in text
+
+
+def test_the_lab_displacement_fit():
+    """benchmarks/fit_lab_displacement.py: the least-squares displacement of the paper's eight
+    measured optimal energies is 222.6 rad under either velocity-limit reading; the captions'
+    reading (v_lim on tests 2 and 4) fits better and is the one the measured orderings allow,
+    and the trapezoid of test 5 is 12-14 % below its measurement there (about 1.3 s)."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "fit_lab_displacement.py"
+    spec = importlib.util.spec_from_file_location("fit_lab_displacement", path)
+    fit = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fit)
+    rep = fit.report("measured")
+    table, captions = rep["fits"]["table"], rep["fits"]["captions"]
+    assert captions["displacement_rad"] == pytest.approx(222.57, abs=0.05)
+    assert table["displacement_rad"] == pytest.approx(222.54, abs=0.05)
+    assert captions["rms_residual_pct"] == pytest.approx(1.00, abs=0.02)
+    assert table["rms_residual_pct"] == pytest.approx(1.13, abs=0.02)
+    assert captions["max_abs_residual_pct"] == pytest.approx(1.93, abs=0.02)
+    assert rep["best_reading"] == "captions"
+    assert rep["ordering"]["optreg_E_2_minus_1_mJ"] == pytest.approx(0.46)
+    assert rep["ordering"]["optdis_Ehat_4_minus_3_mJ"] == pytest.approx(0.10)
+    assert load_axis(path.parents[1] / "examples" / "lab_flywheel.toml").move.end == \
+        round(captions["displacement_rad"], 1)
+    tr = rep["trapezoid"]
+    assert tr["E_residual_pct"] == pytest.approx(-12.3, abs=0.1) and tr["Ehat_residual_pct"] == pytest.approx(-13.4, abs=0.1)
+    assert tr["displacement_fitting_E_rad"] > 240.0 and tr["displacement_fitting_Ehat_rad"] > 240.0
+    # the paper's own predictions (measured / (1 + err)) give the same reading, closer still
+    pred = fit.report("predicted")
+    assert pred["best_reading"] == "captions" and pred["fits"]["captions"]["rms_residual_pct"] < 0.35
+    assert pred["fits"]["captions"]["displacement_rad"] == pytest.approx(219.93, abs=0.05)

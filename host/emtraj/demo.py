@@ -6,9 +6,12 @@
    (PRIOR_FACTORS: each parameter 10-20 % off, as before a rig is identified),
    and the log is fitted (emtraj.identify, Eqs. 50-55).
 2. Plan from the identified model: tests 1-4 are the regenerative and the
-   dissipative optimum, each with and without the velocity limit, numbered as
-   in Table 4 (test 1 optreg and test 3 optdis WITH v_lim, tests 2 and 4
-   without); test 5 is the trapezoid with tau_a = 0.2.
+   dissipative optimum, each without and with the velocity limit (tests 2 and
+   4 have it, as the captions of the paper's Figs. 10-13 say and its measured
+   energies confirm: test 2 costs more E than test 1, test 4 more E-hat than
+   test 3, and an added limit can only raise the cost an optimum minimises;
+   Table 4's v_lim marks say the opposite); test 5 is the trapezoid with
+   tau_a = 0.2.
 3. Generate the headers (emtraj.codegen), build the native closed loop
    (emtraj.sim, firmware/core + firmware/sim), and run each test `runs` times
    with independent noise (test k uses seeds seed + 1e6 k + r), on every core.
@@ -18,7 +21,8 @@
    of max(v i, 0) over the move and 0.1 s of hold, means over the runs), their
    standard deviations, err (measured against the planner's prediction from
    the identified model, signed), and each optimum's saving against the
-   trapezoid, on E and on E-hat.  Written as table4.md and table4.csv, with one
+   trapezoid, on E and on E-hat; beside them the paper's measured Table 4
+   (PAPER_TABLE4) and the differences in %.  Written as table4.md and table4.csv, with one
    PNG per test (Figs. 10-14: reference and measured motion, voltage, current,
    measured and predicted power) and fig9.png (the five profiles), the
    excitation's log and plot, identified.toml and demo.json.
@@ -47,7 +51,7 @@ from .excite import excitation
 from .fileio import atomic_write_text, replace_into
 from .identify import PARAMS, SYMBOLS, identify, write_axis
 from .planner import plan
-from .sim import read_log, simulate, source_root
+from .sim import PLOTS_UNAVAILABLE, read_log, simulate, source_root
 
 DEFAULT_RUNS = 100
 DEFAULT_SEED = 1
@@ -55,6 +59,15 @@ SEED_STRIDE = 1_000_000
 # The prior model of step 1: what an axis file says before identification.
 PRIOR_FACTORS = {"inertia": 1.2, "viscous_friction": 0.8, "constant_torque": 1.2, "resistance": 0.9,
                  "torque_constant": 1.1}
+# The paper's Table 4 as measured on the rig: test -> (type, E mJ, sigma mJ, E-hat mJ,
+# sigma-hat mJ, err_E %, err_E-hat %); err is the rig's measurement against the paper's prediction.
+PAPER_TABLE4 = {
+    1: ("optreg", 29.03, 0.10, 38.52, 0.10, 1.2, 1.8),
+    2: ("optreg", 29.49, 0.08, 38.62, 0.08, 2.6, 2.6),
+    3: ("optdis", 30.02, 0.19, 34.58, 0.19, 0.8, 3.2),
+    4: ("optdis", 29.65, 0.17, 34.68, 0.19, 0.5, 2.5),
+    5: ("trap", 34.18, 0.11, 46.93, 0.11, 2.1, 2.1),
+}
 
 
 @dataclass(frozen=True)
@@ -80,8 +93,9 @@ class Test:
                 f"{'with' if self.vlim else 'without'} v_lim")
 
 
-TESTS = (Test(1, "optreg", True, True), Test(2, "optreg", True, False), Test(3, "optdis", False, True),
-         Test(4, "optdis", False, False), Test(5, "trap", None, None))
+# The velocity limit on tests 2 and 4 (module doc, step 2).
+TESTS = (Test(1, "optreg", True, False), Test(2, "optreg", True, True), Test(3, "optdis", False, False),
+         Test(4, "optdis", False, True), Test(5, "trap", None, None))
 
 
 # -- axes ---------------------------------------------------------------------------------------
@@ -235,9 +249,11 @@ def run_demo(out_dir="demo", runs: int = DEFAULT_RUNS, seed: int = DEFAULT_SEED,
     files = {"table_md": str(out / "table4.md"), "table_csv": str(out / "table4.csv"),
              "identified": str(out / "identified.toml"), "excitation_log": rep_exc["files"]["log"]}
     atomic_write_text(out / "table4.csv", table_csv(rows))
-    figs = {}
+    figs, plots_skipped = {}, None
     if plots:
         figs = write_figures(out, trajs, reports, rows)
+        if figs is None:
+            plots_skipped, figs = PLOTS_UNAVAILABLE, {}
         files.update(figs)
         if "excitation_plot" not in files and rep_exc["files"].get("plot"):
             files["excitation_plot"] = rep_exc["files"]["plot"]
@@ -251,12 +267,14 @@ def run_demo(out_dir="demo", runs: int = DEFAULT_RUNS, seed: int = DEFAULT_SEED,
         "identification": ident.as_dict(),
         "identification_error_pct": {k: 100.0 * (ident.params[k] / getattr(truth, k) - 1.0) for k in PARAMS},
         "tests": [{**row, "report": reports[row["test"]]} for row in rows],
-        "files": files, "timings": timings,
+        "files": files, "timings": timings, "plots_skipped": plots_skipped,
     }
     atomic_write_text(out / "demo.json", json.dumps(summary, indent=2, default=float) + "\n")
     _say(quiet, "[4/4] Table 4 (simulated lab flywheel; err against the identified model's prediction)")
     _say(quiet, table_text(rows, runs))
     _say(quiet, "wrote " + ", ".join(sorted({str(Path(p).name) for p in files.values()})) + f" in {out}")
+    if plots_skipped:
+        _say(quiet, f"no figures: {plots_skipped}")
     _say(quiet, f"wall time {wall:.1f} s")
     return summary
 
@@ -268,6 +286,7 @@ def table_rows(reports: dict, trajs: dict) -> list[dict]:
     for t in TESTS:
         rep, m, p = reports[t.number], reports[t.number]["measured"], reports[t.number]["predicted"]
         tr = trajs[t.number]
+        paper_e, paper_eh = PAPER_TABLE4[t.number][1], PAPER_TABLE4[t.number][3]
         row = {
             "test": t.number, "type": t.kind, "tf_s": tr.duration,
             "jlim": None if t.kind == "trap" else True, "alim": None if t.kind == "trap" else True,
@@ -279,6 +298,8 @@ def table_rows(reports: dict, trajs: dict) -> list[dict]:
             "saving_Ehat_pct": None if t.kind == "trap" else
             100.0 * (1.0 - m["energy_no_regen_J"] / trap["energy_no_regen_J"]),
             "E_pred_mJ": 1e3 * p["energy_regen_J"], "Ehat_pred_mJ": 1e3 * p["energy_no_regen_J"],
+            "paper_E_mJ": paper_e, "E_vs_paper_pct": 100.0 * (1e3 * m["energy_regen_J"] / paper_e - 1.0),
+            "paper_Ehat_mJ": paper_eh, "Ehat_vs_paper_pct": 100.0 * (1e3 * m["energy_no_regen_J"] / paper_eh - 1.0),
             "peak_velocity": tr.peaks()["velocity"],
             "tracking_rms_mrad": 1e3 * rep["tracking_rms_rad"], "runs": m["runs"],
             "structure": " ".join(tr.structure),
@@ -295,9 +316,14 @@ TABLE = (("Test #", "test", "{}"), ("Type", "type", "{}"), ("t_f (s)", "tf_s", "
          ("err_Ê (%)", "err_Ehat_pct", "{:+.2f}"), ("saving on E vs trap (%)", "saving_E_pct", "{:.2f}"),
          ("saving on Ê vs trap (%)", "saving_Ehat_pct", "{:.2f}"), ("E planned (mJ)", "E_pred_mJ", "{:.2f}"),
          ("Ê planned (mJ)", "Ehat_pred_mJ", "{:.2f}"), ("peak velocity (rad/s)", "peak_velocity", "{:.1f}"),
-         ("tracking RMS (mrad)", "tracking_rms_mrad", "{:.3f}"))
+         ("tracking RMS (mrad)", "tracking_rms_mrad", "{:.3f}"),
+         ("paper: E (mJ)", "paper_E_mJ", "{:.2f}"), ("E vs paper (%)", "E_vs_paper_pct", "{:+.2f}"),
+         ("paper: Ê (mJ)", "paper_Ehat_mJ", "{:.2f}"), ("Ê vs paper (%)", "Ehat_vs_paper_pct", "{:+.2f}"))
+# The paper's block: the last rows of TABLE (table_text rules it off).
+PAPER_ROWS = 4
 ASCII = {"σ (mJ)": "sigma (mJ)", "Ê (mJ)": "E-hat (mJ)", "σ̂ (mJ)": "sigma-hat (mJ)", "err_Ê (%)": "err_E-hat (%)",
-         "saving on Ê vs trap (%)": "saving on E-hat vs trap (%)", "Ê planned (mJ)": "E-hat planned (mJ)"}
+         "saving on Ê vs trap (%)": "saving on E-hat vs trap (%)", "Ê planned (mJ)": "E-hat planned (mJ)",
+         "paper: Ê (mJ)": "paper: E-hat (mJ)", "Ê vs paper (%)": "E-hat vs paper (%)"}
 
 
 def _cell(value, fmt: str, unicode: bool = True) -> str:
@@ -328,9 +354,12 @@ def table_text(rows: list[dict], runs: int) -> str:
     wc = max(_width(c) for g in grid for c in g[1:])
     lines = ["  ".join([g[0] + " " * (w0 - _width(g[0]))] + [" " * (wc - _width(c)) + c for c in g[1:]])
              for g in grid]
-    lines.insert(6, "-" * _width(lines[0]))
-    lines.insert(1, "-" * _width(lines[0]))
-    return "\n".join(lines) + f"\n({runs} runs per test; E, Ê: means over the runs; err: measured vs planned)" \
+    rule = "-" * _width(lines[0])
+    lines.insert(len(lines) - PAPER_ROWS, rule)
+    lines.insert(6, rule)
+    lines.insert(1, rule)
+    return "\n".join(lines) + (f"\n({runs} runs per test; E, Ê: means over the runs; err: measured vs planned; "
+                               "paper: the measured Table 4 of Dona' et al. 2023, whose v_lim marks are swapped)") \
         .replace("Ê", "Ê" if unicode else "E-hat")
 
 
@@ -345,8 +374,10 @@ def table_markdown(rows: list[dict], runs: int, ident_lines: list[str] | None = 
         f"{runs} times with independent measurement noise. E is the meter's integral of v i and Ê of max(v i, 0) "
         "(over the move and 0.1 s of hold); σ and σ̂ are their standard deviations over the runs; err is the "
         "measured mean against the planner's prediction from the identified model; the savings compare the "
-        "measured means with the trapezoid's (test 5). Tests 1 and 3 have the velocity limit, 2 and 4 do not, "
-        "as in the paper's table.", "",
+        "measured means with the trapezoid's (test 5). Tests 2 and 4 have the velocity limit, 1 and 3 do not, "
+        "as the captions of the paper's Figs. 10-13 say (its table's v_lim marks are swapped: the measured "
+        "test 2 costs more E than test 1, and test 4 more Ê than test 3). The last rows are the paper's "
+        "measured Table 4 and the simulated means' differences from it.", "",
         head, sep, *body, ""]
         + (["Identified model (the plan's and the feed-forward's; the plant is Table 3):", ""]
            + [f"- {ln}" for ln in ident_lines] + [""] if ident_lines else []))
@@ -355,7 +386,8 @@ def table_markdown(rows: list[dict], runs: int, ident_lines: list[str] | None = 
 def table_csv(rows: list[dict]) -> str:
     keys = ["test", "type", "tf_s", "jlim", "alim", "vlim", "E_mJ", "sigma_mJ", "Ehat_mJ", "sigmahat_mJ",
             "err_E_pct", "err_Ehat_pct", "saving_E_pct", "saving_Ehat_pct", "E_pred_mJ", "Ehat_pred_mJ",
-            "peak_velocity", "tracking_rms_mrad", "runs", "structure"]
+            "peak_velocity", "tracking_rms_mrad", "paper_E_mJ", "E_vs_paper_pct", "paper_Ehat_mJ",
+            "Ehat_vs_paper_pct", "runs", "structure"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(keys)
@@ -380,14 +412,15 @@ def _savefig(fig, path: Path, dpi: int) -> None:
             os.unlink(tmp)
 
 
-def write_figures(out: Path, trajs: dict, reports: dict, rows: list[dict], dpi: int = 100) -> dict:
-    """fig9.png (the five profiles) and test<k>.png (Figs. 10-14); {} when matplotlib is missing."""
+def write_figures(out: Path, trajs: dict, reports: dict, rows: list[dict], dpi: int = 100) -> dict | None:
+    """fig9.png (the five profiles) and test<k>.png (Figs. 10-14): name -> path; None when matplotlib
+    is missing (run_demo then says so, naming the extra)."""
     try:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        return {}
+        return None
     files = {}
     by = {r["test"]: r for r in rows}
     fig = overview_figure(plt, trajs, by)
@@ -436,36 +469,38 @@ def overview_figure(plt, trajs: dict, rows: dict, width: float = 8.0):
 
 
 def test_figure(plt, test: Test, traj, d: dict, row: dict):
-    """Figs. 10-14 for one test: position (and its error), velocity, voltage and current, power."""
+    """Figs. 10-14 for one test: position, its tracking error (in a panel of its own, so that it
+    hides nothing), velocity, voltage and current, power."""
     t = d["t"]
     c = COLORS[test.number]
-    fig, axes = plt.subplots(4, 1, figsize=(8, 8.5), sharex=True)
-    axes[0].plot(t, d["ref_pos"], "k--", lw=1, label="reference")
-    axes[0].plot(t, d["pos"], color=c, lw=0.9, label="encoder")
-    axes[0].set_ylabel("position, rad")
-    ax_e = axes[0].twinx()
-    ax_e.plot(t, 1e3 * (d["ref_pos"] - d["pos"]), color="tab:gray", lw=0.3, alpha=0.6)
-    ax_e.set_ylabel("error, mrad", color="tab:gray")
-    axes[0].legend(loc="upper left", fontsize=8)
-    axes[1].plot(t, d["ref_vel"], "k--", lw=1, label="reference")
-    axes[1].plot(t, d["vel_true"] if "vel_true" in d else d["vel"], color=c, lw=0.9, label="plant")
-    axes[1].set_ylabel("velocity, rad/s")
-    axes[1].legend(loc="lower center", fontsize=8)
-    axes[2].plot(t, d["voltage"], lw=0.5, color="tab:green")
-    axes[2].set_ylabel("voltage, V", color="tab:green")
-    ax_i = axes[2].twinx()
+    fig, (ax_pos, ax_err, ax_vel, ax_v, ax_p) = plt.subplots(
+        5, 1, figsize=(8, 10), sharex=True, gridspec_kw={"height_ratios": [1.0, 0.6, 1.0, 1.0, 1.0]})
+    ax_pos.plot(t, d["ref_pos"], "k--", lw=1, label="reference")
+    ax_pos.plot(t, d["pos"], color=c, lw=0.9, label="encoder")
+    ax_pos.set_ylabel("position, rad")
+    ax_pos.legend(loc="upper left", fontsize=8)
+    ax_err.plot(t, 1e3 * (d["ref_pos"] - d["pos"]), color="tab:gray", lw=0.4)
+    ax_err.axhline(0.0, color="k", lw=0.5)
+    ax_err.set_ylabel("tracking error, mrad")
+    ax_vel.plot(t, d["ref_vel"], "k--", lw=1, label="reference")
+    ax_vel.plot(t, d["vel_true"] if "vel_true" in d else d["vel"], color=c, lw=0.9, label="plant")
+    ax_vel.set_ylabel("velocity, rad/s")
+    ax_vel.legend(loc="lower center", fontsize=8)
+    ax_v.plot(t, d["voltage"], lw=0.5, color="tab:green")
+    ax_v.set_ylabel("voltage, V", color="tab:green")
+    ax_i = ax_v.twinx()
     ax_i.plot(t, 1e3 * d["current"], lw=0.4, color="tab:purple", alpha=0.8)
     ax_i.set_ylabel("current, mA", color="tab:purple")
-    axes[3].plot(t, 1e3 * d["power"], lw=0.4, color="0.55", label="measured v i (run 0)")
+    ax_p.plot(t, 1e3 * d["power"], lw=0.4, color="0.55", label="measured v i (run 0)")
     tt = np.clip(t, 0.0, traj.duration)
     p_plan = np.where(t <= traj.duration, traj.power(tt), np.nan)
-    axes[3].plot(t, 1e3 * p_plan, color=c, lw=1.2, label="planned (identified model)")
-    axes[3].axhline(0.0, color="k", lw=0.5)
-    axes[3].set_ylabel("power, mW")
-    axes[3].set_xlabel("t, s")
-    axes[3].legend(loc="upper right", fontsize=8)
-    axes[0].set_title(f"{test.label}: E {row['E_mJ']:.2f} mJ ({row['err_E_pct']:+.2f} %), "
-                      f"Ê {row['Ehat_mJ']:.2f} mJ ({row['err_Ehat_pct']:+.2f} %)", fontsize=10)
+    ax_p.plot(t, 1e3 * p_plan, color=c, lw=1.2, label="planned (identified model)")
+    ax_p.axhline(0.0, color="k", lw=0.5)
+    ax_p.set_ylabel("power, mW")
+    ax_p.set_xlabel("t, s")
+    ax_p.legend(loc="upper right", fontsize=8)
+    ax_pos.set_title(f"{test.label}: E {row['E_mJ']:.2f} mJ ({row['err_E_pct']:+.2f} %), "
+                     f"Ê {row['Ehat_mJ']:.2f} mJ ({row['err_Ehat_pct']:+.2f} %)", fontsize=10)
     fig.tight_layout()
     return fig
 
