@@ -146,7 +146,9 @@ def atomic_write_files(out_dir, files: dict) -> list[str]:
     except BaseException:
         for path, backup in reversed(done):
             try:
-                if backup is not None:
+                if backup is not None and os.path.exists(path) and os.path.samefile(backup, path):
+                    os.unlink(backup)  # not replaced yet (rename between two links of one file does nothing)
+                elif backup is not None:
                     os.replace(backup, path)
                 elif path.exists():
                     os.unlink(path)

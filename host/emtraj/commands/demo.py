@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from ..demo import DEFAULT_RUNS, DEFAULT_SEED, run_demo
 from ..errors import ConfigError
+from ..fileio import check_output_dir
 
 
 def register(sub):
@@ -31,5 +32,6 @@ def run(args) -> int:
         raise ConfigError(f"--seed must be non-negative, not {args.seed}")
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers must be at least 1, not {args.workers}")
+    check_output_dir(args.out)  # before the identification and the builds
     run_demo(args.out, args.runs, args.seed, args.axis, args.workers, args.progress, args.plots)
     return 0
