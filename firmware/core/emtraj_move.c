@@ -11,13 +11,6 @@
  * default 1 ms tick this is 23 days. */
 #define MOVE_MAX_TICKS 1.9e9 /* ticks, below the controller's 2e9 */
 
-/* The planner's entry point (ABI 3 takes the caller's workspace). */
-#if EMTRAJ_PLAN_ABI_VERSION < 3 /* TEMPORARY: until the planner takes a workspace */
-#define MOVE_PLAN(mo, li, mv, pr, op, ws, arcs, cap, res) emtraj_plan(mo, li, mv, pr, op, arcs, cap, res)
-#else
-#define MOVE_PLAN emtraj_plan
-#endif
-
 static void set_reason(emtraj_move_t *m, const char *text)
 {
     size_t n = strlen(text);
@@ -136,8 +129,8 @@ int emtraj_move_plan(emtraj_move_t *m, const emtraj_ctrl_t *c, double measured, 
         set_reason(m, "the start, the end and the duration must be finite numbers");
         return EMTRAJ_MOVE_E_INPUT;
     }
-    st = MOVE_PLAN(&m->motor, &m->limits, &mv, profile, &m->options, &m->workspace, m->plan_arcs,
-                   EMTRAJ_MOVE_MAX_ARCS, &m->result);
+    st = emtraj_plan(&m->motor, &m->limits, &mv, profile, &m->options, &m->workspace, m->plan_arcs,
+                    EMTRAJ_MOVE_MAX_ARCS, &m->result);
     m->plan_status = st;
     if (st != EMTRAJ_PLAN_OK) {
         set_reason(m, m->result.reason);

@@ -5,7 +5,7 @@
  *
  * API
  * ---
- *   static emtraj_move_t mv;                           // the caller owns it (about 20 KB)
+ *   static emtraj_move_t mv;                           // the caller owns it (75 KB in float)
  *   emtraj_move_init(&mv, &motor, &limits, &emtraj_trajectory);   // the generated move:
  *                                                      // the default at boot
  *   // in loop(), never in the 1 kHz tick:
@@ -45,9 +45,11 @@
  * table of one move with the clock of another: the swap happens only between moves, at rest.
  * emtraj_move_use_default() puts the generated move back (the sketch's `move` and `arm`).
  *
- * Memory: all of it is in emtraj_move_t (sizeof: the staging table, two emtraj_real tables,
- * the planner's workspace and the last result); the call itself uses the planner's stack
- * (docs/firmware.md, "Planning on the controller").  Re-entrant per object.
+ * Memory: all of it is in emtraj_move_t, 75,248 bytes in a float build (80,000 in double):
+ * the planner's workspace (EMTRAJ_PLAN_WORKSPACE_BYTES, 64,608), its double output table
+ * (4,608), two emtraj_real tables (2 x 2,416) and the last result (760).  The call itself uses
+ * the planner's stack, under 6 KB (docs/firmware.md, "Planning on the controller").  No heap.
+ * Re-entrant per object.
  */
 #ifndef EMTRAJ_MOVE_H
 #define EMTRAJ_MOVE_H
@@ -62,8 +64,8 @@
 extern "C" {
 #endif
 
-#if EMTRAJ_PLAN_ABI_VERSION < 3 /* TEMPORARY: until the planner takes a workspace */
-typedef union { unsigned char bytes[8]; double align_; } emtraj_plan_workspace_t;
+#if EMTRAJ_PLAN_ABI_VERSION != 3
+#error "emtraj_move.c is written for emtraj_plan.h's ABI 3 (the caller's workspace)"
 #endif
 
 /* Arcs a planned move may have: every plan of the paper's cases, the lab tests and the bench

@@ -88,12 +88,7 @@ static void assert_table_is_plan(const emtraj_plan_move_t *move, int profile)
     emtraj_plan_result_t res;
     const emtraj_move_table_t *tb = emtraj_move_staged(&mv);
     uint32_t i;
-#if EMTRAJ_PLAN_ABI_VERSION < 3 /* TEMPORARY: until the planner takes a workspace */
-    (void)ws;
-    assert_int_equal(emtraj_plan(&LAB, &LAB_LIMITS, move, profile, NULL, ref, EMTRAJ_PLAN_MAX_ARCS, &res), 0);
-#else
     assert_int_equal(emtraj_plan(&LAB, &LAB_LIMITS, move, profile, NULL, &ws, ref, EMTRAJ_PLAN_MAX_ARCS, &res), 0);
-#endif
     assert_non_null(tb);
     assert_int_equal(mv.result.n_arcs, res.n_arcs);
     assert_true(mv.result.energy_regen == res.energy_regen);       /* the same code, bit for bit */
