@@ -127,3 +127,15 @@ def test_cli_rejects_bad_arguments(tmp_path, capsys):
 
 def test_finite_json():
     assert bench._finite({"a": [math.inf, 1.0, math.nan]}) == {"a": [None, 1.0, None]}
+
+
+def test_without_casadi_the_referee_is_named_as_skipped(tmp_path, capsys, monkeypatch):
+    """No 'referee on K' promise and no bare 'n/a': the start line and the summary name casadi."""
+    import sys
+    monkeypatch.setitem(sys.modules, "casadi", None)  # import casadi -> ImportError
+    assert main(["bench", "--problems", "2", "--referee", "2", "--jobs", "1", "--compare", "0",
+                 "--out", str(tmp_path / "rep")]) == 0
+    out = capsys.readouterr()
+    start = out.err.splitlines()[0]
+    assert "referee on" not in start and "no referee (" in start and "casadi" in start
+    assert any(ln.startswith("referee skipped: ") and "casadi" in ln for ln in out.out.splitlines())

@@ -287,3 +287,36 @@ def test_a_closed_stdout_pipe_is_one_line_and_exit_2():
     err = p.stderr.read().decode()
     assert p.wait() == 2
     assert err.splitlines() == ["emtraj plan: error: the output pipe was closed before all of the output was written"]
+
+
+@pytest.mark.parametrize("command", ["plan", "sim", "verify"])
+def test_help_has_a_description(capsys, command):
+    from emtraj.cli import main
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    text = capsys.readouterr().out
+    head = text.split("positional arguments", 1)[0]
+    assert len(head.split("\n\n", 1)[1].split()) >= 12, head  # a paragraph after the usage
+
+
+def test_sim_summary_of_a_zero_prediction_has_no_nan():
+    """A zero-length move without gravity predicts 0 J: the error is 'n/a', and JSON gets null."""
+    import json as _json
+    import math as _math
+    from emtraj.commands.sim import _finite, summary
+    rep = {"axis": "a.toml", "profile": "optimal", "planner": "dissipative", "structure": ["hold"], "runs": 1,
+           "seed": 1, "precision": "float",
+           "controller": {"kp": 1.0, "ki": 1.0, "kd": 1.0, "gains_derived": True, "bandwidth_hz": 3.0,
+                          "derivative_cutoff_hz": 15.0},
+           "predicted": {"energy_regen_J": 0.0, "energy_no_regen_J": 0.0},
+           "measured": {"energy_regen_J": 1e-7, "energy_regen_J_std": 0.0, "energy_no_regen_J": 3e-6,
+                        "energy_no_regen_J_std": 0.0},
+           "error_pct": {"energy_regen": _math.nan, "energy_no_regen": _math.nan},
+           "tracking_rms_rad": 0.0, "tracking_rms_counts": 0.0, "tracking_max_rad": 0.0, "tracking_max_counts": 0.0,
+           "peak_drive_reference_V": 0.0, "peak_motor_voltage_V": 0.0, "saturated_ticks": 0, "files": {}}
+    text = summary(rep)
+    assert "nan" not in text and text.count("n/a (0 predicted)") == 2
+    assert _json.loads(_json.dumps(_finite(rep), allow_nan=False))["error_pct"]["energy_regen"] is None
+    rep["predicted"] = {"energy_regen_J": 13.1625, "energy_no_regen_J": 13.9478}
+    rep["error_pct"] = {"energy_regen": 0.14, "energy_no_regen": 0.11}
+    assert "predicted J" in summary(rep) and "   13.1625" in summary(rep)

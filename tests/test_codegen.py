@@ -570,3 +570,46 @@ def test_a_table_and_an_evaluator_of_different_precisions_do_not_link(tmp_path, 
         suffix = "_f32" if table_flags else "_f64"
         for f in ("emtraj_traj_eval", "emtraj_traj_eval_ff", "emtraj_traj_valid"):
             assert f"undefined reference to `{f}{suffix}'" in res.stderr
+
+
+# -- the regenerate hint, the LUT's minimum resolution --------------------------------------------
+@pytest.mark.parametrize("extra, hint", [
+    ([], "--mode coeffs"),
+    (["--regenerative"], "--regenerative --mode coeffs"),
+    (["--profile", "trapezoid"], "--profile trapezoid --mode coeffs"),
+    (["--profile", "double-s", "--mode", "lut"], "--profile double-s --mode lut"),
+    (["--mode", "lut", "--lut-period", "0.002"], "--mode lut --lut-period 0.002"),
+])
+def test_regenerate_hint_carries_the_flags(tmp_path, capsys, extra, hint):
+    """The banner and gen --check name the options that made the file, and they make it again."""
+    out = tmp_path / "out"
+    assert cli(["gen", str(LAB), "--out", str(out), *extra]) == 0
+    line = f" *     emtraj gen {LAB.name} --out DIR {hint}\n"
+    for name in ("emtraj_params.h", "emtraj_trajectory.h"):
+        assert line in (out / name).read_text()
+    capsys.readouterr()
+    assert cli(["gen", str(LAB), "--out", str(out), "--check", *hint.split()]) == 0  # the hint reproduces it
+    (out / "emtraj_trajectory.h").write_text("stale\n")
+    assert cli(["gen", str(LAB), "--out", str(out), "--check", *extra]) == 1
+    assert capsys.readouterr().err.rstrip().endswith(f"--out {out} {hint}")
+
+
+def test_dissipative_flag_in_the_hint_on_a_regenerative_drive(tiny):
+    traj = codegen.plan(tiny, regenerative=False)
+    assert codegen.gen_flags(tiny, traj, "coeffs") == ["--dissipative", "--mode", "coeffs"]
+    assert codegen.gen_flags(tiny, traj, "coeffs", allow_saturation=True)[-1] == "--allow-saturation"
+
+
+def test_a_coarse_lut_needs_eight_intervals(tmp_path, capsys):
+    """--lut-period 5 on a 0.3 s move would be a 2-sample table (a straight line): refused."""
+    path = tmp_path / "short.toml"
+    path.write_text(LAB.read_text().replace("duration = 2.3 ", "duration = 0.3 ").replace("end = 230.0", "end = 5.0")
+                    .replace("end = 222.6", "end = 5.0"))
+    out = tmp_path / "out"
+    assert cli(["gen", str(path), "--out", str(out), "--mode", "lut", "--lut-period", "5"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "gives 2 samples over this 0.3 s move: use --lut-period 0.0375 or shorter" in err[0]
+    assert not out.exists()
+    assert cli(["gen", str(path), "--out", str(out), "--mode", "lut", "--lut-period", "0.0375"]) == 0
+    assert "#define EMTRAJ_TRAJ_LUT_N_SAMPLES 9\n" in (out / "emtraj_trajectory.h").read_text()
+    codegen.check_lut_period(0.3, 0.3, 1e-3 + 0.3)  # not coarser than the control period: accepted
