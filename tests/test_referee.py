@@ -258,7 +258,7 @@ def test_verify_cli_prints_both_energies(capsys):
     assert "regenerative:" in out and "dissipative:" in out
     assert out.count("referee  ") == 2
     ref_regen = solve_referee(NUMERICAL_MOTOR, NUMERICAL_LIMITS, Move(0.0, 44.0, 0.2), True)
-    assert f"{1e3 * ref_regen.energy_J:.9g} mJ" in out
+    assert f"{ref_regen.energy_J:.9g} J" in out  # energies from 1 J up are in J
     assert "gap" in out
 
 

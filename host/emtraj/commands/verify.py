@@ -100,7 +100,8 @@ def verify(axis, n_intervals: int = DEFAULT_INTERVALS, tolerance_pct: float = DE
 
 
 def _energy(x):
-    return f"{1e3 * x:.9g} mJ"
+    """9 significant digits, in mJ below 1 J and in J above (the paper's numerical cases)."""
+    return f"{1e3 * x:.9g} mJ" if abs(x) < 1.0 else f"{x:.9g} J"
 
 
 def _time(x):
