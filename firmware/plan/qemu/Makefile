@@ -6,6 +6,11 @@
 #   make report   the same run as a table: instructions, time at 600 MHz, stack per plan
 #   make size     arm-none-eabi-size of the image, the engine's share of it, and the
 #                 largest per-function frames from -fstack-usage
+#   make ontarget-run, ontarget-report, ontarget-size
+#                 the same for the firmware's path: harness.c with HARNESS_ON_TARGET plans
+#                 through firmware/core's emtraj_move_plan() (float, the Teensy's build) on the
+#                 paper's two cases, the lab tests of Table 4 and the bench problems
+#                 (build/ontarget/; qemu_harness.py ontarget-cases)
 #   make clean
 #
 # Needs gcc-arm-none-eabi, libnewlib-arm-none-eabi and qemu-system-arm (Debian), and
@@ -40,7 +45,7 @@ LDFLAGS = $(ARCH) --specs=rdimon.specs -nostartfiles -T mps2_an500.ld -Wl,--gc-s
 QEMU_FLAGS = -M mps2-an500 -display none -serial none -monitor none \
              -semihosting-config enable=on,target=native -icount shift=$(ICOUNT_SHIFT)
 
-.PHONY: all run report size clean
+.PHONY: all run report size clean ontarget-run ontarget-report ontarget-size
 all: $(BUILD)/harness.elf
 
 $(BUILD)/cases.h: qemu_harness.py $(wildcard ../../../examples/*.toml ../../../host/emtraj/*.py)
@@ -84,6 +89,42 @@ size: $(BUILD)/harness.elf $(BUILD)/baseline.elf
 	$(ARM_SIZE) -t $(ENGINE_OBJ)
 	@echo "deepest frames (bytes, -fstack-usage):"
 	@cat $(BUILD)/engine/*.su $(BUILD)/harness.su | sort -t'	' -k2 -n -r | head -10
+
+# ---- the on-target path: emtraj_move_plan() of firmware/core in float, as on the Teensy -------
+CORE = ../../core
+OT = $(BUILD)/ontarget
+OT_CORE_SRC = $(CORE)/emtraj_move.c $(CORE)/emtraj_ctrl.c $(CORE)/emtraj_traj.c
+OT_CORE_OBJ = $(addprefix $(OT)/core/,$(notdir $(OT_CORE_SRC:.c=.o)))
+OT_CFLAGS = $(CFLAGS) -DEMTRAJ_FLOAT -I$(CORE) -I$(PLAN)
+
+$(OT)/cases.h: qemu_harness.py $(wildcard ../../../examples/*.toml ../../../host/emtraj/*.py)
+	@mkdir -p $(OT)
+	$(PYTHON) qemu_harness.py ontarget-cases $@
+
+$(OT)/core/%.o: $(CORE)/%.c $(wildcard $(CORE)/*.h) $(wildcard $(PLAN)/*.h)
+	@mkdir -p $(dir $@)
+	$(ARM_CC) $(OT_CFLAGS) -c $< -o $@
+
+$(OT)/harness.o: harness.c $(OT)/cases.h $(PLAN)/emtraj_plan.h $(CORE)/emtraj_move.h
+	$(ARM_CC) $(OT_CFLAGS) -DHARNESS_ON_TARGET -DICOUNT_SHIFT=$(ICOUNT_SHIFT) -I$(OT) -c $< -o $@
+
+$(OT)/harness.elf: $(OT)/harness.o $(BUILD)/startup.o $(OT_CORE_OBJ) $(ENGINE_OBJ) mps2_an500.ld
+	$(ARM_CC) $(LDFLAGS) -o $@ $(OT)/harness.o $(BUILD)/startup.o $(OT_CORE_OBJ) $(ENGINE_OBJ) -lm
+
+# the same image with the stub instead of the engine: what planning on the target adds
+$(OT)/baseline.elf: $(OT)/harness.o $(BUILD)/startup.o $(OT_CORE_OBJ) $(BUILD)/plan_stub.o mps2_an500.ld
+	$(ARM_CC) $(LDFLAGS) -o $@ $(OT)/harness.o $(BUILD)/startup.o $(OT_CORE_OBJ) $(BUILD)/plan_stub.o -lm
+
+ontarget-run: $(OT)/harness.elf
+	timeout $(QEMU_TIMEOUT) $(QEMU) $(QEMU_FLAGS) -kernel $<
+
+ontarget-report: $(OT)/harness.elf
+	timeout $(QEMU_TIMEOUT) $(QEMU) $(QEMU_FLAGS) -kernel $< > $(OT)/run.log
+	$(PYTHON) qemu_harness.py report $(OT)/run.log
+
+ontarget-size: $(OT)/harness.elf $(OT)/baseline.elf
+	$(ARM_SIZE) $(OT)/harness.elf $(OT)/baseline.elf
+	$(ARM_SIZE) -t $(OT_CORE_OBJ) $(ENGINE_OBJ)
 
 clean:
 	rm -rf $(BUILD)

@@ -30,6 +30,9 @@
 #include <string.h>
 
 #include "emtraj_plan.h"
+#ifdef HARNESS_ON_TARGET
+#include "emtraj_move.h"
+#endif
 
 #ifndef ICOUNT_SHIFT
 #define ICOUNT_SHIFT 7 /* QEMU -icount shift: 2^shift ns of virtual time per instruction */
@@ -130,8 +133,26 @@ typedef struct {
     uint32_t stack_used; /* bytes below the caller's stack pointer the call wrote */
 } measure_t;
 
+#ifdef HARNESS_ON_TARGET
+/* The firmware's path (`make ontarget-report`): emtraj_move_plan() of firmware/core in the
+ * Teensy's float build, from an idle controller at the move's start, into the move command's
+ * fixed table; the engine's own arcs are its staging table. */
+static emtraj_move_t mover;
+static emtraj_ctrl_t ctrl;
+#define arcs (mover.plan_arcs)
+
+static void on_target_init(void)
+{
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_default_config(&cfg);
+    cfg.resistance = 1.0f;      /* ohm: any valid config; the controller only stays idle */
+    cfg.torque_constant = 1.0f; /* N m/A */
+    (void)emtraj_ctrl_init(&ctrl, &cfg);
+}
+#else
 static emtraj_plan_arc_t arcs[EMTRAJ_PLAN_MAX_ARCS]; /* the output table (not on the stack) */
 static emtraj_plan_workspace_t workspace;            /* the planner's scratch (not on the stack) */
+#endif
 
 /* noinline: its frame is the reference the stack depth is measured from. */
 static __attribute__((noinline)) int measured_plan(const harness_case_t *c,
@@ -147,10 +168,19 @@ static __attribute__((noinline)) int measured_plan(const harness_case_t *c,
     }
     c0 = DUALTIMER1_VALUE;
     t0 = TIMER0_VALUE;
+#ifdef HARNESS_ON_TARGET
+    (void)emtraj_move_init(&mover, &c->motor, &c->limits, NULL, 0.0);
+    t0 = TIMER0_VALUE; /* the init (a memset of the move command) is not planning */
+    st = emtraj_move_plan(&mover, &ctrl, c->move.start, c->move.end, c->move.duration, c->profile);
+#else
     st = emtraj_plan(&c->motor, &c->limits, &c->move, c->profile, NULL, &workspace, arcs,
                      EMTRAJ_PLAN_MAX_ARCS, res);
+#endif
     t1 = TIMER0_VALUE;
     c1 = DUALTIMER1_VALUE;
+#ifdef HARNESS_ON_TARGET
+    *res = mover.result; /* the planner's result, as the move command keeps it */
+#endif
     m->ticks = t0 - t1; /* down-counters: the unsigned difference survives one wrap */
     m->coarse = c0 - c1;
     for (w = __stack_bottom; w < top && *w == STACK_PAINT; ++w) {
@@ -199,6 +229,9 @@ int main(void)
     uint32_t overhead, max_insns = 0u, max_stack = 0u;
     int failed = 0;
 
+#ifdef HARNESS_ON_TARGET
+    on_target_init();
+#endif
     timer_start();
     overhead = empty_window_ticks();
     printf("harness mps2-an500 cortex-m7 icount_shift=%d cases=%u overhead_ticks=%lu\n",

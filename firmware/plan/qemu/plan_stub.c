@@ -15,3 +15,6 @@ int emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *li
     res->status = EMTRAJ_PLAN_E_UNSUPPORTED;
     return res->status;
 }
+
+/* the on-target baseline (`make ontarget-size`): the move command sets the default options */
+void emtraj_plan_default_options(emtraj_plan_options_t *opt) { opt->tau_a = 0.2; }

@@ -3,6 +3,10 @@
     python3 qemu_harness.py cases OUT.h     the C header of every plan (the Makefile runs it)
     python3 qemu_harness.py report LOG      a table of LOG (the output of `make run`):
                                             instructions, time at 600 MHz, stack per plan
+    python3 qemu_harness.py ontarget-cases OUT.h
+                                            the plans of the on-target path (`make ontarget-run`):
+                                            the paper's two cases both ways, the lab tests of
+                                            Table 4 (emtraj.demo.TESTS) and the bench problems
 
 The problems: the paper's numerical case at 0.20 s and 0.185 s and the lab flywheel
 (examples/*.toml) with every profile, and the first BENCH_PROBLEMS problems of emtraj's
@@ -58,6 +62,35 @@ def harness_cases() -> list[dict]:
         for prof in profiles:
             cases.append({"name": f"{name}/{prof}", "problem": name, "profile": prof,
                           "motor": motor, "limits": limits, "move": move})
+    return cases
+
+
+def ontarget_cases() -> list[dict]:
+    """The plans the firmware makes with its `plan` command (emtraj_move_plan, harness.c built
+    with HARNESS_ON_TARGET): the paper's numerical case at 0.20 s and 0.185 s both ways, the five
+    lab tests of Table 4 on the lab flywheel (with and without the velocity limit, as the demo
+    plans them; test 5 the trapezoid) and the bench problems both ways."""
+    import dataclasses
+
+    from emtraj.demo import TESTS
+
+    cases = []
+    for name in EXAMPLES[:2]:
+        axis = load_axis(ROOT / "examples" / f"{name}.toml")
+        for prof in BENCH_PROFILES:
+            cases.append({"name": f"{name}/{prof}", "problem": name, "profile": prof, "motor": axis.motor,
+                          "limits": axis.limits, "move": axis.move})
+    lab = load_axis(ROOT / "examples" / "lab_flywheel.toml")
+    for t in TESTS:
+        prof = {"optreg": "regenerative", "optdis": "dissipative", "trap": "trapezoid"}[t.kind]
+        limits = lab.limits if t.vlim is not False else dataclasses.replace(lab.limits, velocity=math.inf)
+        cases.append({"name": f"lab_test{t.number}/{prof}", "problem": f"lab_test{t.number}", "profile": prof,
+                      "motor": lab.motor, "limits": limits, "move": lab.move})
+    for seed in range(BENCH_PROBLEMS):
+        p = bench_problem(seed)
+        for prof in BENCH_PROFILES:
+            cases.append({"name": f"bench{seed}/{prof}", "problem": f"bench{seed}", "profile": prof,
+                          "motor": p.motor, "limits": p.limits, "move": p.move})
     return cases
 
 
@@ -152,6 +185,9 @@ def main(argv: list[str]) -> int:
     if len(argv) == 3 and argv[1] == "cases":
         atomic_write_text(Path(argv[2]), render(harness_cases()))
         return 0
+    if len(argv) == 3 and argv[1] == "ontarget-cases":
+        atomic_write_text(Path(argv[2]), render(ontarget_cases()))
+        return 0
     if len(argv) == 3 and argv[1] == "report":
         try:
             text = Path(argv[2]).read_text()
@@ -160,7 +196,7 @@ def main(argv: list[str]) -> int:
             return 2
         sys.stdout.write(report(parse_output(text)))
         return 0
-    print("usage: qemu_harness.py cases OUT.h | report LOG", file=sys.stderr)
+    print("usage: qemu_harness.py cases OUT.h | ontarget-cases OUT.h | report LOG", file=sys.stderr)
     return 2
 
 
