@@ -9,7 +9,7 @@ from .model import Motor
 from .tmin import tmin as compute_tmin
 from .trajectory import Limits, Move, Trajectory
 
-# Relative tolerance of the boundary-condition and limit checks (issue 2).
+# Relative tolerance of the boundary-condition and limit checks (`finish`).
 CHECK_TOL = 1e-9
 
 
@@ -118,8 +118,8 @@ def hold_trajectory(motor: Motor, limits: Limits, move: Move, planner: str) -> T
 MAX_ARC_KT = 40.0
 # The largest lambda * tf planned.  Stiff arcs are held scaled (`arcs.basis`), so nothing
 # overflows past it; but an optimal arc over the whole move is cut into lambda tf / 40 pieces
-# (generated C tables, evaluation time), and the planners are tested up to here (issue 7:
-# bench problems reach 7061; tests/test_stiff.py plans 2e4 against the referee).
+# (generated C tables, evaluation time), and the planners are tested up to here (the bench's
+# problems reach 7061; tests/test_stiff.py plans 2e4 against the referee).
 MAX_LAMBDA_TF = 2e4
 
 
@@ -144,7 +144,8 @@ def split_arcs(arcs):
 
 
 def finish(traj: Trajectory, check_limits: bool = True) -> Trajectory:
-    """Split stiff arcs, then check the trajectory before it is returned (issue 2, point 5)."""
+    """Split stiff arcs, then check the trajectory (end conditions, and the limits unless
+    check_limits is False) before it is returned."""
     traj.arcs = split_arcs(traj.arcs)
     errs = traj.violations(CHECK_TOL, check_limits)
     if errs:

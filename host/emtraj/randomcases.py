@@ -8,7 +8,7 @@ between `tf_lo` and `tf_hi` times t_min; moves go both ways.
 `random_problem(seed)` with its defaults is what the tests were written
 against: keep its stream of draws unchanged (new options only change the
 draws when they are not at their defaults).  `bench_problem(seed)` is the
-problem of `emtraj bench` (issue 7): durations from 1.0001 to 20 t_min, the
+problem of `emtraj bench`: durations from 1.0001 to 20 t_min, the
 margin tf/t_min - 1 log-uniform so that moves close to t_min (where the
 limits switch the structure) are as common as slow ones.
 """
@@ -36,7 +36,7 @@ def _logu(rng, lo, hi):
     return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
 
 
-# `emtraj bench`: durations from 1.0001 to 20 t_min (issue 7)
+# `emtraj bench`: durations from 1.0001 to 20 t_min
 BENCH_TF_LO = 1.0001
 BENCH_TF_HI = 20.0
 SPACINGS = ("ratio", "margin")
