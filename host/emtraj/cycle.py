@@ -41,10 +41,10 @@ from .profile import hold_trajectory
 from .trajectory import Move, Trajectory
 
 # Plans per distinct move for the energy-against-duration spline of the allocation.
-NODES = 24
+NODES = 12
 # Refinement: after a first allocation, LOCAL_NODES more plans per distinct move within
 # +-LOCAL_SPAN of its duration in log(t - t_min), then the allocation again (REFINEMENTS times).
-LOCAL_NODES = 8
+LOCAL_NODES = 5
 LOCAL_SPAN = 0.25
 REFINEMENTS = 2
 # Points of the dense grid on which E_i(t) - mu t is minimised over each move's range.
