@@ -251,3 +251,32 @@ def test_dissipative_ramp_to_zero_torque_near_tmin():
     e, e_ds = tr.energy(False), plan_double_s(motor, limits, move).energy(False)
     assert e <= e_ds * (1 - 4e-2), (e, e_ds)
     assert abs(e / 3.6586165e-5 - 1) < 1e-5, e
+
+
+# -- what a move asks of the drive (emtraj.drive) ----------------------------------------------------
+
+@props(25)
+@given(problems())
+def test_electrical_peaks_match_the_world_frame_model(problem):
+    """Peak |v_a|, |i_a| and P of emtraj.drive against the model evaluated in the world frame on a
+    dense grid (Coulomb opposing the motion, gravity keeping its sign): any direction, hoists."""
+    import numpy as np
+    from emtraj.drive import electrical_peaks
+    motor, limits, move = problem
+    note(describe(motor, limits, move))
+    traj = plan_regenerative(motor, limits, move)
+    t = np.concatenate([np.linspace(0.0, move.duration, 20001)] +
+                       [np.linspace(a.t0, a.t1, 2001) for a in traj.arcs])  # every arc resolved
+    s = traj.sample(t)
+    coulomb = motor.constant_torque - motor.gravity_torque
+    tau = motor.inertia * s.acc + motor.viscous_friction * s.vel + move.direction * coulomb + motor.gravity_torque
+    i = tau / motor.torque_constant
+    v = motor.resistance * i + motor.torque_constant * s.vel
+    pk = electrical_peaks(traj)
+    for got, want in ((pk.voltage_V, np.max(np.abs(v))), (pk.current_A, np.max(np.abs(i))),
+                      (pk.power_W, max(np.max(v * i), 0.0)), (pk.regen_power_W, max(np.max(-v * i), 0.0))):
+        # a maximum: at least every sample (to rounding), and above them by no more than the
+        # samples' spacing allows
+        floor = 1e-12 * (np.max(np.abs(v * i)) + np.max(np.abs(v)) + np.max(np.abs(i)))
+        assert got >= want * (1 - 1e-12) - floor, (got, want)
+        assert got <= want * (1 + 1e-5) + floor, (got, want)

@@ -56,28 +56,42 @@ def drive_limits(axis) -> DriveLimits:
     return DriveLimits(min(through_ref, supply), reason, math.inf if current is None else current)
 
 
+def _quantities(m, d: float, arc, s):
+    """|v_a|, |i_a|, P and -P at the arc's local times s (move-frame motor m, direction d)."""
+    _, vel, acc, _ = arc.state_v(np.atleast_1d(np.asarray(s, dtype=float)))
+    vel, acc = d * np.asarray(vel), d * np.asarray(acc)
+    cur = m.current(vel, acc)
+    volt = m.resistance * cur + m.torque_constant * vel
+    return np.abs(volt), np.abs(cur), volt * cur, -volt * cur
+
+
 def electrical_peaks(traj: Trajectory) -> ElectricalPeaks:
-    """Peaks of |v_a|, |i_a|, P and -P over the move, from the planner's model."""
+    """Peaks of |v_a|, |i_a|, P and -P over the move, from the planner's model: every arc sampled
+    SAMPLES_PER_ARC times (ends included), then each quantity's best sample refined by a bounded
+    scalar maximisation between its neighbours."""
+    from scipy.optimize import minimize_scalar
     m = traj.motor.in_move_frame(traj.move.direction)
     d = float(traj.move.direction)
-    pv = pi = pp = pr = 0.0
+    if not traj.arcs:  # a zero-length move: the hold
+        cur = m.current(0.0, 0.0)
+        return ElectricalPeaks(abs(m.resistance * cur), abs(cur), m.resistance * cur * cur, 0.0)
+    best = [(-math.inf, None, 0.0, 0.0, 0.0)] * 4  # (value, arc, s, lo, hi) per quantity
     for arc in traj.arcs:
         h = 0.5 * arc.duration
         s = np.linspace(-h, h, SAMPLES_PER_ARC)
-        _, vel, acc, _ = arc.state_v(s)
-        vel, acc = d * np.asarray(vel), d * np.asarray(acc)
-        cur = m.current(vel, acc)
-        volt = m.resistance * cur + m.torque_constant * vel
-        power = volt * cur
-        pv = max(pv, float(np.max(np.abs(volt))))
-        pi = max(pi, float(np.max(np.abs(cur))))
-        pp = max(pp, float(np.max(power)))
-        pr = max(pr, float(np.max(-power)))
-    if not traj.arcs:  # a zero-length move: the hold
-        cur = m.current(0.0, 0.0)
-        pv, pi = abs(m.resistance * cur), abs(cur)
-        pp = m.resistance * cur * cur
-    return ElectricalPeaks(pv, pi, pp, pr)
+        for q, values in enumerate(_quantities(m, d, arc, s)):
+            i = int(np.argmax(values))
+            if values[i] > best[q][0]:
+                best[q] = (float(values[i]), arc, float(s[i]), float(s[max(i - 1, 0)]),
+                           float(s[min(i + 1, len(s) - 1)]))
+    peaks = []
+    for q, (value, arc, s0, lo, hi) in enumerate(best):
+        if hi > lo:
+            res = minimize_scalar(lambda x: -float(_quantities(m, d, arc, x)[q][0]), bounds=(lo, hi),
+                                  method="bounded", options={"xatol": 1e-12 * max(hi - lo, 1e-300)})
+            value = max(value, -float(res.fun))
+        peaks.append(value)
+    return ElectricalPeaks(peaks[0], peaks[1], peaks[2], max(peaks[3], 0.0))
 
 
 def headroom(limits: DriveLimits, peaks: ElectricalPeaks) -> dict:
