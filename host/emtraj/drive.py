@@ -106,9 +106,9 @@ def headroom(limits: DriveLimits, peaks: ElectricalPeaks) -> dict:
     return out
 
 
-def violations(axis, traj: Trajectory) -> list[str]:
+def violations(axis, traj: Trajectory, peaks: ElectricalPeaks | None = None) -> list[str]:
     """One sentence per drive limit the move breaks: the peak, the limit and what to change."""
-    lim, pk = drive_limits(axis), electrical_peaks(traj)
+    lim, pk = drive_limits(axis), peaks or electrical_peaks(traj)
     out = []
     if pk.voltage_V > lim.voltage_V:
         d = axis.section("drive")
@@ -127,7 +127,7 @@ def violations(axis, traj: Trajectory) -> list[str]:
 def report(axis, traj: Trajectory) -> dict:
     """The JSON facts: the peaks, the drive's limits, the headroom and any violation."""
     lim, pk = drive_limits(axis), electrical_peaks(traj)
-    errs = violations(axis, traj)
+    errs = violations(axis, traj, pk)
     return {"peak_voltage_V": pk.voltage_V, "peak_current_A": pk.current_A, "peak_power_W": pk.power_W,
             "peak_regen_power_W": pk.regen_power_W, "voltage_limit_V": lim.voltage_V,
             "current_limit_A": lim.current_A if math.isfinite(lim.current_A) else None,
