@@ -320,3 +320,16 @@ def test_sim_summary_of_a_zero_prediction_has_no_nan():
     rep["predicted"] = {"energy_regen_J": 13.1625, "energy_no_regen_J": 13.9478}
     rep["error_pct"] = {"energy_regen": 0.14, "energy_no_regen": 0.11}
     assert "predicted J" in summary(rep) and "   13.1625" in summary(rep)
+
+
+def test_plan_names_the_drive_defaults_it_uses(tmp_path, capsys):
+    """Hidden lab defaults made visible: the drive keys the axis file leaves out are named."""
+    rc, out, err = plan_inprocess(capsys, EXAMPLES / "lab_flywheel.toml", "--json")
+    assert json.loads(out)["drive"]["defaults"] == ["supply_voltage", "gain", "reference_limit"]
+    rc, out, err = plan_inprocess(capsys, EXAMPLES / "lab_flywheel.toml")
+    assert "[drive] defaults in use (the lab rig's): supply_voltage 24 V, gain 2.4 V/V, reference_limit 10 V" in out
+    rc, out, err = plan_inprocess(capsys, EXAMPLES / "numerical_200ms.toml", "--json")
+    assert json.loads(out)["drive"]["defaults"] == ["reference_limit"]
+    text = (EXAMPLES / "numerical_200ms.toml").read_text().replace("gain = 15.0", "gain = 15.0\nreference_limit = 10.0")
+    rc, out, err = plan_inprocess(capsys, axis_file(tmp_path, text))
+    assert "defaults in use" not in out

@@ -105,6 +105,13 @@ class Axis:
     path: Path | None = None
     # [move] duration = "auto": how the duration was chosen (emtraj.duration.DurationChoice)
     duration_choice: object = None
+    # {section: set of the keys the axis file sets}: the others took their defaults
+    given: dict = field(default_factory=dict)
+
+    def defaulted(self, name: str) -> list[str]:
+        """The keys of a section that took their default (SCHEMA order); all of them for an Axis
+        not read from a file."""
+        return [k[0] for k in SCHEMA[name] if k[0] not in self.given.get(name, ())]
 
     def section(self, name: str) -> dict:
         return self.sections[name]
@@ -234,7 +241,8 @@ def axis_from_dict(data: dict, source: bytes = b"", path: Path | None = None) ->
         mv["duration"] = choice.duration
         move = Move(move.start, move.end, choice.duration)
     return Axis(motor, limits, move, sec["drive"]["regenerative"], sec,
-                hashlib.sha256(source).hexdigest(), path, choice)
+                hashlib.sha256(source).hexdigest(), path, choice,
+                {name: set(data.get(name, {})) for name in SCHEMA})
 
 
 def load_axis(path) -> Axis:

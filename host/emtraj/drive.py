@@ -94,6 +94,15 @@ def electrical_peaks(traj: Trajectory) -> ElectricalPeaks:
     return ElectricalPeaks(peaks[0], peaks[1], peaks[2], max(peaks[3], 0.0))
 
 
+# The [drive] keys that set what the drive gives, in the order `plan` names them.
+LIMIT_KEYS = ("supply_voltage", "gain", "reference_limit")
+
+
+def defaulted_keys(axis) -> list[str]:
+    """The drive-limit keys the axis file leaves to their defaults (the lab rig's)."""
+    return [k for k in LIMIT_KEYS if k in axis.defaulted("drive")]
+
+
 def headroom(limits: DriveLimits, peaks: ElectricalPeaks) -> dict:
     """The drive's margin over the move's needs: V and A (negative when exceeded), and %."""
     out = {"voltage_V": limits.voltage_V - peaks.voltage_V,
@@ -128,7 +137,7 @@ def report(axis, traj: Trajectory) -> dict:
     """The JSON facts: the peaks, the drive's limits, the headroom and any violation."""
     lim, pk = drive_limits(axis), electrical_peaks(traj)
     errs = violations(axis, traj, pk)
-    return {"peak_voltage_V": pk.voltage_V, "peak_current_A": pk.current_A, "peak_power_W": pk.power_W,
+    return {"defaults": defaulted_keys(axis), "peak_voltage_V": pk.voltage_V, "peak_current_A": pk.current_A, "peak_power_W": pk.power_W,
             "peak_regen_power_W": pk.regen_power_W, "voltage_limit_V": lim.voltage_V,
             "current_limit_A": lim.current_A if math.isfinite(lim.current_A) else None,
             "headroom": headroom(lim, pk), "within_limits": not errs, "violations": errs}

@@ -7,7 +7,7 @@ import sys
 
 from . import add_engine_choice, add_planner_choice
 from .. import drive
-from ..config import load_axis
+from ..config import SCHEMA, load_axis
 from ..control import warn_period
 from ..errors import ConfigError, EmtrajError
 from ..planner import PROFILES, plan
@@ -117,6 +117,10 @@ def summary(axis, traj, rep, engine=None) -> str:
     return "\n".join(lines)
 
 
+DRIVE_DEFAULTS = {k[0]: k[3] for k in SCHEMA["drive"]}
+DRIVE_UNITS = {"supply_voltage": " V", "gain": " V/V", "reference_limit": " V"}
+
+
 def drive_line(d: dict) -> str:
     """Peak motor voltage, current and power, and the drive's headroom (emtraj.drive.report)."""
     h = d["headroom"]
@@ -132,4 +136,8 @@ def drive_line(d: dict) -> str:
     power = f"power {format_power(d['peak_power_W'])} drawn"
     if d["peak_regen_power_W"] > 0.0:
         power += f", {format_power(d['peak_regen_power_W'])} returned"
-    return f"drive      {volt}, {cur}, {power}"
+    line = f"drive      {volt}, {cur}, {power}"
+    if d["defaults"]:  # the lab rig's values, applied silently otherwise
+        line += ("\n           [drive] defaults in use (the lab rig's): "
+                 + ", ".join(f"{k} {DRIVE_DEFAULTS[k]:g}{DRIVE_UNITS[k]}" for k in d["defaults"]))
+    return line
