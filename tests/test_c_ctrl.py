@@ -261,7 +261,8 @@ def test_teensy_sketch_compiles_against_api_stubs(adc):
     if shutil.which("arm-none-eabi-gcc"):
         res = subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-O2",
                               "-Wall", "-Wextra", "-Werror", "-Wdouble-promotion", "-DEMTRAJ_FLOAT", "-std=c99",
-                              f"-I{CORE}", f"-I{ROOT / 'gen'}", "-fsyntax-only", str(sketch / "emtraj_glue.c")],
+                              f"-I{CORE}", f"-I{ROOT / 'gen'}", f"-I{ROOT / 'firmware' / 'plan'}", "-fsyntax-only",
+                              str(sketch / "emtraj_glue.c")],
                              capture_output=True, text=True)
         assert res.returncode == 0, res.stderr
 
@@ -275,7 +276,7 @@ def test_platformio_env():
 
 
 SKETCH_SCENARIOS = ("boot", "move", "host_stops_reading", "usb_loss", "drive_fault", "stop", "loop_stall",
-                    "tick_stall", "slow_host", "crash", "banner")
+                    "tick_stall", "slow_host", "crash", "banner", "plan_go", "plan_refused", "plan_while_moving")
 
 
 @pytest.fixture(scope="module")

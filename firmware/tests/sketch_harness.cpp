@@ -12,7 +12,8 @@
  * host (DTR, a reading speed, typed commands) and the RTWDOG (feeds counted).  The
  * scenarios are the situations of the issue: boot, a move with a good host, a host that stops
  * reading, a USB loss, a drive fault, `stop`, a loop() stall, a tick stall, a slow host, a
- * crash, and the banner when the host opens the port.
+ * crash, and the banner when the host opens the port; and the on-target planner's commands:
+ * `plan` and `go` in sequence, refused plans, and plan/go while the axis moves.
  */
 #include <Arduino.h>
 #include <IntervalTimer.h>
@@ -436,6 +437,96 @@ static void scenario_banner(void)
     CHECK(host_out.find("# emtraj Teensy 4.1") != std::string::npos);
 }
 
+/* the last "# ..." reply line that starts with `prefix` ("" if none) */
+static std::string last_reply(const char *prefix)
+{
+    size_t at = host_out.rfind(prefix);
+    if (at == std::string::npos)
+        return "";
+    return host_out.substr(at, host_out.find('\n', at) - at);
+}
+
+static void scenario_plan_go(void)
+{
+    boot();
+    /* idle: the plan starts at the encoder's position, the move's start */
+    type("plan 100 1.5 dissip\n");
+    run_ms();
+    CHECK(last_reply("# planned").find("# planned dissipative (") == 0);
+    CHECK(last_reply("# planned").find(" 0.000000 -> 100.000000 rad in 1.5000 s: t_min 1.1844 s") != std::string::npos);
+    CHECK(last_reply("# planned").find(" us; go runs it") != std::string::npos);
+    CHECK(pin_level[PIN_ENABLE] == LOW); /* planning changed nothing: still idle */
+    type("go\n");
+    run_for(0.005);
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    run_for(2.7); /* tf 1.5 s, streaming ends 1 s later */
+    status_now();
+    CHECK(status_is("holding", "none"));
+    CHECK(last_status().find("window 1.6000 s (closed)") != std::string::npos);
+    CHECK(fabs(plant.theta - 100.0) < 0.01);
+    /* holding: the next plan starts where this one ended, the axis keeps holding */
+    type("plan -20 2 regen\n");
+    run_ms();
+    CHECK(last_reply("# planned").find("# planned regenerative (") == 0);
+    CHECK(last_reply("# planned").find(" 100.000000 -> -20.000000 rad in 2.0000 s") != std::string::npos);
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    type("go\n");
+    run_for(3.2);
+    status_now();
+    CHECK(status_is("holding", "none"));
+    CHECK(fabs(plant.theta + 20.0) < 0.01);
+    CHECK(max_overdraw == 0);
+    /* the generated move again, after a stop: from here */
+    type("stop\n");
+    run_ms();
+    type("move\n");
+    run_for(3.5);
+    CHECK(fabs(plant.theta - (-20.0 + (double)EMTRAJ_MOVE_END)) < 0.01);
+}
+
+static void scenario_plan_refused(void)
+{
+    boot();
+    type("plan 100 1.5\n"); /* the drive's optimum (dissipative on the lab axis) */
+    run_ms();
+    type("go\n");
+    run_for(2.7);
+    type("plan 300 0.5\n"); /* infeasible: refused with the planner's reason */
+    run_ms();
+    CHECK(last_reply("# refused").find("# refused: move duration 0.5 s is at or below t_min") == 0);
+    type("plan 300\n");
+    run_ms();
+    CHECK(last_reply("# refused") == "# refused: plan END DURATION [regen|dissip] (rad, s)");
+    type("plan 300 2 fast\n");
+    run_ms();
+    CHECK(last_reply("# refused") == "# refused: plan END DURATION [regen|dissip] (rad, s)");
+    type("go\n"); /* the refused plan dropped the one before it: nothing to run */
+    run_ms();
+    CHECK(last_reply("# refused").find("# refused: no move planned") == 0);
+    run_for(0.5);
+    status_now();
+    CHECK(status_is("holding", "none")); /* still holding, no fault */
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    CHECK(fabs(plant.theta - 100.0) < 0.01);
+}
+
+static void scenario_plan_while_moving(void)
+{
+    boot();
+    type("move\n");
+    run_for(0.5);
+    type("plan 10 1\n");
+    run_ms();
+    CHECK(last_reply("# refused") == "# refused: the axis is moving (plan at rest)");
+    type("go\n");
+    run_ms();
+    CHECK(last_reply("# refused").find("# refused: the axis is moving") == 0);
+    run_for(3.0); /* the move went on to its end */
+    status_now();
+    CHECK(status_is("holding", "none"));
+    CHECK(fabs(plant.theta - (double)EMTRAJ_MOVE_END) < 0.01);
+}
+
 int main(int argc, char **argv)
 {
     static const struct {
@@ -446,7 +537,9 @@ int main(int argc, char **argv)
                      {"usb_loss", scenario_usb_loss},   {"drive_fault", scenario_drive_fault},
                      {"stop", scenario_stop},           {"loop_stall", scenario_loop_stall},
                      {"tick_stall", scenario_tick_stall}, {"slow_host", scenario_slow_host},
-                     {"crash", scenario_crash},         {"banner", scenario_banner}};
+                     {"crash", scenario_crash},         {"banner", scenario_banner},
+                     {"plan_go", scenario_plan_go},     {"plan_refused", scenario_plan_refused},
+                     {"plan_while_moving", scenario_plan_while_moving}};
     size_t k;
     if (argc != 2) {
         fprintf(stderr, "usage: sketch_harness SCENARIO\n");

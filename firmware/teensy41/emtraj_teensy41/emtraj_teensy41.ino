@@ -27,13 +27,20 @@
  *   blocking, then the supervisor's report.
  *
  * USB serial commands (one per line; replies start with '#', so a CSV reader skips them):
- *   move    zero the encoder at the move's start, arm, start; stream the log
- *   arm     zero the encoder, servo on, hold the start
+ *   move    zero the encoder at the generated move's start, arm, start; stream the log
+ *   arm     zero the encoder, servo on, hold the start of the generated move
  *   start   start the armed move
+ *   plan END DURATION [regen|dissip]
+ *           plan a move on the target (firmware/core/emtraj_move.h), in loop(), from where the
+ *           axis holds (the last move's end; idle: the encoder) to END rad in DURATION s, the
+ *           drive's optimum by default; replies with t_min, both energies, the family and the
+ *           planning time in us (ARM_DWT_CYCCNT), or the refusal's reason (no fault)
+ *   go      run the planned move (from idle, armed or holding); stream the log
  *   stop    drive off at once (the rotor coasts)
  *   reset   clear a latched fault (back to idle, drive off)
  *   status  state, fault, metered energies of the window, dropped rows, tick timing
  *   hello   the banner again (it is also sent whenever the host opens the port)
+ * plan and go are refused while the axis moves (MOVING, STOPPING) or a fault is latched.
  * The host must keep the port open (DTR high, as terminals and pyserial do): closing it,
  * or not reading the stream for 0.25 s, stops a move with a controlled ramp and a fault.
  */
@@ -41,6 +48,8 @@
 #include <IntervalTimer.h>
 #include <QuadEncoder.h>
 #include <SPI.h>
+
+#include <stdlib.h>
 
 #include "emtraj_glue.h"
 #include "emtraj_safety.h"
@@ -61,6 +70,7 @@
 #define RTWDOG_LPO_HZ 32000  /* Hz, the RTWDOG's low-power oscillator clock (CS.CLK = 1) */
 #define COMMAND_BYTES_PER_PASS 64 /* loop(): bytes of commands read per pass */
 #define ROWS_PER_PASS 8      /* loop(): log rows written per pass at most */
+#define PLAN_TIMEOUT_TICKS 1000 /* ticks: the loop and host timeouts while loop() plans (at rest) */
 
 /* Optional armature voltage / current monitors on the Teensy ADC (0-3.3 V only!).  Leave
  * undefined when the energy is measured by an external DAQ, as in the paper (NI 9215). */
@@ -83,6 +93,7 @@ static IntervalTimer timer;
 static emtraj_ctrl_t ctrl;
 static emtraj_energy_t meter;
 static emtraj_safety_t safety;
+static emtraj_safety_config_t safety_cfg; /* the supervisor's timeouts (restored after a plan) */
 static volatile uint32_t tick_count = 0; /* ticks since start(), for the log's t */
 static volatile bool logging = false;
 static volatile uint32_t tick_cycles_max = 0;  /* CPU cycles, longest tick */
@@ -300,7 +311,7 @@ static void print_banner(void)
     interrupts();
     snprintf(buf, sizeof buf,
              "# emtraj Teensy 4.1: %s move, tf %.4f s, core in %s, state %s fault %s; commands: move arm start "
-             "stop reset status hello\n",
+             "plan go stop reset status hello\n",
              emtraj_glue_planner(), (double)emtraj_glue_duration(), EMTRAJ_PRECISION_TEXT, emtraj_state_name(st),
              emtraj_fault_name(f));
     reply(buf);
@@ -339,12 +350,110 @@ static bool arm(void)
 {
     bool ok;
     noInterrupts();
-    encoder.write(0); /* the move's start is here */
-    count_prev = 0;
-    emtraj_energy_init(&meter);
-    ok = emtraj_ctrl_arm(&ctrl, emtraj_glue_duration()) == 0;
+    /* the generated move, from here (a planned one runs with `go`) */
+    ok = emtraj_ctrl_state(&ctrl) == EMTRAJ_STATE_IDLE && emtraj_glue_use_default(&ctrl) == 0;
+    if (ok) {
+        encoder.write(0); /* the move's start is here */
+        count_prev = 0;
+        emtraj_energy_init(&meter);
+        ok = emtraj_ctrl_arm(&ctrl, emtraj_glue_duration()) == 0;
+    }
     interrupts();
     return ok;
+}
+
+/* The axis position from the encoder, rad (as the controller forms it). */
+static double measured_position(void)
+{
+    int32_t count;
+    noInterrupts();
+    count = encoder.read();
+    interrupts();
+    return ctrl.cfg.encoder_origin + (double)count * ctrl.cfg.encoder_rad_per_count;
+}
+
+static bool plan_in_progress = false; /* this loop() pass planned: the timeouts are extended */
+
+/* `plan END DURATION [regen|dissip]`: in loop(), at rest; the tick goes on servoing. */
+static void plan_command(const char *args)
+{
+    char buf[320];
+    char *after_end, *after_duration;
+    const char *word;
+    double end, duration;
+    int profile = EMTRAJ_GLUE_PROFILE_DRIVE;
+    emtraj_state_t st;
+    emtraj_glue_plan_t p;
+    uint32_t c0, c1;
+
+    /* strtod, not sscanf: no scanf float support needed */
+    end = strtod(args, &after_end);
+    duration = strtod(after_end, &after_duration);
+    word = after_duration;
+    while (*word == ' ')
+        word++;
+    if (after_end == args || after_duration == after_end || (*after_duration != ' ' && *after_duration != '\0')) {
+        word = "?";
+    } else if (!strcmp(word, "regen")) {
+        profile = EMTRAJ_GLUE_PROFILE_REGEN;
+    } else if (!strcmp(word, "dissip")) {
+        profile = EMTRAJ_GLUE_PROFILE_DISSIP;
+    }
+    if (*word != '\0' && profile == EMTRAJ_GLUE_PROFILE_DRIVE) {
+        reply("# refused: plan END DURATION [regen|dissip] (rad, s)\n");
+        return;
+    }
+    noInterrupts();
+    st = emtraj_ctrl_state(&ctrl);
+    /* planning may take tens of ms: the axis is at rest, so the supervisor waits longer for
+     * loop() and the host meanwhile (restored at the end of this pass) */
+    safety.cfg.loop_timeout_ticks = PLAN_TIMEOUT_TICKS;
+    safety.cfg.host_timeout_ticks = PLAN_TIMEOUT_TICKS;
+    plan_in_progress = true;
+    interrupts();
+    if (st == EMTRAJ_STATE_MOVING || st == EMTRAJ_STATE_STOPPING) {
+        reply("# refused: the axis is moving (plan at rest)\n");
+        return;
+    }
+    c0 = ARM_DWT_CYCCNT;
+    (void)emtraj_glue_plan(&ctrl, measured_position(), end, duration, profile, &p);
+    c1 = ARM_DWT_CYCCNT;
+    if (!p.ok) {
+        snprintf(buf, sizeof buf, "# refused: %s\n", p.reason);
+        reply(buf);
+        return;
+    }
+    snprintf(buf, sizeof buf,
+             "# planned %s (%s) %.6f -> %.6f rad in %.4f s: t_min %.4f s, E %.6f J, E_no_regen %.6f J, "
+             "%u arcs, %.1f us; go runs it\n",
+             p.planner, p.family[0] ? p.family : "-", p.start, p.end, p.duration, p.tmin, p.energy_regen,
+             p.energy_no_regen, p.n_arcs, (double)(c1 - c0) * 1e6 / (double)F_CPU_ACTUAL);
+    reply(buf);
+}
+
+/* `go`: the swap to the planned table and the start, with the tick masked. */
+static void go_command(void)
+{
+    const char *why = "";
+    char buf[352];
+    double here = measured_position();
+    bool ok;
+    noInterrupts();
+    ok = emtraj_glue_go(&ctrl, here, &why) == 0;
+    if (ok) {
+        emtraj_energy_init(&meter);
+        row_head = row_tail = 0;
+        rows_dropped = 0;
+        tick_count = 0;
+        logging = true;
+    }
+    interrupts();
+    if (!ok) {
+        snprintf(buf, sizeof buf, "# refused: %s\n", why);
+        reply(buf);
+        return;
+    }
+    reply("t,ref_pos,ref_vel,ref_acc,pos,vel,voltage,current,power,state,drive_ref\n");
 }
 
 static bool start(void)
@@ -386,12 +495,16 @@ static void command(const char *cmd)
     } else if (!strcmp(cmd, "start")) {
         if (!start())
             reply("# refused: not armed\n");
+    } else if (!strncmp(cmd, "plan", 4) && (cmd[4] == ' ' || cmd[4] == '\0')) {
+        plan_command(cmd + 4);
+    } else if (!strcmp(cmd, "go")) {
+        go_command();
     } else if (!strcmp(cmd, "status")) {
         print_status();
     } else if (!strcmp(cmd, "hello")) {
         print_banner();
     } else if (cmd[0] != '\0') {
-        reply("# commands: move arm start stop reset status hello\n");
+        reply("# commands: move arm start plan go stop reset status hello\n");
     }
 }
 
@@ -422,9 +535,11 @@ void setup()
     if (EMTRAJ_FABS(cfg.period - (emtraj_real)(TICK_US * 1e-6)) > EMTRAJ_R(1e-7))
         cfg.period = EMTRAJ_R(0.0); /* [controller] period differs from the timer: refuse (config fault) */
     emtraj_ctrl_init(&ctrl, &cfg); /* a bad config starts in FAULT: drive off; `status` says config */
+    emtraj_glue_move_init(cfg.encoder_rad_per_count); /* the generated move is the default */
     emtraj_energy_init(&meter);
     emtraj_safety_default_config(&scfg);
     emtraj_safety_init(&safety, &scfg);
+    safety_cfg = safety.cfg;
 
     timer.priority(TIMER_PRIORITY);
     if (timer.begin(control_tick, TICK_US))
@@ -435,7 +550,7 @@ void setup()
 
 void loop()
 {
-    static char line[32];
+    static char line[64];
     static size_t len = 0;
     static bool dtr_prev = false;
     char buf[200];
@@ -509,6 +624,12 @@ void loop()
 
     /* 6. tell the supervisor this pass happened, and what it saw of the host */
     noInterrupts();
-    emtraj_safety_loop(&safety, dtr, logging || row_tail != row_head, progress);
+    /* a pass that planned offered the host no rows: not the host's stall */
+    emtraj_safety_loop(&safety, dtr, logging || row_tail != row_head, progress || plan_in_progress);
+    if (plan_in_progress) {
+        safety.cfg.loop_timeout_ticks = safety_cfg.loop_timeout_ticks;
+        safety.cfg.host_timeout_ticks = safety_cfg.host_timeout_ticks;
+        plan_in_progress = false;
+    }
     interrupts();
 }
