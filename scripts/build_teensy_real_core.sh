@@ -89,6 +89,7 @@ command -v "$CC" >/dev/null || die "$CC is not on PATH (Debian: apt-get install 
 
 SKETCH="$ROOT/firmware/teensy41/emtraj_teensy41"
 CORE_LIB="$ROOT/firmware/core"
+PLAN_LIB="$ROOT/firmware/plan"  # the on-target planner of the sketch's `plan` command
 CPU="-mthumb -mcpu=cortex-m7 -mfloat-abi=hard -mfpu=fpv5-d16"
 DEFS="-D__IMXRT1062__ -DARDUINO_TEENSY41 -DTEENSYDUINO=159 -DARDUINO=10813 -DF_CPU=600000000"
 DEFS="$DEFS -DUSB_SERIAL -DLAYOUT_US_ENGLISH"
@@ -100,7 +101,7 @@ CXXONLY="$CXXONLY -Wno-error=narrowing"
 OUR_C="-std=c99 -pedantic -Wextra -Wdouble-promotion -Werror ${EMTRAJ_EXTRA_CFLAGS:-}"
 OUR_CXX="-Wextra -Wdouble-promotion ${EMTRAJ_EXTRA_CFLAGS:-}"
 INC_FW="-I$CORES -I$SPI_DIR -I$QENC_DIR"
-INC_OURS="-I$CORE_LIB -I$GEN -I$SKETCH"
+INC_OURS="-I$CORE_LIB -I$PLAN_LIB -I$GEN -I$SKETCH"
 
 mkdir -p "$OUT/core" "$OUT/libs" "$OUT/ours"
 LOG="$OUT/build.log"
@@ -160,6 +161,10 @@ rm -f "$OUT/libs/"*.o "$OUT/ours/"*.o
     for f in "$CORE_LIB"/*.c "$SKETCH"/*.c; do
         b=$(basename "$f" .c)
         echo "$f|$OUT/ours/$b.o|$COMMON $OUR_C $INC_OURS"
+    done
+    # the planner with its own flag (firmware/plan/Makefile): no fused multiply-add
+    for f in "$PLAN_LIB"/*.c; do
+        echo "$f|$OUT/ours/$(basename "$f" .c).o|$COMMON $OUR_C -ffp-contract=off $INC_OURS"
     done
     for f in "$SKETCH"/*.ino; do
         echo "$f|$OUT/ours/$(basename "$f" .ino).ino.o|$COMMON $CXXONLY $OUR_CXX $INC_FW $INC_OURS"
