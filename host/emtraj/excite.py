@@ -25,6 +25,18 @@ one-direction form: the constant torque C of Eq. 53 is then one number
 to its start (for an axis with limited travel); `emtraj.identify` then fits
 the Coulomb part and the gravity part separately.
 
+Designed from the axis: the velocity and acceleration come from the limits
+and the drive, and the jerk is lowered so that the shortest transition (the
+smallest velocity step, a triangle of acceleration when the jerk limits it)
+has jerk ramps of at least MIN_RAMP_S: J <= dv_min / MIN_RAMP_S^2.  On a slow
+axis that is already so (the lab flywheel: dv_min = 19.5 rad/s allows 12,000
+rad/s^3 against its 8,000).  A fast axis reaches its acceleration limit in a
+few ms (the 400 W servo of examples/servo_400w.toml: 3000 rad/s^2 at 1e5
+rad/s^3, 9 rad/s steps in 19 ms): there the identification's filtered
+acceleration and torque disagree at every corner, and I came out 3 % low
+(noise-free, at its 20 kHz period); with the ramps stretched (J = 5600
+rad/s^3, peaks near 500 rad/s^2) every parameter is within 0.05 %.
+
 The staircase is an ordinary `Trajectory` of constant-jerk arcs (k = 0), so
 `emtraj.codegen` renders it in either mode and the firmware (the native
 simulator or the Teensy) runs it with no change: `emtraj sim AXIS --excite`,
@@ -56,6 +68,11 @@ VOLTAGE_FRACTION_VEL = 0.45  # back-EMF at the peak velocity
 VOLTAGE_FRACTION_ACC = 0.25  # Ra I a / kt at the peak acceleration
 JERK_TIME_S = 0.04  # without a jerk limit: the jerk ramps take this long at the peak acceleration
 PEAK_VOLTAGE_FRACTION = 0.8  # the model's peak motor voltage must stay below this fraction of the drive's
+# Every jerk ramp lasts at least this long: 0.8 of emtraj.identify's default 50 ms filter window.
+# The Savitzky-Golay derivative that gives the acceleration is exact where the velocity is a cubic
+# over the window; a corner of the acceleration inside the window is not, and a transition whose
+# ramps are shorter than the window biases I (module doc, "Designed from the axis").
+MIN_RAMP_S = 0.04
 
 
 @dataclass(frozen=True)
@@ -165,6 +182,11 @@ def excitation(axis: Axis, spec: ExcitationSpec | None = None) -> Excitation:
     else:
         raise EmtrajError(f"the drive's {vdrive:g} V cannot move this axis for an excitation "
                           "(check [drive] and [motor])")
+    # designed from the axis: the shortest transition's jerk ramps last at least MIN_RAMP_S (module doc)
+    steps = [abs(b - a) for a, b in zip((0.0,) + tuple(spec.levels), tuple(spec.levels) + (0.0,))]
+    J = min(J, min(steps) * V / MIN_RAMP_S ** 2)
+    # the acceleration each transition reaches: its own, or the triangle's peak when the jerk limits it
+    accels = [min(f * A, math.sqrt(dv * V * J)) for dv, f in zip(steps, spec.accels)]
     # both ways: half the repeats in each direction (the same length of log)
     reps = max(1, spec.repeats // 2) if spec.bidirectional else spec.repeats
     segs = [("hold", spec.rest, 0.0, None)] + _segments(spec, V, A, J, 1.0, reps)
@@ -177,11 +199,11 @@ def excitation(axis: Axis, spec: ExcitationSpec | None = None) -> Excitation:
         end = axis.move.start  # the mirrored half returns exactly (rounding aside)
     move = Move(axis.move.start, end, duration)
     case = (f"identification excitation: {len(spec.levels)} velocity levels up to {V:.4g} rad/s, "
-            f"accelerations up to {A:.4g} rad/s^2, jerk {J:.4g} rad/s^3, x{reps}"
+            f"accelerations up to {max(accels):.4g} rad/s^2, jerk {J:.4g} rad/s^3, x{reps}"
             + (", both directions" if spec.bidirectional else ""))
     traj = Excitation(arcs, m, axis.limits, move, "excitation", case, 0.0,
                       switch_times=[a.t0 for a in arcs[1:]])
-    traj.info["excitation"] = {"peak_velocity": V, "peak_acceleration": A, "jerk": J,
+    traj.info["excitation"] = {"peak_velocity": V, "peak_acceleration": max(accels), "jerk": J,
                                "bidirectional": spec.bidirectional, "repeats": reps}
     return traj
 

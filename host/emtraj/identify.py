@@ -50,6 +50,25 @@ Left out, that half tick biases I by -kt^2 T / (2 Ra): -1.2 % on the lab
 flywheel.  With `sampling="mean"` (a DAQ that averages v and i over each
 tick) no correction is made and both fits use interval means.
 
+The current's sampling lag.  The half-tick form holds when the armature's
+time constant La/Ra is far below the tick (18.5 us against 1 ms on the lab
+flywheel).  When it is not, the inductance smooths the current and the sample
+at the tick is the interval's mean: on the 400 W servo of
+examples/servo_400w.toml at its 50 us tick (La/Ra = 0.67 ms) the half-tick
+correction would be a fifth of kt i, and I came out 14 % high.  In general,
+with gamma between 0 (La >> Ra T) and kt T / 2 (La = 0),
+
+    mean(i) = i(t_k) + (gamma / Ra) a,
+    v_a = Ra mean(i) + kt mean(w) + La di/dt = Ra i(t_k) + kt mean(w) + gamma a + La di/dt
+
+(v_a is held over the interval, so the second line is exact for the interval
+means).  The electrical fit therefore regresses v_a on [i, mean(w), a, di/dt]
+and takes gamma and La from it, when gamma is well determined (its standard
+error below a tenth of kt T / 2) and physical (in [0, kt T / 2] and La >= 0
+within 3 standard errors).  On the lab flywheel it is not (the term is 9 mV
+against 20 mV of noise per sample): the half-tick form is used there, with
+[i, w(t_k)] as the regressor, as before.
+
 Samples where the axis is (nearly) at rest are left out of the mechanical fit:
 there the friction is static and Eq. 53 does not hold.  The threshold is 3 %
 of the peak speed (at least 20 counts per second), and the mask is widened by
@@ -104,6 +123,7 @@ MIN_VELOCITY_VARIATION = 0.05  # std of the velocity over the log, as a fraction
 MIN_CURRENT_SNR = 1.0  # std of the filtered current over the scatter of the raw samples about it
 BOTH_WAYS_FRACTION = 0.1  # each direction must hold this fraction of the moving samples
 HAC_LAG_WINDOWS = 2
+LAG_MAX_REL_ERROR = 0.1  # the fitted sampling lag is used when its std error is below this x kt T / 2
 SAMPLINGS = ("tick", "mean")
 PARAMS = ("inertia", "viscous_friction", "constant_torque", "resistance", "torque_constant")
 SYMBOLS = {"inertia": ("I", "kg m^2"), "viscous_friction": ("F", "N m s/rad"),
@@ -175,6 +195,8 @@ class Identification:
     rest_threshold: float  # rad/s
     rows: int
     notes: list = field(default_factory=list)
+    current_lag: float | None = None  # gamma, V s^2/rad: mean(i) - i_k = (gamma / Ra) a (tick sampling)
+    inductance: float | None = None  # La, H, fitted with it (None: La = 0 assumed, or mean sampling)
 
     def motor(self) -> Motor:
         p = self.params
@@ -189,7 +211,9 @@ class Identification:
         return {
             "params": dict(self.params), "stderr": dict(self.stderr),
             "electrical": {"residual_rms_V": self.electrical.rms, "r2": self.electrical.r2,
-                           "condition": self.electrical.condition, "samples": self.electrical.n},
+                           "condition": self.electrical.condition, "samples": self.electrical.n,
+                           "regressors": list(self.electrical.names), "current_lag_V_s2_rad": self.current_lag,
+                           "inductance_H": self.inductance},
             "mechanical": {"residual_rms_Nm": self.mechanical.rms, "r2": self.mechanical.r2,
                            "condition": self.mechanical.condition, "samples": self.mechanical.n,
                            "regressors": list(self.mechanical.names)},
@@ -205,7 +229,8 @@ class Identification:
         lines = [f"identified from {self.rows} rows at {1e3 * self.sample_period:g} ms: Savitzky-Golay "
                  f"{self.window} samples ({1e3 * self.window * self.sample_period:g} ms), order {self.polyorder}, "
                  f"centred (no delay); current sampled at the {'tick' if self.sampling == 'tick' else 'tick mean'}",
-                 f"electrical  v_a = Ra i + kt w: {e.n} samples, residual RMS {e.rms:.4g} V, R^2 {e.r2:.6f}, "
+                 f"electrical  v_a = Ra i + kt w{' + gamma a + La di/dt' if len(e.names) > 2 else ''}: "
+                 f"{e.n} samples, residual RMS {e.rms:.4g} V, R^2 {e.r2:.6f}, "
                  f"condition {e.condition:.3g}",
                  f"mechanical  kt i = {' + '.join(_term_names(m.names))}: {m.n} samples, residual RMS "
                  f"{m.rms:.4g} N m, R^2 {m.r2:.6f}, condition {m.condition:.3g}",
@@ -365,9 +390,25 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
                           f"log (condition number {cond_e:.3g} of the electrical regressor [i, w]), so Ra and kt "
                           "cannot be told apart; log the excitation move (emtraj sim --excite, emtraj flash "
                           "--excite)")
-    fe = fit(Xe, ye, ("i", "w"), lag)
-    Ra, kt = (float(x) for x in fe.coef)
-    se_Ra, se_kt = (float(x) for x in fe.stderr)
+    # tick sampling: the held voltage of [t_k-1, t_k] = Ra mean(i) + kt mean(w) + La di/dt, and the
+    # sample i_k is mean(i) - (gamma / Ra) a, gamma between 0 (La >> T Ra) and kt T / 2 (La = 0):
+    # fitted (module doc, "The current's sampling lag")
+    gamma = inductance = None
+    if sampling == "tick":
+        Xl = np.column_stack([if_[sl], w_m[sl], a_m[sl], sg(cur, 1)[sl]])
+        if _condition(Xl) < MAX_CONDITION:
+            fl = fit(Xl, ye, ("i", "w", "a", "di"), lag)
+            g, se_g, g_max = float(fl.coef[2]), float(fl.stderr[2]), float(fl.coef[1]) * 0.5 * T
+            # kept only when it is well determined and physical: 0 <= gamma <= kt T / 2, La >= 0
+            if (se_g < LAG_MAX_REL_ERROR * g_max and -3.0 * se_g <= g <= g_max + 3.0 * se_g
+                    and fl.coef[3] > -3.0 * fl.stderr[3]):
+                fe, gamma, inductance = fl, min(max(g, 0.0), g_max), max(float(fl.coef[3]), 0.0)
+    if gamma is None:
+        fe = fit(Xe, ye, ("i", "w"), lag)
+    Ra, kt = (float(x) for x in fe.coef[:2])
+    se_Ra, se_kt = (float(x) for x in fe.stderr[:2])
+    if sampling == "tick" and gamma is None:
+        gamma = kt * 0.5 * T  # La = 0: the back-EMF change over half a tick
     if fe.r2 < min_r2:
         raise EmtrajError(f"the voltage does not follow v_a = Ra i + kt w (R^2 = {fe.r2:.3g}): a bad voltage or "
                           "current channel (scale, sign, wiring), or too little excitation against the noise")
@@ -381,7 +422,7 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
 
     # mechanical, on the intervals [t_k-1, t_k]: the current sampled at the tick is moved to the
     # interval's mean (module doc)
-    cur_m = cur + (kt / Ra) * (0.5 * T) * a_m if sampling == "tick" else cur
+    cur_m = cur + (gamma / Ra) * a_m if sampling == "tick" else cur
     tau = kt * sg(cur_m)
     q = 2.0 * math.pi / (counts_per_rev or DEFAULT_COUNTS_PER_REV)
     peak = float(np.max(np.abs(w_m[sl])))
@@ -458,7 +499,8 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
               "torque_constant": kt, "gravity_torque": G}
     stderr = {"inertia": errs["a"], "viscous_friction": errs["w"], "constant_torque": se_C,
               "resistance": se_Ra, "torque_constant": se_kt, "gravity_torque": se_G}
-    return Identification(params, stderr, fe, fm, T, W, polyorder, sampling, bool(both), float(thr), n, notes)
+    return Identification(params, stderr, fe, fm, T, W, polyorder, sampling, bool(both), float(thr), n, notes,
+                          gamma, inductance)
 
 
 # -- output -------------------------------------------------------------------------------------
