@@ -18,6 +18,7 @@ from . import add_planner_choice
 from ..drive import ALLOW_FLAG, add_allow_saturation, require_within_drive
 from ..fileio import check_output_dir
 from ..config import load_axis
+from ..control import warn_period
 from ..errors import ConfigError, EmtrajError
 from ..planner import PROFILES
 
@@ -64,6 +65,7 @@ def run(args) -> int:
     files = codegen.render(axis, traj, mode, args.lut_period, note, flags=flags)
     if note:
         print(f"emtraj gen: warning: {note}", file=sys.stderr)
+    warn_period(axis, "gen")  # [controller] period against the axis' time constant (emtraj.control)
     for line in over:
         print(f"emtraj gen: warning: {line} (generated anyway: {ALLOW_FLAG})", file=sys.stderr)
     if args.check:
