@@ -471,6 +471,11 @@ def cycle_trajectory(alloc: Allocation, engine=None) -> CycleTrajectory:
         arcs.append(Arc("hold", t, alloc.idle, 0.0, end, 0.0, 0.0, 0.0))
         segments.append(Segment(None, t, alloc.idle, p_hold * alloc.idle, p_hold * alloc.idle))
         t += alloc.idle
+    # the sum of the steps rounds: the last hold ends at the cycle time exactly
+    last = arcs[-1]
+    if last.kind == "hold" and t != cycle.cycle_time and abs(t - cycle.cycle_time) <= 1e-12 * cycle.cycle_time:
+        arcs[-1] = Arc("hold", last.t0, cycle.cycle_time - last.t0, 0.0, last.p, 0.0, 0.0, 0.0)
+        t = cycle.cycle_time
     move = Move(cycle.start, cycle.steps[-1].end, t)
     n_moves, n_dwells = len(cycle.moves), len(cycle.steps) - len(cycle.moves)
     case = (f"cycle of {n_moves} moves and {n_dwells} dwells in {cycle.cycle_time:g} s, least energy "
