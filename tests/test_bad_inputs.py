@@ -168,7 +168,8 @@ def test_allow_saturation_lets_gen_go_ahead(tmp_path):
     out = tmp_path / "out"
     rc, lines, stdout, tb = run_inprocess(["gen", str(OVER), "--out", str(out), "--allow-saturation"])
     assert tb is None and rc == 0, lines
-    assert len(lines) == 1 and lines[0].startswith("emtraj gen: warning: the move needs a peak motor voltage of 81.98 V")
+    assert len(lines) == 1
+    assert lines[0].startswith("emtraj gen: warning: the move needs a peak motor voltage of 81.98 V")
     assert sorted(p.name for p in out.iterdir()) == ["emtraj_params.h", "emtraj_trajectory.h"]
     banner = (out / "emtraj_params.h").read_text()
     assert f"emtraj gen {OVER.name} --out DIR --mode coeffs --allow-saturation\n" in banner

@@ -137,7 +137,8 @@ def report(axis, traj: Trajectory) -> dict:
     """The JSON facts: the peaks, the drive's limits, the headroom and any violation."""
     lim, pk = drive_limits(axis), electrical_peaks(traj)
     errs = violations(axis, traj, pk)
-    return {"defaults": defaulted_keys(axis), "peak_voltage_V": pk.voltage_V, "peak_current_A": pk.current_A, "peak_power_W": pk.power_W,
+    return {"defaults": defaulted_keys(axis), "peak_voltage_V": pk.voltage_V, "peak_current_A": pk.current_A,
+            "peak_power_W": pk.power_W,
             "peak_regen_power_W": pk.regen_power_W, "voltage_limit_V": lim.voltage_V,
             "current_limit_A": lim.current_A if math.isfinite(lim.current_A) else None,
             "headroom": headroom(lim, pk), "within_limits": not errs, "violations": errs}

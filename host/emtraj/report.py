@@ -133,8 +133,8 @@ def comparison_lines(traj: Trajectory, cmp: dict) -> list[str]:
                      f"{ds['saving_percent']:.2f} % ({acc})")
     tr = cmp["trapezoid"]
     if tr["within_limits"]:
-        lines.append(f"vs trapezoid (tau_a {tr['tau_a']:g}, within the limits): {format_energy(tr['energy_J'])} -> "
-                     f"saving {tr['saving_percent']:.2f} % ({acc})")
+        lines.append(f"vs trapezoid (tau_a {tr['tau_a']:g}, within the limits): "
+                     f"{format_energy(tr['energy_J'])} -> saving {tr['saving_percent']:.2f} % ({acc})")
     else:
         lines.append(f"vs trapezoid (tau_a {tr['tau_a']:g}): {format_energy(tr['energy_J'])} ({acc}), no saving "
                      f"claimed: it breaks " + " and ".join(breach_text(b) for b in tr["breaks"]))

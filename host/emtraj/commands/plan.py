@@ -10,9 +10,10 @@ from .. import drive
 from ..config import SCHEMA, load_axis
 from ..control import warn_period
 from ..errors import ConfigError, EmtrajError
-from ..planner import PROFILES, plan
 from ..baselines import trapezoid_breaches
-from ..report import breach_text, comparison_lines, comparisons, format_energy, format_power, trajectory_report, write_csv
+from ..planner import PROFILES, plan
+from ..report import (breach_text, comparison_lines, comparisons, format_energy, format_power, trajectory_report,
+                      write_csv)
 
 
 def register(sub):
@@ -95,8 +96,8 @@ def summary(axis, traj, rep, engine=None) -> str:
     case = traj.case
     opt = rep.get("baselines", {}).get("optimality")
     if opt and opt["fallback"] and opt["reaches_bound"] and "(fallback to the " in case:
-        case = case[:case.index("(fallback to the ")].rstrip() + " (the regenerative optimum: it reaches the lower bound, " \
-            "so it is the dissipative optimum)"
+        case = (case[:case.index("(fallback to the ")].rstrip()
+                + " (the regenerative optimum: it reaches the lower bound, so it is the dissipative optimum)")
     pk = rep["peak"]
     jerk = "unbounded (acceleration steps)" if rep["jerk_unbounded"] else f"{pk['jerk']:.6g} rad/s^3"
     lines = [f"{axis.path}: move {axis.move.start:g} -> {axis.move.end:g} rad in {traj.duration:g} s "
