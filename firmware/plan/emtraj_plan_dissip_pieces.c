@@ -471,12 +471,13 @@ static int arc_to_switch(const ep_dsolver_t *s, ep_arcs_t *arcs, double t, const
 
 /* ---- prefixes ------------------------------------------------------------------------------ */
 
-/* centre_after: (p_c, v_c, 0, j_c, E). */
-static void centre_after(const ep_dsolver_t *s, double p, double v, double jc, double c,
-                         double E, double centre[5])
+/* centre_after: (p_c, v_c, 0, j_c, E); b the basis at (lambda, c, E) (ep_basis: the callers
+ * have it already, so it is formed once per arc). */
+static void centre_after(double p, double v, double jc, double c, double E, const double b[4],
+                         double centre[5])
 {
-    const double vc = v - jc * fn_basis(s, c, E, 2);
-    centre[0] = p + vc * c + jc * fn_basis(s, c, E, 3);
+    const double vc = v - jc * b[2];
+    centre[0] = p + vc * c + jc * b[3];
     centre[1] = vc;
     centre[2] = 0.0;
     centre[3] = jc;
@@ -487,16 +488,16 @@ static void centre_after(const ep_dsolver_t *s, double p, double v, double jc, d
 static int arc_centre(const ep_dsolver_t *s, double ts, double c, seglist_t *segs, double *t0,
                       double centre[5])
 {
-    double avp[3], E, S1;
+    double avp[3], E, b[4];
     if (ds_start(s, ts, segs, avp))
         return EP_INFEASIBLE;
     if (c <= 0.0 || avp[0] <= 0.0)
         return EP_INFEASIBLE; /* the arc does not bring the acceleration down to zero */
     E = ep_centre_scale(s->lam, c);
-    S1 = fn_basis(s, c, E, 1);
-    if (S1 == 0.0)
+    ep_basis(s->lam, c, E, b);
+    if (b[1] == 0.0)
         return EP_INFEASIBLE; /* ZeroDivisionError */
-    centre_after(s, avp[2], avp[1], -avp[0] / S1, c, E, centre);
+    centre_after(avp[2], avp[1], -avp[0] / b[1], c, E, b, centre);
     *t0 = seg_sum(segs);
     return 0;
 }
@@ -535,13 +536,15 @@ static int prefix_arc(const ep_dsolver_t *s, const double x[2], int length_kind,
     return 0;
 }
 
-/* DissipSolver.braked_entry: (a(-c), j_c, E). */
-static void braked_entry(const ep_dsolver_t *s, double c, double *a_e, double *jc, double *E)
+/* DissipSolver.braked_entry: (a(-c), j_c, E), and b the basis at (lambda, c, E). */
+static void braked_entry(const ep_dsolver_t *s, double c, double *a_e, double *jc, double *E,
+                         double b[4])
 {
     const double lc = s->lam * c;
     *E = ep_centre_scale(s->lam, c);
     *a_e = lc > 0.0 ? s->jlim * tanh(lc) / s->lam : s->jlim * c;
-    *jc = -s->jlim / fn_basis(s, c, *E, 0);
+    ep_basis(s->lam, c, *E, b);
+    *jc = -s->jlim / b[0];
 }
 
 double ep_ds_braked_c(const ep_dsolver_t *s, double a_star, double tb)
@@ -556,13 +559,13 @@ static int prefix_braked(const ep_dsolver_t *s, const double x[2], int length_ki
 {
     const double ts = x[0], c = x[1];
     seglist_t segs;
-    double avp[3], a_e, jc, E, tb, e[3], t0, centre[5], tpva[4], s_end = 0.0;
+    double avp[3], a_e, jc, E, b[4], tb, e[3], t0, centre[5], tpva[4], s_end = 0.0;
     dmin_t dm = {0.0, 0};
     if (c <= 0.0)
         return EP_INFEASIBLE; /* the arc does not bring the acceleration down to zero */
     if (ds_start(s, ts, &segs, avp))
         return EP_INFEASIBLE;
-    braked_entry(s, c, &a_e, &jc, &E);
+    braked_entry(s, c, &a_e, &jc, &E, b);
     tb = (avp[0] - a_e) / s->jlim;
     if (tb < 0.0)
         return EP_INFEASIBLE; /* negative braking ramp */
@@ -570,7 +573,7 @@ static int prefix_braked(const ep_dsolver_t *s, const double x[2], int length_ki
     seg_end(&segs, 0.0, 0.0, 0.0, e);
     t0 = seg_sum(&segs);
     chain_into(arcs, &segs, 0.0, 0.0, 0.0, 0.0);
-    centre_after(s, e[0], e[1], jc, c, E, centre);
+    centre_after(e[0], e[1], jc, c, E, b, centre);
     if (arc_to_switch(s, arcs, t0, centre, -c, length_kind, length, s->tf - t0, tpva, &s_end))
         return EP_INFEASIBLE;
     set_tpva(out, tpva);
@@ -586,7 +589,7 @@ static int prefix_cruise(const ep_dsolver_t *s, const double x[2], int length_ki
 {
     const double ts = x[0], tc = x[1], tf = s->tf, vl = s->vlim, lam = s->lam;
     seglist_t segs;
-    double avp[3], a, v, p, t0, h, E, S1, jm, pe, t, centre[5], tpva[4];
+    double avp[3], a, v, p, t0, h, E, b[4], jm, pe, t, centre[5], tpva[4];
     dmin_t dm = {0.0, 0};
     if (ds_start(s, ts, &segs, avp))
         return EP_INFEASIBLE;
@@ -607,12 +610,12 @@ static int prefix_cruise(const ep_dsolver_t *s, const double x[2], int length_ki
         h = 2.0 * (vl - v) / a;
     }
     E = ep_centre_scale(lam, h);
-    S1 = fn_basis(s, h, E, 1);
-    if (S1 == 0.0)
+    ep_basis(lam, h, E, b);
+    if (b[1] == 0.0)
         return EP_INFEASIBLE; /* ZeroDivisionError */
-    jm = -a / S1;
+    jm = -a / b[1];
     /* the arc about its end (a = 0 at vlim), as in arc_centre: stable however stiff */
-    pe = p + vl * h + jm * fn_basis(s, h, E, 3);
+    pe = p + vl * h + jm * b[3];
     if (arcs) {
         const ep_arc_t probe = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 0.0, lam, pe, vl, 0.0, jm, E);
         chain_into(arcs, &segs, 0.0, 0.0, 0.0, 0.0);
