@@ -235,6 +235,78 @@ static void test_feedforward_tracks_nominal_plant(void **state)
     assert_true(res.max_err_true < FF_BOUND_LA1MH);
 }
 
+/* The interval-mean feed-forward is the exact zero-order-hold inverse of the
+ * La = 0 plant, at any T / tau_m (emtraj_ctrl.h, "Feed-forward"): on a fast
+ * axis (the 400 W servo, tau_m = 0.125 ms) at T = 1 ms = 8 tau_m, with no
+ * Coulomb friction and zero gains, a constant-acceleration reference settles
+ * within a few ticks into the periodic regime, where each tick's mean current
+ * (the plant's charge / T) is the planned mean current (I a + F v_bar) / kt and
+ * the position error stops changing (the mean velocity is the planned one). */
+static void test_feedforward_exact_over_a_hold(void **state)
+{
+    const double I = 3e-5, F = 1e-4, Ra = 1.5, kt = 0.6, T = 1e-3, acc = 300.0;
+    const unsigned sub = 100u;
+    emtraj_ctrl_config_t cfg;
+    emtraj_ctrl_t c;
+    emtraj_plant_params_t pp;
+    emtraj_plant_t pl;
+    double err_20 = 0.0, worst_i = 0.0;
+    unsigned k, s;
+    (void)state;
+    emtraj_ctrl_default_config(&cfg);
+    cfg.period = (emtraj_real)T;
+    cfg.inertia = (emtraj_real)I;
+    cfg.viscous_friction = (emtraj_real)F;
+    cfg.resistance = (emtraj_real)Ra;
+    cfg.torque_constant = (emtraj_real)kt;
+    cfg.supply_voltage = EMTRAJ_R(100.0);
+    cfg.following_error_limit = EMTRAJ_R(10.0);
+    cfg.max_encoder_step = EMTRAJ_R(10.0);
+    init_ok(&c, &cfg);
+    lab_plant_params(&pp, 0.0, T / sub);
+    pp.inertia = I;
+    pp.viscous_friction = F;
+    pp.coulomb_torque = 0.0;
+    pp.resistance = Ra;
+    pp.torque_constant = kt;
+    pp.drive_gain = 1.0;
+    pp.supply_voltage = 100.0;
+    assert_int_equal(emtraj_plant_init(&pl, &pp, 0.0, 1u), 0);
+    for (k = 0; k < 60u; k++) {
+        const double t = k * T, v_bar = acc * (t + 0.5 * T);
+        emtraj_ref_t r;
+        double charge = 0.0, i_bar, i_plan;
+        r.pos = (emtraj_real)(0.5 * acc * t * t);
+        r.vel = (emtraj_real)(acc * t);
+        r.acc = (emtraj_real)acc;
+        r.jerk = EMTRAJ_R(0.0);
+        c.state = EMTRAJ_STATE_MOVING; /* the feed-forward alone: applied straight to the drive */
+        emtraj_plant_set_reference(&pl, (double)emtraj_ctrl_feedforward(&c, &r));
+        for (s = 0; s < sub; s++) {
+            emtraj_plant_step(&pl);
+            charge += pl.current_mean * pp.dt;
+        }
+        i_bar = charge / T;
+        i_plan = (I * acc + F * v_bar) / kt;
+        if (k >= 20u && fabs(i_bar / i_plan - 1.0) > worst_i)
+            worst_i = fabs(i_bar / i_plan - 1.0);
+        if (k == 20u)
+            err_20 = 0.5 * acc * (t + T) * (t + T) - pl.theta;
+        if (k == 59u) {
+            const double err_60 = 0.5 * acc * (t + T) * (t + T) - pl.theta;
+            print_message("ZOH feed-forward at T = 8 tau_m: mean current off by %.2g (relative), position error "
+                          "%.3g rad at tick 21 and %.3g rad at tick 60\n", worst_i, err_20, err_60);
+#ifdef EMTRAJ_FLOAT
+            assert_true(worst_i < 1e-4);
+            assert_close(err_60, err_20, 2e-5);
+#else
+            assert_true(worst_i < 1e-9);
+            assert_close(err_60, err_20, 1e-10);
+#endif
+        }
+    }
+}
+
 /* ---- anti-windup -------------------------------------------------------- */
 
 static void test_anti_windup_conditional_integration(void **state)
@@ -805,6 +877,7 @@ int main(void)
         cmocka_unit_test(test_duration_ticks_rounding),
         cmocka_unit_test(test_bad_config),
         cmocka_unit_test(test_feedforward_formula),
+        cmocka_unit_test(test_feedforward_exact_over_a_hold),
         cmocka_unit_test(test_feedforward_tracks_nominal_plant),
         cmocka_unit_test(test_anti_windup_conditional_integration),
         cmocka_unit_test(test_anti_windup_clamp),

@@ -252,6 +252,57 @@ static void test_measurement_noise(void **state)
     assert_close(sqrt(si2 / n), 2e-4, 5e-6);
 }
 
+/* La = 0 on a fast axis (the 400 W servo: tau_m = 0.125 ms): each tick's voltage
+ * step makes a current spike that decays within a sub-step or two.  The meter
+ * samples the sub-step's mean current, so the metered E (v i_meas h summed) is
+ * the exact integral at any number of sub-steps, and the plant's true E-hat
+ * (split at the exact zero crossing of the exponential current) is too. */
+static void run_steps(unsigned substeps, double *e_meter, double *e_true, double *ehat_true)
+{
+    emtraj_plant_params_t p;
+    emtraj_plant_t pl;
+    const double T = 1e-3;
+    unsigned k, s;
+    lab_plant_params(&p, 0.0, T / substeps);
+    p.inertia = 3e-5;
+    p.viscous_friction = 1e-4;
+    p.coulomb_torque = 0.02;
+    p.resistance = 1.5;
+    p.torque_constant = 0.6;
+    p.drive_gain = 1.0;
+    p.supply_voltage = 100.0;
+    assert_int_equal(emtraj_plant_init(&pl, &p, 0.0, 3u), 0);
+    *e_meter = 0.0;
+    for (k = 0; k < 200u; k++) {
+        /* a ramp up and down in 1 ms steps: accelerating, then braking (negative power) */
+        const double v = (k < 100u) ? 0.5 * k : 0.5 * (200u - k) - 10.0;
+        emtraj_plant_set_reference(&pl, v);
+        for (s = 0; s < substeps; s++) {
+            double vm, im;
+            emtraj_plant_step(&pl);
+            emtraj_plant_measure(&pl, &vm, &im);
+            *e_meter += vm * im * p.dt;
+        }
+    }
+    *e_true = pl.e_true_regen;
+    *ehat_true = pl.e_true_no_regen;
+}
+
+static void test_meter_independent_of_substeps_at_la0(void **state)
+{
+    double m10, t10, h10, m1000, t1000, h1000;
+    (void)state;
+    run_steps(10u, &m10, &t10, &h10);
+    run_steps(1000u, &m1000, &t1000, &h1000);
+    print_message("La = 0, 400 W servo: E metered %.9g / %.9g J (10 / 1000 sub-steps), true E-hat %.9g / %.9g J\n",
+                  m10, m1000, h10, h1000);
+    assert_true(h10 > t10 + 1e-3); /* the braking half is negative: E-hat counts more than E */
+    assert_close(m10, t10, 1e-12 * fabs(t10));
+    assert_close(m1000, t1000, 1e-10 * fabs(t1000));
+    assert_close(m10, m1000, 1e-9 * fabs(m1000));
+    assert_close(h10, h1000, 1e-9 * fabs(h1000));
+}
+
 static void test_bad_params(void **state)
 {
     emtraj_plant_params_t p;
@@ -337,6 +388,7 @@ int main(void)
         cmocka_unit_test(test_drive_saturation),
         cmocka_unit_test(test_encoder_quantisation),
         cmocka_unit_test(test_measurement_noise),
+        cmocka_unit_test(test_meter_independent_of_substeps_at_la0),
         cmocka_unit_test(test_bad_params),
         cmocka_unit_test(test_sim_deterministic),
     };
