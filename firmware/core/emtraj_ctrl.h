@@ -27,6 +27,16 @@
  * ZOH: with the nominal plant (La = 0) the feed-forward alone then tracks to
  * within a few 1e-5 rad (test_ctrl.c states the bound).
  *
+ * It is the exact ZOH inverse at any T / tau_m (tau_m = I / beta, beta = kt^2/Ra
+ * + F; docs/method.md, "Fast axes"): a constant u over a tick drives w towards
+ * w_ss = (kt u / Ra - load) / beta = v_bar + tau_m a_bar, and the first-order
+ * lag of w behind w_ss, sampled over the tick, is exactly tau_m a_bar, so the
+ * tick's mean velocity is v_bar and its mean current (I a_bar + F v_bar +
+ * load) / kt: the plan's, even at T = 8 tau_m (test_ctrl.c).  What no tick
+ * voltage can remove is the ripple inside the tick: the current swings by
+ * about kt a T / Ra around its mean, and where the plan's current is zero
+ * max(P, 0) counts half of it.  Hence the period rule (emtraj.control).
+ *
  * Coulomb friction in the feed-forward: Cc = C - G is the Coulomb part of the
  * constant torque C (model.py: C is gravity + Coulomb for positive motion, G the
  * gravity part).  Its sign is sgn(v_bar) through a linear deadband: the term is
