@@ -3,9 +3,9 @@ with the C engine and the Python reference, in one run (target: under 0.5 s each
 
     python3 benchmarks/bench_sweep.py [--repeat N] [--skip-python]
 
-The sweep (examples/lab_flywheel.toml's move) plans 4 profiles at 50 durations and refines the least-energy duration of both
-optima; the cycle splits 14 s among 6 moves (5 distinct displacements) and 3 dwells without
-regeneration (the lab drive's accounting).  Times are wall-clock medians over N repeats (the
+The sweep (examples/lab_flywheel.toml's move) plans 4 profiles at 50 durations and refines the
+least-energy duration of both optima; the cycle splits 14 s among 6 moves (5 distinct
+displacements) and 3 dwells without regeneration (the lab drive's accounting).  Times are wall-clock medians over N repeats (the
 Python reference once: its dissipative planner takes 0.05-1.5 s per plan).
 """
 from __future__ import annotations
@@ -60,7 +60,8 @@ def main() -> None:
     for engine, (_, sw, _, al) in rows.items():
         least = sw.least["optimal dissipative"]
         print(f"[{engine}] sweep: least Ê {least.duration:.6g} s, {1e3 * least.energy:.4f} mJ; cycle: "
-              f"{1e3 * al.total:.4f} mJ in {al.plans} plans, saving {al.saving(al.equal):.2f} % vs equal durations, "
+              f"{1e3 * al.total:.4f} mJ in {al.plans} plans, saving {al.saving(al.equal):.2f} % vs equal "
+              "durations, "
               f"{al.saving(al.slack):.2f} % vs t_min + equal slack")
     print(f"target: under 0.5 s each with the C engine: sweep {'met' if c_sw < 0.5 else 'MISSED'}, "
           f"cycle {'met' if c_cy < 0.5 else 'MISSED'}")

@@ -107,7 +107,8 @@ def test_hoist_holding_energy():
     alloc = allocate(cycle)
     m = cycle.axis.motor
     p_hold = m.resistance * (m.gravity_torque / m.torque_constant) ** 2
-    assert alloc.hold_power == pytest.approx(p_hold, rel=1e-12) and p_hold == pytest.approx(0.0803506, rel=1e-5)
+    assert alloc.hold_power == pytest.approx(p_hold, rel=1e-12)
+    assert p_hold == pytest.approx(0.0803506, rel=1e-5)
     for s, t, e in zip(cycle.steps, alloc.durations, alloc.energies):
         if s.kind == "dwell":
             assert t == s.dwell and e == pytest.approx(p_hold * s.dwell, rel=1e-12)

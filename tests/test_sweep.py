@@ -48,7 +48,8 @@ def test_sweep_json_csv_and_plot(lab, tmp_path, capsys):
     assert rc == 0
     sw = json.loads(out)
     ts = np.array(sw["durations_s"])
-    assert len(ts) == 16 and ts[0] == pytest.approx(sw["tmin_s"], rel=2e-6) and ts[-1] == pytest.approx(10 * sw["tmin_s"])
+    assert len(ts) == 16 and ts[0] == pytest.approx(sw["tmin_s"], rel=2e-6)
+    assert ts[-1] == pytest.approx(10 * sw["tmin_s"])
     assert np.all(np.diff(ts) > 0)
     opt_e = np.array([p["energy_regen_J"] for p in sw["curves"]["optimal_regen"]])
     opt_h = np.array([p["energy_no_regen_J"] for p in sw["curves"]["optimal_dissip"]])
@@ -63,7 +64,7 @@ def test_sweep_json_csv_and_plot(lab, tmp_path, capsys):
     trap0 = sw["curves"]["trapezoid"][0]
     assert trap0["status"].startswith("breaks a limit: velocity") and trap0["energy_regen_J"] > 0
     # the refined least-energy durations are no dearer than any scanned point of their curve
-    for cid, key, es in (("optimal_regen", "energy_regen_J", opt_e), ("optimal_dissip", "energy_no_regen_J", opt_h)):
+    for cid, es in (("optimal_regen", opt_e), ("optimal_dissip", opt_h)):
         least = sw["least_energy"][cid]
         assert least["energy_J"] <= es.min() * (1 + 1e-12)
         assert 13.0 < least["duration_s"] < 16.0

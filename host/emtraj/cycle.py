@@ -69,7 +69,8 @@ class Step:
         return self.end - self.start
 
     def label(self) -> str:
-        what = f"move {self.start:g} -> {self.end:g} rad" if self.kind == "move" else f"dwell at {self.start:g} rad"
+        what = (f"move {self.start:g} -> {self.end:g} rad" if self.kind == "move"
+                else f"dwell at {self.start:g} rad")
         return f"{self.index} {self.name + ': ' if self.name else ''}{what}"
 
 
@@ -144,7 +145,8 @@ def cycle_from_dict(data: dict, source: bytes = b"", path: Path | None = None) -
             raise ConfigError(f"unknown key '{key}' in [cycle] (known: {', '.join(CYCLE_KEYS)})")
     for key in ("start", "cycle_time", "step"):
         if key not in cyc:
-            raise ConfigError(f"missing key '{key}' in [cycle]" + (" (the [[cycle.step]] entries)" if key == "step" else ""))
+            raise ConfigError(f"missing key '{key}' in [cycle]"
+                              + (" (the [[cycle.step]] entries)" if key == "step" else ""))
     start = _check_value("cycle", "start", "real", cyc["start"])
     cycle_time = _check_value("cycle", "cycle_time", "pos", cyc["cycle_time"])
     raw_steps = cyc["step"]
@@ -179,9 +181,9 @@ def cycle_from_dict(data: dict, source: bytes = b"", path: Path | None = None) -
     dwell = cycle.dwell_time
     tmins = [tmin_of(axis.limits, m.distance) for m in cycle.moves]
     if dwell + sum(tmins) >= cycle_time:
-        raise ConfigError(f"[cycle] cycle_time {cycle_time:g} s is not above the dwells ({dwell:g} s) plus the "
-                          f"moves' t_min ({' + '.join(f'{t:.4g}' for t in tmins)} = {sum(tmins):.6g} s) under "
-                          "the limits")
+        parts = " + ".join(f"{t:.4g}" for t in tmins)
+        raise ConfigError(f"[cycle] cycle_time {cycle_time:g} s is not above the dwells ({dwell:g} s) plus "
+                          f"the moves' t_min ({parts} = {sum(tmins):.6g} s) under the limits")
     return cycle
 
 
@@ -196,8 +198,8 @@ class MoveEnergy:
         self.cache: dict = {}
 
     def plan(self, start: float, t: float) -> Trajectory:
-        return plan_move(self.axis.motor, self.axis.limits, Move(start, start + self.distance, t), self.planner,
-                         self.engine, self.axis.tau_a)
+        return plan_move(self.axis.motor, self.axis.limits, Move(start, start + self.distance, t),
+                         self.planner, self.engine, self.axis.tau_a)
 
     def __call__(self, t: float) -> float:
         t = float(t)
@@ -295,14 +297,17 @@ class Allocation:
     def as_dict(self) -> dict:
         steps = []
         for s, t, e, tm, m in zip(self.cycle.steps, self.durations, self.energies, self.tmins, self.marginal):
-            steps.append({"index": s.index, "name": s.name, "kind": s.kind, "start_rad": s.start, "end_rad": s.end,
-                          "duration_s": t, "energy_J": e, "tmin_s": tm if s.kind == "move" else None,
+            steps.append({"index": s.index, "name": s.name, "kind": s.kind, "start_rad": s.start,
+                          "end_rad": s.end, "duration_s": t, "energy_J": e,
+                          "tmin_s": tm if s.kind == "move" else None,
                           "marginal_J_per_s": m})
-        return {"cycle_time_s": self.cycle.cycle_time, "regenerative": self.regenerative, "planner": self.planner,
+        return {"cycle_time_s": self.cycle.cycle_time, "regenerative": self.regenerative,
+                "planner": self.planner,
                 "steps": steps, "idle_s": self.idle, "hold_power_W": self.hold_power, "mu_J_per_s": self.mu,
                 "energy_J": self.total, "closed": self.cycle.closed,
                 "equal_durations": self.equal, "tmin_plus_equal_slack": self.slack,
-                "saving_vs_equal_pct": self.saving(self.equal), "saving_vs_tmin_slack_pct": self.saving(self.slack),
+                "saving_vs_equal_pct": self.saving(self.equal),
+                "saving_vs_tmin_slack_pct": self.saving(self.slack),
                 "plans": self.plans, "method": self.method, "notes": self.notes}
 
 
@@ -473,7 +478,7 @@ def cycle_trajectory(alloc: Allocation, engine=None) -> CycleTrajectory:
         t += alloc.idle
     # the sum of the steps rounds: the last hold ends at the cycle time exactly
     last = arcs[-1]
-    if last.kind == "hold" and t != cycle.cycle_time and abs(t - cycle.cycle_time) <= 1e-12 * cycle.cycle_time:
+    if last.kind == "hold" and 0.0 < abs(t - cycle.cycle_time) <= 1e-12 * cycle.cycle_time:
         arcs[-1] = Arc("hold", last.t0, cycle.cycle_time - last.t0, 0.0, last.p, 0.0, 0.0, 0.0)
         t = cycle.cycle_time
     move = Move(cycle.start, cycle.steps[-1].end, t)
@@ -505,8 +510,8 @@ def allocation_table(alloc: Allocation) -> str:
     if eq is None:
         lines.append("vs equal durations: n/a (a move's t_min is above its equal share)")
     else:
-        lines.append(f"vs equal durations ({eq['durations'][0]:.5g} s each): {1e3 * eq['total']:.4f} mJ -> saving "
-                     f"{alloc.saving(eq):.2f} %")
+        lines.append(f"vs equal durations ({eq['durations'][0]:.5g} s each): {1e3 * eq['total']:.4f} mJ "
+                     f"-> saving {alloc.saving(eq):.2f} %")
     sl = alloc.slack
     lines.append(f"vs t_min + equal slack ({', '.join(f'{t:.5g}' for t in sl['durations'])} s): "
                  f"{1e3 * sl['total']:.4f} mJ -> saving {alloc.saving(sl):.2f} %")
@@ -575,9 +580,10 @@ def cycle_sim_lines(rep) -> str:
     for r in rep["steps"]:
         p = r["predicted"]
         m = r.get("measured_run0")
-        meas = "" if m is None else f"{1e3 * m['energy_regen_J']:12.4f} / {1e3 * m['energy_no_regen_J']:10.4f}"
-        lines.append(f"{r['label'][:40]:<40} {1e3 * p['energy_regen_J']:10.4f} / {1e3 * p['energy_no_regen_J']:9.4f} "
-                     f"{meas:>28}")
+        meas = ("" if m is None
+                else f"{1e3 * m['energy_regen_J']:12.4f} / {1e3 * m['energy_no_regen_J']:10.4f}")
+        pred = f"{1e3 * p['energy_regen_J']:10.4f} / {1e3 * p['energy_no_regen_J']:9.4f}"
+        lines.append(f"{r['label'][:40]:<40} {pred} {meas:>28}")
     c = rep["cycle"]
     p, m = c["predicted"], c["measured"]
     lines.append(f"{'cycle + hold, all runs (mean, std)':<40} {1e3 * p['energy_regen_J']:10.4f} / "

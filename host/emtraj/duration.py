@@ -45,7 +45,8 @@ LIMIT_RTOL = 1e-9
 DEFAULT_POINTS = 50
 
 # The curves of a sweep: (name, planner, accounting of its energy: True = E, False = E-hat).
-OPTIMAL_CURVES = (("optimal regenerative", "regenerative", True), ("optimal dissipative", "dissipative", False))
+OPTIMAL_CURVES = (("optimal regenerative", "regenerative", True),
+                  ("optimal dissipative", "dissipative", False))
 BASELINES = ("double-s", "trapezoid")
 
 
@@ -214,7 +215,8 @@ class DurationChoice:
                 "tmin_s": self.tmin, "lower_s": self.lower, "max_duration_s": self.upper,
                 "energy_at_tmin_J": self.energy_at_tmin, "energy_at_max_duration_J": self.energy_at_upper,
                 "unimodal": self.unimodal, "at_bound": self.at_bound or None,
-                "evaluations": self.evaluations, "tolerance_rel": self.tolerance, "failed_scan_points": self.failed}
+                "evaluations": self.evaluations, "tolerance_rel": self.tolerance,
+                "failed_scan_points": self.failed}
 
 
 def is_unimodal(energies) -> bool:

@@ -38,7 +38,8 @@ def register(sub):
                    help="upper bound of the duration, s (default: [move] max_duration, else 10 t_min)")
     g.add_argument("--factor", type=float, default=None, metavar="K", help="upper bound = K t_min")
     p.add_argument("--points", type=int, default=DEFAULT_POINTS, help=f"durations (default {DEFAULT_POINTS})")
-    p.add_argument("--out", metavar="DIR", default="out", help="where sweep.csv and sweep.png go (default: out)")
+    p.add_argument("--out", metavar="DIR", default="out",
+                   help="where sweep.csv and sweep.png go (default: out)")
     p.add_argument("--no-plot", dest="plot", action="store_false", help="do not draw the plot")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
@@ -100,7 +101,8 @@ def sweep_table(sw, axis) -> str:
     lines = [f"{axis.path}: energy against duration, {len(sw.durations)} durations from t_min "
              f"{sw.tmin:.6g} s to {sw.upper:.6g} s (energies in mJ; E = integral of P, "
              f"Ê = integral of max(P, 0))",
-             f"{'T, s':>10}  {'opt E':>10} {'opt Ê':>10}  {'dS E':>10} {'dS Ê':>10}  {'trap E':>10} {'trap Ê':>10}"]
+             f"{'T, s':>10}  {'opt E':>10} {'opt Ê':>10}  {'dS E':>10} {'dS Ê':>10}  "
+             f"{'trap E':>10} {'trap Ê':>10}"]
     for i, t in enumerate(sw.durations):
         row = [f"{t:10.5g} ", _cell(sw.curves["optimal regenerative"][i], True),
                _cell(sw.curves["optimal dissipative"][i], False), " ",
@@ -127,7 +129,8 @@ def sweep_table(sw, axis) -> str:
         for regen in (True, False):
             best = sw.cheapest(b, regen)
             acc = "E" if regen else "Ê"
-            text = "none within the limits" if best is None else f"{best[0]:.6g} s, {1e3 * best[1]:.4f} mJ (scanned)"
+            text = ("none within the limits" if best is None
+                    else f"{best[0]:.6g} s, {1e3 * best[1]:.4f} mJ (scanned)")
             lines.append(f"  {b:<22} {acc}: {text}")
     if sw.axis_duration is not None:
         lines.append(f"the axis file's duration: {sw.axis_duration:.6g} s")
@@ -154,14 +157,17 @@ def sweep_csv(sw) -> str:
     return buf.getvalue()
 
 
+def _finite(x):
+    return x if math.isfinite(x) else None
+
+
 def sweep_json(sw, files) -> dict:
     return {
         "tmin_s": sw.tmin, "upper_s": sw.upper, "axis_duration_s": sw.axis_duration,
         "durations_s": [float(t) for t in sw.durations],
-        "curves": {CURVE_IDS[n]: [{"status": p.status,
-                                   "energy_regen_J": p.energy_regen if math.isfinite(p.energy_regen) else None,
-                                   "energy_no_regen_J": p.energy_no_regen if math.isfinite(p.energy_no_regen)
-                                   else None} for p in c] for n, c in sw.curves.items()},
+        "curves": {CURVE_IDS[n]: [{"status": p.status, "energy_regen_J": _finite(p.energy_regen),
+                                   "energy_no_regen_J": _finite(p.energy_no_regen)} for p in c]
+                   for n, c in sw.curves.items()},
         "least_energy": {CURVE_IDS[n]: (ch.as_dict() if not isinstance(ch, str) else {"error": ch})
                          for n, ch in sw.least.items()},
         "cheapest_scanned": {CURVE_IDS[b]: {acc: (None if sw.cheapest(b, regen) is None else
@@ -196,7 +202,7 @@ def write_sweep_plot(sw, png_path, title: str) -> str | None:
             e = 1e3 * sw.series(name, regen)
             ok = np.array([p.ok for p in pts])
             ax.plot(t, np.where(ok, e, np.nan), color=styles[name], lw=1.4,
-                    label=name.replace("optimal regenerative", "optimal").replace("optimal dissipative", "optimal"))
+                    label="optimal" if name.startswith("optimal") else name)
             bad = ~ok & np.isfinite(e)
             if bad.any():
                 ax.plot(t[bad], e[bad], "x", color=styles[name], ms=5, label=f"{name}: breaks a limit")
@@ -209,7 +215,7 @@ def write_sweep_plot(sw, png_path, title: str) -> str | None:
             if name in sw.least and not isinstance(sw.least[name], str):
                 ch = sw.least[name]
                 ax.plot([ch.duration], [1e3 * ch.energy], "o", color=styles[name], ms=7,
-                        label=f"cheapest optimal {ch.duration:.3g} s, {1e3 * ch.energy:.3f} mJ")
+                        label=f"cheapest optimal {ch.duration:.4g} s, {1e3 * ch.energy:.3f} mJ")
             elif name in BASELINES and sw.cheapest(name, regen) is not None:
                 tb, eb = sw.cheapest(name, regen)
                 ax.plot([tb], [1e3 * eb], "s", color=styles[name], ms=5, mfc="none",
