@@ -5,7 +5,9 @@ The plans the simulated firmware makes must be the host C engine's (the same cod
 energies to 1e-12 relative, in practice bit for bit), and a move planned on the target must
 track and meter as the same move planned on the host and generated into gen/ (the table is the
 same doubles rounded to float either way).  A sequence of moves starts each one where the last
-one ended.  Run time: about 25 s (two on-target builds, one host build, a few short runs).
+one ended.  The same path on the emulated Cortex-M7 (QEMU) plans the paper's cases, Table 4's
+lab tests and 20 bench problems.  Run time: about 30 s (two on-target builds, one host build, a
+few short runs; the QEMU build and run about 10 s).
 """
 from __future__ import annotations
 
@@ -113,3 +115,54 @@ def test_cli_moves_needs_on_target(tmp_path):
                           str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 2
     assert res.stderr.count("\n") == 1 and "--on-target" in res.stderr
+
+
+# -- the on-target path on an emulated Cortex-M7 (firmware/plan/qemu, make ontarget-run) -----------
+def _qemu_tools_missing() -> list[str]:
+    from test_cplan_qemu import MISSING
+    return MISSING
+
+
+@pytest.fixture(scope="module")
+def ontarget_qemu(tmp_path_factory):
+    missing = _qemu_tools_missing()
+    if missing:
+        pytest.skip(f"the emulated Cortex-M7 needs {', '.join(missing)}")
+    from test_cplan_qemu import qh
+    build = tmp_path_factory.mktemp("qemu_ontarget")
+    res = subprocess.run(["make", "-s", "-C", str(ROOT / "firmware" / "plan" / "qemu"), f"BUILD={build}",
+                          f"PYTHON={sys.executable}", "ontarget-run"], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, f"make ontarget-run failed:\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}"
+    return qh, qh.parse_output(res.stdout)
+
+
+def test_on_target_path_on_the_m7(ontarget_qemu):
+    """emtraj_move_plan() in the Teensy's float build on the emulated M7: the paper's cases, the
+    lab tests of Table 4 and 20 bench problems all plan, equal the host C engine within M7_TOL,
+    within the painted-stack budget of 8 KB; the regenerative median is under 0.1 ms at 600 MHz
+    (60,000 instructions).  M7_TOL: the same C, but newlib's libm is not glibc's; one plan (lab
+    test 3, the dissipative optimum with the velocity limit) differs by 2e-12 in its switch
+    times, the rest agree to 1e-12 or bit for bit."""
+    from emtraj import cplan
+    from test_cplan_qemu import compare, host_result
+    M7_TOL = 1e-10
+    if not cplan.available():
+        pytest.skip("the host C engine (emtraj._cplan) is not built")
+    qh, out = ontarget_qemu
+    cases = qh.ontarget_cases()
+    got = out["cases"]
+    assert [c["name"] for c in got] == [c["name"] for c in cases]
+    assert len(cases) == 4 + 5 + 2 * qh.BENCH_PROBLEMS
+    failures, worst = [], 0.0
+    for case, rec in zip(cases, got):
+        assert rec["status"] == 0, (case["name"], rec["reason"])
+        bad, d = compare(rec, host_result(cplan, case), cplan.STATUS_ERRORS)
+        worst = max(worst, d)
+        failures += [f"{case['name']}: {b}" for b in bad if "(rel " not in b]  # kinds, counts, family
+        if d > M7_TOL:
+            failures.append(f"{case['name']}: relative difference {d:.2e}")
+    assert not failures, "\n".join(failures[:20])
+    assert worst <= M7_TOL
+    assert max(r["stack"] for r in got) < 8192
+    regen = sorted(r["insns"] for r in got if r["name"].endswith("/regenerative"))
+    assert regen[len(regen) // 2] < 60_000
