@@ -134,6 +134,23 @@ def test_optima_are_beside_the_papers_measured_table(demo):
         assert label in text or label.replace("E-hat", "Ê") in text, label
 
 
+def test_paper_rows_only_for_the_lab_flywheel(demo, lab_axis):
+    """Another axis (--axis) gets "-" where the paper's energies would be: Table 4 is the lab's."""
+    import emtraj.demo as d
+    from emtraj.planner import plan
+    _, _, _, summary = demo
+    reports = {t["test"]: t["report"] for t in summary["tests"]}
+    trajs = {t.number: plan(d.model_axis(lab_axis, lab_axis.motor, lab_axis.motor, vlim=t.vlim is not False),
+                            t.regenerative, t.profile) for t in d.TESTS}
+    rows = d.table_rows(reports, trajs, beside_paper=False)
+    assert all(r["paper_E_mJ"] is None and r["Ehat_vs_paper_pct"] is None for r in rows)
+    line = next(ln for ln in d.table_text(rows, 3).splitlines() if ln.startswith("E vs paper (%)"))
+    assert line.split()[-5:] == ["-"] * 5
+    with_paper = d.table_rows(reports, trajs)
+    assert [r["paper_E_mJ"] for r in with_paper] == [PAPER_TABLE4[k][1] for k in range(1, 6)]
+    assert with_paper[0]["E_mJ"] == rows[0]["E_mJ"] == summary["tests"][0]["E_mJ"]
+
+
 def test_no_matplotlib_names_the_extra(demo_cache, tmp_path, monkeypatch, capsys):
     """Without matplotlib the figures are skipped with a note that names the [plots] extra."""
     import emtraj.demo as d

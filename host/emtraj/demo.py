@@ -190,7 +190,9 @@ def run_demo(out_dir="demo", runs: int = DEFAULT_RUNS, seed: int = DEFAULT_SEED,
     t_start = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    axis_path = Path(axis_path) if axis_path else source_root() / "examples" / "lab_flywheel.toml"
+    lab = source_root() / "examples" / "lab_flywheel.toml"
+    axis_path = Path(axis_path) if axis_path else lab
+    beside_paper = axis_path.resolve() == lab.resolve()  # the paper's Table 4 is of the lab flywheel only
     base = load_axis(axis_path)
     truth = plant_settings(base).motor()
     workers = workers or max(1, min(len(TESTS), os.cpu_count() or 1))
@@ -243,7 +245,7 @@ def run_demo(out_dir="demo", runs: int = DEFAULT_RUNS, seed: int = DEFAULT_SEED,
             raise EmtrajError(f"{t.label} faulted in run {f['run']}: {f['fault']} at t = {f['time_s']:.4g} s")
 
     # 4. the table and the figures
-    rows = table_rows(reports, trajs)
+    rows = table_rows(reports, trajs, beside_paper)
     md = table_markdown(rows, runs, identification_lines(ident, truth))
     t0 = time.perf_counter()
     files = {"table_md": str(out / "table4.md"), "table_csv": str(out / "table4.csv"),
@@ -280,13 +282,15 @@ def run_demo(out_dir="demo", runs: int = DEFAULT_RUNS, seed: int = DEFAULT_SEED,
 
 
 # -- Table 4 ------------------------------------------------------------------------------------
-def table_rows(reports: dict, trajs: dict) -> list[dict]:
+def table_rows(reports: dict, trajs: dict, beside_paper: bool = True) -> list[dict]:
+    """Table 4's rows, one per test; with beside_paper the paper's measured energies and the
+    differences from them, else None there (another axis than the lab flywheel)."""
     trap = reports[5]["measured"]
     rows = []
     for t in TESTS:
         rep, m, p = reports[t.number], reports[t.number]["measured"], reports[t.number]["predicted"]
         tr = trajs[t.number]
-        paper_e, paper_eh = PAPER_TABLE4[t.number][1], PAPER_TABLE4[t.number][3]
+        paper_e, paper_eh = (PAPER_TABLE4[t.number][1], PAPER_TABLE4[t.number][3]) if beside_paper else (None, None)
         row = {
             "test": t.number, "type": t.kind, "tf_s": tr.duration,
             "jlim": None if t.kind == "trap" else True, "alim": None if t.kind == "trap" else True,
@@ -298,8 +302,10 @@ def table_rows(reports: dict, trajs: dict) -> list[dict]:
             "saving_Ehat_pct": None if t.kind == "trap" else
             100.0 * (1.0 - m["energy_no_regen_J"] / trap["energy_no_regen_J"]),
             "E_pred_mJ": 1e3 * p["energy_regen_J"], "Ehat_pred_mJ": 1e3 * p["energy_no_regen_J"],
-            "paper_E_mJ": paper_e, "E_vs_paper_pct": 100.0 * (1e3 * m["energy_regen_J"] / paper_e - 1.0),
-            "paper_Ehat_mJ": paper_eh, "Ehat_vs_paper_pct": 100.0 * (1e3 * m["energy_no_regen_J"] / paper_eh - 1.0),
+            "paper_E_mJ": paper_e,
+            "E_vs_paper_pct": None if paper_e is None else 100.0 * (1e3 * m["energy_regen_J"] / paper_e - 1.0),
+            "paper_Ehat_mJ": paper_eh,
+            "Ehat_vs_paper_pct": None if paper_eh is None else 100.0 * (1e3 * m["energy_no_regen_J"] / paper_eh - 1.0),
             "peak_velocity": tr.peaks()["velocity"],
             "tracking_rms_mrad": 1e3 * rep["tracking_rms_rad"], "runs": m["runs"],
             "structure": " ".join(tr.structure),
