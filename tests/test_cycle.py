@@ -195,3 +195,21 @@ def test_sim_cycle_per_step(tmp_path, capsys):
     assert c["measured"]["energy_regen_J"] == pytest.approx(c["predicted"]["energy_regen_J"], rel=5e-3)
     assert c["measured"]["energy_no_regen_J"] == pytest.approx(c["predicted"]["energy_no_regen_J"], rel=3e-2)
     assert rep["faults"] == []
+
+
+def test_without_limits():
+    """t_min = 0: the energies climb by orders of magnitude towards short durations (1e8 J at
+    1e-4 of the cycle), and the allocation still meets the equal marginal energy."""
+    data = tomllib.loads(PICK.read_text())
+    del data["limits"]
+    cycle = cycle_from_dict(data)
+    alloc = allocate(cycle, False)
+    _, energies = move_energies(cycle, False)
+    slopes = []
+    for s, t in zip(cycle.steps, alloc.durations):
+        if s.kind == "move":
+            h, e = 1e-4 * t, energies[s.distance]
+            slopes.append((e(t + h) - e(t - h)) / (2 * h))
+    assert max(slopes) - min(slopes) <= 2e-3 * max(abs(x) for x in slopes), slopes
+    assert alloc.idle == 0.0 and not alloc.notes
+    assert alloc.total <= brute_force(cycle, False, n=16)[0] * (1 + 1e-9)

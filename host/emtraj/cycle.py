@@ -22,7 +22,7 @@ mu = P_hold when idle time is left over (t_idle > 0) and mu < P_hold when the mo
 the whole time.  mu is found by a bracketed root (brentq) of sum_i t_i(mu) = T_avail, where
 t_i(mu) minimises E_i(t) - mu t.  Each E_i is known through NODES plans at durations
 geometric in t - t_min (dE/dt is unbounded at t_min: E falls as sqrt(t - t_min) there),
-interpolated by a cubic spline in log(t - t_min); the allocation's energies are then
+interpolated by a cubic spline in log(t - t_min) (of asinh(E/s), `Surrogate`); the allocation's energies are then
 planned exactly.  Moves of the same displacement share their plans.
 """
 from __future__ import annotations
@@ -49,7 +49,8 @@ LOCAL_SPAN = 0.25
 REFINEMENTS = 2
 # Points of the dense grid on which E_i(t) - mu t is minimised over each move's range.
 DENSE = 2000
-# Tolerance of the common multiplier's root, relative to the spread of the marginal energies.
+# Tolerance of the common multiplier's root, relative to the moves' long-duration energies over
+# the time available (a power, W).
 MU_RTOL = 1e-12
 CYCLE_KEYS = ("start", "cycle_time", "step")
 STEP_KEYS = ("to", "dwell", "name")
@@ -212,7 +213,11 @@ class MoveEnergy:
 
 
 class Surrogate:
-    """E(t) on [lo, hi] from NODES plans: a cubic spline in x = log(t - t_min) (module doc)."""
+    """E(t) on [lo, hi] from NODES plans: a cubic spline in x = log(t - t_min) (module doc) of
+    y = asinh(E / s), E = s sinh(y), with s the largest |E| of the longer half of the durations:
+    y is E/s where E is of the order of its long-duration values (zero crossings stay smooth)
+    and log-like where E climbs by orders of magnitude towards a t_min of 0, where a spline of E
+    itself would ring."""
 
     def __init__(self, energy: MoveEnergy, hi: float, nodes: int = NODES):
         tm = energy.tmin
@@ -236,11 +241,21 @@ class Surrogate:
         self.d = d
         self.x = np.log(d[ok])
         self.e = e[ok]
-        self.spline = CubicSpline(self.x, self.e)
+        long = np.abs(self.e[self.x >= np.median(self.x)])
+        self.scale = float(np.max(long)) if np.max(long) > 0.0 else 1.0  # J
+        self.spline = CubicSpline(self.x, np.arcsinh(self.e / self.scale))
         self.dense_x = np.linspace(self.x[0], self.x[-1], DENSE)
         self.dense_t = tm + np.exp(self.dense_x)
-        self.dense_e = self.spline(self.dense_x)
-        self.dense_slope = self.spline(self.dense_x, 1) / np.exp(self.dense_x)
+        self.dense_e = self.value(self.dense_x)
+        self.dense_slope = self.dvalue(self.dense_x) / np.exp(self.dense_x)
+
+    def value(self, x):
+        """E, J, at x = log(t - t_min)."""
+        return self.scale * np.sinh(self.spline(x))
+
+    def dvalue(self, x):
+        """dE/dx, J."""
+        return self.scale * np.cosh(self.spline(x)) * self.spline(x, 1)
 
     def refine(self, t: float, nodes: int = LOCAL_NODES) -> None:
         """Add `nodes` plans within LOCAL_SPAN (in log(t - t_min)) of t, where the allocation landed."""
@@ -251,7 +266,7 @@ class Surrogate:
     def slope(self, t: float) -> float:
         """dE/dt at t, J/s."""
         x = math.log(t - self.tmin)
-        return float(self.spline(x, 1)) / (t - self.tmin)
+        return float(self.dvalue(x)) / (t - self.tmin)
 
     def best(self, mu: float) -> float:
         """argmin over [lo, hi] of E(t) - mu t (the duration whose marginal energy is mu)."""
@@ -262,7 +277,7 @@ class Surrogate:
             return float(self.dense_t[k])
 
         def g(x):  # d/dx (E - mu t), t = tmin + e^x
-            return float(self.spline(x, 1)) - mu * math.exp(x)
+            return float(self.dvalue(x)) - mu * math.exp(x)
         a, b = self.dense_x[k - 1], self.dense_x[k + 1]
         if g(a) < 0.0 < g(b):
             return self.tmin + math.exp(brentq(g, a, b, xtol=1e-14, rtol=1e-14))
@@ -361,8 +376,8 @@ def allocate(cycle: Cycle, regenerative: bool | None = None, engine=None, nodes:
             ts = durations(p_hold)
             return p_hold, ts, t_avail - sum(ts), ""
         mu_lo = min(float(np.min(s.dense_slope)) for s in sur.values()) - 1.0
-        span = p_hold - mu_lo
-        mu = brentq(excess, mu_lo, p_hold, xtol=MU_RTOL * span, rtol=4 * np.finfo(float).eps)
+        power = max(s.scale for s in sur.values()) / t_avail  # W, the moves' energies over the cycle
+        mu = brentq(excess, mu_lo, p_hold, xtol=MU_RTOL * power, rtol=4 * np.finfo(float).eps, maxiter=400)
         ts = durations(mu)
         gap = t_avail - sum(ts)
         note = ""
