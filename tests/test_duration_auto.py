@@ -135,3 +135,26 @@ def test_auto_zero_length_move(tmp_path, capsys):
     path.write_text(path.read_text().replace("end = 230.0", "end = 0.0"))
     rc, _, err = cli(capsys, "plan", path)
     assert rc == 2 and "zero-length move" in err
+
+
+def test_not_unimodal_refines_the_best_bracket(monkeypatch):
+    """An energy with two wells (made up: the planner replaced): the scan says it is not
+    unimodal, and the refinement finds the deeper well's bottom to the stated tolerance."""
+    from emtraj import duration as dur
+    from emtraj.trajectory import Limits
+
+    def energy(t):  # wells at 4 s (1.0 J) and 12 s (0.5 J)
+        return min(1.0 + (t - 4.0) ** 2, 0.5 + 0.3 * (t - 12.0) ** 2)
+
+    class Fake:
+        def __init__(self, t):
+            self.t = t
+
+        def energy(self, regenerative):
+            return energy(self.t)
+
+    monkeypatch.setattr(dur, "plan_move", lambda motor, limits, move, planner, engine=None: Fake(move.duration))
+    ch = dur.least_energy_duration(None, Limits(10.0, 10.0, 100.0), 0.0, 10.0, True, 20.0)
+    assert not ch.unimodal and ch.at_bound == ""
+    assert ch.duration == pytest.approx(12.0, abs=3 * DURATION_RTOL * 12.0)
+    assert ch.energy == pytest.approx(0.5, abs=1e-9)
