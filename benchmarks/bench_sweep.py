@@ -6,7 +6,8 @@ with the C engine and the Python reference, in one run (target: under 0.5 s each
 The sweep (examples/lab_flywheel.toml's move) plans 4 profiles at 50 durations and refines the
 least-energy duration of both optima; the cycle splits 14 s among 6 moves (5 distinct
 displacements) and 3 dwells without regeneration (the lab drive's accounting).  Times are wall-clock medians over N repeats (the
-Python reference once: its dissipative planner takes 0.05-1.5 s per plan).
+Python reference once: its dissipative planner takes 0.05-1.5 s per plan), with this process's
+CPU time beside them (on a machine shared with other work the wall time grows, the CPU time less).
 """
 from __future__ import annotations
 
@@ -28,12 +29,14 @@ CYCLE_TIME = 14.0
 
 
 def timed(fn, repeat):
-    times, out = [], None
+    """(median wall time, median CPU time of this process, s; the last result)."""
+    wall, cpu, out = [], [], None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return (statistics.median(wall), statistics.median(cpu)), out
 
 
 def main() -> None:
@@ -46,24 +49,27 @@ def main() -> None:
     data["cycle"] = {"start": 0.0, "cycle_time": CYCLE_TIME, "step": STEPS}
     cycle = cycle_from_dict(data)
     engines = [("c", args.repeat)] + ([] if args.skip_python else [("python", 1)])
-    print(f"{'':<34} {'C engine':>12} {'Python':>12}")
+    print(f"{'wall (CPU) time':<34} {'C engine':>20} {'Python':>20}")
     rows = {}
     for engine, repeat in engines:
         t_sw, sw = timed(lambda: sweep(lab.motor, lab.limits, lab.move.start, lab.move.end, points=50,
                                        engine=engine, tau_a=lab.tau_a), repeat)
         t_cy, al = timed(lambda: allocate(cycle, engine=engine), repeat)
         rows[engine] = (t_sw, sw, t_cy, al)
-    c_sw, c_cy = rows["c"][0], rows["c"][2]
-    py = (f"{rows['python'][0]:10.3f} s", f"{rows['python'][2]:10.3f} s") if "python" in rows else ("-", "-")
-    print(f"{'sweep, 50 durations x 4 profiles':<34} {c_sw:10.3f} s {py[0]:>12}")
-    print(f"{'cycle, 6 moves, 3 dwells':<34} {c_cy:10.3f} s {py[1]:>12}")
+    def show(t):
+        return f"{t[0]:.3f} s ({t[1]:.3f} s)"
+
+    c_sw, c_cy = rows["c"][0][1], rows["c"][2][1]  # CPU: the verdict holds on a busy machine too
+    py = (show(rows["python"][0]), show(rows["python"][2])) if "python" in rows else ("-", "-")
+    print(f"{'sweep, 50 durations x 4 profiles':<34} {show(rows['c'][0]):>20} {py[0]:>20}")
+    print(f"{'cycle, 6 moves, 3 dwells':<34} {show(rows['c'][2]):>20} {py[1]:>20}")
     for engine, (_, sw, _, al) in rows.items():
         least = sw.least["optimal dissipative"]
         print(f"[{engine}] sweep: least Ê {least.duration:.6g} s, {1e3 * least.energy:.4f} mJ; cycle: "
               f"{1e3 * al.total:.4f} mJ in {al.plans} plans, saving {al.saving(al.equal):.2f} % vs equal "
               "durations, "
               f"{al.saving(al.slack):.2f} % vs t_min + equal slack")
-    print(f"target: under 0.5 s each with the C engine: sweep {'met' if c_sw < 0.5 else 'MISSED'}, "
+    print(f"target: under 0.5 s each with the C engine (CPU time): sweep {'met' if c_sw < 0.5 else 'MISSED'}, "
           f"cycle {'met' if c_cy < 0.5 else 'MISSED'}")
 
 
