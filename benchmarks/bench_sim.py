@@ -10,6 +10,14 @@
    sub-steps and 10 meter samples per tick, no log), through emtraj.sim's build.
 3. Cortex-M7 (arm-none-eabi-gcc -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -O2
    -DEMTRAJ_FLOAT) .text/.data/.bss of each core object, and of the generated lab table.
+
+    python3 benchmarks/bench_sim.py --periods [AXIS.toml]
+
+instead measures what chose the period rule (emtraj.control.PERIOD_RATIO, docs/method.md, "Fast
+axes"): the axis' optimum (default examples/servo_400w.toml) in the closed loop at control
+periods tau_m / r, with La = 0 and with the axis' [plant] inductance, measurement noise off (it
+changes the figures by 0.01 %), one run each: the measured E and E-hat against the plan, in %.
+About a minute on 2 cores.
 """
 from __future__ import annotations
 
@@ -118,6 +126,36 @@ def sim_speed(runs: int) -> dict:
             "ticks_per_run": rows[0]["ticks"]}
 
 
+PERIOD_RATIOS = (0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)  # T = tau_m / r
+
+
+def period_sweep(axis_path: Path, ratios=PERIOD_RATIOS) -> dict:
+    """Measured E and E-hat against the plan (%) at T = tau_m / r, La = 0 and the axis' La."""
+    import copy
+    from emtraj.config import load_axis
+    from emtraj.control import plant_constants
+    from emtraj.planner import plan
+    from emtraj.sim import simulate
+    axis = load_axis(axis_path)
+    _, tau = plant_constants(axis.motor)
+    traj = plan(axis)
+    inductances = (0.0, axis.section("plant")["inductance"])
+    rows = []
+    with tempfile.TemporaryDirectory() as d:
+        for r in ratios:
+            row = {"ratio": r, "period_s": tau / r}
+            for la in inductances:
+                ax = copy.deepcopy(axis)
+                ax.section("controller")["period"] = tau / r
+                pl = ax.section("plant")
+                pl["inductance"], pl["voltage_noise"], pl["current_noise"] = la, 0.0, 0.0
+                rep = simulate(ax, runs=1, plot=False, traj=traj, cache_dir=Path(d))
+                row[f"La={la:g}"] = {"E_pct": rep["error_pct"]["energy_regen"],
+                                     "Ehat_pct": rep["error_pct"]["energy_no_regen"], "faults": len(rep["faults"])}
+            rows.append(row)
+    return {"axis": str(axis_path), "tau_m_s": tau, "inductances_H": inductances, "rows": rows}
+
+
 def arm_sizes() -> dict:
     if shutil.which("arm-none-eabi-gcc") is None:
         return {"skipped": "arm-none-eabi-gcc is not installed"}
@@ -146,7 +184,23 @@ def main(argv=None) -> int:
     ap.add_argument("--ticks", type=int, default=10_000_000)
     ap.add_argument("--runs", type=int, default=100)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--periods", nargs="?", const=str(ROOT / "examples" / "servo_400w.toml"), default=None,
+                    metavar="AXIS", help="measure E and E-hat against the control period instead (module doc)")
     a = ap.parse_args(argv)
+    if a.periods is not None:
+        res = period_sweep(Path(a.periods))
+        if a.json:
+            print(json.dumps(res, indent=2))
+            return 0
+        print(f"{res['axis']}: tau_m = I Ra/(kt^2 + Ra F) = {1e3 * res['tau_m_s']:.4g} ms; measured against the "
+              "plan, noise off")
+        head = "".join(f" | La {1e3 * la:g} mH: E, E-hat (%)" for la in res["inductances_H"])
+        print(f"T = tau_m / r | T (us){head}")
+        for row in res["rows"]:
+            cells = "".join(f" | {c['E_pct']:+.2f}, {c['Ehat_pct']:+.2f}{' FAULT' if c['faults'] else ''}"
+                            for k, c in row.items() if k.startswith("La="))
+            print(f"r = {row['ratio']:<9g} | {1e6 * row['period_s']:7.2f}{cells}")
+        return 0
     res = {"tick": tick_cost(a.ticks), "sim": sim_speed(a.runs), "cortex_m7": arm_sizes()}
     if a.json:
         print(json.dumps(res, indent=2))

@@ -50,9 +50,9 @@ from .errors import ConfigError
 from .model import Motor
 
 DERIVATIVE_CUTOFF_FACTOR = 5.0  # default derivative filter: this times the bandwidth
-# The period rule: [controller] period at most tau_m / PERIOD_RATIO (docs/method.md, "Fast axes":
-# on the 400 W servo with La = 0 the measured E-hat is +2.4 % above the plan at T = tau_m,
-# +1.5 % at tau_m / 2 and +1.2 % at tau_m / 4, where the encoder's quantisation sets the floor).
+# The period rule: [controller] period at most tau_m / PERIOD_RATIO (docs/method.md, "Fast axes";
+# benchmarks/bench_sim.py --periods): on the 400 W servo with La = 0, the worst case, the measured
+# E-hat is +2.3 % above the plan at T = tau_m, +1.2 % at tau_m / 2, +0.7 % at tau_m / 4.
 PERIOD_RATIO = 2.0
 ENCODER_STEP_MARGIN = 1.5  # max_encoder_step: this times the no-load speed at the supply
 ENCODER_STEP_COUNTS = 2  # plus this many counts
