@@ -5,9 +5,10 @@ with the C engine and the Python reference, in one run (target: under 0.5 s each
 
 The sweep (examples/lab_flywheel.toml's move) plans 4 profiles at 50 durations and refines the
 least-energy duration of both optima; the cycle splits 14 s among 6 moves (5 distinct
-displacements) and 3 dwells without regeneration (the lab drive's accounting).  Times are wall-clock medians over N repeats (the
-Python reference once: its dissipative planner takes 0.05-1.5 s per plan), with this process's
-CPU time beside them (on a machine shared with other work the wall time grows, the CPU time less).
+displacements) and 3 dwells without regeneration (the lab drive's accounting).  Times are
+wall-clock medians over N repeats (the Python reference once: its dissipative planner takes
+0.05-1.5 s per plan), with this process's CPU time beside them: on a machine shared with other
+work the wall time grows, the CPU time much less, and the target is judged on the CPU time.
 """
 from __future__ import annotations
 
@@ -69,8 +70,8 @@ def main() -> None:
               f"{1e3 * al.total:.4f} mJ in {al.plans} plans, saving {al.saving(al.equal):.2f} % vs equal "
               "durations, "
               f"{al.saving(al.slack):.2f} % vs t_min + equal slack")
-    print(f"target: under 0.5 s each with the C engine (CPU time): sweep {'met' if c_sw < 0.5 else 'MISSED'}, "
-          f"cycle {'met' if c_cy < 0.5 else 'MISSED'}")
+    print(f"target: under 0.5 s each with the C engine (CPU time): "
+          f"sweep {'met' if c_sw < 0.5 else 'MISSED'}, cycle {'met' if c_cy < 0.5 else 'MISSED'}")
 
 
 if __name__ == "__main__":
