@@ -213,10 +213,16 @@ class DurationChoice:
     def as_dict(self) -> dict:
         return {"duration_s": self.duration, "energy_J": self.energy, "regenerative": self.regenerative,
                 "tmin_s": self.tmin, "lower_s": self.lower, "max_duration_s": self.upper,
-                "energy_at_tmin_J": self.energy_at_tmin, "energy_at_max_duration_J": self.energy_at_upper,
+                "energy_at_tmin_J": _finite(self.energy_at_tmin),
+                "energy_at_max_duration_J": _finite(self.energy_at_upper),
                 "unimodal": self.unimodal, "at_bound": self.at_bound or None,
                 "evaluations": self.evaluations, "tolerance_rel": self.tolerance,
                 "failed_scan_points": self.failed}
+
+
+def _finite(x: float):
+    """x, or None where the planner could not plan (JSON has no inf)."""
+    return x if math.isfinite(x) else None
 
 
 def is_unimodal(energies) -> bool:
