@@ -333,3 +333,23 @@ def test_plan_names_the_drive_defaults_it_uses(tmp_path, capsys):
     text = (EXAMPLES / "numerical_200ms.toml").read_text().replace("gain = 15.0", "gain = 15.0\nreference_limit = 10.0")
     rc, out, err = plan_inprocess(capsys, axis_file(tmp_path, text))
     assert "defaults in use" not in out
+
+
+def test_a_fallback_that_reaches_the_bound_is_the_optimum(tmp_path):
+    """The dissipative planner's fallback to the regenerative profile, on a move without negative
+    power, is reported as the optimum (planner._optimal_by_bound); elsewhere it stays a fallback."""
+    from emtraj import load_axis
+    from emtraj.dissip import _fallback
+    from emtraj.planner import NO_NEGATIVE_POWER, _optimal_by_bound
+    from emtraj.regen import plan_regenerative
+    hoist = load_axis(axis_file(tmp_path, LAB.replace("constant_torque = 7.03e-5 ", "constant_torque = 5e-3 ")))
+    regen = plan_regenerative(hoist.motor, hoist.limits, hoist.move)
+    fb, _ = _fallback(regen, "no structure fits: a; b; c")
+    assert fb.info["fallback"] and "fallback to the regenerative profile" in fb.case
+    t = _optimal_by_bound(fb)
+    assert t.case == regen.case + " " + NO_NEGATIVE_POWER and t.info["fallback"] is False
+    lab = load_axis(EXAMPLES / "lab_flywheel.toml")
+    regen = plan_regenerative(lab.motor, lab.limits, lab.move)
+    fb, _ = _fallback(regen, "no structure fits: a")
+    assert regen.energy(False) > regen.energy(True) * 1.1  # braking: far from the bound
+    assert _optimal_by_bound(fb).info["fallback"] is True and "fallback to the" in fb.case

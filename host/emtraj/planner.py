@@ -5,7 +5,8 @@ The default engine is the C engine for every profile (`C_PLANNERS`: the regenera
 dissipative optimum, the double-S and the trapezoid); engine="python" selects the Python
 reference.  Either way the result is the same `Trajectory`, with info["engine"] ("c" or
 "python") and info["solve_time_s"] (the engine's own time: the C call alone, or the Python
-planner's call).
+planner's call).  A dissipative fallback to the regenerative profile that reaches the
+regenerative bound is reported as the optimum it is (`_optimal_by_bound`).
 """
 from __future__ import annotations
 
@@ -58,7 +59,7 @@ def plan_move(motor: Motor, limits: Limits, move: Move, planner: str, engine: st
             raise PlannerError(f"the C engine does not plan the {planner} profile yet "
                                f"(it plans {', '.join(C_PLANNERS)}): use the Python reference, --engine python")
         from .cplan import plan_c
-        return plan_c(motor, limits, move, planner, tau_a)
+        return _optimal_by_bound(plan_c(motor, limits, move, planner, tau_a))
     if eng != "python":
         raise ValueError(f"unknown engine {eng!r} (one of {', '.join(ENGINES)})")
     fn = _python_planner(planner)
@@ -67,6 +68,29 @@ def plan_move(motor: Motor, limits: Limits, move: Move, planner: str, engine: st
     solve_time = time.perf_counter() - t0
     traj.info["engine"] = "python"
     traj.info["solve_time_s"] = solve_time
+    return _optimal_by_bound(traj)
+
+
+# Two energies closer than this (relative) are equal: the regenerative bound is reached.
+BOUND_REACHED_REL = 1e-9
+NO_NEGATIVE_POWER = "(no negative power: the regenerative optimum)"
+
+
+def _optimal_by_bound(traj: Trajectory) -> Trajectory:
+    """A dissipative fallback to the regenerative profile that reaches the regenerative bound is
+    the dissipative optimum, not a fallback: no profile's integral of max(P, 0) is below the
+    regenerative optimum's integral of P, and this profile's integral of max(P, 0) equals it (its
+    negative power is nil to BOUND_REACHED_REL).  Its case says so, as for a move the planner
+    sees at once to have no negative power, and info["fallback"] is cleared."""
+    from .dissip import FALLBACK_MARK
+    mark = f"({FALLBACK_MARK}regenerative profile"
+    if traj.planner != "dissipative" or not traj.info.get("fallback") or mark not in traj.case:
+        return traj
+    e, e_hat = traj.energy(True), traj.energy(False)
+    if e_hat <= e + BOUND_REACHED_REL * abs(e_hat):
+        traj.case = traj.case[:traj.case.index(mark)].rstrip() + " " + NO_NEGATIVE_POWER
+        traj.info["fallback"] = False
+        traj.info["optimal_by_bound"] = True
     return traj
 
 

@@ -94,10 +94,6 @@ def auto_duration_line(choice) -> str:
 
 def summary(axis, traj, rep, engine=None) -> str:
     case = traj.case
-    opt = rep.get("baselines", {}).get("optimality")
-    if opt and opt["fallback"] and opt["reaches_bound"] and "(fallback to the " in case:
-        case = (case[:case.index("(fallback to the ")].rstrip()
-                + " (the regenerative optimum: it reaches the lower bound, so it is the dissipative optimum)")
     pk = rep["peak"]
     jerk = "unbounded (acceleration steps)" if rep["jerk_unbounded"] else f"{pk['jerk']:.6g} rad/s^3"
     lines = [f"{axis.path}: move {axis.move.start:g} -> {axis.move.end:g} rad in {traj.duration:g} s "
