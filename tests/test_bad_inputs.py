@@ -76,7 +76,7 @@ def test_manifest_matches_the_corpus():
 
 
 def test_corpus_covers_the_issue():
-    """Issue 7, point 3: the kinds of bad input the corpus must hold."""
+    """The kinds of bad input the corpus must hold, each at least this often."""
     kinds = {"malformed_": 3, "type_": 3, "missing_": 2, "unknown_": 2, "nan_": 1, "inf_": 1,
              "negative_": 3, "zero_": 3, "infeasible_": 1, "absurd_": 4}
     for prefix, at_least in kinds.items():

@@ -1,4 +1,4 @@
-"""Property-based tests (hypothesis) over the planners' input space (issue 7, point 4).
+"""Property-based tests (hypothesis) over the planners' input space.
 
 Problems are drawn like `emtraj.randomcases` (hobby motors to kW servos, F = 0,
 C = 0, hoists with gravity, each limit on or off, both directions, durations
@@ -44,7 +44,7 @@ from emtraj.tmin import tmin
 from emtraj.trajectory import Limits, Move
 
 TOL = 1e-9
-REFEREE_TOL = 1e-3  # issue 7: regenerative within 0.1 % of the referee
+REFEREE_TOL = 1e-3  # the regenerative optimum within 0.1 % of the referee
 REFEREE_ACCURACY = 2e-5  # the referee's discretisation error at N = 300 (tests/test_referee.py)
 EXPLORE = int(os.environ.get("EMTRAJ_PROPERTY_EXPLORE", "0") or 0)
 
