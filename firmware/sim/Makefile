@@ -6,6 +6,8 @@
 #   make MODE=asan test     the same under -fsanitize=address,undefined
 #   make sim                the native simulator emtraj_sim (needs GEN/emtraj_trajectory.h,
 #                           GEN/emtraj_params.h and core/emtraj_traj.c from `emtraj gen`)
+#   make sim-on-target      the same with the planner inside (emtraj_sim_on_target --on-target
+#                           [--moves END:DURATION,...]: the simulated firmware plans each move)
 #   make cross              compile firmware/core for the Teensy 4.1's Cortex-M7 and print sizes
 #
 # `emtraj sim` does not use this file: it compiles the same sources with the same flags
@@ -45,7 +47,7 @@ ARM_SRC = $(wildcard $(CORE)/*.c)
 # planner: the on-target build is emtraj sim --on-target, emtraj/sim.py)
 SIM_CORE_SRC = $(filter-out $(CORE)/emtraj_move.c,$(ARM_SRC))
 
-.PHONY: all test sim cross clean
+.PHONY: all test sim sim-on-target cross clean
 all: $(TEST_BINS) $(BUILD)/sim_table
 
 $(BUILD):
@@ -73,6 +75,13 @@ test: $(TEST_BINS)
 sim: $(BUILD)/emtraj_sim
 $(BUILD)/emtraj_sim: sim_main.c $(SIM_CORE_SRC) $(SIM_SRC) $(CLI_SRC) $(HDRS) $(wildcard $(GEN)/*.h) | $(BUILD)
 	$(CC) $(CFLAGS_ALL) -I$(GEN) -o $@ sim_main.c $(SIM_CORE_SRC) $(SIM_SRC) $(CLI_SRC) $(LDLIBS_ALL)
+
+# the simulator that plans on the target: + the planner, the move command, the sequence runner
+sim-on-target: $(BUILD)/emtraj_sim_on_target
+$(BUILD)/emtraj_sim_on_target: sim_main.c emtraj_sim_moves.c $(ARM_SRC) $(SIM_SRC) $(CLI_SRC) $(HDRS) \
+                               $(wildcard $(GEN)/*.h) $(wildcard $(PLAN)/*.c $(PLAN)/*.h) | $(BUILD)
+	$(CC) $(CFLAGS_ALL) -DEMTRAJ_SIM_ON_TARGET -ffp-contract=off -I$(GEN) -I$(PLAN) -o $@ sim_main.c \
+	    emtraj_sim_moves.c $(ARM_SRC) $(SIM_SRC) $(CLI_SRC) $(wildcard $(PLAN)/*.c) $(LDLIBS_ALL)
 
 cross: | $(BUILD)
 	@set -e; objs=""; for f in $(ARM_SRC); do o=$(BUILD)/arm_$$(basename $$f .c).o; \
