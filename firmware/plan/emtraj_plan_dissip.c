@@ -203,17 +203,22 @@ static const char *const SUFFIX_NAMES[3] = {"brake", "short", "arc2"};
 typedef int (*raw_build_fn)(const void *ctx, const double *x, ep_arcs_t *arcs, double res[3],
                             int *nres, double *dmin);
 
+/* The points the undefined-start test evaluates before hybr runs: the guess and its n
+ * Jacobian points, whose residuals hybr then reads back instead of building them again. */
+#define START_POINTS 4
+
 typedef struct {
     raw_build_fn build;
     const void *ctx;
     const double *scale; /* of the unknowns */
     double res_scale[3];
     int n;
+    double start_z[START_POINTS][3], start_f[START_POINTS][3];
+    int n_start;
 } hybr_ctx_t;
 
-static void hybr_residuals(const double *z, double *fz, void *vctx)
+static void build_residuals(const hybr_ctx_t *h, const double *z, double *fz)
 {
-    const hybr_ctx_t *h = (const hybr_ctx_t *)vctx;
     double x[3], res[3], dmin;
     int nres = 0, i;
     for (i = 0; i < h->n; ++i)
@@ -227,13 +232,60 @@ static void hybr_residuals(const double *z, double *fz, void *vctx)
         fz[i] = res[i] / h->res_scale[i];
 }
 
+static void hybr_residuals(const double *z, double *fz, void *vctx)
+{
+    const hybr_ctx_t *h = (const hybr_ctx_t *)vctx;
+    int k;
+    for (k = 0; k < h->n_start; ++k) /* the same point, to the bit: the same residuals */
+        if (memcmp(h->start_z[k], z, (size_t)h->n * sizeof *z) == 0) {
+            memcpy(fz, h->start_f[k], (size_t)h->n * sizeof *fz);
+            return;
+        }
+    build_residuals(h, z, fz);
+}
+
+static int undefined_residuals(const double *fz, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i)
+        if (fz[i] != INFEASIBLE_RESIDUAL)
+            return 0;
+    return 1;
+}
+
+/* dissip._hybr's undefined start: 1 when the member is not defined at the guess z nor at any
+ * point of hybr's first Jacobian (z + h_j e_j, in hybr's order), so that the Jacobian is zero
+ * and the solve is given up before it starts (it could only wander: of the 1,384 such solves
+ * of the 53 problems of BENCHMARKS.md, 2 ended at a member).  The points are kept in h for
+ * hybr to read back. */
+static int undefined_start(hybr_ctx_t *h, const double *z)
+{
+    const int n = h->n;
+    int j, all = 1;
+    h->n_start = 0;
+    memcpy(h->start_z[0], z, (size_t)n * sizeof *z);
+    build_residuals(h, z, h->start_f[0]);
+    h->n_start = 1;
+    if (!undefined_residuals(h->start_f[0], n))
+        return 0;
+    for (j = 0; j < n && all; ++j) {
+        double *zj = h->start_z[h->n_start];
+        memcpy(zj, z, (size_t)n * sizeof *z);
+        zj[j] = z[j] + ep_hybr_fd_step(z[j]);
+        build_residuals(h, zj, h->start_f[h->n_start]);
+        all = undefined_residuals(h->start_f[h->n_start], n);
+        h->n_start++;
+    }
+    return all;
+}
+
 /* dissip._hybr: the unknowns x (in, the guess; out, the solution) that meet the end
  * conditions, or nonzero when the solve fails. */
 static int solve_end_conditions(const ep_dsolver_t *s, raw_build_fn build, const void *ctx, int n,
                                 const double *scale, double *x, int maxfev)
 {
     hybr_ctx_t h;
-    double z[3], fz[3];
+    double z[3] = {0.0, 0.0, 0.0}, fz[3];
     int i;
     h.build = build;
     h.ctx = ctx;
@@ -246,6 +298,8 @@ static int solve_end_conditions(const ep_dsolver_t *s, raw_build_fn build, const
         z[i] = x[i] / scale[i];
         fz[i] = (double)NAN; /* rejected unless the solve writes its residuals */
     }
+    if (undefined_start(&h, z))
+        return EP_INFEASIBLE;
     (void)ep_hybr(hybr_residuals, &h, n, z, ROOT_XTOL, maxfev, ROOT_FTOL, fz);
     for (i = 0; i < n; ++i)
         if (!(fabs(fz[i]) <= ROOT_ACCEPT))

@@ -201,6 +201,10 @@ typedef void (*ep_fnn)(const double *x, double *fx, void *ctx);
 int ep_hybr(ep_fnn f, void *ctx, int n, double *x, double xtol, int maxfev, const double *ftol,
             double *fx);
 
+/* The forward-difference step of ep_hybr's Jacobian at a coordinate xj: its column j is
+ * (f(x + h e_j) - f(x)) / h with h = ep_hybr_fd_step(x_j) (MINPACK's fdjac1, epsfcn = 0). */
+double ep_hybr_fd_step(double xj);
+
 /* f of n <= 3 variables, for the direction-set search. */
 typedef double (*ep_fnv)(const double *x, void *ctx);
 

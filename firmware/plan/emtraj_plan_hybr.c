@@ -412,10 +412,16 @@ static void hy_form_q(int n, double q[HY_NMAX][HY_NMAX], const double *f, double
     }
 }
 
+double ep_hybr_fd_step(double xj)
+{
+    const double h_rel = sqrt(HY_EPS); /* the forward difference's relative step */
+    const double h = h_rel * fabs(xj);
+    return h == 0.0 ? h_rel : h;
+}
+
 int ep_hybr(ep_fnn f, void *ctx, int n, double *x, double xtol, int maxfev, const double *ftol,
             double *fx)
 {
-    const double h_rel = sqrt(HY_EPS); /* the forward difference's relative step */
     hy_eval_t ev;
     double fvec[HY_NMAX], fnew[HY_NMAX], xt[HY_NMAX], p[HY_NMAX], tmp[HY_NMAX];
     double diag[HY_NMAX], qtf[HY_NMAX], pred[HY_NMAX], rdiag[HY_NMAX], colnorm[HY_NMAX];
@@ -450,9 +456,7 @@ int ep_hybr(ep_fnn f, void *ctx, int n, double *x, double xtol, int maxfev, cons
 
         /* the forward-difference Jacobian, into q */
         for (j = 0; j < n; ++j) {
-            double xj = x[j], h = h_rel * fabs(xj);
-            if (h == 0.0)
-                h = h_rel;
+            const double xj = x[j], h = ep_hybr_fd_step(xj);
             x[j] = xj + h;
             hy_call(&ev, x, fnew);
             x[j] = xj;

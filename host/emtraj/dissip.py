@@ -154,6 +154,11 @@ ROOT_XTOL = 1e-13
 ROOT_FTOL = (1e-13, 1e-13, 1e-15)
 ROOT_MAXFEV = 100
 ROOT_MAXFEV_WARM = 40  # from a solved neighbour (converged ones take 10-20; failures are the cost)
+# The scaled residuals F returns where the member is not defined.  A solve whose guess and
+# the points of hybr's first Jacobian are all undefined is given up at once: its Jacobian is
+# zero, so hybr can only wander (of 1,384 such solves on 53 bench and paper problems, 2 ended
+# at a member, 15 evaluations each on average).
+INFEASIBLE_RESIDUAL = 1e3
 # The free lengths' tolerance, relative to tf: the energy is flat to second order at its
 # minimum, so ~1e-12 relative (1e-4 would save 5-25 % of the time for ~1e-8 of energy).
 LENGTH_XTOL = 1e-6
@@ -166,9 +171,13 @@ def _hybr(F, z0, maxfev):
     is on the step, and can report no progress at a solution ("not <=" also rejects NaN).
 
     F is a member build (tens of microseconds), and scipy evaluates it at z0 twice (its
-    shape check, then hybrd's first call): the last evaluation is kept."""
+    shape check, then hybrd's first call): the last evaluation is kept.  Its first n + 1
+    distinct points are z0 and the forward-difference Jacobian's (z0 + h_j e_j); when F is
+    undefined (INFEASIBLE_RESIDUAL) at all of them, the solve is given up there."""
     last = [None, None]
     tol_v, tol_p, tol_t = ROOT_FTOL
+    n = len(z0)
+    start = [0, True]  # distinct evaluations so far, all undefined
 
     def cached(z):
         key = tuple(z)
@@ -177,12 +186,19 @@ def _hybr(F, z0, maxfev):
             last[0], last[1] = key, r
             if abs(r[0]) <= tol_v and abs(r[1]) <= tol_p and (len(r) < 3 or abs(r[2]) <= tol_t):
                 raise _Solved(np.array(z))
+            if start[0] <= n:
+                start[0] += 1
+                start[1] = start[1] and all(ri == INFEASIBLE_RESIDUAL for ri in r)
+                if start[0] == n + 1 and start[1]:
+                    raise _Undefined()
         return last[1]
 
     try:
         sol = root(cached, z0, method="hybr", options={"xtol": ROOT_XTOL, "maxfev": maxfev})
     except _Solved as done:
         return done.z, "solved"
+    except _Undefined:
+        return None, "the member is not defined around the guess"
     if not max(abs(r) for r in sol.fun) <= 1e-10:
         return None, sol.message
     return sol.x, sol.message
@@ -191,6 +207,10 @@ def _hybr(F, z0, maxfev):
 class _Solved(Exception):
     def __init__(self, z):
         self.z = z
+
+
+class _Undefined(Exception):
+    """hybr's first points are all undefined (_hybr)."""
 
 
 def _state_after(k, p, v, a, j, s):
@@ -728,7 +748,7 @@ class Family:
             try:
                 _, res, _ = self.build(x, params, False)
             except (_Infeasible,) + _NUMERIC:
-                return [1e3] * len(z)
+                return [INFEASIBLE_RESIDUAL] * len(z)
             return [r / rs for r, rs in zip(res, res_scale)]
 
         z, message = _hybr(F, [g / sc for g, sc in zip(guess, self.scales)], maxfev or ROOT_MAXFEV)
@@ -1265,7 +1285,7 @@ def _solve_unknowns(s: DissipSolver, build, guess, scale):
         try:
             res, _ = build([float(wi) * sc for wi, sc in zip(w, scale)], None)
         except (_Infeasible,) + _NUMERIC:
-            return [1e3] * len(w)
+            return [INFEASIBLE_RESIDUAL] * len(w)
         return [r / rs for r, rs in zip(res, res_scale)]
 
     w, _ = _hybr(F, [g / sc for g, sc in zip(guess, scale)], ROOT_MAXFEV)
