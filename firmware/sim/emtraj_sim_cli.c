@@ -111,7 +111,8 @@ static void usage(FILE *f, const emtraj_sim_config_t *cfg)
 {
     size_t k;
     fprintf(f, "usage: emtraj_sim [--NAME VALUE ...] [--runs N] [--seed S] [--log FILE] [--quiet]\n"
-               "                  [--on-target [--moves END:DURATION,...] [--plan_profile 0-3] [--plan_log FILE]]\n");
+               "                  [--on-target [--moves END:DURATION,...] [--plan_profile 0-3] [--plan_tau_a X]\n"
+               "                   [--plan_log FILE]]\n");
     for (k = 0; k < N_OPTIONS; k++)
         fprintf(f, "  --%-24s %-14.9g %s\n", OPTIONS[k].name, get(cfg, &OPTIONS[k]), OPTIONS[k].help);
 }
@@ -146,6 +147,7 @@ int emtraj_sim_cli_parse(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj
     memset(opts, 0, sizeof *opts);
     opts->runs = 1;
     opts->seed = 1;
+    opts->plan_tau_a = NAN;
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         size_t k;
@@ -190,6 +192,15 @@ int emtraj_sim_cli_parse(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj
         }
         if (!strcmp(a, "--plan_log")) {
             opts->plan_log_path = argv[++i];
+            continue;
+        }
+        if (!strcmp(a, "--plan_tau_a")) {
+            char *end = NULL;
+            opts->plan_tau_a = strtod(argv[++i], &end);
+            if (end == argv[i] || *end != '\0' || !(opts->plan_tau_a > 0.0 && opts->plan_tau_a <= 0.5)) {
+                fprintf(stderr, "emtraj_sim: error: --plan_tau_a must be in (0, 0.5], not '%s'\n", argv[i]);
+                return 2;
+            }
             continue;
         }
         if (!strcmp(a, "--plan_profile")) {

@@ -4,7 +4,8 @@
  * trajectories).
  *
  *   emtraj_sim [--NAME VALUE ...] [--runs N] [--seed S] [--log FILE] [--quiet]
- *              [--on-target [--moves END:DURATION,...] [--plan_profile P] [--plan_log FILE]]
+ *              [--on-target [--moves END:DURATION,...] [--plan_profile P] [--plan_tau_a X]
+ *               [--plan_log FILE]]
  *
  * NAME is any field of the config (see emtraj_sim_cli.c: `--help` lists them
  * with their current values).  Controller and feed-forward model: period kp ki
@@ -46,6 +47,7 @@ typedef struct {
     int on_target;             /* --on-target: plan in the simulated firmware */
     const char *moves;         /* --moves END:DURATION,...: the sequence (NULL: the [move]) */
     int plan_profile;          /* --plan_profile P: EMTRAJ_PROFILE_* code (default 0) */
+    double plan_tau_a;         /* --plan_tau_a X: the trapezoid's acceleration ratio (NaN: 0.2) */
     const char *plan_log_path; /* --plan_log FILE: every plan's result and arcs */
 } emtraj_sim_cli_opts_t;
 

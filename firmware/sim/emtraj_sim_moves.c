@@ -229,7 +229,11 @@ int emtraj_sim_moves_main(emtraj_sim_config_t *cfg, const emtraj_sim_cli_opts_t 
     emtraj_sim_result_t total;
     uint32_t n = 1, refused = 0, i;
     unsigned long long r;
-    const emtraj_move_t init = *mv; /* each run starts from the same firmware state */
+    emtraj_move_t init;
+
+    if (!isnan(opts->plan_tau_a))
+        mv->options.tau_a = opts->plan_tau_a; /* the trapezoid's ratio, [baseline] tau_a */
+    init = *mv; /* each run starts from the same firmware state */
 
     if (opts->moves) {
         if (emtraj_sim_parse_moves(opts->moves, moves, EMTRAJ_SIM_MAX_MOVES, &n) != 0)

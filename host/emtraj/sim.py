@@ -435,6 +435,7 @@ def simulate_on_target(axis: Axis, profile: str = "optimal", regenerative: bool 
         log_tmp = Path(tmp) / "log.csv"
         args = sim_arguments(ctrl, plant, hold) + [
             "--on-target", "--plan_profile", str(PLAN_PROFILE_CODES[planner]), "--plan_log", str(plan_log),
+            "--plan_tau_a", repr(float(axis.tau_a)),
             "--start_pos", repr(float(axis.move.start)), "--duration", repr(float(moves[0][1])),
             "--moves", ",".join(f"{e!r}:{d!r}" for e, d in moves)]
         rows = run_simulator(exe, args, runs, seed, log_tmp if out_dir is not None else None)
