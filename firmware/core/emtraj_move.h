@@ -128,8 +128,8 @@ typedef struct {
 int emtraj_move_init(emtraj_move_t *m, const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *limits,
                      const emtraj_traj_t *boot, double encoder_rad_per_count);
 
-/* The position a new move starts from (rad): the end of the active move while HOLDING (and
- * STOPPING's target is not one: see plan), its start while ARMED, `measured` otherwise. */
+/* The position a new move starts from (rad): the end of the active move while HOLDING, its
+ * start while ARMED, `measured` (the encoder's position) otherwise. */
 double emtraj_move_position(const emtraj_move_t *m, const emtraj_ctrl_t *c, double measured);
 
 /* Plan a move from emtraj_move_position() to `end` (rad) in `duration` (s) with `profile`
