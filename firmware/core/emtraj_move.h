@@ -6,8 +6,8 @@
  * API
  * ---
  *   static emtraj_move_t mv;                           // the caller owns it (75 KB in float)
- *   emtraj_move_init(&mv, &motor, &limits, &emtraj_trajectory);   // the generated move:
- *                                                      // the default at boot
+ *   emtraj_move_init(&mv, &motor, &limits, &emtraj_trajectory, rad_per_count);
+ *                                                      // the generated move: the default at boot
  *   // in loop(), never in the 1 kHz tick:
  *   st = emtraj_move_plan(&mv, &ctrl, pos_measured, end, duration, EMTRAJ_PROFILE_DISSIPATIVE);
  *   if (st != EMTRAJ_MOVE_OK) puts(mv.reason);         // refused: nothing changed
@@ -27,7 +27,8 @@
  * never touched: planning may take milliseconds (the dissipative planner) and runs in loop().
  *
  * Refusals (a status and a one-line reason in mv.reason; nothing is latched, the axis keeps
- * doing what it did, the staged plan, if any, is dropped):
+ * doing what it did; a refused plan drops the plan staged before it, and so does go's
+ * EMTRAJ_MOVE_E_MOVED):
  *   EMTRAJ_MOVE_E_BUSY      the axis is moving (MOVING, STOPPING): plan and go only at rest;
  *   EMTRAJ_MOVE_E_FAULT     a fault is latched: reset first;
  *   EMTRAJ_MOVE_E_INPUT     end, duration or the profile is not a number or not meaningful;
