@@ -15,7 +15,7 @@ import pytest
 
 from emtraj.cli import main
 from emtraj.cycle import (allocate, cycle_from_dict, cycle_trajectory, hold_power, load_cycle, move_energies,
-                          tomllib)
+                          planned_cycle, tomllib)
 from emtraj.duration import least_energy_duration
 
 from conftest import EXAMPLES
@@ -213,3 +213,22 @@ def test_without_limits():
     assert max(slopes) - min(slopes) <= 2e-3 * max(abs(x) for x in slopes), slopes
     assert alloc.idle == 0.0 and not alloc.notes
     assert alloc.total <= brute_force(cycle, False, n=16)[0] * (1 + 1e-9)
+
+
+def test_gen_lut_feed_forward_per_move():
+    """A cycle's lookup table carries each move's own feed-forward voltage (Coulomb friction
+    signed for its direction) and the holding voltage Ra G/kt on the dwells."""
+    from emtraj import codegen
+    from emtraj.symbolic import ff_coefficients, hold_voltage
+    axis, traj = planned_cycle(HOIST)
+    lut = codegen.lut_samples(traj, 1e-3)
+    m = axis.motor
+    lift, unload, lower = traj.segments[0], traj.segments[1], traj.segments[2]
+    i_dwell = int((unload.t0 + 0.5 * unload.duration) / 1e-3)
+    assert lut.volt[i_dwell] == pytest.approx(hold_voltage(m), rel=1e-12)
+    assert hold_voltage(m) == pytest.approx(m.resistance * m.gravity_torque / m.torque_constant, rel=1e-12)
+    for seg, direction in ((lift, 1), (lower, -1)):
+        i = int((seg.t0 + 0.5 * seg.duration) / 1e-3)
+        ff = ff_coefficients(m, direction)
+        assert lut.volt[i] == pytest.approx(ff["ff_const"] + ff["ff_vel"] * lut.vel[i] + ff["ff_acc"] * lut.acc[i],
+                                            rel=1e-12)

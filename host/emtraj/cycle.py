@@ -463,6 +463,20 @@ class CycleTrajectory(Trajectory):
     def energy(self, regenerative: bool) -> float:
         return sum(s.energy(regenerative) for s in self.segments)
 
+    def feed_forward_voltage(self, t, vel, acc):
+        """The feed-forward motor voltage, V, at times t (arrays): on each move its own (Coulomb
+        friction signed for its direction, model.py), elsewhere the holding voltage Ra G/kt.  The
+        lookup table of `emtraj gen --mode lut` samples it; a coefficient table has one constant."""
+        from .symbolic import ff_coefficients, hold_voltage
+        t = np.asarray(t, dtype=float)
+        out = np.full_like(t, hold_voltage(self.motor))
+        for seg in self.segments:
+            if seg.step is not None and seg.step.kind == "move":
+                ff = ff_coefficients(self.motor, 1 if seg.step.distance > 0 else -1)
+                m = (t >= seg.t0) & (t <= seg.t0 + seg.duration)
+                out[m] = ff["ff_const"] + ff["ff_vel"] * vel[m] + acc[m] * ff["ff_acc"]
+        return out
+
 
 def _shifted(arc, dt: float):
     from dataclasses import replace
