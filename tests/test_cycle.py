@@ -230,5 +230,5 @@ def test_gen_lut_feed_forward_per_move():
     for seg, direction in ((lift, 1), (lower, -1)):
         i = int((seg.t0 + 0.5 * seg.duration) / 1e-3)
         ff = ff_coefficients(m, direction)
-        assert lut.volt[i] == pytest.approx(ff["ff_const"] + ff["ff_vel"] * lut.vel[i] + ff["ff_acc"] * lut.acc[i],
-                                            rel=1e-12)
+        expected = ff["ff_const"] + ff["ff_vel"] * lut.vel[i] + ff["ff_acc"] * lut.acc[i]
+        assert lut.volt[i] == pytest.approx(expected, rel=1e-12)

@@ -256,7 +256,7 @@ def lut_samples(traj: Trajectory, period: float) -> Lut:
     smp = traj.sample(t)
     ff = ff_coefficients(traj)
     volt = ff["ff_const"] + ff["ff_vel"] * smp.vel + smp.acc * ff["ff_acc"]
-    per_move = getattr(traj, "feed_forward_voltage", None)  # a machine cycle (emtraj.cycle): each move's own
+    per_move = getattr(traj, "feed_forward_voltage", None)  # a cycle (emtraj.cycle): per move
     if per_move is not None:
         volt = per_move(t, smp.vel, smp.acc)
     return Lut(period, t, smp.pos, smp.vel, smp.acc, volt, traj.duration, traj.move.start,

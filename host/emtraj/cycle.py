@@ -22,8 +22,9 @@ mu = P_hold when idle time is left over (t_idle > 0) and mu < P_hold when the mo
 the whole time.  mu is found by a bracketed root (brentq) of sum_i t_i(mu) = T_avail, where
 t_i(mu) minimises E_i(t) - mu t.  Each E_i is known through NODES plans at durations
 geometric in t - t_min (dE/dt is unbounded at t_min: E falls as sqrt(t - t_min) there),
-interpolated by a cubic spline in log(t - t_min) (of asinh(E/s), `Surrogate`); the allocation's energies are then
-planned exactly.  Moves of the same displacement share their plans.
+interpolated by a cubic spline in log(t - t_min) (of asinh(E/s), `Surrogate`); the
+allocation's energies are then planned exactly.  Moves of the same displacement share
+their plans.
 """
 from __future__ import annotations
 
