@@ -167,7 +167,7 @@ def print_report(rep: dict) -> None:
         print(f"\n  reading '{f['reading']}': v_lim on tests {f['vlim_tests'][0]} and {f['vlim_tests'][1]}:"
               f" D = {f['displacement_rad']:.2f} rad ({f['displacement_rad'] / (2 * math.pi):.3f} turns), residual RMS {f['rms_residual_pct']:.2f} %,"
               f" largest {f['max_abs_residual_pct']:.2f} %")
-        print("    test  type     E plan  E paper   r_E %   Ê plan  Ê paper   r_Ê %   peak v")
+        print("    test  type     E plan  E paper   r_E %  Eh plan Eh paper  r_Eh %   peak v   (Eh: E-hat)")
         paper = paper_energies(rep["target"])
         for t, row in f["tests"].items():
             print(f"    {t:>4}  {PAPER_TABLE4[t][0]:<6} {row['E_planned_mJ']:8.2f} {paper[t][0]:8.2f} "
@@ -175,15 +175,15 @@ def print_report(rep: dict) -> None:
                   f"{row['Ehat_residual_pct']:+7.2f} {row['peak_velocity']:8.1f}")
     o = rep["ordering"]
     print(f"\n  test 2 - test 1 on E (optreg): {o['optreg_E_2_minus_1_mJ']:+.2f} mJ; "
-          f"test 4 - test 3 on Ê (optdis): {o['optdis_Ehat_4_minus_3_mJ']:+.2f} mJ "
+          f"test 4 - test 3 on E-hat (optdis): {o['optdis_Ehat_4_minus_3_mJ']:+.2f} mJ "
           "(a velocity limit can only raise the cost an optimum minimises: positive = v_lim on tests 2 and 4)")
     tr = rep["trapezoid"]
     pe, peh = paper_energies(rep["target"])[5]
     best = rep["fits"][rep["best_reading"]]
     print(f"\n  test 5, trapezoid tau_a = {DEFAULT_TAU_A}, at D = {best['displacement_rad']:.2f} rad: "
           f"E {tr['E_planned_mJ']:.2f} against {pe:.2f} mJ ({tr['E_residual_pct']:+.1f} %), "
-          f"Ê {tr['Ehat_planned_mJ']:.2f} against {peh:.2f} mJ ({tr['Ehat_residual_pct']:+.1f} %); "
-          f"the trapezoid alone would fit E at D = {tr['displacement_fitting_E_rad']:.1f} rad and Ê at "
+          f"E-hat {tr['Ehat_planned_mJ']:.2f} against {peh:.2f} mJ ({tr['Ehat_residual_pct']:+.1f} %); "
+          f"the trapezoid alone would fit E at D = {tr['displacement_fitting_E_rad']:.1f} rad and E-hat at "
           f"D = {tr['displacement_fitting_Ehat_rad']:.1f} rad")
 
 
