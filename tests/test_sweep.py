@@ -81,7 +81,6 @@ def test_sweep_json_csv_and_plot(lab, tmp_path, capsys):
 
 def test_sweep_keeps_failed_points(lab, tmp_path, capsys, monkeypatch):
     real = duration.plan_move
-    calls = {"n": 0}
 
     def flaky(motor, limits, move, planner, engine=None, tau_a=0.2):
         if planner == "dissipative" and 3.0 < move.duration < 4.0:

@@ -36,7 +36,7 @@ import numpy as np
 
 from .config import Axis, _check_value, axis_from_dict, tomllib
 from .duration import TMIN_MARGIN, tmin_of
-from .errors import ConfigError, EmtrajError, InfeasibleError
+from .errors import ConfigError, EmtrajError
 from .planner import planner_name, plan_move
 from .profile import hold_trajectory
 from .trajectory import Move, Trajectory
