@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SIM = ROOT / "firmware" / "sim"
 CORE = ROOT / "firmware" / "core"
 MY_CORE = ("emtraj_ctrl.c", "emtraj_energy.c", "emtraj_safety.c")
-SUITES = {"test_ctrl": 20, "test_energy": 6, "test_plant": 12, "test_safety": 8}
+SUITES = {"test_ctrl": 21, "test_energy": 6, "test_plant": 13, "test_safety": 8}
 
 needs_gcc = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
                                reason="gcc and make are needed")
