@@ -123,6 +123,10 @@ MIN_VELOCITY_VARIATION = 0.05  # std of the velocity over the log, as a fraction
 MIN_CURRENT_SNR = 1.0  # std of the filtered current over the scatter of the raw samples about it
 BOTH_WAYS_FRACTION = 0.1  # each direction must hold this fraction of the moving samples
 HAC_LAG_WINDOWS = 2
+# the hint of the refusals on precision: also the way out when the log already is the excitation
+EXCITE_HINT = ("log the excitation move (emtraj sim --excite, emtraj flash --gen AXIS --excite); if this log is "
+               "that move, a longer log or less measurement noise, and on a fast axis a [controller] period "
+               "below tau_m/2 (emtraj plan warns)")
 LAG_MAX_REL_ERROR = 0.1  # the fitted sampling lag is used when its std error is below this x kt T / 2
 SAMPLINGS = ("tick", "mean")
 PARAMS = ("inertia", "viscous_friction", "constant_torque", "resistance", "torque_constant")
@@ -418,7 +422,7 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
     for sym, v, s in (("Ra", Ra, se_Ra), ("kt", kt, se_kt)):
         if s > max_rel_error * v:
             raise EmtrajError(f"too little excitation: {sym} = {v:.4g} has a relative standard error of "
-                              f"{100 * s / v:.3g} % (limit {100 * max_rel_error:g} %); log the excitation move")
+                              f"{100 * s / v:.3g} % (limit {100 * max_rel_error:g} %); {EXCITE_HINT}")
 
     # mechanical, on the intervals [t_k-1, t_k]: the current sampled at the tick is moved to the
     # interval's mean (module doc)
@@ -483,7 +487,7 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
     if errs["a"] > max_rel_error * I:
         raise EmtrajError(f"too little excitation: I = {I:.4g} kg m^2 has a relative standard error of "
                           f"{100 * errs['a'] / I:.3g} % (limit {100 * max_rel_error:g} %): the log needs larger "
-                          "accelerations; log the excitation move")
+                          f"accelerations; {EXCITE_HINT}")
     tau_rms = float(np.sqrt(np.mean(ym ** 2)))
     w_rms = float(np.sqrt(np.mean(w_m[use] ** 2)))
     if errs["w"] * w_rms > max_rel_error * tau_rms or se_C > max_rel_error * tau_rms:
