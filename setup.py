@@ -19,9 +19,10 @@ ext_modules = [Extension(
     sources=SOURCES,
     depends=sorted(glob(f"{PLAN_DIR}/*.h")),  # a header change rebuilds the library
     include_dirs=[PLAN_DIR],
-    # as firmware/plan/Makefile's lib; no fused multiply-add (-ffp-contract=off), so that the
-    # library rounds every operation as the Python reference and the Cortex-M7 build do
-    extra_compile_args=["-std=c99", "-O2", "-Wall", "-Wextra", "-ffp-contract=off"],
+    # as firmware/plan/Makefile's lib, but -O3 (10 % fewer instructions, the same bits: no
+    # flag here lets the compiler reassociate); no fused multiply-add (-ffp-contract=off), so
+    # that the library rounds every operation as the Python reference and the Cortex-M7 build do
+    extra_compile_args=["-std=c99", "-O3", "-Wall", "-Wextra", "-ffp-contract=off"],
     libraries=["m"],
     optional=True,  # no compiler: a warning, and the C engine says what is missing
 )] if SOURCES else []
