@@ -63,6 +63,9 @@ def test_sweep_json_csv_and_plot(lab, tmp_path, capsys):
     # near t_min the trapezoid (V = D / (0.8 T)) goes past the 130 rad/s limit: kept, marked
     trap0 = sw["curves"]["trapezoid"][0]
     assert trap0["status"].startswith("breaks a limit: velocity") and trap0["energy_regen_J"] > 0
+    # its acceleration steps break the 8000 rad/s^3 jerk limit at every duration
+    assert all("jerk unbounded > 8000" in p["status"] for p in sw["curves"]["trapezoid"])
+    assert all(p["status"] == "ok" for p in sw["curves"]["double_s"])
     # the refined least-energy durations are no dearer than any scanned point of their curve
     for cid, es in (("optimal_regen", opt_e), ("optimal_dissip", opt_h)):
         least = sw["least_energy"][cid]

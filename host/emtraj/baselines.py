@@ -41,11 +41,12 @@ def plan_trapezoid(motor: Motor, limits: Limits, move: Move, tau_a: float = 0.2)
     return finish(traj, check_limits=False)
 
 
-def trapezoid_breaches(traj: Trajectory, tol: float = 1e-9) -> list[dict]:
-    """The limits a trapezoid breaks, each {"limit", "peak", "limit_value", "excess_percent"}.
+def limit_breaches(traj: Trajectory, tol: float = 1e-9, unbounded_jerk: bool = False) -> list[dict]:
+    """The limits a profile breaks, each {"limit", "peak", "limit_value", "excess_percent"}.
 
-    Its acceleration steps have unbounded jerk: any finite jerk limit is broken (peak None,
-    excess_percent None).  Velocity and acceleration count past a relative `tol`."""
+    Velocity and acceleration count past a relative `tol`.  A profile with `unbounded_jerk`
+    (the trapezoid: its acceleration steps) breaks any finite jerk limit (peak None,
+    excess_percent None); the other profiles hold the jerk limit by construction."""
     if traj.move.distance == 0.0:
         return []
     out = []
@@ -55,9 +56,14 @@ def trapezoid_breaches(traj: Trajectory, tol: float = 1e-9) -> list[dict]:
         if math.isfinite(lim) and pk[name] > lim * (1.0 + tol):
             out.append({"limit": name, "peak": pk[name], "limit_value": lim,
                         "excess_percent": 100.0 * (pk[name] / lim - 1.0)})
-    if math.isfinite(traj.limits.jerk):
+    if unbounded_jerk and math.isfinite(traj.limits.jerk):
         out.append({"limit": "jerk", "peak": None, "limit_value": traj.limits.jerk, "excess_percent": None})
     return out
+
+
+def trapezoid_breaches(traj: Trajectory, tol: float = 1e-9) -> list[dict]:
+    """The limits a trapezoid breaks (`limit_breaches` with its unbounded jerk)."""
+    return limit_breaches(traj, tol, unbounded_jerk=True)
 
 
 def double_s_phases(limits: Limits, D: float, tf: float):

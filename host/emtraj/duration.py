@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .baselines import limit_breaches
 from .errors import ConfigError, EmtrajError
 from .model import Motor
 from .planner import plan_move
@@ -104,16 +105,13 @@ class ProfilePoint:
         return self.energy_regen if regenerative else self.energy_no_regen
 
 
-def broken_limits(traj) -> list[str]:
-    """The velocity and acceleration limits a profile exceeds (the trapezoid ignores them by
-    design; its jerk is a train of steps, which no finite jerk limit allows, and is not
-    counted)."""
-    pk = traj.peaks()
+def broken_limits(traj, planner: str) -> list[str]:
+    """The limits a profile breaks, short ("velocity 130.8 > 130", "jerk unbounded > 8000"):
+    `baselines.limit_breaches` at the planners' own check tolerance."""
     out = []
-    for name in ("velocity", "acceleration"):
-        lim = getattr(traj.limits, name)
-        if math.isfinite(lim) and pk[name] > lim * (1.0 + LIMIT_RTOL):
-            out.append(f"{name} {pk[name]:.4g} > {lim:g}")
+    for b in limit_breaches(traj, LIMIT_RTOL, unbounded_jerk=planner == "trapezoid"):
+        peak = "unbounded" if b["peak"] is None else f"{b['peak']:.4g}"
+        out.append(f"{b['limit']} {peak} > {b['limit_value']:g}")
     return out
 
 
@@ -124,7 +122,7 @@ def plan_point(motor: Motor, limits: Limits, move: Move, planner: str, engine: s
         traj = plan_move(motor, limits, move, planner, engine, tau_a)
     except EmtrajError as exc:
         return ProfilePoint(f"failed: {exc}")
-    broken = broken_limits(traj)
+    broken = broken_limits(traj, planner)
     status = "ok" if not broken else "breaks a limit: " + ", ".join(broken)
     return ProfilePoint(status, traj.energy(True), traj.energy(False))
 

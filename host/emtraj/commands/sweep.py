@@ -111,10 +111,10 @@ def sweep_table(sw, axis) -> str:
         lines.append(" ".join(row).rstrip())
     for mark, what, test in (("*", "breaks a limit", lambda p: p.planned and not p.ok),
                              ("failed", "could not be planned", lambda p: not p.planned)):
-        why = sorted({p.status for c in sw.curves.values() for p in c if test(p)})
+        why = sorted({p.status.split(": ", 1)[-1] for c in sw.curves.values() for p in c if test(p)})
         if why:
-            lines.append(f"{mark}: {what} (" + "; ".join(w[:100] for w in why[:4])
-                         + (", ..." if len(why) > 4 else "") + ")")
+            lines.append(f"{mark}: {what}: " + "; ".join(w[:100] for w in why[:4])
+                         + ("; ..." if len(why) > 4 else ""))
     lines.append("cheapest:")
     for name, _, regen in OPTIMAL_CURVES:
         ch = sw.least.get(name)
@@ -205,7 +205,8 @@ def write_sweep_plot(sw, png_path, title: str) -> str | None:
                     label="optimal" if name.startswith("optimal") else name)
             bad = ~ok & np.isfinite(e)
             if bad.any():
-                ax.plot(t[bad], e[bad], "x", color=styles[name], ms=5, label=f"{name}: breaks a limit")
+                ax.plot(t, np.where(bad, e, np.nan), ":x", color=styles[name], lw=0.8, ms=5,
+                        label=f"{name}: breaks a limit")
             failed = np.array([not p.planned for p in pts])
             if failed.any():
                 ax.plot(t[failed], np.full(failed.sum(), np.nanmin(e) if np.isfinite(e).any() else 0.0), "|",
