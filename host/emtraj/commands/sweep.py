@@ -201,8 +201,9 @@ def write_sweep_plot(sw, png_path, title: str) -> str | None:
             pts = sw.curves[name]
             e = 1e3 * sw.series(name, regen)
             ok = np.array([p.ok for p in pts])
-            ax.plot(t, np.where(ok, e, np.nan), color=styles[name], lw=1.4,
-                    label="optimal" if name.startswith("optimal") else name)
+            if ok.any():
+                ax.plot(t, np.where(ok, e, np.nan), color=styles[name], lw=1.4,
+                        label="optimal" if name.startswith("optimal") else name)
             bad = ~ok & np.isfinite(e)
             if bad.any():
                 ax.plot(t, np.where(bad, e, np.nan), ":x", color=styles[name], lw=0.8, ms=5,
