@@ -8,6 +8,7 @@ Its mechanical time constant I Ra / (kt^2 + Ra F) is 0.125 ms.  Asserted here:
   E-hat are within 0.5 % (the issue's bar is 2 %), also with La = 0;
 * with La = 0 the result does not depend on the plant's sub-steps (10 against 1000 at 1 ms:
   within 0.3 % on E-hat, 1e-4 on E; at the recommended period within 0.05 %);
+* the servo as a hoist lowering its load: E-hat within 2 % at the recommended period (+11 % at 1 ms);
 * the README workflow on the example, through the command line: plan, gen, sim, sim --excite,
   identify --out, gen of the identified axis; the identified parameters within 0.5 % of the
   plant's (the bar is 2 %).
@@ -110,6 +111,27 @@ def test_energy_excess_at_1ms_and_at_the_recommended_period(servo, cache):
         assert rep["faults"] == [] and rep["saturated_ticks"] == 0
         assert abs(rep["error_pct"]["energy_regen"]) < 0.5
         assert abs(rep["error_pct"]["energy_no_regen"]) < bound
+
+
+@needs_gcc
+def test_hoist_lowering_at_the_recommended_period(tmp_path, cache):
+    """The servo as a hoist (G = 0.015 N m of its C) lowering 20 rad: its dissipative optimum is
+    almost all coast, where P ~ 0.  At 1 ms E-hat is +11.4 % above the plan, at 50 us +1.87 % (2 runs,
+    default noise): 0.2 % of it the hold, the rest the feedback's reaction to the encoder's counts,
+    rectified on that coast (docs/method.md, "Fast axes")."""
+    text = SERVO.read_text().replace("constant_torque = 0.02 ", "gravity_torque = 0.015\nconstant_torque = 0.02 ")
+    text = text.replace("start = 0.0 ", "start = 20.0 ").replace("end = 20.0 ", "end = 0.0 ")
+    path = tmp_path / "hoist.toml"
+    path.write_text(text)
+    hoist = load_axis(path)
+    assert hoist.motor.gravity_torque == 0.015 and hoist.move.distance < 0.0
+    traj = plan(hoist)
+    slow = simulate(variant(hoist, period=1e-3), runs=2, plot=False, traj=traj, cache_dir=cache)
+    fast = simulate(hoist, runs=2, plot=False, traj=traj, cache_dir=cache)
+    print({"1 ms": slow["error_pct"], "50 us": fast["error_pct"]})
+    assert slow["error_pct"]["energy_no_regen"] > 8.0
+    assert fast["faults"] == [] and abs(fast["error_pct"]["energy_no_regen"]) < 2.0
+    assert abs(fast["error_pct"]["energy_regen"]) < 0.5
 
 
 @needs_gcc
