@@ -117,8 +117,8 @@ def test_energy_excess_at_1ms_and_at_the_recommended_period(servo, cache):
 def test_hoist_lowering_at_the_recommended_period(tmp_path, cache):
     """The servo as a hoist (G = 0.015 N m of its C) lowering 20 rad: its dissipative optimum is
     almost all coast, where P ~ 0.  At 1 ms E-hat is +11.4 % above the plan, at 50 us +1.87 % (2 runs,
-    default noise; +0.18 % with the feed-forward alone): the rest is the feedback's reaction to the encoder's counts,
-    rectified on that coast (docs/method.md, "Fast axes")."""
+    default noise; +0.18 % with the feed-forward alone: the rest is the feedback's reaction to the
+    encoder's counts, rectified on that coast; docs/method.md, "Fast axes")."""
     text = SERVO.read_text().replace("constant_torque = 0.02 ", "gravity_torque = 0.015\nconstant_torque = 0.02 ")
     text = text.replace("start = 0.0 ", "start = 20.0 ").replace("end = 20.0 ", "end = 0.0 ")
     path = tmp_path / "hoist.toml"
