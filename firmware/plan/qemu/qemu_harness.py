@@ -7,6 +7,8 @@
                                             the plans of the on-target path (`make ontarget-run`):
                                             the paper's two cases both ways, the lab tests of
                                             Table 4 (emtraj.demo.TESTS) and the bench problems
+    python3 qemu_harness.py ontarget-table LOG
+                                            that run's figures as BENCHMARKS.md's Markdown tables
 
 The problems: the paper's numerical case at 0.20 s and 0.185 s and the lab flywheel
 (examples/*.toml) with every profile, and the first BENCH_PROBLEMS problems of emtraj's
@@ -181,12 +183,41 @@ def report(parsed: dict) -> str:
     return "\n".join(rows) + "\n"
 
 
+ONTARGET_LABELS = {"numerical_200ms": "paper 0.20 s", "numerical_185ms": "paper 0.185 s"}
+
+
+def ontarget_table(parsed: dict) -> str:
+    """The on-target run (`make ontarget-run`) as the Markdown tables of BENCHMARKS.md and
+    docs/firmware.md: each example plan, then the bench problems' median and largest."""
+    rows = ["| plan | family | arcs | instructions | ms at 600 MHz | stack B |", "|---|---|---|---|---|---|"]
+    cases = parsed["cases"]
+    for c in cases:
+        problem, prof = c["name"].split("/")
+        if problem.startswith("bench"):
+            continue
+        label = ONTARGET_LABELS.get(problem, problem.replace("lab_test", "lab test "))
+        rows.append(f"| {label}, {prof} | {c['family'] or '-'} | {c['n_arcs']} | {c['insns']:,} | "
+                    f"{c['insns'] / CLOCK_HZ * 1e3:.3g} | {c['stack']:,} |")
+    rows += ["", "| 20 bench problems (seeds 0-19) | median instructions | ms | max instructions | ms | max stack B |",
+             "|---|---|---|---|---|---|"]
+    for prof in BENCH_PROFILES:
+        b = [c for c in cases if c["name"].startswith("bench") and c["name"].endswith("/" + prof)]
+        counts = sorted(c["insns"] for c in b)
+        med = statistics.median(counts)
+        rows.append(f"| {prof} | {med:,.0f} | {med / CLOCK_HZ * 1e3:.3g} | {counts[-1]:,} | "
+                    f"{counts[-1] / CLOCK_HZ * 1e3:.3g} | {max(c['stack'] for c in b):,} |")
+    return "\n".join(rows) + "\n"
+
+
 def main(argv: list[str]) -> int:
     if len(argv) == 3 and argv[1] == "cases":
         atomic_write_text(Path(argv[2]), render(harness_cases()))
         return 0
     if len(argv) == 3 and argv[1] == "ontarget-cases":
         atomic_write_text(Path(argv[2]), render(ontarget_cases()))
+        return 0
+    if len(argv) == 3 and argv[1] == "ontarget-table":
+        sys.stdout.write(ontarget_table(parse_output(Path(argv[2]).read_text())))
         return 0
     if len(argv) == 3 and argv[1] == "report":
         try:
@@ -196,7 +227,8 @@ def main(argv: list[str]) -> int:
             return 2
         sys.stdout.write(report(parse_output(text)))
         return 0
-    print("usage: qemu_harness.py cases OUT.h | ontarget-cases OUT.h | report LOG", file=sys.stderr)
+    print("usage: qemu_harness.py cases OUT.h | ontarget-cases OUT.h | report LOG | ontarget-table LOG",
+          file=sys.stderr)
     return 2
 
 
