@@ -117,6 +117,29 @@ def test_cli_moves_needs_on_target(tmp_path):
     assert res.stderr.count("\n") == 1 and "--on-target" in res.stderr
 
 
+def test_cli_on_target_moves_json(tmp_path, cache):
+    import json
+    import os
+    env = dict(os.environ, EMTRAJ_CACHE=str(cache))
+    res = subprocess.run([sys.executable, "-m", "emtraj", "sim", str(LAB), "--on-target", "--dissipative",
+                          "--moves", "100:1.5,0:1.5", "--runs", "1", "--json", "--no-plot", "--out", str(tmp_path)],
+                         capture_output=True, text=True, cwd=ROOT, env=env, timeout=300)
+    assert res.returncode == 0, res.stderr
+    rep = json.loads(res.stdout)
+    assert rep["on_target"] and rep["planner"] == "dissipative"
+    assert [(m["start_rad"], m["end_rad"]) for m in rep["moves"]] == [(0.0, 100.0), (100.0, 0.0)]
+    assert (tmp_path / "sim_on-target-dissipative.csv").is_file()
+    assert (tmp_path / "sim_on-target-dissipative.json").is_file()
+    # the text summary: one line per move and the total
+    res = subprocess.run([sys.executable, "-m", "emtraj", "sim", str(LAB), "--on-target", "--dissipative",
+                          "--moves", "100:1.5,0:1.5", "--runs", "1", "--no-plot", "--out", str(tmp_path)],
+                         capture_output=True, text=True, cwd=ROOT, env=env, timeout=300)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    assert "planned on the target, 2 move(s)" in lines[0]
+    assert lines[2].split()[:4] == ["1", "0.000", "->", "100.000"] and lines[4].startswith("total")
+
+
 # -- the on-target path on an emulated Cortex-M7 (firmware/plan/qemu, make ontarget-run) -----------
 def _qemu_tools_missing() -> list[str]:
     from test_cplan_qemu import MISSING
