@@ -170,6 +170,11 @@ def test_readme_workflow(tmp_path, capsys, monkeypatch, cache):
 
     assert main(["sim", str(SERVO), "--excite", "--out", str(tmp_path / "exc"), "--json", "--no-plot"]) == 0
     rep = json.loads(capsys.readouterr().out)
+    # La / Ra = 0.67 ms against the 50 us tick: the current's sampling lag is fitted, and is near 0
+    elec = rep["identification"]["electrical"]
+    assert elec["regressors"] == ["i", "w", "a", "di"]
+    assert abs(elec["current_lag_V_s2_rad"]) < 0.1 * 0.6 * 0.5 * 5e-5
+    assert 0.0 <= elec["inductance_H"] < 3e-3
     ident = rep["identification"]["params"]
     for k, v in TRUTH.items():
         assert ident[k] == pytest.approx(v, rel=0.005), k

@@ -99,6 +99,9 @@ def test_identifies_each_parameter_within_2pct_at_default_noise(logs, lab_axis):
     for k in PARAMS:
         assert 0.0 < ident.rel_error(k) < 0.01, k
     assert not ident.bidirectional and ident.window == 51 and ident.sampling == "tick"
+    # La / Ra = 18.5 us against the 1 ms tick: the sampling lag is not fitted, the half-tick form is used
+    assert ident.electrical.names == ("i", "w") and ident.inductance is None
+    assert ident.current_lag == pytest.approx(ident.params["torque_constant"] * 0.5e-3)
     assert "std error" in ident.report(lab_axis.motor)
 
 
@@ -296,3 +299,20 @@ def test_cli_sim_excite_logs_and_identifies(cache, tmp_path, monkeypatch):
     assert "emtraj identify" in r.stdout
     r = cli("sim", LAB, "--excite", "--profile", "trapezoid")
     assert r.returncode == 2 and "--excite runs the identification excitation" in r.stderr
+
+
+def test_hac_covariance_by_fft_equals_the_direct_sums():
+    """_hac_cov forms the lagged cross-products by FFT; the Bartlett sum written out agrees."""
+    from emtraj.identify import _hac_cov
+    rng = np.random.default_rng(3)
+    for n, lag in ((3000, 50), (12, 40)):  # and a lag longer than the log
+        X = rng.normal(size=(n, 4))
+        u = np.convolve(rng.normal(size=n), np.ones(7), "same")  # correlated residuals
+        g = X * u[:, None]
+        S = g.T @ g
+        for k in range(1, min(lag, n - 1) + 1):
+            G = g[k:].T @ g[:-k]
+            S += (1.0 - k / (lag + 1.0)) * (G + G.T)
+        XtX_inv = np.linalg.pinv(X.T @ X)
+        direct = XtX_inv @ S @ XtX_inv
+        assert np.allclose(_hac_cov(X, u, lag), direct, rtol=1e-10, atol=1e-14 * np.abs(direct).max())

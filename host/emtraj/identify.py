@@ -266,11 +266,18 @@ def _term_names(names):
 def _hac_cov(X: np.ndarray, resid: np.ndarray, lag: int) -> np.ndarray:
     """Newey-West covariance of the least-squares coefficients (Bartlett kernel)."""
     g = X * resid[:, None]
-    S = g.T @ g
-    for k in range(1, min(lag, len(g) - 1) + 1):
-        w = 1.0 - k / (lag + 1.0)
-        G = g[k:].T @ g[:-k]
-        S += w * (G + G.T)
+    n, m = g.shape
+    L = min(lag, n - 1)
+    # the lagged cross-products G_k = sum_t g[t+k] g[t]^T for k = 0..L, all at once by FFT
+    # (a correlation per pair of columns: O(n log n), where the direct sums are O(n L))
+    nfft = 1 << int(math.ceil(math.log2(n + L + 1)))
+    F = np.fft.rfft(g, n=nfft, axis=0)
+    corr = np.empty((L + 1, m, m))
+    for i in range(m):  # one row of pairs at a time: memory n m, not n m^2
+        corr[:, i, :] = np.fft.irfft(F[:, i:i + 1] * np.conj(F), n=nfft, axis=0)[:L + 1]
+    w = 1.0 - np.arange(1, L + 1) / (lag + 1.0)
+    G = np.tensordot(w, corr[1:], axes=(0, 0))
+    S = corr[0] + G + G.T
     XtX_inv = np.linalg.pinv(X.T @ X)
     return XtX_inv @ S @ XtX_inv
 
