@@ -13,7 +13,8 @@ Its mechanical time constant I Ra / (kt^2 + Ra F) is 0.125 ms.  Asserted here:
   identify --out, gen of the identified axis; the identified parameters within 0.5 % of the
   plant's (the bar is 2 %).
 
-About 45 s on 2 cores (the excitation is 25 s of log at 20 kHz: 15 s of it).
+About 25 s on 2 cores with a warm build cache (the README workflow, whose excitation is 25 s of log at
+20 kHz, 500k rows: 12 s of it).
 """
 from __future__ import annotations
 
