@@ -162,7 +162,7 @@ def ontarget_qemu(tmp_path_factory):
 def test_on_target_path_on_the_m7(ontarget_qemu):
     """emtraj_move_plan() in the Teensy's float build on the emulated M7: the paper's cases, the
     lab tests of Table 4 and 20 bench problems all plan, equal the host C engine within M7_TOL,
-    within the painted-stack budget of 8 KB; the regenerative median is under 0.1 ms at 600 MHz
+    within the painted-stack budget of 8 KB and without a heap allocation; the regenerative median is under 0.1 ms at 600 MHz
     (60,000 instructions).  M7_TOL: the same C, but newlib's libm is not glibc's; one plan (lab
     test 3, the dissipative optimum with the velocity limit) differs by 2e-12 in its switch
     times, the rest agree to 1e-12 or bit for bit."""
@@ -187,5 +187,6 @@ def test_on_target_path_on_the_m7(ontarget_qemu):
     assert not failures, "\n".join(failures[:20])
     assert worst <= M7_TOL
     assert max(r["stack"] for r in got) < 8192
+    assert out["heap"]["calls"] == "0" and int(out["heap"]["run_calls"]) > 0  # counted, none while planning
     regen = sorted(r["insns"] for r in got if r["name"].endswith("/regenerative"))
     assert regen[len(regen) // 2] < 60_000

@@ -108,12 +108,14 @@ $(OT)/core/%.o: $(CORE)/%.c $(wildcard $(CORE)/*.h) $(wildcard $(PLAN)/*.h)
 $(OT)/harness.o: harness.c $(OT)/cases.h $(PLAN)/emtraj_plan.h $(CORE)/emtraj_move.h
 	$(ARM_CC) $(OT_CFLAGS) -DHARNESS_ON_TARGET -DICOUNT_SHIFT=$(ICOUNT_SHIFT) -I$(OT) -c $< -o $@
 
+# --wrap: the harness counts every heap allocation made while a plan runs
+OT_WRAP = -Wl,--wrap=_malloc_r,--wrap=_calloc_r,--wrap=_realloc_r
 $(OT)/harness.elf: $(OT)/harness.o $(BUILD)/startup.o $(OT_CORE_OBJ) $(ENGINE_OBJ) mps2_an500.ld
-	$(ARM_CC) $(LDFLAGS) -o $@ $(OT)/harness.o $(BUILD)/startup.o $(OT_CORE_OBJ) $(ENGINE_OBJ) -lm
+	$(ARM_CC) $(LDFLAGS) $(OT_WRAP) -o $@ $(OT)/harness.o $(BUILD)/startup.o $(OT_CORE_OBJ) $(ENGINE_OBJ) -lm
 
 # the same image with the stub instead of the engine: what planning on the target adds
 $(OT)/baseline.elf: $(OT)/harness.o $(BUILD)/startup.o $(OT_CORE_OBJ) $(BUILD)/plan_stub.o mps2_an500.ld
-	$(ARM_CC) $(LDFLAGS) -o $@ $(OT)/harness.o $(BUILD)/startup.o $(OT_CORE_OBJ) $(BUILD)/plan_stub.o -lm
+	$(ARM_CC) $(LDFLAGS) $(OT_WRAP) -o $@ $(OT)/harness.o $(BUILD)/startup.o $(OT_CORE_OBJ) $(BUILD)/plan_stub.o -lm
 
 ontarget-run: $(OT)/harness.elf
 	timeout $(QEMU_TIMEOUT) $(QEMU) $(QEMU_FLAGS) -kernel $<

@@ -141,6 +141,43 @@ static emtraj_move_t mover;
 static emtraj_ctrl_t ctrl;
 #define arcs (mover.plan_arcs)
 
+/* Every heap allocation the run makes (the on-target build links with --wrap for newlib's
+ * allocators): the planner calls none; newlib's dtoa, behind the engine's "%g" texts, fills
+ * its free list once, on the first double it formats. */
+static volatile uint32_t heap_calls; /* inside the measured plans only */
+static volatile uint32_t heap_calls_all; /* the whole run (the harness's own printing too) */
+static volatile int heap_first_case = -1;
+static volatile int in_plan;
+static int current_case;
+void *__real__malloc_r(struct _reent *r, size_t n);
+void *__real__calloc_r(struct _reent *r, size_t k, size_t n);
+void *__real__realloc_r(struct _reent *r, void *p, size_t n);
+void *__wrap__malloc_r(struct _reent *r, size_t n);
+void *__wrap__calloc_r(struct _reent *r, size_t k, size_t n);
+void *__wrap__realloc_r(struct _reent *r, void *p, size_t n);
+static void heap_call(void)
+{
+    heap_calls_all++;
+    if (in_plan && heap_calls++ == 0u) {
+        heap_first_case = current_case;
+    }
+}
+void *__wrap__malloc_r(struct _reent *r, size_t n)
+{
+    heap_call();
+    return __real__malloc_r(r, n);
+}
+void *__wrap__calloc_r(struct _reent *r, size_t k, size_t n)
+{
+    heap_call();
+    return __real__calloc_r(r, k, n);
+}
+void *__wrap__realloc_r(struct _reent *r, void *p, size_t n)
+{
+    heap_call();
+    return __real__realloc_r(r, p, n);
+}
+
 static void on_target_init(void)
 {
     emtraj_ctrl_config_t cfg;
@@ -171,7 +208,9 @@ static __attribute__((noinline)) int measured_plan(const harness_case_t *c,
 #ifdef HARNESS_ON_TARGET
     (void)emtraj_move_init(&mover, &c->motor, &c->limits, NULL, 0.0);
     t0 = TIMER0_VALUE; /* the init (a memset of the move command) is not planning */
+    in_plan = 1;
     st = emtraj_move_plan(&mover, &ctrl, c->move.start, c->move.end, c->move.duration, c->profile);
+    in_plan = 0;
 #else
     st = emtraj_plan(&c->motor, &c->limits, &c->move, c->profile, NULL, &workspace, arcs,
                      EMTRAJ_PLAN_MAX_ARCS, res);
@@ -237,6 +276,9 @@ int main(void)
     printf("harness mps2-an500 cortex-m7 icount_shift=%d cases=%u overhead_ticks=%lu\n",
            ICOUNT_SHIFT, (unsigned)N_CASES, (unsigned long)overhead);
     for (i = 0; i < N_CASES; ++i) {
+#ifdef HARNESS_ON_TARGET
+        current_case = (int)i;
+#endif
         emtraj_plan_result_t res;
         measure_t m;
         uint32_t insns;
@@ -261,6 +303,10 @@ int main(void)
     }
     printf("summary cases=%u max_insns=%lu max_stack=%lu\n", (unsigned)N_CASES,
            (unsigned long)max_insns, (unsigned long)max_stack);
+#ifdef HARNESS_ON_TARGET
+    printf("heap calls=%lu first_case=%d run_calls=%lu\n", (unsigned long)heap_calls, heap_first_case,
+           (unsigned long)heap_calls_all);
+#endif
     return failed;
 }
 

@@ -129,12 +129,12 @@ def parse_output(text: str) -> dict:
 
     Each plan: "name", its fields (CASE_INT_FIELDS, CASE_FLOAT_FIELDS as printed), its texts
     (CASE_TEXT_FIELDS) and "arcs" (a list of dicts of kind and ARC_FLOAT_FIELDS)."""
-    out = {"header": {}, "summary": {}, "cases": []}
+    out = {"header": {}, "summary": {}, "heap": {}, "cases": []}
     cases = out["cases"]
     for line in text.splitlines():
         word, _, rest = line.partition(" ")
-        if word in ("harness", "summary"):
-            out["header" if word == "harness" else "summary"] = {
+        if word in ("harness", "summary", "heap"):  # heap: the on-target build's allocation count
+            out["header" if word == "harness" else word] = {
                 k: v for k, _, v in (t.partition("=") for t in rest.split()) if _}
         elif word == "case":
             idx, *tokens = rest.split()
