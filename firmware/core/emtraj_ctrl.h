@@ -30,9 +30,10 @@
  * It is the exact ZOH inverse at any T / tau_m (tau_m = I / beta, beta = kt^2/Ra
  * + F; docs/method.md, "Fast axes"): a constant u over a tick drives w towards
  * w_ss = (kt u / Ra - load) / beta = v_bar + tau_m a_bar, and the first-order
- * lag of w behind w_ss, sampled over the tick, is exactly tau_m a_bar, so the
- * tick's mean velocity is v_bar and its mean current (I a_bar + F v_bar +
- * load) / kt: the plan's, even at T = 8 tau_m (test_ctrl.c).  What no tick
+ * lag of w behind w_ss, averaged over the tick, settles at exactly tau_m a under
+ * a constant acceleration a (to O(j T tau_m) with jerk), so the tick's mean
+ * velocity is v_bar and its mean current (I a_bar + F v_bar + load) / kt: the
+ * plan's, even at T = 8 tau_m (test_ctrl.c).  What no tick
  * voltage can remove is the ripple inside the tick: the current swings by
  * about kt a T / Ra around its mean, and where the plan's current is zero
  * max(P, 0) counts half of it.  Hence the period rule (emtraj.control).
