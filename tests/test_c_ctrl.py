@@ -295,7 +295,7 @@ def sketch_harness(tmp_path_factory):
     for src in [*sorted(CORE.glob("*.c")), *plan_c, sketch / "emtraj_glue.c",
                 ROOT / "firmware" / "sim" / "emtraj_plant.c"]:
         obj = d / (src.stem + ".o")
-        own = ["-O2", "-ffp-contract=off"] if src in plan_c else []  # the planner's own (firmware/plan/Makefile)
+        own = ["-O2", "-ffp-contract=off"] if src in plan_c else []  # the planner's (firmware/plan/Makefile)
         subprocess.run(["gcc", "-std=c99", "-pedantic", *flags, *own, *inc, "-c", str(src), "-o", str(obj)],
                        check=True)
         objs.append(obj)

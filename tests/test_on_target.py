@@ -101,7 +101,8 @@ def test_sequence_of_moves_planned_on_the_target(cache):
 def test_refused_move_names_its_reason(cache):
     axis = load_axis(LAB)
     with pytest.raises(EmtrajError, match=r"move 2 .*refused: .*t_min"):
-        simulate_on_target(axis, regenerative=True, runs=1, moves=[(50.0, 1.0), (200.0, 0.5)], cache_dir=cache)
+        simulate_on_target(axis, regenerative=True, runs=1, moves=[(50.0, 1.0), (200.0, 0.5)],
+                           cache_dir=cache)
 
 
 @pytest.mark.parametrize("text", ["100", "100:", "a:1", "100:-1", "100:1,", "1:nan"])
@@ -122,7 +123,8 @@ def test_cli_on_target_moves_json(tmp_path, cache):
     import os
     env = dict(os.environ, EMTRAJ_CACHE=str(cache))
     res = subprocess.run([sys.executable, "-m", "emtraj", "sim", str(LAB), "--on-target", "--dissipative",
-                          "--moves", "100:1.5,0:1.5", "--runs", "1", "--json", "--no-plot", "--out", str(tmp_path)],
+                          "--moves", "100:1.5,0:1.5", "--runs", "1", "--json", "--no-plot",
+                          "--out", str(tmp_path)],
                          capture_output=True, text=True, cwd=ROOT, env=env, timeout=300)
     assert res.returncode == 0, res.stderr
     rep = json.loads(res.stdout)
@@ -154,7 +156,8 @@ def ontarget_qemu(tmp_path_factory):
     from test_cplan_qemu import qh
     build = tmp_path_factory.mktemp("qemu_ontarget")
     res = subprocess.run(["make", "-s", "-C", str(ROOT / "firmware" / "plan" / "qemu"), f"BUILD={build}",
-                          f"PYTHON={sys.executable}", "ontarget-run"], capture_output=True, text=True, timeout=600)
+                          f"PYTHON={sys.executable}", "ontarget-run"],
+                         capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, f"make ontarget-run failed:\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}"
     return qh, qh.parse_output(res.stdout)
 
@@ -162,8 +165,8 @@ def ontarget_qemu(tmp_path_factory):
 def test_on_target_path_on_the_m7(ontarget_qemu):
     """emtraj_move_plan() in the Teensy's float build on the emulated M7: the paper's cases, the
     lab tests of Table 4 and 20 bench problems all plan, equal the host C engine within M7_TOL,
-    within the painted-stack budget of 8 KB and without a heap allocation; the regenerative median is under 0.1 ms at 600 MHz
-    (60,000 instructions).  M7_TOL: the same C, but newlib's libm is not glibc's; one plan (lab
+    within the painted-stack budget of 8 KB and without a heap allocation; the regenerative
+    median is under 0.1 ms at 600 MHz (60,000 instructions).  M7_TOL: the same C, but newlib's libm is not glibc's; one plan (lab
     test 3, the dissipative optimum with the velocity limit) differs by 2e-12 in its switch
     times, the rest agree to 1e-12 or bit for bit."""
     from emtraj import cplan

@@ -114,7 +114,8 @@ def build_simulator(gen_dir, precision: str = "float", cache_dir=None, cc: str =
     gen_dir = Path(gen_dir)
     cc_path, cc_version = _compiler(cc)
     # the on-target move command (emtraj_move.c) needs the planner: only the on-target build has it
-    core_c = sorted(p for p in (root / "firmware" / "core").glob("*.c") if on_target or p.name != "emtraj_move.c")
+    core_c = sorted(p for p in (root / "firmware" / "core").glob("*.c")
+                    if on_target or p.name != "emtraj_move.c")
     headers = sorted((root / "firmware" / "core").glob("*.h")) + sorted((root / "firmware" / "sim").glob("*.h"))
     gen_files = sorted(p for p in gen_dir.iterdir() if p.suffix in (".c", ".h"))
     sources = core_c + [root / s for s in SIM_C] + [p for p in gen_files if p.suffix == ".c"]
@@ -367,7 +368,8 @@ def parse_moves(text: str) -> list[tuple[float, float]]:
                 raise ValueError
             e, d = float(end), float(dur)
         except ValueError:
-            raise EmtrajError(f"--moves must be END:DURATION[,END:DURATION...] (rad:s), not {item!r}") from None
+            raise EmtrajError(f"--moves must be END:DURATION[,END:DURATION...] (rad:s), "
+                              f"not {item!r}") from None
         if not (math.isfinite(e) and math.isfinite(d) and d > 0.0):
             raise EmtrajError(f"--moves {item}: the end and the duration must be finite, the duration > 0")
         moves.append((e, d))
@@ -401,7 +403,8 @@ def parse_plan_log(path) -> list[dict]:
 
 
 def simulate_on_target(axis: Axis, profile: str = "optimal", regenerative: bool | None = None,
-                       runs: int = DEFAULT_RUNS, seed: int = DEFAULT_SEED, out_dir=None, precision: str = "float",
+                       runs: int = DEFAULT_RUNS, seed: int = DEFAULT_SEED, out_dir=None,
+                       precision: str = "float",
                        hold: float = DEFAULT_HOLD, moves: list[tuple[float, float]] | None = None,
                        cache_dir=None, plot: bool = True) -> dict:
     """`emtraj sim --on-target [--moves]`: the simulated firmware plans every move itself
@@ -482,7 +485,8 @@ def simulate_on_target(axis: Axis, profile: str = "optimal", regenerative: bool 
         "duration_s": sum(d for _, d in moves), "moves": per_move,
         "predicted": {"energy_regen_J": p_reg, "energy_no_regen_J": p_nrg},
         "measured": {"energy_regen_J": e_reg, "energy_regen_J_std": s_reg, "energy_no_regen_J": e_nrg,
-                     "energy_no_regen_J_std": s_nrg, "tracking_rms_rad": rms, "tracking_max_rad": mx, "runs": runs},
+                     "energy_no_regen_J_std": s_nrg, "tracking_rms_rad": rms, "tracking_max_rad": mx,
+                     "runs": runs},
         "error_pct": {"energy_regen": _pct(e_reg, p_reg), "energy_no_regen": _pct(e_nrg, p_nrg)},
         "tracking_rms_rad": rms, "tracking_max_rad": mx,
         "tracking_rms_counts": rms / q, "tracking_max_counts": mx / q,

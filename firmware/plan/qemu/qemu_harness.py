@@ -198,8 +198,8 @@ def ontarget_table(parsed: dict) -> str:
         label = ONTARGET_LABELS.get(problem, problem.replace("lab_test", "lab test "))
         rows.append(f"| {label}, {prof} | {c['family'] or '-'} | {c['n_arcs']} | {c['insns']:,} | "
                     f"{c['insns'] / CLOCK_HZ * 1e3:.3g} | {c['stack']:,} |")
-    rows += ["", "| 20 bench problems (seeds 0-19) | median instructions | ms | max instructions | ms | max stack B |",
-             "|---|---|---|---|---|---|"]
+    rows += ["", "| 20 bench problems (seeds 0-19) | median instructions | ms | max instructions | ms "
+             "| max stack B |", "|---|---|---|---|---|---|"]
     for prof in BENCH_PROFILES:
         b = [c for c in cases if c["name"].startswith("bench") and c["name"].endswith("/" + prof)]
         counts = sorted(c["insns"] for c in b)

@@ -12,7 +12,8 @@ from ..fileio import check_output_dir
 from ..config import load_axis
 from ..errors import ConfigError
 from ..planner import PROFILES, plan
-from ..sim import DEFAULT_HOLD, DEFAULT_RUNS, DEFAULT_SEED, PRECISIONS, parse_moves, simulate, simulate_on_target
+from ..sim import (DEFAULT_HOLD, DEFAULT_RUNS, DEFAULT_SEED, PRECISIONS, parse_moves, simulate,
+                   simulate_on_target)
 
 
 def register(sub):
@@ -51,8 +52,8 @@ def register(sub):
                    help="plan in the simulated firmware (firmware/plan inside it, the model of the generated "
                         "emtraj_params.h), not on the host, as the Teensy's `plan` command does")
     p.add_argument("--moves", metavar="END:DURATION,...", default=None,
-                   help="with --on-target: a sequence of moves (rad:s), each planned on the target from where the "
-                        "last one ended, in one simulation; the energy per move and in total")
+                   help="with --on-target: a sequence of moves (rad:s), each planned on the target from "
+                        "where the last one ended, in one simulation; the energy per move and in total")
     p.set_defaults(func=run)
 
 
@@ -185,8 +186,8 @@ def run_on_target(args) -> int:
                              args.hold, moves, plot=args.plot)
     print(json.dumps(_finite(rep), indent=2, allow_nan=False) if args.json else summary_on_target(rep))
     for f in rep["faults"]:
-        print(f"emtraj sim: run {f['run']} (seed {f['seed']}) faulted: {f['fault']} at t = {f['time_s']:.4g} s",
-              file=sys.stderr)
+        print(f"emtraj sim: run {f['run']} (seed {f['seed']}) faulted: {f['fault']} "
+              f"at t = {f['time_s']:.4g} s", file=sys.stderr)
     return 1 if rep["faults"] else 0
 
 
@@ -201,13 +202,15 @@ def summary_on_target(rep) -> str:
         p, q = m["predicted"], m["measured"]
         lines.append(f"{m['move']:>4}  {m['start_rad']:8.3f} -> {m['end_rad']:8.3f}  {m['duration_s']:6.4g}  "
                      f"{m['tmin_s']:9.4f}  {m['family']:<14}  {k * p['energy_regen_J']:9.4f} "
-                     f"{k * q['energy_regen_J']:9.4f}  {k * p['energy_no_regen_J']:9.4f} {k * q['energy_no_regen_J']:9.4f}")
+                     f"{k * q['energy_regen_J']:9.4f}  {k * p['energy_no_regen_J']:9.4f} "
+                     f"{k * q['energy_no_regen_J']:9.4f}")
     p, q, e = rep["predicted"], rep["measured"], rep["error_pct"]
     lines.append(f"total {'':>49}  {k * p['energy_regen_J']:9.4f} {k * q['energy_regen_J']:9.4f}  "
                  f"{k * p['energy_no_regen_J']:9.4f} {k * q['energy_no_regen_J']:9.4f}  "
                  f"(error {_pct_text(e['energy_regen']).strip()}, {_pct_text(e['energy_no_regen']).strip()})")
-    lines.append(f"tracking   RMS {1e3 * rep['tracking_rms_rad']:.4f} mrad ({rep['tracking_rms_counts']:.2f} counts), "
-                 f"max {1e3 * rep['tracking_max_rad']:.4f} mrad; peak motor voltage {rep['peak_motor_voltage_V']:.3f} V")
+    lines.append(f"tracking   RMS {1e3 * rep['tracking_rms_rad']:.4f} mrad "
+                 f"({rep['tracking_rms_counts']:.2f} counts), max {1e3 * rep['tracking_max_rad']:.4f} mrad; "
+                 f"peak motor voltage {rep['peak_motor_voltage_V']:.3f} V")
     if rep["files"]:
         lines.append("wrote      " + ", ".join(rep["files"].values()))
     return "\n".join(lines)
