@@ -13,7 +13,9 @@
  * guess, each residual scaled by (D/tf, D, tf), accepted when every scaled residual is within
  * ROOT_ACCEPT (the step test alone can report no progress at a solution, or stop short of
  * one), and stopped early once they are within ROOT_FTOL.  A guess that is not defined (the
- * build is infeasible there) reads residuals of INFEASIBLE_RESIDUAL, as in Python.
+ * build is infeasible there) reads residuals of INFEASIBLE_RESIDUAL, as in Python; a solve
+ * undefined at its guess and at all the points of hybr's first Jacobian is given up before
+ * hybr runs (undefined_start: the Jacobian is zero), in both engines.
  *
  * Continuation.  A family's members are solved along its free lengths from their neighbours:
  * a table of solved members (params -> unknowns) seeds each new one from the nearest solved
