@@ -38,6 +38,7 @@ import pytest
 
 from emtraj.arcs import Arc
 from emtraj.config import load_axis
+from emtraj.cycle import is_cycle_file
 from emtraj.errors import EmtrajError
 from emtraj.model import Motor
 from emtraj.randomcases import bench_problem, random_problem
@@ -217,6 +218,8 @@ def _stiff_motor(m: Motor, lam_tf: float, tf: float) -> Motor:
 def special_problems(slow=False):
     out = []
     for f in sorted((ROOT / "examples").glob("*.toml")):
+        if is_cycle_file(f):
+            continue  # a machine cycle ([cycle] in place of [move]), not one move
         ax = load_axis(f)
         mv = ax.move
         out += [(f.stem, ax.motor, ax.limits, mv),
