@@ -186,6 +186,27 @@ def test_allow_saturation_lets_flash_dry_run_go_ahead(tmp_path):
     assert lines[0].startswith("emtraj flash: warning: ") and "# would render" in stdout
 
 
+def test_flash_refuses_a_period_the_sketch_does_not_tick(tmp_path):
+    """The 400 W servo's 50 us period runs in `emtraj sim` only: the sketch's tick is 1 ms."""
+    from emtraj.commands.flash import sketch_tick_s
+    from emtraj.sim import source_root
+    assert sketch_tick_s(source_root()) == pytest.approx(1e-3, rel=1e-12)
+    servo = Path(__file__).resolve().parents[1] / "examples" / "servo_400w.toml"
+    rc, lines, stdout, tb = run_inprocess(["flash", "--dry-run", "--gen", str(servo)])
+    assert tb is None and rc == 2 and len(lines) == 1 and stdout == "", (lines, stdout)
+    assert "period = 5e-05 s" in lines[0] and "ticks every 0.001 s" in lines[0]
+    # a gen/ rendered at another period is refused too, before any tool runs
+    gen = tmp_path / "gen"
+    gen.mkdir()
+    (gen / "emtraj_params.h").write_text("#define EMTRAJ_CTRL_PERIOD EMTRAJ_R(5e-05) /* s */\n")
+    from emtraj.commands.flash import gen_period, require_sketch_period
+    from emtraj.errors import EmtrajError
+    assert gen_period(gen) == 5e-05
+    with pytest.raises(EmtrajError, match="ticks every 0.001 s"):
+        require_sketch_period(gen_period(gen), source_root(), "gen")
+    require_sketch_period(1e-3, source_root(), "gen")  # the lab period is accepted
+
+
 def test_allow_saturation_lets_sim_go_ahead(tmp_path):
     """The saturated numerical case runs, and the drive's saturation shows in the report."""
     out = tmp_path / "out"

@@ -19,9 +19,15 @@ whose log is the input of `emtraj identify`; a move that needs more voltage or
 current than [drive] gives is refused unless --allow-saturation (emtraj.drive).
 --dry-run prints the commands and runs nothing, also when the tools are not
 installed (it names them and how to install them).
+
+The sketch's control tick is fixed at build time (TICK_US in emtraj_teensy41.ino,
+1 ms); an axis whose [controller] period differs (a fast axis at the period the
+period rule recommends) is refused here, with the period named, rather than
+uploaded to a board that would refuse it at boot as a configuration fault.
 """
 from __future__ import annotations
 
+import re
 import shlex
 import shutil
 import subprocess
@@ -97,6 +103,33 @@ def commands(tool: str, root: Path, missing: list | None = None) -> tuple[str, l
     ]
 
 
+def sketch_tick_s(root: Path) -> float:
+    """The Teensy sketch's control tick in s, read from its TICK_US (one place: the sketch)."""
+    ino = root / "firmware" / "teensy41" / "emtraj_teensy41" / "emtraj_teensy41.ino"
+    m = re.search(r"^#define\s+TICK_US\s+(\d+)", ino.read_text(), re.M)
+    if m is None:
+        raise EmtrajError(f"{ino}: no `#define TICK_US`: cannot check [controller] period")
+    return int(m.group(1)) * 1e-6
+
+
+def require_sketch_period(period: float, root: Path, where: str) -> None:
+    """EmtrajError unless `period` (s) is the sketch's tick: the board refuses any other."""
+    tick = sketch_tick_s(root)
+    if abs(period - tick) > 1e-9 * tick:
+        raise EmtrajError(f"{where}: [controller] period = {period:g} s, but the Teensy sketch ticks every "
+                          f"{tick:g} s (TICK_US in firmware/teensy41/emtraj_teensy41/emtraj_teensy41.ino) and "
+                          f"refuses any other period; this axis runs in `emtraj sim` only")
+
+
+def gen_period(gen_dir: Path) -> float | None:
+    """EMTRAJ_CTRL_PERIOD of gen/emtraj_params.h in s, or None when gen/ has none."""
+    params = gen_dir / "emtraj_params.h"
+    if not params.is_file():
+        return None
+    m = re.search(r"^#define\s+EMTRAJ_CTRL_PERIOD\s+EMTRAJ_R\(([^)]+)\)", params.read_text(), re.M)
+    return float(m.group(1)) if m else None
+
+
 def render_gen(axis_path: str, excite: bool, gen_dir: Path, allow_saturation: bool = False,
                write: bool = True) -> list[str]:
     """Plan (or the excitation), check it against the drive (emtraj.drive), render and write gen/
@@ -105,6 +138,8 @@ def render_gen(axis_path: str, excite: bool, gen_dir: Path, allow_saturation: bo
     from ..config import load_axis
     from ..drive import ALLOW_FLAG, require_within_drive
     axis = load_axis(axis_path)
+    from ..sim import source_root
+    require_sketch_period(axis.section("controller")["period"], source_root(), axis_path)
     mode = axis.section("gen")["mode"]
     if excite:
         from ..excite import excitation
@@ -127,6 +162,10 @@ def run(args) -> int:
     root = source_root()
     missing = [] if args.dry_run else None
     tool, cmds = commands(args.tool, root, missing)
+    if not args.gen:
+        period = gen_period(root / "gen")
+        if period is not None:
+            require_sketch_period(period, root, str(root / "gen" / "emtraj_params.h"))
     if args.gen:
         files = render_gen(args.gen, args.excite, root / "gen", args.allow_saturation, write=not args.dry_run)
         if args.dry_run:
