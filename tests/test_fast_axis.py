@@ -96,6 +96,12 @@ def test_plan_and_gen_warn_at_1ms_and_name_the_period(tmp_path, capsys):
     assert "emtraj gen: warning: [controller] period 0.001 s" in capsys.readouterr().err
     assert main(["plan", str(SERVO)]) == 0
     assert "period" not in capsys.readouterr().err
+    # every sim path passes the drive check, which prints the same warning (no run needed here)
+    from emtraj.commands.sim import _within_drive
+    from emtraj.config import load_axis
+    axis = load_axis(slow)
+    _within_drive(axis, plan(axis), False)
+    assert "emtraj sim: warning: [controller] period 0.001 s" in capsys.readouterr().err
 
 
 # -- the closed loop ----------------------------------------------------------------------------

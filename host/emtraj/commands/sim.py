@@ -10,6 +10,7 @@ from . import add_planner_choice
 from ..drive import ALLOW_FLAG, add_allow_saturation, require_within_drive
 from ..fileio import check_output_dir
 from ..config import load_axis
+from ..control import warn_period
 from ..errors import ConfigError
 from ..planner import PROFILES, plan
 from ..sim import (DEFAULT_HOLD, DEFAULT_RUNS, DEFAULT_SEED, PRECISIONS, parse_moves, simulate,
@@ -75,7 +76,9 @@ def _finite(x):
 
 
 def _within_drive(axis, traj, allow: bool):
-    """The trajectory, refused (DriveLimitError) when it needs more than [drive] gives, unless allowed."""
+    """The trajectory, refused (DriveLimitError) when it needs more than [drive] gives, unless allowed;
+    every simulated run passes here, so the period rule's warning (emtraj.control) is printed here too."""
+    warn_period(axis, "sim")
     for line in require_within_drive(axis, traj, allow):
         print(f"emtraj sim: warning: {line} (simulated anyway: {ALLOW_FLAG})", file=sys.stderr)
     return traj
