@@ -511,6 +511,7 @@ typedef struct {
     solved_tab_t *solved;
     double cold[3];
     int thorough;
+    int unsolved; /* the last cost_eval found no member (its solve failed) */
 } cost_t;
 
 /* cost_function's solve(params, depth) without its halving: the member from the nearest solved
@@ -607,7 +608,8 @@ static double cost_eval(cost_t *c, const double *params_in)
     const ep_dsolver_t *s = f->s;
     double params[2] = {params_in[0], f->np == 2 ? params_in[1] : 0.0};
     double e;
-    if (cost_solve(c, params))
+    c->unsolved = cost_solve(c, params) != 0;
+    if (c->unsolved)
         return (double)INFINITY;
     if (!ep_ds_peak_ok(s, f->sink.a, f->sink.n))
         return (double)INFINITY;
@@ -851,18 +853,49 @@ typedef struct {
     double guess[3];
 } direct_t;
 
+/* The penalised cost of Eq. 48's search.  With one free length it keeps the family's
+ * feasible interval as the search has found it: a length whose member is not solved although
+ * it lies beyond every solved one (the family has ended there, or the continuation cannot
+ * reach past it) bounds the interval, and a later length at or past that bound costs the
+ * penalty without a solve.  The bounded minimiser probes past the family's end again and
+ * again as it narrows in, and each such probe's failed continuation is the search's largest
+ * cost (dissip.Family.minimise's `penalised`). */
 typedef struct {
     cost_t *c;
     double anchor[2];
     int np;
     double big, tf;
+    double unsolved_lo, unsolved_hi; /* s, the free length's bounds found unsolved (np = 1) */
 } pen_ctx_t;
+
+/* The range [lo, hi] of the solved members' first free length. */
+static void solved_range(const solved_tab_t *t, double *lo, double *hi)
+{
+    size_t i;
+    *lo = (double)INFINITY;
+    *hi = -(double)INFINITY;
+    for (i = 0; i < t->n; ++i) {
+        *lo = fmin(*lo, t->tab[i].params[0]);
+        *hi = fmax(*hi, t->tab[i].params[0]);
+    }
+}
 
 static double penalised_params(pen_ctx_t *p, const double *params_in)
 {
     double params[2] = {params_in[0], p->np == 2 ? fabs(params_in[1]) : 0.0};
-    const double e = cost_eval(p->c, params);
     const double dist = sqrt(dist2(params, p->anchor, p->np)) / p->tf;
+    double e;
+    if (p->np == 1 && (params[0] <= p->unsolved_lo || params[0] >= p->unsolved_hi))
+        return p->big * (1.0 + dist);
+    e = cost_eval(p->c, params);
+    if (p->np == 1 && p->c->unsolved) {
+        double lo, hi;
+        solved_range(p->c->solved, &lo, &hi);
+        if (params[0] > hi)
+            p->unsolved_hi = fmin(p->unsolved_hi, params[0]);
+        else if (params[0] < lo)
+            p->unsolved_lo = fmax(p->unsolved_lo, params[0]);
+    }
     return isfinite(e) ? e : p->big * (1.0 + dist);
 }
 
@@ -899,6 +932,7 @@ static int minimise(family_t *f, const double *cold, const double (*starts)[2], 
     memset(cost.cold, 0, sizeof cost.cold);
     memcpy(cost.cold, cold, (size_t)f->nx * sizeof(double));
     cost.thorough = 1;
+    cost.unsolved = 0;
     for (i = 0; i < nstarts; ++i) {
         const double e = cost_eval(&cost, starts[i]);
         if (isfinite(e) && na < MAX_ANCHORS) {
@@ -943,6 +977,8 @@ static int minimise(family_t *f, const double *cold, const double (*starts)[2], 
     pen.np = f->np;
     pen.big = PENALTY_FACTOR * anchors[ia].e + PENALTY_FLOOR;
     pen.tf = tf;
+    pen.unsolved_lo = -(double)INFINITY;
+    pen.unsolved_hi = (double)INFINITY;
     if (f->np == 1) {
         (void)ep_brent_min(penalised_1d, &pen, 0.0, tf, LENGTH_XTOL * tf, BOUNDED_MAXITER, NULL);
     } else {

@@ -798,8 +798,10 @@ class Family:
 
         def cost(params):
             params = tuple(float(p) for p in params)
+            cost.unsolved = False
             try:
                 arcs = solve(params)
+                cost.unsolved = arcs is None
                 if arcs is None or not self.s.peak_ok(arcs):
                     return math.inf
                 e = self.s.energy(arcs)
@@ -857,13 +859,27 @@ class Family:
             raise _Infeasible(f"no member of the {self.prefix}/{self.suffix} family fits")
         anchor = min(anchors, key=lambda a: a[1])
         big = 10.0 * anchor[1] + 1e-300
+        # With one free length, the feasible interval as the search has found it: a length whose
+        # member is not solved although it lies beyond every solved one (the family ends there,
+        # or the continuation cannot reach past it) bounds it, and a later length at or past
+        # that bound costs the penalty without a solve.  The bounded minimiser probes past the
+        # family's end again and again as it narrows in, each probe a failed continuation.
+        unsolved = [-math.inf, math.inf]
 
         def penalised(params):
             params = np.atleast_1d(params)
             if len(params) == 2:
                 params = (params[0], abs(params[1]))
-            e = cost(params)
             dist = math.sqrt(sum((a - b) ** 2 for a, b in zip(params, anchor[0]))) / tf
+            if len(params) == 1 and not unsolved[0] < params[0] < unsolved[1]:
+                return big * (1.0 + dist)
+            e = cost(params)
+            if len(params) == 1 and cost.unsolved:
+                lengths = [q[0] for q in solved]
+                if params[0] > max(lengths, default=-math.inf):
+                    unsolved[1] = min(unsolved[1], float(params[0]))
+                elif params[0] < min(lengths, default=math.inf):
+                    unsolved[0] = max(unsolved[0], float(params[0]))
             return e if math.isfinite(e) else big * (1.0 + dist)
 
         if len(anchor[0]) == 1:
