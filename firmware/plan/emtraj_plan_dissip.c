@@ -69,6 +69,9 @@ static const double ROOT_FTOL[3] = {1e-13, 1e-13, 1e-15};
 #define ROOT_ACCEPT 1e-10
 #define ROOT_MAXFEV 100
 #define ROOT_MAXFEV_WARM 40
+/* The warm budget of a solve for a length of Eq. 48's search that lies beyond every solved
+ * member (where the family usually ends: converged warm solves take 6-10 evaluations). */
+#define ROOT_MAXFEV_PAST 15
 /* The scaled residuals of a guess where the member is not defined (dimensionless). */
 #define INFEASIBLE_RESIDUAL 1e3
 /* A member's shortest piece may be negative by this much of tf (rounding). */
@@ -512,6 +515,7 @@ typedef struct {
     double cold[3];
     int thorough;
     int unsolved; /* the last cost_eval found no member (its solve failed) */
+    int past;     /* the length being solved lies beyond every solved member (penalised_params) */
 } cost_t;
 
 /* cost_function's solve(params, depth) without its halving: the member from the nearest solved
@@ -525,7 +529,7 @@ static int solve_attempt(cost_t *c, const double *params, int depth, long *near_
     *near_out = near;
     if (near >= 0) {
         predict(c->solved, near, params, f->np, f->nx, guess);
-        if (solve_member(f, params, guess, ROOT_MAXFEV_WARM, x) == 0) {
+        if (solve_member(f, params, guess, c->past ? ROOT_MAXFEV_PAST : ROOT_MAXFEV_WARM, x) == 0) {
             solved_put(c->solved, params, f->np, x, f->nx);
             memcpy(f->last_x, x, sizeof x);
             return 0;
@@ -533,6 +537,8 @@ static int solve_attempt(cost_t *c, const double *params, int depth, long *near_
     }
     if (!c->thorough)
         depth = near >= 0 ? 1 : 0; /* no cold guess, no halving */
+    if (c->past && depth == 0 && near >= 0)
+        return EP_INFEASIBLE; /* past the solved members: halve the gap before the cold guess */
     if (depth == 0 || depth == HALVING_DEPTH) {
         if (solve_member(f, params, c->cold, ROOT_MAXFEV, x) == 0) {
             solved_put(c->solved, params, f->np, x, f->nx);
@@ -858,8 +864,10 @@ typedef struct {
  * it lies beyond every solved one (the family has ended there, or the continuation cannot
  * reach past it) bounds the interval, and a later length at or past that bound costs the
  * penalty without a solve.  The bounded minimiser probes past the family's end again and
- * again as it narrows in, and each such probe's failed continuation is the search's largest
- * cost (dissip.Family.minimise's `penalised`). */
+ * again as it narrows in (the optimum is often at the end), and each such probe's failed
+ * continuation is the search's largest cost; so a length beyond every solved member is also
+ * solved more cheaply: its warm solves get ROOT_MAXFEV_PAST evaluations, and the cold guess
+ * waits for the last halving (cost_t.past; dissip.Family.minimise's `penalised`). */
 typedef struct {
     cost_t *c;
     double anchor[2];
@@ -885,11 +893,16 @@ static double penalised_params(pen_ctx_t *p, const double *params_in)
     double params[2] = {params_in[0], p->np == 2 ? fabs(params_in[1]) : 0.0};
     const double dist = sqrt(dist2(params, p->anchor, p->np)) / p->tf;
     double e;
+    double lo, hi;
     if (p->np == 1 && (params[0] <= p->unsolved_lo || params[0] >= p->unsolved_hi))
         return p->big * (1.0 + dist);
+    if (p->np == 1) {
+        solved_range(p->c->solved, &lo, &hi);
+        p->c->past = params[0] > hi || params[0] < lo;
+    }
     e = cost_eval(p->c, params);
+    p->c->past = 0;
     if (p->np == 1 && p->c->unsolved) {
-        double lo, hi;
         solved_range(p->c->solved, &lo, &hi);
         if (params[0] > hi)
             p->unsolved_hi = fmin(p->unsolved_hi, params[0]);
@@ -933,6 +946,7 @@ static int minimise(family_t *f, const double *cold, const double (*starts)[2], 
     memcpy(cost.cold, cold, (size_t)f->nx * sizeof(double));
     cost.thorough = 1;
     cost.unsolved = 0;
+    cost.past = 0;
     for (i = 0; i < nstarts; ++i) {
         const double e = cost_eval(&cost, starts[i]);
         if (isfinite(e) && na < MAX_ANCHORS) {

@@ -154,6 +154,9 @@ ROOT_XTOL = 1e-13
 ROOT_FTOL = (1e-13, 1e-13, 1e-15)
 ROOT_MAXFEV = 100
 ROOT_MAXFEV_WARM = 40  # from a solved neighbour (converged ones take 10-20; failures are the cost)
+# The warm budget for a length of Eq. 48's search beyond every solved member, where the family
+# usually ends (`Family.minimise`): converged warm solves take 6-10 evaluations.
+ROOT_MAXFEV_PAST = 15
 # The scaled residuals F returns where the member is not defined.  A solve whose guess and
 # the points of hybr's first Jacobian are all undefined is given up at once: its Jacobian is
 # zero, so hybr can only wander (of 1,384 such solves on 53 bench and paper problems, 2 ended
@@ -775,14 +778,16 @@ class Family:
             near = [min(solved, key=lambda q: sum((a - b) ** 2 for a, b in zip(q, params)))] if solved else []
             # from the nearest solved member, then from the cold guess (a failure of both
             # means the member is past the family's end, or too far: halve the gap)
-            guesses = [(_predict(solved, near[0], params), ROOT_MAXFEV_WARM)] if near else []
+            warm_budget = ROOT_MAXFEV_PAST if cost.past else ROOT_MAXFEV_WARM
+            guesses = [(_predict(solved, near[0], params), warm_budget)] if near else []
             if not thorough:
                 depth = 1 if near else 0  # no cold guess, no halving (below)
             # The cold guess before the first halving and after the last: from the gaps between
             # it rarely meets the family where the neighbour did not (13 times in 1,300 tries on
             # seeds 0-29, a quarter of all evaluations), but where the continuation has run out
             # it can land on a cheaper branch (random_problem(163) is 0.45 % dearer without it).
-            cold = [(cold_guess, ROOT_MAXFEV)] if depth in (0, 3) else []
+            # (past the solved members, the gap is halved before the cold guess is tried)
+            cold = [(cold_guess, ROOT_MAXFEV)] if depth in (0, 3) and not (cost.past and depth == 0 and near) else []
             for g, budget in guesses + cold:
                 try:
                     arcs, x = self.solve_member(params, g, budget)
@@ -812,6 +817,8 @@ class Family:
             self.members[(self.by_sigma, params)] = (e, arcs, solved[params], self.last_T_b)
             return e
 
+        cost.unsolved = False
+        cost.past = False  # the length lies beyond every solved member (set by minimise's penalised)
         return cost
 
     def minimise(self, cold_guess, starts, by_braking_time=True, direct=()):
@@ -863,7 +870,10 @@ class Family:
         # member is not solved although it lies beyond every solved one (the family ends there,
         # or the continuation cannot reach past it) bounds it, and a later length at or past
         # that bound costs the penalty without a solve.  The bounded minimiser probes past the
-        # family's end again and again as it narrows in, each probe a failed continuation.
+        # family's end again and again as it narrows in (the optimum is often at the end), each
+        # probe a failed continuation; so a length beyond every solved member is also solved
+        # more cheaply: its warm solves get ROOT_MAXFEV_PAST evaluations, and the cold guess
+        # waits for the last halving (cost.past).
         unsolved = [-math.inf, math.inf]
 
         def penalised(params):
@@ -873,7 +883,11 @@ class Family:
             dist = math.sqrt(sum((a - b) ** 2 for a, b in zip(params, anchor[0]))) / tf
             if len(params) == 1 and not unsolved[0] < params[0] < unsolved[1]:
                 return big * (1.0 + dist)
+            if len(params) == 1:
+                lengths = [q[0] for q in solved]
+                cost.past = not min(lengths, default=math.inf) <= params[0] <= max(lengths, default=-math.inf)
             e = cost(params)
+            cost.past = False
             if len(params) == 1 and cost.unsolved:
                 lengths = [q[0] for q in solved]
                 if params[0] > max(lengths, default=-math.inf):
