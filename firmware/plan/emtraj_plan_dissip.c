@@ -69,9 +69,6 @@ static const double ROOT_FTOL[3] = {1e-13, 1e-13, 1e-15};
 #define ROOT_ACCEPT 1e-10
 #define ROOT_MAXFEV 100
 #define ROOT_MAXFEV_WARM 40
-/* The warm budget of a solve for a length of Eq. 48's search that lies beyond every solved
- * member (where the family usually ends: converged warm solves take 6-10 evaluations). */
-#define ROOT_MAXFEV_PAST 15
 /* The scaled residuals of a guess where the member is not defined (dimensionless). */
 #define INFEASIBLE_RESIDUAL 1e3
 /* A member's shortest piece may be negative by this much of tf (rounding). */
@@ -529,7 +526,7 @@ static int solve_attempt(cost_t *c, const double *params, int depth, long *near_
     *near_out = near;
     if (near >= 0) {
         predict(c->solved, near, params, f->np, f->nx, guess);
-        if (solve_member(f, params, guess, c->past ? ROOT_MAXFEV_PAST : ROOT_MAXFEV_WARM, x) == 0) {
+        if (solve_member(f, params, guess, ROOT_MAXFEV_WARM, x) == 0) {
             solved_put(c->solved, params, f->np, x, f->nx);
             memcpy(f->last_x, x, sizeof x);
             return 0;
@@ -865,9 +862,9 @@ typedef struct {
  * reach past it) bounds the interval, and a later length at or past that bound costs the
  * penalty without a solve.  The bounded minimiser probes past the family's end again and
  * again as it narrows in (the optimum is often at the end), and each such probe's failed
- * continuation is the search's largest cost; so a length beyond every solved member is also
- * solved more cheaply: its warm solves get ROOT_MAXFEV_PAST evaluations, and the cold guess
- * waits for the last halving (cost_t.past; dissip.Family.minimise's `penalised`). */
+ * continuation is the search's largest cost; so for a length beyond every solved member the
+ * cold guess waits for the last halving of the gap (cost_t.past; dissip.Family.minimise's
+ * `penalised`). */
 typedef struct {
     cost_t *c;
     double anchor[2];

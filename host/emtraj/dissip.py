@@ -154,9 +154,6 @@ ROOT_XTOL = 1e-13
 ROOT_FTOL = (1e-13, 1e-13, 1e-15)
 ROOT_MAXFEV = 100
 ROOT_MAXFEV_WARM = 40  # from a solved neighbour (converged ones take 10-20; failures are the cost)
-# The warm budget for a length of Eq. 48's search beyond every solved member, where the family
-# usually ends (`Family.minimise`): converged warm solves take 6-10 evaluations.
-ROOT_MAXFEV_PAST = 15
 # The scaled residuals F returns where the member is not defined.  A solve whose guess and
 # the points of hybr's first Jacobian are all undefined is given up at once: its Jacobian is
 # zero, so hybr can only wander (of 1,384 such solves on 53 bench and paper problems, 2 ended
@@ -778,8 +775,7 @@ class Family:
             near = [min(solved, key=lambda q: sum((a - b) ** 2 for a, b in zip(q, params)))] if solved else []
             # from the nearest solved member, then from the cold guess (a failure of both
             # means the member is past the family's end, or too far: halve the gap)
-            warm_budget = ROOT_MAXFEV_PAST if cost.past else ROOT_MAXFEV_WARM
-            guesses = [(_predict(solved, near[0], params), warm_budget)] if near else []
+            guesses = [(_predict(solved, near[0], params), ROOT_MAXFEV_WARM)] if near else []
             if not thorough:
                 depth = 1 if near else 0  # no cold guess, no halving (below)
             # The cold guess before the first halving and after the last: from the gaps between
@@ -871,9 +867,8 @@ class Family:
         # or the continuation cannot reach past it) bounds it, and a later length at or past
         # that bound costs the penalty without a solve.  The bounded minimiser probes past the
         # family's end again and again as it narrows in (the optimum is often at the end), each
-        # probe a failed continuation; so a length beyond every solved member is also solved
-        # more cheaply: its warm solves get ROOT_MAXFEV_PAST evaluations, and the cold guess
-        # waits for the last halving (cost.past).
+        # probe a failed continuation; so for a length beyond every solved member the cold
+        # guess waits for the last halving of the gap (cost.past).
         unsolved = [-math.inf, math.inf]
 
         def penalised(params):
