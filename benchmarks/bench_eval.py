@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Benchmark of the C trajectory evaluator (issue 4): native ns per call, Cortex-M7 sizes.
+"""Benchmark of the C trajectory evaluator: native ns per call, Cortex-M7 sizes.
 
     python3 benchmarks/bench_eval.py [AXIS.toml] [--json] [--calls N]
 

@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
-"""The cost floor of Eq. 48 in CPython, against issue 3's 3 ms target (a script, not a test).
+"""The cost floor of Eq. 48 in CPython, against a 3 ms plan (a script, not a test).
 
     python3 benchmarks/bench_floor.py [--repeat R]
 
-Issue 3 asks for scipy's root finders and bounded scalar minimiser: each evaluation of
+The Python reference plans with scipy's root finders and bounded scalar minimiser: each evaluation of
 Eq. 48's cost is a member, whose two unknowns (t*, c) a root solve (hybr) fits to the end
 conditions.  For the paper's two numerical cases this prints, for the paper's own family
 (Fig. 4a: the arc, the coast and the braking piece, "arc/brake"; Fig. 4b with the velocity
@@ -38,7 +38,7 @@ from emtraj.regen import plan_regenerative  # noqa: E402
 from emtraj.trajectory import Limits, Move  # noqa: E402
 
 MOTOR = Motor(7.2e-5, 1e-3, 0.0, 5.0, 0.27)  # the paper's numerical axis (Table 1)
-TARGET_MS = 3.0  # issue 3
+TARGET_MS = 3.0  # ms per dissipative plan: the budget this floor is measured against
 PAPER_MS = {False: 23.3, True: 47.3}  # the paper's MATLAB means (Table 2)
 
 

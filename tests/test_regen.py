@@ -1,4 +1,4 @@
-"""The regenerative planner (issue 2): every case of Fig. 3, checked on the output."""
+"""The regenerative planner: every case of Fig. 3, checked on the output."""
 from __future__ import annotations
 
 import math
