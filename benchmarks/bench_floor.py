@@ -16,8 +16,9 @@ limit, "cruise/brake"):
 - what the family costs in the planner (anchors, continuation, infeasible probes), and
   the whole plan (every family).
 
-The floor is the paper's section 4.2 alone, solved as the issue prescribes.  When it is
-above 3 ms, the target is out of reach of the method in CPython, whatever the search does.
+The floor is the paper's section 4.2 alone, solved with scipy's root finder and bounded
+minimiser.  When it is above 3 ms, that budget is out of reach of the method in CPython,
+whatever the search does (the reason the engine is in C: firmware/plan).
 """
 from __future__ import annotations
 
