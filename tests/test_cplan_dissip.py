@@ -24,17 +24,17 @@ The counts by tolerance are printed (pytest -s).  The default run plans NAMED_CA
 examples both ways, F = 0, C > 0, hoists both ways, no limits and each limit alone, near t_min,
 stiff axes) and every 50th bench problem and every 20th random problem with both engines
 (about 60 Python plans: 0.05-1 s each; about 10 s in all); the slow set runs all 2,000 bench
-and 200 random ones (about 4 minutes).
+and 200 random ones (about 3 minutes).
 
 Scale: seeded bench problems (`randomcases.bench_problem`) planned by the C engine alone, each
 within its boundary conditions and limits to 1e-9 and with an energy without regeneration no
 higher than the double-S's and the regenerative profile's (1e-9 relative).  A dissipative C
-plan takes about 0.95 ms (median; 6 ms p99: it runs a regenerative plan, the family search and
+plan takes about 0.76 ms (median; 4.4 ms p99: it runs a regenerative plan, the family search and
 the double-S), so the default run plans SCALE_DEFAULT = 20,000 of them (about 35 s with the
-checks) and the slow set SCALE_SLOW = 200,000 (about 5 minutes).  A C plan that fails its
+checks) and the slow set SCALE_SLOW = 200,000 (about 4 minutes).  A C plan that fails its
 check passes only where the Python reference fails alike (the gap is the method's, and both
 engines hold it: seed 19478, whose last +jlim ramp, snapped to tf, ends 3.7e-9 rad/s^2 off
-zero, one ulp of tf times jlim; 15 of the 200,000 slow-set problems), or on KNOWN_GAP_SEEDS.
+zero, one ulp of tf times jlim; 14 of the 200,000 slow-set problems), or on KNOWN_GAP_SEEDS.
 """
 from __future__ import annotations
 
