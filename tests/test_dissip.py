@@ -539,3 +539,32 @@ def test_random_cases_against_referee_all(chunk):
         if case is not None:
             refereed += _against_referee(seed, *case)
     assert refereed >= 40
+
+
+@pytest.mark.parametrize("example, evaluations", [("numerical_200ms", 3543), ("numerical_185ms", 1946)])
+def test_eq48_search_spends_little_past_the_family_end(example, evaluations, monkeypatch):
+    """Eq. 48's one-length search past the family's end: a length beyond the first one found
+    unsolved costs the penalty without a solve, and beyond the solved members the cold guess
+    waits for the last halving.  On the paper's cases that takes the member solves' residual
+    evaluations from 4,339 and 2,512 down to these (the same members, the same energies: the
+    parity tests), so a change that loses either measure fails here."""
+    from pathlib import Path
+
+    from emtraj import dissip
+    from emtraj.config import load_axis
+
+    axis = load_axis(Path(__file__).resolve().parents[1] / "examples" / f"{example}.toml")
+    count = [0]
+    hybr = dissip._hybr
+
+    def counting_hybr(F, z0, maxfev):
+        def counted(z):
+            count[0] += 1
+            return F(z)
+        return hybr(counted, z0, maxfev)
+
+    monkeypatch.setattr(dissip, "_hybr", counting_hybr)
+    tr = dissip.plan_dissipative(axis.motor, axis.limits, axis.move)
+    assert tr.info["family"] == ("arc/brake" if example == "numerical_200ms" else "cruise/brake")
+    assert count[0] <= evaluations
+    assert count[0] >= 0.9 * evaluations  # the count is deterministic; a large drop is news too
