@@ -30,10 +30,13 @@
  * over the braking time T_b = tf - t_brake in (0, tf), after an anchor found along the coast
  * length sigma (the anchors `direct` solved in T_b at once add the fast start of the double-S,
  * the family's other end); infeasible members cost PENALTY_FACTOR times the anchor's energy,
- * growing with the distance to it.  The two free lengths of "short" (sigma, sigma2) are
- * searched by Powell's cycle of line descents (descend_plane: from the anchor, downhill by
- * continuation in steps that double and halve, the bounded minimiser inside the bracket), or,
- * where that is cut off or cornered, by the bounded direction-set search (ep_powell).
+ * growing with the distance to it.  Past the family's end (penalised_params): a length beyond
+ * every solved member tries the cold guess only at the last halving, and once such a length
+ * has found no member, the lengths at or past it cost the penalty without a solve.  The two
+ * free lengths of "short" (sigma, sigma2) are searched by Powell's cycle of line descents
+ * (descend_plane: from the anchor, downhill by continuation in steps that double and halve,
+ * the bounded minimiser inside the bracket), or, where that is cut off or cornered, by the
+ * bounded direction-set search (ep_powell).
  *
  * The families are skipped where they cannot matter (SHORT_GAIN_MIN, BRAKED_ENTRY_JERK,
  * CRUISE_MARGIN), rescued by anchors of a given braking time (RESCUE_T_B) when none anchors

@@ -783,7 +783,8 @@ class Family:
             # seeds 0-29, a quarter of all evaluations), but where the continuation has run out
             # it can land on a cheaper branch (random_problem(163) is 0.45 % dearer without it).
             # (past the solved members, the gap is halved before the cold guess is tried)
-            cold = [(cold_guess, ROOT_MAXFEV)] if depth in (0, 3) and not (cost.past and depth == 0 and near) else []
+            deferred = cost.past and depth == 0 and near
+            cold = [(cold_guess, ROOT_MAXFEV)] if depth in (0, 3) and not deferred else []
             for g, budget in guesses + cold:
                 try:
                     arcs, x = self.solve_member(params, g, budget)
@@ -880,7 +881,8 @@ class Family:
                 return big * (1.0 + dist)
             if len(params) == 1:
                 lengths = [q[0] for q in solved]
-                cost.past = not min(lengths, default=math.inf) <= params[0] <= max(lengths, default=-math.inf)
+                lo, hi = min(lengths, default=math.inf), max(lengths, default=-math.inf)
+                cost.past = not lo <= params[0] <= hi
             e = cost(params)
             cost.past = False
             if len(params) == 1 and cost.unsolved:
