@@ -1,4 +1,4 @@
-"""The dissipative planner (issue 3) on the paper's cases, against the referee."""
+"""The dissipative planner on the paper's cases, against the referee."""
 from __future__ import annotations
 
 import math
@@ -480,7 +480,7 @@ def test_cruise_arc_that_cannot_level_off_at_vlim_is_not_built():
     assert tr.energy(False) < plan_regenerative(motor, limits, move).energy(False)
 
 
-# -- the seeded random set (issue 3: at least 200 cases, the referee on a subset) ---------------
+# -- the seeded random set (200 cases, the referee on a subset) ----------------------------------
 RANDOM_SEEDS = range(200)
 REFEREE_EVERY = 10  # the default run referees one seed in 10; `-m slow` referees the others
 

@@ -1,5 +1,5 @@
 """Stiff axes (lambda tf >> 1400): the scaled centre state of `emtraj.arcs`, and the planners
-on the bench problems that were out of range before it (issue 7)."""
+on the bench problems that are out of range without it (lambda tf past the plain basis)."""
 from __future__ import annotations
 
 import math

@@ -320,7 +320,8 @@ class DissipSolver:
         e^{E}: lambda s_e = acosh(e^L), L = log(jlim/|j_c|) + E.  On the ramp
         tau(r) = tau_e + (F a_e - I jlim) r - F jlim r^2/2, one positive root (tau_e > 0).
         Without it a stiff arc (lambda |a_m| > jlim at the switch, a_m = -(F v + C)/I) has
-        no member with a coast at all (bench seed 345: 3.9 % above the referee)."""
+        no member with a coast at all (test_dissip's "jerk-limited exit onto the coast": 3.9 %
+        above the referee)."""
         jc, E = probe.j, probe.scale
         if jc >= 0.0:
             return None
@@ -490,7 +491,8 @@ class DissipSolver:
             # without a jerk limit the acceleration steps from the cruise onto the coast
             # (zero torque) at once: the referee's optimum, no second arc.  With F = C = 0
             # the cruise is at zero torque already, a coast itself, and no arc can leave it
-            # (bench seed 1471: the arc family coasted just below vlim, 0.25 % dearer)
+            # (test_dissip's "cruise at zero torque, F = C = 0": the arc family coasted just
+            # below vlim, 0.25 % dearer)
             sigma = length[1] if length[0] == "sigma" else length[1] - t
             if sigma < 0.0:
                 raise _Infeasible("the coast would start before the cruise ends")
@@ -612,7 +614,8 @@ class DissipSolver:
             if hits:
                 s_arc = min(hits)
                 for _ in range(3):  # Newton polish on the exact arc: the Taylor form drops
-                    # lambda^2 j2 s^3/6 (5e-8 alim past the limit on bench seed 94)
+                    # lambda^2 j2 s^3/6 (5e-8 alim past the limit on test_dissip's "cruise,
+                    # zero-voltage ride, second arc to -alim")
                     _, _, a_h, j_h = _state_after(lam, p, v, a, j2, s_arc)
                     if j_h == 0.0:
                         break
@@ -844,7 +847,8 @@ class Family:
                 anchors.append(((T_b,) + tuple(st[1:]) if by_braking_time else tuple(st), e, x))
                 # the first member that fits anchors the search; the cruise family's first is
                 # its member with no coast, and that part of the family need not continue to
-                # the long coasts: each start that fits anchors it (bench seed 1073)
+                # the long coasts: each start that fits anchors it (test_dissip's "cruise, step
+                # onto a long coast, no jerk limit")
                 if not (by_braking_time and self.prefix == "cruise"):
                     break
         if by_braking_time:
@@ -954,7 +958,8 @@ def _cruise_start(solver: DissipSolver, ts0: float) -> float:
 
     The arc levels off at vlim only from a* > lambda (vlim - v*) (`prefix_cruise`); from a
     start below that every member near the guess is infeasible, and the root finder cannot
-    move (bench seed 575: the regenerative arc's a* is 0.88 lambda vlim; seed 852: 0.93).
+    move (test_dissip's "cruise, long coast, instant stop, vlim alone": the regenerative arc's
+    a* is 0.88 lambda vlim; "cruise from a jerk-limited start": 0.93).
     a* and v* grow with t* (`start`: the ramp, then alim; without a jerk limit ref exp(10
     t*/tf) for t* < 0, then alim held for t*), so the margin is monotone: a root by brentq."""
     lam, vl, tf = solver.lam, solver.vlim, solver.tf
@@ -1097,7 +1102,8 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
         else:
             # no braking member to start from: the second arc over 0.02 tf, or, when no
             # member fits from that, over the shorted motor's time constant (without jerk
-            # and acceleration limits the stop is that quick: bench seed 575's cruise)
+            # and acceleration limits the stop is that quick: test_dissip's "cruise, long
+            # coast, instant stop, vlim alone")
             cold, sig0 = [tuple(guess) + (T2,) for T2 in (0.02 * tf, min(0.02 * tf, 1.0 / solver.mu2))], 0.3 * tf
         s2_short = min(0.5 / solver.mu2, 0.02 * tf)
         starts = [(sig0, s2) for s2 in s2s] + [(f * tf, s2_short) for f in fracs]
@@ -1111,9 +1117,10 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     if not out and not unlimited:
         # no anchor fitted at any coast length: on a long move with lambda tf >> 1 the braking
         # piece after a coast of a given length can take far too much speed, and no member is
-        # near the cold guess; one of a given braking time is (bench seed 1144: the arc over the
-        # whole move, a coast over 0.5 % of it and T_b = 5e-4 tf; it was a fallback, 0.47 %
-        # above the referee).  Tried only here, as it costs up to 3 cold solves per family.
+        # near the cold guess; one of a given braking time is (test_dissip's "long arc anchored by
+        # its braking time": the arc over the whole move, a coast over 0.5 % of it and
+        # T_b = 5e-4 tf; it was a fallback, 0.47 % above the referee).  Tried only here, as it
+        # costs up to 3 cold solves per family.
         for name, guess, scales in prefixes:
             fam = Family(solver, name, "brake", scales)
             try:
@@ -1367,7 +1374,8 @@ def _down_to_zero_torque(s: DissipSolver, segs, v, a):
         down, a_hold = [("jerk_down", (a + al) / jl, -jl, None)], None
     # the coast would brake harder than alim (friction: -(F v + C)/I < -alim): hold -alim, the
     # torque -I alim + F v + C falling with v, until it is zero at v_c = (I alim - C)/F, where
-    # the coast starts at -alim (bench seed 1825: alim, a step to -alim, the hold, the coast)
+    # the coast starts at -alim (test_dissip's "-alim held until the coast brakes within alim":
+    # alim, a step to -alim, the hold, the coast)
     _, v, _ = chain_end(segs + down)
     if s.F <= 0.0 or s.torque(v, -al) <= 0.0:
         raise _Infeasible("the ramp never reaches zero torque within alim")
@@ -1382,8 +1390,8 @@ def _ramp_cruise_member(solver: DissipSolver):
     (D/tf, min(vlim, 3 D/tf)).  Tried only on axes stiff against their jerk ramps,
     lambda alim/jlim > STIFF_CORNERS: the optimal arc (width 1/lambda) cannot turn the
     ramps' corners, so it is a cruise in all but name, and the coast must be reached on a
-    ramp (bench seed 671, lambda tf = 946: the "braked/brake" member, with no coast, was 1.8 %
-    above the referee)."""
+    ramp (test_dissip's "free cruise speed, a ramp to the coast", lambda tf = 946: the
+    "braked/brake" member, with no coast, was 1.8 % above the referee)."""
     s, tf, jl = solver, solver.tf, solver.jlim
     if math.isinf(jl) or math.isinf(s.alim) or s.lam * s.t1 <= STIFF_CORNERS:
         return []
@@ -1447,7 +1455,8 @@ def _ramp_no_coast_guess(s: DissipSolver, ts):
     zero torque, and the braking piece over 0.95 of the time left (a short coast: with none
     the guess sits on the edge where the coast's length turns negative).  The double-S's
     own T_b, its deceleration phase, is far off where friction brings the torque to zero
-    well below a = 0 (bench seed 1576, lambda tf = 11: T_b = 0.385 tf, not 0.495 tf; the
+    well below a = 0 (test_dissip's "ramp to zero torque well below a = 0", lambda tf = 11:
+    T_b = 0.385 tf, not 0.495 tf; the
     planner's "braked/brake" member was 0.47 % above the referee).  [] when it does not apply."""
     try:
         segs, (a, v, _) = s.start(ts)
@@ -1471,7 +1480,8 @@ def _ramp_members(solver: DissipSolver, guesses, to_vlim=False):
     Without a jerk limit the ramp is a step onto the coast's acceleration -(F v + C)/I: the
     limit of the arc family as the arc's jerk grows without bound.  The referee takes it
     where the arc would only add copper loss, e.g. a weak-gravity hoist lowering with an
-    acceleration limit, where the coast gains speed for free (bench seed 1479)."""
+    acceleration limit, where the coast gains speed for free (test_dissip's "step onto the
+    coast, no jerk limit")."""
     s, jl = solver, solver.jlim
 
     def build_start(z, arcs):
@@ -1594,7 +1604,8 @@ def _driven_rise_members(solver: DissipSolver, guesses):
     alim], then -jlim to zero torque, the free fall (coast) until the -jlim ramp down to
     a = 0 ends at vlim, the generating cruise at vlim, and the braking piece over T_b.
     Unknowns (t*, T_b); the coast length follows from reaching vlim (brentq).  The referee's
-    optimum on bench seed 909, where the regenerative fallback was 3.6 times its energy."""
+    optimum on test_dissip's "driven start, free fall to vlim", where the regenerative fallback
+    was 3.6 times its energy."""
     s = solver
 
     def build(z, arcs):
@@ -1617,7 +1628,8 @@ def _driven_arc_rise_member(solver: DissipSolver, guesses, c_starts):
     prefix "arc"), cut at the switch (zero torque, a > 0 on a hoist lowering), the free fall
     to vlim, the cruise and the brake.  Unknowns (t*, T_b) for each c; c, the free length,
     by the bounded scalar minimiser from the first of `c_starts` that fits.  The referee's
-    optimum on bench seed 798 (the regenerative fallback was 5.3 % above it)."""
+    optimum on test_dissip's "driven start, an arc down to the free fall" (the regenerative
+    fallback was 5.3 % above it)."""
     s, tf = solver, solver.tf
     if math.isinf(s.vlim):
         return []
@@ -1652,10 +1664,10 @@ def _rise_short_member(solver: DissipSolver, guesses, mode="cruise"):
 
     When nothing absorbs the time, the ride's length sigma2 is an unknown instead, and the
     stop leaves the bound before v0: mode "no cruise" (tc = 0: the level-off runs straight
-    into the braking, unknowns (sigma, sigma2, j2); bench seed 1776, whose free fall is faster
-    than alim) and mode "at vlim" (the rise ends at vlim, which fixes sigma; unknowns
-    (tc, sigma2, j2); bench seed 1370).  In every mode the free length T2 is chosen by the
-    bounded scalar minimiser."""
+    into the braking, unknowns (sigma, sigma2, j2); test_dissip's "free fall faster than alim,
+    no cruise") and mode "at vlim" (the rise ends at vlim, which fixes sigma; unknowns
+    (tc, sigma2, j2); test_dissip's "rise to vlim, no jerk limit").  In every mode the free
+    length T2 is chosen by the bounded scalar minimiser."""
     s, tf = solver, solver.tf
     ride = min(SHORT_RIDE / s.mu2, 0.2 * tf)
     if mode == "at vlim":
@@ -1713,7 +1725,7 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     solver = DissipSolver(motor.in_move_frame(move.direction), limits, D, move.duration)
     candidates, why = _families(solver, regen.info["solution"], regen.energy(False))
     if not candidates:
-        # Known gap (issue 3): no family covers this move.
+        # A known gap of the method as built: no family covers this move.
         return _fallback(regen, "no structure fits: " + "; ".join(dict.fromkeys(why)))[0]  # each reason once
     # the cheapest member; among members equal to rounding (a longer zero-voltage ride in
     # place of a cruise costs the same) the one with the fewest arcs
