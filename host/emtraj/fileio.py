@@ -55,11 +55,6 @@ def atomic_write_text(path, text: str) -> None:
         fh.write(text)
 
 
-def atomic_write_bytes(path, data: bytes) -> None:
-    with atomic_open(path, "wb") as fh:
-        fh.write(data)
-
-
 def describe_os_error(exc: OSError) -> str:
     """One line for an OSError: what failed, on which file."""
     what = exc.strerror or str(exc) or type(exc).__name__

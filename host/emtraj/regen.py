@@ -70,7 +70,6 @@ from .profile import (ArcFns, chain_arcs, chain_end, check_rate, finish, hold_tr
                       mirror_arc, require_feasible, to_world)
 from .trajectory import Limits, Move, Trajectory, switch_times
 
-INF = math.inf
 # Halvings that locate an end of the braked-entry family (`fitting_end`): 2^-32 ~ 2e-10 of the
 # bracket (in r, of at most 2; in td, of at most tf/4).
 BISECTIONS = 32

@@ -59,7 +59,6 @@ ON_TARGET_FLAGS = ("-DEMTRAJ_SIM_ON_TARGET", "-ffp-contract=off")
 SUMMARY_FLOATS = ("e_regen", "e_no_regen", "e_true_regen", "e_true_no_regen", "rms_err", "max_err",
                   "rms_err_true", "max_err_true", "final_err", "peak_drive_ref", "peak_voltage", "fault_time")
 SUMMARY_INTS = ("run", "seed", "saturated_ticks", "ticks")
-LOG_COLUMNS = ("t", "ref_pos", "ref_vel", "ref_acc", "pos", "vel", "voltage", "current", "power", "state")
 
 
 # -- sources and build --------------------------------------------------------------------

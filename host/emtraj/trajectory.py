@@ -128,10 +128,6 @@ class Trajectory:
         """The arc kinds in order; the pieces a stiff arc is cut into (`Arc.span`) count once."""
         return [a.kind for i, a in enumerate(self.arcs) if i == 0 or a.kind != self.arcs[i - 1].kind]
 
-    @property
-    def boundaries(self) -> np.ndarray:
-        return np.array([a.t0 for a in self.arcs] + [self.duration])
-
     # -- evaluation ---------------------------------------------------------
     def sample(self, t) -> Samples:
         """Vectorised evaluation; before 0 the start state, after tf the end (hold)."""
