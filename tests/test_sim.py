@@ -17,7 +17,8 @@ from emtraj.cli import main
 from emtraj.config import axis_from_dict, load_axis
 from emtraj.errors import EmtrajError, PlannerError
 from emtraj.planner import plan
-from emtraj.sim import read_log, simulate
+from emtraj.logfile import read_log
+from emtraj.sim import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 LAB = ROOT / "examples" / "lab_flywheel.toml"

@@ -568,7 +568,8 @@ def simulate_cycle(axis: Axis, traj: CycleTrajectory, runs: int, seed: int, out_
     prediction adds the hold's P_hold hold).  Per step: the log of run 0 (one sample of the measured
     v i per control tick), summed over the step's window; the same sum over the whole log is given
     beside it."""
-    from .sim import DEFAULT_HOLD, read_log, simulate
+    from .logfile import read_log
+    from .sim import DEFAULT_HOLD, simulate
     hold = DEFAULT_HOLD if hold is None else hold
     rep = simulate(axis, "optimal", traj.planner == "regenerative", runs, seed, out_dir, precision, hold,
                    plot=plot, traj=traj, tag="cycle")

@@ -51,7 +51,8 @@ from .excite import excitation
 from .fileio import atomic_write_text, replace_into
 from .identify import PARAMS, SYMBOLS, identify, write_axis
 from .planner import plan
-from .sim import PLOTS_UNAVAILABLE, read_log, simulate, source_root
+from .logfile import read_log
+from .sim import PLOTS_UNAVAILABLE, simulate, source_root
 
 DEFAULT_RUNS = 100
 DEFAULT_SEED = 1

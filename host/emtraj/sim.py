@@ -42,6 +42,7 @@ from .config import Axis
 from .control import ControllerSettings, PlantSettings, controller_settings, plant_settings
 from .errors import EmtrajError
 from .fileio import atomic_write_text, replace_into
+from .logfile import read_log
 from .planner import plan
 from .trajectory import Trajectory
 
@@ -210,14 +211,6 @@ def run_chunks(exe, args: list[str], runs: int, seed: int, log_path=None, progre
         rows += part
         progress(n)
     return rows
-
-
-def read_log(path) -> dict:
-    """A simulator (or Teensy) log as {column: numpy array}."""
-    with open(path, encoding="utf-8") as fh:
-        header = fh.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return {name: data[:, i] for i, name in enumerate(header)}
 
 
 # -- the report -------------------------------------------------------------------------------
