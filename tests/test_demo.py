@@ -17,7 +17,8 @@ import pytest
 
 from emtraj.cli import main
 from emtraj.config import load_axis
-from emtraj.demo import PAPER_TABLE4, TESTS, _Progress
+from emtraj.demo import PAPER_TABLE4, TESTS
+from emtraj.progress import Progress
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is needed")
 
@@ -165,9 +166,10 @@ def test_no_matplotlib_names_the_extra(demo_cache, tmp_path, monkeypatch, capsys
 
 def test_progress_degrades_to_no_bar_without_tqdm(monkeypatch):
     monkeypatch.setitem(sys.modules, "tqdm", None)  # import tqdm -> ImportError
-    bar = _Progress(10, enabled=True)
+    bar = Progress(10, "runs", quiet=False, command="demo", unit="run")
     assert bar.bar is None
     bar.update(3)
+    assert bar.done == 3
     bar.close()
     assert len(TESTS) == 5
 

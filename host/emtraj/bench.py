@@ -65,6 +65,7 @@ from .errors import EmtrajError, PlannerError
 from .fileio import atomic_write_text
 from .planner import C_PLANNERS, ENGINES, default_engine, plan_move
 from .profile import MAX_LAMBDA_TF
+from .progress import Progress
 from .randomcases import BENCH_TF_HI, BENCH_TF_LO, bench_problem
 
 DEFAULT_PROBLEMS = 2000
@@ -316,49 +317,6 @@ def _warm_up():
 
 # -- running -------------------------------------------------------------------------------------
 
-class _Progress:
-    """tqdm on a TTY when it is installed; otherwise a line with the ETA every 30 s (or nothing)."""
-
-    def __init__(self, total, desc, quiet, command="bench", unit="problem"):
-        self.total, self.desc, self.done, self.command = total, desc, 0, command
-        self.t0 = self.last = time.monotonic()
-        self.bar = None
-        self.quiet = quiet
-        if quiet or total == 0:
-            return
-        try:
-            from tqdm import tqdm
-        except ImportError:
-            tqdm = None
-        if tqdm is not None and sys.stderr.isatty():
-            import shutil  # a terminal that reports 0 columns would get an empty bar
-            self.bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr,
-                            ncols=min(shutil.get_terminal_size((100, 24)).columns, 120))
-
-    def update(self, n):
-        self.done += n
-        if self.bar is not None:
-            self.bar.update(n)
-            return
-        now = time.monotonic()
-        if not self.quiet and now - self.last >= 30.0 and self.done < self.total:
-            self.last = now
-            rate = self.done / (now - self.t0)
-            eta = (self.total - self.done) / rate if rate > 0 else math.inf
-            print(f"emtraj {self.command}: {self.desc} {self.done}/{self.total}, {now - self.t0:.0f} s, "
-                  f"ETA {_duration(eta)}", file=sys.stderr, flush=True)
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()
-
-
-def _duration(s):
-    if not math.isfinite(s):
-        return "?"
-    return f"{s:.0f} s" if s < 120 else f"{s / 60:.1f} min"
-
-
 def _run(fn, items, jobs, progress, weight=lambda item: 1):
     """fn over items, results in order; a pool of `jobs` processes when jobs > 1."""
     if jobs <= 1:
@@ -406,7 +364,7 @@ def run_bench(problems=DEFAULT_PROBLEMS, seed=DEFAULT_SEED, referee=DEFAULT_REFE
     t0 = time.perf_counter()
     chunk = max(1, min(10, problems // (8 * max(jobs, 1)) or 1))
     chunks = [seeds[i:i + chunk] for i in range(0, len(seeds), chunk)]
-    prog = _Progress(problems, "planning", quiet)
+    prog = Progress(problems, "planning", quiet)
     try:
         compare_seeds = frozenset(seeds[(i * problems) // compare] for i in range(min(compare, problems)))
         records = [r for part in _run(partial(_bench_chunk, engine=engine, compare_seeds=compare_seeds), chunks,
@@ -419,7 +377,7 @@ def run_bench(problems=DEFAULT_PROBLEMS, seed=DEFAULT_SEED, referee=DEFAULT_REFE
         if referee > 0 and ref_note is None else []
     refs = []
     if ref_seeds:
-        prog = _Progress(len(ref_seeds), "referee", quiet)
+        prog = Progress(len(ref_seeds), "referee", quiet)
         try:
             refs = _run(referee_one, ref_seeds, jobs, prog)
         finally:

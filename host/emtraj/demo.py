@@ -36,7 +36,6 @@ import math
 import os
 import sys
 import tempfile
-import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -50,8 +49,9 @@ from .errors import EmtrajError
 from .excite import excitation
 from .fileio import atomic_write_text, replace_into
 from .identify import PARAMS, SYMBOLS, identify, write_axis
-from .planner import plan
 from .logfile import read_log
+from .planner import plan
+from .progress import Progress
 from .sim import PLOTS_UNAVAILABLE, simulate, source_root
 
 DEFAULT_RUNS = 100
@@ -150,30 +150,6 @@ def _can_print(text: str) -> bool:
         return False
 
 
-class _Progress:
-    """tqdm when it is installed (the [progress] and [test] extras), else nothing."""
-
-    def __init__(self, total: int, enabled: bool):
-        self.bar = None
-        self.lock = threading.Lock()
-        if enabled:
-            try:
-                from tqdm import tqdm
-                self.bar = tqdm(total=total, desc="runs", unit="run", file=sys.stderr, dynamic_ncols=True,
-                                leave=True)
-            except ImportError:
-                self.bar = None
-
-    def update(self, n: int) -> None:
-        if self.bar is not None:
-            with self.lock:
-                self.bar.update(n)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
 def _say(quiet: bool, text: str) -> None:
     if not quiet:
         print(text, flush=True)
@@ -219,7 +195,7 @@ def run_demo(out_dir="demo", runs: int = DEFAULT_RUNS, seed: int = DEFAULT_SEED,
     axes = {t.number: model_axis(base, model, truth, vlim=t.vlim is not False) for t in TESTS}
     _say(quiet, f"[2/4] planning tests 1-5 from the identified model; [3/4] gen, native build and "
                 f"{runs} runs each on {workers} worker{'s' if workers > 1 else ''}")
-    bar = _Progress(runs * len(TESTS), progress and not quiet)
+    bar = Progress(runs * len(TESTS), "runs", not progress or quiet, command="demo", unit="run")
     t0 = time.perf_counter()
 
     def one(test: Test):

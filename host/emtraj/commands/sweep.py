@@ -57,9 +57,9 @@ def run(args) -> int:
     axis = load_axis(args.axis)
     upper = args.to if args.to is not None else (None if args.factor is not None
                                                  else axis.sections["move"]["max_duration"])
-    from ..bench import _Progress
-    prog = _Progress(args.points, "sweep", args.quiet or args.points < PROGRESS_MIN_POINTS,
-                     command="sweep", unit="duration")
+    from ..progress import Progress
+    prog = Progress(args.points, "sweep", args.quiet or args.points < PROGRESS_MIN_POINTS,
+                    command="sweep", unit="duration")
     try:
         sw = sweep(axis.motor, axis.limits, axis.move.start, axis.move.end, upper, args.factor, args.points,
                    args.engine, axis.tau_a, axis.move.duration, prog.update)
