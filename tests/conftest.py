@@ -1,4 +1,4 @@
-"""Shared fixtures: the paper's two axes (docs/method.md, Errata)."""
+"""Shared fixtures: the paper's two axes (docs/errata.md)."""
 from __future__ import annotations
 
 import math

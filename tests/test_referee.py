@@ -71,7 +71,7 @@ def test_numerical_velocity_limit_active_only_at_185ms(numerical):
     peak_185 = numerical[0.185][1].trajectory.peaks()["velocity"]
     assert abs(peak_185 - vlim) <= 5e-3 * vlim
     assert peak_185 <= vlim * (1.0 + FEASIBILITY_TOL)
-    # at 0.20 s only the jerk and acceleration limits are active (docs/method.md, Errata)
+    # at 0.20 s only the jerk and acceleration limits are active (docs/errata.md)
     pk = numerical[0.20][1].trajectory.peaks()
     assert pk["velocity"] < 0.95 * vlim
     assert pk["acceleration"] == pytest.approx(NUMERICAL_LIMITS.acceleration, rel=1e-4)

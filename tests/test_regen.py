@@ -68,7 +68,7 @@ def test_lab_case_velocity_limit_active():
 
 
 def test_symmetry_with_regeneration():
-    """Errata (docs/method.md): the regenerative optimum is antisymmetric in acceleration about tf/2."""
+    """Errata (docs/errata.md): the regenerative optimum is antisymmetric in acceleration about tf/2."""
     for tf in (0.20, 0.185, 0.5):
         tr = plan_regenerative(NUMERICAL_MOTOR, NUMERICAL_LIMITS, Move(0.0, 44.0, tf))
         t = np.linspace(0.0, tf, 1001)
@@ -79,7 +79,7 @@ def test_symmetry_with_regeneration():
 
 
 def test_jerk_branches_both_sides_of_t1():
-    """Eqs. 25/26 (swapped: docs/method.md, Errata): t* <= t1 (ramp only) and t* >= t1 (ramp + alim)."""
+    """Eqs. 25/26 (swapped: docs/errata.md): t* <= t1 (ramp only) and t* >= t1 (ramp + alim)."""
     lab = Move(0.0, 150.0, 2.3)
     ramp = plan_regenerative(LAB_MOTOR, LAB_LIMITS, lab)
     assert ramp.structure == ["jerk_up", "optimal", "jerk_up"]

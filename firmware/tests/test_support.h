@@ -3,7 +3,7 @@
  * generated one): the septic rest-to-rest polynomial
  *   s(u) = 35 u^4 - 84 u^5 + 70 u^6 - 20 u^7,  u = t / tf,
  * which has zero velocity, acceleration and jerk at both ends, and the lab
- * flywheel's model (Table 3, kt = 5.18e-2: docs/method.md, Errata).
+ * flywheel's model (Table 3, kt = 5.18e-2: docs/errata.md).
  */
 #ifndef EMTRAJ_TEST_SUPPORT_H
 #define EMTRAJ_TEST_SUPPORT_H

@@ -2,7 +2,7 @@
 
 Everything is solved in the move frame (positive displacement D from 0, see
 `emtraj.model`).  With regeneration the cost is time-reversal symmetric, so
-the optimum is antisymmetric in acceleration about tf/2 (docs/method.md, Errata): the
+the optimum is antisymmetric in acceleration about tf/2 (docs/errata.md): the
 second half is the mirror image of the first and the central optimal arc has
 zero acceleration at its centre.
 
