@@ -6,7 +6,7 @@ motor generates.  The optimum (Fig. 4a) is, in the move frame:
     constrained start (t*)  ->  optimal arc (Eq. 17)  ->  coast (zero torque)
     ->  constrained braking (jerk down, -alim if reached, jerk up to a = 0 at tf)
 
-Derivations (the paper's section 4.1 is partly garbled; docs/method.md, Errata):
+Derivations (the paper's section 4.1 is partly garbled; docs/errata.md):
 
 * Coast arc.  Zero power means zero torque (the paper's Bolzano argument:
   current reaches zero before the voltage can), I a + F v + C = 0, so
