@@ -156,6 +156,13 @@ def test_bad_cycle_file(tmp_path, capsys, old, new, message, command):
     assert not out_dir.exists() or not any(out_dir.iterdir())
 
 
+@pytest.mark.parametrize("command", ["plan", "sweep", "verify"])
+def test_one_move_commands_name_the_cycle_commands(capsys, command):
+    rc, out, err = cli(capsys, command, PICK)
+    assert rc == 2 and out == "" and err.count("\n") == 1
+    assert "this is a cycle file" in err and "`emtraj cycle` plans it" in err
+
+
 def test_gen_one_table_for_the_cycle(tmp_path, capsys):
     rc, out, err = cli(capsys, "gen", PICK, "--out", tmp_path)
     assert rc == 0, err

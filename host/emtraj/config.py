@@ -181,6 +181,9 @@ def parse(data: dict) -> dict:
     if not isinstance(data, dict):
         raise ConfigError("the axis file must be a TOML table")
     for sec in data:
+        if sec == "cycle":  # a machine cycle (emtraj.cycle), not one move
+            raise ConfigError("this is a cycle file ([cycle] in place of [move]): `emtraj cycle` plans it, "
+                              "`emtraj gen` and `emtraj sim` take it whole")
         if sec not in SCHEMA:
             raise ConfigError(f"unknown section [{_name(sec)}] (known: {', '.join(SCHEMA)})")
         if not isinstance(data[sec], dict):
