@@ -242,7 +242,8 @@ static void hybr_residuals(const double *z, double *fz, void *vctx)
     const hybr_ctx_t *h = (const hybr_ctx_t *)vctx;
     int k;
     for (k = 0; k < h->n_start; ++k) /* the same point, to the bit: the same residuals */
-        if (memcmp(h->start_z[k], z, (size_t)h->n * sizeof *z) == 0) {
+        if (h->start_z[k][0] == z[0] /* first the cheap necessary condition */
+            && memcmp(h->start_z[k], z, (size_t)h->n * sizeof *z) == 0) {
             memcpy(fz, h->start_f[k], (size_t)h->n * sizeof *fz);
             return;
         }
@@ -428,12 +429,13 @@ static int solve_member(family_t *f, const double *params, const double *guess, 
     return 0;
 }
 
+/* The squared distance of two free-length tuples of n = 1 or 2 lengths: the sum of the squares
+ * from 0.0 to the bit (0.0 plus a square is the square), written out for the table scans. */
 static double dist2(const double *a, const double *b, int n)
 {
-    double d = 0.0;
-    int i;
-    for (i = 0; i < n; ++i)
-        d += (a[i] - b[i]) * (a[i] - b[i]);
+    double d = (a[0] - b[0]) * (a[0] - b[0]);
+    if (n == 2)
+        d += (a[1] - b[1]) * (a[1] - b[1]);
     return d;
 }
 
@@ -461,7 +463,8 @@ static void solved_put(solved_tab_t *t, const double *params, int np, const doub
     size_t i;
     solved_t *e = NULL;
     for (i = 0; i < t->n; ++i)
-        if (memcmp(t->tab[i].params, params, (size_t)np * sizeof(double)) == 0
+        if (t->tab[i].params[0] == params[0] /* first the cheap necessary condition */
+            && memcmp(t->tab[i].params, params, (size_t)np * sizeof(double)) == 0
             && dist2(t->tab[i].params, params, np) == 0.0) {
             e = &t->tab[i];
             break;
