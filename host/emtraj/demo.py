@@ -35,7 +35,6 @@ import json
 import math
 import os
 import sys
-import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -47,7 +46,7 @@ from .config import Axis, axis_from_dict, load_axis
 from .control import plant_settings
 from .errors import EmtrajError
 from .excite import excitation
-from .fileio import atomic_write_text, replace_into
+from .fileio import atomic_save_figure, atomic_write_text
 from .identify import PARAMS, SYMBOLS, identify, write_axis
 from .logfile import read_log
 from .planner import plan
@@ -384,17 +383,6 @@ def table_csv(rows: list[dict]) -> str:
 COLORS = {1: "tab:blue", 2: "tab:cyan", 3: "tab:red", 4: "tab:orange", 5: "k"}
 
 
-def _savefig(fig, path: Path, dpi: int) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=dpi)
-        replace_into(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
 def write_figures(out: Path, trajs: dict, reports: dict, rows: list[dict], dpi: int = 100) -> dict | None:
     """fig9.png (the five profiles) and test<k>.png (Figs. 10-14): name -> path; None when matplotlib
     is missing (run_demo then says so, naming the extra)."""
@@ -408,7 +396,7 @@ def write_figures(out: Path, trajs: dict, reports: dict, rows: list[dict], dpi: 
     by = {r["test"]: r for r in rows}
     fig = overview_figure(plt, trajs, by)
     try:
-        _savefig(fig, out / "fig9.png", dpi)
+        atomic_save_figure(fig, out / "fig9.png", dpi)
     finally:
         plt.close(fig)
     files["fig9"] = str(out / "fig9.png")
@@ -418,7 +406,7 @@ def write_figures(out: Path, trajs: dict, reports: dict, rows: list[dict], dpi: 
             continue
         fig = test_figure(plt, t, trajs[t.number], read_log(log), by[t.number])
         try:
-            _savefig(fig, out / f"{t.tag}.png", dpi)
+            atomic_save_figure(fig, out / f"{t.tag}.png", dpi)
         finally:
             plt.close(fig)
         files[t.tag] = str(out / f"{t.tag}.png")

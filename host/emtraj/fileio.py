@@ -32,6 +32,21 @@ def replace_into(tmp, path) -> None:
     os.replace(tmp, path)
 
 
+def atomic_save_figure(fig, path, dpi: int = 110) -> None:
+    """A matplotlib figure written as PNG via a temporary file and a rename (never half a file);
+    the figure stays open (its owner closes it)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=dpi)
+        replace_into(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
 @contextmanager
 def atomic_open(path, mode: str = "w", **kwargs):
     path = Path(path)

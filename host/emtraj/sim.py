@@ -41,7 +41,7 @@ import numpy as np
 from .config import Axis
 from .control import ControllerSettings, PlantSettings, controller_settings, plant_settings
 from .errors import EmtrajError
-from .fileio import atomic_write_text, replace_into
+from .fileio import atomic_save_figure, atomic_write_text, replace_into
 from .logfile import read_log
 from .planner import plan
 from .trajectory import Trajectory
@@ -538,13 +538,8 @@ def write_plot(log_path, png_path, title: str) -> str | None:
     axes[4].set_xlabel("t, s")
     ax_pos.set_title(title)
     fig.tight_layout()
-    fd, tmp = tempfile.mkstemp(prefix=".plot.", suffix=".png", dir=Path(png_path).parent)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=110)
-        replace_into(tmp, png_path)
+        atomic_save_figure(fig, png_path)
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return None

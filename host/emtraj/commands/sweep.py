@@ -13,14 +13,13 @@ import json
 import math
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 from . import add_engine_choice
 from ..config import load_axis
 from ..duration import BASELINES, DEFAULT_POINTS, OPTIMAL_CURVES, sweep
 from ..errors import ConfigError, EmtrajError
-from ..fileio import atomic_write_text, replace_into
+from ..fileio import atomic_save_figure, atomic_write_text
 
 # Sweeps with more durations than this show a progress bar (bench's: tqdm on a TTY).
 PROGRESS_MIN_POINTS = 20
@@ -241,15 +240,8 @@ def write_sweep_plot(sw, png_path, title: str) -> str | None:
         ax.legend(fontsize=7, loc="upper right")
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
-    png_path = Path(png_path)
-    png_path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".sweep.", suffix=".png", dir=png_path.parent)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=110)
-        replace_into(tmp, png_path)
+        atomic_save_figure(fig, png_path)
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return None
