@@ -327,10 +327,17 @@ def simulate(axis: Axis, profile: str = "optimal", regenerative: bool | None = N
     if plant.overridden:
         tp = on_plant(traj, plant)
         report["predicted_on_plant"] = {"energy_regen_J": tp.energy(True), "energy_no_regen_J": tp.energy(False)}
+    return _write_report(report, out_dir, tag, plot, f"{traj.planner} ({tag}), seed {seed}")
+
+
+def _write_report(report: dict, out_dir, tag: str, plot: bool, title: str) -> dict:
+    """With an out_dir: sim_TAG.png from the log (when asked and possible) and sim_TAG.json; the
+    report's "files" name them.  The report either way."""
     if out_dir is not None:
+        files = report["files"]
         if plot and "log" in files:
             png = out_dir / f"sim_{tag}.png"
-            note = write_plot(files["log"], png, f"{traj.planner} ({tag}), seed {seed}")
+            note = write_plot(files["log"], png, title)
             if note is None:
                 files["plot"] = str(png)
             else:
@@ -489,18 +496,7 @@ def simulate_on_target(axis: Axis, profile: str = "optimal", regenerative: bool 
                    for r in faults],
         "final_state": totals[0]["final_state"], "files": files,
     }
-    if out_dir is not None:
-        if plot and "log" in files:
-            png = out_dir / f"sim_{tag}.png"
-            note = write_plot(files["log"], png, f"{planner}, planned on the target, seed {seed}")
-            if note is None:
-                files["plot"] = str(png)
-            else:
-                report["plot_skipped"] = note
-        js = out_dir / f"sim_{tag}.json"
-        files["report"] = str(js)
-        atomic_write_text(js, json.dumps(report, indent=2) + "\n")
-    return report
+    return _write_report(report, out_dir, tag, plot, f"{planner}, planned on the target, seed {seed}")
 
 
 def write_plot(log_path, png_path, title: str) -> str | None:
