@@ -84,6 +84,20 @@ def _within_drive(axis, traj, allow: bool):
     return traj
 
 
+def _check_runs_and_seed(args) -> None:
+    if args.runs < 1 or args.runs > 100000:
+        raise ConfigError(f"--runs must be in [1, 100000], not {args.runs}")
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be non-negative, not {args.seed}")
+
+
+def _check_optimum_choice(args) -> None:
+    """--regenerative/--dissipative pick which optimum; they mean nothing with a baseline."""
+    if args.regen is not None and args.profile != "optimal":
+        raise ConfigError("--regenerative/--dissipative choose the optimum: drop them with --profile "
+                          f"{args.profile}")
+
+
 def run(args) -> int:
     _check_out(args.out)
     if args.runs is None:
@@ -97,13 +111,8 @@ def run(args) -> int:
         return run_excite(args)
     if args.on_target or args.moves is not None:
         return run_on_target(args)
-    if args.runs < 1 or args.runs > 100000:
-        raise ConfigError(f"--runs must be in [1, 100000], not {args.runs}")
-    if args.seed < 0:
-        raise ConfigError(f"--seed must be non-negative, not {args.seed}")
-    if args.regen is not None and args.profile != "optimal":
-        raise ConfigError("--regenerative/--dissipative choose the optimum: drop them with --profile "
-                          f"{args.profile}")
+    _check_runs_and_seed(args)
+    _check_optimum_choice(args)
     from ..cycle import cycle_sim_lines, is_cycle_file, planned_cycle, simulate_cycle
     if is_cycle_file(args.axis):  # a machine cycle: its whole table in one run, energies per step
         axis, traj = planned_cycle(args.axis, args.regen, args.profile)
@@ -175,13 +184,8 @@ def run_on_target(args) -> int:
     """`emtraj sim AXIS --on-target [--moves END:DURATION,...]`: the firmware plans each move."""
     if not args.on_target:
         raise ConfigError("--moves plans on the target: add --on-target")
-    if args.runs < 1 or args.runs > 100000:
-        raise ConfigError(f"--runs must be in [1, 100000], not {args.runs}")
-    if args.seed < 0:
-        raise ConfigError(f"--seed must be non-negative, not {args.seed}")
-    if args.regen is not None and args.profile != "optimal":
-        raise ConfigError("--regenerative/--dissipative choose the optimum: drop them with --profile "
-                          f"{args.profile}")
+    _check_runs_and_seed(args)
+    _check_optimum_choice(args)
     moves = parse_moves(args.moves) if args.moves is not None else None
     axis = load_axis(args.axis)
     _within_drive(axis, plan(axis, args.regen, args.profile), args.allow_saturation)  # the generated default
@@ -225,10 +229,7 @@ def run_excite(args) -> int:
     from ..identify import identify
     from ..control import plant_settings
 
-    if args.runs < 1 or args.runs > 100000:
-        raise ConfigError(f"--runs must be in [1, 100000], not {args.runs}")
-    if args.seed < 0:
-        raise ConfigError(f"--seed must be non-negative, not {args.seed}")
+    _check_runs_and_seed(args)
     axis = load_axis(args.axis)
     traj = _within_drive(axis, excitation(axis, ExcitationSpec(bidirectional=args.bidirectional)),
                          args.allow_saturation)
