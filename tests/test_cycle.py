@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 from emtraj.cli import main
+from emtraj.config import tomllib
 from emtraj.cycle import (allocate, cycle_from_dict, cycle_trajectory, hold_power, load_cycle, move_energies,
-                          planned_cycle, tomllib)
+                          planned_cycle)
 from emtraj.duration import least_energy_duration
 
 from conftest import EXAMPLES

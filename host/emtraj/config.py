@@ -248,8 +248,9 @@ def axis_from_dict(data: dict, source: bytes = b"", path: Path | None = None) ->
                 {name: set(data.get(name, {})) for name in SCHEMA})
 
 
-def load_axis(path) -> Axis:
-    """Read and validate an axis file; ConfigError with one line on any problem."""
+def read_toml(path) -> tuple[dict, bytes]:
+    """A TOML file's document and its bytes (the bytes feed the generated headers' hash);
+    ConfigError with one line when it cannot be read or parsed."""
     path = Path(path)
     try:
         raw = path.read_bytes()
@@ -269,4 +270,10 @@ def load_axis(path) -> Axis:
         raise ConfigError(f"{path} is not valid TOML here: an integer has too many digits to read") from None
     except RecursionError:
         raise ConfigError(f"{path} is not valid TOML here: its arrays or tables nest too deeply") from None
-    return axis_from_dict(data, raw, path)
+    return data, raw
+
+
+def load_axis(path) -> Axis:
+    """Read and validate an axis file; ConfigError with one line on any problem."""
+    data, raw = read_toml(path)
+    return axis_from_dict(data, raw, Path(path))

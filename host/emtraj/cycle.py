@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import Axis, _check_value, axis_from_dict, tomllib
+from .config import Axis, _check_value, axis_from_dict, read_toml
 from .duration import TMIN_MARGIN, tmin_of
 from .errors import ConfigError, EmtrajError
 from .planner import planner_name, plan_move
@@ -100,22 +100,6 @@ class Cycle:
 
 def is_cycle_data(data) -> bool:
     return isinstance(data, dict) and "cycle" in data
-
-
-def read_toml(path) -> tuple[dict, bytes]:
-    path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise ConfigError(f"cannot read {path}: {exc.strerror or exc}") from None
-    try:
-        return tomllib.loads(raw.decode("utf-8")), raw
-    except UnicodeDecodeError:
-        raise ConfigError(f"{path} is not a UTF-8 text file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path} is not valid TOML: {exc}") from None
-    except (ValueError, RecursionError):
-        raise ConfigError(f"{path} is not valid TOML here") from None
 
 
 def is_cycle_file(path) -> bool:
