@@ -79,6 +79,45 @@ int emtraj_sim_run(const emtraj_sim_config_t *cfg, emtraj_sim_ref_fn ref, void *
 /* The CSV header line of the log (with the trailing newline). */
 const char *emtraj_sim_log_header(void);
 
+/* The pieces a run is made of, shared by emtraj_sim_run and the on-target sequence runner
+ * (emtraj_sim_moves.c), so both step, log and meter a tick the same way. */
+typedef struct {
+    emtraj_ctrl_t ctrl;
+    emtraj_plant_t plant;
+    double dt;             /* s, one plant sub-step: ctrl.period / substeps */
+    uint32_t substeps;
+    double v_meas, i_meas; /* V, A: the meter's last reading */
+} emtraj_sim_rig_t;
+
+/* running sums of one stretch of ticks (a move, or the whole run) */
+typedef struct {
+    double sum2, sum2_true; /* rad^2 */
+} emtraj_sim_sums_t;
+
+/* Controller and plant from cfg (the plant's dt from the period, the encoder's scale from its
+ * counts per rev).  0, or -1 (controller config), -2 (plant config), -3 (substeps, hold or
+ * start not valid). */
+int emtraj_sim_rig_init(emtraj_sim_rig_t *rig, const emtraj_sim_config_t *cfg, uint64_t seed);
+
+/* One controller step on the plant's encoder counts (NaN past a 32-bit decoder: a fault);
+ * returns the drive reference, V. */
+double emtraj_sim_rig_control(emtraj_sim_rig_t *rig, const emtraj_ref_t *r);
+
+/* One log row at time t (s); vel is the logged encoder velocity, rad/s. */
+void emtraj_sim_rig_log(FILE *log, const emtraj_sim_rig_t *rig, double t, const emtraj_ref_t *r, double pos,
+                        double vel, double out);
+
+/* Apply the drive reference `out` over one tick of sub-steps, metering them when `metering`;
+ * returns the motor voltage applied, V. */
+double emtraj_sim_rig_advance(emtraj_sim_rig_t *rig, double out, int metering, emtraj_energy_t *meter);
+
+/* Add one tick's tracking errors (rad) and output (V) to res and its sums. */
+void emtraj_sim_account(emtraj_sim_result_t *res, emtraj_sim_sums_t *s, double err, double err_true, double out,
+                        int saturated);
+
+/* The RMS errors of res from its sums. */
+void emtraj_sim_finish(emtraj_sim_result_t *res, const emtraj_sim_sums_t *s);
+
 #ifdef __cplusplus
 }
 #endif

@@ -60,80 +60,37 @@ static void print_plan(FILE *f, uint32_t i, const emtraj_move_t *mv, int st, dou
     }
 }
 
-/* running sums of one stretch of ticks (a move, or the whole run) */
-typedef struct {
-    double sum2, sum2_true;
-} sums_t;
-
-static void account(emtraj_sim_result_t *r, sums_t *s, double err, double err_true, double out, int saturated)
-{
-    s->sum2 += err * err;
-    s->sum2_true += err_true * err_true;
-    if (fabs(err) > r->max_err)
-        r->max_err = fabs(err);
-    if (fabs(err_true) > r->max_err_true)
-        r->max_err_true = fabs(err_true);
-    r->final_err = err_true;
-    if (fabs(out) > r->peak_drive_ref)
-        r->peak_drive_ref = fabs(out);
-    if (saturated)
-        r->saturated_ticks++;
-    r->ticks++;
-}
-
-static void finish(emtraj_sim_result_t *r, const sums_t *s)
-{
-    if (r->ticks) {
-        r->rms_err = sqrt(s->sum2 / (double)r->ticks);
-        r->rms_err_true = sqrt(s->sum2_true / (double)r->ticks);
-    }
-}
-
 int emtraj_sim_run_moves(const emtraj_sim_config_t *cfg, emtraj_move_t *mv, int profile,
                          const emtraj_sim_move_t *moves, uint32_t n_moves, uint64_t seed, FILE *log,
                          FILE *plan_log, emtraj_sim_result_t *per_move, emtraj_sim_result_t *total,
                          uint32_t *refused)
 {
-    emtraj_ctrl_t ctrl;
+    emtraj_sim_rig_t rig;
     emtraj_energy_t meter;
-    emtraj_plant_t plant;
-    emtraj_plant_params_t pp;
-    emtraj_ctrl_config_t cc;
     const double T = (double)cfg->ctrl.period;
-    double v_meas = 0.0, i_meas = 0.0, pos_prev = 0.0;
-    sums_t all = {0.0, 0.0};
+    double pos_prev = 0.0;
+    emtraj_sim_sums_t all = {0.0, 0.0};
     uint64_t g = 0; /* ticks since the first move started */
-    uint32_t i, s;
+    uint32_t i;
+    int rc;
 
     memset(total, 0, sizeof *total);
     total->fault_time = -1.0;
     *refused = 0;
-    if (cfg->substeps < 1u || !isfinite(cfg->hold) || cfg->hold < 0.0 || !isfinite(cfg->start_pos))
-        return -3;
-    pp = cfg->plant;
-    pp.dt = T / (double)cfg->substeps;
-    cc = cfg->ctrl;
-    cc.energy_hold = (emtraj_real)cfg->hold;
-    cc.encoder_origin = cfg->start_pos;
-    if (pp.counts_per_rev > 0u)
-        cc.encoder_rad_per_count = 6.283185307179586 / (double)pp.counts_per_rev;
-    if (emtraj_ctrl_init(&ctrl, &cc) != 0)
-        return -1;
-    if (emtraj_plant_init(&plant, &pp, cfg->start_pos, seed) != 0)
-        return -2;
-    emtraj_plant_measure(&plant, &v_meas, &i_meas);
+    if ((rc = emtraj_sim_rig_init(&rig, cfg, seed)) != 0)
+        return rc;
     if (log)
         fputs(emtraj_sim_log_header(), log);
 
     for (i = 0; i < n_moves; i++) {
         emtraj_sim_result_t *res = &per_move[i];
-        sums_t mine = {0.0, 0.0};
+        emtraj_sim_sums_t mine = {0.0, 0.0};
         const int last = (i + 1u == n_moves);
-        const int64_t count0 = emtraj_plant_encoder_counts(&plant);
+        const int64_t count0 = emtraj_plant_encoder_counts(&rig.plant);
         /* loop(): the encoder's position, as the sketch reads it */
-        const double measured = cc.encoder_origin + (double)count0 * cc.encoder_rad_per_count;
-        const double start = emtraj_move_position(mv, &ctrl, measured);
-        const double e0_regen = plant.e_true_regen, e0_no_regen = plant.e_true_no_regen;
+        const double measured = rig.ctrl.cfg.encoder_origin + (double)count0 * rig.ctrl.cfg.encoder_rad_per_count;
+        const double start = emtraj_move_position(mv, &rig.ctrl, measured);
+        const double e0_regen = rig.plant.e_true_regen, e0_no_regen = rig.plant.e_true_no_regen;
         uint32_t n_ticks, k;
         int st;
 
@@ -143,11 +100,11 @@ int emtraj_sim_run_moves(const emtraj_sim_config_t *cfg, emtraj_move_t *mv, int 
             *refused = i;
             return -4;
         }
-        st = emtraj_move_plan(mv, &ctrl, measured, moves[i].end, moves[i].duration, profile);
+        st = emtraj_move_plan(mv, &rig.ctrl, measured, moves[i].end, moves[i].duration, profile);
         if (plan_log)
             print_plan(plan_log, i, mv, st, start, &moves[i]);
         if (st == EMTRAJ_MOVE_OK)
-            st = emtraj_move_go(mv, &ctrl, measured);
+            st = emtraj_move_go(mv, &rig.ctrl, measured);
         if (st != EMTRAJ_MOVE_OK) {
             *refused = i;
             return -4;
@@ -156,68 +113,54 @@ int emtraj_sim_run_moves(const emtraj_sim_config_t *cfg, emtraj_move_t *mv, int 
         n_ticks = (uint32_t)floor((moves[i].duration + cfg->hold) / T + 0.5);
         for (k = 0; k <= n_ticks; k++) {
             const double t = (double)g * T;
-            const double pos = emtraj_plant_encoder_pos(&plant);
-            const int64_t count = emtraj_plant_encoder_counts(&plant);
+            const double pos = emtraj_plant_encoder_pos(&rig.plant);
             emtraj_ref_t r;
-            double out, err, err_true;
-            emtraj_state_t sta;
-            int metering;
+            double out, err, err_true, applied;
 
             if (k == n_ticks && !last)
                 break; /* this tick is the next move's tick 0 */
-            if (emtraj_traj_eval(emtraj_move_current(mv), emtraj_ctrl_ref_time(&ctrl), &r) < 0)
+            if (emtraj_traj_eval(emtraj_move_current(mv), emtraj_ctrl_ref_time(&rig.ctrl), &r) < 0)
                 r.pos = (emtraj_real)NAN; /* the controller faults on a bad clock or table */
-            if (count > INT32_MAX || count < INT32_MIN)
-                out = (double)emtraj_ctrl_step(&ctrl, &r, (emtraj_real)NAN);
-            else
-                out = (double)emtraj_ctrl_step_counts(&ctrl, &r, (int32_t)count);
-            sta = emtraj_ctrl_state(&ctrl);
-            if (sta == EMTRAJ_STATE_FAULT && res->fault_time < 0.0)
-                res->fault_time = t;
-            if (sta == EMTRAJ_STATE_FAULT && total->fault_time < 0.0)
-                total->fault_time = t;
+            out = emtraj_sim_rig_control(&rig, &r);
+            if (emtraj_ctrl_state(&rig.ctrl) == EMTRAJ_STATE_FAULT) {
+                if (res->fault_time < 0.0)
+                    res->fault_time = t;
+                if (total->fault_time < 0.0)
+                    total->fault_time = t;
+            }
             err = (double)r.pos - pos;
-            err_true = (double)r.pos - plant.theta;
-            account(res, &mine, err, err_true, out, ctrl.saturated);
-            account(total, &all, err, err_true, out, ctrl.saturated);
+            err_true = (double)r.pos - rig.plant.theta;
+            emtraj_sim_account(res, &mine, err, err_true, out, rig.ctrl.saturated);
+            emtraj_sim_account(total, &all, err, err_true, out, rig.ctrl.saturated);
             if (log)
-                fprintf(log, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.9g,%.9g,%.9g\n", t,
-                        (double)r.pos, (double)r.vel, (double)r.acc, pos, g ? (pos - pos_prev) / T : 0.0, v_meas,
-                        i_meas, v_meas * i_meas, (int)sta, out, plant.theta, plant.omega, plant.current);
+                emtraj_sim_rig_log(log, &rig, t, &r, pos, g ? (pos - pos_prev) / T : 0.0, out);
             pos_prev = pos;
             g++;
             if (k == n_ticks)
                 break;
-            metering = emtraj_ctrl_energy_window(&ctrl);
-            emtraj_plant_set_reference(&plant, out);
-            if (fabs(plant.voltage) > res->peak_voltage)
-                res->peak_voltage = fabs(plant.voltage);
-            if (fabs(plant.voltage) > total->peak_voltage)
-                total->peak_voltage = fabs(plant.voltage);
-            for (s = 0; s < cfg->substeps; s++) {
-                emtraj_plant_step(&plant);
-                emtraj_plant_measure(&plant, &v_meas, &i_meas);
-                if (metering)
-                    emtraj_energy_add(&meter, (emtraj_real)v_meas, (emtraj_real)i_meas, (emtraj_real)pp.dt);
-            }
+            applied = emtraj_sim_rig_advance(&rig, out, emtraj_ctrl_energy_window(&rig.ctrl), &meter);
+            if (fabs(applied) > res->peak_voltage)
+                res->peak_voltage = fabs(applied);
+            if (fabs(applied) > total->peak_voltage)
+                total->peak_voltage = fabs(applied);
         }
         res->e_regen = (double)emtraj_energy_regen(&meter);
         res->e_no_regen = (double)emtraj_energy_no_regen(&meter);
         res->time = (double)emtraj_energy_time(&meter);
-        res->e_true_regen = plant.e_true_regen - e0_regen;
-        res->e_true_no_regen = plant.e_true_no_regen - e0_no_regen;
-        res->final_state = emtraj_ctrl_state(&ctrl);
-        res->fault = emtraj_ctrl_fault(&ctrl);
-        finish(res, &mine);
+        res->e_true_regen = rig.plant.e_true_regen - e0_regen;
+        res->e_true_no_regen = rig.plant.e_true_no_regen - e0_no_regen;
+        res->final_state = emtraj_ctrl_state(&rig.ctrl);
+        res->fault = emtraj_ctrl_fault(&rig.ctrl);
+        emtraj_sim_finish(res, &mine);
         total->e_regen += res->e_regen;
         total->e_no_regen += res->e_no_regen;
         total->time += res->time;
     }
-    total->e_true_regen = plant.e_true_regen;
-    total->e_true_no_regen = plant.e_true_no_regen;
-    total->final_state = emtraj_ctrl_state(&ctrl);
-    total->fault = emtraj_ctrl_fault(&ctrl);
-    finish(total, &all);
+    total->e_true_regen = rig.plant.e_true_regen;
+    total->e_true_no_regen = rig.plant.e_true_no_regen;
+    total->final_state = emtraj_ctrl_state(&rig.ctrl);
+    total->fault = emtraj_ctrl_fault(&rig.ctrl);
+    emtraj_sim_finish(total, &all);
     return 0;
 }
 
