@@ -244,6 +244,13 @@ void emtraj_sim_cli_print_header(FILE *f, const char *first_columns)
                "fault_time\n", first_columns);
 }
 
+void emtraj_sim_cli_config_error(const emtraj_sim_config_t *cfg, int rc)
+{
+    fprintf(stderr, "emtraj_sim: error: invalid %s configuration (code %d)\n",
+            rc == -1 ? "controller" : (rc == -2 ? "plant" : "run"),
+            rc == -1 ? emtraj_ctrl_check_config(&cfg->ctrl) : rc);
+}
+
 void emtraj_sim_cli_print_row(FILE *f, const emtraj_sim_result_t *res)
 {
     fprintf(f, "%.12g,%.12g,%.12g,%.12g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%u,%s,%s,%.9g\n", res->e_regen,
@@ -283,9 +290,7 @@ int emtraj_sim_cli_main(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj_
             return 2;
         }
         if (rc != 0) {
-            fprintf(stderr, "emtraj_sim: error: invalid %s configuration (code %d)\n",
-                    rc == -1 ? "controller" : (rc == -2 ? "plant" : "run"),
-                    rc == -1 ? emtraj_ctrl_check_config(&cfg->ctrl) : rc);
+            emtraj_sim_cli_config_error(cfg, rc);
             return 2;
         }
         if (!o.quiet) {

@@ -63,6 +63,8 @@ int emtraj_sim_cli_main(int argc, char **argv, emtraj_sim_config_t *cfg, emtraj_
 /* The summary's header line (with the newline) and one run's row. */
 void emtraj_sim_cli_print_header(FILE *f, const char *first_columns);
 void emtraj_sim_cli_print_row(FILE *f, const emtraj_sim_result_t *res);
+/* The one line for a run that emtraj_sim_run (or the sequence runner) refused with code rc < 0. */
+void emtraj_sim_cli_config_error(const emtraj_sim_config_t *cfg, int rc);
 
 #ifdef __cplusplus
 }

@@ -213,9 +213,7 @@ int emtraj_sim_moves_main(emtraj_sim_config_t *cfg, const emtraj_sim_cli_opts_t 
             return 2;
         }
         if (rc != 0) {
-            fprintf(stderr, "emtraj_sim: error: invalid %s configuration (code %d)\n",
-                    rc == -1 ? "controller" : (rc == -2 ? "plant" : "run"),
-                    rc == -1 ? emtraj_ctrl_check_config(&cfg->ctrl) : rc);
+            emtraj_sim_cli_config_error(cfg, rc);
             return 2;
         }
         if (opts->quiet)
