@@ -27,3 +27,11 @@ def lab_axis():
 @pytest.fixture(params=["numerical_200ms.toml", "numerical_185ms.toml"])
 def numerical_axis(request):
     return load_axis(EXAMPLES / request.param)
+
+
+def cli(capsys, *args):
+    """emtraj's command line in this process: (exit status, stdout, stderr)."""
+    from emtraj.cli import main
+    rc = main([str(a) for a in args])
+    out = capsys.readouterr()
+    return rc, out.out, out.err

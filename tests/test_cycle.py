@@ -13,22 +13,15 @@ import re
 import numpy as np
 import pytest
 
-from emtraj.cli import main
 from emtraj.config import tomllib
 from emtraj.cycle import (allocate, cycle_from_dict, cycle_trajectory, hold_power, load_cycle, move_energies,
                           planned_cycle)
 from emtraj.duration import least_energy_duration
 
-from conftest import EXAMPLES
+from conftest import EXAMPLES, cli
 
 PICK = EXAMPLES / "pick_place_cycle.toml"
 HOIST = EXAMPLES / "hoist_cycle.toml"
-
-
-def cli(capsys, *args):
-    rc = main([str(a) for a in args])
-    out = capsys.readouterr()
-    return rc, out.out, out.err
 
 
 def brute_force(cycle, regenerative, n=36):

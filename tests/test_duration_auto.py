@@ -10,9 +10,10 @@ import math
 import numpy as np
 import pytest
 
-from emtraj.cli import main
 from emtraj.config import load_axis
 from emtraj.duration import DURATION_RTOL, is_unimodal
+
+from conftest import cli
 
 LAB = """[motor]
 inertia = 2.08e-6
@@ -38,12 +39,6 @@ def axis_file(tmp_path, regen=False, F=3.37e-7, C=7.03e-5, extra="", name="auto.
     path = tmp_path / name
     path.write_text(LAB.format(regen="true" if regen else "false", F=F, C=C, extra=extra))
     return path
-
-
-def cli(capsys, *args):
-    rc = main([str(a) for a in args])
-    out = capsys.readouterr()
-    return rc, out.out, out.err
 
 
 @pytest.mark.parametrize("regen", [True, False])

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from emtraj import duration
-from emtraj.cli import main
 from emtraj.errors import PlannerError
+
+from conftest import cli
 
 # The lab flywheel at 230 rad in 2.3 s (its own copy: the figures below depend on it).
 LAB_TEXT = """[motor]
@@ -35,12 +36,6 @@ def lab(tmp_path):
     path = tmp_path / "lab.toml"
     path.write_text(LAB_TEXT)
     return path
-
-
-def cli(capsys, *args):
-    rc = main([str(a) for a in args])
-    out = capsys.readouterr()
-    return rc, out.out, out.err
 
 
 def test_sweep_json_csv_and_plot(lab, tmp_path, capsys):
