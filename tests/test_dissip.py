@@ -188,7 +188,7 @@ BEYOND_THE_PAPER = {
     # randomcases.bench_problem(68): a stiff axis (lambda tf = 69) near t_min with the velocity
     # limit, lowering a load against friction (C - 2G > 0): up to vlim as fast as the limits
     # allow, cruise, -jlim to zero torque, coast, brake (was a fallback 3.4 % above the referee)
-    "ramp to vlim, cruise, ramp to zero torque (bench seed 68)": (
+    "ramp to vlim, cruise, ramp to zero torque (bench problem 68)": (
         Motor(5.2876180121038756e-06, 3.3840374440349465e-06, 0.0022969595410067896, 0.1453876496444575,
               0.13988248640944875, 0.00037596469809595003),
         Limits(255.55641609083125, 39873.148207468876, 2443512.4535917286),
@@ -214,7 +214,7 @@ BEYOND_THE_PAPER = {
     # randomcases.bench_problem(909): a hoist lowering whose free fall (316 rad/s^2) is too slow
     # for the move: the motor drives at alim first, then -jlim to zero torque, the free fall to
     # vlim, a generating cruise, the braking piece (was a regenerative fallback 264 % above)
-    "driven start, free fall to vlim (bench seed 909)": (
+    "driven start, free fall to vlim (bench problem 909)": (
         Motor(4.735078478638417e-05, 1.283322737960854e-07, 0.017597475199518594, 0.09174813590755246,
               0.7460850958138818, 0.01630208680068474),
         Limits(423.6069218600723, 1075.834736819701, 11890.629241024946),
@@ -223,7 +223,7 @@ BEYOND_THE_PAPER = {
         "driven-rise/brake"),
     # randomcases.bench_problem(1057): the same structure, found from the braking time of the
     # quickest stop from vlim (was a regenerative fallback 2.0 % above the referee)
-    "driven start, free fall to vlim (bench seed 1057)": (
+    "driven start, free fall to vlim (bench problem 1057)": (
         Motor(4.810039165195148e-07, 2.1327005686564907e-10, 5.9453239863066226e-05, 76.46200499252413,
               0.10968201126182556, 5.405097913216612e-05),
         Limits(267.6466365779469, 1762.4555009973133, 513212.371984483),
@@ -233,7 +233,7 @@ BEYOND_THE_PAPER = {
     # randomcases.bench_problem(798): a driven start whose way down to zero torque is an
     # optimal arc, not a -jlim ramp; then the free fall to vlim, the cruise, the braking piece
     # (was a regenerative fallback 5.3 % above the referee)
-    "driven start, an arc down to the free fall (bench seed 798)": (
+    "driven start, an arc down to the free fall (bench problem 798)": (
         Motor(1.2934478175502658e-07, 5.076244720275622e-11, 1.6771760837213062e-05, 10.445340392305152,
               0.007367497779861044, 9.710705490820757e-06),
         Limits(20.621712567853063, 334.20673346994846, 76614.13846301632),
@@ -244,7 +244,7 @@ BEYOND_THE_PAPER = {
     # arc cannot turn the jerk ramps' corners: the double-S's acceleration to a free cruise
     # speed, the cruise, -jlim to zero torque, the coast, the braking piece (was the braked
     # entry with no coast, 1.8 % above the referee)
-    "free cruise speed, a ramp to the coast (bench seed 671)": (
+    "free cruise speed, a ramp to the coast (bench problem 671)": (
         Motor(3.0115262195992117e-06, 8.222733057017373e-06, 0.013491263413323474, 0.13170348372581112,
               0.3090764950807061),
         Limits(math.inf, 11079.517219984677, 391115.35530095047),
@@ -256,7 +256,7 @@ BEYOND_THE_PAPER = {
     # 1e-4 tf on the zero-voltage bound (the shorted motor's time constant is 37 us).  The
     # cruise family's first guess starts its arc above lambda vlim (`CRUISE_ENTRY`) and its
     # second arc over 1/mu2 (was the "arc/short" member, 5.6 % above the referee)
-    "cruise, long coast, instant stop, vlim alone (bench seed 575)": (
+    "cruise, long coast, instant stop, vlim alone (bench problem 575)": (
         Motor(1.2671816196016757e-09, 2.592502564515874e-10, 0.0,
               68.46593106528996, 0.04842991955096136),
         Limits(184.2405483925046, math.inf, math.inf),
@@ -269,7 +269,7 @@ BEYOND_THE_PAPER = {
     # no coast, its first anchor, is not continued to the long coasts, so each coast length of
     # the starts anchors it (was the "arc/brake" member just touching vlim, 2.1 % above the
     # referee)
-    "cruise, step onto a long coast, no jerk limit (bench seed 1073)": (
+    "cruise, step onto a long coast, no jerk limit (bench problem 1073)": (
         Motor(3.320274886067805e-07, 3.795501835834603e-09, 9.490844124420302e-05,
               47.586502993627676, 0.027681263484813295, 3.376044000056508e-05),
         Limits(149.90961598771798, 454.227563308849, math.inf),
@@ -280,7 +280,7 @@ BEYOND_THE_PAPER = {
     # at the switch, so it leaves where its jerk is -jlim on a -jlim ramp to zero torque
     # (`jerk_limited_exit`), a coast over 38 % of the move, and a stop on +jlim alone (was the
     # "braked/brake" member with no coast, 3.9 % above the referee)
-    "jerk-limited exit onto the coast (bench seed 345)": (
+    "jerk-limited exit onto the coast (bench problem 345)": (
         Motor(3.854795387298882e-05, 2.57066347308618e-07, 0.01753964111501662, 0.015471669914951882,
               0.932776276651453),
         Limits(250.18167765795715, 535.7665605072374, 16725.770950334812),
@@ -291,7 +291,7 @@ BEYOND_THE_PAPER = {
     # needs a* > lambda (vlim - v*), and the regenerative start is below that, so the cruise
     # family's first guess is the start with a* = CRUISE_ENTRY lambda (vlim - v*)
     # (`_cruise_start`; was the "arc/brake" member just below vlim, 1.8 % above the referee)
-    "cruise from a jerk-limited start (bench seed 852)": (
+    "cruise from a jerk-limited start (bench problem 852)": (
         Motor(0.00013611339241504384, 2.3999810880659695e-05, 0.0, 0.015267812836820339,
               0.03043619882913473),
         Limits(22.92790183245622, math.inf, 20888.367291419272),
@@ -301,7 +301,7 @@ BEYOND_THE_PAPER = {
     # randomcases.bench_problem(1542): vlim and alim, no jerk limit: alim up to vlim, the
     # cruise, a step onto the coast, -alim (the step-cruise member's build had 0 x inf jerk
     # in its zero-length ramps, and never fitted: was "arc/brake", 1.3 % above the referee)
-    "alim to vlim, cruise, step onto the coast (bench seed 1542)": (
+    "alim to vlim, cruise, step onto the coast (bench problem 1542)": (
         Motor(0.0003695414495664385, 3.584718002576392e-05, 0.0, 0.028385720898801432,
               0.13301611565987548),
         Limits(421.6941671176639, 1093.712302350968, math.inf),
@@ -311,7 +311,7 @@ BEYOND_THE_PAPER = {
     # the cruise, a coast, the zero-voltage ride, and a second arc that reaches -alim.  Where
     # lambda T2 < 1e-3 the second arc's -alim is found on a Taylor form, which left it 5e-8
     # alim past the limit until polished on the exact arc (was "cruise/arc2", 0.54 % above)
-    "cruise, zero-voltage ride, second arc to -alim (bench seed 94)": (
+    "cruise, zero-voltage ride, second arc to -alim (bench problem 94)": (
         Motor(5.082301779091881e-08, 6.788365618452171e-12, 2.4019238146192882e-05, 30.046003046216978,
               0.008407453841849093),
         Limits(109.05098822240116, 9018.184419865971, 2515336.3294038414),
@@ -322,7 +322,7 @@ BEYOND_THE_PAPER = {
     # coast, and a stop of 5e-4 tf.  No family anchors at any coast length (the braking piece
     # after one takes far too much speed), so one of a given braking time anchors it
     # (`RESCUE_T_B`; was a fallback to the regenerative profile, 0.47 % above the referee)
-    "long arc anchored by its braking time (bench seed 1144)": (
+    "long arc anchored by its braking time (bench problem 1144)": (
         Motor(0.00022450153659165254, 1.003145800602357e-06, 0.0003759663804734671, 2.2683156011623233,
               0.45004725062478973),
         Limits(101.90928358366156, 212.4500393313473, 1280.8209788093275),
@@ -333,7 +333,7 @@ BEYOND_THE_PAPER = {
     # 0.01 tf, the braking piece over 0.38 tf.  The double-S's braking time (0.495 tf) is too
     # far for the root finder; the guess with the braking piece over the time left after the
     # ramp to zero torque is not (`_ramp_no_coast_guess`; was "braked/brake", 0.47 % above)
-    "ramp to zero torque well below a = 0 (bench seed 1576)": (
+    "ramp to zero torque well below a = 0 (bench problem 1576)": (
         Motor(0.01694553627993024, 0.10329655703458342, 0.0018014228047607697, 0.025892458749147654,
               0.2884647606768346),
         Limits(math.inf, math.inf, 154885.92495149278),
@@ -343,7 +343,7 @@ BEYOND_THE_PAPER = {
     # step to -alim, held (the torque still positive) until friction alone brakes at alim
     # (v_c = (I alim - C)/F = 1,128 rad/s), the coast, -alim.  The step straight onto the
     # coast broke alim there (was "arc/brake", 0.35 % above the referee)
-    "-alim held until the coast brakes within alim (bench seed 1825)": (
+    "-alim held until the coast brakes within alim (bench problem 1825)": (
         Motor(1.1052868538367426e-05, 1.1125282273847116e-05, 0.00018833173018336402, 0.05225295406742625,
               0.06946597811130349),
         Limits(math.inf, 1152.8509282469483, math.inf),
@@ -353,7 +353,7 @@ BEYOND_THE_PAPER = {
     # torque is zero already, so the cruise is a coast itself and no second arc can leave it
     # (the switch was refused, "no positive torque"); the cruise family had no member and the
     # arc family coasted just below vlim (was 0.25 % above the referee)
-    "cruise at zero torque, F = C = 0 (bench seed 1471)": (
+    "cruise at zero torque, F = C = 0 (bench problem 1471)": (
         Motor(0.010299666870978743, 0.0, 0.0, 0.021746604731626533, 0.15626066711405256),
         Limits(251.40631184122222, 39132.299329809306, 476252.4812157705),
         Move(52.75821861082278, -387.292716463521, 1.7970824459975587),
@@ -361,7 +361,7 @@ BEYOND_THE_PAPER = {
     # randomcases.bench_problem(1479): a hoist lowering with weak gravity (C - 2G < 0) and no
     # jerk limit: alim, a step onto the coast (which gains speed for free), -alim; the arc
     # would only add copper loss (was a double-S fallback 26 % above the referee)
-    "step onto the coast, no jerk limit (bench seed 1479)": (
+    "step onto the coast, no jerk limit (bench problem 1479)": (
         Motor(0.0002931095078180997, 1.66803413052775e-07, 0.028081817177666543, 0.015563805865160037,
               0.7332876747171828, 0.016841755763037213),
         Limits(595.7653832819055, 16813.86515293674, math.inf),
@@ -398,7 +398,7 @@ HOIST_LOWERING = {
         ["coast", "cruise", "short", "optimal"]),
     # randomcases.bench_problem(352): no jerk or acceleration limit (vlim inactive); was a
     # regenerative fallback 21 % above the referee
-    "no jerk or acceleration limit (bench seed 352)": (
+    "no jerk or acceleration limit (bench problem 352)": (
         Motor(6.431261197211952e-08, 3.874681269095525e-08, 1.0947886255444702e-05, 183.65780920501538,
               0.015906769373876188, 7.414933572997803e-06),
         Limits(57.79317861891639, math.inf, math.inf),
@@ -407,14 +407,14 @@ HOIST_LOWERING = {
     # bench_problem(1776): the free fall (13,800 rad/s^2) is faster than alim, so the motor
     # holds alim (braking the fall), then runs straight into the braking (no cruise), and the
     # stop leaves the bound before v0: the ride is an unknown.  Was a fallback 3.9 % above
-    "free fall faster than alim, no cruise (bench seed 1776)": (
+    "free fall faster than alim, no cruise (bench problem 1776)": (
         Motor(1.4047918522651018e-09, 4.016860688086467e-13, 2.4063437182314804e-05, 26.77194656033575,
               0.0017123947600930093, 2.1742188052544636e-05),
         Limits(math.inf, 4250.8957383046545, 366615.15271114704),
         Move(47.953371353020344, -72.22151755980751, 0.36863985893056717),
         ["jerk_up", "accel", "jerk_down", "decel", "short", "optimal", "decel", "jerk_up"]),
     # bench_problem(605): the same, with a plateau at -alim after the bound (was 1.9 % above)
-    "free fall faster than alim, a stop at -alim (bench seed 605)": (
+    "free fall faster than alim, a stop at -alim (bench problem 605)": (
         Motor(5.118102257549471e-09, 1.4387196065176359e-11, 0.00013123423799535225, 21.146913218147493,
               0.005099030667826683, 6.815820131248003e-05),
         Limits(math.inf, 204.39378362784237, 48655.72973389194),
@@ -422,7 +422,7 @@ HOIST_LOWERING = {
         ["jerk_up", "accel", "jerk_down", "decel", "jerk_up", "short", "optimal", "decel", "jerk_up"]),
     # bench_problem(1370): no jerk limit, the rise ends at vlim (which fixes its length), the
     # ride is an unknown (was a double-S fallback 6.3 % above)
-    "rise to vlim, no jerk limit (bench seed 1370)": (
+    "rise to vlim, no jerk limit (bench problem 1370)": (
         Motor(9.819170587183106e-09, 9.926949833696778e-12, 3.704194348227684e-05, 89.5978911433146,
               0.018075106537723682, 3.479500264889249e-05),
         Limits(42.752491139594035, 2909.9754362513595, math.inf),
@@ -438,7 +438,7 @@ def test_gravity_doing_the_work_rise_cruise_zero_voltage_stop(name):
     bound, the ride on it to the speed v0 at which the shorted motor holds the load, and the
     last stop (an optimal arc) that plugs: the only cost besides the start.  Seed 26 was a
     fallback 183 % above the referee, then the quickest stop 3.2 % above it; seed 100 was a
-    fallback 320 times the referee's energy, bench seed 352 (no jerk or acceleration limit) a
+    fallback 320 times the referee's energy, bench problem 352 (no jerk or acceleration limit) a
     fallback 21 % above it.  They now come out at or a little below the referee
     (0.03-0.04 %: its grid of 300 intervals is coarse against the ~10 ms stop that holds all
     the cost), and the energy is checked against dense sampling.  When the free fall is
@@ -456,7 +456,7 @@ def test_gravity_doing_the_work_rise_cruise_zero_voltage_stop(name):
     dense = np.trapezoid(np.maximum(m.power(d * s.vel, d * s.acc), 0.0), t)
     assert tr.energy(False) == pytest.approx(dense, rel=1e-6)
     # the saving on the baselines: large where the free fall does the work, a few per cent
-    # where the motor has to hold alim against it (bench seeds 1776, 605, 1370)
+    # where the motor has to hold alim against it (bench problems 1776, 605, 1370)
     held = "alim" in name or "vlim" in name
     if math.isfinite(limits.jerk) or math.isfinite(limits.acceleration):
         assert tr.energy(False) < (0.985 if held else 0.8) * plan_double_s(motor, limits, move).energy(False)

@@ -40,7 +40,7 @@
 
 /* One planning problem (cases.h fills a table of these). */
 typedef struct {
-    const char *name;           /* problem name (example file or bench seed) */
+    const char *name;           /* problem name (an example file, or bench problem N) */
     int profile;                /* EMTRAJ_PROFILE_* */
     emtraj_plan_motor_t motor;  /* SI, see emtraj_plan.h */
     emtraj_plan_limits_t limits;
