@@ -65,9 +65,58 @@ static const double SH3_SERIES[9] = {
 };
 #define SH3_SERIES_RADIUS 1.0 /* the series is used for |x| < 1 (dimensionless) */
 
+/* sinh and cosh as fdlibm computes them below |x| = 22 (the e_sinh.c and e_cosh.c of glibc and
+ * newlib: the same operations on the same expm1 and exp, hence the same bits as the libm's own
+ * sinh and cosh; firmware/tests checks this bit for bit), so that an arc's sinh x and cosh x
+ * share one expm1(|x|) where both use it (|x| < ln(2)/2), without the libm wrappers' checks.
+ * Elsewhere (|x| >= 22, inf, NaN) the libm's own. */
+#define SC_LIBM_FROM 22.0           /* fdlibm: sinh = cosh = e^|x|/2 from here */
+#define SC_COSH_BY_EXPM1 0x1.62e43p-2 /* fdlibm: cosh by expm1 below this (about ln(2)/2) */
+#define SC_SINH_TINY 0x1p-28        /* fdlibm: sinh x = x below this */
+#define SC_COSH_TINY 0x1p-55        /* fdlibm: cosh x = 1 below this */
+
+/* fdlibm's sinh x from t = expm1(|x|), |x| in [2^-28, 22). */
+static double sinh_from_expm1(double x, double t)
+{
+    const double h = x < 0.0 ? -0.5 : 0.5;
+    if (fabs(x) < 1.0)
+        return h * (2.0 * t - t * t / (t + 1.0));
+    return h * (t + t / (t + 1.0));
+}
+
+double ep_sinh(double x)
+{
+    const double ax = fabs(x);
+    if (!(ax < SC_LIBM_FROM))
+        return sinh(x);
+    if (ax < SC_SINH_TINY)
+        return x;
+    return sinh_from_expm1(x, expm1(ax));
+}
+
+void ep_sinh_cosh(double x, double *sh, double *ch)
+{
+    const double ax = fabs(x);
+    if (!(ax < SC_LIBM_FROM)) {
+        *sh = sinh(x);
+        *ch = cosh(x);
+    } else if (ax < SC_COSH_TINY) {
+        *sh = x;
+        *ch = 1.0;
+    } else if (ax < SC_COSH_BY_EXPM1) {
+        const double t = expm1(ax), w = 1.0 + t;
+        *ch = 1.0 + (t * t) / (w + w);
+        *sh = ax < SC_SINH_TINY ? x : sinh_from_expm1(x, t);
+    } else {
+        const double e = exp(ax);
+        *ch = 0.5 * e + 0.5 / e;
+        *sh = sinh_from_expm1(x, expm1(ax));
+    }
+}
+
 double ep_shc(double x)
 {
-    return x != 0.0 ? sinh(x) / x : 1.0;
+    return x != 0.0 ? ep_sinh(x) / x : 1.0;
 }
 
 double ep_chc(double x)
@@ -93,7 +142,7 @@ static double sh3_given_sinh(double x, double sinh_x)
 
 double ep_sh3(double x)
 {
-    return sh3_given_sinh(x, -SH3_SERIES_RADIUS < x && x < SH3_SERIES_RADIUS ? 0.0 : sinh(x));
+    return sh3_given_sinh(x, -SH3_SERIES_RADIUS < x && x < SH3_SERIES_RADIUS ? 0.0 : ep_sinh(x));
 }
 
 double ep_centre_scale(double k, double h)
@@ -107,8 +156,9 @@ void ep_basis(double k, double s, double E, double out[4])
     const double x = k * s;
     double ep, em, ch, sh, e;
     if (E == 0.0) { /* ep_shc, ep_chc and ep_sh3 with sinh x formed once */
-        const double sx = sinh(x);
-        out[0] = cosh(x);
+        double sx, cx;
+        ep_sinh_cosh(x, &sx, &cx);
+        out[0] = cx;
         out[1] = s * (x != 0.0 ? sx / x : 1.0);
         out[2] = s * s * ep_chc(x);
         out[3] = s * s * s * sh3_given_sinh(x, sx);
@@ -132,17 +182,17 @@ void ep_arc_state(const ep_arc_t *arc, double s, double out[4])
     double ch, S1, C2, S3;
     if (arc->scale == 0.0) { /* the plain basis inline, as Arc.state */
         const double x = arc->k * s, xh = 0.5 * x;
-        double sx = 0.0; /* sinh x, formed once for S1 and S3 */
+        double sx; /* sinh x, formed once for S1 and S3, with cosh x */
+        ep_sinh_cosh(x, &sx, &ch);
         if (xh != 0.0) {
-            const double h = sinh(xh) / xh;
-            sx = sinh(x);
+            const double h = ep_sinh(xh) / xh;
             S1 = s * (sx / x);
             C2 = s * s * (0.5 * h * h);
         } else {
+            sx = 0.0;
             S1 = s;
             C2 = s * s * 0.5;
         }
-        ch = cosh(x);
         S3 = s * s * s * sh3_given_sinh(x, sx);
     } else {
         double b[4];

@@ -37,6 +37,10 @@ typedef struct {
     double scale;    /* E, 0 for plain arcs */
 } ep_arc_t;
 
+/* sinh x, and sinh x with cosh x: the libm's values to the bit (fdlibm's operations on expm1 and
+ * exp), the pair sharing one expm1 where fdlibm uses it for both. */
+double ep_sinh(double x);
+void ep_sinh_cosh(double x, double *sh, double *ch);
 double ep_shc(double x); /* sinh(x)/x */
 double ep_chc(double x); /* (cosh x - 1)/x^2 */
 double ep_sh3(double x); /* (sinh x - x)/x^3 */
