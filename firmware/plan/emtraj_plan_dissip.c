@@ -103,7 +103,9 @@ static const double ROOT_FTOL[3] = {1e-13, 1e-13, 1e-15};
 /* The braked-entry families are solved when the regenerative optimum has a braked entry, or the
  * best "arc" member's start jerk is within this fraction of jlim (dimensionless). */
 #define BRAKED_ENTRY_JERK 0.9
-/* The cruise families are solved only when a member comes within this fraction of vlim. */
+/* The cruise families are solved only when the cheapest member so far comes within this
+ * fraction of vlim: an optimum further inside is not held by the limit (the ramps to vlim ride
+ * there by construction, and say nothing about it unless they are the cheapest). */
 #define CRUISE_MARGIN 1e-3
 /* The braking times (fractions of tf) of the anchors tried when no family anchors along sigma. */
 static const double RESCUE_T_B[3] = {1e-3, 1e-2, 0.1};
@@ -1668,10 +1670,11 @@ static void families(ep_dsolver_t *s, const ep_regen_sol_t *rg, double e_baselin
             && fabs(arc_j0) < BRAKED_ENTRY_JERK * jl)
             continue;
         if (p->prefix == EP_PREFIX_CRUISE && C->n > 0 && rg->cruise <= 0.0) {
-            double v_peak = C->c[0].v_peak;
+            size_t ib = 0; /* the cheapest member so far (the first of equals) */
             for (i = 1; i < C->n; ++i)
-                v_peak = py_max(v_peak, C->c[i].v_peak);
-            if (v_peak < (1.0 - CRUISE_MARGIN) * vl)
+                if (C->c[i].e < C->c[ib].e)
+                    ib = i;
+            if (C->c[ib].v_peak < (1.0 - CRUISE_MARGIN) * vl)
                 continue;
         }
         if (!unlimited) { /* without both limits the paper's braking piece is undefined */

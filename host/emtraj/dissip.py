@@ -112,7 +112,7 @@ Powell's cycle of line searches (2-D, `_descend_plane`) of the exact energy.  Th
 cheapest feasible member of all families wins.  Families are skipped when they cannot
 matter: "short" when the jerk is limited and the best "brake" member spends less than
 SHORT_GAIN_MIN of its energy braking (and "braked/short" when no "braked/brake" member fits), "cruise" when
-the best "arc" member stays CRUISE_MARGIN below vlim, and "braked" unless the
+the cheapest member so far stays CRUISE_MARGIN below vlim, and "braked" unless the
 regenerative optimum has a braked entry or the best "arc" member starts with a jerk
 near jlim (BRAKED_ENTRY_JERK).
 
@@ -937,8 +937,9 @@ SHORT_GAIN_MIN = 3e-3
 # when the best "arc" member's arc starts with a jerk this close to jlim (or none fits).
 BRAKED_ENTRY_JERK = 0.9
 
-# The cruise families are solved only when the best arc member comes this close to vlim:
-# an optimum further inside never touches the limit.
+# The cruise families are solved only when the cheapest member so far comes this close to
+# vlim: an optimum further inside is not held by the limit.  (The members that ride at vlim
+# by construction, the ramps to vlim, say nothing about that unless they are the cheapest.)
 CRUISE_MARGIN = 1e-3
 # When the arc cannot level off at vlim from the regenerative start, the cruise family's
 # first guess starts it at this many times lambda (vlim - v*), the least start acceleration
@@ -1074,8 +1075,8 @@ def _families(solver: DissipSolver, regen_sol, e_baseline=math.inf):
                 and abs(arc_j0) < BRAKED_ENTRY_JERK * lim.jerk):
             continue
         if name == "cruise" and out and regen_sol["cruise"] <= 0.0:
-            v_peak = max(_peak_velocity(solver, arcs) for _, arcs, _ in out)
-            if v_peak < (1.0 - CRUISE_MARGIN) * lim.velocity:
+            _, arcs_best, _ = min(out, key=lambda m: m[0])  # the cheapest so far (the first of equals)
+            if _peak_velocity(solver, arcs_best) < (1.0 - CRUISE_MARGIN) * lim.velocity:
                 continue
         best = None
         if not unlimited:  # without both limits the paper's braking piece is undefined
