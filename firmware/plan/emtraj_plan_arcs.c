@@ -177,9 +177,11 @@ void ep_basis(double k, double s, double E, double out[4])
     out[3] = (sh - x * e) / (k * k * k);
 }
 
-void ep_arc_state(const ep_arc_t *arc, double s, double out[4])
+/* Arc.state at s; with_position 0 leaves out[0] alone and skips S3, the only term of the
+ * basis that v, a and j do not read (the same bits in out[1..3] either way). */
+static void arc_state(const ep_arc_t *arc, double s, double out[4], int with_position)
 {
-    double ch, S1, C2, S3;
+    double ch, S1, C2, S3 = 0.0;
     if (arc->scale == 0.0) { /* the plain basis inline, as Arc.state */
         const double x = arc->k * s, xh = 0.5 * x;
         double sx; /* sinh x, formed once for S1 and S3, with cosh x */
@@ -193,7 +195,8 @@ void ep_arc_state(const ep_arc_t *arc, double s, double out[4])
             S1 = s;
             C2 = s * s * 0.5;
         }
-        S3 = s * s * s * sh3_given_sinh(x, sx);
+        if (with_position)
+            S3 = s * s * s * sh3_given_sinh(x, sx);
     } else {
         double b[4];
         ep_basis(arc->k, s, arc->scale, b);
@@ -202,10 +205,21 @@ void ep_arc_state(const ep_arc_t *arc, double s, double out[4])
         C2 = b[2];
         S3 = b[3];
     }
-    out[0] = arc->p + arc->v * s + arc->a * C2 + arc->j * S3;
+    if (with_position)
+        out[0] = arc->p + arc->v * s + arc->a * C2 + arc->j * S3;
     out[1] = arc->v + arc->a * S1 + arc->j * C2;
     out[2] = arc->a * ch + arc->j * S1;
     out[3] = arc->j * ch + arc->a * arc->k * arc->k * S1;
+}
+
+void ep_arc_state(const ep_arc_t *arc, double s, double out[4])
+{
+    arc_state(arc, s, out, 1);
+}
+
+void ep_arc_motion(const ep_arc_t *arc, double s, double out[4])
+{
+    arc_state(arc, s, out, 0);
 }
 
 void ep_arc_start_state(const ep_arc_t *arc, double out[4])

@@ -152,13 +152,29 @@ static void seg_end(const seglist_t *l, double p, double v, double a, double out
  * OverflowError: EP_INFEASIBLE.  Neither overflows below an argument of STATE_OVERFLOW_FROM,
  * so the libm call (a third of a state's cost) is made only above it. */
 #define STATE_OVERFLOW_FROM 709.0 /* dimensionless: exp and cosh overflow past 709.78, 710.48 */
-static int state_at(const ep_arc_t *arc, double s, double out[4])
+static int overflows_at(const ep_arc_t *arc, double s)
 {
     const double x = arc->k * s;
-    if (arc->scale == 0.0 ? fabs(x) > STATE_OVERFLOW_FROM && isinf(cosh(x))
-                          : fabs(x) - arc->scale > STATE_OVERFLOW_FROM && isinf(exp(fabs(x) - arc->scale)))
+    return arc->scale == 0.0 ? fabs(x) > STATE_OVERFLOW_FROM && isinf(cosh(x))
+                             : fabs(x) - arc->scale > STATE_OVERFLOW_FROM
+                                   && isinf(exp(fabs(x) - arc->scale));
+}
+
+static int state_at(const ep_arc_t *arc, double s, double out[4])
+{
+    if (overflows_at(arc, s))
         return EP_INFEASIBLE;
     ep_arc_state(arc, s, out);
+    return 0;
+}
+
+/* state_at's (v, a, j) alone (out[0] not written; ep_arc_motion), where the position is not
+ * read: the switch's torque and its Newton steps. */
+static int motion_at(const ep_arc_t *arc, double s, double out[4])
+{
+    if (overflows_at(arc, s))
+        return EP_INFEASIBLE;
+    ep_arc_motion(arc, s, out);
     return 0;
 }
 
@@ -324,7 +340,7 @@ static int switch_time(const ep_dsolver_t *s, const ep_arc_t *arc, double s0, do
     const double I = s->I, F = s->F, C = s->C, lam = s->lam;
     double st[4], roots[2], best = 0.0, sw, j = 0.0;
     int n, i, have = 0, it;
-    if (state_at(arc, s0, st))
+    if (motion_at(arc, s0, st))
         return EP_INFEASIBLE;
     if (ep_ds_torque(s, st[1], st[2]) <= 0.0)
         return EP_INFEASIBLE; /* no positive torque at the arc start (e.g. C' < 0) */
@@ -355,7 +371,7 @@ static int switch_time(const ep_dsolver_t *s, const ep_arc_t *arc, double s0, do
     sw = best;
     for (it = 0; it < DS_SWITCH_NEWTON; ++it) { /* Newton polish on the stable evaluation */
         double d, step;
-        if (state_at(arc, s0 + sw, st))
+        if (motion_at(arc, s0 + sw, st))
             return EP_INFEASIBLE;
         j = st[3];
         d = I * st[3] + F * st[2];
@@ -389,7 +405,7 @@ static int jerk_limited_exit(const ep_dsolver_t *s, const ep_arc_t *probe, doubl
     s_e = (L + log1p(sqrt(-expm1(-2.0 * L)))) / s->lam - s0;
     if (!(0.0 < s_e && s_e < tm))
         return DS_NONE;
-    if (state_at(probe, s0 + s_e, st))
+    if (motion_at(probe, s0 + s_e, st))
         return EP_INFEASIBLE;
     n = ep_real_quadratic_roots(-0.5 * s->F * s->jlim, s->F * st[2] - s->I * s->jlim,
                                 ep_ds_torque(s, st[1], st[2]), roots);

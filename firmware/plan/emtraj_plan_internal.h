@@ -54,6 +54,8 @@ double ep_centre_scale(double k, double h); /* arcs.centre_scale */
 void ep_basis(double k, double s, double E, double out[4]);
 /* (p, v, a, j) at local time s from the midpoint (Arc.state). */
 void ep_arc_state(const ep_arc_t *arc, double s, double out[4]);
+/* Its (v, a, j) alone, in out[1..3] (out[0] is not written): the same bits. */
+void ep_arc_motion(const ep_arc_t *arc, double s, double out[4]);
 void ep_arc_start_state(const ep_arc_t *arc, double out[4]);
 void ep_arc_end_state(const ep_arc_t *arc, double out[4]);
 /* The state s after the start of a decaying arc a' = -k a, exactly (arcs.decay_state). */

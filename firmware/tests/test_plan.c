@@ -1,7 +1,8 @@
 /*
  * test_plan.c - cmocka tests of the C planner's building blocks (firmware/plan): the arc
- * basis against its closed forms, the scaled basis, the quadratic roots, the chain and
- * mirror helpers, t_min and the double-S against hand values, every energy against an
+ * basis against its closed forms, its sinh and cosh against the libm's (bit for bit), the
+ * scaled basis, the quadratic roots, the chain and mirror helpers, t_min and the double-S
+ * against hand values, every energy against an
  * independent composite Simpson integral computed here (including a negative-power dip
  * narrower than the Python reference's sampling step), the checks catching broken
  * profiles, and the public entry point's refusals (input, feasibility, capacity, range).
@@ -121,6 +122,55 @@ static void test_basis_closed_forms(void **state)
     assert_close(ep_shc(0.0), 1.0, 0.0);
     assert_close(ep_chc(0.0), 0.5, 0.0);
     assert_rel(ep_sh3(0.999), (sinh(0.999) - 0.999) / (0.999 * 0.999 * 0.999), 1e-12);
+}
+
+/* ep_sinh and ep_sinh_cosh equal the libm's sinh and cosh bit for bit (they are fdlibm's own
+ * operations on expm1 and exp): at the branch edges of fdlibm (2^-55, 2^-28, ln(2)/2, 1, 22),
+ * on both sides of each, and on 200,000 arguments log-uniform over 1e-20..30 and uniform over
+ * 0..23, both signs; and at 0, -0, inf, -inf and 700. */
+static int same_bits(double a, double b)
+{
+    return memcmp(&a, &b, sizeof a) == 0;
+}
+
+static void check_sinh_cosh(double x)
+{
+    double sh, ch;
+    ep_sinh_cosh(x, &sh, &ch);
+    if (!same_bits(sh, sinh(x)) || !same_bits(ch, cosh(x)) || !same_bits(ep_sinh(x), sinh(x))) {
+        print_error("x = %a: sinh %a / %a, cosh %a / %a\n", x, sh, sinh(x), ch, cosh(x));
+        fail();
+    }
+}
+
+static void test_sinh_cosh_equal_libm(void **state)
+{
+    static const double edges[] = {0x1p-55, 0x1p-28, 0x1.62e43p-2, 1.0, 22.0, 1e-300};
+    uint64_t r = 88172645463325252u; /* xorshift64 */
+    size_t i;
+    (void)state;
+    check_sinh_cosh(0.0);
+    check_sinh_cosh(-0.0);
+    check_sinh_cosh(INFINITY);
+    check_sinh_cosh(-INFINITY);
+    check_sinh_cosh(700.0);
+    for (i = 0; i < sizeof edges / sizeof edges[0]; ++i) {
+        const double e = edges[i];
+        check_sinh_cosh(e);
+        check_sinh_cosh(-e);
+        check_sinh_cosh(nextafter(e, 0.0));
+        check_sinh_cosh(-nextafter(e, 0.0));
+        check_sinh_cosh(nextafter(e, INFINITY));
+    }
+    for (i = 0; i < 200000; ++i) {
+        double u, x;
+        r ^= r << 13;
+        r ^= r >> 7;
+        r ^= r << 17;
+        u = (double)(r >> 11) / 9007199254740992.0; /* [0, 1) */
+        x = i % 2 ? exp(log(1e-20) + u * (log(30.0) - log(1e-20))) : 23.0 * u;
+        check_sinh_cosh(r & 1u ? -x : x);
+    }
 }
 
 static void test_scaled_basis(void **state)
@@ -797,6 +847,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_basis_closed_forms),
+        cmocka_unit_test(test_sinh_cosh_equal_libm),
         cmocka_unit_test(test_scaled_basis),
         cmocka_unit_test(test_arc_state_and_span),
         cmocka_unit_test(test_interior_extrema),
