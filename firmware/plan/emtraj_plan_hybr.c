@@ -419,8 +419,17 @@ double ep_hybr_fd_step(double xj)
     return h == 0.0 ? h_rel : h;
 }
 
-int ep_hybr(ep_fnn f, void *ctx, int n, double *x, double xtol, int maxfev, const double *ftol,
-            double *fx)
+/* GCC and Clang: inline everything the hybrid method calls into each of its copies, so that
+ * a copy for n = 2 or 3 has every loop over n unrolled (the same operations in the same
+ * order: the same bits); other compilers build the one general copy. */
+#if defined(__GNUC__)
+#define HY_FLATTEN __attribute__((flatten))
+#else
+#define HY_FLATTEN
+#endif
+
+static HY_FLATTEN int hybr_n(ep_fnn f, void *ctx, const int n, double *x, double xtol, int maxfev,
+                             const double *ftol, double *fx)
 {
     hy_eval_t ev;
     double fvec[HY_NMAX], fnew[HY_NMAX], xt[HY_NMAX], p[HY_NMAX], tmp[HY_NMAX];
@@ -592,6 +601,30 @@ done:
         for (i = 0; i < n; ++i)
             fx[i] = fvec[i];
     return status;
+}
+
+/* ep_hybr: a copy of the method for each system size of the planner's members (n = 2, 3; the
+ * constant n lets the compiler unroll the linear algebra), the general one for n = 1. */
+static HY_FLATTEN int hybr_2(ep_fnn f, void *ctx, double *x, double xtol, int maxfev,
+                             const double *ftol, double *fx)
+{
+    return hybr_n(f, ctx, 2, x, xtol, maxfev, ftol, fx);
+}
+
+static HY_FLATTEN int hybr_3(ep_fnn f, void *ctx, double *x, double xtol, int maxfev,
+                             const double *ftol, double *fx)
+{
+    return hybr_n(f, ctx, 3, x, xtol, maxfev, ftol, fx);
+}
+
+int ep_hybr(ep_fnn f, void *ctx, int n, double *x, double xtol, int maxfev, const double *ftol,
+            double *fx)
+{
+    if (n == 2)
+        return hybr_2(f, ctx, x, xtol, maxfev, ftol, fx);
+    if (n == 3)
+        return hybr_3(f, ctx, x, xtol, maxfev, ftol, fx);
+    return hybr_n(f, ctx, n, x, xtol, maxfev, ftol, fx);
 }
 
 /* ---- Powell's direction-set method with bounds ------------------------------------------ */
