@@ -26,6 +26,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "emtraj_plan_basis.h"
 #include "emtraj_plan_dissip.h"
 
 /* ---- constants (dissip.py) ---------------------------------------------------------------- */
@@ -145,7 +146,7 @@ static void seg_dmin(const seglist_t *l, dmin_t *d)
 
 static void seg_end(const seglist_t *l, double p, double v, double a, double out[3])
 {
-    ep_chain_end(l->s, l->n, p, v, a, out);
+    basis_chain_end(l->s, l->n, p, v, a, out);
 }
 
 /* Arc.state where Python's math.cosh / math.sinh (plain) or math.exp (scaled) would raise
@@ -164,17 +165,17 @@ static int state_at(const ep_arc_t *arc, double s, double out[4])
 {
     if (overflows_at(arc, s))
         return EP_INFEASIBLE;
-    ep_arc_state(arc, s, out);
+    basis_arc_state(arc, s, out, 1);
     return 0;
 }
 
-/* state_at's (v, a, j) alone (out[0] not written; ep_arc_motion), where the position is not
+/* state_at's (v, a, j) alone (out[0] not written, as ep_arc_motion), where the position is not
  * read: the switch's torque and its Newton steps. */
 static int motion_at(const ep_arc_t *arc, double s, double out[4])
 {
     if (overflows_at(arc, s))
         return EP_INFEASIBLE;
-    ep_arc_motion(arc, s, out);
+    basis_arc_state(arc, s, out, 0);
     return 0;
 }
 
@@ -189,7 +190,7 @@ static int state_after(double k, double p, double v, double a, double j, double 
 static double fn_basis(const ep_dsolver_t *s, double x, double E, int which)
 {
     double b[4];
-    ep_basis(s->lam, x, E, b);
+    basis_form(s->lam, x, E, b);
     return b[which];
 }
 
@@ -471,7 +472,7 @@ static int arc_to_switch(const ep_dsolver_t *s, ep_arcs_t *arcs, double t, const
     }
     if (sigma > 0.0) {
         push_from_start(arcs, EMTRAJ_PLAN_ARC_COAST, t, sigma, s->mu, p, v, a, -s->mu * a);
-        ep_decay_state(s->mu, p, v, a, sigma, st);
+        basis_decay_state(s->mu, p, v, a, sigma, st);
         p = st[0];
         v = st[1];
         a = st[2];
@@ -510,7 +511,7 @@ static int arc_centre(const ep_dsolver_t *s, double ts, double c, seglist_t *seg
     if (c <= 0.0 || avp[0] <= 0.0)
         return EP_INFEASIBLE; /* the arc does not bring the acceleration down to zero */
     E = ep_centre_scale(s->lam, c);
-    ep_basis(s->lam, c, E, b);
+    basis_form(s->lam, c, E, b);
     if (b[1] == 0.0)
         return EP_INFEASIBLE; /* ZeroDivisionError */
     centre_after(avp[2], avp[1], -avp[0] / b[1], c, E, b, centre);
@@ -559,7 +560,7 @@ static void braked_entry(const ep_dsolver_t *s, double c, double *a_e, double *j
     const double lc = s->lam * c;
     *E = ep_centre_scale(s->lam, c);
     *a_e = lc > 0.0 ? s->jlim * tanh(lc) / s->lam : s->jlim * c;
-    ep_basis(s->lam, c, *E, b);
+    basis_form(s->lam, c, *E, b);
     *jc = -s->jlim / b[0];
 }
 
@@ -626,7 +627,7 @@ static int prefix_cruise(const ep_dsolver_t *s, const double x[2], int length_ki
         h = 2.0 * (vl - v) / a;
     }
     E = ep_centre_scale(lam, h);
-    ep_basis(lam, h, E, b);
+    basis_form(lam, h, E, b);
     if (b[1] == 0.0)
         return EP_INFEASIBLE; /* ZeroDivisionError */
     jm = -a / b[1];
@@ -666,7 +667,7 @@ static int prefix_cruise(const ep_dsolver_t *s, const double x[2], int length_ki
             return EP_INFEASIBLE; /* the coast would start before the cruise ends */
         if (sigma > 0.0)
             push_from_start(arcs, EMTRAJ_PLAN_ARC_COAST, t, sigma, s->mu, p2, vl, a2, -s->mu * a2);
-        ep_decay_state(s->mu, p2, vl, a2, sigma, st);
+        basis_decay_state(s->mu, p2, vl, a2, sigma, st);
         out->t = t + sigma;
         out->p = st[0];
         out->v = st[1];
@@ -688,7 +689,7 @@ static int prefix_cruise(const ep_dsolver_t *s, const double x[2], int length_ki
     return 0;
 }
 
-int ep_ds_prefix(const ep_dsolver_t *s, int prefix, const double x[2], int length_kind,
+EP_FLATTEN int ep_ds_prefix(const ep_dsolver_t *s, int prefix, const double x[2], int length_kind,
                  double length, ep_arcs_t *arcs, ep_ds_state_t *out)
 {
     switch (prefix) {
@@ -918,7 +919,7 @@ static int suffix_short(const ep_dsolver_t *s, double t, double p, double v, dou
     if (sigma2 > 0.0) {
         double st[4];
         push_from_start(arcs, EMTRAJ_PLAN_ARC_SHORT, t, sigma2, s->mu2, p, v, a, -s->mu2 * a);
-        ep_decay_state(s->mu2, p, v, a, sigma2, st);
+        basis_decay_state(s->mu2, p, v, a, sigma2, st);
         p = st[0];
         v = st[1];
         a = st[2];
@@ -928,7 +929,7 @@ static int suffix_short(const ep_dsolver_t *s, double t, double p, double v, dou
     return second_arc_to_stop(s, t, p, v, a, ref, T2, arcs, res, nres, dm);
 }
 
-int ep_ds_suffix(const ep_dsolver_t *s, int suffix, ep_ds_state_t *st, const double *y,
+EP_FLATTEN int ep_ds_suffix(const ep_dsolver_t *s, int suffix, ep_ds_state_t *st, const double *y,
                  double sigma2, ep_arcs_t *arcs, double res[3], int *nres)
 {
     dmin_t dm;
@@ -971,7 +972,7 @@ static int driving(const ep_dsolver_t *s, const ep_arc_t *arc)
     }
     tol = DS_DRIVING_REL * (I * fabs(arc->a) + F * fabs(arc->v) + fabs(s->C)) + DS_DRIVING_FLOOR;
     for (i = 0; i < n; ++i) {
-        ep_arc_state(arc, pts[i], st);
+        basis_arc_state(arc, pts[i], st, 1);
         if (ep_ds_torque(s, st[1], st[2]) < -tol || st[1] < -DS_DRIVING_REL * fabs(arc->v))
             return 0;
     }
@@ -1125,7 +1126,7 @@ static int ramp_coast_brake(const ep_dsolver_t *s, seglist_t *segs, double v, do
         push_from_start(arcs, EMTRAJ_PLAN_ARC_COAST, t, sigma, s->mu, e[0], e[1], e[2],
                         -s->mu * e[2]);
     }
-    ep_decay_state(s->mu, e[0], e[1], e[2], sigma, st);
+    basis_decay_state(s->mu, e[0], e[1], e[2], sigma, st);
     seg_dmin(segs, &dm);
     if (suffix_brake(s, t + sigma, st[0], st[1], st[2], arcs, res, nres, &dm))
         return EP_INFEASIBLE;
@@ -1191,7 +1192,7 @@ static void fall_and_level(const ep_dsolver_t *s, double t, double p, double v, 
     seglist_t down;
     if (arcs && sigma > 0.0)
         push_from_start(arcs, EMTRAJ_PLAN_ARC_COAST, t, sigma, s->mu, p, v, a, -s->mu * a);
-    ep_decay_state(s->mu, p, v, a, sigma, st);
+    basis_decay_state(s->mu, p, v, a, sigma, st);
     t += sigma;
     down.n = 0;
     if (isfinite(jl))
@@ -1295,7 +1296,7 @@ static double short_of_vlim(double sigma, void *ctx)
     const fall_ctx_t *c = (const fall_ctx_t *)ctx;
     const ep_dsolver_t *s = c->s;
     double st[4];
-    ep_decay_state(s->mu, c->p, c->v, c->a, sigma, st);
+    basis_decay_state(s->mu, c->p, c->v, c->a, sigma, st);
     return st[1] + (isfinite(s->jlim) ? 0.5 * st[2] * st[2] / s->jlim : 0.0) - s->vlim;
 }
 

@@ -419,16 +419,9 @@ double ep_hybr_fd_step(double xj)
     return h == 0.0 ? h_rel : h;
 }
 
-/* GCC and Clang: inline everything the hybrid method calls into each of its copies, so that
- * a copy for n = 2 or 3 has every loop over n unrolled (the same operations in the same
- * order: the same bits); other compilers build the one general copy. */
-#if defined(__GNUC__)
-#define HY_FLATTEN __attribute__((flatten))
-#else
-#define HY_FLATTEN
-#endif
-
-static HY_FLATTEN int hybr_n(ep_fnn f, void *ctx, const int n, double *x, double xtol, int maxfev,
+/* Everything the hybrid method calls is inlined into each of its copies (EP_FLATTEN), so that
+ * a copy for n = 2 or 3 has every loop over n unrolled. */
+static EP_FLATTEN int hybr_n(ep_fnn f, void *ctx, const int n, double *x, double xtol, int maxfev,
                              const double *ftol, double *fx)
 {
     hy_eval_t ev;
@@ -605,13 +598,13 @@ done:
 
 /* ep_hybr: a copy of the method for each system size of the planner's members (n = 2, 3; the
  * constant n lets the compiler unroll the linear algebra), the general one for n = 1. */
-static HY_FLATTEN int hybr_2(ep_fnn f, void *ctx, double *x, double xtol, int maxfev,
+static EP_FLATTEN int hybr_2(ep_fnn f, void *ctx, double *x, double xtol, int maxfev,
                              const double *ftol, double *fx)
 {
     return hybr_n(f, ctx, 2, x, xtol, maxfev, ftol, fx);
 }
 
-static HY_FLATTEN int hybr_3(ep_fnn f, void *ctx, double *x, double xtol, int maxfev,
+static EP_FLATTEN int hybr_3(ep_fnn f, void *ctx, double *x, double xtol, int maxfev,
                              const double *ftol, double *fx)
 {
     return hybr_n(f, ctx, 3, x, xtol, maxfev, ftol, fx);

@@ -13,6 +13,15 @@
 
 #include "emtraj_plan.h"
 
+/* GCC and Clang: a function marked EP_FLATTEN has every call it makes to a function whose
+ * body the compiler sees inlined into it (the same operations in the same order: the same
+ * bits, only fewer calls and, for a constant size, unrolled loops); elsewhere nothing. */
+#if defined(__GNUC__)
+#define EP_FLATTEN __attribute__((flatten))
+#else
+#define EP_FLATTEN
+#endif
+
 /* ---- model (emtraj.model) --------------------------------------------------------------- */
 
 /* The coefficients of Eq. 5: P = R a^2 + Q v^2 + alpha v a + beta v + gamma a + delta. */
