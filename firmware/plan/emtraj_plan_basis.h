@@ -35,7 +35,7 @@ static const double SH3_SERIES[9] = {
 /* fdlibm's sinh x from t = expm1(|x|), |x| in [2^-28, 22). */
 static inline double sinh_from_expm1(double x, double t)
 {
-    const double h = x < 0.0 ? -0.5 : 0.5;
+    const double h = copysign(0.5, x); /* x != 0 here */
     if (fabs(x) < 1.0)
         return h * (2.0 * t - t * t / (t + 1.0));
     return h * (t + t / (t + 1.0));
