@@ -421,7 +421,7 @@ double ep_hybr_fd_step(double xj)
 
 /* Everything the hybrid method calls is inlined into each of its copies (EP_FLATTEN), so that
  * a copy for n = 2 or 3 has every loop over n unrolled. */
-static EP_FLATTEN int hybr_n(ep_fnn f, void *ctx, const int n, double *x, double xtol, int maxfev,
+static int hybr_n(ep_fnn f, void *ctx, const int n, double *x, double xtol, int maxfev,
                              const double *ftol, double *fx)
 {
     hy_eval_t ev;
