@@ -41,8 +41,8 @@ SAN = -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
 ARM_FLAGS = -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -O2 $(WARN) $(FP) \
             -ffunction-sections -fdata-sections
 LIB ?= $(BUILD)/libemtraj_plan.so
-# The geometry's test library leaves out the search and the public entry point, so that it
-# builds while those are being written.
+# The geometry's test library leaves out the public entry points (emtraj_plan.c and the
+# dissipative planner's emtraj_plan_dissip.c): everything below them links on its own.
 PIECES_LIB = $(BUILD)/libdissip_pieces_test.so
 PIECES_SRC = $(filter-out emtraj_plan.c emtraj_plan_dissip.c,$(SRC)) ../tests/dissip_pieces_ctypes.c
 HYBR_LIB = $(BUILD)/libhybr_test.so

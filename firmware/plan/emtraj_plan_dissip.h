@@ -1,19 +1,18 @@
 /*
  * emtraj_plan_dissip.h - the dissipative planner's building blocks (internal to firmware/plan).
  *
- * The C twin of host/emtraj/dissip.py, in three layers, each in its own file:
+ * The C twin of host/emtraj/planners/dissipative's geometry and numerics:
  *
  *   emtraj_plan_hybr.c           the root finder and minimiser of the members (Powell's hybrid
  *                                method for the member unknowns, Powell's bounded direction-set
  *                                search; Brent's are in emtraj_plan_num.c);
  *   emtraj_plan_dissip_pieces.c  the geometry: DissipSolver's start, switch time, prefixes,
- *                                suffixes, energy and checks, and the builders of the members
- *                                outside the families (ramp, ramp-cruise, rise, driven rise,
- *                                rise/short): given the unknowns and the free lengths, a member's
- *                                arcs and its end-condition residuals;
- *   emtraj_plan_dissip.c         the search: continuation over solved members, Eq. 48's bounded
- *                                minimisation and the two-length descent, the families and the
- *                                isolated members, plan_dissipative and the fallback.
+ *                                suffixes, energy and checks (the builders of the members outside
+ *                                the families are in emtraj_plan_dissip_ramps.c and _hoist.c):
+ *                                given the unknowns and the free lengths, a member's arcs and its
+ *                                end-condition residuals;
+ *   emtraj_plan_dissip.c         the entry, ep_plan_dissipative; the search behind it is split
+ *                                as the Python package is (emtraj_plan_dissip_search.h).
  *
  * Conventions.  Everything is in the move frame.  A Python `_Infeasible` (or a numeric error:
  * math domain, overflow, division by zero) is a nonzero return (EP_INFEASIBLE) and, where the
@@ -140,7 +139,7 @@ double ep_ds_peak_velocity(const ep_dsolver_t *s, const ep_arc_t *arcs, size_t n
 double ep_ds_braking_cost(const ep_dsolver_t *s, const ep_arc_t *arcs, size_t n);
 double ep_ds_coast_start(const ep_arc_t *arcs, size_t n);
 
-/* ---- members outside the families ------------------------------------------------------------ */
+/* ---- the builders of the members outside the families (_ramps.c, _hoist.c) ------------------- */
 
 /* build(z, arcs) of a member with unknowns z: residuals (v, p[, t]) at tf and the shortest
  * piece; nonzero when infeasible.  ctx is the builder's own parameters. */
@@ -192,12 +191,12 @@ typedef void (*ep_fnn)(const double *x, double *fx, void *ctx);
  * method "hybr" runs it: dogleg steps in a trust region, a forward-difference Jacobian, rank-1
  * Broyden updates, the step test xtol), from x (overwritten by the last iterate).  ftol (or
  * NULL): stop as soon as an evaluated point has |f_i| <= ftol[i] for every i, and return it
- * (dissip._hybr's early exit).  maxfev: hybrd's budget (checked after each step, so a
+ * (search.hybr's early exit).  maxfev: hybrd's budget (checked after each step, so a
  * Jacobian may pass it by up to n).  Returns 0 on convergence (xtol or ftol), 1 when maxfev
  * is reached, 2 when the iteration makes no progress, 3 when f(x0) is not finite, -1 on bad
  * arguments (n outside 1..3, maxfev < 1, xtol < 0 or NaN); x is the best point (the one
  * that met ftol), fx (or NULL) gets its residuals.  Convergence says nothing about the
- * residuals' size: the caller checks them (dissip._hybr's 1e-10). */
+ * residuals' size: the caller checks them (search.hybr's 1e-10). */
 int ep_hybr(ep_fnn f, void *ctx, int n, double *x, double xtol, int maxfev, const double *ftol,
             double *fx);
 
@@ -217,7 +216,7 @@ typedef double (*ep_fnv)(const double *x, void *ctx);
 double ep_powell(ep_fnv f, void *ctx, int n, double *x, const double *lo, const double *hi,
                  double xtol, double ftol, int maxfev);
 
-/* ---- the search (emtraj_plan_dissip.c) ------------------------------------------------------ */
+/* ---- the planner (emtraj_plan_dissip.c) ----------------------------------------------------- */
 
 /* The search's scratch, bytes: the member being built, the continuation table of solved
  * members, the anchors, a line descent's memo, the candidates and the member with one free
@@ -228,7 +227,7 @@ typedef union {
     double align_;
 } ep_dissip_workspace_t;
 
-/* The dissipative planner (dissip.plan_dissipative) for a move-frame motor, D > 0, given the
+/* The dissipative planner (plan_dissipative) for a move-frame motor, D > 0, given the
  * regenerative plan of the same move (its solution, and its energy without regeneration, the
  * baseline to beat), with the scratch ws (uninitialised; nothing is kept in it between calls).
  * Writes the winning member's arcs (move frame, unsplit) to out, its family to out->family,

@@ -1,10 +1,11 @@
 /*
  * emtraj_plan_dissip_pieces.c - the dissipative planner's geometry: the C twin of
- * host/emtraj/dissip.py's DissipSolver (start, switch time, prefixes, suffixes, energy and
- * checks) and of the builders of the members outside the families (ramp, ramp-cruise, rise,
- * driven rise, driven arc rise, rise/short).  Given the unknowns and the free lengths, each
- * function writes a member's arcs (into an ep_arcs_t sink, or none) and its end-condition
- * residuals; the root solves and the search over the free lengths are emtraj_plan_dissip.c's.
+ * host/emtraj/planners/dissipative/pieces.py's DissipSolver (start, switch time, prefixes,
+ * suffixes, energy and checks) and down_to_zero_torque.  Given the unknowns and the free
+ * lengths, each function writes a member's arcs (into an ep_arcs_t sink, or none) and its
+ * end-condition residuals; the builders of the members outside the families are
+ * emtraj_plan_dissip_ramps.c's and emtraj_plan_dissip_hoist.c's, the root solves and the search
+ * over the free lengths the other files of emtraj_plan_dissip_search.h's list.
  *
  * The formulas, their order of operations and the constants are the Python reference's, so
  * that both land on the same members to rounding.  Where Python raises (its _Infeasible, or a
@@ -13,7 +14,7 @@
  * both).  Python's min(a, b) and max(a, b) keep a unless b is strictly smaller (larger):
  * py_min / py_max, not fmin / fmax, so that a NaN travels the same way.
  *
- * The structures (paper section 4; the derivations are in dissip.py's module text and
+ * The structures (paper section 4; the derivations are in the Python package's module texts and
  * docs/method.md):
  *   switch time t_m (Eqs. 37-40): on the optimal arc a = P z + M/z, z = e^{lambda s}, the
  *     torque times z is the quadratic alpha1 z^2 + alpha2 z + alpha3; its first root after
@@ -26,10 +27,9 @@
 #include <math.h>
 #include <string.h>
 
-#include "emtraj_plan_basis.h"
-#include "emtraj_plan_dissip.h"
+#include "emtraj_plan_dissip_pieces.h"
 
-/* ---- constants (dissip.py) ---------------------------------------------------------------- */
+/* ---- constants (planners/dissipative/pieces.py) -------------------------------------------- */
 
 /* Below lambda s_max = DS_TAYLOR_KS (dimensionless) the torque along the arc is taken as its
  * quadratic Taylor form about the arc start (switch_time), and the second arc's -alim hit as
@@ -68,86 +68,9 @@
 #define DS_CRUISE_ENTRY 1.25
 #define DS_CRUISE_STEP 1e-3
 #define DS_CRUISE_XTOL 1e-9
-/* brentq's tolerances: scipy's default rtol (4 eps) and maxiter, and the tighter ones of the
- * free fall to vlim (xtol 1e-15 tf, rtol 8.9e-16). */
-#define DS_BRENT_RTOL_DEFAULT 8.881784197001252e-16
-#define DS_BRENT_MAXITER 100
-#define DS_FALL_XTOL 1e-15
-#define DS_FALL_RTOL 8.9e-16
-/* _ramp_no_coast_guess: the braking piece over this fraction of the time left
- * (dimensionless). */
-#define DS_NO_COAST_T_B 0.95
 
 /* Status of switch_time / jerk_limited_exit when there is no point (Python's None). */
 #define DS_NONE 2
-
-/* ---- small helpers ---------------------------------------------------------------------- */
-
-static double py_min(double a, double b)
-{
-    return b < a ? b : a;
-}
-
-static double py_max(double a, double b)
-{
-    return b > a ? b : a;
-}
-
-/* Python's min over a list built piece by piece. */
-typedef struct {
-    double m;
-    int have;
-} dmin_t;
-
-static void dm_add(dmin_t *d, double x)
-{
-    if (!d->have) {
-        d->m = x;
-        d->have = 1;
-    } else if (x < d->m) {
-        d->m = x;
-    }
-}
-
-/* Constant-jerk segment lists (at most 8 pieces: a start, an acceleration, a cruise, a ramp
- * down and a hold). */
-#define DS_MAX_SEGS 8
-typedef struct {
-    ep_seg_t s[DS_MAX_SEGS];
-    size_t n;
-} seglist_t;
-
-static void seg_add(seglist_t *l, int kind, double duration, double jerk, double a_jump)
-{
-    if (l->n < DS_MAX_SEGS) {
-        l->s[l->n].kind = kind;
-        l->s[l->n].duration = duration;
-        l->s[l->n].jerk = jerk;
-        l->s[l->n].a_jump = a_jump;
-        l->n++;
-    }
-}
-
-static double seg_sum(const seglist_t *l)
-{
-    double t = 0.0;
-    size_t i;
-    for (i = 0; i < l->n; ++i)
-        t += l->s[i].duration;
-    return t;
-}
-
-static void seg_dmin(const seglist_t *l, dmin_t *d)
-{
-    size_t i;
-    for (i = 0; i < l->n; ++i)
-        dm_add(d, l->s[i].duration);
-}
-
-static void seg_end(const seglist_t *l, double p, double v, double a, double out[3])
-{
-    basis_chain_end(l->s, l->n, p, v, a, out);
-}
 
 /* Arc.state where Python's math.cosh / math.sinh (plain) or math.exp (scaled) would raise
  * OverflowError: EP_INFEASIBLE.  Neither overflows below an argument of STATE_OVERFLOW_FROM,
@@ -235,21 +158,6 @@ void ep_arcs_span(ep_arcs_t *sink, const ep_arc_t *probe, int kind, double t0, d
     } else {
         sink->n += need;
     }
-}
-
-static void push_from_start(ep_arcs_t *sink, int kind, double t0, double duration, double k,
-                            double p, double v, double a, double j)
-{
-    if (sink) {
-        const ep_arc_t arc = ep_arc_from_start(kind, t0, duration, k, p, v, a, j);
-        ep_arcs_push(sink, &arc);
-    }
-}
-
-static void chain_into(ep_arcs_t *sink, const seglist_t *l, double t0, double p, double v,
-                       double a)
-{
-    ep_arcs_chain(sink, l->s, l->n, t0, p, v, a);
 }
 
 /* ---- the solver ------------------------------------------------------------------------------ */
@@ -1060,8 +968,8 @@ double ep_ds_coast_start(const ep_arc_t *arcs, size_t n)
 /* ---- members outside the families ---------------------------------------------------------- */
 
 /* _down_to_zero_torque: segs extended; e = (p, v, a) at zero torque. */
-static int down_to_zero_torque(const ep_dsolver_t *s, seglist_t *segs, double v, double a,
-                               double e[3])
+int ep_ds_down_to_zero_torque(const ep_dsolver_t *s, seglist_t *segs, double v, double a,
+                              double e[3])
 {
     const double jl = s->jlim, al = s->alim;
     double a_hold, f[3];
@@ -1109,344 +1017,6 @@ static int down_to_zero_torque(const ep_dsolver_t *s, seglist_t *segs, double v,
     return 0;
 }
 
-/* _ramp_coast_brake. */
-static int ramp_coast_brake(const ep_dsolver_t *s, seglist_t *segs, double v, double a,
-                            double T_b, ep_arcs_t *arcs, double res[3], int *nres, double *dmin)
-{
-    double e[3], t, sigma, st[4];
-    dmin_t dm = {0.0, 0};
-    if (down_to_zero_torque(s, segs, v, a, e))
-        return EP_INFEASIBLE;
-    t = seg_sum(segs);
-    sigma = s->tf - T_b - t;
-    if (sigma < 0.0)
-        return EP_INFEASIBLE; /* no room for the coast */
-    if (arcs) {
-        chain_into(arcs, segs, 0.0, 0.0, 0.0, 0.0);
-        push_from_start(arcs, EMTRAJ_PLAN_ARC_COAST, t, sigma, s->mu, e[0], e[1], e[2],
-                        -s->mu * e[2]);
-    }
-    basis_decay_state(s->mu, e[0], e[1], e[2], sigma, st);
-    seg_dmin(segs, &dm);
-    if (suffix_brake(s, t + sigma, st[0], st[1], st[2], arcs, res, nres, &dm))
-        return EP_INFEASIBLE;
-    *dmin = dm.m;
-    return 0;
-}
-
-int ep_ds_build_ramp(const ep_dsolver_t *s, const void *ctx, const double *z, ep_arcs_t *arcs,
-                     double res[3], int *nres, double *dmin)
-{
-    seglist_t segs;
-    double avp[3];
-    (void)ctx;
-    if (ds_start(s, z[0], &segs, avp))
-        return EP_INFEASIBLE;
-    return ramp_coast_brake(s, &segs, avp[1], avp[0], z[1], arcs, res, nres, dmin);
-}
-
-int ep_ds_build_accel_cruise(const ep_dsolver_t *s, const void *ctx, const double *z,
-                             ep_arcs_t *arcs, double res[3], int *nres, double *dmin)
-{
-    const double V = *(const double *)ctx, tc = z[0], T_b = z[1];
-    double tj, tp, e[3];
-    seglist_t segs;
-    segs.n = 0;
-    ep_accel_ramps(V, s->alim, s->jlim, &tj, &tp);
-    if (tc < 0.0)
-        return EP_INFEASIBLE; /* negative cruise */
-    if (isinf(s->jlim)) { /* steps of the acceleration (no zero-length ramps: 0 x inf jerk) */
-        seg_add(&segs, EMTRAJ_PLAN_ARC_ACCEL, tp, 0.0, s->alim);
-        seg_add(&segs, EMTRAJ_PLAN_ARC_CRUISE, tc, 0.0, 0.0);
-    } else {
-        seg_add(&segs, EMTRAJ_PLAN_ARC_JERK_UP, tj, s->jlim, (double)NAN);
-        seg_add(&segs, EMTRAJ_PLAN_ARC_ACCEL, tp, 0.0, (double)NAN);
-        seg_add(&segs, EMTRAJ_PLAN_ARC_JERK_DOWN, tj, -s->jlim, (double)NAN);
-        seg_add(&segs, EMTRAJ_PLAN_ARC_CRUISE, tc, 0.0, (double)NAN);
-    }
-    seg_end(&segs, 0.0, 0.0, 0.0, e);
-    return ramp_coast_brake(s, &segs, e[1], e[2], T_b, arcs, res, nres, dmin);
-}
-
-int ep_ds_ramp_no_coast_guess(const ep_dsolver_t *s, double ts, double guess[2])
-{
-    seglist_t segs;
-    double avp[3], e[3], T_b;
-    if (ds_start(s, ts, &segs, avp) || down_to_zero_torque(s, &segs, avp[1], avp[0], e))
-        return 0;
-    T_b = DS_NO_COAST_T_B * (s->tf - seg_sum(&segs));
-    if (!(T_b > 0.0))
-        return 0;
-    guess[0] = ts;
-    guess[1] = T_b;
-    return 1;
-}
-
-/* _fall_and_level: the coast for sigma from (t, p, v, a), then -jlim (a step) to a = 0;
- * tpv = (t, p, v) at the end, the pieces' durations into dm. */
-static void fall_and_level(const ep_dsolver_t *s, double t, double p, double v, double a,
-                           double sigma, ep_arcs_t *arcs, double tpv[3], dmin_t *dm)
-{
-    const double jl = s->jlim;
-    double st[4], e[3];
-    seglist_t down;
-    if (arcs && sigma > 0.0)
-        push_from_start(arcs, EMTRAJ_PLAN_ARC_COAST, t, sigma, s->mu, p, v, a, -s->mu * a);
-    basis_decay_state(s->mu, p, v, a, sigma, st);
-    t += sigma;
-    down.n = 0;
-    if (isfinite(jl))
-        seg_add(&down, EMTRAJ_PLAN_ARC_JERK_DOWN, st[2] / jl, -jl, (double)NAN);
-    else
-        seg_add(&down, EMTRAJ_PLAN_ARC_CRUISE, 0.0, 0.0, 0.0);
-    chain_into(arcs, &down, t, st[0], st[1], st[2]);
-    seg_end(&down, st[0], st[1], st[2], e);
-    tpv[0] = t + seg_sum(&down);
-    tpv[1] = e[0];
-    tpv[2] = e[1];
-    seg_dmin(&down, dm);
-}
-
-/* _rise: the hoist lowering's start; tpv = (t, p, v) before the cruise. */
-static int rise(const ep_dsolver_t *s, double sigma, ep_arcs_t *arcs, double tpv[3], dmin_t *dm)
-{
-    const double jl = s->jlim, a_c = -s->C / s->I; /* the coast's acceleration at rest */
-    seglist_t up;
-    double e[3];
-    if (sigma < 0.0)
-        return EP_INFEASIBLE; /* negative coast */
-    up.n = 0;
-    if (a_c >= s->alim) {
-        if (isfinite(jl)) {
-            seg_add(&up, EMTRAJ_PLAN_ARC_JERK_UP, s->t1, jl, (double)NAN);
-            seg_add(&up, EMTRAJ_PLAN_ARC_ACCEL, sigma, 0.0, (double)NAN);
-        } else {
-            seg_add(&up, EMTRAJ_PLAN_ARC_ACCEL, sigma, 0.0, s->alim);
-        }
-        seg_end(&up, 0.0, 0.0, 0.0, e);
-        chain_into(arcs, &up, 0.0, 0.0, 0.0, 0.0);
-        seg_dmin(&up, dm);
-        fall_and_level(s, seg_sum(&up), e[0], e[1], e[2], 0.0, arcs, tpv, dm);
-        return 0;
-    }
-    if (isfinite(jl)) {
-        double roots[2], r = 0.0;
-        int n, i, have = 0;
-        n = ep_real_quadratic_roots(0.5 * s->F * jl, s->I * jl, s->C, roots);
-        for (i = 0; i < n; ++i)
-            if (roots[i] > 0.0 && (!have || roots[i] < r)) {
-                r = roots[i];
-                have = 1;
-            }
-        if (!have)
-            return EP_INFEASIBLE; /* the rise never reaches zero torque */
-        seg_add(&up, EMTRAJ_PLAN_ARC_JERK_UP, r, jl, (double)NAN);
-    } else {
-        seg_add(&up, EMTRAJ_PLAN_ARC_ACCEL, 0.0, 0.0, a_c);
-    }
-    seg_end(&up, 0.0, 0.0, 0.0, e);
-    chain_into(arcs, &up, 0.0, 0.0, 0.0, 0.0);
-    seg_dmin(&up, dm);
-    fall_and_level(s, seg_sum(&up), e[0], e[1], e[2], sigma, arcs, tpv, dm);
-    return 0;
-}
-
-/* _cruise_then_brake. */
-static int cruise_then_brake(const ep_dsolver_t *s, double t, double p, double v, double T_b,
-                             ep_arcs_t *arcs, double res[3], int *nres, dmin_t *dm)
-{
-    const double tc = s->tf - T_b - t;
-    seglist_t cruise;
-    double e[3];
-    if (tc < 0.0)
-        return EP_INFEASIBLE; /* no room for the cruise */
-    cruise.n = 0;
-    seg_add(&cruise, EMTRAJ_PLAN_ARC_CRUISE, tc, 0.0, 0.0);
-    chain_into(arcs, &cruise, t, p, v, 0.0);
-    seg_end(&cruise, p, v, 0.0, e);
-    dm_add(dm, tc);
-    return suffix_brake(s, s->tf - T_b, e[0], e[1], e[2], arcs, res, nres, dm);
-}
-
-int ep_ds_build_rise(const ep_dsolver_t *s, const void *ctx, const double *z, ep_arcs_t *arcs,
-                     double res[3], int *nres, double *dmin)
-{
-    double tpv[3];
-    dmin_t dm = {0.0, 0};
-    (void)ctx;
-    if (z[1] < 0.0)
-        return EP_INFEASIBLE; /* negative braking */
-    if (rise(s, z[0], arcs, tpv, &dm))
-        return EP_INFEASIBLE;
-    if (cruise_then_brake(s, tpv[0], tpv[1], tpv[2], z[1], arcs, res, nres, &dm))
-        return EP_INFEASIBLE;
-    *dmin = dm.m;
-    return 0;
-}
-
-/* _fall_to_vlim_then_brake's speed at the end of the ramp down after a coast of sigma,
- * minus vlim. */
-typedef struct {
-    const ep_dsolver_t *s;
-    double p, v, a;
-} fall_ctx_t;
-
-static double short_of_vlim(double sigma, void *ctx)
-{
-    const fall_ctx_t *c = (const fall_ctx_t *)ctx;
-    const ep_dsolver_t *s = c->s;
-    double st[4];
-    basis_decay_state(s->mu, c->p, c->v, c->a, sigma, st);
-    return st[1] + (isfinite(s->jlim) ? 0.5 * st[2] * st[2] / s->jlim : 0.0) - s->vlim;
-}
-
-static int fall_to_vlim_then_brake(const ep_dsolver_t *s, double t, double p, double v,
-                                   double a, double T_b, ep_arcs_t *arcs, double res[3],
-                                   int *nres, dmin_t *dm)
-{
-    fall_ctx_t c;
-    double room, sigma = 0.0, tpv[3];
-    dmin_t dd = {0.0, 0};
-    if (a <= 0.0)
-        return EP_INFEASIBLE; /* the free fall does not gain speed */
-    c.s = s;
-    c.p = p;
-    c.v = v;
-    c.a = a;
-    room = s->tf - T_b - t;
-    if (room <= 0.0 || short_of_vlim(0.0, &c) > 0.0 || short_of_vlim(room, &c) < 0.0)
-        return EP_INFEASIBLE; /* the free fall does not reach vlim in time */
-    if (ep_brent_root(short_of_vlim, &c, 0.0, room, DS_FALL_XTOL * s->tf, DS_FALL_RTOL,
-                      DS_BRENT_MAXITER, &sigma))
-        return EP_INFEASIBLE;
-    fall_and_level(s, t, p, v, a, sigma, arcs, tpv, &dd);
-    /* Python's list: the ramp down, sigma, then the cruise and braking */
-    dm_add(dm, dd.m);
-    dm_add(dm, sigma);
-    return cruise_then_brake(s, tpv[0], tpv[1], tpv[2], T_b, arcs, res, nres, dm);
-}
-
-int ep_ds_build_driven_rise(const ep_dsolver_t *s, const void *ctx, const double *z,
-                            ep_arcs_t *arcs, double res[3], int *nres, double *dmin)
-{
-    seglist_t segs;
-    double avp[3], e[3];
-    dmin_t dm = {0.0, 0};
-    (void)ctx;
-    if (z[1] < 0.0)
-        return EP_INFEASIBLE; /* negative braking */
-    if (ds_start(s, z[0], &segs, avp) || down_to_zero_torque(s, &segs, avp[1], avp[0], e))
-        return EP_INFEASIBLE;
-    chain_into(arcs, &segs, 0.0, 0.0, 0.0, 0.0);
-    seg_dmin(&segs, &dm);
-    if (fall_to_vlim_then_brake(s, seg_sum(&segs), e[0], e[1], e[2], z[1], arcs, res, nres, &dm))
-        return EP_INFEASIBLE;
-    *dmin = dm.m;
-    return 0;
-}
-
-int ep_ds_build_driven_arc_rise(const ep_dsolver_t *s, const void *ctx, const double *z,
-                                ep_arcs_t *arcs, double res[3], int *nres, double *dmin)
-{
-    const double c = *(const double *)ctx;
-    seglist_t segs;
-    double t0 = 0.0, centre[5], tpva[4], s_end = 0.0;
-    dmin_t dm = {0.0, 0};
-    if (z[1] < 0.0)
-        return EP_INFEASIBLE; /* negative braking */
-    if (arc_centre(s, z[0], c, &segs, &t0, centre))
-        return EP_INFEASIBLE;
-    chain_into(arcs, &segs, 0.0, 0.0, 0.0, 0.0);
-    if (arc_to_switch(s, arcs, t0, centre, -c, EP_LENGTH_SIGMA, 0.0, s->tf - t0, tpva, &s_end))
-        return EP_INFEASIBLE;
-    seg_dmin(&segs, &dm);
-    dm_add(&dm, s_end);
-    if (fall_to_vlim_then_brake(s, tpva[0], tpva[1], tpva[2], tpva[3], z[1], arcs, res, nres,
-                                &dm))
-        return EP_INFEASIBLE;
-    *dmin = dm.m;
-    return 0;
-}
-
-int ep_ds_build_rise_short(const ep_dsolver_t *s, const void *ctx, const double *z,
-                           ep_arcs_t *arcs, double res[3], int *nres, double *dmin)
-{
-    const ep_ds_rise_short_t *m = (const ep_ds_rise_short_t *)ctx;
-    double sigma, tc, sigma2, j2, tpv[3], e[3];
-    seglist_t segs;
-    ep_ds_state_t ref;
-    dmin_t dm = {0.0, 0};
-    if (m->mode == EP_RISE_SHORT_CRUISE) {
-        sigma = z[0];
-        tc = z[1];
-        j2 = z[2];
-        sigma2 = m->ride;
-    } else if (m->mode == EP_RISE_SHORT_NO_CRUISE) {
-        sigma = z[0];
-        sigma2 = z[1];
-        j2 = z[2];
-        tc = 0.0;
-    } else {
-        tc = z[0];
-        sigma2 = z[1];
-        j2 = z[2];
-        sigma = m->sigma_v;
-    }
-    if (tc < 0.0 || sigma2 < 0.0)
-        return EP_INFEASIBLE; /* negative cruise or ride */
-    if (rise(s, sigma, arcs, tpv, &dm))
-        return EP_INFEASIBLE;
-    segs.n = 0;
-    seg_add(&segs, EMTRAJ_PLAN_ARC_CRUISE, tc, 0.0, 0.0);
-    chain_into(arcs, &segs, tpv[0], tpv[1], tpv[2], 0.0);
-    seg_end(&segs, tpv[1], tpv[2], 0.0, e);
-    dm_add(&dm, tc);
-    dm_add(&dm, sigma2);
-    memset(&ref, 0, sizeof ref);
-    ref.ref_v = (double)NAN; /* (None, j2): the jerk itself */
-    ref.ref_j = j2;
-    ref.has_ref = 1;
-    if (suffix_short(s, tpv[0] + tc, e[0], e[1], e[2], &ref, m->T2, sigma2, arcs, res, nres, &dm))
-        return EP_INFEASIBLE;
-    *dmin = dm.m;
-    return 0;
-}
-
-/* _rise_short_member "at vlim": the end speed of _rise minus vlim (NAN where _rise raises,
- * which stops the root search as Python's exception does). */
-typedef struct {
-    const ep_dsolver_t *s;
-} rise_ctx_t;
-
-static double rise_over_vlim(double sigma, void *ctx)
-{
-    const ep_dsolver_t *s = ((const rise_ctx_t *)ctx)->s;
-    double tpv[3];
-    dmin_t dm = {0.0, 0};
-    if (rise(s, sigma, NULL, tpv, &dm))
-        return (double)NAN;
-    return tpv[2] - s->vlim;
-}
-
-int ep_ds_rise_sigma_at_vlim(const ep_dsolver_t *s, double *sigma_v)
-{
-    rise_ctx_t c;
-    double lo, hi;
-    if (isinf(s->vlim))
-        return 1;
-    c.s = s;
-    lo = rise_over_vlim(0.0, &c);
-    if (isnan(lo) || lo >= 0.0)
-        return 1;
-    hi = rise_over_vlim(s->tf, &c);
-    if (isnan(hi) || hi <= 0.0)
-        return 1;
-    return ep_brent_root(rise_over_vlim, &c, 0.0, s->tf, DS_FALL_XTOL * s->tf, DS_FALL_RTOL,
-                         DS_BRENT_MAXITER, sigma_v)
-               ? 1
-               : 0;
-}
-
 /* _cruise_start's margin a* - entry lambda (vlim - v*). */
 typedef struct {
     const ep_dsolver_t *s;
@@ -1484,4 +1054,37 @@ double ep_ds_cruise_start(const ep_dsolver_t *s, double ts0)
                       DS_BRENT_RTOL_DEFAULT, DS_BRENT_MAXITER, &root))
         return ts0; /* Python's brentq would raise here (never seen) */
     return root;
+}
+
+/* ---- the pieces the members outside the families are built from (ramps, hoist) -------------- */
+
+int ep_ds_start_segs(const ep_dsolver_t *s, double ts, seglist_t *segs, double avp[3])
+{
+    return ds_start(s, ts, segs, avp);
+}
+
+int ep_ds_arc_centre(const ep_dsolver_t *s, double ts, double c, seglist_t *segs, double *t0,
+                     double centre[5])
+{
+    return arc_centre(s, ts, c, segs, t0, centre);
+}
+
+int ep_ds_arc_to_switch(const ep_dsolver_t *s, ep_arcs_t *arcs, double t, const double centre[5],
+                        double s0, int length_kind, double length, double s_max, double tpva[4],
+                        double *s_end_out)
+{
+    return arc_to_switch(s, arcs, t, centre, s0, length_kind, length, s_max, tpva, s_end_out);
+}
+
+int ep_ds_suffix_brake_at(const ep_dsolver_t *s, double t, double p, double v, double a,
+                          ep_arcs_t *arcs, double res[3], int *nres, dmin_t *dm)
+{
+    return suffix_brake(s, t, p, v, a, arcs, res, nres, dm);
+}
+
+int ep_ds_suffix_short_at(const ep_dsolver_t *s, double t, double p, double v, double a,
+                          const ep_ds_state_t *ref, double T2, double sigma2, ep_arcs_t *arcs,
+                          double res[3], int *nres, dmin_t *dm)
+{
+    return suffix_short(s, t, p, v, a, ref, T2, sigma2, arcs, res, nres, dm);
 }

@@ -3,7 +3,7 @@
  * method for the end conditions (n <= 3 equations) and Powell's direction-set method with
  * bounds for the free lengths (n <= 3 variables).
  *
- * Both reproduce the iterates of the scipy routines that host/emtraj/dissip.py calls, so that
+ * Both reproduce the iterates of the scipy routines that host/emtraj/planners/dissipative calls, so that
  * the C planner and the Python reference visit the same members and follow the same
  * continuation path: ep_hybr those of scipy.optimize.root(method="hybr") (MINPACK's hybrd),
  * ep_powell those of scipy.optimize.minimize(method="Powell", bounds=...).  Every operation
@@ -44,7 +44,7 @@
  *     budget by up to n); no progress (status 2): 0.1 max(0.1 delta, ||D p||) <= eps ||D x||
  *     (xtol too small), five Jacobians in a row without a step that reduced ||f||^2 by 10 %,
  *     or ten steps without one that reduced it by 0.1 %.
- *   - ftol (dissip._hybr's early exit): every evaluated point -- steps and Jacobian columns
+ *   - ftol (search.hybr's early exit): every evaluated point -- steps and Jacobian columns
  *     alike -- with |f_i| <= ftol[i] for each i is returned at once (status 0).  The step
  *     test alone would go on for 5-15 evaluations in the rounding around a root.
  * A non-finite residual at a trial point fails the step as it does in scipy, and the
