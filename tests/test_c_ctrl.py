@@ -276,7 +276,8 @@ def test_platformio_env():
 
 
 SKETCH_SCENARIOS = ("boot", "move", "host_stops_reading", "usb_loss", "drive_fault", "stop", "loop_stall",
-                    "tick_stall", "slow_host", "crash", "banner", "plan_go", "plan_refused", "plan_while_moving")
+                    "tick_stall", "slow_host", "crash", "banner", "plan_go", "plan_refused", "plan_while_moving",
+                    "plan_slow", "plan_hang")
 
 
 @pytest.fixture(scope="module")
@@ -305,7 +306,8 @@ def sketch_harness(tmp_path_factory):
         subprocess.run(["g++", "-std=gnu++17", *flags, *inc, "-c", *lang, str(src), "-o", str(obj)], check=True)
         objs.append(obj)
     exe = d / "sketch_harness"
-    subprocess.run(["g++", "-o", str(exe), *map(str, objs), "-lm"], check=True)
+    # the harness wraps the planner: planning time with the tick running, a planner's NaN
+    subprocess.run(["g++", "-o", str(exe), *map(str, objs), "-Wl,--wrap=emtraj_plan", "-lm"], check=True)
     return exe
 
 

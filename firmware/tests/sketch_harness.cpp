@@ -26,6 +26,7 @@
 #include <string>
 
 #include "emtraj_params.h" /* EMTRAJ_MOVE_END: where the generated move ends */
+#include "emtraj_plan.h"
 #include "emtraj_plant.h"
 
 /* ---- the rig ---------------------------------------------------------------------------- */
@@ -163,8 +164,8 @@ static uint32_t ticks_enabled = 0;
 
 static double drive_volts(void) { return ((double)dac_code[0] - 2048.0) * CODE_V; }
 
-/* one millisecond: the tick (if it runs), the plant under the drive, five loop() passes */
-static void run_ms(void)
+/* the tick (if it runs) and the plant under the drive for one millisecond */
+static void tick_and_plant(void)
 {
     int s;
     if (tick_runs && tick_fn)
@@ -174,6 +175,21 @@ static void run_ms(void)
     emtraj_plant_set_reference(&plant, pin_level[PIN_ENABLE] ? drive_volts() : 0.0);
     for (s = 0; s < 10; s++)
         emtraj_plant_step(&plant);
+}
+
+/* the host reads: the buffers drain at its rate, up to the four 2 KiB USB buffers */
+static void host_reads(void)
+{
+    host_capacity += host_rate;
+    if (host_capacity > 6144)
+        host_capacity = 6144;
+}
+
+/* one millisecond: the tick and the plant, five loop() passes, the host */
+static void run_ms(void)
+{
+    int s;
+    tick_and_plant();
     for (s = 0; s < 5; s++) {
         micros_now += 200u;
         if (loop_runs)
@@ -181,10 +197,39 @@ static void run_ms(void)
         if (host_capacity < 0 && -host_capacity > max_overdraw)
             max_overdraw = -host_capacity;
     }
-    /* the host reads: the buffers drain at its rate, up to the four 2 KiB USB buffers */
-    host_capacity += host_rate;
-    if (host_capacity > 6144)
-        host_capacity = 6144;
+    host_reads();
+}
+
+/* ---- the planner as the target runs it ---------------------------------------------------
+ * On the Teensy, loop() plans while the tick goes on preempting it.  The harness links the
+ * sketch with -Wl,--wrap=emtraj_plan: the wrapper lets plan_ms milliseconds of ticks, plant
+ * and host pass inside the call (no loop() pass: loop() is the one planning), then plans, and
+ * with plan_poison set puts a NaN into the middle arc of the output (a planner bug). */
+static long plan_ms = 0;
+static bool plan_poison = false;
+static long plans_called = 0;
+
+extern "C" int __real_emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *limits,
+                                  const emtraj_plan_move_t *move, int profile, const emtraj_plan_options_t *opt,
+                                  emtraj_plan_workspace_t *ws, emtraj_plan_arc_t *arcs, uint32_t capacity,
+                                  emtraj_plan_result_t *res);
+extern "C" int __wrap_emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *limits,
+                                  const emtraj_plan_move_t *move, int profile, const emtraj_plan_options_t *opt,
+                                  emtraj_plan_workspace_t *ws, emtraj_plan_arc_t *arcs, uint32_t capacity,
+                                  emtraj_plan_result_t *res)
+{
+    long k;
+    int st;
+    plans_called++;
+    for (k = 0; k < plan_ms; k++) {
+        tick_and_plant();
+        micros_now += 1000u;
+        host_reads();
+    }
+    st = __real_emtraj_plan(motor, limits, move, profile, opt, ws, arcs, capacity, res);
+    if (plan_poison && st == EMTRAJ_PLAN_OK)
+        arcs[res->n_arcs / 2u].a = NAN;
+    return st;
 }
 
 static void run_for(double seconds)
@@ -527,6 +572,129 @@ static void scenario_plan_while_moving(void)
     CHECK(fabs(plant.theta - (double)EMTRAJ_MOVE_END) < 0.01);
 }
 
+/* A command line longer than the sketch's line buffer is refused whole: a truncated line must
+ * never run as another command (here the default profile instead of the one asked for). */
+static void scenario_long_line(void)
+{
+    std::string line = "plan 100 1.5";
+    boot();
+    line.append(60, ' ');
+    line += "regen\n";
+    type(line.c_str());
+    run_for(0.002);
+    CHECK(last_reply("# planned") == "");
+    CHECK(last_reply("# refused").find("# refused: line too long") == 0);
+    CHECK(plans_called == 0);
+    type("go\n"); /* nothing was planned */
+    run_ms();
+    CHECK(last_reply("# refused").find("# refused: no move planned") == 0);
+    CHECK(ticks_enabled == 0);
+    type("plan 100 1.5 regen\n"); /* the next line is read afresh */
+    run_ms();
+    CHECK(last_reply("# planned").find("# planned regenerative (") == 0);
+}
+
+/* A host that stops reading mid-move but keeps sending commands (here `plan`, refused while
+ * the axis moves) is still a host that does not read: the stall rule stops the move. */
+static void scenario_plan_refused_host_stalled(void)
+{
+    int k;
+    boot();
+    type("move\n");
+    run_for(0.5);
+    host_rate = 0;
+    for (k = 0; k < 15; k++) { /* 1.5 s of refused plans, one every 0.1 s */
+        type("plan 10 1\n");
+        run_for(0.1);
+    }
+    CHECK(pin_level[PIN_ENABLE] == LOW); /* stopped before the move's end (tf 2.3 s) */
+    CHECK(fabs(plant.omega) < 1.0);
+    CHECK(plans_called == 0);
+    host_rate = 1 << 20;
+    run_for(0.1);
+    status_now();
+    CHECK(status_is("fault", "host_stalled"));
+}
+
+/* Planning takes time on the target, the tick servoing the hold meanwhile: a 0.4 s plan is
+ * within the supervisor's stretched 1 s; after the pass the loop timeout is 0.1 s again, for
+ * a plan that was refused as for one that succeeded. */
+static void scenario_plan_slow(void)
+{
+    uint32_t stall_at;
+    boot();
+    type("move\n");
+    run_for(3.5);
+    plan_ms = 400;
+    type("plan 100 1.5\n");
+    run_ms();
+    CHECK(last_reply("# planned").find(" 222.600006 -> 100.000000 rad") != std::string::npos); /* the generated end, in float */
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    type("plan 300 0.5\n"); /* refused by the planner, after 0.4 s */
+    run_ms();
+    CHECK(last_reply("# refused").find("# refused: move duration 0.5 s is at or below t_min") == 0);
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    status_now();
+    CHECK(status_is("holding", "none"));
+    plan_ms = 0;
+    loop_runs = false; /* then loop() stops: the 0.1 s timeout applies again */
+    stall_at = ticks_enabled;
+    run_for(0.5);
+    CHECK(pin_level[PIN_ENABLE] == LOW);
+    CHECK(ticks_enabled - stall_at > 95u && ticks_enabled - stall_at < 110u);
+    loop_runs = true;
+    status_now();
+    CHECK(status_is("fault", "loop_stall"));
+}
+
+/* A plan that hangs: the tick goes on, and the stretched loop timeout (1 s) latches a fault
+ * with the drive off while the planner still runs; the watchdog is fed by the tick. */
+static void scenario_plan_hang(void)
+{
+    uint32_t enabled_at, fed;
+    boot();
+    type("move\n");
+    run_for(3.5);
+    plan_ms = 1500;
+    enabled_at = ticks_enabled;
+    fed = feeds;
+    type("plan 100 1.5\n");
+    run_ms();
+    CHECK(ticks_enabled - enabled_at > 995u && ticks_enabled - enabled_at < 1010u);
+    CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048);
+    CHECK(feeds - fed >= 1500u);
+    plan_ms = 0;
+    status_now();
+    CHECK(status_is("fault", "loop_stall"));
+    type("go\n"); /* a fault is latched: go refuses, the drive stays off */
+    run_for(0.1);
+    CHECK(last_reply("# refused").find("# refused: a fault is latched (loop_stall)") == 0);
+    CHECK(pin_level[PIN_ENABLE] == LOW);
+}
+
+/* A planner that returns a NaN: the plan is refused, nothing is staged, the hold goes on,
+ * and no non-finite value reaches the tick or the DAC. */
+static void scenario_plan_nan(void)
+{
+    boot();
+    type("move\n");
+    run_for(3.5);
+    plan_poison = true;
+    type("plan 100 1.5\n");
+    run_ms();
+    plan_poison = false;
+    CHECK(plans_called == 1);
+    CHECK(last_reply("# planned") == "");
+    CHECK(last_reply("# refused").find("# refused: the planned table is not finite") == 0);
+    type("go\n");
+    run_for(0.5);
+    CHECK(last_reply("# refused").find("# refused: no move planned") == 0);
+    status_now();
+    CHECK(status_is("holding", "none"));
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    CHECK(fabs(plant.theta - (double)EMTRAJ_MOVE_END) < 0.01);
+}
+
 int main(int argc, char **argv)
 {
     static const struct {
@@ -539,7 +707,11 @@ int main(int argc, char **argv)
                      {"tick_stall", scenario_tick_stall}, {"slow_host", scenario_slow_host},
                      {"crash", scenario_crash},         {"banner", scenario_banner},
                      {"plan_go", scenario_plan_go},     {"plan_refused", scenario_plan_refused},
-                     {"plan_while_moving", scenario_plan_while_moving}};
+                     {"plan_while_moving", scenario_plan_while_moving},
+                     {"long_line", scenario_long_line},
+                     {"plan_refused_host_stalled", scenario_plan_refused_host_stalled},
+                     {"plan_slow", scenario_plan_slow},     {"plan_hang", scenario_plan_hang},
+                     {"plan_nan", scenario_plan_nan}};
     size_t k;
     if (argc != 2) {
         fprintf(stderr, "usage: sketch_harness SCENARIO\n");
