@@ -26,7 +26,8 @@
  *   bytes, DTR, at most 8 log rows and only as many as the USB buffers take without
  *   blocking, then the supervisor's report.
  *
- * USB serial commands (one per line; replies start with '#', so a CSV reader skips them):
+ * USB serial commands (one per line, 63 bytes at most: a longer line is refused whole; replies
+ * start with '#', so a CSV reader skips them):
  *   move    zero the encoder at the generated move's start, arm, start; stream the log
  *   arm     zero the encoder, servo on, hold the start of the generated move
  *   start   start the armed move
@@ -552,6 +553,7 @@ void loop()
 {
     static char line[64];
     static size_t len = 0;
+    static bool line_too_long = false; /* this line overflowed `line`: it is dropped whole */
     static bool dtr_prev = false;
     char buf[200];
     bool dtr, progress;
@@ -566,15 +568,23 @@ void loop()
     }
     interrupts();
 
-    /* 2. commands (stop and reset act before any streaming), a bounded number of bytes */
+    /* 2. commands (stop and reset act before any streaming), a bounded number of bytes; a
+     *    line longer than the buffer is refused whole, never run truncated (its head could be
+     *    another valid command: `plan END DURATION` without the profile asked for) */
     for (k = 0; k < COMMAND_BYTES_PER_PASS && Serial.available() > 0; k++) {
         int c = Serial.read();
         if (c == '\n' || c == '\r') {
             line[len] = '\0';
-            command(line);
+            if (line_too_long)
+                reply("# refused: line too long (63 bytes at most)\n");
+            else
+                command(line);
             len = 0;
+            line_too_long = false;
         } else if (len + 1 < sizeof line) {
             line[len++] = (char)c;
+        } else {
+            line_too_long = true;
         }
     }
 
