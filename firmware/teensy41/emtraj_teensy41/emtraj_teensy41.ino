@@ -373,7 +373,7 @@ static double measured_position(void)
     return ctrl.cfg.encoder_origin + (double)count * ctrl.cfg.encoder_rad_per_count;
 }
 
-static bool plan_in_progress = false; /* this loop() pass planned: the timeouts are extended */
+static bool plan_in_progress = false; /* this loop() pass plans at rest: the timeouts are extended */
 
 /* `plan END DURATION [regen|dissip]`: in loop(), at rest; the tick goes on servoing. */
 static void plan_command(const char *args)
@@ -384,6 +384,7 @@ static void plan_command(const char *args)
     double end, duration;
     int profile = EMTRAJ_GLUE_PROFILE_DRIVE;
     emtraj_state_t st;
+    bool moving;
     emtraj_glue_plan_t p;
     uint32_t c0, c1;
 
@@ -406,13 +407,17 @@ static void plan_command(const char *args)
     }
     noInterrupts();
     st = emtraj_ctrl_state(&ctrl);
-    /* planning may take tens of ms: the axis is at rest, so the supervisor waits longer for
-     * loop() and the host meanwhile (restored at the end of this pass) */
-    safety.cfg.loop_timeout_ticks = PLAN_TIMEOUT_TICKS;
-    safety.cfg.host_timeout_ticks = PLAN_TIMEOUT_TICKS;
-    plan_in_progress = true;
+    moving = st == EMTRAJ_STATE_MOVING || st == EMTRAJ_STATE_STOPPING;
+    if (!moving) {
+        /* planning may take tens of ms: the axis is at rest, so the supervisor waits longer for
+         * loop() and the host meanwhile (restored at the end of this pass).  Only then: a
+         * refusal while moving keeps the move's timeouts, and is no progress of the host's. */
+        safety.cfg.loop_timeout_ticks = PLAN_TIMEOUT_TICKS;
+        safety.cfg.host_timeout_ticks = PLAN_TIMEOUT_TICKS;
+        plan_in_progress = true;
+    }
     interrupts();
-    if (st == EMTRAJ_STATE_MOVING || st == EMTRAJ_STATE_STOPPING) {
+    if (moving) {
         reply("# refused: the axis is moving (plan at rest)\n");
         return;
     }
