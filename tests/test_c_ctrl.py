@@ -277,7 +277,7 @@ def test_platformio_env():
 
 SKETCH_SCENARIOS = ("boot", "move", "host_stops_reading", "usb_loss", "drive_fault", "stop", "loop_stall",
                     "tick_stall", "slow_host", "crash", "banner", "plan_go", "plan_refused", "plan_while_moving",
-                    "plan_slow", "plan_hang", "long_line", "plan_refused_host_stalled")
+                    "plan_slow", "plan_hang", "long_line", "plan_refused_host_stalled", "plan_nan")
 
 
 @pytest.fixture(scope="module")

@@ -82,6 +82,30 @@ static int at_rest(emtraj_move_t *m, const emtraj_ctrl_t *c)
     }
 }
 
+/* 1 when every number the tick will read from the table is finite in the build's precision:
+ * the arcs (after the rounding to emtraj_real, which overflows a double beyond FLT_MAX to inf
+ * in a float build), the start and end states, the duration and the feed-forward terms.  The
+ * controller would trip on a non-finite reference anyway (EMTRAJ_FAULT_NONFINITE), but that is
+ * a drive cut mid-move with the rotor coasting; a table the planner got wrong is refused here,
+ * at rest, before anything runs it. */
+static int table_finite(const emtraj_move_table_t *tb)
+{
+    const emtraj_traj_t *tr = &tb->traj;
+    uint32_t i;
+    if (!isfinite(tb->start) || !isfinite(tb->end) || !EMTRAJ_ISFINITE(tr->duration)
+        || !EMTRAJ_ISFINITE(tr->start.pos) || !EMTRAJ_ISFINITE(tr->end.pos) || !EMTRAJ_ISFINITE(tr->ff_vel)
+        || !EMTRAJ_ISFINITE(tr->ff_acc) || !EMTRAJ_ISFINITE(tr->ff_const) || !EMTRAJ_ISFINITE(tr->ff_hold))
+        return 0;
+    for (i = 0; i < tr->n_arcs; i++) {
+        const emtraj_arc_t *a = &tb->arcs[i];
+        if (!EMTRAJ_ISFINITE(a->t0) || !EMTRAJ_ISFINITE(a->tmid) || !EMTRAJ_ISFINITE(a->duration)
+            || !EMTRAJ_ISFINITE(a->k) || !EMTRAJ_ISFINITE(a->p) || !EMTRAJ_ISFINITE(a->v) || !EMTRAJ_ISFINITE(a->a)
+            || !EMTRAJ_ISFINITE(a->j))
+            return 0;
+    }
+    return 1;
+}
+
 /* The emtraj_traj_t of a planned table (coeffs mode; emtraj_traj.h's fields). */
 static void fill_traj(emtraj_move_table_t *tb, const emtraj_plan_motor_t *mo, double duration, uint32_t n_arcs)
 {
@@ -157,6 +181,10 @@ int emtraj_move_plan(emtraj_move_t *m, const emtraj_ctrl_t *c, double measured, 
     fill_traj(tb, &m->motor, duration, m->result.n_arcs);
     if (!emtraj_traj_valid(&tb->traj)) { /* the planner returns at least one arc: a bug */
         set_reason(m, "the planned table is not a valid trajectory");
+        return EMTRAJ_MOVE_E_PLAN;
+    }
+    if (!table_finite(tb)) {
+        set_reason(m, "the planned table is not finite in the controller's precision (a planner fault)");
         return EMTRAJ_MOVE_E_PLAN;
     }
     m->staged = idx;

@@ -34,7 +34,9 @@
  *   EMTRAJ_MOVE_E_INPUT     end, duration or the profile is not a number or not meaningful;
  *   EMTRAJ_MOVE_E_PLAN      the planner refused (infeasible duration, out of range, no member,
  *                           the table's EMTRAJ_MOVE_MAX_ARCS exceeded, ...): plan_status holds
- *                           its EMTRAJ_PLAN_E_* code and the reason is the planner's;
+ *                           its EMTRAJ_PLAN_E_* code and the reason is the planner's; or the
+ *                           planned table is not finite in the build's precision (a planner
+ *                           fault, refused before the tick can read it);
  *   EMTRAJ_MOVE_E_NO_PLAN   go without a plan ready;
  *   EMTRAJ_MOVE_E_MOVED     go while the position the axis holds is no longer the plan's start
  *                           (the rotor moved by more than start_tolerance while IDLE).
