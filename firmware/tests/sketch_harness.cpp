@@ -161,6 +161,18 @@ static const int PIN_ENABLE = 9, PIN_FAULT = 2;
 static bool loop_runs = true, tick_runs = true;
 static int max_overdraw = 0; /* bytes written beyond what the USB buffers took */
 static uint32_t ticks_enabled = 0;
+/* rad/s, the rotor's speed when the enable last fell (-1: it has not): an inhibited drive is
+ * modelled as 0 V, which brakes the rotor in a few tau_m, so the speed after the fact cannot
+ * tell a controlled stop from a drive cut at speed (a real inhibited bridge lets it coast) */
+static double omega_at_off = -1.0;
+static uint8_t enable_seen = 0;
+
+static void watch_enable(void)
+{
+    if (enable_seen && !pin_level[PIN_ENABLE])
+        omega_at_off = fabs(plant.omega);
+    enable_seen = pin_level[PIN_ENABLE];
+}
 
 static double drive_volts(void) { return ((double)dac_code[0] - 2048.0) * CODE_V; }
 
@@ -170,6 +182,7 @@ static void tick_and_plant(void)
     int s;
     if (tick_runs && tick_fn)
         tick_fn();
+    watch_enable();
     if (pin_level[PIN_ENABLE])
         ticks_enabled++;
     emtraj_plant_set_reference(&plant, pin_level[PIN_ENABLE] ? drive_volts() : 0.0);
@@ -194,6 +207,7 @@ static void run_ms(void)
         micros_now += 200u;
         if (loop_runs)
             loop();
+        watch_enable();
         if (host_capacity < 0 && -host_capacity > max_overdraw)
             max_overdraw = -host_capacity;
     }
@@ -349,7 +363,7 @@ static void scenario_host_stops_reading(void)
     CHECK(pin_level[PIN_ENABLE] == HIGH); /* still moving: 0.25 s of grace */
     run_for(1.0);                          /* then a ramp from 130 rad/s at 350 rad/s^2: 0.37 s */
     CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048);
-    CHECK(fabs(plant.omega) < 1.0); /* at rest when the drive went off */
+    CHECK(omega_at_off >= 0.0 && omega_at_off < 1.0); /* at rest when the drive went off */
     CHECK(max_overdraw == 0);       /* and nothing ever blocked */
     host_rate = 1 << 20; /* the host reads again: the log drains, then the status */
     run_for(0.1);
@@ -367,7 +381,7 @@ static void scenario_usb_loss(void)
     CHECK(pin_level[PIN_ENABLE] == HIGH); /* ramping down, servoed */
     run_for(1.0);
     CHECK(pin_level[PIN_ENABLE] == LOW);
-    CHECK(fabs(plant.omega) < 1.0);
+    CHECK(omega_at_off >= 0.0 && omega_at_off < 1.0);
     host_dtr = true;
     status_now();
     CHECK(status_is("fault", "host_lost"));
@@ -417,7 +431,7 @@ static void scenario_loop_stall(void)
     loop_runs = false; /* loop() hangs: the tick goes on */
     run_for(1.0);
     CHECK(pin_level[PIN_ENABLE] == LOW);
-    CHECK(fabs(plant.omega) < 1.0);
+    CHECK(omega_at_off >= 0.0 && omega_at_off < 1.0);
     loop_runs = true;
     status_now();
     CHECK(status_is("fault", "loop_stall"));
@@ -608,7 +622,7 @@ static void scenario_plan_refused_host_stalled(void)
         run_for(0.1);
     }
     CHECK(pin_level[PIN_ENABLE] == LOW); /* stopped before the move's end (tf 2.3 s) */
-    CHECK(fabs(plant.omega) < 1.0);
+    CHECK(omega_at_off >= 0.0 && omega_at_off < 1.0);
     CHECK(plans_called == 0);
     host_rate = 1 << 20;
     run_for(0.1);
