@@ -35,7 +35,7 @@ FIRMWARE = ROOT / "firmware"
 sys.path.insert(0, str(ROOT / "host"))
 
 from emtraj import codegen  # noqa: E402
-from emtraj.config import load_axis  # noqa: E402
+from emtraj.planners.axisfile import load_axis  # noqa: E402
 
 NS_TARGET = 100.0
 FLASH_TARGET = 16 * 1024

@@ -33,10 +33,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 import numpy as np  # noqa: E402
 from scipy.optimize import minimize_scalar  # noqa: E402
 
-import emtraj.dissip as dissip  # noqa: E402
-from emtraj.model import Motor  # noqa: E402
-from emtraj.regen import plan_regenerative  # noqa: E402
-from emtraj.trajectory import Limits, Move  # noqa: E402
+import emtraj.planners.dissipative as dissip  # noqa: E402
+from emtraj.axis.model import Motor  # noqa: E402
+from emtraj.planners.regenerative import plan_regenerative  # noqa: E402
+from emtraj.axis.limits import Limits, Move  # noqa: E402
 
 MOTOR = Motor(7.2e-5, 1e-3, 0.0, 5.0, 0.27)  # the paper's numerical axis (Table 1)
 TARGET_MS = 3.0  # ms per dissipative plan: the budget this floor is measured against

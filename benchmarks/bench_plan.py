@@ -8,12 +8,12 @@ Rows, each with and without the velocity limit:
 
 * the paper's cases (the numerical axis of Table 1, 44 rad: 0.20 s, where the velocity limit is
   inactive, and 0.185 s, where it is active), planned R times on each engine, both ways;
-* N seeded bench problems (`emtraj.randomcases.bench_problem(seed)`, seeds 0..N-1), planned once
+* N seeded bench problems (`emtraj.verify.randomcases.bench_problem(seed)`, seeds 0..N-1), planned once
   on each engine, regenerative, and the first M of them dissipative (the Python reference takes
   0.05-1 s a plan), grouped by whether the velocity limit is active in the plan.
 
 Three times per plan: the engine's own (`Trajectory.info["solve_time_s"]`: the C call alone, or
-the Python planner's call), the whole `emtraj.planner.plan_move()` call, which includes the
+the Python planner's call), the whole `emtraj.planners.plan_move()` call, which includes the
 conversion to a Trajectory, and that call followed by both energies (`Trajectory.energy(True)`
 and `(False)`).  The C engine computes both exact energies (and checks the profile) inside its
 own time, the Python reference only when they are asked for, so the last time is the one that
@@ -33,11 +33,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 import numpy as np  # noqa: E402
 
 from emtraj.errors import EmtrajError  # noqa: E402
-from emtraj.model import Motor  # noqa: E402
-from emtraj.planner import C_PLANNERS, plan_move  # noqa: E402
-from emtraj.profile import MAX_LAMBDA_TF  # noqa: E402
-from emtraj.randomcases import bench_problem  # noqa: E402
-from emtraj.trajectory import Limits, Move  # noqa: E402
+from emtraj.axis.model import Motor  # noqa: E402
+from emtraj.planners import C_PLANNERS, plan_move  # noqa: E402
+from emtraj.motion.profile import MAX_LAMBDA_TF  # noqa: E402
+from emtraj.verify.randomcases import bench_problem  # noqa: E402
+from emtraj.axis.limits import Limits, Move  # noqa: E402
 
 MOTOR = Motor(7.2e-5, 1e-3, 0.0, 5.0, 0.27)
 LIMITS = Limits(100 * math.pi, 1e4, 1.5e6)
@@ -107,7 +107,7 @@ def main():
                 rows.append(("paper case", planner, vlim, engine, len(e), stats(e), stats(c), stats(w)))
             if args.referee:
                 try:
-                    from emtraj.referee import solve_referee
+                    from emtraj.verify.referee import solve_referee
                     ts = [solve_referee(MOTOR, LIMITS, mv, planner == "regenerative").solve_time_s
                           for _ in range(args.referee)]
                     referee[(planner, vlim)] = float(np.median(ts))

@@ -7,13 +7,13 @@
    `emtraj_ctrl_step` alone (references precomputed), and a whole tick with the trajectory
    evaluation (`emtraj_traj_eval` on the committed gen/, the lab axis) in front of it.
 2. Simulated seconds per wall second of the native closed loop (`emtraj_sim`, 10 exact plant
-   sub-steps and 10 meter samples per tick, no log), through emtraj.sim's build.
+   sub-steps and 10 meter samples per tick, no log), through emtraj.rig.sim's build.
 3. Cortex-M7 (arm-none-eabi-gcc -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -O2
    -DEMTRAJ_FLOAT) .text/.data/.bss of each core object, and of the generated lab table.
 
     python3 benchmarks/bench_sim.py --periods [AXIS.toml]
 
-instead measures what chose the period rule (emtraj.control.PERIOD_RATIO, docs/method.md, "Fast
+instead measures what chose the period rule (emtraj.rig.control.PERIOD_RATIO, docs/method.md, "Fast
 axes"): the axis' optimum (default examples/servo_400w.toml) in the closed loop at control
 periods tau_m / r, with La = 0 and with the axis' [plant] inductance, measurement noise off (it
 changes the figures by 0.01 %), one run each: the measured E and E-hat against the plan, in %.
@@ -108,10 +108,10 @@ def tick_cost(ticks: int) -> dict:
 
 
 def sim_speed(runs: int) -> dict:
-    from emtraj.config import load_axis
-    from emtraj.control import controller_settings, plant_settings
-    from emtraj.planner import plan
-    from emtraj.sim import build_simulator, generate, run_simulator, sim_arguments
+    from emtraj.planners.axisfile import load_axis
+    from emtraj.rig.control import controller_settings, plant_settings
+    from emtraj.planners import plan
+    from emtraj.rig.sim import build_simulator, generate, run_simulator, sim_arguments
     axis = load_axis(ROOT / "examples" / "lab_flywheel.toml")
     traj = plan(axis, regenerative=True)
     with tempfile.TemporaryDirectory() as d:
@@ -132,10 +132,10 @@ PERIOD_RATIOS = (0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)  # T = tau_m / r
 def period_sweep(axis_path: Path, ratios=PERIOD_RATIOS) -> dict:
     """Measured E and E-hat against the plan (%) at T = tau_m / r, La = 0 and the axis' La."""
     import copy
-    from emtraj.config import load_axis
-    from emtraj.control import plant_constants
-    from emtraj.planner import plan
-    from emtraj.sim import simulate
+    from emtraj.planners.axisfile import load_axis
+    from emtraj.rig.control import plant_constants
+    from emtraj.planners import plan
+    from emtraj.rig.sim import simulate
     axis = load_axis(axis_path)
     _, tau = plant_constants(axis.motor)
     traj = plan(axis)

@@ -18,9 +18,10 @@ import time
 
 from pathlib import Path
 
-from emtraj.config import load_axis, tomllib
-from emtraj.cycle import allocate, cycle_from_dict
-from emtraj.duration import sweep
+from emtraj.planners.axisfile import load_axis
+from emtraj.axis.config import tomllib
+from emtraj.rig.cycle import allocate, cycle_from_dict
+from emtraj.planners.duration import sweep
 
 LAB = Path(__file__).resolve().parents[1] / "examples" / "lab_flywheel.toml"
 # six moves, three dwells, 14 s, on the lab flywheel's motor, drive and limits

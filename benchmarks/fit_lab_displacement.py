@@ -53,10 +53,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 import numpy as np  # noqa: E402
 from scipy.optimize import brentq, minimize_scalar  # noqa: E402
 
-from emtraj.demo import PAPER_TABLE4  # noqa: E402  (test -> type, E, sigma, E-hat, sigma-hat, err_E, err_E-hat)
-from emtraj.model import Motor  # noqa: E402
-from emtraj.planner import DEFAULT_TAU_A, plan_move  # noqa: E402
-from emtraj.trajectory import Limits, Move  # noqa: E402
+from emtraj.rig.demo import PAPER_TABLE4  # noqa: E402  (test -> type, E, sigma, E-hat, sigma-hat, err_E, err_E-hat)
+from emtraj.axis.model import Motor  # noqa: E402
+from emtraj.planners import DEFAULT_TAU_A, plan_move  # noqa: E402
+from emtraj.axis.limits import Limits, Move  # noqa: E402
 
 # Table 3, with kt = 5.18e-2 N m/A (the printed 5.18e-4 contradicts Table 4's energies).
 LAB_MOTOR = Motor(inertia=2.08e-6, viscous_friction=3.37e-7, constant_torque=7.03e-5, resistance=53.9,

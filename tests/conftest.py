@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from emtraj.config import load_axis
-from emtraj.model import Motor
-from emtraj.trajectory import Limits
+from emtraj.planners.axisfile import load_axis
+from emtraj.axis.model import Motor
+from emtraj.axis.limits import Limits
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"

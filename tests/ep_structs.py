@@ -1,5 +1,5 @@
 """The firmware/plan structures as the C tests declare them through ctypes, for the test
-libraries of the engine's internal blocks (the production binding, emtraj.cplan, keeps its
+libraries of the engine's internal blocks (the production binding, emtraj.planners.cengine, keeps its
 own: these tests hold the C to the Python reference, not to the binding)."""
 from __future__ import annotations
 

@@ -189,7 +189,7 @@ def test_allow_saturation_lets_flash_dry_run_go_ahead(tmp_path):
 def test_flash_refuses_a_period_the_sketch_does_not_tick(tmp_path):
     """The 400 W servo's 50 us period runs in `emtraj sim` only: the sketch's tick is 1 ms."""
     from emtraj.commands.flash import sketch_tick_s
-    from emtraj.sim import source_root
+    from emtraj.rig.sim import source_root
     assert sketch_tick_s(source_root()) == pytest.approx(1e-3, rel=1e-12)
     servo = Path(__file__).resolve().parents[1] / "examples" / "servo_400w.toml"
     rc, lines, stdout, tb = run_inprocess(["flash", "--dry-run", "--gen", str(servo)])

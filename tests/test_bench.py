@@ -1,4 +1,4 @@
-"""`emtraj bench` (emtraj.bench): the independent measures, the outcome classes and the report."""
+"""`emtraj bench` (emtraj.verify.bench): the independent measures, the outcome classes and the report."""
 from __future__ import annotations
 
 import dataclasses
@@ -9,11 +9,11 @@ import pytest
 
 from conftest import NUMERICAL_LIMITS, NUMERICAL_MOTOR
 
-from emtraj import bench
+from emtraj.verify import bench
 from emtraj.cli import main
-from emtraj.randomcases import bench_problem
-from emtraj.regen import plan_regenerative
-from emtraj.trajectory import Limits, Move
+from emtraj.verify.randomcases import bench_problem
+from emtraj.planners.regenerative import plan_regenerative
+from emtraj.axis.limits import Limits, Move
 
 
 @pytest.fixture(scope="module")
@@ -60,9 +60,9 @@ def test_case_groups():
 def test_out_of_range_is_its_own_outcome(monkeypatch):
     """No bench problem is past MAX_LAMBDA_TF (their largest lambda tf is 7061), so the
     test lowers the bound to 1000, as bench.py and the planners read it."""
-    import emtraj.profile
+    import emtraj.motion.profile
     low = 1000.0
-    monkeypatch.setattr(emtraj.profile, "MAX_LAMBDA_TF", low)
+    monkeypatch.setattr(emtraj.motion.profile, "MAX_LAMBDA_TF", low)
     monkeypatch.setattr(bench, "MAX_LAMBDA_TF", low)
     seed = next(s for s in range(1000) if (lambda p: p.motor.coefficients.lam * p.move.duration)(
         bench_problem(s)) > low)
@@ -76,11 +76,11 @@ def test_out_of_range_is_its_own_outcome(monkeypatch):
 
 
 def test_a_crash_is_a_failure_with_its_seed(monkeypatch):
-    import emtraj.regen
+    import emtraj.planners
 
     def boom(*a):
         raise ZeroDivisionError("planted")
-    monkeypatch.setattr(emtraj.regen, "plan_regenerative", boom)
+    monkeypatch.setattr(emtraj.planners, "plan_regenerative", boom)  # the name plan_move dispatches to
     rec = bench.bench_one(3, engine="python")
     assert rec["regenerative"]["status"] == "failed"
     assert rec["regenerative"]["error"] == "ZeroDivisionError: planted"

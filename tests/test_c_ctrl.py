@@ -1,5 +1,5 @@
 """The C controller, energy meter and plant: cmocka suites (native, float, sanitizers), the
-Cortex-M7 cross-compile, and the C defaults checked against emtraj.control (the one source)."""
+Cortex-M7 cross-compile, and the C defaults checked against emtraj.rig.control (the one source)."""
 from __future__ import annotations
 
 import math
@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from emtraj.config import axis_from_dict, load_axis
-from emtraj.control import controller_settings, derive_gains
-from emtraj.model import Motor
+from emtraj.planners.axisfile import axis_from_dict, load_axis
+from emtraj.rig.control import controller_settings, derive_gains
+from emtraj.axis.model import Motor
 
 ROOT = Path(__file__).resolve().parents[1]
 SIM = ROOT / "firmware" / "sim"
@@ -130,7 +130,7 @@ def _build(tmp_path, name, source, extra_inc=()):
 @needs_gcc
 def test_c_gain_derivation_matches_python(tmp_path):
     """emtraj_ctrl_derive_gains (what the Teensy uses when the axis file gives no gains) is the
-    same pole placement as emtraj.control.derive_gains, in both of its branches."""
+    same pole placement as emtraj.rig.control.derive_gains, in both of its branches."""
     exe = _build(tmp_path, "derive", DERIVE_MAIN)
     cases = [(2.08e-6, 3.37e-7, 53.9, 5.18e-2, 3.0), (2.08e-6, 3.37e-7, 53.9, 5.18e-2, 20.0),
              (7.2e-5, 1e-3, 5.0, 0.27, 10.0), (7.2e-5, 0.0, 5.0, 0.27, 1.0),
@@ -149,7 +149,7 @@ def test_c_gain_derivation_matches_python(tmp_path):
 @needs_gcc
 def test_c_defaults_from_generated_params_match_python(tmp_path):
     """The Teensy/sim mains fill the controller from gen/emtraj_params.h (emtraj_ctrl_params.h):
-    the result equals emtraj.control.controller_settings for the same axis file."""
+    the result equals emtraj.rig.control.controller_settings for the same axis file."""
     exe = _build(tmp_path, "params", PARAMS_MAIN, extra_inc=[ROOT / "gen"])
     out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
     c_vals = {k: float(v) for k, v in (ln.split() for ln in out.splitlines())}

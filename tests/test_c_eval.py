@@ -35,9 +35,9 @@ except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib
 
 from emtraj import codegen
-from emtraj.config import axis_from_dict
+from emtraj.planners.axisfile import axis_from_dict
 from emtraj.errors import PlannerError
-from emtraj.planner import plan
+from emtraj.planners import plan
 
 ROOT = Path(__file__).resolve().parents[1]
 FIRMWARE = ROOT / "firmware"

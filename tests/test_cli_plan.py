@@ -131,7 +131,7 @@ LAB = (EXAMPLES / "lab_flywheel.toml").read_text()
 
 
 def _model_peaks(traj):
-    """Peak |v_a| and |i_a| of the model on a dense grid: the independent check of emtraj.drive."""
+    """Peak |v_a| and |i_a| of the model on a dense grid: the independent check of emtraj.motion.drive."""
     t = np.linspace(0.0, traj.duration, 400001)
     s = traj.sample(t)
     m = traj.motor
@@ -250,8 +250,8 @@ def test_no_negative_power_is_called_optimal(tmp_path, capsys):
 
 def test_optimality_bound_of_a_fallback(lab_axis):
     """The regenerative optimum's E bounds every profile's E-hat: a fallback is at most that far above."""
-    from emtraj.planner import plan
-    from emtraj.report import optimality
+    from emtraj.planners import plan
+    from emtraj.planners.report import optimality
     regen = plan(lab_axis, regenerative=True)
     fake = plan(lab_axis, regenerative=True)
     fake.info["fallback"] = True  # as if the dissipative planner had returned the regenerative profile
@@ -339,9 +339,9 @@ def test_a_fallback_that_reaches_the_bound_is_the_optimum(tmp_path):
     """The dissipative planner's fallback to the regenerative profile, on a move without negative
     power, is reported as the optimum (planner._optimal_by_bound); elsewhere it stays a fallback."""
     from emtraj import load_axis
-    from emtraj.dissip import _fallback
-    from emtraj.planner import NO_NEGATIVE_POWER, _optimal_by_bound
-    from emtraj.regen import plan_regenerative
+    from emtraj.planners.dissipative import _fallback
+    from emtraj.planners import NO_NEGATIVE_POWER, _optimal_by_bound
+    from emtraj.planners.regenerative import plan_regenerative
     hoist = load_axis(axis_file(tmp_path, LAB.replace("constant_torque = 7.03e-5 ", "constant_torque = 5e-3 ")))
     regen = plan_regenerative(hoist.motor, hoist.limits, hoist.move)
     fb, _ = _fallback(regen, "no structure fits: a; b; c")

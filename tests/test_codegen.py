@@ -1,4 +1,4 @@
-"""emtraj gen and emtraj.symbolic: one source for the formulas, reproducible headers, --check.
+"""emtraj gen and emtraj.codegen.symbolic: one source for the formulas, reproducible headers, --check.
 
 The C side (compiling the output, C == Python) is in test_c_eval.py.
 """
@@ -13,12 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from emtraj import codegen, symbolic
-from emtraj.arcs import SH3_SERIES, SH3_SERIES_RADIUS, Arc
+from emtraj import codegen
+from emtraj.codegen import symbolic
+from emtraj.motion.arcs import SH3_SERIES, SH3_SERIES_RADIUS, Arc
 from emtraj.cli import main as cli
-from emtraj.config import SCHEMA, load_axis
-from emtraj.model import Motor
-from emtraj.planner import plan
+from emtraj.axis.config import SCHEMA
+from emtraj.planners.axisfile import load_axis
+from emtraj.axis.model import Motor
+from emtraj.planners import plan
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -76,7 +78,7 @@ def test_symbolic_identities_hold():
 
 def test_c_block_in_the_evaluator_is_current():
     text = symbolic.default_c_file().read_text()
-    assert symbolic.splice(text) == text, "run: python -m emtraj.symbolic --write"
+    assert symbolic.splice(text) == text, "run: python -m emtraj.codegen.symbolic --write"
     assert symbolic.main(["--check"]) == 0
 
 
@@ -432,9 +434,9 @@ def test_stiff_profile_header_builds_in_float(tmp_path):
     """bench_problem(438) (lambda tf = 1480): the pieces of its long optimal arc hold centre
     states down to ~1e-300, below float's range; the header still builds in float (gcc
     -Werror refused those literals) and its arc table matches the profile."""
-    from emtraj.randomcases import bench_problem
-    from emtraj.regen import plan_regenerative
-    from emtraj.sim import build_simulator
+    from emtraj.verify.randomcases import bench_problem
+    from emtraj.planners.regenerative import plan_regenerative
+    from emtraj.rig.sim import build_simulator
     p = bench_problem(438)
     traj = plan_regenerative(p.motor, p.limits, p.move)
     assert any(0.0 < abs(a.a) < codegen.FLT_MIN for a in traj.arcs)
@@ -491,7 +493,7 @@ def test_lut_size_limit_is_inclusive(tiny, monkeypatch):
 
 def test_the_lab_excitation_fits_in_lut_mode(lab_axis):
     """The identification excitation (30.5 s, 1 ms) was the case that did not fit in RAM."""
-    from emtraj.excite import excitation
+    from emtraj.rig.excite import excitation
     exc = excitation(lab_axis)
     n = codegen.check_lut_size(exc.duration, lab_axis.sections["controller"]["period"])
     assert n == math.floor(exc.duration / 1e-3) + 2 == 30535

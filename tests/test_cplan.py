@@ -3,7 +3,7 @@ Python reference, and a Ruckig-style scale test.
 
 * The arc table the C writes has firmware/core's emtraj_arc_t layout in a double build
   (compiled offsets of both headers, and the ctypes mirror).
-* Parity, through the public path (`emtraj.planner.plan_move(..., engine=...)`): the same
+* Parity, through the public path (`emtraj.planners.plan_move(..., engine=...)`): the same
   refusals (exception class and message), the same family (or energies tied to 1e-9), the C's
   energy within 1e-9 relative of the Python reference's or cheaper, boundary conditions and
   limits to 1e-9 (`Trajectory.violations`, in Python, on the C's arcs), and the C's own exact
@@ -30,12 +30,13 @@ import pytest
 
 from conftest import EXAMPLES, LAB_LIMITS, LAB_MOTOR, NUMERICAL_LIMITS, NUMERICAL_MOTOR, ROOT
 
-from emtraj import cplan
-from emtraj.config import load_axis
+from emtraj.planners import cengine as cplan
+from emtraj.planners.axisfile import load_axis
 from emtraj.errors import EmtrajError
-from emtraj.planner import C_PLANNERS, plan, plan_move
-from emtraj.randomcases import bench_problem, random_problem
-from emtraj.trajectory import Limits, Move, Trajectory
+from emtraj.planners import C_PLANNERS, plan, plan_move
+from emtraj.verify.randomcases import bench_problem, random_problem
+from emtraj.axis.limits import Limits, Move
+from emtraj.motion.trajectory import Trajectory
 
 TOL = 1e-9  # boundary conditions, limits, energies (relative)
 TIE = 1e-9  # two families whose energies differ by less than this are the same optimum
@@ -97,7 +98,7 @@ def test_arc_layout_equals_firmware_core_in_a_double_build(tmp_path):
 
 def test_arc_kind_codes_are_the_generated_enum():
     """EMTRAJ_PLAN_ARC_* in the header, in the order of codegen.ARC_KINDS (the generated enum)."""
-    from emtraj.codegen import ARC_KINDS
+    from emtraj.motion.arcs import ARC_KINDS
     header = (ROOT / "firmware" / "plan" / "emtraj_plan.h").read_text()
     for code, name in enumerate(ARC_KINDS):
         assert f"#define EMTRAJ_PLAN_ARC_{name.upper()} {code}" in header, name
@@ -166,7 +167,7 @@ def test_default_engine_and_info():
 
 
 def test_tmin_and_energies_of_the_library():
-    from emtraj.tmin import tmin
+    from emtraj.motion.tmin import tmin
     for lim in (NUMERICAL_LIMITS, LAB_LIMITS, Limits(math.inf, 350.0, math.inf), Limits(130.0, math.inf, 8000.0)):
         for D in (0.01, 1.0, 44.0, 230.0):
             assert cplan.tmin_c(D, lim) == pytest.approx(tmin(D, lim.velocity, lim.acceleration, lim.jerk),
@@ -274,7 +275,7 @@ NAMED = {
 
 
 def _near_tmin(motor, limits, move, factor):
-    from emtraj.tmin import tmin
+    from emtraj.motion.tmin import tmin
     tm = tmin(abs(move.distance), limits.velocity, limits.acceleration, limits.jerk)
     return motor, limits, Move(move.start, move.end, tm * factor)
 
@@ -385,7 +386,7 @@ def _scale(n, first_seed=SCALE_FIRST_SEED, python_checked=None):
     for i in range(n):
         seed = first_seed + i
         p = bench_problem(seed)
-        where = f"seed {seed} (emtraj.randomcases.bench_problem({seed})): {_axis_text(p.motor, p.limits, p.move)}"
+        where = f"seed {seed} (emtraj.verify.randomcases.bench_problem({seed})): {_axis_text(p.motor, p.limits, p.move)}"
         try:
             opt = plan_move(p.motor, p.limits, p.move, "regenerative", "c")
         except EmtrajError as exc:

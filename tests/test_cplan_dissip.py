@@ -1,5 +1,5 @@
 """The C dissipative planner (firmware/plan: emtraj_plan_dissip.c behind `emtraj_plan()`) against
-the Python reference (`emtraj.dissip.plan_dissipative`), through the public path:
+the Python reference (`emtraj.planners.dissipative.plan_dissipative`), through the public path:
 `plan_move(..., "dissipative", engine="c")` against `engine="python"`.
 
 For each problem:
@@ -47,14 +47,14 @@ import pytest
 
 from conftest import EXAMPLES, LAB_LIMITS, LAB_MOTOR, NUMERICAL_LIMITS, NUMERICAL_MOTOR
 
-from emtraj import cplan
-from emtraj.config import load_axis
+from emtraj.planners import cengine as cplan
+from emtraj.planners.axisfile import load_axis
 from emtraj.errors import EmtrajError
-from emtraj.model import Motor
-from emtraj.planner import plan_move
-from emtraj.randomcases import bench_problem, random_problem
-from emtraj.tmin import tmin
-from emtraj.trajectory import Limits, Move
+from emtraj.axis.model import Motor
+from emtraj.planners import plan_move
+from emtraj.verify.randomcases import bench_problem, random_problem
+from emtraj.motion.tmin import tmin
+from emtraj.axis.limits import Limits, Move
 
 ENERGY_TOL = 1e-9  # relative
 TIE = 1e-9         # families whose energies differ by less than this are the same optimum
@@ -256,7 +256,7 @@ def _scale(n, first_seed=0):
     t0 = time.perf_counter()
     for seed in range(first_seed, first_seed + n):
         p = bench_problem(seed)
-        where = (f"seed {seed} (emtraj.randomcases.bench_problem({seed})): "
+        where = (f"seed {seed} (emtraj.verify.randomcases.bench_problem({seed})): "
                  f"{_axis_text(p.motor, p.limits, p.move)}")
         try:
             tr = plan_move(p.motor, p.limits, p.move, "dissipative", "c")

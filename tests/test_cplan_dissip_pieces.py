@@ -1,5 +1,5 @@
 """The C dissipative planner's geometry (firmware/plan/emtraj_plan_dissip_pieces.c) against
-the Python reference (emtraj.dissip.DissipSolver and the member builders), through ctypes.
+the Python reference (emtraj.planners.dissipative.DissipSolver and the member builders), through ctypes.
 
 The test library (`make -C firmware/plan pieces-lib`) holds the engine's blocks and thin
 wrappers (firmware/tests/dissip_pieces_ctypes.c).  On random axes -- the seeded random
@@ -31,14 +31,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from emtraj import dissip
-from emtraj.config import load_axis
-from emtraj.dissip import DissipSolver, _Infeasible
+from emtraj.planners import dissipative as dissip
+from emtraj.planners.axisfile import load_axis
+from emtraj.planners.dissipative import DissipSolver, _Infeasible
 from emtraj.errors import EmtrajError
-from emtraj.model import Motor
-from emtraj.randomcases import bench_problem, random_problem
-from emtraj.regen import plan_regenerative
-from emtraj.trajectory import Limits, Move
+from emtraj.axis.model import Motor
+from emtraj.verify.randomcases import bench_problem, random_problem
+from emtraj.planners.regenerative import plan_regenerative
+from emtraj.axis.limits import Limits, Move
 
 from ep_structs import KINDS, CLimits, CMotor, EpArc
 
@@ -256,7 +256,7 @@ def problems(n_random=60, n_bench=40):
             m = Motor(m.inertia, m.viscous_friction, m.constant_torque, m.resistance, m.torque_constant,
                       m.gravity_torque)
             # Q = F + F^2 Ra/kt^2 = (lam tf / tf)^2 R: solve for F
-            from emtraj.tmin import tmin as _tmin
+            from emtraj.motion.tmin import tmin as _tmin
             tf = p.move.duration
             R = m.inertia ** 2 * m.resistance / m.torque_constant ** 2
             Q = (lam_tf / tf) ** 2 * R
@@ -379,7 +379,7 @@ def _check_member(tally, ctx, what, c_out, p_out, s, cs, D, tf):
         return
     if not compare_arcs(tally, f"{ctx} {what}", ca, pa, D, tf):
         return
-    from emtraj.arcs import Arc
+    from emtraj.motion.arcs import Arc
     parcs = [Arc(*a) for a in pa]
     if len(pa) and len(pa) <= CAP:
         try:  # Python's cost: peak_ok, then the energy; a numeric error in either is no member

@@ -35,7 +35,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize, root
 
-from emtraj import dissip
+from emtraj.planners import dissipative as dissip
 
 ROOT = Path(__file__).resolve().parents[1]
 PLAN = ROOT / "firmware" / "plan"

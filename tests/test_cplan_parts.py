@@ -23,14 +23,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from emtraj import arcs as A
-from emtraj.baselines import plan_double_s, plan_trapezoid
+from emtraj.motion import arcs as A
+from emtraj.planners.baselines import plan_double_s, plan_trapezoid
 from emtraj.errors import EmtrajError
-from emtraj.model import Motor
-from emtraj.randomcases import random_problem
-from emtraj.regen import plan_regenerative
-from emtraj.tmin import tmin as py_tmin
-from emtraj.trajectory import Limits, Move, Trajectory
+from emtraj.axis.model import Motor
+from emtraj.verify.randomcases import random_problem
+from emtraj.planners.regenerative import plan_regenerative
+from emtraj.motion.tmin import tmin as py_tmin
+from emtraj.axis.limits import Limits, Move
+from emtraj.motion.trajectory import Trajectory
 
 from ep_structs import KINDS, CArc, CCoef, CLimits, CMotor, CMove, EpArc
 

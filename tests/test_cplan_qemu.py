@@ -4,7 +4,7 @@ firmware/plan/qemu builds the engine with arm-none-eabi-gcc (cortex-m7, fpv5-d16
 -O2) into a bare-metal image for QEMU's mps2-an500 and runs it with semihosting: it plans the
 paper's two numerical cases and the lab flywheel with every profile, and 20 problems of the
 bench generator both ways (qemu_harness.harness_cases), and prints every result.  Each result
-must equal what emtraj.cplan (the same C, built for the host by pip install) returns for the
+must equal what emtraj.planners.cengine (the same C, built for the host by pip install) returns for the
 same input: the status and its reason, planner, case, family, t_min, both energies and every
 field of every arc, to REL_TOL relative (each arc field against the largest magnitude of that
 field in the plan, so that a field that is zero up to rounding compares on its scale).
@@ -60,7 +60,7 @@ qh = _harness_module()
 
 @pytest.fixture(scope="module")
 def cplan():
-    from emtraj import cplan
+    from emtraj.planners import cengine as cplan
     if not cplan.available():
         pytest.skip("the host C engine (emtraj._cplan) is not built: pip install -e . with gcc present")
     return cplan

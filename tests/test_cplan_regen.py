@@ -1,5 +1,5 @@
 """The C regenerative planner (firmware/plan, `emtraj_plan()` with EMTRAJ_PROFILE_REGENERATIVE)
-against the Python reference (`emtraj.regen.plan_regenerative`), problem by problem.
+against the Python reference (`emtraj.planners.regenerative.plan_regenerative`), problem by problem.
 
 The library is built with `make -C firmware/plan lib` and called through a minimal ctypes
 declaration of the public header (this file's own: the test holds the C to the Python, not to
@@ -36,15 +36,16 @@ from pathlib import Path
 
 import pytest
 
-from emtraj.arcs import Arc
-from emtraj.config import load_axis
-from emtraj.cycle import is_cycle_file
+from emtraj.motion.arcs import Arc
+from emtraj.planners.axisfile import load_axis
+from emtraj.rig.cycle import is_cycle_file
 from emtraj.errors import EmtrajError
-from emtraj.model import Motor
-from emtraj.randomcases import bench_problem, random_problem
-from emtraj.regen import plan_regenerative
-from emtraj.tmin import tmin
-from emtraj.trajectory import Limits, Move, Trajectory
+from emtraj.axis.model import Motor
+from emtraj.verify.randomcases import bench_problem, random_problem
+from emtraj.planners.regenerative import plan_regenerative
+from emtraj.motion.tmin import tmin
+from emtraj.axis.limits import Limits, Move
+from emtraj.motion.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 PLAN_DIR = ROOT / "firmware" / "plan"
@@ -277,7 +278,7 @@ def test_near_tmin_braked_entry_is_not_the_double_s(engine):
     of the exact duration; both engines find it (the same energy) instead of the double-S."""
     name, motor, limits, move = NEAR_TMIN
     assert compare(engine, name, motor, limits, move) != "refused by both"
-    from emtraj.baselines import plan_double_s
+    from emtraj.planners.baselines import plan_double_s
     res, _ = engine.plan(motor, limits, move)
     assert res.family.decode() == "B" and "double-S" not in res.case_name.decode()
     e_ds = plan_double_s(motor, limits, move).energy(True)
@@ -303,7 +304,7 @@ def test_no_member_is_the_python_refusal(engine):
     """Below t_min (which emtraj_plan() refuses before planning) no structure fits: the move-frame
     planner itself (ep_plan_regenerative, exported by the library) fails with the Python's
     PlannerError text, from a root without a sign change or from the braked entry."""
-    from emtraj.regen import RegenSolver, _NoRoot
+    from emtraj.planners.regenerative import RegenSolver, _NoRoot
     text = int(_define("EMTRAJ_PLAN_TEXT"))
 
     class _Out(ctypes.Structure):  # ep_out_t

@@ -1,4 +1,4 @@
-"""Machine cycles (emtraj.cycle): the least-energy split of the cycle time, checked against a
+"""Machine cycles (emtraj.rig.cycle): the least-energy split of the cycle time, checked against a
 brute-force search over the moves' durations; the holding energy with gravity; the report's
 savings; bad cycle files (one line, exit 2); `emtraj gen` and `emtraj sim` of a cycle.
 
@@ -13,10 +13,10 @@ import re
 import numpy as np
 import pytest
 
-from emtraj.config import tomllib
-from emtraj.cycle import (allocate, cycle_from_dict, cycle_trajectory, hold_power, load_cycle, move_energies,
-                          planned_cycle)
-from emtraj.duration import least_energy_duration
+from emtraj.axis.config import tomllib
+from emtraj.rig.cycle import (allocate, cycle_from_dict, cycle_trajectory, hold_power, load_cycle, move_energies,
+                              planned_cycle)
+from emtraj.planners.duration import least_energy_duration
 
 from conftest import EXAMPLES, cli
 
@@ -82,7 +82,7 @@ def test_equal_marginal_energy(path, regen):
 
 def test_idle_time_when_the_cycle_is_long():
     """Without gravity holding is free: with time to spare every move takes its own least-energy
-    duration (emtraj.duration) and the rest of the cycle is idle, mu = P_hold = 0."""
+    duration (emtraj.planners.duration) and the rest of the cycle is idle, mu = P_hold = 0."""
     data = tomllib.loads(PICK.read_text())
     data["cycle"]["cycle_time"] = 60.0
     cycle = cycle_from_dict(data)
@@ -220,7 +220,7 @@ def test_gen_lut_feed_forward_per_move():
     """A cycle's lookup table carries each move's own feed-forward voltage (Coulomb friction
     signed for its direction) and the holding voltage Ra G/kt on the dwells."""
     from emtraj import codegen
-    from emtraj.symbolic import ff_coefficients, hold_voltage
+    from emtraj.codegen.symbolic import ff_coefficients, hold_voltage
     axis, traj = planned_cycle(HOIST)
     lut = codegen.lut_samples(traj, 1e-3)
     m = axis.motor

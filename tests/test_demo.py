@@ -16,8 +16,8 @@ import sys
 import pytest
 
 from emtraj.cli import main
-from emtraj.config import load_axis
-from emtraj.demo import PAPER_TABLE4, TESTS
+from emtraj.planners.axisfile import load_axis
+from emtraj.rig.demo import PAPER_TABLE4, TESTS
 from emtraj.progress import Progress
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is needed")
@@ -137,8 +137,8 @@ def test_optima_are_beside_the_papers_measured_table(demo):
 
 def test_paper_rows_only_for_the_lab_flywheel(demo, lab_axis):
     """Another axis (--axis) gets "-" where the paper's energies would be: Table 4 is the lab's."""
-    import emtraj.demo as d
-    from emtraj.planner import plan
+    import emtraj.rig.demo as d
+    from emtraj.planners import plan
     _, _, _, summary = demo
     reports = {t["test"]: t["report"] for t in summary["tests"]}
     trajs = {t.number: plan(d.model_axis(lab_axis, lab_axis.motor, lab_axis.motor, vlim=t.vlim is not False),
@@ -154,7 +154,7 @@ def test_paper_rows_only_for_the_lab_flywheel(demo, lab_axis):
 
 def test_no_matplotlib_names_the_extra(demo_cache, tmp_path, monkeypatch, capsys):
     """Without matplotlib the figures are skipped with a note that names the [plots] extra."""
-    import emtraj.demo as d
+    import emtraj.rig.demo as d
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib -> ImportError
     res = d.run_demo(tmp_path / "demo", runs=1, progress=False, plots=True, cache_dir=demo_cache)
     printed = capsys.readouterr().out
@@ -231,7 +231,7 @@ def test_flash_with_arduino_cli_and_teensy_loader(tmp_path):
 
 
 def test_table_falls_back_to_ascii(demo, monkeypatch):
-    import emtraj.demo as d
+    import emtraj.rig.demo as d
     _, _, _, summary = demo
     monkeypatch.setattr(d, "_can_print", lambda text: False)
     text = d.table_text(summary["tests"], 3)

@@ -7,18 +7,18 @@ import numpy as np
 import pytest
 
 from conftest import LAB_LIMITS, LAB_MOTOR, NUMERICAL_LIMITS, NUMERICAL_MOTOR
-from emtraj.baselines import plan_double_s
-from emtraj.dissip import plan_dissipative
+from emtraj.planners.baselines import plan_double_s
+from emtraj.planners.dissipative import plan_dissipative
 from emtraj.errors import EmtrajError
-from emtraj.model import Motor
-from emtraj.profile import MAX_LAMBDA_TF
-from emtraj.randomcases import random_problem
-from emtraj.regen import plan_regenerative
-from emtraj.trajectory import Limits, Move
+from emtraj.axis.model import Motor
+from emtraj.motion.profile import MAX_LAMBDA_TF
+from emtraj.verify.randomcases import random_problem
+from emtraj.planners.regenerative import plan_regenerative
+from emtraj.axis.limits import Limits, Move
 from test_regen import sampled_check
 
 pytest.importorskip("casadi")
-from emtraj.referee import solve_referee  # noqa: E402
+from emtraj.verify.referee import solve_referee  # noqa: E402
 
 NO_V = Limits(math.inf, 1e4, 1.5e6)
 CASES = {
@@ -124,7 +124,7 @@ def test_no_jerk_limit_coast_then_zero_voltage_stop_against_referee():
 def test_no_jerk_limit_short_family_against_referee(seed):
     """Without a jerk limit the short family is solved however little the stop costs: these
     were 0.02-0.24 % above the referee with the stop at -alim to the end."""
-    from emtraj.randomcases import bench_problem
+    from emtraj.verify.randomcases import bench_problem
     p = bench_problem(seed)
     assert math.isinf(p.limits.jerk)
     tr = plan_dissipative(p.motor, p.limits, p.move)
@@ -550,8 +550,8 @@ def test_eq48_search_spends_little_past_the_family_end(example, evaluations, mon
     parity tests), so a change that loses either measure fails here."""
     from pathlib import Path
 
-    from emtraj import dissip
-    from emtraj.config import load_axis
+    from emtraj.planners import dissipative as dissip
+    from emtraj.planners.axisfile import load_axis
 
     axis = load_axis(Path(__file__).resolve().parents[1] / "examples" / f"{example}.toml")
     count = [0]

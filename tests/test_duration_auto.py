@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from emtraj.config import load_axis
-from emtraj.duration import DURATION_RTOL, is_unimodal
+from emtraj.planners.axisfile import load_axis
+from emtraj.planners.duration import DURATION_RTOL, is_unimodal
 
 from conftest import cli
 
@@ -135,8 +135,8 @@ def test_auto_zero_length_move(tmp_path, capsys):
 def test_not_unimodal_refines_the_best_bracket(monkeypatch):
     """An energy with two wells (made up: the planner replaced): the scan says it is not
     unimodal, and the refinement finds the deeper well's bottom to the stated tolerance."""
-    from emtraj import duration as dur
-    from emtraj.trajectory import Limits
+    from emtraj.planners import duration as dur
+    from emtraj.axis.limits import Limits
 
     def energy(t):  # wells at 4 s (1.0 J) and 12 s (0.5 J)
         return min(1.0 + (t - 4.0) ** 2, 0.5 + 0.3 * (t - 12.0) ** 2)

@@ -2,7 +2,7 @@
 
 Its mechanical time constant I Ra / (kt^2 + Ra F) is 0.125 ms.  Asserted here:
 
-* the period rule (emtraj.control): the recommended period is 50 us (at most tau_m / 2, rounded
+* the period rule (emtraj.rig.control): the recommended period is 50 us (at most tau_m / 2, rounded
   down to 1-2-5), `plan` and `gen` warn at 1 ms and name it, and stay quiet at it;
 * at 1 ms the measured E-hat is well above the plan (about +5 %), at the recommended period E and
   E-hat are within 0.5 % (the issue's bar is 2 %), also with La = 0;
@@ -26,10 +26,10 @@ from pathlib import Path
 import pytest
 
 from emtraj.cli import main
-from emtraj.config import load_axis
-from emtraj.control import period_warning, plant_constants, recommended_period
-from emtraj.planner import plan
-from emtraj.sim import simulate
+from emtraj.planners.axisfile import load_axis
+from emtraj.rig.control import period_warning, plant_constants, recommended_period
+from emtraj.planners import plan
+from emtraj.rig.sim import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 SERVO = ROOT / "examples" / "servo_400w.toml"
@@ -98,7 +98,7 @@ def test_plan_and_gen_warn_at_1ms_and_name_the_period(tmp_path, capsys):
     assert "period" not in capsys.readouterr().err
     # every sim path passes the drive check, which prints the same warning (no run needed here)
     from emtraj.commands.sim import _within_drive
-    from emtraj.config import load_axis
+    from emtraj.planners.axisfile import load_axis
     axis = load_axis(slow)
     _within_drive(axis, plan(axis), False)
     assert "emtraj sim: warning: [controller] period 0.001 s" in capsys.readouterr().err

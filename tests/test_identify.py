@@ -1,7 +1,7 @@
 """Identification (paper section 7, Eqs. 50-55) on logs of the simulated lab flywheel.
 
-The excitation (emtraj.excite) runs in the native closed loop (`emtraj sim --excite`); its log is
-fitted by emtraj.identify and compared with the simulated plant (Table 3).  Bounds asserted:
+The excitation (emtraj.rig.excite) runs in the native closed loop (`emtraj sim --excite`); its log is
+fitted by emtraj.rig.identify and compared with the simulated plant (Table 3).  Bounds asserted:
 
 * default noise (0.02 V, 0.2 mA): each of I, F, C, Ra, kt within 2 %;
 * 5x noise (0.1 V, 1 mA): I, Ra and kt within 1 %, C within 4 %, F within 10 % (its torque
@@ -21,11 +21,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from emtraj.config import axis_from_dict, load_axis
+from emtraj.planners.axisfile import axis_from_dict, load_axis
 from emtraj.errors import EmtrajError
-from emtraj.excite import ExcitationSpec, excitation
-from emtraj.identify import PARAMS, identify, read_log, write_axis
-from emtraj.sim import simulate
+from emtraj.rig.excite import ExcitationSpec, excitation
+from emtraj.rig.identify import PARAMS, identify, read_log, write_axis
+from emtraj.rig.sim import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 LAB = ROOT / "examples" / "lab_flywheel.toml"
@@ -134,7 +134,7 @@ def test_the_sample_and_hold_correction_removes_the_half_tick_bias(logs, lab_axi
 @needs_gcc
 def test_identification_does_not_depend_on_the_feed_forward_model(cache, tmp_path, lab_axis):
     """The excitation run with a model 10-20 % off (the demo's prior) identifies the plant as well."""
-    from emtraj.demo import model_axis, prior_motor
+    from emtraj.rig.demo import model_axis, prior_motor
     truth = lab_axis.motor
     axis = model_axis(lab_axis, prior_motor(truth), truth)
     rep = simulate(axis, runs=1, seed=2, out_dir=tmp_path, plot=False, traj=excitation(axis), tag="prior",
@@ -303,7 +303,7 @@ def test_cli_sim_excite_logs_and_identifies(cache, tmp_path, monkeypatch):
 
 def test_hac_covariance_by_fft_equals_the_direct_sums():
     """_hac_cov forms the lagged cross-products by FFT; the Bartlett sum written out agrees."""
-    from emtraj.identify import _hac_cov
+    from emtraj.rig.identify import _hac_cov
     rng = np.random.default_rng(3)
     for n, lag in ((3000, 50), (12, 40)):  # and a lag longer than the log
         X = rng.normal(size=(n, 4))

@@ -18,11 +18,11 @@ from pathlib import Path
 
 import pytest
 
-from emtraj.config import load_axis
+from emtraj.planners.axisfile import load_axis
 from emtraj.errors import EmtrajError
-from emtraj.planner import plan_move
-from emtraj.sim import parse_moves, simulate, simulate_on_target
-from emtraj.trajectory import Move
+from emtraj.planners import plan_move
+from emtraj.rig.sim import parse_moves, simulate, simulate_on_target
+from emtraj.axis.limits import Move
 
 ROOT = Path(__file__).resolve().parents[1]
 LAB = ROOT / "examples" / "lab_flywheel.toml"
@@ -169,7 +169,7 @@ def test_on_target_path_on_the_m7(ontarget_qemu):
     median is under 0.1 ms at 600 MHz (60,000 instructions).  M7_TOL: the same C, but newlib's libm is not glibc's; one plan (lab
     test 3, the dissipative optimum with the velocity limit) differs by 2e-12 in its switch
     times, the rest agree to 1e-12 or bit for bit."""
-    from emtraj import cplan
+    from emtraj.planners import cengine as cplan
     from test_cplan_qemu import compare, host_result
     M7_TOL = 1e-10
     if not cplan.available():

@@ -1,11 +1,11 @@
 """Property-based tests (hypothesis) over the planners' input space.
 
-Problems are drawn like `emtraj.randomcases` (hobby motors to kW servos, F = 0,
+Problems are drawn like `emtraj.verify.randomcases` (hobby motors to kW servos, F = 0,
 C = 0, hoists with gravity, each limit on or off, both directions, durations
 from 1.0001 to 20 t_min) and every plan must:
 
 * meet its boundary conditions and its limits to 1e-9 relative, measured
-  independently of the planners' own check (`emtraj.bench.bc_error` and
+  independently of the planners' own check (`emtraj.verify.bench.bc_error` and
   `limit_overshoot`: arc end states, exact peaks and 2,000 samples);
 * (regenerative) cost no more than the double-S, a feasible profile, and no
   less than the referee minus the referee's discretisation error (the
@@ -34,14 +34,14 @@ import pytest
 from hypothesis import HealthCheck, Phase, assume, event, given, note, settings
 from hypothesis import strategies as st
 
-from emtraj.baselines import plan_double_s
-from emtraj.bench import bc_error, limit_overshoot
-from emtraj.dissip import plan_dissipative
-from emtraj.model import Motor
-from emtraj.profile import MAX_LAMBDA_TF
-from emtraj.regen import plan_regenerative
-from emtraj.tmin import tmin
-from emtraj.trajectory import Limits, Move
+from emtraj.planners.baselines import plan_double_s
+from emtraj.verify.bench import bc_error, limit_overshoot
+from emtraj.planners.dissipative import plan_dissipative
+from emtraj.axis.model import Motor
+from emtraj.motion.profile import MAX_LAMBDA_TF
+from emtraj.planners.regenerative import plan_regenerative
+from emtraj.motion.tmin import tmin
+from emtraj.axis.limits import Limits, Move
 
 TOL = 1e-9
 REFEREE_TOL = 1e-3  # the regenerative optimum within 0.1 % of the referee
@@ -64,7 +64,7 @@ def logu(lo, hi):
 
 @st.composite
 def problems(draw, margin_lo=1e-4):
-    scale = draw(logu(1e-2, 1e2))  # motor size, hobby to kW (as emtraj.randomcases)
+    scale = draw(logu(1e-2, 1e2))  # motor size, hobby to kW (as emtraj.verify.randomcases)
     I = draw(logu(1e-6, 1e-5)) * scale ** 2
     F = draw(logu(1e-4, 1e-1)) * I * draw(logu(0.1, 100.0)) if draw(st.integers(0, 5)) else 0.0
     kt = draw(logu(0.01, 0.5)) * math.sqrt(scale)
@@ -159,7 +159,7 @@ def casadi():
 @given(problems(margin_lo=1e-2))
 def test_regenerative_against_the_referee(casadi, problem):
     from emtraj.errors import EmtrajError
-    from emtraj.referee import solve_referee
+    from emtraj.verify.referee import solve_referee
     motor, limits, move = problem
     note(describe(motor, limits, move))
     traj = plan_regenerative(motor, limits, move)
@@ -253,15 +253,15 @@ def test_dissipative_ramp_to_zero_torque_near_tmin():
     assert abs(e / 3.6586165e-5 - 1) < 1e-5, e
 
 
-# -- what a move asks of the drive (emtraj.drive) ----------------------------------------------------
+# -- what a move asks of the drive (emtraj.motion.drive) ----------------------------------------------------
 
 @props(25)
 @given(problems())
 def test_electrical_peaks_match_the_world_frame_model(problem):
-    """Peak |v_a|, |i_a| and P of emtraj.drive against the model evaluated in the world frame on a
+    """Peak |v_a|, |i_a| and P of emtraj.motion.drive against the model evaluated in the world frame on a
     dense grid (Coulomb opposing the motion, gravity keeping its sign): any direction, hoists."""
     import numpy as np
-    from emtraj.drive import electrical_peaks
+    from emtraj.motion.drive import electrical_peaks
     motor, limits, move = problem
     note(describe(motor, limits, move))
     traj = plan_regenerative(motor, limits, move)

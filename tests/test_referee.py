@@ -1,4 +1,4 @@
-"""The referee (emtraj.referee) and `emtraj verify`: the planners against an independent solver.
+"""The referee (emtraj.verify.referee) and `emtraj verify`: the planners against an independent solver.
 
 The referee's energy is the exact energy of a feasible profile, so a planner
 may sit below it (by the referee's discretisation error, ~1e-6 at N = 300)
@@ -17,14 +17,14 @@ pytest.importorskip("casadi")
 
 from conftest import EXAMPLES, LAB_LIMITS, LAB_MOTOR, NUMERICAL_LIMITS, NUMERICAL_MOTOR  # noqa: E402
 
-from emtraj.baselines import plan_double_s  # noqa: E402
+from emtraj.planners.baselines import plan_double_s  # noqa: E402
 from emtraj.cli import main  # noqa: E402
 from emtraj.errors import EmtrajError, InfeasibleError, PlannerError  # noqa: E402
-from emtraj.model import Motor  # noqa: E402
-from emtraj.referee import mesh, require_casadi, solve_referee  # noqa: E402
-from emtraj.regen import plan_regenerative  # noqa: E402
-from emtraj.tmin import tmin  # noqa: E402
-from emtraj.trajectory import Limits, Move  # noqa: E402
+from emtraj.axis.model import Motor  # noqa: E402
+from emtraj.verify.referee import mesh, require_casadi, solve_referee  # noqa: E402
+from emtraj.planners.regenerative import plan_regenerative  # noqa: E402
+from emtraj.motion.tmin import tmin  # noqa: E402
+from emtraj.axis.limits import Limits, Move  # noqa: E402
 
 TOL = 1e-3  # 0.1 %: the planner against the referee
 REFEREE_ACCURACY = 2e-5  # the referee's own discretisation error at N = 300 (module doc: ~1e-6)
@@ -152,8 +152,8 @@ def test_dissipative_start_does_not_matter_on_the_lab_case():
 
 @pytest.mark.parametrize("name", ["numerical_200ms", "numerical_185ms", "lab_flywheel"])
 def test_dissipative_planner_not_above_referee(name):
-    from emtraj.config import load_axis
-    from emtraj.dissip import plan_dissipative
+    from emtraj.planners.axisfile import load_axis
+    from emtraj.planners.dissipative import plan_dissipative
     axis = load_axis(EXAMPLES / f"{name}.toml")
     try:
         planner = plan_dissipative(axis.motor, axis.limits, axis.move)

@@ -8,14 +8,14 @@ import pytest
 from scipy.integrate import quad
 
 from conftest import LAB_LIMITS, LAB_MOTOR, NUMERICAL_LIMITS, NUMERICAL_MOTOR
-from emtraj.baselines import plan_double_s, plan_trapezoid
+from emtraj.planners.baselines import plan_double_s, plan_trapezoid
 from emtraj.errors import InfeasibleError
-from emtraj.model import Motor
-from emtraj.profile import MAX_LAMBDA_TF
-from emtraj.randomcases import random_problem
-from emtraj.regen import plan_regenerative
-from emtraj.tmin import tmin
-from emtraj.trajectory import Limits, Move
+from emtraj.axis.model import Motor
+from emtraj.motion.profile import MAX_LAMBDA_TF
+from emtraj.verify.randomcases import random_problem
+from emtraj.planners.regenerative import plan_regenerative
+from emtraj.motion.tmin import tmin
+from emtraj.axis.limits import Limits, Move
 
 
 def sampled_check(traj, n=4001, tol=1e-9):
@@ -200,7 +200,7 @@ def test_energy_is_exact_against_adaptive_quadrature():
 def test_polynomial_arc_positive_energy_against_quadrature():
     """max(P, 0) on k = 0 arcs, where P = tau w changes sign at the roots of both quadratic
     factors (motoring, generating, plugging): 200 random arcs against adaptive quadrature."""
-    from emtraj.trajectory import poly_positive_energy
+    from emtraj.motion.trajectory import poly_positive_energy
     rng = np.random.default_rng(7)
     for _ in range(200):
         m = Motor(10 ** rng.uniform(-6, -2), 10 ** rng.uniform(-6, -2) * rng.integers(0, 2),
@@ -242,8 +242,8 @@ def test_random_cases(chunk):
 def test_long_arc_energy_summed_over_pieces(monkeypatch):
     """Arc.regen_energy sums arcs with k h > ENERGY_MAX_KH over pieces (cosh(2 k h) in the
     closed form overflows past k h = 355): the sum equals the closed form where both hold."""
-    import emtraj.arcs as arcs_mod
-    from emtraj.arcs import Arc
+    import emtraj.motion.arcs as arcs_mod
+    from emtraj.motion.arcs import Arc
     arc = Arc("optimal", 0.0, 2.0, 50.0, 1.0, 3.0, 0.0, 1e-19)  # k h = 50: a(h) = 5.2 rad/s^2
     coef = NUMERICAL_MOTOR.coefficients
     whole = arc.regen_energy(coef)
@@ -259,8 +259,8 @@ def test_stiff_axis_past_lambda_tf_700_against_referee():
     """random_problem(142): lambda tf = 993, past the old limit of 700 (the energy integrals
     overflowed): both planners plan it, within their limits, and match the referee."""
     pytest.importorskip("casadi")
-    from emtraj.dissip import plan_dissipative
-    from emtraj.referee import solve_referee
+    from emtraj.planners.dissipative import plan_dissipative
+    from emtraj.verify.referee import solve_referee
     p = random_problem(142)
     assert 900.0 < p.motor.coefficients.lam * p.move.duration < MAX_LAMBDA_TF
     for regen, plan in ((True, plan_regenerative), (False, plan_dissipative)):
@@ -296,7 +296,7 @@ def test_near_tmin_braked_entry_against_referee(ratio):
     """Near t_min the planner is at most 1e-6 above the referee (the double-S it returned
     before was 3e-5 to 3e-4 above)."""
     pytest.importorskip("casadi")
-    from emtraj.referee import solve_referee
+    from emtraj.verify.referee import solve_referee
     tm = tmin(abs(NEAR_TMIN_MOVE.distance), NEAR_TMIN_LIMITS.velocity, NEAR_TMIN_LIMITS.acceleration,
               NEAR_TMIN_LIMITS.jerk)
     move = Move(NEAR_TMIN_MOVE.start, NEAR_TMIN_MOVE.end, ratio * tm)
@@ -313,8 +313,8 @@ def test_braked_entry_with_a_final_jerk_up_piece_against_referee(seed):
     with a +jlim piece before the arc: [+j, -j, +j] -> arc.  These were 1.3e-4 to 6.6e-4
     above the referee with the family ending at r = -1 (and dearer still before it)."""
     pytest.importorskip("casadi")
-    from emtraj.randomcases import bench_problem
-    from emtraj.referee import solve_referee
+    from emtraj.verify.randomcases import bench_problem
+    from emtraj.verify.referee import solve_referee
     p = bench_problem(seed)
     tr = plan_regenerative(p.motor, p.limits, p.move)
     sampled_check(tr)
@@ -357,7 +357,7 @@ def test_narrow_negative_power_dip_is_found():
 def _arc_with_torque_roots(rng, m, k, s1, s2, scale):
     """An arc of rate k whose torque is zero exactly at local times s1, s2: z tau is a quadratic in
     z = e^{k s} (trajectory module doc), here scale (z - z1)(z - z2)."""
-    from emtraj.arcs import Arc
+    from emtraj.motion.arcs import Arc
     z1, z2 = math.exp(k * s1), math.exp(k * s2)
     t2, t1, t0 = scale, -scale * (z1 + z2), scale * z1 * z2
     A = t2 / (m.inertia + m.viscous_friction / k)
@@ -372,7 +372,7 @@ def test_power_roots_of_exponential_arcs_against_quadrature():
     """max(P, 0) on k > 0 arcs: 60 random arcs, and 60 built with a torque dip of 1e-3 to 1e-6
     of the arc's length (or a torque that touches zero), against adaptive quadrature."""
     from dataclasses import replace
-    from emtraj.trajectory import Trajectory
+    from emtraj.motion.trajectory import Trajectory
     rng = np.random.default_rng(11)
     for i in range(120):
         m = Motor(10 ** rng.uniform(-6, -3), 10 ** rng.uniform(-6, -3), 10 ** rng.uniform(-4, -2) * rng.integers(0, 2),
@@ -380,7 +380,7 @@ def test_power_roots_of_exponential_arcs_against_quadrature():
         k = m.coefficients.lam * 10 ** rng.uniform(-0.5, 0.5)
         h = 10 ** rng.uniform(-1, 1) / k
         if i < 60:
-            from emtraj.arcs import Arc
+            from emtraj.motion.arcs import Arc
             arc = Arc("optimal", 0.0, 0.0, k, 0.0, rng.normal() * 50, rng.normal() * 500, rng.normal() * 500 * k)
             dips = []
         else:
@@ -403,8 +403,9 @@ def test_power_roots_of_exponential_arcs_against_quadrature():
 def test_power_roots_of_a_tiny_rate_arc():
     """k h = 3.7e-7: solved in z = e^{k s} the factors' quadratic cancels (j_c/k^2 is 2e15
     times v_c) and a root of w is lost (E-hat 6.4e-6 low); in sigma = (z - 1)/k it is kept."""
-    from emtraj.arcs import Arc
-    from emtraj.trajectory import Limits, Move, Trajectory
+    from emtraj.motion.arcs import Arc
+    from emtraj.axis.limits import Limits, Move
+    from emtraj.motion.trajectory import Trajectory
     m = Motor(0.00019155645004827331, 1.417421503702842e-05, 0.009808824435238884,
               0.561640494033579, 0.5695682078059873)
     arc = Arc("optimal", 0.0, 0.3995372913510707, 1.857291633999426e-06, 0.0,

@@ -14,11 +14,11 @@ from pathlib import Path
 import pytest
 
 from emtraj.cli import main
-from emtraj.config import axis_from_dict, load_axis
+from emtraj.planners.axisfile import axis_from_dict, load_axis
 from emtraj.errors import EmtrajError, PlannerError
-from emtraj.planner import plan
-from emtraj.logfile import read_log
-from emtraj.sim import simulate
+from emtraj.planners import plan
+from emtraj.rig.logfile import read_log
+from emtraj.rig.sim import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 LAB = ROOT / "examples" / "lab_flywheel.toml"
@@ -233,7 +233,7 @@ def test_cli_missing_file(capsys, tmp_path):
 
 def test_no_partial_log_on_failure(cache, tmp_path, monkeypatch):
     """A failing simulator run leaves nothing in the output folder."""
-    import emtraj.sim as sim
+    import emtraj.rig.sim as sim
 
     def boom(*a, **k):
         raise EmtrajError("the simulator failed: boom")

@@ -1,4 +1,4 @@
-"""Stiff axes (lambda tf >> 1400): the scaled centre state of `emtraj.arcs`, and the planners
+"""Stiff axes (lambda tf >> 1400): the scaled centre state of `emtraj.motion.arcs`, and the planners
 on the bench problems that are out of range without it (lambda tf past the plain basis)."""
 from __future__ import annotations
 
@@ -6,12 +6,12 @@ import math
 
 import pytest
 
-from emtraj.arcs import Arc, basis, log_positive_quadratic_roots, real_quadratic_roots
-from emtraj.dissip import plan_dissipative
-from emtraj.profile import MAX_LAMBDA_TF
-from emtraj.randomcases import bench_problem
-from emtraj.regen import plan_regenerative
-from emtraj.trajectory import Move
+from emtraj.motion.arcs import Arc, basis, log_positive_quadratic_roots, real_quadratic_roots
+from emtraj.planners.dissipative import plan_dissipative
+from emtraj.motion.profile import MAX_LAMBDA_TF
+from emtraj.verify.randomcases import bench_problem
+from emtraj.planners.regenerative import plan_regenerative
+from emtraj.axis.limits import Move
 from test_regen import sampled_check
 
 

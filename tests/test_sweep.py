@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from emtraj import duration
+from emtraj.planners import duration
 from emtraj.errors import PlannerError
 
 from conftest import cli

@@ -5,14 +5,14 @@
  * formulas, the feed-forward voltage and the interpolation formulas are not
  * written by hand: they are printed from emtraj/symbolic.py (sympy, one source
  * with the Python evaluator) into the block between the BEGIN/END markers,
- * in float32 and in double.  Refresh it with `python -m emtraj.symbolic --write`.
+ * in float32 and in double.  Refresh it with `python -m emtraj.codegen.symbolic --write`.
  */
 #include "emtraj_traj.h"
 
 #include <math.h>
 #include <stddef.h>
 
-/* BEGIN emtraj.symbolic: printed by `python -m emtraj.symbolic --write`; do not edit. */
+/* BEGIN emtraj.codegen.symbolic: printed by `python -m emtraj.codegen.symbolic --write`; do not edit. */
 #ifdef EMTRAJ_FLOAT
 static emtraj_real emtraj_shc(emtraj_real x)
 {
@@ -106,7 +106,7 @@ static emtraj_real emtraj_lerp(emtraj_real y0, emtraj_real dy, emtraj_real th)
     return y0 + dy*th;
 }
 #endif /* EMTRAJ_FLOAT */
-/* END emtraj.symbolic */
+/* END emtraj.codegen.symbolic */
 
 static void emtraj_zero(emtraj_ref_t *out)
 {

@@ -3,11 +3,13 @@
 Python API (stable): `emtraj.plan(axis) -> Trajectory`, with
 `Trajectory.sample(t)`, `.energy(regenerative)` and `.arcs`.
 """
-from .config import Axis, load_axis
+from .axis.config import Axis
+from .axis.limits import Limits, Move
+from .axis.model import Motor, PowerCoefficients
 from .errors import ConfigError, EmtrajError, InfeasibleError, PlannerError
-from .model import Motor, PowerCoefficients
-from .planner import plan
-from .trajectory import Limits, Move, Trajectory
+from .motion.trajectory import Trajectory
+from .planners import plan
+from .planners.axisfile import load_axis
 
 __version__ = "0.1.0"
 

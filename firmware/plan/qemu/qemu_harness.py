@@ -6,13 +6,13 @@
     python3 qemu_harness.py ontarget-cases OUT.h
                                             the plans of the on-target path (`make ontarget-run`):
                                             the paper's two cases both ways, the lab tests of
-                                            Table 4 (emtraj.demo.TESTS) and the bench problems
+                                            Table 4 (emtraj.rig.demo.TESTS) and the bench problems
     python3 qemu_harness.py ontarget-table LOG
                                             that run's figures as BENCHMARKS.md's Markdown tables
 
 The problems: the paper's numerical case at 0.20 s and 0.185 s and the lab flywheel
 (examples/*.toml) with every profile, and the first BENCH_PROBLEMS problems of emtraj's
-bench generator (`emtraj.randomcases.bench_problem`, seeds 0, 1, ...) planned both ways.
+bench generator (`emtraj.verify.randomcases.bench_problem`, seeds 0, 1, ...) planned both ways.
 Every input is written as a C99 hex float, so the harness plans exactly the doubles the host
 does; tests/test_cplan_qemu.py imports `harness_cases()` and `parse_output()` to plan the
 same list on the host and compare.
@@ -29,9 +29,9 @@ ROOT = HERE.parents[2]
 if str(ROOT / "host") not in sys.path:
     sys.path.insert(0, str(ROOT / "host"))  # works with or without `pip install -e .`
 
-from emtraj.config import load_axis  # noqa: E402
+from emtraj.planners.axisfile import load_axis  # noqa: E402
 from emtraj.fileio import atomic_write_text  # noqa: E402
-from emtraj.randomcases import bench_problem  # noqa: E402
+from emtraj.verify.randomcases import bench_problem  # noqa: E402
 
 EXAMPLES = ("numerical_200ms", "numerical_185ms", "lab_flywheel")
 BENCH_PROBLEMS = 20
@@ -74,7 +74,7 @@ def ontarget_cases() -> list[dict]:
     plans them; test 5 the trapezoid) and the bench problems both ways."""
     import dataclasses
 
-    from emtraj.demo import TESTS
+    from emtraj.rig.demo import TESTS
 
     cases = []
     for name in EXAMPLES[:2]:

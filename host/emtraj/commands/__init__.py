@@ -11,8 +11,8 @@ def add_planner_choice(parser, regenerative_help: str, dissipative_help: str) ->
 
 
 def add_engine_choice(parser) -> None:
-    """--engine c|python into args.engine (None: the default engine of the profile, emtraj.planner),
+    """--engine c|python into args.engine (None: the default engine of the profile, emtraj.planners),
     shared by plan, verify and bench."""
-    from ..planner import ENGINES
+    from ..planners import ENGINES
     parser.add_argument("--engine", choices=ENGINES, default=None,
                         help="planner engine: c (firmware/plan, the default) or python (the reference)")

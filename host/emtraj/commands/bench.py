@@ -4,7 +4,7 @@
 Plans N seeded random problems both ways, measures boundary conditions,
 limits, energy (against the baselines and, on K problems, the referee) and
 latency, times the C engine and the Python reference side by side on the
-same plans, and writes DIR/bench.md and DIR/bench.json (emtraj.bench).
+same plans, and writes DIR/bench.md and DIR/bench.json (emtraj.verify.bench).
 """
 from __future__ import annotations
 
@@ -13,13 +13,13 @@ import os
 import shlex
 import sys
 
-from . import add_engine_choice
 from ..errors import ConfigError
 from ..fileio import check_output_dir
+from . import add_engine_choice
 
 
 def register(sub):
-    from ..bench import DEFAULT_COMPARE, DEFAULT_JOBS, DEFAULT_PROBLEMS, DEFAULT_REFEREE, DEFAULT_SEED
+    from ..verify.bench import DEFAULT_COMPARE, DEFAULT_JOBS, DEFAULT_PROBLEMS, DEFAULT_REFEREE, DEFAULT_SEED
     p = sub.add_parser("bench", help="benchmark both planners on seeded random problems (one report)",
                        description="Plan N seeded random feasible problems both ways; report success, "
                                    "boundary-condition and limit errors, the energy against the baselines "
@@ -45,7 +45,7 @@ def register(sub):
 
 
 def run(args) -> int:
-    from .. import bench
+    from ..verify import bench
     if not 1 <= args.problems <= 10_000_000:
         raise ConfigError(f"--problems must be in [1, 10000000], not {args.problems}")
     if args.seed < 0:
@@ -78,7 +78,7 @@ def _argv(args):
         out += ["--jobs", str(args.jobs)]
     if args.engine is not None:
         out += ["--engine", args.engine]
-    from ..bench import DEFAULT_COMPARE
+    from ..verify.bench import DEFAULT_COMPARE
     if args.compare != DEFAULT_COMPARE:
         out += ["--compare", str(args.compare)]
     if args.out != "out":

@@ -2,14 +2,14 @@
 
 Prints each step's duration, t_min, energy and marginal energy, the cycle total, and the
 saving against equal move durations and against every move at its t_min plus an equal
-share of the slack (emtraj.cycle; the method in docs/method.md, "Machine cycles").
+share of the slack (emtraj.rig.cycle; the method in docs/method.md, "Machine cycles").
 """
 from __future__ import annotations
 
 import json
 
+from ..rig.cycle import allocate, allocation_table, load_cycle
 from . import add_engine_choice, add_planner_choice
-from ..cycle import allocate, allocation_table, load_cycle
 
 
 def register(sub):

@@ -1,9 +1,9 @@
-"""`emtraj demo [--out DIR] [--runs 100]`: the paper's Table 4, reproduced in simulation (emtraj.demo)."""
+"""`emtraj demo [--out DIR] [--runs 100]`: the paper's Table 4, reproduced in simulation (emtraj.rig.demo)."""
 from __future__ import annotations
 
-from ..demo import DEFAULT_RUNS, DEFAULT_SEED, run_demo
 from ..errors import ConfigError
 from ..fileio import check_output_dir
+from ..rig.demo import DEFAULT_RUNS, DEFAULT_SEED, run_demo
 
 
 def register(sub):

@@ -14,9 +14,9 @@ teensy_loader_cli.  A missing tool is one line on stderr and exit status 2
 (EmtrajError), as is a failing build or upload (with the tool's last line).
 
 --gen AXIS.toml first renders the axis' move into gen/ (as `emtraj gen AXIS
---out gen`), or with --excite the identification excitation (emtraj.excite),
+--out gen`), or with --excite the identification excitation (emtraj.rig.excite),
 whose log is the input of `emtraj identify`; a move that needs more voltage or
-current than [drive] gives is refused unless --allow-saturation (emtraj.drive).
+current than [drive] gives is refused unless --allow-saturation (emtraj.motion.drive).
 --dry-run prints the commands and runs nothing, also when the tools are not
 installed (it names them and how to install them).
 
@@ -34,8 +34,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from ..drive import add_allow_saturation
 from ..errors import EmtrajError
+from ..motion.drive import add_allow_saturation
 
 FQBN = "teensy:avr:teensy41"
 TOOLS = ("auto", "pio", "arduino")
@@ -132,17 +132,17 @@ def gen_period(gen_dir: Path) -> float | None:
 
 def render_gen(axis_path: str, excite: bool, gen_dir: Path, allow_saturation: bool = False,
                write: bool = True) -> list[str]:
-    """Plan (or the excitation), check it against the drive (emtraj.drive), render and write gen/
+    """Plan (or the excitation), check it against the drive (emtraj.motion.drive), render and write gen/
     (all files or none); with write=False only the checks run (a dry run)."""
     from .. import codegen
-    from ..config import load_axis
-    from ..drive import ALLOW_FLAG, require_within_drive
+    from ..planners.axisfile import load_axis
+    from ..motion.drive import ALLOW_FLAG, require_within_drive
     axis = load_axis(axis_path)
-    from ..sim import source_root
+    from ..rig.sim import source_root
     require_sketch_period(axis.section("controller")["period"], source_root(), axis_path)
     mode = axis.section("gen")["mode"]
     if excite:
-        from ..excite import excitation
+        from ..rig.excite import excitation
         traj, note = excitation(axis), ""
     else:
         traj, note = codegen.plan_for_gen(axis)
@@ -156,7 +156,7 @@ def render_gen(axis_path: str, excite: bool, gen_dir: Path, allow_saturation: bo
 
 
 def run(args) -> int:
-    from ..sim import source_root
+    from ..rig.sim import source_root
     if args.excite and not args.gen:
         raise EmtrajError("--excite renders the excitation into gen/: give the axis with --gen AXIS.toml")
     root = source_root()

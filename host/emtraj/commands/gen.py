@@ -4,7 +4,7 @@ Plans the axis' move (its own planner, as `emtraj plan`) and renders
 templates/ into DIR: emtraj_params.h, emtraj_trajectory.h and
 emtraj_trajectory.c (emtraj.codegen, docs/codegen.md).  Every file is
 rendered before any is written, and they land together or not at all.  A move
-that needs more voltage or current than the drive gives is refused (emtraj.drive)
+that needs more voltage or current than the drive gives is refused (emtraj.motion.drive)
 unless --allow-saturation.  --check writes nothing and exits 1 when DIR differs
 from what would be written.
 """
@@ -14,13 +14,13 @@ import math
 import os
 import sys
 
-from . import add_planner_choice
-from ..drive import ALLOW_FLAG, add_allow_saturation, require_within_drive
-from ..fileio import check_output_dir
-from ..config import load_axis
-from ..control import warn_period
 from ..errors import ConfigError, EmtrajError
-from ..planner import PROFILES
+from ..fileio import check_output_dir
+from ..motion.drive import ALLOW_FLAG, add_allow_saturation, require_within_drive
+from ..planners import PROFILES
+from ..planners.axisfile import load_axis
+from ..rig.control import warn_period
+from . import add_planner_choice
 
 
 def register(sub):
@@ -52,7 +52,7 @@ def run(args) -> int:
         raise ConfigError(f"--out {args.out} is a file, not a folder")
     if not args.check:
         check_output_dir(args.out)
-    from ..cycle import is_cycle_file, planned_cycle
+    from ..rig.cycle import is_cycle_file, planned_cycle
     if is_cycle_file(args.axis):  # a machine cycle: one table, moves and dwells in sequence
         axis, traj = planned_cycle(args.axis, args.regen, args.profile)
         note = ""
@@ -65,7 +65,7 @@ def run(args) -> int:
     files = codegen.render(axis, traj, mode, args.lut_period, note, flags=flags)
     if note:
         print(f"emtraj gen: warning: {note}", file=sys.stderr)
-    warn_period(axis, "gen")  # [controller] period against the axis' time constant (emtraj.control)
+    warn_period(axis, "gen")  # [controller] period against the axis' time constant (emtraj.rig.control)
     for line in over:
         print(f"emtraj gen: warning: {line} (generated anyway: {ALLOW_FLAG})", file=sys.stderr)
     if args.check:

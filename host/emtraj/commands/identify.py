@@ -1,6 +1,6 @@
 """`emtraj identify LOG.csv [--axis BASE.toml] [--out axis.toml]`: the [motor] from a log (paper section 7).
 
-Fits Eqs. 50-55 (emtraj.identify) to a firmware or simulator log, prints the
+Fits Eqs. 50-55 (emtraj.rig.identify) to a firmware or simulator log, prints the
 fit quality (residual RMS, R^2, condition number, each parameter's standard
 error) and, with --out, writes an axis file: BASE with its [motor] replaced
 (every other line kept), or the [motor] and the logged move.  The file is
@@ -13,8 +13,8 @@ import math
 
 from ..errors import ConfigError
 from ..fileio import check_output_file
-from ..identify import (DEFAULT_POLYORDER, DEFAULT_WINDOW_S, MAX_REL_ERROR, SAMPLINGS, identify, motor_section,
-                        read_log, write_axis)
+from ..rig.identify import (DEFAULT_POLYORDER, DEFAULT_WINDOW_S, MAX_REL_ERROR, SAMPLINGS, identify, motor_section,
+                            read_log, write_axis)
 
 
 def register(sub):
@@ -48,7 +48,7 @@ def run(args) -> int:
         check_output_file(args.out, "--out")
     counts = None
     if args.axis:
-        from ..config import load_axis
+        from ..planners.axisfile import load_axis
         counts = load_axis(args.axis).section("encoder")["counts_per_rev"]
     log = read_log(args.log)
     ident = identify(log, args.window, args.polyorder, args.sampling, counts, args.max_rel_error)

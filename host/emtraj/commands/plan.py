@@ -5,15 +5,16 @@ import json
 import math
 import sys
 
-from . import add_engine_choice, add_planner_choice
-from .. import drive
-from ..config import SCHEMA, load_axis
-from ..control import warn_period
+from ..axis.config import SCHEMA
 from ..errors import ConfigError, EmtrajError
-from ..baselines import trapezoid_breaches
-from ..planner import PROFILES, plan
-from ..report import (breach_text, comparison_lines, comparisons, format_energy, format_power, trajectory_report,
-                      write_csv)
+from ..motion import drive
+from ..planners import PROFILES, plan
+from ..planners.axisfile import load_axis
+from ..planners.baselines import trapezoid_breaches
+from ..planners.report import (breach_text, comparison_lines, comparisons, format_energy, format_power,
+                               trajectory_report, write_csv)
+from ..rig.control import warn_period
+from . import add_engine_choice, add_planner_choice
 
 
 def register(sub):
@@ -66,7 +67,7 @@ def run(args) -> int:
     for line in rep["drive"]["violations"]:
         print(f"emtraj plan: warning: {line} (gen, sim and flash refuse this move without {drive.ALLOW_FLAG})",
               file=sys.stderr)
-    warn_period(axis, "plan")  # [controller] period against the axis' time constant (emtraj.control)
+    warn_period(axis, "plan")  # [controller] period against the axis' time constant (emtraj.rig.control)
     if axis.duration_choice is not None:  # [move] duration = "auto"
         rep["duration_auto"] = axis.duration_choice.as_dict()
     if args.json:
@@ -82,7 +83,7 @@ def _mJ(x):
 
 
 def auto_duration_line(choice) -> str:
-    """How `[move] duration = "auto"` chose the duration (emtraj.duration.DurationChoice)."""
+    """How `[move] duration = "auto"` chose the duration (emtraj.planners.duration.DurationChoice)."""
     acc = "with regeneration" if choice.regenerative else "without regeneration"
     where = {"t_min": ", at t_min", "max_duration": ", at max_duration"}.get(choice.at_bound, "")
     shape = "" if choice.unimodal else "; the scanned energy is not unimodal: the best scanned bracket was refined"
@@ -119,7 +120,7 @@ DRIVE_UNITS = {"supply_voltage": " V", "gain": " V/V", "reference_limit": " V"}
 
 
 def drive_line(d: dict) -> str:
-    """Peak motor voltage, current and power, and the drive's headroom (emtraj.drive.report)."""
+    """Peak motor voltage, current and power, and the drive's headroom (emtraj.motion.drive.report)."""
     h = d["headroom"]
     volt = (f"peak motor voltage {d['peak_voltage_V']:.4g} V of {d['voltage_limit_V']:.4g} V "
             f"({'headroom' if h['voltage_V'] >= 0 else 'SHORT BY'} {abs(h['voltage_V']):.4g} V, "

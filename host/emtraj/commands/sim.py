@@ -6,15 +6,14 @@ import math
 import os
 import sys
 
-from . import add_planner_choice
-from ..drive import ALLOW_FLAG, add_allow_saturation, require_within_drive
-from ..fileio import check_output_dir
-from ..config import load_axis
-from ..control import warn_period
 from ..errors import ConfigError
-from ..planner import PROFILES, plan
-from ..sim import (DEFAULT_HOLD, DEFAULT_RUNS, DEFAULT_SEED, PRECISIONS, parse_moves, simulate,
-                   simulate_on_target)
+from ..fileio import check_output_dir
+from ..motion.drive import ALLOW_FLAG, add_allow_saturation, require_within_drive
+from ..planners import PROFILES, plan
+from ..planners.axisfile import load_axis
+from ..rig.control import warn_period
+from ..rig.sim import DEFAULT_HOLD, DEFAULT_RUNS, DEFAULT_SEED, PRECISIONS, parse_moves, simulate, simulate_on_target
+from . import add_planner_choice
 
 
 def register(sub):
@@ -34,7 +33,7 @@ def register(sub):
                    f"(default {DEFAULT_RUNS}; 1 with --excite)")
     p.add_argument("--excite", action="store_true",
                    help="run the identification excitation (a velocity staircase within the limits, "
-                        "emtraj.excite) instead of the move; the log of run 0 (sim_excite.csv) is the input "
+                        "emtraj.rig.excite) instead of the move; the log of run 0 (sim_excite.csv) is the input "
                         "of emtraj identify, and it is identified here against the simulated plant")
     p.add_argument("--bidirectional", action="store_true",
                    help="with --excite: the staircase, then its mirror back to the start (limited travel)")
@@ -77,7 +76,7 @@ def _finite(x):
 
 def _within_drive(axis, traj, allow: bool):
     """The trajectory, refused (DriveLimitError) when it needs more than [drive] gives, unless allowed;
-    every simulated run passes here, so the period rule's warning (emtraj.control) is printed here too."""
+    every simulated run passes here, so the period rule's warning (emtraj.rig.control) is printed here too."""
     warn_period(axis, "sim")
     for line in require_within_drive(axis, traj, allow):
         print(f"emtraj sim: warning: {line} (simulated anyway: {ALLOW_FLAG})", file=sys.stderr)
@@ -113,7 +112,7 @@ def run(args) -> int:
         return run_on_target(args)
     _check_runs_and_seed(args)
     _check_optimum_choice(args)
-    from ..cycle import cycle_sim_lines, is_cycle_file, planned_cycle, simulate_cycle
+    from ..rig.cycle import cycle_sim_lines, is_cycle_file, planned_cycle, simulate_cycle
     if is_cycle_file(args.axis):  # a machine cycle: its whole table in one run, energies per step
         axis, traj = planned_cycle(args.axis, args.regen, args.profile)
         rep = simulate_cycle(axis, _within_drive(axis, traj, args.allow_saturation), args.runs, args.seed,
@@ -225,9 +224,9 @@ def summary_on_target(rep) -> str:
 
 def run_excite(args) -> int:
     """`emtraj sim AXIS --excite`: the excitation in the closed loop, its log, and its identification."""
-    from ..excite import ExcitationSpec, excitation
-    from ..identify import identify
-    from ..control import plant_settings
+    from ..rig.excite import ExcitationSpec, excitation
+    from ..rig.identify import identify
+    from ..rig.control import plant_settings
 
     _check_runs_and_seed(args)
     axis = load_axis(args.axis)

@@ -4,7 +4,7 @@ For the optimal profile of each accounting (the regenerative optimum with E, the
 dissipative optimum with E-hat) and for the double-S and the trapezoid (both energies):
 a table on stdout, `DIR/sweep.csv` and `DIR/sweep.png` (t_min, the cheapest duration of
 each curve and the axis file's own duration marked).  A point where a profile breaks a
-limit, or cannot be planned, is kept and marked (emtraj.duration).
+limit, or cannot be planned, is kept and marked (emtraj.planners.duration).
 """
 from __future__ import annotations
 
@@ -15,11 +15,11 @@ import os
 import sys
 from pathlib import Path
 
-from . import add_engine_choice
-from ..config import load_axis
-from ..duration import BASELINES, DEFAULT_POINTS, OPTIMAL_CURVES, sweep
 from ..errors import ConfigError, EmtrajError
 from ..fileio import atomic_save_figure, atomic_write_text
+from ..planners.axisfile import load_axis
+from ..planners.duration import BASELINES, DEFAULT_POINTS, OPTIMAL_CURVES, sweep
+from . import add_engine_choice
 
 # Sweeps with more durations than this show a progress bar (bench's: tqdm on a TTY).
 PROGRESS_MIN_POINTS = 20

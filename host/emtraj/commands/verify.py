@@ -3,9 +3,9 @@
 For each accounting (regenerative: the integral of P; dissipative: the
 integral of max(P, 0)) this plans the axis' move with the analytic planner
 (on the engine of --engine: the C engine, or the Python reference; by default
-each profile's default engine, emtraj.planner),
+each profile's default engine, emtraj.planners),
 solves the same problem with the independent direct transcription of
-`emtraj.referee`, and prints both energies, the gap and both solve times.
+`emtraj.verify.referee`, and prints both energies, the gap and both solve times.
 
 The referee's energy is the exact energy of a feasible profile, so a
 positive gap (planner above referee) beyond the tolerance means that the
@@ -20,12 +20,12 @@ from __future__ import annotations
 import json
 import math
 
-from . import add_engine_choice
-from ..config import load_axis
 from ..errors import ConfigError, EmtrajError
-from ..planner import plan
-from ..profile import require_feasible
-from ..referee import DEFAULT_INTERVALS, require_casadi, solve_referee
+from ..motion.profile import require_feasible
+from ..planners import plan
+from ..planners.axisfile import load_axis
+from ..verify.referee import DEFAULT_INTERVALS, require_casadi, solve_referee
+from . import add_engine_choice
 
 ACCOUNTINGS = (("regenerative", True), ("dissipative", False))
 DEFAULT_TOLERANCE_PCT = 0.1

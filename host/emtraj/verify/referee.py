@@ -2,8 +2,8 @@
 
 This module re-solves the optimal-control problem of the paper (Eq. 10, with
 the cost of Eq. 4 or of Eq. 36) by brute force, with no knowledge of the
-structure of the optimum, so that the analytic planners (`emtraj.regen`,
-`emtraj.dissip`) can be checked against it.  It imports neither planner.
+structure of the optimum, so that the analytic planners (`emtraj.planners.regenerative`,
+`emtraj.planners.dissipative`) can be checked against it.  It imports neither planner.
 
 Formulation (move frame: positive distance D from 0, `Motor.in_move_frame`)
 ----------------------------------------------------------------------------
@@ -61,7 +61,7 @@ Formulation (move frame: positive distance D from 0, `Motor.in_move_frame`)
 Accuracy and cost (measured on the 2-core development machine, IPOPT 3.14 + MUMPS)
 -----------------------------------------------------------------------------------
 Relative discretisation error of `energy_J` on the paper's numerical case
-(44 rad), against the analytic regenerative optimum (`emtraj.regen`) and,
+(44 rad), against the analytic regenerative optimum (`emtraj.planners.regenerative`) and,
 for the dissipative cost, against the referee at N = 2400; in brackets the
 first (end-graded) pass alone (for the dissipative cost, its NLP objective):
 
@@ -91,10 +91,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import EmtrajError
-from .model import Motor
-from .profile import chain_arcs, hold_trajectory, require_feasible, to_world
-from .trajectory import Limits, Move, Trajectory
+from ..axis.limits import Limits, Move
+from ..axis.model import Motor
+from ..errors import EmtrajError
+from ..motion.profile import chain_arcs, hold_trajectory, require_feasible, to_world
+from ..motion.trajectory import Trajectory
 
 DEFAULT_INTERVALS = 300
 # Gauss-Legendre points per interval: exact for P (degree 6 in the local time).

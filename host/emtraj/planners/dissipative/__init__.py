@@ -11,7 +11,7 @@ Derivations (the paper's section 4.1 is partly garbled; docs/errata.md):
 * Coast arc.  Zero power means zero torque (the paper's Bolzano argument:
   current reaches zero before the voltage can), I a + F v + C = 0, so
   a' = -(F/I) a and v = c1 exp(-F t/I) - C/F (Eq. 42): in the arc family of
-  `emtraj.arcs` it is k = F/I with j = -k a.  For F = 0 it is the constant
+  `emtraj.motion.arcs` it is k = F/I with j = -k a.  For F = 0 it is the constant
   deceleration a = -C/I (k = 0, j = 0).
 * Switch time t_m (Eqs. 37-40).  On the optimal arc written from its start,
   a = P z + M/z and v = (P z - M/z)/lambda + v0 with z = exp(lambda s),
@@ -130,13 +130,15 @@ import math
 import numpy as np
 from scipy.optimize import brentq, minimize, minimize_scalar, root
 
-from .arcs import Arc, arc_from_start, decay_state as _decay_after, log_positive_quadratic_roots, real_quadratic_roots
-from .baselines import accel_ramps, double_s_phases, plan_double_s
-from .tmin import accel_phase_time
-from .model import Motor
-from .profile import chain_arcs, chain_end, check_rate, finish, hold_trajectory, require_feasible, to_world
-from .regen import RegenSolver, plan_regenerative
-from .trajectory import Limits, Move, Trajectory, poly_positive_energy, switch_times
+from ...axis.limits import Limits, Move
+from ...axis.model import Motor
+from ...motion.arcs import (Arc, arc_from_start, decay_state as _decay_after, log_positive_quadratic_roots,
+                            real_quadratic_roots)
+from ...motion.profile import chain_arcs, chain_end, check_rate, finish, hold_trajectory, require_feasible, to_world
+from ...motion.tmin import accel_phase_time
+from ...motion.trajectory import Trajectory, poly_positive_energy, switch_times
+from ..baselines import accel_ramps, double_s_phases, plan_double_s
+from ..regenerative import RegenSolver, plan_regenerative
 
 
 class _Infeasible(Exception):

@@ -103,10 +103,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..axis.config import tomllib
+from ..axis.model import Motor
+from ..errors import EmtrajError
+from ..fileio import atomic_write_text
+from ..planners.axisfile import axis_from_dict
 from . import logfile
-from .errors import EmtrajError
-from .fileio import atomic_write_text
-from .model import Motor
 
 REQUIRED = ("t", "pos", "voltage", "current")
 MOVING_STATES = (2, 3)  # emtraj_ctrl: MOVING, HOLDING
@@ -137,7 +139,7 @@ SYMBOLS = {"inertia": ("I", "kg m^2"), "viscous_friction": ("F", "N m s/rad"),
 
 # -- the log ------------------------------------------------------------------------------------
 def read_log(source) -> dict:
-    """A firmware/simulator log as {column: float array} (emtraj.logfile), with the columns
+    """A firmware/simulator log as {column: float array} (emtraj.rig.logfile), with the columns
     identification needs."""
     return logfile.read_log(source, REQUIRED, "identify needs t, pos, voltage and current, as the "
                                               "firmware logs them")
@@ -526,7 +528,6 @@ def axis_text(ident: Identification, base_text: str | None = None, log: dict | N
     """A complete axis file: the base file with its [motor] replaced, or [motor] and a [move] from the log."""
     import re
 
-    from .config import tomllib
 
     gravity = None
     if base_text is not None:
@@ -565,7 +566,6 @@ def axis_text(ident: Identification, base_text: str | None = None, log: dict | N
 
 def write_axis(path, ident: Identification, base_path=None, log: dict | None = None, source: str = "") -> str:
     """Write the identified axis file atomically; returns its text.  It is validated first (load_axis)."""
-    from .config import axis_from_dict, tomllib
 
     base_text = None
     if base_path is not None:

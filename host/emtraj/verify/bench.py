@@ -1,8 +1,8 @@
 """`emtraj bench`: the planners on N seeded random problems, as one performance report.
 
-Every problem (`emtraj.randomcases.bench_problem(seed)`, seeds S .. S+N-1)
+Every problem (`emtraj.verify.randomcases.bench_problem(seed)`, seeds S .. S+N-1)
 is planned both ways, the regenerative and the dissipative optimum, through
-`emtraj.planner.plan_move` on the engine asked for (--engine; by default the
+`emtraj.planners.plan_move` on the engine asked for (--engine; by default the
 C engine wherever it plans the profile, the Python reference otherwise), and
 each outcome is measured here, independently of the planners' own checks
 (`Trajectory.violations`):
@@ -40,7 +40,7 @@ naming the double-S (the baseline returned because the structure found was
 dearer).
 
 K of the successful problems (evenly spaced) are also solved by the referee
-(`emtraj.referee.solve_referee`) in both accountings; the gap is
+(`emtraj.verify.referee.solve_referee`) in both accountings; the gap is
 (E_planner - E_referee)/|E_referee|, positive when the planner is dearer
 than the referee's feasible profile.
 
@@ -60,13 +60,18 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 
-from .dissip import FALLBACK_MARK
-from .errors import EmtrajError, PlannerError
-from .fileio import atomic_write_text
-from .planner import C_PLANNERS, ENGINES, default_engine, plan_move
-from .profile import MAX_LAMBDA_TF
-from .progress import Progress
+from .. import __version__
+from ..axis.limits import Limits, Move
+from ..axis.model import Motor
+from ..errors import EmtrajError, PlannerError
+from ..fileio import atomic_write_text
+from ..motion.profile import MAX_LAMBDA_TF
+from ..motion.tmin import tmin
+from ..planners import C_PLANNERS, ENGINES, default_engine, plan_move
+from ..planners.dissipative import FALLBACK_MARK
+from ..progress import Progress
 from .randomcases import BENCH_TF_HI, BENCH_TF_LO, bench_problem
+from .referee import require_casadi, solve_referee
 
 DEFAULT_PROBLEMS = 2000
 DEFAULT_SEED = 0
@@ -178,7 +183,6 @@ def _saving(e_opt, e_base):
 
 def _describe(p) -> dict:
     m, lim, mv = p.motor, p.limits, p.move
-    from .tmin import tmin
     tm = tmin(mv.distance, lim.velocity, lim.acceleration, lim.jerk)
     fin = lambda x: x if math.isfinite(x) else None  # noqa: E731
     return {"seed": p.seed, "lambda_tf": m.coefficients.lam * mv.duration, "tf_over_tmin": mv.duration / tm,
@@ -279,7 +283,6 @@ def _bench_chunk(seeds, engine=None, compare_seeds=frozenset()):
 def referee_one(seed: int) -> dict:
     """Referee solutions of problem `seed`, both accountings (the dissipative warm-started
     from the regenerative one, as solve_referee does by default; its time includes it)."""
-    from .referee import solve_referee
     p = bench_problem(seed)
     out = {"seed": seed}
     warm = None
@@ -304,8 +307,6 @@ def referee_one(seed: int) -> dict:
 
 def _warm_up():
     """Import and exercise the planners on every engine once per worker, so that no problem pays for it."""
-    from .model import Motor
-    from .trajectory import Limits, Move
     m, lim, mv = Motor(7.2e-5, 1e-3, 0.0, 5.0, 0.27), Limits(100 * math.pi, 1e4, 1.5e6), Move(0.0, 44.0, 0.2)
     for planner in PLANNERS:
         for eng in _engines(planner):
@@ -348,7 +349,6 @@ def run_bench(problems=DEFAULT_PROBLEMS, seed=DEFAULT_SEED, referee=DEFAULT_REFE
     seeds = list(range(seed, seed + problems))
     ref_note = None
     if referee > 0:  # checked first, so that the start line does not promise a referee that cannot run
-        from .referee import require_casadi
         try:
             require_casadi()
         except EmtrajError as exc:
@@ -409,7 +409,6 @@ def _machine():
     except OSError:
         pass
     import scipy
-    from . import __version__
     return {"cpu": cpu, "cores": os.cpu_count(), "platform": platform.platform(),
             "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
             "emtraj": __version__, **_git()}
@@ -419,7 +418,7 @@ def _git() -> dict:
     """The commit of the source tree, and its modified Python files (a benchmark of a dirty tree)."""
     import subprocess
     from pathlib import Path
-    root = Path(__file__).resolve().parents[2]
+    root = Path(__file__).resolve().parents[3]
     try:
         head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
                               text=True, timeout=10)
@@ -588,7 +587,7 @@ def summarise(records, refs, meta) -> dict:
         "run": {"jobs": meta["jobs"], "wall_s": meta["wall_s"], "referee_requested": meta["referee"],
                 "command": meta.get("command"), "machine": _machine(),
                 "ranges": {"tf_over_tmin": [BENCH_TF_LO, BENCH_TF_HI], "spacing": "margin",
-                           "problem": "emtraj.randomcases.bench_problem(seed)"}},
+                           "problem": "emtraj.verify.randomcases.bench_problem(seed)"}},
         "engines": engines,
         "records": records,
     }

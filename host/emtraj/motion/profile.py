@@ -3,18 +3,19 @@ from __future__ import annotations
 
 import math
 
+from ..axis.limits import Limits, Move
+from ..axis.model import Motor
+from ..errors import InfeasibleError, PlannerError
 from .arcs import Arc, arc_from_start, basis, centre_scale, chc, sh3, shc
-from .errors import InfeasibleError, PlannerError
-from .model import Motor
 from .tmin import tmin as compute_tmin
-from .trajectory import Limits, Move, Trajectory
+from .trajectory import Trajectory
 
 # Relative tolerance of the boundary-condition and limit checks (`finish`).
 CHECK_TOL = 1e-9
 
 
 class ArcFns:
-    """cosh, S1, C2, S3 of `emtraj.arcs` for one rate k (scalar, no cancellation), each
+    """cosh, S1, C2, S3 of `emtraj.motion.arcs` for one rate k (scalar, no cancellation), each
     times e^{-E} (`arcs.basis`; E = `scale(h)` for an arc whose a is zero h from its ends)."""
 
     __slots__ = ("k",)

@@ -8,7 +8,7 @@
 * `plan_double_s`: the 7-segment jerk-limited double-S that takes exactly the
   given duration under the given limits.  It keeps amax and jmax and lowers
   the cruise velocity V until T(V) = D/V + Ta(V) equals the duration (see
-  `emtraj.tmin`); T is strictly decreasing in V, so brentq finds the unique V.
+  `emtraj.motion.tmin`); T is strictly decreasing in V, so brentq finds the unique V.
   It is feasible under the same limits, so the optimum can never cost more.
 """
 from __future__ import annotations
@@ -17,11 +17,12 @@ import math
 
 from scipy.optimize import brentq
 
-from .errors import ConfigError, InfeasibleError
-from .model import Motor
-from .profile import chain_arcs, finish, hold_trajectory, require_feasible, to_world
-from .tmin import accel_phase_time, double_s_duration, peak_velocity_no_cruise
-from .trajectory import Limits, Move, Trajectory, switch_times
+from ..axis.limits import Limits, Move
+from ..axis.model import Motor
+from ..errors import ConfigError, InfeasibleError
+from ..motion.profile import chain_arcs, finish, hold_trajectory, require_feasible, to_world
+from ..motion.tmin import accel_phase_time, double_s_duration, peak_velocity_no_cruise
+from ..motion.trajectory import Trajectory, switch_times
 
 
 def plan_trapezoid(motor: Motor, limits: Limits, move: Move, tau_a: float = 0.2) -> Trajectory:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import DriveLimitError
+from ..errors import DriveLimitError
 from .trajectory import Trajectory
 
 # Samples per arc (and per piece of a stiff arc) at which v_a, i and P are evaluated.  The peaks

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import Motor
-from .tmin import tmin
-from .trajectory import Limits, Move
+from ..axis.limits import Limits, Move
+from ..axis.model import Motor
+from ..motion.tmin import tmin
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,5 @@
 """Entry points: plan an axis with the optimal planner its drive needs, or a baseline, with the
-C engine (firmware/plan, `emtraj.cplan`) or the Python reference (regen, dissip, baselines).
+C engine (firmware/plan, `emtraj.planners.cengine`) or the Python reference (regen, dissip, baselines).
 
 The default engine is the C engine for every profile (`C_PLANNERS`: the regenerative and the
 dissipative optimum, the double-S and the trapezoid); engine="python" selects the Python
@@ -12,10 +12,15 @@ from __future__ import annotations
 
 import time
 
-from .config import Axis
-from .errors import PlannerError
-from .model import Motor
-from .trajectory import Limits, Move, Trajectory
+from ..axis.config import Axis
+from ..axis.limits import Limits, Move
+from ..axis.model import Motor
+from ..errors import PlannerError
+from ..motion.trajectory import Trajectory
+from .baselines import plan_double_s, plan_trapezoid
+from .cengine import plan_c
+from .dissipative import FALLBACK_MARK, plan_dissipative
+from .regenerative import plan_regenerative
 
 PROFILES = ("optimal", "trapezoid", "double-s")
 ENGINES = ("c", "python")
@@ -58,7 +63,6 @@ def plan_move(motor: Motor, limits: Limits, move: Move, planner: str, engine: st
         if planner not in C_PLANNERS:
             raise PlannerError(f"the C engine does not plan the {planner} profile yet "
                                f"(it plans {', '.join(C_PLANNERS)}): use the Python reference, --engine python")
-        from .cplan import plan_c
         return _optimal_by_bound(plan_c(motor, limits, move, planner, tau_a))
     if eng != "python":
         raise ValueError(f"unknown engine {eng!r} (one of {', '.join(ENGINES)})")
@@ -82,7 +86,6 @@ def _optimal_by_bound(traj: Trajectory) -> Trajectory:
     regenerative optimum's integral of P, and this profile's integral of max(P, 0) equals it (its
     negative power is nil to BOUND_REACHED_REL).  Its case says so, as for a move the planner
     sees at once to have no negative power, and info["fallback"] is cleared."""
-    from .dissip import FALLBACK_MARK
     mark = f"({FALLBACK_MARK}regenerative profile"
     if traj.planner != "dissipative" or not traj.info.get("fallback") or mark not in traj.case:
         return traj
@@ -96,10 +99,7 @@ def _optimal_by_bound(traj: Trajectory) -> Trajectory:
 
 def _python_planner(planner: str):
     if planner == "regenerative":
-        from .regen import plan_regenerative
         return plan_regenerative
     if planner == "dissipative":
-        from .dissip import plan_dissipative
         return plan_dissipative
-    from .baselines import plan_double_s, plan_trapezoid
     return plan_double_s if planner == "double-s" else plan_trapezoid

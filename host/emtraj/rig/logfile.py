@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import EmtrajError
+from ..errors import EmtrajError
 
 
 def read_log(source, required=(), need: str = "") -> dict:

@@ -13,7 +13,7 @@
 4. runs the simulator once with `--runs N --seed S` (run r uses seed S + r;
    each seed fixes the encoder phase and the measurement noise).  Every
    controller and plant value is passed on the command line, resolved by
-   `emtraj.control` (derived gains, [plant] overrides), so the binary's own
+   `emtraj.rig.control` (derived gains, [plant] overrides), so the binary's own
    defaults (the generated emtraj_params.h) never decide a result;
 5. reports the predicted energies (the planner's model) against the
    measured ones (the firmware's meter on the noisy v and i at the plant
@@ -38,13 +38,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import Axis
+from ..axis.config import Axis
+from ..codegen import render, write
+from ..errors import EmtrajError
+from ..fileio import atomic_save_figure, atomic_write_text, replace_into
+from ..motion.trajectory import Trajectory
+from ..planners import plan, planner_name
 from .control import ControllerSettings, PlantSettings, controller_settings, plant_settings
-from .errors import EmtrajError
-from .fileio import atomic_save_figure, atomic_write_text, replace_into
 from .logfile import read_log
-from .planner import plan
-from .trajectory import Trajectory
 
 DEFAULT_RUNS = 10
 DEFAULT_SEED = 1
@@ -64,8 +65,8 @@ SUMMARY_INTS = ("run", "seed", "saturated_ticks", "ticks")
 
 # -- sources and build --------------------------------------------------------------------
 def source_root() -> Path:
-    """The source tree that holds firmware/ (host/emtraj/../..)."""
-    root = Path(__file__).resolve().parents[2]
+    """The source tree that holds firmware/ (host/emtraj/rig/../../..)."""
+    root = Path(__file__).resolve().parents[3]
     if not (root / "firmware" / "core" / "emtraj_ctrl.c").is_file():
         raise EmtrajError(f"the firmware sources are not under {root}: `emtraj sim` needs a source "
                           "checkout (pip install -e .)")
@@ -82,10 +83,6 @@ def cache_root() -> Path:
 
 def generate(axis: Axis, traj: Trajectory, gen_dir, mode: str | None = None) -> list[Path]:
     """Render gen/ for this trajectory with the code generator (emtraj.codegen)."""
-    try:
-        from .codegen import render, write
-    except ImportError as exc:  # pragma: no cover - the generator ships with the package
-        raise EmtrajError(f"the code generator is not available ({exc})") from None
     files = render(axis, traj, mode or axis.section("gen")["mode"])
     write(gen_dir, files)
     return [Path(gen_dir) / name for name in sorted(files)]
@@ -348,7 +345,7 @@ def _write_report(report: dict, out_dir, tag: str, plot: bool, title: str) -> di
     return report
 
 
-# Why a plot is skipped without the [plots] extra (write_plot, and emtraj.demo's figures).
+# Why a plot is skipped without the [plots] extra (write_plot, and emtraj.rig.demo's figures).
 PLOTS_UNAVAILABLE = "matplotlib is not installed (pip install 'emtraj[plots]')"
 
 
@@ -414,7 +411,6 @@ def simulate_on_target(axis: Axis, profile: str = "optimal", regenerative: bool 
     the whole run (predicted: the sum of the on-target plans' energies) and "moves": per move
     the on-target plan (t_min, energies, family, arcs count) and the measured energies (mean
     and std over the runs) of its own window [0, tf + hold]."""
-    from .planner import planner_name
 
     if not (isinstance(runs, int) and 1 <= runs <= 100000):
         raise EmtrajError(f"--runs must be an integer in [1, 100000], not {runs}")

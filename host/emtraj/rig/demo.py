@@ -1,10 +1,10 @@
 """`emtraj demo`: the paper's experiment (sections 7-8, Table 4, Figs. 9-14) end to end, in simulation.
 
 1. Identify.  The simulated lab plant (examples/lab_flywheel.toml, Table 3) is
-   driven through the identification excitation (emtraj.excite) by the
+   driven through the identification excitation (emtraj.rig.excite) by the
    firmware, with a deliberately rough prior model in its feed-forward
    (PRIOR_FACTORS: each parameter 10-20 % off, as before a rig is identified),
-   and the log is fitted (emtraj.identify, Eqs. 50-55).
+   and the log is fitted (emtraj.rig.identify, Eqs. 50-55).
 2. Plan from the identified model: tests 1-4 are the regenerative and the
    dissipative optimum, each without and with the velocity limit (tests 2 and
    4 have it, as the captions of the paper's Figs. 10-13 say and its measured
@@ -13,7 +13,7 @@
    Table 4's v_lim marks say the opposite); test 5 is the trapezoid with
    tau_a = 0.2.
 3. Generate the headers (emtraj.codegen), build the native closed loop
-   (emtraj.sim, firmware/core + firmware/sim), and run each test `runs` times
+   (emtraj.rig.sim, firmware/core + firmware/sim), and run each test `runs` times
    with independent noise (test k uses seeds seed + 1e6 k + r), on every core.
    The plant stays the Table 3 truth; the controller's feed-forward and the
    predictions use the identified model, as on the rig.
@@ -42,15 +42,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import Axis, axis_from_dict, load_axis
+from ..axis.config import Axis
+from ..axis.model import Motor
+from ..errors import EmtrajError
+from ..fileio import atomic_save_figure, atomic_write_text
+from ..planners import plan
+from ..planners.axisfile import axis_from_dict, load_axis
+from ..progress import Progress
 from .control import plant_settings
-from .errors import EmtrajError
 from .excite import excitation
-from .fileio import atomic_save_figure, atomic_write_text
 from .identify import PARAMS, SYMBOLS, identify, write_axis
 from .logfile import read_log
-from .planner import plan
-from .progress import Progress
 from .sim import PLOTS_UNAVAILABLE, simulate, source_root
 
 DEFAULT_RUNS = 100
@@ -132,7 +134,6 @@ def model_axis(base: Axis, motor, truth, vlim: bool = True) -> Axis:
 
 
 def prior_motor(truth):
-    from .model import Motor
     f = PRIOR_FACTORS
     return Motor(truth.inertia * f["inertia"], truth.viscous_friction * f["viscous_friction"],
                  truth.constant_torque * f["constant_torque"], truth.resistance * f["resistance"],

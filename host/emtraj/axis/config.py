@@ -18,9 +18,9 @@ try:  # Python 3.11+
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-from .errors import ConfigError
+from ..errors import ConfigError
+from .limits import Limits, Move
 from .model import Motor
-from .trajectory import Limits, Move
 
 # kind: "pos" (> 0), "nonneg" (>= 0), "real" (finite), "bool", "int_pos", "str",
 # "pos_or_auto" (> 0, or the string "auto")
@@ -103,7 +103,7 @@ class Axis:
     sections: dict = field(default_factory=dict)  # every section, defaults filled in
     source_sha256: str = ""
     path: Path | None = None
-    # [move] duration = "auto": how the duration was chosen (emtraj.duration.DurationChoice)
+    # [move] duration = "auto": how the duration was chosen (emtraj.planners.duration.DurationChoice)
     duration_choice: object = None
     # {section: set of the keys the axis file sets}: the others took their defaults
     given: dict = field(default_factory=dict)
@@ -181,7 +181,7 @@ def parse(data: dict) -> dict:
     if not isinstance(data, dict):
         raise ConfigError("the axis file must be a TOML table")
     for sec in data:
-        if sec == "cycle":  # a machine cycle (emtraj.cycle), not one move
+        if sec == "cycle":  # a machine cycle (emtraj.rig.cycle), not one move
             raise ConfigError("this is a cycle file ([cycle] in place of [move]): `emtraj cycle` plans it, "
                               "`emtraj gen` and `emtraj sim` take it whole")
         if sec not in SCHEMA:
@@ -214,7 +214,10 @@ def parse(data: dict) -> dict:
     return out
 
 
-def axis_from_dict(data: dict, source: bytes = b"", path: Path | None = None) -> Axis:
+def parse_axis(data: dict, source: bytes = b"", path: Path | None = None) -> Axis:
+    """The axis of a TOML document, validated.  A `[move] duration = "auto"` is left to the
+    planner (emtraj.planners.axisfile): its Move has a placeholder duration of 1 s and its
+    sections say "auto"."""
     sec = parse(data)
     m = sec["motor"]
     motor = Motor(m["inertia"], m["viscous_friction"], m["constant_torque"], m["resistance"],
@@ -236,15 +239,8 @@ def axis_from_dict(data: dict, source: bytes = b"", path: Path | None = None) ->
         raise ConfigError("[motor] values give non-finite power coefficients (Eq. 5): magnitudes are absurd")
     if abs(move.distance) > MAX_MAGNITUDE:
         raise ConfigError(f"[move] distance {move.distance:g} rad is absurd")
-    choice = None
-    if auto:  # the duration of least energy for the drive's accounting
-        from .duration import resolve_auto_duration
-        choice = resolve_auto_duration(motor, limits, move.start, move.end, sec["drive"]["regenerative"],
-                                       mv["max_duration"])
-        mv["duration"] = choice.duration
-        move = Move(move.start, move.end, choice.duration)
     return Axis(motor, limits, move, sec["drive"]["regenerative"], sec,
-                hashlib.sha256(source).hexdigest(), path, choice,
+                hashlib.sha256(source).hexdigest(), path, None,
                 {name: set(data.get(name, {})) for name in SCHEMA})
 
 
@@ -271,9 +267,3 @@ def read_toml(path) -> tuple[dict, bytes]:
     except RecursionError:
         raise ConfigError(f"{path} is not valid TOML here: its arrays or tables nest too deeply") from None
     return data, raw
-
-
-def load_axis(path) -> Axis:
-    """Read and validate an axis file; ConfigError with one line on any problem."""
-    data, raw = read_toml(path)
-    return axis_from_dict(data, raw, Path(path))

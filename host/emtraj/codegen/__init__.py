@@ -39,12 +39,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .config import SCHEMA, Axis
-from .errors import EmtrajError, PlannerError
-from .fileio import atomic_write_files, atomic_write_text
-from .planner import plan
-from .trajectory import Trajectory
+from .. import __version__
+from ..axis.config import SCHEMA, Axis
+from ..errors import EmtrajError, PlannerError
+from ..fileio import atomic_write_files
+from ..motion.arcs import ARC_KINDS, ARC_KIND_OTHER, chc_v, sh3_v, shc_v
+from ..motion.trajectory import Trajectory
+from ..planners import plan
 
 # Version of the layout of the generated tables (emtraj_traj_t); must equal
 # EMTRAJ_SCHEMA_VERSION in firmware/core/emtraj_traj.h.
@@ -55,10 +56,6 @@ OUTPUTS = {  # output file -> template
     "emtraj_params.h": "emtraj_params.h.j2",
     "emtraj_trajectory.h": "emtraj_trajectory.h.j2",
 }
-# The arc kinds of the planners, in the order of the generated enum (values are
-# stable: append, never reorder).  Unknown kinds become EMTRAJ_ARC_OTHER.
-ARC_KINDS = ("hold", "jerk_up", "jerk_down", "accel", "decel", "optimal", "cruise", "coast", "short")
-ARC_KIND_OTHER = 255
 
 # Sections of the axis file that go into emtraj_params.h, with their macro prefix.
 PARAM_SECTIONS = (("motor", "EMTRAJ_MOTOR_"), ("drive", "EMTRAJ_DRIVE_"), ("limits", "EMTRAJ_LIMIT_"),
@@ -73,7 +70,7 @@ def template_dirs() -> list[Path]:
     env = os.environ.get("EMTRAJ_TEMPLATES")
     if env:
         out.append(Path(env))
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parents[1]  # the emtraj package folder
     if here.parent.name == "host":  # a source tree: <root>/host/emtraj -> <root>/templates
         out.append(here.parents[1] / "templates")
     out.append(here / "templates")  # installed package data (a wheel)
@@ -256,7 +253,7 @@ def lut_samples(traj: Trajectory, period: float) -> Lut:
     smp = traj.sample(t)
     ff = ff_coefficients(traj)
     volt = ff["ff_const"] + ff["ff_vel"] * smp.vel + smp.acc * ff["ff_acc"]
-    per_move = getattr(traj, "feed_forward_voltage", None)  # a cycle (emtraj.cycle): per move
+    per_move = getattr(traj, "feed_forward_voltage", None)  # a cycle (emtraj.rig.cycle): per move
     if per_move is not None:
         volt = per_move(t, smp.vel, smp.acc)
     return Lut(period, t, smp.pos, smp.vel, smp.acc, volt, traj.duration, traj.move.start,
@@ -386,7 +383,6 @@ def float32_error_bound(traj: Trajectory, t) -> dict:
         x = arc.k * s
         ax = np.abs(x)
         nz = x != 0.0
-        from .arcs import chc_v, sh3_v, shc_v
         S1, C2, S3, CH = s * shc_v(x), s * s * chc_v(x), s * s * s * sh3_v(x), np.cosh(x)
         e_shc = np.where(nz, L + 1 + 2 * ax, 0.0)
         e_chc = np.where(nz, 2 * (L + 1) + 1 + 2 * ax, 0.0)
@@ -562,11 +558,6 @@ def render(axis: Axis, traj: Trajectory, mode: str = "coeffs", lut_period: float
     ctx["gen_flags"] = c_comment(" ".join(flags))
     env = environment(directory)
     return {name: env.get_template(tpl).render(ctx) for name, tpl in OUTPUTS.items()}
-
-
-def write_text(path: Path, text: str) -> None:
-    """Atomic write with the usual permissions (fileio)."""
-    atomic_write_text(path, text)
 
 
 def write(out_dir, files: dict) -> list[str]:

@@ -34,12 +34,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import Axis, _check_value, axis_from_dict, read_toml
-from .duration import TMIN_MARGIN, tmin_of
-from .errors import ConfigError, EmtrajError
-from .planner import planner_name, plan_move
-from .profile import hold_trajectory
-from .trajectory import Move, Trajectory
+from ..axis.config import Axis, _check_value, read_toml
+from ..axis.limits import Move
+from ..errors import ConfigError, EmtrajError
+from ..motion.arcs import Arc
+from ..motion.profile import hold_trajectory
+from ..motion.trajectory import Trajectory, switch_times
+from ..planners import plan_move, planner_name
+from ..planners.axisfile import axis_from_dict
+from ..planners.duration import TMIN_MARGIN, tmin_of
+from .logfile import read_log
+from .sim import DEFAULT_HOLD, simulate
 
 # Plans per distinct move for the energy-against-duration spline of the allocation.
 NODES = 12
@@ -312,7 +317,7 @@ class Allocation:
 
 
 def hold_power(axis: Axis, planner: str, regenerative: bool) -> float:
-    """P_hold, W: the energy of a one-second hold (emtraj.profile.hold_trajectory: gravity only)."""
+    """P_hold, W: the energy of a one-second hold (emtraj.motion.profile.hold_trajectory: gravity only)."""
     mv = Move(0.0, 0.0, 1.0)
     return hold_trajectory(axis.motor, axis.limits, mv, planner).energy(regenerative)
 
@@ -452,7 +457,7 @@ class CycleTrajectory(Trajectory):
         """The feed-forward motor voltage, V, at times t (arrays): on each move its own (Coulomb
         friction signed for its direction, model.py), elsewhere the holding voltage Ra G/kt.  The
         lookup table of `emtraj gen --mode lut` samples it; a coefficient table has one constant."""
-        from .symbolic import ff_coefficients, hold_voltage
+        from ..codegen.symbolic import ff_coefficients, hold_voltage
         t = np.asarray(t, dtype=float)
         out = np.full_like(t, hold_voltage(self.motor))
         for seg in self.segments:
@@ -470,7 +475,6 @@ def _shifted(arc, dt: float):
 
 def cycle_trajectory(alloc: Allocation, engine=None) -> CycleTrajectory:
     """Plan every move at its allocated duration and chain moves, dwells and the idle hold."""
-    from .arcs import Arc
     cycle, axis = alloc.cycle, alloc.cycle.axis
     arcs, segments = [], []
     t = 0.0
@@ -500,7 +504,6 @@ def cycle_trajectory(alloc: Allocation, engine=None) -> CycleTrajectory:
     case = (f"cycle of {n_moves} moves and {n_dwells} dwells in {cycle.cycle_time:g} s, least energy "
             f"{'with' if alloc.regenerative else 'without'} regeneration")
     tmin = sum(alloc.tmins) + cycle.dwell_time
-    from .trajectory import switch_times
     return CycleTrajectory(arcs, axis.motor, axis.limits, move, alloc.planner, case, tmin,
                            switch_times=switch_times(arcs), segments=segments, hold_power=p_hold)
 
@@ -545,15 +548,13 @@ def planned_cycle(path, regenerative: bool | None = None, profile: str = "optima
 
 def simulate_cycle(axis: Axis, traj: CycleTrajectory, runs: int, seed: int, out_dir, precision: str = "float",
                    hold: float | None = None, plot: bool = True) -> dict:
-    """`emtraj sim CYCLE.toml`: the whole cycle's table in the closed loop (emtraj.sim.simulate), with
+    """`emtraj sim CYCLE.toml`: the whole cycle's table in the closed loop (emtraj.rig.sim.simulate), with
     the predicted against the measured energy per step and per cycle.
 
     Per cycle: the simulator's meter, mean and std over the runs, on [0, cycle_time + hold] (the
     prediction adds the hold's P_hold hold).  Per step: the log of run 0 (one sample of the measured
     v i per control tick), summed over the step's window; the same sum over the whole log is given
     beside it."""
-    from .logfile import read_log
-    from .sim import DEFAULT_HOLD, simulate
     hold = DEFAULT_HOLD if hold is None else hold
     rep = simulate(axis, "optimal", traj.planner == "regenerative", runs, seed, out_dir, precision, hold,
                    plot=plot, traj=traj, tag="cycle")

@@ -22,7 +22,7 @@ voltage where a limit is absent), and it never reverses in the default,
 one-direction form: the constant torque C of Eq. 53 is then one number
 (Coulomb friction + gravity, as the planner's model uses it).  With
 `bidirectional=True` the mirrored staircase follows and brings the axis back
-to its start (for an axis with limited travel); `emtraj.identify` then fits
+to its start (for an axis with limited travel); `emtraj.rig.identify` then fits
 the Coulomb part and the gravity part separately.
 
 Designed from the axis: the velocity and acceleration come from the limits
@@ -49,10 +49,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import Axis
-from .errors import EmtrajError
-from .profile import chain_arcs
-from .trajectory import Move, Trajectory
+from ..axis.config import Axis
+from ..axis.limits import Move
+from ..errors import EmtrajError
+from ..motion.profile import chain_arcs
+from ..motion.trajectory import Trajectory
 
 # Velocity levels (fractions of the excitation's peak velocity) and the
 # acceleration of each transition into them (fractions of its peak
@@ -68,7 +69,7 @@ VOLTAGE_FRACTION_VEL = 0.45  # back-EMF at the peak velocity
 VOLTAGE_FRACTION_ACC = 0.25  # Ra I a / kt at the peak acceleration
 JERK_TIME_S = 0.04  # without a jerk limit: the jerk ramps take this long at the peak acceleration
 PEAK_VOLTAGE_FRACTION = 0.8  # the model's peak motor voltage must stay below this fraction of the drive's
-# Every jerk ramp lasts at least this long: 0.8 of emtraj.identify's default 50 ms filter window.
+# Every jerk ramp lasts at least this long: 0.8 of emtraj.rig.identify's default 50 ms filter window.
 # The Savitzky-Golay derivative that gives the acceleration is exact where the velocity is a cubic
 # over the window; a corner of the acceleration inside the window is not, and a transition whose
 # ramps are shorter than the window biases I (module doc, "Designed from the axis").

@@ -26,7 +26,7 @@ chc(x) = shc(x/2)^2 / 2, and sh3 by its Taylor series for |x| < 1.  Centring
 halves the largest exponent and keeps each term bounded by about the arc's
 own peak, so the formula holds in float32 both for the lab axis (k t ~ 0.2,
 where A e^{kt} + B e^{-kt} would cancel) and for the numerical case
-(k t ~ 10).  The same formulas are printed into C by `emtraj.symbolic`.
+(k t ~ 10).  The same formulas are printed into C by `emtraj.codegen.symbolic`.
 
 Stiff arcs (k h > 700) do not fit that basis in double: about the centre of a
 long optimal arc the acceleration is ~ e^{-k h} of its value at the ends
@@ -48,6 +48,12 @@ import numpy as np
 # Truncated after x^16: at |x| = 1 the first omitted term is 1/21! ~ 2e-20.
 SH3_SERIES = tuple(1.0 / math.factorial(2 * n + 3) for n in range(9))
 SH3_SERIES_RADIUS = 1.0
+
+# The arc kinds of the planners, in the order of the generated enum (values are
+# stable: append, never reorder).  Unknown kinds become EMTRAJ_ARC_OTHER
+# (ARC_KIND_OTHER, the code of emtraj_arc_t the C planner and the generated tables share).
+ARC_KINDS = ("hold", "jerk_up", "jerk_down", "accel", "decel", "optimal", "cruise", "coast", "short")
+ARC_KIND_OTHER = 255
 
 
 def shc(x: float) -> float:

@@ -1,6 +1,6 @@
 """One source for the formulas that the firmware evaluates: sympy expressions, checks, C.
 
-The arc family of `emtraj.arcs` (every arc satisfies a'' = k^2 a) is written
+The arc family of `emtraj.motion.arcs` (every arc satisfies a'' = k^2 a) is written
 here once, symbolically, in its centred cosh/sinh basis.  With s the time
 from the arc midpoint and x = k s:
 
@@ -12,16 +12,16 @@ from the arc midpoint and x = k s:
 `check()` proves the properties the planner relies on (v' = a, p' = v,
 a' = j, j' = k^2 a, the midpoint state, the polynomial limit k -> 0, the
 cancellation-free forms chc(x) = shc(x/2)^2/2 and the Taylor series of sh3),
-and the feed-forward voltage against `emtraj.model.Motor.voltage`.
+and the feed-forward voltage against `emtraj.axis.model.Motor.voltage`.
 
 `c_block()` prints the same expressions as C with sympy's C99CodePrinter,
 twice: with the float32 type alias (sinhf, 1.0F, ...) for `-DEMTRAJ_FLOAT`
 builds, and in double.  The block lives in firmware/core/emtraj_traj.c
-between the BEGIN/END markers below; `python -m emtraj.symbolic --write`
+between the BEGIN/END markers below; `python -m emtraj.codegen.symbolic --write`
 refreshes it and `--check` (run by the tests) fails when it has drifted.
 The Python reference of the lookup-table interpolation (`emtraj.codegen`)
 lambdifies the same Hermite expressions, and the tests compare these
-expressions numerically with `emtraj.arcs`.
+expressions numerically with `emtraj.motion.arcs`.
 """
 from __future__ import annotations
 
@@ -35,6 +35,10 @@ import sympy as sp
 from sympy.codegen.ast import float32, real
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.precedence import PRECEDENCE
+
+from ..axis.model import Motor
+from ..fileio import atomic_write_text
+from ..motion.arcs import chc_v as np_chc, shc_v as np_shc
 
 # -- symbols ---------------------------------------------------------------
 s, k, p, v, a, j = sp.symbols("s k p v a j", real=True)
@@ -68,7 +72,7 @@ STABLE = {
           (True, sp.Add(sp.sinh(x), -x, evaluate=False) / x**3)],
 }
 
-# The basis at local time s, and the arc state in it (terms in the order of emtraj.arcs).
+# The basis at local time s, and the arc state in it (terms in the order of emtraj.motion.arcs).
 BASIS = {S1: s * shc(x), C2: s**2 * chc(x), S3: s**3 * sh3(x), CH: sp.cosh(x)}
 STATE = {
     "pos": sp.Add(p, v * s, a * C2, j * S3, evaluate=False),
@@ -137,7 +141,7 @@ def check() -> list[str]:
 
     def ok(name, cond):
         if not cond:
-            raise AssertionError(f"emtraj.symbolic: {name} does not hold")
+            raise AssertionError(f"emtraj.codegen.symbolic: {name} does not hold")
         done.append(name)
 
     q = {n: closed_form(e) for n, e in STATE.items()}
@@ -163,7 +167,6 @@ def check() -> list[str]:
     tail = sum(sp.Rational(1, math.factorial(2 * n + 3)) for n in range(SH3_SERIES_TERMS, 40))
     ok("sh3 series truncation < 2^-53 sh3(0) on |x| < 1", tail < sp.Rational(1, 6) * sp.Rational(1, 2**53))
     # feed-forward voltage
-    from .model import Motor
     m = Motor(Im, Fm, Cm, Ra, kt)
     ok("V = Ra i + kt v = ff_vel v + ff_acc a + ff_const (Motor.voltage)",
        sp.simplify(m.voltage(vel, acc) - FF_AFFINE.subs(FF_COEFFS)) == 0)
@@ -180,8 +183,6 @@ def check() -> list[str]:
 def numpy_functions():
     """{name: f(s, k, p, v, a, j)} lambdified from the stable forms (for the tests)."""
     import numpy as np
-
-    from .arcs import chc_v as np_chc, shc_v as np_shc  # the same entire functions, one place
 
     series = sp.lambdify(y, SH3_SERIES, "numpy")
     big = sp.lambdify(x, STABLE[sh3][1][1], "numpy")
@@ -298,8 +299,8 @@ def _variant(single: bool) -> list[str]:
     return out
 
 
-BEGIN = "/* BEGIN emtraj.symbolic: printed by `python -m emtraj.symbolic --write`; do not edit. */"
-END = "/* END emtraj.symbolic */"
+BEGIN = "/* BEGIN emtraj.codegen.symbolic: printed by `python -m emtraj.codegen.symbolic --write`; do not edit. */"
+END = "/* END emtraj.codegen.symbolic */"
 
 
 def c_block() -> str:
@@ -310,7 +311,7 @@ def c_block() -> str:
 
 
 def default_c_file() -> Path:
-    return Path(__file__).resolve().parents[2] / "firmware" / "core" / "emtraj_traj.c"
+    return Path(__file__).resolve().parents[3] / "firmware" / "core" / "emtraj_traj.c"
 
 
 def splice(text: str, block: str | None = None) -> str:
@@ -318,7 +319,7 @@ def splice(text: str, block: str | None = None) -> str:
     block = c_block() if block is None else block
     i, e = text.find(BEGIN), text.find(END)
     if i < 0 or e < i:
-        raise ValueError("no emtraj.symbolic BEGIN/END markers")
+        raise ValueError("no emtraj.codegen.symbolic BEGIN/END markers")
     e += len(END)
     if text[e:e + 1] == "\n":
         e += 1
@@ -326,7 +327,7 @@ def splice(text: str, block: str | None = None) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m emtraj.symbolic",
+    ap = argparse.ArgumentParser(prog="python -m emtraj.codegen.symbolic",
                                  description="Check the arc formulas and print their C.")
     ap.add_argument("file", nargs="?", default=None, help="C file with the markers "
                     "(default firmware/core/emtraj_traj.c)")
@@ -347,13 +348,12 @@ def main(argv=None) -> int:
     new = splice(text)
     if args.check:
         if new != text:
-            print(f"{path}: the emtraj.symbolic block is stale (run python -m emtraj.symbolic --write)",
+            print(f"{path}: the emtraj.codegen.symbolic block is stale (run python -m emtraj.codegen.symbolic --write)",
                   file=sys.stderr)
             return 1
         return 0
     if new != text:
-        from .codegen import write_text
-        write_text(path, new)
+        atomic_write_text(path, new)
     return 0
 
 

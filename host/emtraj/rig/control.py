@@ -45,9 +45,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from .config import Axis
-from .errors import ConfigError
-from .model import Motor
+from ..axis.config import Axis
+from ..axis.model import Motor
+from ..errors import ConfigError
 
 DERIVATIVE_CUTOFF_FACTOR = 5.0  # default derivative filter: this times the bandwidth
 # The period rule: [controller] period at most tau_m / PERIOD_RATIO (docs/method.md, "Fast axes";

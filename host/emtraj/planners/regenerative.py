@@ -1,7 +1,7 @@
 """The regenerative planner (paper section 3): minimum of the integral of P.
 
 Everything is solved in the move frame (positive displacement D from 0, see
-`emtraj.model`).  With regeneration the cost is time-reversal symmetric, so
+`emtraj.axis.model`).  With regeneration the cost is time-reversal symmetric, so
 the optimum is antisymmetric in acceleration about tf/2 (docs/errata.md): the
 second half is the mirror image of the first and the central optimal arc has
 zero acceleration at its centre.
@@ -10,7 +10,7 @@ The optimal arc (Eq. 17-19) is written about its centre s = 0, where a = 0:
 
     a(s) = j_m S1(s),  v(s) = v_m + j_m C2(s),  p(s) = D/2 + v_m s + j_m S3(s)
 
-(S1, C2, S3 as in `emtraj.arcs`, with k = lambda; for lambda h > 300 j_m and the basis are
+(S1, C2, S3 as in `emtraj.motion.arcs`, with k = lambda; for lambda h > 300 j_m and the basis are
 held scaled by e^{E}, E = lambda h, `arcs.basis`: solution["jm"] is j_m e^{E} and
 solution["scale"] is E, so that stiff arcs neither overflow nor underflow).  Every case of Fig. 3 then
 reduces to one unknown and a scalar root (scipy brentq):
@@ -63,12 +63,14 @@ import math
 
 from scipy.optimize import brentq, minimize_scalar
 
-from .arcs import Arc
-from .errors import PlannerError
-from .model import Motor
-from .profile import (ArcFns, chain_arcs, chain_end, check_rate, finish, hold_trajectory,
-                      mirror_arc, require_feasible, to_world)
-from .trajectory import Limits, Move, Trajectory, switch_times
+from ..axis.limits import Limits, Move
+from ..axis.model import Motor
+from ..errors import PlannerError
+from ..motion.arcs import Arc
+from ..motion.profile import (ArcFns, chain_arcs, chain_end, check_rate, finish, hold_trajectory, mirror_arc,
+                              require_feasible, to_world)
+from ..motion.trajectory import Trajectory, switch_times
+from .baselines import plan_double_s
 
 # Halvings that locate an end of the braked-entry family (`fitting_end`): 2^-32 ~ 2e-10 of the
 # bracket (in r, of at most 2; in td, of at most tf/4).
@@ -464,7 +466,6 @@ def plan_regenerative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     if sol["structure"].startswith("B"):
         # The family holds the double-S (r = 0), but the minimisation may not land on it where
         # it is the best member: never return more than this feasible baseline costs.
-        from .baselines import plan_double_s
         ds = plan_double_s(motor, limits, move)
         if ds.energy(True) < traj.energy(True):
             return Trajectory(list(ds.arcs), motor, limits, move, "regenerative",

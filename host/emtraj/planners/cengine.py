@@ -26,10 +26,11 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from .arcs import Arc
-from .errors import ConfigError, EmtrajError, InfeasibleError, PlannerError
-from .model import Motor
-from .trajectory import Limits, Move, Trajectory, switch_times
+from ..axis.limits import Limits, Move
+from ..axis.model import Motor
+from ..errors import ConfigError, EmtrajError, InfeasibleError, PlannerError
+from ..motion.arcs import ARC_KINDS, Arc
+from ..motion.trajectory import Trajectory, switch_times
 
 # -- the ABI of firmware/plan/emtraj_plan.h (EMTRAJ_PLAN_ABI_VERSION 3) --------------------------
 ABI_VERSION = 3
@@ -136,8 +137,7 @@ class _Engine:
         except AttributeError as exc:  # a library built from half of the sources
             raise EmtrajError(f"the C planner engine {path} is incomplete ({exc}); {FIX}") from None
         self.lib = lib
-        from .codegen import ARC_KINDS  # the kind codes of emtraj_arc_t (EMTRAJ_PLAN_ARC_*)
-        self.kinds = ARC_KINDS
+        self.kinds = ARC_KINDS  # the kind codes of emtraj_arc_t (EMTRAJ_PLAN_ARC_*)
         self._local = threading.local()  # per-thread buffers and workspace (the C is re-entrant)
 
     def buffers(self):
@@ -159,7 +159,7 @@ _LOCK = threading.Lock()
 
 def library_path() -> Path | None:
     """The built library inside the package, or None when it was not built."""
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parents[1]  # the emtraj package folder
     for suffix in importlib.machinery.EXTENSION_SUFFIXES:
         path = here / f"{LIBRARY_STEM}{suffix}"
         if path.is_file():
@@ -169,7 +169,7 @@ def library_path() -> Path | None:
 
 def source_files() -> list[Path]:
     """firmware/plan's sources when this package runs from the source tree (editable install)."""
-    plan_dir = Path(__file__).resolve().parents[2] / "firmware" / "plan"
+    plan_dir = Path(__file__).resolve().parents[3] / "firmware" / "plan"
     return sorted(p for p in plan_dir.glob("*") if p.suffix in (".c", ".h")) if plan_dir.is_dir() else []
 
 

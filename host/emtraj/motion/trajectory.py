@@ -17,7 +17,7 @@ k > 0, with z = e^{k s} and the centred state (v_c, a_c, j_c) at s = 0,
     a(s) = A z + B/z,   v(s) = v0 + (A z - B/z)/k,
     A = (a_c + j_c/k)/2,  B = (a_c - j_c/k)/2,  v0 = v_c - j_c/k^2
 
-(the cosh/sinh basis of `emtraj.arcs` written in exponentials), so
+(the cosh/sinh basis of `emtraj.motion.arcs` written in exponentials), so
 
     z tau = A (I + F/k) z^2 + (F v0 + C) z + B (I - F/k)
     z w   = (A/k + kr A (I + F/k)) z^2 + (v0 + kr (F v0 + C)) z + (kr B (I - F/k) - B/k)
@@ -44,8 +44,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
+from ..axis.limits import Limits, Move
+from ..axis.model import Motor
 from .arcs import ENERGY_MAX_KH, Arc, real_quadratic_roots
-from .model import Motor
 
 GL_NODES, GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
 # Sub-interval criterion for the quadrature: k * length <= GL_MAX_KL.
@@ -54,30 +55,6 @@ GL_MAX_KL = 0.5
 # relative to the arc's duration, and its growth factor.
 ROOT_BRACKET_START = 1e-12
 ROOT_BRACKET_GROWTH = 8.0
-
-
-@dataclass(frozen=True)
-class Limits:
-    """Hard limits (absolute values); math.inf means no limit."""
-
-    velocity: float = math.inf  # rad/s
-    acceleration: float = math.inf  # rad/s^2
-    jerk: float = math.inf  # rad/s^3
-
-
-@dataclass(frozen=True)
-class Move:
-    start: float  # rad
-    end: float  # rad
-    duration: float  # s
-
-    @property
-    def distance(self) -> float:
-        return self.end - self.start
-
-    @property
-    def direction(self) -> int:
-        return 1 if self.end >= self.start else -1
 
 
 @dataclass

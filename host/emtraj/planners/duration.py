@@ -24,12 +24,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..axis.limits import Limits, Move
+from ..axis.model import Motor
+from ..errors import ConfigError, EmtrajError
+from ..motion.tmin import tmin as compute_tmin
+from . import plan_move
 from .baselines import limit_breaches
-from .errors import ConfigError, EmtrajError
-from .model import Motor
-from .planner import plan_move
-from .tmin import tmin as compute_tmin
-from .trajectory import Limits, Move
 
 # The planners refuse duration <= t_min: the shortest duration planned is t_min (1 + this).
 TMIN_MARGIN = 1e-6
@@ -52,7 +52,7 @@ BASELINES = ("double-s", "trapezoid")
 
 
 def tmin_of(limits: Limits, distance: float) -> float:
-    """t_min, s, of a rest-to-rest move of this length under the limits (emtraj.tmin)."""
+    """t_min, s, of a rest-to-rest move of this length under the limits (emtraj.motion.tmin)."""
     return compute_tmin(distance, limits.velocity, limits.acceleration, limits.jerk)
 
 

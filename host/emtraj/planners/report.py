@@ -15,9 +15,11 @@ import math
 
 import numpy as np
 
-from .errors import EmtrajError
-from .fileio import atomic_write_text
-from .trajectory import Trajectory
+from ..errors import EmtrajError
+from ..fileio import atomic_write_text
+from ..motion.trajectory import Trajectory
+from . import plan
+from .baselines import trapezoid_breaches
 
 # Two energies closer than this (relative) are equal: the regenerative bound is reached.
 BOUND_REACHED_REL = 1e-9
@@ -73,8 +75,6 @@ def comparisons(axis, traj: Trajectory, engine=None) -> dict:
     Each entry: energy_J in the optimum's accounting, within_limits, saving_percent (None
     unless within the limits), and for the trapezoid the limits it breaks (`breaks`, from
     baselines.trapezoid_breaches).  A baseline that cannot be planned has "error"."""
-    from .baselines import trapezoid_breaches
-    from .planner import plan
     regen = traj.planner == "regenerative"
     e_opt = traj.energy(regen)
     out = {"accounting": "with regeneration" if regen else "without regeneration"}

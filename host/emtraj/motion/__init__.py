@@ -1,0 +1,1 @@
+"""Motion in arcs: the arc basis, t_min, the shared segment helpers, the Trajectory and its drive peaks."""

@@ -1,0 +1,1 @@
+"""Verification: the IPOPT referee, seeded random problems and the planner benchmark."""
