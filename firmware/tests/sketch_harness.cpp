@@ -78,8 +78,29 @@ emtraj_stub_reg32::operator uint32_t() const volatile
     return value;
 }
 
-void pinMode(uint8_t pin, uint8_t mode) { pin_mode[pin] = mode; }
-void digitalWriteFast(uint8_t pin, uint8_t value) { pin_level[pin] = value; }
+/* A GPIO: the output latch drives the pin once it is an output; before that the pin is an
+ * input held by the board (the enable's pull-down).  enable_rises counts the enable pin (9)
+ * going high, whether by a write or by becoming an output with a high latch. */
+static uint8_t pin_latch[64];
+static uint32_t enable_rises = 0;
+static void pin_drive(uint8_t pin, uint8_t level)
+{
+    if (pin == 9 && level && !pin_level[pin])
+        enable_rises++;
+    pin_level[pin] = level;
+}
+void pinMode(uint8_t pin, uint8_t mode)
+{
+    pin_mode[pin] = mode;
+    if (mode == OUTPUT)
+        pin_drive(pin, pin_latch[pin]);
+}
+void digitalWriteFast(uint8_t pin, uint8_t value)
+{
+    pin_latch[pin] = value;
+    if (pin_mode[pin] == OUTPUT)
+        pin_drive(pin, value);
+}
 uint8_t digitalReadFast(uint8_t pin) { return pin_level[pin]; }
 int analogRead(uint8_t) { return 2048; }
 void analogReadResolution(unsigned int) {}
@@ -302,7 +323,10 @@ static void boot(void)
     pp.dt = 1e-4;
     if (emtraj_plant_init(&plant, &pp, 0.0, 3u) != 0)
         abort();
-    pin_level[PIN_ENABLE] = 1; /* whatever the pin did before reset: setup() must clear it */
+    /* the enable's latch left high (reset clears it, but setup() must not rely on that); the
+     * pin itself is an input, held low by the pull-down */
+    pin_latch[PIN_ENABLE] = 1;
+    pin_level[PIN_ENABLE] = 0;
     pin_level[PIN_FAULT] = 0;
     setup();
 }
@@ -319,6 +343,7 @@ static void scenario_boot(void)
     int v;
     boot();
     CHECK(pin_mode[PIN_ENABLE] == OUTPUT && pin_level[PIN_ENABLE] == LOW);
+    CHECK(enable_rises == 0); /* never high, not even for an instruction, during setup() */
     CHECK(pin_mode[PIN_FAULT] == INPUT_PULLUP);
     CHECK(dac_code[0] == 2048 && dac_code[1] == 2048); /* 0 V, and the stage's zero */
     for (v = 3; v <= 6; v++)

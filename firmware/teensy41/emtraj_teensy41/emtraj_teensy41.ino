@@ -519,9 +519,11 @@ void setup()
 {
     emtraj_ctrl_config_t cfg;
     emtraj_safety_config_t scfg;
-    /* the drive stays inhibited (the pull-down held it so through reset and boot) */
-    pinMode(PIN_DRIVE_ENABLE, OUTPUT);
+    /* the drive stays inhibited (the pull-down held it so through reset and boot): the latch
+     * is written low first, so the pin drives low from the moment it becomes an output, whatever
+     * the latch held before (reset clears it; nothing here relies on that) */
     digitalWriteFast(PIN_DRIVE_ENABLE, LOW);
+    pinMode(PIN_DRIVE_ENABLE, OUTPUT);
     install_fault_handlers();
     pinMode(PIN_DRIVE_FAULT, INPUT_PULLUP);
     pinMode(PIN_DAC_CS, OUTPUT);
