@@ -11,10 +11,10 @@
 #                    call graph (-fcallgraph-info, stack_report.py)
 #   make pieces-lib  build/libdissip_pieces_test.so: the dissipative planner's geometry and the
 #                    blocks it uses, with the test-only ctypes wrappers of
-#                    firmware/tests/dissip_pieces_ctypes.c (tests/test_cplan_dissip_pieces.py)
+#                    firmware/tests/dissip_pieces_ctypes.c (tests/firmware/test_cplan_dissip_pieces.py)
 #   make hybr-lib    build/libhybr_test.so: ep_hybr and ep_powell (emtraj_plan_hybr.c and the
 #                    Brent of emtraj_plan_num.c) with the test systems of
-#                    firmware/tests/hybr_ctypes.c (tests/test_cplan_hybr.py)
+#                    firmware/tests/hybr_ctypes.c (tests/firmware/test_cplan_hybr.py)
 #   make all         lib, test, test-asan, arm
 #   make clean
 #

@@ -20,7 +20,7 @@
  * reason in res->reason.
  *
  * The arc layout equals firmware/core's emtraj_arc_t in a double build (field for field;
- * tests/test_cplan.py checks the offsets), so the table runs in emtraj_traj_eval() as it is.
+ * tests/planners/test_cplan.py checks the offsets), so the table runs in emtraj_traj_eval() as it is.
  *
  * Memory.  No heap and no globals: everything large a plan needs (the move-frame arcs before
  * the split, the dissipative search's table of solved members, its candidates, the member

@@ -1,6 +1,6 @@
 /*
  * dissip_pieces_ctypes.c - thin wrappers around the dissipative planner's geometry
- * (firmware/plan/emtraj_plan_dissip_pieces.c) for tests/test_cplan_dissip_pieces.py, which
+ * (firmware/plan/emtraj_plan_dissip_pieces.c) for tests/firmware/test_cplan_dissip_pieces.py, which
  * loads them through ctypes.  Built only into the test library (`make -C firmware/plan
  * pieces-lib`), so that the engine's library carries no test API.
  *

@@ -1,6 +1,6 @@
 /*
  * emtraj_traj_ctypes.c - the trajectory evaluator as a shared library for the Python tests
- * (tests/test_c_eval.py) and the benchmark (benchmarks/bench_eval.py), via ctypes.
+ * (tests/firmware/test_c_eval.py) and the benchmark (benchmarks/bench_eval.py), via ctypes.
  *
  * Built by `make -C firmware lib GEN=dir PREC=double|float`: core/emtraj_traj.c with
  * the generated trajectory of GEN (the same C that the firmware runs).

@@ -1,6 +1,6 @@
 /*
  * hybr_ctypes.c - test systems and thin wrappers around ep_hybr and ep_powell
- * (firmware/plan/emtraj_plan_hybr.c) for tests/test_cplan_hybr.py, which runs scipy's hybr
+ * (firmware/plan/emtraj_plan_hybr.c) for tests/firmware/test_cplan_hybr.py, which runs scipy's hybr
  * and Powell on the same functions (through hyt_eval and hyt_value) and compares the
  * points each side evaluates.  Built only into the test library (`make -C firmware/plan
  * hybr-lib`), so that the engine's library carries no test API.

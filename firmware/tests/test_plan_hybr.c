@@ -2,7 +2,7 @@
  * test_plan_hybr.c - cmocka tests of the members' numerics (firmware/plan/emtraj_plan_hybr.c):
  * Powell's hybrid method (ep_hybr) and Powell's bounded direction-set method (ep_powell) on
  * the test systems of firmware/tests/hybr_ctypes.c (linked in: the same functions that
- * tests/test_cplan_hybr.py hands to scipy).  Roots and minima are asserted against their
+ * tests/firmware/test_cplan_hybr.py hands to scipy).  Roots and minima are asserted against their
  * known values, the evaluation counts against scipy's (scipy 1.17 reports 2 more for hybr:
  * its shape check and its wrapper's first call, both at x0), and the status codes, the
  * ftol early exit, the budget, the box and the argument checks on their own.

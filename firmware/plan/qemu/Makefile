@@ -2,7 +2,7 @@
 #
 #   make          build build/harness.elf (the engine of firmware/plan + harness.c)
 #   make run      run it in qemu-system-arm; prints every plan, its instruction count and
-#                 stack depth (the output tests/test_cplan_qemu.py parses)
+#                 stack depth (the output tests/firmware/test_cplan_qemu.py parses)
 #   make report   the same run as a table: instructions, time at 600 MHz, stack per plan
 #   make size     arm-none-eabi-size of the image, the engine's share of it, and the
 #                 largest per-function frames from -fstack-usage

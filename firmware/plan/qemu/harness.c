@@ -5,7 +5,7 @@
  * lab flywheel and problems of emtraj's bench generator) and prints, per plan, the result
  * and every arc field as %.17g (17 significant digits: newlib's printf rounds correctly, so
  * the text reads back to the same double), the instructions the call took and the stack it
- * used.  The output is parsed by tests/test_cplan_qemu.py, which compares it with the host
+ * used.  The output is parsed by tests/firmware/test_cplan_qemu.py, which compares it with the host
  * build of the same engine.
  *
  * Instruction count: QEMU runs with `-icount shift=ICOUNT_SHIFT`, so its virtual clock

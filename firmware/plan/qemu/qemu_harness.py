@@ -14,7 +14,7 @@ The problems: the paper's numerical case at 0.20 s and 0.185 s and the lab flywh
 (examples/*.toml) with every profile, and the first BENCH_PROBLEMS problems of emtraj's
 bench generator (`emtraj.verify.randomcases.bench_problem`, seeds 0, 1, ...) planned both ways.
 Every input is written as a C99 hex float, so the harness plans exactly the doubles the host
-does; tests/test_cplan_qemu.py imports `harness_cases()` and `parse_output()` to plan the
+does; tests/firmware/test_cplan_qemu.py imports `harness_cases()` and `parse_output()` to plan the
 same list on the host and compare.
 """
 from __future__ import annotations

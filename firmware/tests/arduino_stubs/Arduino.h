@@ -1,7 +1,7 @@
 /*
  * Arduino.h (test stub) - declarations only, with the signatures of the Teensyduino API
  * that firmware/teensy41 uses, so that the sketch can be syntax-checked with g++ here
- * (tests/test_c_ctrl.py).  Nothing is implemented here; firmware/tests/sketch_harness.cpp
+ * (tests/firmware/test_c_ctrl.py).  Nothing is implemented here; firmware/tests/sketch_harness.cpp
  * implements these declarations to run the sketch natively (tests/test_sketch.py).
  * The i.MX RT1062 registers the sketch touches directly (GPIO clear register of the enable
  * pin, RTWDOG, clock gate, cycle counter, RAM vector table) are declared as plain volatile

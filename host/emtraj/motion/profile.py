@@ -120,7 +120,7 @@ MAX_ARC_KT = 40.0
 # The largest lambda * tf planned.  Stiff arcs are held scaled (`arcs.basis`), so nothing
 # overflows past it; but an optimal arc over the whole move is cut into lambda tf / 40 pieces
 # (generated C tables, evaluation time), and the planners are tested up to here (the bench's
-# problems reach 7061; tests/test_stiff.py plans 2e4 against the referee).
+# problems reach 7061; tests/motion/test_stiff.py plans 2e4 against the referee).
 MAX_LAMBDA_TF = 2e4
 
 

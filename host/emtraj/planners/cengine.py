@@ -175,7 +175,7 @@ def source_files() -> list[Path]:
 
 def stale_sources(path: Path) -> list[str]:
     """Sources newer than the library (an editable install whose C changed since the build:
-    rebuild with `python3 setup.py build_ext --inplace`; tests/test_cplan.py checks it)."""
+    rebuild with `python3 setup.py build_ext --inplace`; tests/planners/test_cplan.py checks it)."""
     built = path.stat().st_mtime
     return [p.name for p in source_files() if p.stat().st_mtime > built]
 

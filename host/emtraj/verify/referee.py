@@ -76,7 +76,7 @@ first (end-graded) pass alone (for the dissipative cost, its NLP objective):
 
 so the default N = 300 is within 1e-6 (0.0001 %) of the continuous optimum,
 three orders of magnitude below the 0.1 % tolerance of the planner tests.
-On ~400 random regenerative problems (tests/test_referee.py and wider
+On ~400 random regenerative problems (tests/verify/test_referee.py and wider
 sweeps) the referee was never more than 2e-5 above the analytic planner.
 Solve times at N = 300, after the one-off ~0.1 s build of each NLP:
 0.15-0.3 s regenerative, 0.7-1.2 s dissipative (including its one-pass

@@ -31,7 +31,7 @@ from emtraj.rig.control import period_warning, plant_constants, recommended_peri
 from emtraj.planners import plan
 from emtraj.rig.sim import simulate
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SERVO = ROOT / "examples" / "servo_400w.toml"
 LAB = ROOT / "examples" / "lab_flywheel.toml"
 TRUTH = {"inertia": 3e-5, "viscous_friction": 1e-4, "constant_torque": 0.02, "resistance": 1.5,

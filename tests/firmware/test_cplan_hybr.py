@@ -37,7 +37,7 @@ from scipy.optimize import minimize, root
 
 from emtraj.planners import dissipative as dissip
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PLAN = ROOT / "firmware" / "plan"
 LIB = PLAN / "build" / "libhybr_test.so"
 CAP = 5000  # evaluations traced

@@ -14,7 +14,7 @@ from emtraj.planners.axisfile import axis_from_dict, load_axis
 from emtraj.rig.control import controller_settings, derive_gains
 from emtraj.axis.model import Motor
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SIM = ROOT / "firmware" / "sim"
 CORE = ROOT / "firmware" / "core"
 MY_CORE = ("emtraj_ctrl.c", "emtraj_energy.c", "emtraj_safety.c")

@@ -8,6 +8,7 @@ import pytest
 from scipy.integrate import quad
 
 from conftest import LAB_LIMITS, LAB_MOTOR, NUMERICAL_LIMITS, NUMERICAL_MOTOR
+from support import DIP_LIMITS, DIP_MOTOR, DIP_MOVE, sampled_check
 from emtraj.planners.baselines import plan_double_s, plan_trapezoid
 from emtraj.errors import InfeasibleError
 from emtraj.axis.model import Motor
@@ -16,27 +17,6 @@ from emtraj.verify.randomcases import random_problem
 from emtraj.planners.regenerative import plan_regenerative
 from emtraj.motion.tmin import tmin
 from emtraj.axis.limits import Limits, Move
-
-
-def sampled_check(traj, n=4001, tol=1e-9):
-    """Independent of Trajectory.violations: dense samples against the limits and BCs."""
-    t = np.linspace(0.0, traj.duration, n)
-    s = traj.sample(t)
-    D = abs(traj.move.distance)
-    assert abs(s.pos[0] - traj.move.start) <= tol * D
-    assert abs(s.pos[-1] - traj.move.end) <= tol * D
-    vs = max(np.max(np.abs(s.vel)), 1e-300)
-    assert abs(s.vel[0]) <= tol * vs and abs(s.vel[-1]) <= tol * vs
-    if math.isfinite(traj.limits.jerk):
-        as_ = max(np.max(np.abs(s.acc)), 1e-300)
-        assert abs(s.acc[0]) <= tol * as_ and abs(s.acc[-1]) <= tol * as_
-    for arr, lim in ((s.vel, traj.limits.velocity), (s.acc, traj.limits.acceleration),
-                     (s.jerk, traj.limits.jerk)):
-        if math.isfinite(lim):
-            assert np.max(np.abs(arr)) <= lim * (1 + tol)
-    # the position is monotone on a rest-to-rest optimum (no overshoot)
-    d = np.diff(s.pos) * traj.move.direction
-    assert np.all(d >= -tol * D)
 
 
 @pytest.mark.parametrize("tf, vel_active", [(0.20, False), (0.185, True)])
@@ -323,13 +303,6 @@ def test_braked_entry_with_a_final_jerk_up_piece_against_referee(seed):
     assert tr.structure[:4] == ["jerk_up", "jerk_down", "jerk_up", "optimal"]
     ref = solve_referee(p.motor, p.limits, p.move, True)
     assert tr.energy(True) <= ref.energy_J * (1.0 + 1e-6)
-
-
-# An axis and move whose regenerative optimum has P < 0 on 0.4 ms only (0.0471-0.0476 s, down to
-# -1.9 mW against a peak of 18 W), inside one optimal arc of 44 ms.
-DIP_MOTOR = Motor(0.0005798457021794742, 0.0014008451423965721, 0.0, 12.290911544292022, 0.07949804968830972)
-DIP_LIMITS = Limits(10.333747883142959, 160.83377049240715, 7440.274121058222)
-DIP_MOVE = Move(19.523507451861278, 19.701440794458946, 0.09166110209484823)
 
 
 def dense_positive_energy(tr, arc, n=400):

@@ -31,7 +31,7 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 
 from emtraj.cli import main
 
-CORPUS = Path(__file__).resolve().parent / "bad_inputs"
+CORPUS = Path(__file__).resolve().parents[1] / "bad_inputs"
 MANIFEST = CORPUS / "expected.toml"
 EXPECTED = tomllib.loads(MANIFEST.read_text(encoding="utf-8"))
 FILES = sorted(p.name for p in CORPUS.iterdir() if p.name != MANIFEST.name)
@@ -138,7 +138,7 @@ def test_bad_input_real_process(tmp_path, name, command):
 
 # -- outputs that cannot be written (not in the corpus: the input is good, the output path is not) ----
 
-GOOD_AXIS = Path(__file__).resolve().parents[1] / "examples" / "numerical_200ms.toml"
+GOOD_AXIS = Path(__file__).resolve().parents[2] / "examples" / "numerical_200ms.toml"
 
 
 @pytest.mark.parametrize("command", [
@@ -191,7 +191,7 @@ def test_flash_refuses_a_period_the_sketch_does_not_tick(tmp_path):
     from emtraj.commands.flash import sketch_tick_s
     from emtraj.rig.sim import source_root
     assert sketch_tick_s(source_root()) == pytest.approx(1e-3, rel=1e-12)
-    servo = Path(__file__).resolve().parents[1] / "examples" / "servo_400w.toml"
+    servo = Path(__file__).resolve().parents[2] / "examples" / "servo_400w.toml"
     rc, lines, stdout, tb = run_inprocess(["flash", "--dry-run", "--gen", str(servo)])
     assert tb is None and rc == 2 and len(lines) == 1 and stdout == "", (lines, stdout)
     assert "period = 5e-05 s" in lines[0] and "ticks every 0.001 s" in lines[0]
@@ -221,7 +221,7 @@ def test_allow_saturation_lets_sim_go_ahead(tmp_path):
 
 # -- outputs that cannot be written: one line, exit 2, nothing half-written -----------------------------
 
-LAB = Path(__file__).resolve().parents[1] / "examples" / "lab_flywheel.toml"
+LAB = Path(__file__).resolve().parents[2] / "examples" / "lab_flywheel.toml"
 UNWRITABLE = Path("/proc")  # a folder that exists and cannot be written, even by root
 
 

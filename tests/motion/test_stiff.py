@@ -12,7 +12,7 @@ from emtraj.motion.profile import MAX_LAMBDA_TF
 from emtraj.verify.randomcases import bench_problem
 from emtraj.planners.regenerative import plan_regenerative
 from emtraj.axis.limits import Move
-from test_regen import sampled_check
+from support import sampled_check
 
 
 @pytest.mark.parametrize("s", [-3.0, -0.5, 0.0, 1e-3, 2.0, 6.0])

@@ -24,7 +24,7 @@ from emtraj.planners import plan_move
 from emtraj.rig.sim import parse_moves, simulate, simulate_on_target
 from emtraj.axis.limits import Move
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 LAB = ROOT / "examples" / "lab_flywheel.toml"
 ARC_FIELDS = ("t0", "duration", "k", "p", "v", "a", "j")
 

@@ -47,7 +47,7 @@ from emtraj.motion.tmin import tmin
 from emtraj.axis.limits import Limits, Move
 from emtraj.motion.trajectory import Trajectory
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PLAN_DIR = ROOT / "firmware" / "plan"
 HEADER = PLAN_DIR / "emtraj_plan.h"
 

@@ -246,7 +246,7 @@ def test_the_lab_displacement_fit():
     and the trapezoid of test 5 is 12-14 % below its measurement there (about 1.3 s)."""
     import importlib.util
     from pathlib import Path
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "fit_lab_displacement.py"
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "fit_lab_displacement.py"
     spec = importlib.util.spec_from_file_location("fit_lab_displacement", path)
     fit = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(fit)

@@ -42,7 +42,7 @@ from emtraj.axis.limits import Limits, Move
 
 from ep_structs import KINDS, CLimits, CMotor, EpArc
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PLAN = ROOT / "firmware" / "plan"
 LIB = PLAN / "build" / "libdissip_pieces_test.so"
 

@@ -39,7 +39,7 @@ from emtraj.planners.axisfile import axis_from_dict
 from emtraj.errors import PlannerError
 from emtraj.planners import plan
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 FIRMWARE = ROOT / "firmware"
 EXAMPLES = ROOT / "examples"
 N_RANDOM = 10_000

@@ -15,7 +15,7 @@ from emtraj.motion.profile import MAX_LAMBDA_TF
 from emtraj.verify.randomcases import random_problem
 from emtraj.planners.regenerative import plan_regenerative
 from emtraj.axis.limits import Limits, Move
-from test_regen import sampled_check
+from support import sampled_check
 
 pytest.importorskip("casadi")
 from emtraj.verify.referee import solve_referee  # noqa: E402
@@ -89,7 +89,7 @@ def test_narrow_negative_power_dip_is_not_the_regenerative_optimum():
     the dissipative planner must see it (it said "no negative power" when the roots of P were
     bracketed by sampling) and beat that profile, as the referee does (at N = 600 the referee
     is 9e-9 below the regenerative profile and 2e-9 above the planner)."""
-    from test_regen import DIP_LIMITS, DIP_MOTOR, DIP_MOVE
+    from support import DIP_LIMITS, DIP_MOTOR, DIP_MOVE
     regen = plan_regenerative(DIP_MOTOR, DIP_LIMITS, DIP_MOVE)
     assert regen.energy(False) > regen.energy(True) * (1.0 + 1e-6)
     tr = plan_dissipative(DIP_MOTOR, DIP_LIMITS, DIP_MOVE)
@@ -553,7 +553,7 @@ def test_eq48_search_spends_little_past_the_family_end(example, evaluations, mon
     from emtraj.planners import dissipative as dissip
     from emtraj.planners.axisfile import load_axis
 
-    axis = load_axis(Path(__file__).resolve().parents[1] / "examples" / f"{example}.toml")
+    axis = load_axis(Path(__file__).resolve().parents[2] / "examples" / f"{example}.toml")
     count = [0]
     hybr = dissip._hybr
 

@@ -25,7 +25,7 @@ import pytest
 
 from emtraj.errors import EmtrajError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 QEMU_DIR = ROOT / "firmware" / "plan" / "qemu"
 REL_TOL = 1e-12
 TOOLS = ("qemu-system-arm", "arm-none-eabi-gcc", "make")

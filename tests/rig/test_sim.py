@@ -20,7 +20,7 @@ from emtraj.planners import plan
 from emtraj.rig.logfile import read_log
 from emtraj.rig.sim import simulate
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 LAB = ROOT / "examples" / "lab_flywheel.toml"
 COUNT = 2.0 * math.pi / 4096
 RUNS = 5

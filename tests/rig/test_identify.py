@@ -27,7 +27,7 @@ from emtraj.rig.excite import ExcitationSpec, excitation
 from emtraj.rig.identify import PARAMS, identify, read_log, write_axis
 from emtraj.rig.sim import simulate
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 LAB = ROOT / "examples" / "lab_flywheel.toml"
 BASE = tomllib.loads(LAB.read_text())
 

@@ -323,7 +323,7 @@ DEFAULT_BENCH = BENCH_SEEDS[::8]  # 250
 
 
 # The sweeps plan every C planner but the dissipative one, whose Python reference takes 0.05-1 s a
-# plan: its parity over the bench and random problems is tests/test_cplan_dissip.py's.
+# plan: its parity over the bench and random problems is tests/planners/test_cplan_dissip.py's.
 SWEPT = tuple(p for p in C_PLANNERS if p != "dissipative")
 
 

@@ -35,7 +35,7 @@ from emtraj.motion.trajectory import Trajectory
 
 from ep_structs import KINDS, CArc, CCoef, CLimits, CMotor, CMove, EpArc
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PLAN = ROOT / "firmware" / "plan"
 LIB = PLAN / "build" / "libemtraj_plan.so"
 

@@ -45,7 +45,7 @@ from emtraj.axis.limits import Limits, Move
 
 TOL = 1e-9
 REFEREE_TOL = 1e-3  # the regenerative optimum within 0.1 % of the referee
-REFEREE_ACCURACY = 2e-5  # the referee's discretisation error at N = 300 (tests/test_referee.py)
+REFEREE_ACCURACY = 2e-5  # the referee's discretisation error at N = 300 (tests/verify/test_referee.py)
 EXPLORE = int(os.environ.get("EMTRAJ_PROPERTY_EXPLORE", "0") or 0)
 
 
@@ -151,7 +151,7 @@ def casadi():
     return pytest.importorskip("casadi")
 
 
-# The referee is checked (tests/test_referee.py) from 1.01 t_min up; closer to t_min IPOPT may run
+# The referee is checked (tests/verify/test_referee.py) from 1.01 t_min up; closer to t_min IPOPT may run
 # out of iterations (20 s and more; e.g. I 1e-6, F 1e-10, C 0, Ra 1, kt 0.01, vlim 20, jlim 27968.5,
 # 20 rad in 1.05359 s), which says nothing about the planner.  No shrinking: each example costs a
 # referee solve.

@@ -22,7 +22,7 @@ from emtraj.planners.axisfile import load_axis
 from emtraj.axis.model import Motor
 from emtraj.planners import plan
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 LAB = EXAMPLES / "lab_flywheel.toml"
 

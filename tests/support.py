@@ -1,0 +1,37 @@
+"""Tests-only helpers shared by several test files (imported as `from support import ...`)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from emtraj.axis.limits import Limits, Move
+from emtraj.axis.model import Motor
+
+
+def sampled_check(traj, n=4001, tol=1e-9):
+    """Independent of Trajectory.violations: dense samples against the limits and BCs."""
+    t = np.linspace(0.0, traj.duration, n)
+    s = traj.sample(t)
+    D = abs(traj.move.distance)
+    assert abs(s.pos[0] - traj.move.start) <= tol * D
+    assert abs(s.pos[-1] - traj.move.end) <= tol * D
+    vs = max(np.max(np.abs(s.vel)), 1e-300)
+    assert abs(s.vel[0]) <= tol * vs and abs(s.vel[-1]) <= tol * vs
+    if math.isfinite(traj.limits.jerk):
+        as_ = max(np.max(np.abs(s.acc)), 1e-300)
+        assert abs(s.acc[0]) <= tol * as_ and abs(s.acc[-1]) <= tol * as_
+    for arr, lim in ((s.vel, traj.limits.velocity), (s.acc, traj.limits.acceleration),
+                     (s.jerk, traj.limits.jerk)):
+        if math.isfinite(lim):
+            assert np.max(np.abs(arr)) <= lim * (1 + tol)
+    # the position is monotone on a rest-to-rest optimum (no overshoot)
+    d = np.diff(s.pos) * traj.move.direction
+    assert np.all(d >= -tol * D)
+
+
+# An axis and move whose regenerative optimum has P < 0 on 0.4 ms only (0.0471-0.0476 s, down to
+# -1.9 mW against a peak of 18 W), inside one optimal arc of 44 ms.
+DIP_MOTOR = Motor(0.0005798457021794742, 0.0014008451423965721, 0.0, 12.290911544292022, 0.07949804968830972)
+DIP_LIMITS = Limits(10.333747883142959, 160.83377049240715, 7440.274121058222)
+DIP_MOVE = Move(19.523507451861278, 19.701440794458946, 0.09166110209484823)
