@@ -315,10 +315,13 @@ def sketch_harness(tmp_path_factory):
 def test_sketch_on_the_simulated_rig(sketch_harness, scenario):
     """The sketch's own code on a simulated rig: boot inhibits and starts the watchdog; a move
     reaches 230 rad and streams every row; a host that stops reading, a USB loss and a loop()
-    stall end in a controlled stop with the rotor at rest and the drive off; a drive fault
+    stall end in a controlled stop with the rotor at rest when the drive goes off; a drive fault
     and `stop` turn the drive off at once; a stopped tick is caught by loop() and starves the
     watchdog; a slow host loses rows but never blocks; a crash clears the enable pin first;
-    the banner follows the host opening the port."""
+    the banner follows the host opening the port; an overlong line is refused whole.  With the
+    planner wrapped: a slow plan keeps the hold and the timeouts come back after the pass, a
+    hanging plan latches loop_stall at 1 s, a NaN plan is refused, and refused plans are no
+    host progress."""
     res = subprocess.run([str(sketch_harness), scenario], capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stdout + res.stderr
     assert res.stdout.startswith(f"{scenario}: ok")
