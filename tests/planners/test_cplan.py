@@ -97,7 +97,7 @@ def test_arc_layout_equals_firmware_core_in_a_double_build(tmp_path):
 
 
 def test_arc_kind_codes_are_the_generated_enum():
-    """EMTRAJ_PLAN_ARC_* in the header, in the order of codegen.ARC_KINDS (the generated enum)."""
+    """EMTRAJ_PLAN_ARC_* in the header, in the order of motion.arcs.ARC_KINDS (the generated enum)."""
     from emtraj.motion.arcs import ARC_KINDS
     header = (ROOT / "firmware" / "plan" / "emtraj_plan.h").read_text()
     for code, name in enumerate(ARC_KINDS):

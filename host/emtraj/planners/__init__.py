@@ -1,5 +1,6 @@
 """Entry points: plan an axis with the optimal planner its drive needs, or a baseline, with the
-C engine (firmware/plan, `emtraj.planners.cengine`) or the Python reference (regen, dissip, baselines).
+C engine (firmware/plan, `emtraj.planners.cengine`) or the Python reference (regenerative,
+dissipative, baselines).
 
 The default engine is the C engine for every profile (`C_PLANNERS`: the regenerative and the
 dissipative optimum, the double-S and the trapezoid); engine="python" selects the Python

@@ -285,6 +285,6 @@ def least_energy_duration(motor: Motor, limits: Limits, start: float, end: float
 
 def resolve_auto_duration(motor: Motor, limits: Limits, move_start: float, move_end: float,
                           regenerative: bool, max_duration: float | None) -> DurationChoice:
-    """`[move] duration = "auto"` of an axis file (config.axis_from_dict): the drive's
-    accounting, the default engine."""
+    """`[move] duration = "auto"` of an axis file (emtraj.planners.axisfile.axis_from_dict): the
+    drive's accounting, the default engine."""
     return least_energy_duration(motor, limits, move_start, move_end, regenerative, max_duration)
