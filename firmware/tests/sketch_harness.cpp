@@ -52,9 +52,29 @@ volatile uint32_t GPIO7_DR_CLEAR = 0;
 volatile emtraj_stub_reg32 ARM_DWT_CYCCNT = {0}, CCM_CCGR5 = {0};
 volatile emtraj_stub_reg32 WDOG3_CS = {WDOG_CS_CMD32EN}, WDOG3_CNT = {0}, WDOG3_TOVAL = {0}, WDOG3_WIN = {0};
 extern "C" {
-void (*volatile _VectorsRam[160 + 16])(void);
+void (*volatile _VectorsRam[NVIC_NUM_INTERRUPTS + 16])(void);
 }
 extern "C" void unused_interrupt_vector(void) { fault_handler_ran = true; }
+/* the core's own handlers, as its startup leaves them before setup(): PendSV, SysTick, USB, and
+ * the temperature panic (tempmon.c: its handler calls the crash handler) */
+static void core_pendsv_isr(void) {}
+static void core_systick_isr(void) {}
+static void core_usb_isr(void) {}
+static void core_panic_temp_isr(void) { unused_interrupt_vector(); }
+static const int IRQ_USB1_VECTOR = 16 + 113;
+
+/* The RAM vector table as the Teensy 4 core's startup fills it: every entry its crash handler,
+ * then the handlers it installs itself. */
+static void core_vectors(void)
+{
+    int v;
+    for (v = 0; v < NVIC_NUM_INTERRUPTS + 16; v++)
+        _VectorsRam[v] = unused_interrupt_vector;
+    _VectorsRam[14] = core_pendsv_isr;
+    _VectorsRam[15] = core_systick_isr;
+    _VectorsRam[IRQ_USB1_VECTOR] = core_usb_isr;
+    _VectorsRam[16 + IRQ_TEMPERATURE_PANIC] = core_panic_temp_isr;
+}
 
 void emtraj_stub_reg32::operator=(uint32_t v) volatile
 {
@@ -328,6 +348,7 @@ static void boot(void)
     pin_latch[PIN_ENABLE] = 1;
     pin_level[PIN_ENABLE] = 0;
     pin_level[PIN_FAULT] = 0;
+    core_vectors();
     setup();
 }
 
@@ -494,15 +515,26 @@ static void scenario_slow_host(void)
     CHECK(pin_level[PIN_ENABLE] == LOW);
 }
 
+/* Every way into the core's crash handler inhibits the drive first: the faults, NMI, an
+ * interrupt that nobody claimed, and the temperature panic; the core's own handlers stay. */
 static void scenario_crash(void)
 {
+    static const int vectors[] = {3, 4, 5, 6, 2, 16 + 20, 16 + IRQ_TEMPERATURE_PANIC, NVIC_NUM_INTERRUPTS + 15};
+    size_t k;
     boot();
     type("move\n");
     run_for(0.5);
-    GPIO7_DR_CLEAR = 0;
-    _VectorsRam[3](); /* a HardFault */
-    CHECK(GPIO7_DR_CLEAR == (1u << 11)); /* pin 9's bit in the clear register, first */
-    CHECK(fault_handler_ran);            /* then the core's handler */
+    for (k = 0; k < sizeof vectors / sizeof vectors[0]; k++) {
+        GPIO7_DR_CLEAR = 0;
+        fault_handler_ran = false;
+        _VectorsRam[vectors[k]](); /* a HardFault, ..., an unclaimed IRQ, the panic */
+        if (GPIO7_DR_CLEAR != (1u << 11)) /* pin 9's bit in the clear register, first */
+            fprintf(stderr, "vector %d: the enable was not cleared\n", vectors[k]);
+        CHECK(GPIO7_DR_CLEAR == (1u << 11));
+        CHECK(fault_handler_ran); /* then the core's handler */
+    }
+    CHECK(_VectorsRam[14] == core_pendsv_isr && _VectorsRam[15] == core_systick_isr);
+    CHECK(_VectorsRam[IRQ_USB1_VECTOR] == core_usb_isr);
 }
 
 static void scenario_banner(void)

@@ -110,8 +110,10 @@ static row_t rows[LOG_ROWS];
 static volatile uint32_t row_head = 0, row_tail = 0, rows_dropped = 0;
 
 /* ---- fault handler: inhibit first ------------------------------------------------------
- * The Teensy 4 core points every exception vector at unused_interrupt_vector(), which saves a
- * crash report, keeps USB alive for 8 s and reboots.  Ours runs before it: one store to the
+ * The Teensy 4 core points every exception vector, and every interrupt without a handler, at
+ * unused_interrupt_vector(), which saves a crash report, stops the timers and interrupts, keeps
+ * USB alive for 8 s and reboots (its temperature panic calls it too; the RTWDOG, left running,
+ * resets the MCU 20 ms after the last tick).  Ours runs before it: one store to the
  * GPIO clear register (no stack, no call that could fault again), then the core's handler
  * with the exception frame untouched.  The DAC is not touched (SPI could fault); the drive
  * is inhibited, and the watchdog or the reboot brings the MCU back with the drive off. */
@@ -143,9 +145,15 @@ extern "C" void emtraj_fault_isr(void)
 
 static void install_fault_handlers(void)
 {
-    /* HardFault, MemManage, BusFault, UsageFault (vectors 3-6 of the RAM table) */
-    for (int v = 3; v <= 6; v++)
-        _VectorsRam[v] = emtraj_fault_isr;
+    /* Every vector of the RAM table that leads to the core's crash handler: the ones it left
+     * at unused_interrupt_vector (NMI, HardFault, MemManage, BusFault, UsageFault, and every
+     * interrupt no handler claimed; entries 0 and 1, the stack and reset, are not used from RAM),
+     * and the temperature panic, whose handler (tempmon.c) calls it.  A handler attached later
+     * (IntervalTimer's PIT) replaces ours as it would have replaced the core's. */
+    for (int v = 2; v < NVIC_NUM_INTERRUPTS + 16; v++)
+        if (_VectorsRam[v] == unused_interrupt_vector)
+            _VectorsRam[v] = emtraj_fault_isr;
+    _VectorsRam[16 + IRQ_TEMPERATURE_PANIC] = emtraj_fault_isr;
 #if defined(__arm__)
     __asm__ volatile("dsb" ::: "memory"); /* the table is in use before the next instruction */
 #endif

@@ -61,7 +61,9 @@ extern volatile emtraj_stub_reg32 WDOG3_CS, WDOG3_CNT, WDOG3_TOVAL, WDOG3_WIN;
 #define WDOG_CS_ULK ((uint16_t)(1 << 11))
 #define WDOG_CS_CMD32EN ((uint16_t)(1 << 13))
 #define WDOG_CS_FLG ((uint16_t)(1 << 14))
-extern "C" void (*volatile _VectorsRam[160 + 16])(void);
+#define NVIC_NUM_INTERRUPTS 160
+enum IRQ_NUMBER_t { IRQ_TEMPERATURE_PANIC = 64 };
+extern "C" void (*volatile _VectorsRam[NVIC_NUM_INTERRUPTS + 16])(void);
 
 class usb_serial_class {
 public:
