@@ -20,7 +20,8 @@
  *                                           enable_settle_ticks after  stopped driving: no ramp)
  *                                           enabling)
  *   no loop() pass                          loop_timeout_ticks         abort(LOOP_STALL)
- *   the host closed the port (DTR low)      the next tick              abort(HOST_LOST)
+ *   the host closed the port or is gone     the next tick              abort(HOST_LOST)
+ *   (the sketch: DTR low, or the USB bus suspended)
  *   streaming, and the host takes no row    host_timeout_ticks         abort(HOST_STALLED)
  *
  * abort() is the controller's controlled stop: MOVING ramps to rest, then
@@ -62,7 +63,7 @@ typedef struct {
     /* written by loop() */
     uint32_t loop_seen;    /* now at the last loop() pass */
     uint32_t host_seen;    /* now when the host last took a row, or had none waiting */
-    int host_connected;    /* DTR at the last pass */
+    int host_connected;    /* the host as the last pass saw it (the sketch: DTR, bus not suspended) */
     int streaming;         /* rows are being streamed */
     uint32_t tick_seen;    /* now as loop() last saw it change */
     uint32_t tick_seen_us; /* us, loop()'s clock then */
@@ -86,7 +87,7 @@ int emtraj_safety_init(emtraj_safety_t *s, const emtraj_safety_config_t *cfg);
  * returns the fault it raised this tick (EMTRAJ_FAULT_NONE if none). */
 emtraj_fault_t emtraj_safety_tick(emtraj_safety_t *s, emtraj_ctrl_t *c, int drive_fault);
 
-/* loop(), once per pass, the tick masked: host_connected (DTR), streaming
+/* loop(), once per pass, the tick masked: host_connected (DTR and a live bus), streaming
  * (rows are due to the host), host_progress (this pass wrote a row, or none
  * was waiting).  Also restarts the loop timeout. */
 void emtraj_safety_loop(emtraj_safety_t *s, int host_connected, int streaming, int host_progress);

@@ -49,6 +49,7 @@ static bool fault_handler_ran = false;
 
 volatile uint32_t F_CPU_ACTUAL = 600000000u;
 volatile uint32_t GPIO7_DR_CLEAR = 0;
+volatile uint32_t USB1_PORTSC1 = 0; /* USB_PORTSC1_SUSP: the harness's cable is out */
 volatile emtraj_stub_reg32 ARM_DWT_CYCCNT = {0}, CCM_CCGR5 = {0};
 volatile emtraj_stub_reg32 WDOG3_CS = {WDOG_CS_CMD32EN}, WDOG3_CNT = {0}, WDOG3_TOVAL = {0}, WDOG3_WIN = {0};
 extern "C" {
@@ -417,6 +418,25 @@ static void scenario_host_stops_reading(void)
     CHECK(status_is("fault", "host_stalled"));
 }
 
+/* The cable is pulled from a Teensy powered through VIN while it holds after a move: the core
+ * keeps the last DTR, but the bus idles into suspend; the hold is a lost host's too. */
+static void scenario_cable_pulled(void)
+{
+    boot();
+    type("move\n");
+    run_for(3.5); /* holding, the stream ended */
+    status_now();
+    CHECK(status_is("holding", "none"));
+    USB1_PORTSC1 = USB_PORTSC1_SUSP; /* DTR stays high */
+    host_rate = 0;
+    run_for(0.01);
+    CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048);
+    USB1_PORTSC1 = 0; /* plugged in again */
+    host_rate = 1 << 20;
+    status_now();
+    CHECK(status_is("fault", "host_lost"));
+}
+
 static void scenario_usb_loss(void)
 {
     boot();
@@ -782,7 +802,7 @@ int main(int argc, char **argv)
                      {"long_line", scenario_long_line},
                      {"plan_refused_host_stalled", scenario_plan_refused_host_stalled},
                      {"plan_slow", scenario_plan_slow},     {"plan_hang", scenario_plan_hang},
-                     {"plan_nan", scenario_plan_nan}};
+                     {"plan_nan", scenario_plan_nan},       {"cable_pulled", scenario_cable_pulled}};
     size_t k;
     if (argc != 2) {
         fprintf(stderr, "usage: sketch_harness SCENARIO\n");

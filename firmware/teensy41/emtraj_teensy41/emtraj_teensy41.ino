@@ -43,7 +43,8 @@
  *   hello   the banner again (it is also sent whenever the host opens the port)
  * plan and go are refused while the axis moves (MOVING, STOPPING) or a fault is latched.
  * The host must keep the port open (DTR high, as terminals and pyserial do): closing it,
- * or not reading the stream for 0.25 s, stops a move with a controlled ramp and a fault.
+ * pulling the cable (the bus suspends), or not reading the stream for 0.25 s, stops a move
+ * with a controlled ramp and a fault, and ends a hold with the drive off.
  */
 #include <Arduino.h>
 #include <IntervalTimer.h>
@@ -571,7 +572,7 @@ void loop()
     static bool line_too_long = false; /* this line overflowed `line`: it is dropped whole */
     static bool dtr_prev = false;
     char buf[200];
-    bool dtr, progress;
+    bool dtr, host, progress;
     int k;
 
     /* 1. the inhibit path first: a tick that stopped firing means nobody servos */
@@ -603,8 +604,12 @@ void loop()
         }
     }
 
-    /* 3. the host: the banner whenever it opens the port */
+    /* 3. the host: the banner whenever it opens the port.  It is there while DTR is high and
+     *    the bus is not suspended: the core keeps the last DTR when the cable is pulled (a Teensy
+     *    powered through VIN runs on), but the bus then idles into suspend within 3 ms, as it
+     *    does when the host sleeps */
     dtr = Serial.dtr();
+    host = dtr && !(USB1_PORTSC1 & USB_PORTSC1_SUSP);
     if (dtr && !dtr_prev)
         print_banner();
     dtr_prev = dtr;
@@ -650,7 +655,7 @@ void loop()
     /* 6. tell the supervisor this pass happened, and what it saw of the host */
     noInterrupts();
     /* a pass that planned offered the host no rows: not the host's stall */
-    emtraj_safety_loop(&safety, dtr, logging || row_tail != row_head, progress || plan_in_progress);
+    emtraj_safety_loop(&safety, host, logging || row_tail != row_head, progress || plan_in_progress);
     if (plan_in_progress) {
         safety.cfg.loop_timeout_ticks = safety_cfg.loop_timeout_ticks;
         safety.cfg.host_timeout_ticks = safety_cfg.host_timeout_ticks;

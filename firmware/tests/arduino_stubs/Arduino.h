@@ -39,6 +39,8 @@ extern volatile uint32_t F_CPU_ACTUAL;
 
 /* registers (core_pins.h, imxrt.h) */
 extern volatile uint32_t GPIO7_DR_CLEAR;
+extern volatile uint32_t USB1_PORTSC1; /* the USB port's status: SUSP, the bus is suspended */
+#define USB_PORTSC1_SUSP ((uint32_t)(1 << 7))
 #define CORE_PIN9_BIT 11
 #define CORE_PIN9_BITMASK (1 << (CORE_PIN9_BIT))
 #define CORE_PIN9_PORTCLEAR GPIO7_DR_CLEAR
