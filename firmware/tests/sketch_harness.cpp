@@ -306,6 +306,15 @@ static std::string last_status(void)
     return host_out.substr(at, host_out.find('\n', at) - at);
 }
 
+/* the last "# ..." reply line that starts with `prefix` ("" if none) */
+static std::string last_reply(const char *prefix)
+{
+    size_t at = host_out.rfind(prefix);
+    if (at == std::string::npos)
+        return "";
+    return host_out.substr(at, host_out.find('\n', at) - at);
+}
+
 static bool status_is(const char *state, const char *fault)
 {
     char want[96];
@@ -435,6 +444,35 @@ static void scenario_cable_pulled(void)
     host_rate = 1 << 20;
     status_now();
     CHECK(status_is("fault", "host_lost"));
+}
+
+/* `stop` lets the rotor coast; `move` (or `plan` and `go`) from idle while it still turns is
+ * refused instead of grabbing it at speed (a full-voltage brake, then a following-error trip). */
+static void scenario_start_while_turning(void)
+{
+    uint32_t rises;
+    boot();
+    type("move\n");
+    run_for(1.0); /* at speed */
+    type("stop\nmove\n");
+    run_ms();
+    CHECK(last_reply("# refused").find("# refused: the rotor is turning") == 0);
+    type("plan 300 3 regen\ngo\n");
+    run_ms();
+    CHECK(last_reply("# planned").find("# planned regenerative (") == 0);
+    CHECK(last_reply("# refused").find("# refused: the rotor is turning") == 0);
+    rises = enable_rises;
+    run_for(0.05);
+    CHECK(enable_rises == rises && pin_level[PIN_ENABLE] == LOW);
+    status_now();
+    CHECK(status_is("idle", "none"));
+    run_for(2.0); /* at rest again: both run */
+    CHECK(fabs(plant.omega) < 1e-9);
+    type("move\n");
+    run_for(0.01);
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    status_now();
+    CHECK(status_is("moving", "none"));
 }
 
 static void scenario_usb_loss(void)
@@ -571,15 +609,6 @@ static void scenario_banner(void)
     type("hello\n");
     run_ms();
     CHECK(host_out.find("# emtraj Teensy 4.1") != std::string::npos);
-}
-
-/* the last "# ..." reply line that starts with `prefix` ("" if none) */
-static std::string last_reply(const char *prefix)
-{
-    size_t at = host_out.rfind(prefix);
-    if (at == std::string::npos)
-        return "";
-    return host_out.substr(at, host_out.find('\n', at) - at);
 }
 
 static void scenario_plan_go(void)
@@ -802,7 +831,8 @@ int main(int argc, char **argv)
                      {"long_line", scenario_long_line},
                      {"plan_refused_host_stalled", scenario_plan_refused_host_stalled},
                      {"plan_slow", scenario_plan_slow},     {"plan_hang", scenario_plan_hang},
-                     {"plan_nan", scenario_plan_nan},       {"cable_pulled", scenario_cable_pulled}};
+                     {"plan_nan", scenario_plan_nan},       {"cable_pulled", scenario_cable_pulled},
+                     {"start_while_turning", scenario_start_while_turning}};
     size_t k;
     if (argc != 2) {
         fprintf(stderr, "usage: sketch_harness SCENARIO\n");

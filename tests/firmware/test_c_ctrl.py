@@ -278,7 +278,7 @@ def test_platformio_env():
 SKETCH_SCENARIOS = ("boot", "move", "host_stops_reading", "usb_loss", "drive_fault", "stop", "loop_stall",
                     "tick_stall", "slow_host", "crash", "banner", "plan_go", "plan_refused", "plan_while_moving",
                     "plan_slow", "plan_hang", "long_line", "plan_refused_host_stalled", "plan_nan",
-                    "cable_pulled")
+                    "cable_pulled", "start_while_turning")
 
 
 @pytest.fixture(scope="module")
@@ -320,7 +320,8 @@ def test_sketch_on_the_simulated_rig(sketch_harness, scenario):
     and `stop` turn the drive off at once; a stopped tick is caught by loop() and starves the
     watchdog; a slow host loses rows but never blocks; a crash clears the enable pin first;
     the banner follows the host opening the port; an overlong line is refused whole; a pulled
-    cable (DTR left high, the bus suspended) ends a hold as a lost host.  With the
+    cable (DTR left high, the bus suspended) ends a hold as a lost host; move and go are refused
+    while the rotor coasts.  With the
     planner wrapped: a slow plan keeps the hold and the timeouts come back after the pass, a
     hanging plan latches loop_stall at 1 s, a NaN plan is refused, and refused plans are no
     host progress."""

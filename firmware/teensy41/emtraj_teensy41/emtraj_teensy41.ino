@@ -42,6 +42,8 @@
  *   status  state, fault, metered energies of the window, dropped rows, tick timing
  *   hello   the banner again (it is also sent whenever the host opens the port)
  * plan and go are refused while the axis moves (MOVING, STOPPING) or a fault is latched.
+ * move, arm and go from idle are refused while the rotor still turns (2 counts or more in the
+ * last tick, 3 rad/s at 4096 counts/rev: coasting after a stop), so the servo never grabs it.
  * The host must keep the port open (DTR high, as terminals and pyserial do): closing it,
  * pulling the cable (the bus suspends), or not reading the stream for 0.25 s, stops a move
  * with a controlled ramp and a fault, and ends a hold with the drive off.
@@ -73,6 +75,7 @@
 #define COMMAND_BYTES_PER_PASS 64 /* loop(): bytes of commands read per pass */
 #define ROWS_PER_PASS 8      /* loop(): log rows written per pass at most */
 #define PLAN_TIMEOUT_TICKS 1000 /* ticks: the loop and host timeouts while loop() plans (at rest) */
+#define TURNING_COUNTS 2     /* counts per tick (3 rad/s at 4096/rev): idle, the rotor still turns */
 
 /* Optional armature voltage / current monitors on the Teensy ADC (0-3.3 V only!).  Leave
  * undefined when the energy is measured by an external DAQ, as in the paper (NI 9215). */
@@ -101,6 +104,7 @@ static volatile bool logging = false;
 static volatile uint32_t tick_cycles_max = 0;  /* CPU cycles, longest tick */
 static volatile uint32_t output_cycles_max = 0; /* CPU cycles, sampling to DAC write, longest */
 static int32_t count_prev = 0;
+static volatile uint32_t count_step = 0; /* counts, |count - count_prev| of the last tick */
 
 typedef struct {
     float t, ref_pos, ref_vel, ref_acc, pos, vel, voltage, current, drive_ref;
@@ -293,6 +297,11 @@ static void control_tick(void)
         }
         tick_count++;
     }
+    {
+        const int64_t step = (int64_t)count - (int64_t)count_prev;
+        count_step = (uint32_t)(step < 0 ? (step < -(int64_t)UINT32_MAX ? UINT32_MAX : -step)
+                                         : (step > (int64_t)UINT32_MAX ? UINT32_MAX : step));
+    }
     count_prev = count;
     c2 = ARM_DWT_CYCCNT;
     if (c1 - c0 > output_cycles_max)
@@ -356,20 +365,36 @@ static void print_status(void)
 }
 
 /* ---- commands ------------------------------------------------------------------------- */
-static bool arm(void)
+/* Idle, with the rotor still turning (coasting after `stop`, a drive fault or a reset): the
+ * servo must not start on it, or it would grab the rotor at speed with the full voltage until
+ * the following error trips.  Call with the tick masked. */
+static bool rotor_turning(void)
 {
-    bool ok;
+    return emtraj_ctrl_state(&ctrl) == EMTRAJ_STATE_IDLE && count_step >= TURNING_COUNTS;
+}
+
+#define TURNING_REASON "the rotor is turning: wait until it is at rest"
+
+#define ARM_OK 0
+#define ARM_NOT_IDLE 1
+#define ARM_TURNING 2
+
+static int arm(void)
+{
+    int st = ARM_NOT_IDLE;
     noInterrupts();
     /* the generated move, from here (a planned one runs with `go`) */
-    ok = emtraj_ctrl_state(&ctrl) == EMTRAJ_STATE_IDLE && emtraj_glue_use_default(&ctrl) == 0;
-    if (ok) {
+    if (rotor_turning()) {
+        st = ARM_TURNING;
+    } else if (emtraj_ctrl_state(&ctrl) == EMTRAJ_STATE_IDLE && emtraj_glue_use_default(&ctrl) == 0) {
         encoder.write(0); /* the move's start is here */
         count_prev = 0;
         emtraj_energy_init(&meter);
-        ok = emtraj_ctrl_arm(&ctrl, emtraj_glue_duration()) == 0;
+        if (emtraj_ctrl_arm(&ctrl, emtraj_glue_duration()) == 0)
+            st = ARM_OK;
     }
     interrupts();
-    return ok;
+    return st;
 }
 
 /* The axis position from the encoder, rad (as the controller forms it). */
@@ -454,7 +479,12 @@ static void go_command(void)
     double here = measured_position();
     bool ok;
     noInterrupts();
-    ok = emtraj_glue_go(&ctrl, here, &why) == 0;
+    if (rotor_turning()) {
+        why = TURNING_REASON;
+        ok = false;
+    } else {
+        ok = emtraj_glue_go(&ctrl, here, &why) == 0;
+    }
     if (ok) {
         emtraj_energy_init(&meter);
         row_head = row_tail = 0;
@@ -503,10 +533,14 @@ static void command(const char *cmd)
         interrupts();
         reply("# reset\n");
     } else if (!strcmp(cmd, "move")) {
-        if (!arm() || !start())
+        const int st = arm();
+        if (st == ARM_TURNING)
+            reply("# refused: " TURNING_REASON "\n");
+        else if (st != ARM_OK || !start())
             reply("# refused: not idle (stop or reset first)\n");
     } else if (!strcmp(cmd, "arm")) {
-        reply(arm() ? "# armed\n" : "# refused: not idle\n");
+        const int st = arm();
+        reply(st == ARM_OK ? "# armed\n" : st == ARM_TURNING ? "# refused: " TURNING_REASON "\n" : "# refused: not idle\n");
     } else if (!strcmp(cmd, "start")) {
         if (!start())
             reply("# refused: not armed\n");
