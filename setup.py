@@ -1,7 +1,7 @@
 """Build hook for the one thing pyproject.toml cannot declare: the C planner engine.
 
 firmware/plan/*.c (portable C99, no CPython API) is compiled into the shared library
-emtraj/_cplan<EXT_SUFFIX>, which emtraj.cplan loads with ctypes.  setuptools' own
+emtraj/_cplan<EXT_SUFFIX>, which emtraj.planners.cengine loads with ctypes.  setuptools' own
 Extension machinery drives the compiler, so `pip install .` and `pip install -e .` build it
 with no other step.  The extension is optional: without a C compiler the install still
 succeeds, and the C engine then reports how to get it (reinstall with gcc, or use

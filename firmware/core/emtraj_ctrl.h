@@ -36,7 +36,7 @@
  * plan's, even at T = 8 tau_m (test_ctrl.c).  What no tick
  * voltage can remove is the ripple inside the tick: the current swings by
  * about kt a T / Ra around its mean, and where the plan's current is zero
- * max(P, 0) counts half of it.  Hence the period rule (emtraj.control).
+ * max(P, 0) counts half of it.  Hence the period rule (emtraj.rig.control).
  *
  * Coulomb friction in the feed-forward: Cc = C - G is the Coulomb part of the
  * constant torque C (model.py: C is gravity + Coulomb for positive motion, G the
@@ -206,7 +206,7 @@ void emtraj_ctrl_default_config(emtraj_ctrl_config_t *cfg);
  * K = kt / (kt^2 + Ra F), tau_m = Ra I / (kt^2 + Ra F) (La neglected):
  *   kp = 3 w^2 tau_m / K,  ki = w^3 tau_m / K,  kd = (3 w tau_m - 1) / K,
  * and when 3 w tau_m < 1: kp = 2 w / K, ki = w^2 / K, kd = 0.  This mirrors
- * emtraj.control.derive_gains (the source; a test keeps the two equal).  Sets
+ * emtraj.rig.control.derive_gains (the source; a test keeps the two equal).  Sets
  * cfg->kp, ki, kd from cfg's model fields; returns 0, or -1 (nothing changed)
  * if the bandwidth or the model is invalid. */
 int emtraj_ctrl_derive_gains(emtraj_ctrl_config_t *cfg, emtraj_real bandwidth_hz);

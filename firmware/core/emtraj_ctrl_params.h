@@ -8,7 +8,7 @@
  *   emtraj_ctrl_config_t cfg;
  *   emtraj_ctrl_config_from_params(&cfg);
  *
- * Values the axis file leaves out are defaulted exactly as emtraj.control does:
+ * Values the axis file leaves out are defaulted exactly as emtraj.rig.control does:
  *   kp, ki, kd          pole placement at [controller] bandwidth (emtraj_ctrl_derive_gains)
  *   derivative_cutoff   5 x bandwidth
  *   max_encoder_step    1.5 x (supply / kt) x period + 2 counts

@@ -13,7 +13,7 @@
  * Defaults come from the generated emtraj_params.h, exactly as on the Teensy
  * (emtraj_ctrl_params.h), with the [plant] section for the simulated truth;
  * every value can be overridden on the command line (`emtraj sim` passes all
- * of them explicitly, resolved by emtraj.control).
+ * of them explicitly, resolved by emtraj.rig.control).
  */
 #include <math.h>
 
