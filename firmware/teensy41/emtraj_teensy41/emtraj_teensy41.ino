@@ -264,6 +264,7 @@ static void control_tick(void)
     const int drive_fault = digitalReadFast(PIN_DRIVE_FAULT) == HIGH;
     emtraj_ref_t ref;
     emtraj_real out;
+    int64_t step;
     uint32_t c1, c2;
 
     /* 2. the energy of that interval, inside [move start, tf + hold] only (NaN: no ADC) */
@@ -277,6 +278,10 @@ static void control_tick(void)
     drive_apply(out);
     c1 = ARM_DWT_CYCCNT;
 
+    /* the encoder's step over this tick, in 64 bits: two int32 counts differ by up to 2^32 - 1 */
+    step = (int64_t)count - (int64_t)count_prev;
+    count_step = (uint32_t)(step < 0 ? -step : step);
+    count_prev = count;
     if (logging) {
         const uint32_t next = (row_head + 1u) % LOG_ROWS;
         if (next == row_tail) {
@@ -288,7 +293,7 @@ static void control_tick(void)
             r->ref_vel = ref.vel;
             r->ref_acc = ref.acc;
             r->pos = (float)(ctrl.cfg.encoder_origin + (double)count * ctrl.cfg.encoder_rad_per_count);
-            r->vel = (float)((double)(count - count_prev) * ctrl.cfg.encoder_rad_per_count / (TICK_US * 1e-6));
+            r->vel = (float)((double)step * ctrl.cfg.encoder_rad_per_count / (TICK_US * 1e-6));
             r->voltage = v;
             r->current = i;
             r->drive_ref = out;
@@ -297,12 +302,6 @@ static void control_tick(void)
         }
         tick_count++;
     }
-    {
-        const int64_t step = (int64_t)count - (int64_t)count_prev;
-        count_step = (uint32_t)(step < 0 ? (step < -(int64_t)UINT32_MAX ? UINT32_MAX : -step)
-                                         : (step > (int64_t)UINT32_MAX ? UINT32_MAX : step));
-    }
-    count_prev = count;
     c2 = ARM_DWT_CYCCNT;
     if (c1 - c0 > output_cycles_max)
         output_cycles_max = c1 - c0;
