@@ -32,8 +32,9 @@ import numpy as np
 import pytest
 
 from emtraj.planners import dissipative as dissip
+from emtraj.planners.dissipative import families, hoist, ramps
 from emtraj.planners.axisfile import load_axis
-from emtraj.planners.dissipative import DissipSolver, _Infeasible
+from emtraj.planners.dissipative.pieces import DissipSolver, Infeasible
 from emtraj.errors import EmtrajError
 from emtraj.axis.model import Motor
 from emtraj.verify.randomcases import bench_problem, random_problem
@@ -51,7 +52,7 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("mak
 
 PREFIXES = ["arc", "braked", "cruise"]
 SUFFIXES = ["brake", "short", "arc2"]
-NUMERIC = (_Infeasible, ArithmeticError, ValueError)
+NUMERIC = (Infeasible, ArithmeticError, ValueError)
 CAP = 256
 
 
@@ -293,9 +294,23 @@ def py_family(s, prefix, x, length, suffix, T2, sigma2, want=True):
     return ([py_tuple(a) for a in arcs] if want else None, list(res), min(durs + durs2), (t, p, v, a), ref)
 
 
+def patch_member_solvers(isolated, free):
+    """isolated_member and free_length_member replaced where the member builders call them
+    (ramps, hoist); the saved originals for `restore_member_solvers`."""
+    saved = [(m, m.isolated_member, m.free_length_member) for m in (ramps, hoist)]
+    for m, _, _ in saved:
+        m.isolated_member, m.free_length_member = isolated, free
+    return saved
+
+
+def restore_member_solvers(saved):
+    for m, isolated, free in saved:
+        m.isolated_member, m.free_length_member = isolated, free
+
+
 def captured_builds(s):
-    """The member builds of dissip.py's builders, captured from their calls of
-    _isolated_member / _free_length_member: [(name, C member id, C params, build(z, arcs))]."""
+    """The member builds of the ramp and hoist builders, captured from their calls of
+    isolated_member / free_length_member: [(name, C member id, C params, build(z, arcs))]."""
     got = []
 
     def isolated(_s, build, _guesses, family):
@@ -306,21 +321,20 @@ def captured_builds(s):
         got.append(("free", family, build_at))
         return []
 
-    saved = dissip._isolated_member, dissip._free_length_member
-    dissip._isolated_member, dissip._free_length_member = isolated, free
+    saved = patch_member_solvers(isolated, free)
     try:
         try:
-            dissip._ramp_members(s, [])
-            dissip._ramp_members(s, [], to_vlim=True)
+            ramps.ramp_members(s, [])
+            ramps.ramp_members(s, [], to_vlim=True)
         except NUMERIC:
             pass
-        dissip._rise_members(s, [])
-        dissip._driven_rise_members(s, [])
-        dissip._driven_arc_rise_member(s, [], [])
+        hoist.rise_members(s, [])
+        hoist.driven_rise_members(s, [])
+        hoist.driven_arc_rise_member(s, [], [])
         for mode in ("cruise", "no cruise", "at vlim"):
-            dissip._rise_short_member(s, lambda T2: [], mode)
+            hoist.rise_short_member(s, lambda T2: [], mode)
     finally:
-        dissip._isolated_member, dissip._free_length_member = saved
+        restore_member_solvers(saved)
     return got
 
 
@@ -422,17 +436,17 @@ def run_points(lib, probs, n_family, n_member, seed, record=None):
         lib.dpt_fields(cs.buf, f)
         for name, val in zip(("lam", "I", "F", "C", "mu", "mu2", "vlim", "alim", "jlim", "t1"), f):
             tally.rel("constants", val, getattr(s, name), 0.0)
-        a_entry = sol.get("a_entry")
+        a_entry = sol.a_entry
         ts0 = s.start_guess(sol)
-        ts0_c = lib.dpt_start_guess(cs.buf, sol["ts"], sol.get("h", 0.0), sol.get("jm") or 0.0,
-                                    sol.get("scale", 0.0), math.nan if a_entry is None else a_entry)
+        ts0_c = lib.dpt_start_guess(cs.buf, sol.ts, sol.h, sol.jm or 0.0,
+                                    sol.scale, math.nan if a_entry is None else a_entry)
         if tally.rel("start guess", ts0_c, ts0, tf) > 1e-9:
             # without a jerk limit the guess jumps where the entry acceleration, recomputed from
             # the regenerative arc, equals alim (it does to rounding when that start holds alim)
             tally.guess_boundary.append((label, ts0_c, ts0))
         lib.dpt_set_a_ref(cs.buf, s.a_ref)
-        h0 = sol["h"] if sol["h"] > 0.0 else 0.25 * tf
-        tc0 = sol["cruise"] if sol["cruise"] > 0 else 0.05 * tf
+        h0 = sol.h if sol.h > 0.0 else 0.25 * tf
+        tc0 = sol.cruise if sol.cruise > 0 else 0.05 * tf
         ts_scale = abs(ts0) if ts0 != 0.0 else 0.05 * tf
         # start, braked_c, cruise_start, the no-coast guess
         for _ in range(4):
@@ -460,7 +474,7 @@ def run_points(lib, probs, n_family, n_member, seed, record=None):
             g = D2()
             ok_c = lib.dpt_ramp_no_coast_guess(cs.buf, ts, g)
             try:
-                gp = dissip._ramp_no_coast_guess(s, ts)
+                gp = ramps.ramp_no_coast_guess(s, ts)
             except NUMERIC:
                 gp = None
             if gp is not None:
@@ -470,7 +484,7 @@ def run_points(lib, probs, n_family, n_member, seed, record=None):
                     tally.rel("guess", g[0], gp[0][0], tf)
                     tally.rel("guess", g[1], gp[0][1], tf)
         if math.isfinite(s.vlim):
-            tally.rel("cruise start", lib.dpt_cruise_start(cs.buf, ts0), dissip._cruise_start(s, ts0), tf)
+            tally.rel("cruise start", lib.dpt_cruise_start(cs.buf, ts0), families.cruise_start(s, ts0), tf)
         # families: random unknowns about the regenerative solution's
         for _ in range(n_family):
             prefix = PREFIXES[rng.integers(3)]
@@ -530,7 +544,7 @@ def run_points(lib, probs, n_family, n_member, seed, record=None):
                                  py_build(build(V), z, want), s, cs, D, tf)
             elif family.startswith("rise/short"):
                 mode = {"rise/short": 0, "rise/short (no cruise)": 1, "rise/short (at vlim)": 2}[family]
-                ride = min(dissip.SHORT_RIDE / s.mu2, 0.2 * tf)
+                ride = min(hoist.SHORT_RIDE / s.mu2, 0.2 * tf)
                 sigma_v = 0.0
                 if mode == 2:
                     sv = ctypes.c_double()
@@ -557,7 +571,7 @@ def run_points(lib, probs, n_family, n_member, seed, record=None):
 def recorded_search(lib, tally, probs, limit=200):
     """The points a real Python search visits: Family.build's calls recorded on a plan."""
     calls = []
-    orig = dissip.Family.build
+    orig = families.Family.build
 
     def rec(self, x, params, want_arcs=True):
         if len(calls) < limit:
@@ -570,13 +584,13 @@ def recorded_search(lib, tally, probs, limit=200):
             continue
         s, cs, sol = got
         calls.clear()
-        dissip.Family.build = rec
+        families.Family.build = rec
         try:
             dissip.plan_dissipative(motor, limits, move)
         except EmtrajError:
             pass
         finally:
-            dissip.Family.build = orig
+            families.Family.build = orig
         s.start_guess(sol)
         lib.dpt_set_a_ref(cs.buf, s.a_ref)
         for prefix, suffix, by_sigma, x, params in calls:
@@ -597,9 +611,9 @@ RISE_SHORT_MODES = {"rise/short": 0, "rise/short (no cruise)": 1, "rise/short (a
 
 def recorded_members(lib, tally, seeds, limit=150):
     """The points a real Python plan visits in the member builders (hybr's evaluations),
-    recorded by wrapping the builds handed to _isolated_member / _free_length_member."""
+    recorded by wrapping the builds handed to isolated_member / free_length_member."""
     calls, per_family = [], Counter()
-    o_iso, o_free = dissip._isolated_member, dissip._free_length_member
+    o_iso, o_free = ramps.isolated_member, ramps.free_length_member
 
     def tag(build, family, x):
         def rec(z, arcs):
@@ -624,14 +638,14 @@ def recorded_members(lib, tally, seeds, limit=150):
         s, cs, sol = got
         calls.clear()
         per_family.clear()
-        dissip._isolated_member, dissip._free_length_member = iso, free
+        saved = patch_member_solvers(iso, free)
         try:
             dissip.plan_dissipative(p.motor, p.limits, p.move)
         finally:
-            dissip._isolated_member, dissip._free_length_member = o_iso, o_free
+            restore_member_solvers(saved)
         s.start_guess(sol)
         lib.dpt_set_a_ref(cs.buf, s.a_ref)
-        ride = min(dissip.SHORT_RIDE / s.mu2, 0.2 * s.tf)
+        ride = min(hoist.SHORT_RIDE / s.mu2, 0.2 * s.tf)
         for family, x, z, build in calls:
             if family in RISE_SHORT_MODES:
                 mode = RISE_SHORT_MODES[family]

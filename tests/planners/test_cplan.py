@@ -194,7 +194,7 @@ def _family(traj) -> str | None:
     if "family" in traj.info:
         return traj.info["family"]
     sol = traj.info.get("solution")
-    return sol.get("structure") if isinstance(sol, dict) else None
+    return sol.structure if sol is not None else None
 
 
 def _fresh_energies(traj):

@@ -168,14 +168,14 @@ def compare(engine, name, motor, limits, move) -> str:
     assert res.case_name.decode() == traj.case, where
     sol = traj.info.get("solution")
     if sol is not None:
-        assert res.family.decode() == sol["structure"], where
+        assert res.family.decode() == sol.structure, where
     e_py, e_c = traj.energy(True), res.energy_regen
     gap = abs(e_c - e_py) / max(abs(e_py), 1e-300)
     assert gap <= ENERGY_TOL, f"regenerative energy {e_c!r} against {e_py!r} ({gap:.3g}): {where}"
     assert len(c_arcs) == len(traj.arcs), f"{len(c_arcs)} arcs against {len(traj.arcs)}: {where}"
     assert [c[0] for c in c_arcs] == [a.kind for a in traj.arcs], where
     err = _arc_error(traj.arcs, c_arcs, move, traj.peaks())
-    braked = sol is not None and sol["structure"].startswith("B")
+    braked = sol is not None and sol.braked
     if err <= 1e-12 or (err <= ARC_TOL and not braked):
         en_py = traj.energy(False)
         assert abs(res.energy_no_regen - en_py) <= ENERGY_TOL * max(abs(en_py), 1e-300), where

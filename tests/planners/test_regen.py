@@ -263,9 +263,9 @@ def test_braked_entry_overshoots_into_a_dipping_arc_near_tmin():
     sampled_check(tr)
     assert tr.structure == ["jerk_up", "jerk_down", "optimal", "jerk_down", "jerk_up"]
     sol = tr.info["solution"]
-    assert sol["c"] < 0.0 and sol["jm"] > 0.0  # entered with a < 0: the arc's velocity dips
+    assert sol.entry_ratio < 0.0 and sol.jm > 0.0  # entered with a < 0: the arc's velocity dips
     pk = tr.peaks()
-    assert pk["velocity"] > abs(sol["vm"]) * 1.03  # the overshoot, inside the braking ramp
+    assert pk["velocity"] > abs(sol.vm) * 1.03  # the overshoot, inside the braking ramp
     assert pk["jerk"] == pytest.approx(NEAR_TMIN_LIMITS.jerk, rel=1e-12)
     ds = plan_double_s(NEAR_TMIN_MOTOR, NEAR_TMIN_LIMITS, NEAR_TMIN_MOVE)
     assert tr.energy(True) < ds.energy(True) * (1.0 - 2.9e-4)
@@ -282,7 +282,7 @@ def test_near_tmin_braked_entry_against_referee(ratio):
     move = Move(NEAR_TMIN_MOVE.start, NEAR_TMIN_MOVE.end, ratio * tm)
     tr = plan_regenerative(NEAR_TMIN_MOTOR, NEAR_TMIN_LIMITS, move)
     sampled_check(tr)
-    assert tr.info["solution"]["structure"] == "B"
+    assert tr.info["solution"].structure == "B"
     ref = solve_referee(NEAR_TMIN_MOTOR, NEAR_TMIN_LIMITS, move, True)
     assert tr.energy(True) <= ref.energy_J * (1.0 + 1e-6)
 
@@ -299,7 +299,7 @@ def test_braked_entry_with_a_final_jerk_up_piece_against_referee(seed):
     tr = plan_regenerative(p.motor, p.limits, p.move)
     sampled_check(tr)
     sol = tr.info["solution"]
-    assert sol["structure"] == "B" and sol["pieces"][3] > 0.0
+    assert sol.structure == "B" and sol.pieces[3] > 0.0
     assert tr.structure[:4] == ["jerk_up", "jerk_down", "jerk_up", "optimal"]
     ref = solve_referee(p.motor, p.limits, p.move, True)
     assert tr.energy(True) <= ref.energy_J * (1.0 + 1e-6)

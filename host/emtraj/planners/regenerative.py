@@ -11,8 +11,8 @@ The optimal arc (Eq. 17-19) is written about its centre s = 0, where a = 0:
     a(s) = j_m S1(s),  v(s) = v_m + j_m C2(s),  p(s) = D/2 + v_m s + j_m S3(s)
 
 (S1, C2, S3 as in `emtraj.motion.arcs`, with k = lambda; for lambda h > 300 j_m and the basis are
-held scaled by e^{E}, E = lambda h, `arcs.basis`: solution["jm"] is j_m e^{E} and
-solution["scale"] is E, so that stiff arcs neither overflow nor underflow).  Every case of Fig. 3 then
+held scaled by e^{E}, E = lambda h, `arcs.basis`: `RegenSolution.jm` is j_m e^{E} and
+`RegenSolution.scale` is E, so that stiff arcs neither overflow nor underflow).  Every case of Fig. 3 then
 reduces to one unknown and a scalar root (scipy brentq):
 
 A. Paper structure (Fig. 2a): constrained start of length t* (jerk ramp,
@@ -60,6 +60,7 @@ B+v) if the arc's jerk exceeds jlim; `profile.finish` checks the result.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
 
 from scipy.optimize import brentq, minimize_scalar
 
@@ -96,6 +97,38 @@ def _brentq(f, lo, hi, scale):
 
 class _NoRoot(Exception):
     pass
+
+
+@dataclass(frozen=True)
+class RegenSolution:
+    """One profile of the regenerative planner in the move frame (module doc): the start's
+    segments, the optimal arc written about its centre, and the cruise at vlim."""
+
+    structure: str  # "A", "A+v", "B" or "B+v" (module doc)
+    ts: float  # s, length of the start (the pieces before the arc)
+    h: float  # s, the arc's half length (centre to end; with a cruise, the half arc)
+    jm: float  # rad/s^3, the arc's jerk coefficient j_m, times e^{E} when scaled
+    scale: float  # E, the exponent the arc's basis is held scaled by (`arcs.basis`; 0: plain)
+    vm: float  # rad/s, the velocity at the arc's centre (vlim with a cruise)
+    segments: list  # the start's constant-jerk segments (`profile.chain_arcs`)
+    cruise: float  # s, the cruise at vlim between the two half arcs (0: none)
+    a_entry: float | None = None  # rad/s^2, the free start's step into the arc (Eq. 21), else None
+    # a member of the braked-entry family (structures B, B+v: `RegenSolver.member_B`), else None
+    pieces: tuple | None = None  # s, (ta, tp, tb, td): +jlim ramp, alim plateau, -jlim ramp, +jlim piece
+    entry_ratio: float | None = None  # s, c: the acceleration entering the arc over jlim
+    v_peak: float | None = None  # rad/s, the highest velocity of the entry and the arc
+    a_low: float | None = None  # rad/s^2, the lowest acceleration (c jlim, or (c - td) jlim)
+    residual: float | None = None  # rad, the position (or displacement) condition's residual
+
+    @property
+    def with_cruise(self) -> bool:
+        """A cruise at vlim splits the arc (A+v, B+v)."""
+        return self.structure.endswith("+v")
+
+    @property
+    def braked(self) -> bool:
+        """The braked entry (B, B+v)."""
+        return self.structure.startswith("B")
 
 
 class RegenSolver:
@@ -148,15 +181,14 @@ class RegenSolver:
             return self.free_start()
         if math.isinf(self.jlim):
             free = self.free_start()
-            if abs(free["a_entry"]) <= self.alim:
+            if abs(free.a_entry) <= self.alim:
                 return free
         ts = _brentq(self.residual_A, 0.0, 0.5 * tf, tf)
         h = 0.5 * tf - ts
         a, v, _ = self.start_state(ts)
         E = self.fn.scale(h)
         jm = -a / self.fn.S1(h, E)
-        return {"structure": "A", "ts": ts, "h": h, "jm": jm, "scale": E, "vm": v - jm * self.fn.C2(h, E),
-                "segments": self.start_segments(ts), "cruise": 0.0}
+        return RegenSolution("A", ts, h, jm, E, v - jm * self.fn.C2(h, E), self.start_segments(ts), 0.0)
 
     def free_start(self):
         """Eq. 21: no jerk (and no acceleration) limit active; a steps at the ends."""
@@ -164,8 +196,7 @@ class RegenSolver:
         E = self.fn.scale(h)
         jm = 0.5 * self.D / (self.fn.S3(h, E) - h * self.fn.C2(h, E))
         vm = -jm * self.fn.C2(h, E)
-        return {"structure": "A", "ts": 0.0, "h": h, "jm": jm, "scale": E, "vm": vm, "segments": [],
-                "cruise": 0.0, "a_entry": -jm * self.fn.S1(h, E)}
+        return RegenSolution("A", 0.0, h, jm, E, vm, [], 0.0, a_entry=-jm * self.fn.S1(h, E))
 
     # -- structure A with a cruise at vlim ----------------------------------
     def ts_for_cruise(self, h):
@@ -198,8 +229,7 @@ class RegenSolver:
                 h = _brentq(self.residual_free_v, 1e-9 * tf, 0.5 * tf, tf)
                 E = self.fn.scale(h)
                 jm = -self.vlim / self.fn.C2(h, E)
-                return {"structure": "A+v", "ts": 0.0, "h": h, "jm": jm, "scale": E, "vm": self.vlim,
-                        "segments": [], "cruise": tf - 2.0 * h}
+                return RegenSolution("A+v", 0.0, h, jm, E, self.vlim, [], tf - 2.0 * h)
         h = _brentq(self.residual_Av, 0.0, 0.5 * tf, tf)
         ts = self.ts_for_cruise(h)
         a, _, _ = self.start_state(ts)
@@ -208,8 +238,7 @@ class RegenSolver:
         tc = tf - 2.0 * ts - 2.0 * h
         if ts < 0.0 or tc < -1e-12 * tf:
             raise _NoRoot("cruise structure does not fit")
-        return {"structure": "A+v", "ts": ts, "h": h, "jm": jm, "scale": E, "vm": self.vlim,
-                "segments": self.start_segments(ts), "cruise": max(tc, 0.0)}
+        return RegenSolution("A+v", ts, h, jm, E, self.vlim, self.start_segments(ts), max(tc, 0.0))
 
     def _free_cruise_ok(self):
         """Without a jerk limit: is the free-start cruise within alim?"""
@@ -253,9 +282,9 @@ class RegenSolver:
                 ("jerk_down", tb, -self.jlim, None), ("jerk_up", td, self.jlim, None)]
 
     def member_B(self, h, r, cruise, td=0.0):
-        """Solution dict of the braked-entry family for half-arc h, end-jerk ratio r and
-        final +jlim piece td (r = 1, td = 0: the jerk-continuous junction of structure B);
-        residual in 'res'.
+        """The solution of the braked-entry family for half-arc h, end-jerk ratio r and
+        final +jlim piece td (r = 1, td = 0: the jerk-continuous junction of structure B),
+        with its residual.
 
         r is minus the arc's jerk at its ends over jlim: j_m cosh(lambda h) = -r jlim, so
         the entry acceleration is c jlim with c = r tanh(lambda h)/lambda (module doc)."""
@@ -279,9 +308,9 @@ class RegenSolver:
         # a_b < 0, v_b + a_b^2/(2 jlim) (c < 0, or td > 0); else the arc's centre
         _, v_b, a_b = chain_end(segments[:3])
         v_peak = v_b + 0.5 * a_b * a_b / self.jlim if a_b < 0.0 else max(v, vm)
-        return {"structure": "B+v" if cruise else "B", "ts": sum(pieces), "h": h, "jm": jm, "scale": E,
-                "vm": vm, "segments": segments, "cruise": tc, "res": res,
-                "pieces": pieces, "c": c, "v_peak": v_peak, "a_low": min(c, c - td) * self.jlim}
+        return RegenSolution("B+v" if cruise else "B", sum(pieces), h, jm, E, vm, segments, tc,
+                             pieces=pieces, entry_ratio=c, v_peak=v_peak, a_low=min(c, c - td) * self.jlim,
+                             residual=res)
 
     def solve_member(self, r, cruise, td=0.0):
         """Root in h of the braked-entry family for end-jerk ratio r and final +jlim piece td
@@ -289,28 +318,27 @@ class RegenSolver:
         tf = self.tf
 
         def ramps(h):  # the shorter of ta, tb: both must fit
-            ta, _, tb, _ = self.member_B(h, r, cruise, td)["pieces"]
+            ta, _, tb, _ = self.member_B(h, r, cruise, td).pieces
             return min(ta, tb)
 
         lo = 1e-12 * tf
         hmax = 0.5 * tf
         if ramps(hmax) < 0.0:  # shorten the arc until they do
             hmax = _brentq(ramps, lo, hmax, tf)
-        h = _brentq(lambda h: self.member_B(h, r, cruise, td)["res"], lo, hmax, tf)
+        h = _brentq(lambda h: self.member_B(h, r, cruise, td).residual, lo, hmax, tf)
         sol = self.member_B(h, r, cruise, td)
-        if min(sol["pieces"]) < -1e-12 * tf or sol["cruise"] < -1e-12 * tf:
+        if min(sol.pieces) < -1e-12 * tf or sol.cruise < -1e-12 * tf:
             raise _NoRoot("braked entry does not fit")
-        sol["cruise"] = max(sol["cruise"], 0.0)
-        sol["segments"] = self.segments_B(*(max(x, 0.0) for x in sol["pieces"]))
-        return sol
+        return replace(sol, cruise=max(sol.cruise, 0.0),
+                       segments=self.segments_B(*(max(x, 0.0) for x in sol.pieces)))
 
     def member_ok(self, sol):
         """Within the limits: the arc's end jerk, the velocity (at the arc's centre, or the
         entry's peak where it overshoots) and the lowest acceleration (c jlim at the arc's
         ends, or (c - td) jlim before the last +jlim piece)."""
-        return (self.arc_jerk_ok(sol) and sol["vm"] <= self.vlim * (1.0 + 1e-12)
-                and sol["v_peak"] <= self.vlim * (1.0 + 1e-12)
-                and -sol["a_low"] <= self.alim * (1.0 + 1e-12))
+        return (self.arc_jerk_ok(sol) and sol.vm <= self.vlim * (1.0 + 1e-12)
+                and sol.v_peak <= self.vlim * (1.0 + 1e-12)
+                and -sol.a_low <= self.alim * (1.0 + 1e-12))
 
     def solve_B(self):
         """Braked entry: the cheaper of the best member without a cruise (`braked_entry`) and
@@ -414,11 +442,11 @@ class RegenSolver:
     def arc_jerk_ok(self, sol):
         if math.isinf(self.jlim):
             return True
-        return abs(sol["jm"]) * self.fn.cosh(sol["h"], sol["scale"]) <= self.jlim * (1.0 + 1e-12)
+        return abs(sol.jm) * self.fn.cosh(sol.h, sol.scale) <= self.jlim * (1.0 + 1e-12)
 
     def solve(self):
         sol = self.solve_A()
-        if sol["vm"] > self.vlim:
+        if sol.vm > self.vlim:
             try:
                 sol = self.solve_Av()
             except _NoRoot:
@@ -430,19 +458,19 @@ class RegenSolver:
     def arcs(self, sol):
         """Move-frame arcs of a solution (first half, centre, mirrored second half)."""
         tf, D, lam = self.tf, self.D, self.lam
-        first = chain_arcs(sol["segments"])
-        ts, h, jm, vm, E = sol["ts"], sol["h"], sol["jm"], sol["vm"], sol["scale"]
-        if sol["cruise"] <= 0.0 and not sol["structure"].endswith("+v"):
+        first = chain_arcs(sol.segments)
+        ts, h, jm, vm, E = sol.ts, sol.h, sol.jm, sol.vm, sol.scale
+        if sol.cruise <= 0.0 and not sol.with_cruise:
             centre = (Arc("optimal", ts, 2.0 * h, lam, 0.5 * D, vm, 0.0, jm, E).span("optimal", ts, -h, 2.0 * h)
                       if h > 0 else [])
             half = first
         else:
             # half arc ending at the cruise: anchor state (pc, vlim, 0, jm) at its end
-            pc = 0.5 * D - 0.5 * sol["cruise"] * vm
+            pc = 0.5 * D - 0.5 * sol.cruise * vm
             probe = Arc("optimal", ts, h, lam, pc, vm, 0.0, jm, E)
             half = first + (probe.span("optimal", ts, -h, h) if h > 0 else [])
-            centre = ([Arc("cruise", ts + h, sol["cruise"], 0.0, 0.5 * D, vm, 0.0, 0.0)]
-                      if sol["cruise"] > 0 else [])
+            centre = ([Arc("cruise", ts + h, sol.cruise, 0.0, 0.5 * D, vm, 0.0, 0.0)]
+                      if sol.cruise > 0 else [])
         second = [mirror_arc(a, tf, D) for a in reversed(half)]
         return half + centre + second
 
@@ -463,7 +491,7 @@ def plan_regenerative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     traj = Trajectory(arcs, motor, limits, move, "regenerative", _case_name(sol, solver), tm,
                       switch_times=switch_times(arcs), info={"solution": sol})
     traj = finish(traj)
-    if sol["structure"].startswith("B"):
+    if sol.braked:
         # The family holds the double-S (r = 0), but the minimisation may not land on it where
         # it is the best member: never return more than this feasible baseline costs.
         ds = plan_double_s(motor, limits, move)
@@ -476,15 +504,15 @@ def plan_regenerative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
 
 def _case_name(sol, solver) -> str:
     active = []
-    if sol["segments"]:
-        kinds = {k for k, d, *_ in sol["segments"] if d > 0}
+    if sol.segments:
+        kinds = {k for k, d, *_ in sol.segments if d > 0}
         if "jerk_up" in kinds:
             active.append("jerk")
         if "accel" in kinds:
             active.append("acceleration")
-    if sol["structure"].endswith("+v"):
+    if sol.with_cruise:
         active.append("velocity")
     name = "+".join(active) if active else "unconstrained"
-    if sol["structure"].startswith("B"):
+    if sol.braked:
         name += " (jerk-saturated entry)"
     return name
