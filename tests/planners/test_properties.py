@@ -5,7 +5,7 @@ C = 0, hoists with gravity, each limit on or off, both directions, durations
 from 1.0001 to 20 t_min) and every plan must:
 
 * meet its boundary conditions and its limits to 1e-9 relative, measured
-  independently of the planners' own check (`emtraj.verify.bench.bc_error` and
+  independently of the planners' own check (`emtraj.verify.oracle.bc_error` and
   `limit_overshoot`: arc end states, exact peaks and 2,000 samples);
 * (regenerative) cost no more than the double-S, a feasible profile, and no
   less than the referee minus the referee's discretisation error (the
@@ -35,7 +35,7 @@ from hypothesis import HealthCheck, Phase, assume, event, given, note, settings
 from hypothesis import strategies as st
 
 from emtraj.planners.baselines import plan_double_s
-from emtraj.verify.bench import bc_error, limit_overshoot
+from emtraj.verify.oracle import bc_error, limit_overshoot
 from emtraj.planners.dissipative import plan_dissipative
 from emtraj.axis.model import Motor
 from emtraj.motion.profile import MAX_LAMBDA_TF

@@ -1,4 +1,5 @@
-"""`emtraj bench` (emtraj.verify.bench): the independent measures, the outcome classes and the report."""
+"""`emtraj bench`: the independent measures (emtraj.verify.oracle), the outcome classes and the statistics
+(emtraj.verify.bench) and the report (emtraj.verify.benchreport)."""
 from __future__ import annotations
 
 import dataclasses
@@ -9,7 +10,7 @@ import pytest
 
 from conftest import NUMERICAL_LIMITS, NUMERICAL_MOTOR
 
-from emtraj.verify import bench
+from emtraj.verify import bench, benchreport, oracle
 from emtraj.cli import main
 from emtraj.verify.randomcases import bench_problem
 from emtraj.planners.regenerative import plan_regenerative
@@ -22,10 +23,10 @@ def numerical():
 
 
 def test_measures_of_a_good_profile(numerical):
-    assert bench.bc_error(numerical) < 1e-12
-    assert bench.limit_overshoot(numerical) < 1e-15  # at the limits, to rounding
-    assert bench.velocity_limit_active(numerical)
-    sp = bench.sampled_peaks(numerical)
+    assert oracle.bc_error(numerical) < 1e-12
+    assert oracle.limit_overshoot(numerical) < 1e-15  # at the limits, to rounding
+    assert oracle.velocity_limit_active(numerical)
+    sp = oracle.sampled_peaks(numerical)
     pk = numerical.peaks()
     for name in ("velocity", "acceleration", "jerk"):
         assert sp[name] <= pk[name] * (1 + 1e-12)
@@ -36,11 +37,11 @@ def test_measures_see_errors(numerical):
     off = dataclasses.replace(numerical.move, end=44.0 * (1 + 1e-6))
     shifted = type(numerical)(numerical.arcs, numerical.motor, numerical.limits, off, numerical.planner,
                               numerical.case, numerical.tmin)
-    assert bench.bc_error(shifted) == pytest.approx(1e-6, rel=1e-3)
+    assert oracle.bc_error(shifted) == pytest.approx(1e-6, rel=1e-3)
     tight = Limits(0.99 * NUMERICAL_LIMITS.velocity, NUMERICAL_LIMITS.acceleration, NUMERICAL_LIMITS.jerk)
     over = type(numerical)(numerical.arcs, numerical.motor, tight, numerical.move, numerical.planner,
                            numerical.case, numerical.tmin)
-    assert bench.limit_overshoot(over) == pytest.approx(1 / 0.99 - 1, rel=1e-9)
+    assert oracle.limit_overshoot(over) == pytest.approx(1 / 0.99 - 1, rel=1e-9)
 
 
 def test_case_groups():
@@ -126,7 +127,8 @@ def test_cli_rejects_bad_arguments(tmp_path, capsys):
 
 
 def test_finite_json():
-    assert bench._finite({"a": [math.inf, 1.0, math.nan]}) == {"a": [None, 1.0, None]}
+    text = benchreport.public_json({"a": [math.inf, 1.0, math.nan], "records": [1]})
+    assert json.loads(text, parse_constant=lambda c: pytest.fail(c)) == {"a": [None, 1.0, None]}
 
 
 def test_without_casadi_the_referee_is_named_as_skipped(tmp_path, capsys, monkeypatch):

@@ -4,11 +4,11 @@
 Plans N seeded random problems both ways, measures boundary conditions,
 limits, energy (against the baselines and, on K problems, the referee) and
 latency, times the C engine and the Python reference side by side on the
-same plans, and writes DIR/bench.md and DIR/bench.json (emtraj.verify.bench).
+same plans (emtraj.verify.bench), and writes DIR/bench.md and DIR/bench.json
+(emtraj.verify.benchreport).
 """
 from __future__ import annotations
 
-import json
 import os
 import shlex
 import sys
@@ -45,7 +45,7 @@ def register(sub):
 
 
 def run(args) -> int:
-    from ..verify import bench
+    from ..verify import bench, benchreport
     if not 1 <= args.problems <= 10_000_000:
         raise ConfigError(f"--problems must be in [1, 10000000], not {args.problems}")
     if args.seed < 0:
@@ -61,11 +61,11 @@ def run(args) -> int:
     command = "emtraj bench " + " ".join(shlex.quote(a) for a in _argv(args))
     rep = bench.run_bench(args.problems, args.seed, args.referee, jobs, quiet=args.quiet, command=command.strip(),
                           engine=args.engine, compare=args.compare)
-    files = bench.write_report(rep, args.out)
+    files = benchreport.write_report(rep, args.out)
     if args.json:
-        print(json.dumps(bench._finite(bench.public(rep)), indent=1, allow_nan=False, default=bench._json_default))
+        print(benchreport.public_json(rep))
     else:
-        print("\n".join(bench.summary_lines(rep)))
+        print("\n".join(benchreport.summary_lines(rep)))
         print("wrote " + ", ".join(files))
     if not args.quiet and args.json:
         print("emtraj bench: wrote " + ", ".join(files), file=sys.stderr)
