@@ -39,6 +39,7 @@ Every arc that leaves a planner has E = 0.
 """
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
@@ -49,10 +50,50 @@ import numpy as np
 SH3_SERIES = tuple(1.0 / math.factorial(2 * n + 3) for n in range(9))
 SH3_SERIES_RADIUS = 1.0
 
-# The arc kinds of the planners, in the order of the generated enum (values are
-# stable: append, never reorder).  Unknown kinds become EMTRAJ_ARC_OTHER
-# (ARC_KIND_OTHER, the code of emtraj_arc_t the C planner and the generated tables share).
-ARC_KINDS = ("hold", "jerk_up", "jerk_down", "accel", "decel", "optimal", "cruise", "coast", "short")
+
+
+class ArcKind(enum.StrEnum):
+    """What an arc does, in the move frame.  Each member is its name as a string (it compares,
+    hashes and formats as that string), and its place in this list is its C code (`code`: the
+    kind of emtraj_arc_t in the C planner and in the generated tables): append, never reorder."""
+
+    HOLD = "hold"            # at rest (a zero-length move)
+    JERK_UP = "jerk_up"      # jerk at +jlim (move frame)
+    JERK_DOWN = "jerk_down"  # jerk at -jlim
+    ACCEL = "accel"          # constant acceleration, at +alim in the baselines
+    DECEL = "decel"          # constant deceleration
+    OPTIMAL = "optimal"      # the unconstrained optimal arc (Eq. 17-19)
+    CRUISE = "cruise"        # constant velocity
+    COAST = "coast"          # zero torque (section 4.1, Eq. 41-42)
+    SHORT = "short"          # zero armature voltage: the shorted motor brakes itself
+
+    @property
+    def code(self) -> int:
+        """The C code of the kind (EMTRAJ_ARC_<NAME>, EMTRAJ_PLAN_ARC_<NAME>)."""
+        return _ARC_KIND_CODES[self]
+
+    @property
+    def zero_power(self) -> bool:
+        """No electric power on the arc: zero torque (coast) or zero voltage (short), so
+        P = tau v_a/kt = 0 exactly and the arc costs nothing with or without regeneration."""
+        return self in (ArcKind.COAST, ArcKind.SHORT)
+
+    @property
+    def braking(self) -> bool:
+        """The arc slows the move down (coast, short, jerk down, deceleration): once one is
+        reached, the dissipative planner's members are in their braking part."""
+        return self in (ArcKind.COAST, ArcKind.JERK_DOWN, ArcKind.DECEL, ArcKind.SHORT)
+
+    @property
+    def mirrored(self) -> ArcKind:
+        """The kind under time reversal (`profile.mirror_arc`): accel and decel swap."""
+        return {ArcKind.ACCEL: ArcKind.DECEL, ArcKind.DECEL: ArcKind.ACCEL}.get(self, self)
+
+
+_ARC_KIND_CODES = {kind: code for code, kind in enumerate(ArcKind)}
+# The kind names in code order (the values of ArcKind, for callers that index by code).
+ARC_KINDS = tuple(kind.value for kind in ArcKind)
+# The code of any other kind (EMTRAJ_ARC_OTHER): no planner produces one.
 ARC_KIND_OTHER = 255
 
 
@@ -204,7 +245,7 @@ def sh3_v(x):
 class Arc:
     """One piece of a profile (see module doc).  SI units, world frame."""
 
-    kind: str  # jerk_up, jerk_down, accel, decel, optimal, cruise, coast, ... (move frame)
+    kind: ArcKind  # what the arc does (move frame); a plain string of the same value also works
     t0: float  # start time, s
     duration: float  # s
     k: float  # rate of the arc, 1/s (0 for polynomial arcs)

@@ -1,0 +1,42 @@
+"""ArcKind (the arc kinds and their C codes) and PlanMeta with the Trajectory's info view."""
+import dataclasses
+
+from emtraj.axis.limits import Limits, Move
+from emtraj.axis.model import Motor
+from emtraj.motion.arcs import ARC_KINDS, Arc, ArcKind
+from emtraj.motion.trajectory import PlanMeta, Trajectory
+
+
+def test_arc_kind_values_codes_and_properties():
+    assert [k.code for k in ArcKind] == list(range(9))
+    assert ARC_KINDS == ("hold", "jerk_up", "jerk_down", "accel", "decel", "optimal", "cruise", "coast", "short")
+    assert ArcKind.SHORT == "short" and f"{ArcKind.COAST}" == "coast" and str(ArcKind.HOLD) == "hold"
+    assert {"coast": 1}[ArcKind.COAST] == 1 and ArcKind("decel") is ArcKind.DECEL
+    assert [k for k in ArcKind if k.zero_power] == [ArcKind.COAST, ArcKind.SHORT]
+    assert [k for k in ArcKind if k.braking] == [ArcKind.JERK_DOWN, ArcKind.DECEL, ArcKind.COAST, ArcKind.SHORT]
+    assert ArcKind.ACCEL.mirrored is ArcKind.DECEL and ArcKind.OPTIMAL.mirrored is ArcKind.OPTIMAL
+
+
+def _traj(**kw):
+    motor = Motor(inertia=1e-3, viscous_friction=1e-3, constant_torque=0.0, resistance=1.0, torque_constant=0.1)
+    arc = Arc(ArcKind.CRUISE, 0.0, 1.0, 0.0, 0.5, 1.0, 0.0, 0.0)
+    return Trajectory([arc], motor, Limits(), Move(0.0, 1.0, 1.0), "trapezoid", "test", 1.0, **kw)
+
+
+def test_info_view_reads_and_writes_meta():
+    t = _traj(info={"engine": "c", "fallback": False, "family": "arc/brake", "_energy": {"regen": 2.0}})
+    assert t.meta == PlanMeta(engine="c", family="arc/brake")
+    assert t.info["fallback"] is False and t.energy(True) == 2.0
+    t.info["fallback"] = True
+    assert t.meta.is_fallback and t.info["fallback"] is True
+    t.info["fallback"] = False
+    t.info["optimal_by_bound"] = True
+    assert t.meta.fallback is None and t.meta.optimal_by_bound and t.info["optimal_by_bound"] is True
+    p = _traj()
+    assert "fallback" not in p.info and p.meta == PlanMeta()
+    p.info["fallback"] = True
+    assert p.info["fallback"] is True and p.meta.fallback
+    # replace() keeps meta; info={} clears it and the energy cache, as assigning a new dict did
+    assert dataclasses.replace(t, case="other").meta == t.meta
+    cleared = dataclasses.replace(t, info={})
+    assert cleared.meta == PlanMeta() and dict(cleared.info) == {"_energy": {}}
