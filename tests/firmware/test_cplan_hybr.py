@@ -15,8 +15,9 @@ each test asserts that the C evaluates exactly the points scipy evaluates, in th
   tolerance and budgets, scipy's defaults and a small budget, and from random starts.
   scipy evaluates x0 before MINPACK's first evaluation (its shape check; scipy 1.17 also its
   wrapper's first call, and counts both in nfev: the C's count is then nfev - 2).
-- ep_hybr with ftol against dissip._hybr itself (its early exit, its cache and its 1e-10
-  acceptance): the same answer after the same number of evaluations of F.
+- ep_hybr with ftol against the planner's own hybr (dissipative.search.hybr: its early exit,
+  its cache and its 1e-10 acceptance): the same answer after the same number of evaluations
+  of F.
 - ep_powell against scipy.optimize.minimize(method="Powell", bounds=...) on 2-D and 3-D
   functions (quadratics, Rosenbrock in a box, a minimum on a bound, a penalty outside a
   region as the planner's search uses, +inf outside a region), at the planner's options
@@ -35,7 +36,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize, root
 
-from emtraj.planners import dissipative as dissip
+from emtraj.planners.dissipative import search
 
 ROOT = Path(__file__).resolve().parents[2]
 PLAN = ROOT / "firmware" / "plan"
@@ -67,9 +68,9 @@ SYSTEMS = {
 }
 # (xtol, maxfev or None: scipy's default 200 (n + 1)): the planner's cold and warm solves,
 # scipy's defaults, a budget that runs out
-HYBR_SETTINGS = {"planner": (dissip.ROOT_XTOL, dissip.ROOT_MAXFEV),
-                 "warm": (dissip.ROOT_XTOL, dissip.ROOT_MAXFEV_WARM),
-                 "scipy_default": (1.49012e-08, None), "budget_12": (dissip.ROOT_XTOL, 12)}
+HYBR_SETTINGS = {"planner": (search.ROOT_XTOL, search.ROOT_MAXFEV),
+                 "warm": (search.ROOT_XTOL, search.ROOT_MAXFEV_WARM),
+                 "scipy_default": (1.49012e-08, None), "budget_12": (search.ROOT_XTOL, 12)}
 
 # (function, n, start, lo, hi): hybr_ctypes.c's functions
 FUNCTIONS = {
@@ -81,7 +82,7 @@ FUNCTIONS = {
     "quadratic_3d": (5, [0.0, 0.0, 0.0], [-3.0, -3.0, -3.0], [3.0, 3.0, 3.0]),
 }
 # (xtol, ftol, maxfev or None)
-POWELL_SETTINGS = {"planner": (dissip.LENGTH_XTOL, dissip.PLANE_FTOL, 400),
+POWELL_SETTINGS = {"planner": (search.LENGTH_XTOL, search.PLANE_FTOL, 400),
                    "scipy_default": (1e-4, 1e-4, None), "budget_37": (1e-6, 1e-8, 37),
                    "budget_5": (1e-6, 1e-8, 5)}
 
@@ -184,21 +185,21 @@ def test_hybr_known_roots_and_exits(lib):
               "sum_product_squares": [1.0, 2.0, 3.0], "member_domain_1e3": [0.09, 0.09]}
     for name, root_x in expect.items():
         sys, x0 = SYSTEMS[name]
-        status, x, fx, _, _ = c_hybr(lib, sys, x0, dissip.ROOT_XTOL, dissip.ROOT_MAXFEV)
+        status, x, fx, _, _ = c_hybr(lib, sys, x0, search.ROOT_XTOL, search.ROOT_MAXFEV)
         assert status == 0 and np.allclose(x, root_x, rtol=0, atol=2e-15), name
         assert max(abs(fx)) <= 1e-14, name
     for name in ("freudenstein_roth", "no_root", "nan_region"):
         sys, x0 = SYSTEMS[name]
-        status, x, fx, _, _ = c_hybr(lib, sys, x0, dissip.ROOT_XTOL, dissip.ROOT_MAXFEV)
+        status, x, fx, _, _ = c_hybr(lib, sys, x0, search.ROOT_XTOL, search.ROOT_MAXFEV)
         assert status == 2 and max(abs(fx)) > 0.5, name  # no progress, no root
-    status, *_ = c_hybr(lib, *SYSTEMS["powell_badly_scaled"], dissip.ROOT_XTOL, 40)
+    status, *_ = c_hybr(lib, *SYSTEMS["powell_badly_scaled"], search.ROOT_XTOL, 40)
     assert status == 1
 
 
 @pytest.mark.parametrize("name", [k for k, (_, x0) in SYSTEMS.items() if len(x0) >= 2])
 def test_hybr_early_exit_as_dissip_hybr(lib, name):
-    """ep_hybr with ftol = ROOT_FTOL is dissip._hybr: the same z (or the same refusal) after
-    the same number of evaluations of F."""
+    """ep_hybr with ftol = ROOT_FTOL is the planner's search.hybr: the same z (or the same
+    refusal) after the same number of evaluations of F."""
     sys, x0 = SYSTEMS[name]
     n = len(x0)
     F, count = c_residuals(lib, sys, n), [0]
@@ -207,13 +208,13 @@ def test_hybr_early_exit_as_dissip_hybr(lib, name):
         count[0] += 1
         return list(F(z))
 
-    for maxfev in (dissip.ROOT_MAXFEV, dissip.ROOT_MAXFEV_WARM, 12):
+    for maxfev in (search.ROOT_MAXFEV, search.ROOT_MAXFEV_WARM, 12):
         count[0] = 0
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            z, _ = dissip._hybr(counted, list(x0), maxfev)
-        status, x, fx, _, nfev = c_hybr(lib, sys, x0, dissip.ROOT_XTOL, maxfev,
-                                        ftol=list(dissip.ROOT_FTOL[:n]))
+            z, _ = search.hybr(counted, list(x0), maxfev)
+        status, x, fx, _, nfev = c_hybr(lib, sys, x0, search.ROOT_XTOL, maxfev,
+                                        ftol=list(search.ROOT_FTOL[:n]))
         accepted = bool(np.all(np.abs(fx) <= 1e-10))
         assert nfev == count[0], (name, maxfev)
         assert accepted == (z is not None), (name, maxfev)
@@ -229,9 +230,9 @@ def test_hybr_random_starts(lib):
     for name, (sys, x0) in SYSTEMS.items():
         for _ in range(6):
             start = [v + rng.normal(0.0, 1.0 + abs(v)) for v in x0]
-            sol, calls = scipy_hybr(lib, sys, start, dissip.ROOT_XTOL, dissip.ROOT_MAXFEV)
-            status, x, _, points, nfev = c_hybr(lib, sys, start, dissip.ROOT_XTOL,
-                                                dissip.ROOT_MAXFEV)
+            sol, calls = scipy_hybr(lib, sys, start, search.ROOT_XTOL, search.ROOT_MAXFEV)
+            status, x, _, points, nfev = c_hybr(lib, sys, start, search.ROOT_XTOL,
+                                                search.ROOT_MAXFEV)
             if status == 3:
                 # f(x0) not finite: the C stops at once; scipy cannot move from there either
                 assert np.array_equal(x, start) and not np.all(np.isfinite(sol.fun))
@@ -268,9 +269,9 @@ def test_hybr_random_quadratic_systems(lib):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             sol = root(traced, start, method="hybr",
-                       options={"xtol": dissip.ROOT_XTOL, "maxfev": dissip.ROOT_MAXFEV})
+                       options={"xtol": search.ROOT_XTOL, "maxfev": search.ROOT_MAXFEV})
         x, fx, trace, nfev = _arr(start), (D * n)(), (D * (CAP * n))(), ctypes.c_int()
-        status = lib.hyt_solve_poly(n, c, x, dissip.ROOT_XTOL, dissip.ROOT_MAXFEV, fx, trace,
+        status = lib.hyt_solve_poly(n, c, x, search.ROOT_XTOL, search.ROOT_MAXFEV, fx, trace,
                                     CAP, ctypes.byref(nfev))
         points = np.array(trace[:nfev.value * n]).reshape(-1, n)
         ours, _ = minpack_calls(np.array(calls).reshape(-1, n), start)
@@ -322,7 +323,7 @@ def test_powell_known_minima(lib):
               "minimum_on_bound": ([2.0, 0.75], 1e-9), "quadratic_3d": ([0.5, -1.0, 2.0], 1e-8)}
     for name, (xmin, tol) in expect.items():
         fn, x0, lo, hi = FUNCTIONS[name]
-        _, x, _, _ = c_powell(lib, fn, x0, lo, hi, dissip.LENGTH_XTOL, dissip.PLANE_FTOL, 400)
+        _, x, _, _ = c_powell(lib, fn, x0, lo, hi, search.LENGTH_XTOL, search.PLANE_FTOL, 400)
         assert np.allclose(x, xmin, rtol=0, atol=tol), name
 
 
@@ -334,9 +335,9 @@ def test_powell_random_boxes(lib):
             a = [rng.uniform(l, 0.5 * (l + h)) for l, h in zip(lo, hi)]
             b = [rng.uniform(0.5 * (l + h), h) for l, h in zip(lo, hi)]
             start = [rng.uniform(p, q) for p, q in zip(a, b)]
-            res, calls = scipy_powell(lib, fn, start, a, b, dissip.LENGTH_XTOL,
-                                      dissip.PLANE_FTOL, 400)
-            f, x, points, nfev = c_powell(lib, fn, start, a, b, dissip.LENGTH_XTOL,
-                                          dissip.PLANE_FTOL, 400)
+            res, calls = scipy_powell(lib, fn, start, a, b, search.LENGTH_XTOL,
+                                      search.PLANE_FTOL, 400)
+            f, x, points, nfev = c_powell(lib, fn, start, a, b, search.LENGTH_XTOL,
+                                          search.PLANE_FTOL, 400)
             assert same_points(points, calls), (name, a, b, start)
             assert f == res.fun or (math.isnan(f) and math.isnan(res.fun))

@@ -552,10 +552,11 @@ def test_eq48_search_spends_little_past_the_family_end(example, evaluations, mon
 
     from emtraj.planners import dissipative as dissip
     from emtraj.planners.axisfile import load_axis
+    from emtraj.planners.dissipative import families, members
 
     axis = load_axis(Path(__file__).resolve().parents[2] / "examples" / f"{example}.toml")
     count = [0]
-    hybr = dissip._hybr
+    hybr = families.hybr
 
     def counting_hybr(F, z0, maxfev):
         def counted(z):
@@ -563,7 +564,8 @@ def test_eq48_search_spends_little_past_the_family_end(example, evaluations, mon
             return F(z)
         return hybr(counted, z0, maxfev)
 
-    monkeypatch.setattr(dissip, "_hybr", counting_hybr)
+    for module in (families, members):  # the family and the other member solves
+        monkeypatch.setattr(module, "hybr", counting_hybr)
     tr = dissip.plan_dissipative(axis.motor, axis.limits, axis.move)
     assert tr.info["family"] == ("arc/brake" if example == "numerical_200ms" else "cruise/brake")
     assert count[0] <= evaluations
