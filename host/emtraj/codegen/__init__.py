@@ -41,11 +41,11 @@ import numpy as np
 
 from .. import __version__
 from ..axis.config import SCHEMA, Axis
-from ..errors import EmtrajError, PlannerError
+from ..errors import EmtrajError
 from ..fileio import atomic_write_files
-from ..motion.arcs import ARC_KINDS, ARC_KIND_OTHER, chc_v, sh3_v, shc_v
+from ..motion.arcs import ARC_KIND_OTHER, ARC_KINDS, ArcKind, chc_v, sh3_v, shc_v
 from ..motion.trajectory import Trajectory
-from ..planners import plan
+from ..planners import plan_with_fallback
 
 # Version of the layout of the generated tables (emtraj_traj_t); must equal
 # EMTRAJ_SCHEMA_VERSION in firmware/core/emtraj_traj.h.
@@ -155,21 +155,10 @@ def c_comment(text: str) -> str:
 # -- planning ---------------------------------------------------------------------------
 def plan_for_gen(axis: Axis, regenerative: bool | None = None, profile: str = "optimal",
                  fallback: bool = True) -> tuple[Trajectory, str]:
-    """The axis' planned move, and a note ('' unless a fallback happened).
-
-    When the axis' own planner is the dissipative one and it fails with a
-    PlannerError (it may be unavailable), and the caller did not ask for it
-    explicitly, the regenerative optimum is generated instead and the note
-    says so (it goes into the banner and EMTRAJ_TRAJ_FALLBACK).
-    """
-    try:
-        return plan(axis, regenerative, profile), ""
-    except PlannerError as exc:
-        dissipative = profile == "optimal" and not (axis.regenerative if regenerative is None else regenerative)
-        if not (fallback and dissipative and regenerative is None):
-            raise
-        note = (f"the dissipative planner failed ({exc}); generated the regenerative optimum instead")
-        return plan(axis, True, profile), note
+    """The axis' planned move, and a note ('' unless a fallback happened): the planners'
+    fallback policy (`emtraj.planners.plan_with_fallback`: a failed dissipative plan gives way
+    to the regenerative optimum); the note goes into the banner and EMTRAJ_TRAJ_FALLBACK."""
+    return plan_with_fallback(axis, regenerative, profile, fallback)
 
 
 # -- lookup table -----------------------------------------------------------------------------
@@ -474,8 +463,27 @@ def _params(axis: Axis) -> list[dict]:
     return sections
 
 
+# -- arc kinds ---------------------------------------------------------------------------
+# The notes the C planner's header (firmware/plan/emtraj_plan.h) carries on its arc-kind macros.
+ARC_KIND_C_NOTES = {ArcKind.COAST: "zero torque", ArcKind.SHORT: "zero voltage"}
+
+
+def arc_kind_defines(prefix: str, notes: bool = False) -> str:
+    """The C macros of the arc kinds from ArcKind, `#define <prefix><NAME> <code>` one a line:
+    the generated header's EMTRAJ_ARC_* and, with `notes`, the EMTRAJ_PLAN_ARC_* block that the
+    committed firmware/plan/emtraj_plan.h must hold verbatim (tests/codegen check it)."""
+    lines = []
+    for kind in ArcKind:
+        line = f"#define {prefix}{kind.name} {kind.code}"
+        if notes and kind in ARC_KIND_C_NOTES:
+            line += f"  /* {ARC_KIND_C_NOTES[kind]} */"
+        lines.append(line + "\n")
+    return "".join(lines)
+
+
 def _kind_value(kind: str) -> str:
-    return f"EMTRAJ_ARC_{kind.upper()}" if kind in ARC_KINDS else "EMTRAJ_ARC_OTHER"
+    """The generated header's macro of an arc's kind (EMTRAJ_ARC_OTHER for a kind no planner has)."""
+    return f"EMTRAJ_ARC_{ArcKind(kind).name}" if kind in ARC_KINDS else "EMTRAJ_ARC_OTHER"
 
 
 def context(axis: Axis, traj: Trajectory, mode: str, lut_period: float | None = None, note: str = "",
@@ -504,7 +512,7 @@ def context(axis: Axis, traj: Trajectory, mode: str, lut_period: float | None = 
         "duration": traj.duration, "start": traj.move.start, "end": traj.move.end,
         "tmin": traj.tmin, "peak": pk, "energy_regen": traj.energy(True),
         "energy_no_regen": traj.energy(False), "ff": ff, "ff_hold": hold_voltage(traj),
-        "arc_kinds": [(n, f"EMTRAJ_ARC_{n.upper()}", i) for i, n in enumerate(ARC_KINDS)],
+        "arc_kind_defines": arc_kind_defines("EMTRAJ_ARC_"), "arc_kind_names": [k.value for k in ArcKind],
         "arc_kind_other": ARC_KIND_OTHER, "arcs": arcs,
         "lut": None if lut is None else {
             "period": lut.period, "n": lut.n, "last_width": lut.last_width, "inv_period": 1.0 / lut.period,

@@ -95,6 +95,10 @@ _ARC_KIND_CODES = {kind: code for code, kind in enumerate(ArcKind)}
 ARC_KINDS = tuple(kind.value for kind in ArcKind)
 # The code of any other kind (EMTRAJ_ARC_OTHER): no planner produces one.
 ARC_KIND_OTHER = 255
+# The kinds with each property, for an arc whose kind may be a plain string or a kind no planner
+# has (the referee's): `arc.kind in ZERO_POWER_KINDS`.
+ZERO_POWER_KINDS = frozenset(kind for kind in ArcKind if kind.zero_power)
+BRAKING_KINDS = frozenset(kind for kind in ArcKind if kind.braking)
 
 
 def shc(x: float) -> float:
@@ -315,7 +319,7 @@ class Arc:
         return (coef.R * int_a2 + coef.Q * int_v2 + coef.alpha * int_va + coef.beta * int_v
                 + coef.gamma * int_a + coef.delta * 2.0 * h)
 
-    def span(self, kind: str, t0: float, s0: float, duration: float, max_kx: float | None = None):
+    def span(self, kind: ArcKind, t0: float, s0: float, duration: float, max_kx: float | None = None):
         """This arc over its local times [s0, s0 + duration], placed at time t0, as plain arcs
         (E = 0) of k d <= max_kx each: equal pieces, each built from the state at its midpoint.
         By default max_kx = 2 ENERGY_MAX_KH, so that each piece integrates in closed form."""
@@ -376,7 +380,7 @@ def decay_state(k, p, v, a, s):
     return p + v * s + a * s * s * e2, v + a * s * e1, ae, -k * ae
 
 
-def arc_from_start(kind: str, t0: float, duration: float, k: float,
+def arc_from_start(kind: ArcKind, t0: float, duration: float, k: float,
                    p0: float, v0: float, a0: float, j0: float) -> Arc:
     """Build an arc from its start state (moves the state to the midpoint)."""
     h = 0.5 * duration

@@ -6,7 +6,7 @@ import math
 from ..axis.limits import Limits, Move
 from ..axis.model import Motor
 from ..errors import InfeasibleError, PlannerError
-from .arcs import Arc, arc_from_start, basis, centre_scale, chc, sh3, shc
+from .arcs import ARC_KINDS, Arc, ArcKind, arc_from_start, basis, centre_scale, chc, sh3, shc
 from .tmin import tmin as compute_tmin
 from .trajectory import Trajectory
 
@@ -78,7 +78,7 @@ def chain_arcs(segments, t0=0.0, p=0.0, v=0.0, a=0.0):
 
 def mirror_arc(arc: Arc, tf: float, D: float) -> Arc:
     """Time reversal t -> tf - t with p -> D - p (v, j even; a odd)."""
-    kind = {"accel": "decel", "decel": "accel"}.get(arc.kind, arc.kind)
+    kind = ArcKind(arc.kind).mirrored if arc.kind in ARC_KINDS else arc.kind
     return Arc(kind, tf - arc.t1, arc.duration, arc.k, D - arc.p, arc.v, -arc.a, arc.j)
 
 
@@ -110,7 +110,7 @@ def hold_trajectory(motor: Motor, limits: Limits, move: Move, planner: str) -> T
     """
     from dataclasses import replace
     hold_motor = replace(motor, constant_torque=motor.gravity_torque)
-    arcs = [Arc("hold", 0.0, move.duration, 0.0, move.start, 0.0, 0.0, 0.0)]
+    arcs = [Arc(ArcKind.HOLD, 0.0, move.duration, 0.0, move.start, 0.0, 0.0, 0.0)]
     return Trajectory(arcs, hold_motor, limits, move, planner, "hold", 0.0)
 
 

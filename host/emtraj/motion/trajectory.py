@@ -47,7 +47,7 @@ from scipy.optimize import brentq
 
 from ..axis.limits import Limits, Move
 from ..axis.model import Motor
-from .arcs import ENERGY_MAX_KH, Arc, real_quadratic_roots
+from .arcs import ENERGY_MAX_KH, ZERO_POWER_KINDS, Arc, ArcKind, real_quadratic_roots
 
 GL_NODES, GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
 # Sub-interval criterion for the quadrature: k * length <= GL_MAX_KL.
@@ -234,7 +234,7 @@ class Trajectory:
             if regenerative:
                 total += self._arc_regen_energy(arc)
                 continue
-            if arc.kind in ("coast", "short"):
+            if arc.kind in ZERO_POWER_KINDS:
                 continue  # zero torque or zero voltage, so P = 0 exactly (checked in violations)
             if arc.k == 0.0:
                 total += self._poly_positive_energy(arc)
@@ -301,18 +301,18 @@ class Trajectory:
         if any(a.duration < 0 for a in self.arcs):
             errs.append("negative arc duration")
         # zero-power arcs: the coast has zero torque, the short zero voltage (move frame)
-        if any(a.kind in ("coast", "short") for a in self.arcs):
+        if any(a.kind in ZERO_POWER_KINDS for a in self.arcs):
             m, sd = self._frame_motor, self._dir
             states = [st for pair in ends for st in pair]
             tq_scale = max(abs(float(m.torque(sd * st[1], sd * st[2]))) for st in states)
             va_scale = max(abs(float(m.voltage(sd * st[1], sd * st[2]))) for st in states)
             for arc, pair in zip(self.arcs, ends):
                 for st in pair:
-                    if arc.kind == "coast":
+                    if arc.kind == ArcKind.COAST:
                         tq = float(m.torque(sd * st[1], sd * st[2]))
                         if abs(tq) > tol * max(tq_scale, 1e-300):
                             errs.append(f"coast arc at t={arc.t0:.6g} s has torque {tq:.3g} N m, not zero")
-                    elif arc.kind == "short":
+                    elif arc.kind == ArcKind.SHORT:
                         va = float(m.voltage(sd * st[1], sd * st[2]))
                         if abs(va) > tol * max(va_scale, 1e-300):
                             errs.append(f"short arc at t={arc.t0:.6g} s has voltage {va:.3g} V, not zero")
