@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from emtraj import codegen
+from emtraj import codegen, plan
 from emtraj.codegen import symbolic
 from emtraj.motion.arcs import SH3_SERIES, SH3_SERIES_RADIUS, Arc
 from emtraj.cli import main as cli
@@ -356,15 +356,16 @@ def test_unknown_kind_is_other(lab_axis):
 
 def test_fallback_when_the_dissipative_planner_fails(lab_axis, monkeypatch):
     import emtraj.codegen as cg
+    import emtraj.planners as planners
     from emtraj.errors import PlannerError
-    real = cg.plan
+    real = planners.plan
 
     def broken(axis, regenerative=None, profile="optimal"):
         if profile == "optimal" and not (axis.regenerative if regenerative is None else regenerative):
             raise PlannerError("not today")
         return real(axis, regenerative, profile)
 
-    monkeypatch.setattr(cg, "plan", broken)
+    monkeypatch.setattr(planners, "plan", broken)
     traj, note = cg.plan_for_gen(lab_axis)
     assert traj.planner == "regenerative" and "not today" in note
     files = cg.render(lab_axis, traj, note=note)
@@ -597,7 +598,7 @@ def test_regenerate_hint_carries_the_flags(tmp_path, capsys, extra, hint):
 
 
 def test_dissipative_flag_in_the_hint_on_a_regenerative_drive(tiny):
-    traj = codegen.plan(tiny, regenerative=False)
+    traj = plan(tiny, regenerative=False)
     assert codegen.gen_flags(tiny, traj, "coeffs") == ["--dissipative", "--mode", "coeffs"]
     assert codegen.gen_flags(tiny, traj, "coeffs", allow_saturation=True)[-1] == "--allow-saturation"
 

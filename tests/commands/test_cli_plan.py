@@ -337,19 +337,21 @@ def test_plan_names_the_drive_defaults_it_uses(tmp_path, capsys):
 
 def test_a_fallback_that_reaches_the_bound_is_the_optimum(tmp_path):
     """The dissipative planner's fallback to the regenerative profile, on a move without negative
-    power, is reported as the optimum (planner._optimal_by_bound); elsewhere it stays a fallback."""
+    power, is reported as the optimum (fallback.optimal_by_bound); elsewhere it stays a fallback."""
     from emtraj import load_axis
-    from emtraj.planners.dissipative import _fallback
-    from emtraj.planners import NO_NEGATIVE_POWER, _optimal_by_bound
+    from emtraj.planners.fallback import NO_NEGATIVE_POWER, optimal_by_bound, settle
     from emtraj.planners.regenerative import plan_regenerative
     hoist = load_axis(axis_file(tmp_path, LAB.replace("constant_torque = 7.03e-5 ", "constant_torque = 5e-3 ")))
     regen = plan_regenerative(hoist.motor, hoist.limits, hoist.move)
-    fb, _ = _fallback(regen, "no structure fits: a; b; c")
-    assert fb.info["fallback"] and "fallback to the regenerative profile" in fb.case
-    t = _optimal_by_bound(fb)
-    assert t.case == regen.case + " " + NO_NEGATIVE_POWER and t.info["fallback"] is False
+    fb = settle("dissipative", None, regen, "no structure fits: a; b; c")
+    assert fb.meta.fallback == "regenerative profile: no structure fits: a; b; c"
+    assert fb.case == regen.case + " (fallback to the regenerative profile: no structure fits: a; b; c)"
+    t = optimal_by_bound(fb)
+    assert t.case == regen.case + f" ({NO_NEGATIVE_POWER})" and t.meta.fallback is None and t.meta.optimal_by_bound
     lab = load_axis(EXAMPLES / "lab_flywheel.toml")
     regen = plan_regenerative(lab.motor, lab.limits, lab.move)
-    fb, _ = _fallback(regen, "no structure fits: a")
+    fb = settle("dissipative", None, regen, "no structure fits: a")
     assert regen.energy(False) > regen.energy(True) * 1.1  # braking: far from the bound
-    assert _optimal_by_bound(fb).info["fallback"] is True and "fallback to the" in fb.case
+    t = optimal_by_bound(fb)
+    assert t.meta.fallback == "regenerative profile: no structure fits: a" and not t.meta.optimal_by_bound
+    assert "fallback to the" in t.case

@@ -4,14 +4,18 @@ dissipative, baselines).
 
 The default engine is the C engine for every profile (`C_PLANNERS`: the regenerative and the
 dissipative optimum, the double-S and the trapezoid); engine="python" selects the Python
-reference.  Either way the result is the same `Trajectory`, with info["engine"] ("c" or
-"python") and info["solve_time_s"] (the engine's own time: the C call alone, or the Python
-planner's call).  A dissipative fallback to the regenerative profile that reaches the
-regenerative bound is reported as the optimum it is (`_optimal_by_bound`).
+reference.  Either way the result is the same `Trajectory`, with its `meta` (PlanMeta) saying
+which engine planned it (engine "c" or "python") and the engine's own time (solve_time_s: the
+C call alone, or the Python planner's call).  What a planner returns when its own structures
+fail is the one policy of `emtraj.planners.fallback`: a dissipative fallback to the
+regenerative profile that reaches the regenerative bound is reported as the optimum it is
+(`fallback.optimal_by_bound`), and code generation falls back from a failed dissipative plan
+to the regenerative optimum (`plan_with_fallback`).
 """
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 from ..axis.config import Axis
 from ..axis.limits import Limits, Move
@@ -20,7 +24,8 @@ from ..errors import PlannerError
 from ..motion.trajectory import Trajectory
 from .baselines import plan_double_s, plan_trapezoid
 from .cengine import plan_c
-from .dissipative import FALLBACK_MARK, plan_dissipative
+from .dissipative import plan_dissipative
+from .fallback import optimal_by_bound
 from .regenerative import plan_regenerative
 
 PROFILES = ("optimal", "trapezoid", "double-s")
@@ -64,38 +69,34 @@ def plan_move(motor: Motor, limits: Limits, move: Move, planner: str, engine: st
         if planner not in C_PLANNERS:
             raise PlannerError(f"the C engine does not plan the {planner} profile yet "
                                f"(it plans {', '.join(C_PLANNERS)}): use the Python reference, --engine python")
-        return _optimal_by_bound(plan_c(motor, limits, move, planner, tau_a))
+        return optimal_by_bound(plan_c(motor, limits, move, planner, tau_a))
     if eng != "python":
         raise ValueError(f"unknown engine {eng!r} (one of {', '.join(ENGINES)})")
     fn = _python_planner(planner)
     t0 = time.perf_counter()
     traj = fn(motor, limits, move, tau_a) if planner == "trapezoid" else fn(motor, limits, move)
     solve_time = time.perf_counter() - t0
-    traj.info["engine"] = "python"
-    traj.info["solve_time_s"] = solve_time
-    return _optimal_by_bound(traj)
+    traj.meta = replace(traj.meta, engine="python", solve_time_s=solve_time)
+    return optimal_by_bound(traj)
 
 
-# Two energies closer than this (relative) are equal: the regenerative bound is reached.
-BOUND_REACHED_REL = 1e-9
-NO_NEGATIVE_POWER = "(no negative power: the regenerative optimum)"
+def plan_with_fallback(axis: Axis, regenerative: bool | None = None, profile: str = "optimal",
+                       fallback: bool = True) -> tuple[Trajectory, str]:
+    """The axis' planned move (`plan`), and a note ('' unless a fallback happened): the last
+    rule of the fallback policy (`emtraj.planners.fallback`), for code generation.
 
-
-def _optimal_by_bound(traj: Trajectory) -> Trajectory:
-    """A dissipative fallback to the regenerative profile that reaches the regenerative bound is
-    the dissipative optimum, not a fallback: no profile's integral of max(P, 0) is below the
-    regenerative optimum's integral of P, and this profile's integral of max(P, 0) equals it (its
-    negative power is nil to BOUND_REACHED_REL).  Its case says so, as for a move the planner
-    sees at once to have no negative power, and info["fallback"] is cleared."""
-    mark = f"({FALLBACK_MARK}regenerative profile"
-    if traj.planner != "dissipative" or not traj.info.get("fallback") or mark not in traj.case:
-        return traj
-    e, e_hat = traj.energy(True), traj.energy(False)
-    if e_hat <= e + BOUND_REACHED_REL * abs(e_hat):
-        traj.case = traj.case[:traj.case.index(mark)].rstrip() + " " + NO_NEGATIVE_POWER
-        traj.info["fallback"] = False
-        traj.info["optimal_by_bound"] = True
-    return traj
+    When the axis' own planner is the dissipative one and it fails with a PlannerError, and the
+    caller did not ask for it explicitly (`regenerative` None) and allows the `fallback`, the
+    regenerative optimum is planned instead and the note says so (the generated files carry it
+    in their banner and in EMTRAJ_TRAJ_FALLBACK)."""
+    try:
+        return plan(axis, regenerative, profile), ""
+    except PlannerError as exc:
+        dissipative = profile == "optimal" and not (axis.regenerative if regenerative is None else regenerative)
+        if not (fallback and dissipative and regenerative is None):
+            raise
+        note = f"the dissipative planner failed ({exc}); generated the regenerative optimum instead"
+        return plan(axis, True, profile), note
 
 
 def _python_planner(planner: str):

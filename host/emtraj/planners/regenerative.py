@@ -70,8 +70,8 @@ from ..errors import PlannerError
 from ..motion.arcs import Arc
 from ..motion.profile import (ArcFns, chain_arcs, chain_end, check_rate, finish, hold_trajectory, mirror_arc,
                               require_feasible, to_world)
-from ..motion.trajectory import Trajectory, switch_times
-from .baselines import plan_double_s
+from ..motion.trajectory import PlanMeta, Trajectory, switch_times
+from .fallback import settle
 
 # Halvings that locate an end of the braked-entry family (`fitting_end`): 2^-32 ~ 2e-10 of the
 # bracket (in r, of at most 2; in td, of at most tf/4).
@@ -489,17 +489,9 @@ def plan_regenerative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
         raise PlannerError(f"regenerative planner found no profile structure for this move ({exc})") from exc
     arcs = to_world(solver.arcs(sol), move)
     traj = Trajectory(arcs, motor, limits, move, "regenerative", _case_name(sol, solver), tm,
-                      switch_times=switch_times(arcs), info={"solution": sol})
-    traj = finish(traj)
-    if sol.braked:
-        # The family holds the double-S (r = 0), but the minimisation may not land on it where
-        # it is the best member: never return more than this feasible baseline costs.
-        ds = plan_double_s(motor, limits, move)
-        if ds.energy(True) < traj.energy(True):
-            return Trajectory(list(ds.arcs), motor, limits, move, "regenerative",
-                              f"{traj.case}: the double-S is cheaper here", tm,
-                              switch_times=list(ds.switch_times), info={"solution": sol})
-    return traj
+                      switch_times=switch_times(arcs), meta=PlanMeta(solution=sol))
+    # a braked entry gives way to the double-S where that is cheaper (the fallback policy)
+    return settle("regenerative", finish(traj))
 
 
 def _case_name(sol, solver) -> str:
