@@ -16,8 +16,9 @@ from ...axis.model import Motor
 from ...motion.arcs import arc_from_start
 from ...motion.profile import check_rate, finish, hold_trajectory, require_feasible, to_world
 from ...motion.tmin import accel_phase_time
-from ...motion.trajectory import Trajectory, poly_positive_energy, switch_times
-from ..baselines import double_s_phases, plan_double_s
+from ...motion.trajectory import PlanMeta, Trajectory, poly_positive_energy, switch_times
+from ..baselines import double_s_phases
+from ..fallback import NO_NEGATIVE_POWER, as_dissipative, settle
 from ..regenerative import plan_regenerative
 from .families import Family, cruise_start
 from .hoist import driven_arc_rise_member, driven_rise_members, rise_members, rise_short_member
@@ -37,19 +38,33 @@ from .ramps import ramp_cruise_member, ramp_members, ramp_no_coast_guess
 SHORT_GAIN_MIN = 3e-3
 
 # The braked-entry families are solved when the regenerative optimum has a braked entry, or
-# when the best "arc" member's arc starts with a jerk this close to jlim (or none fits).
+# when the best "arc" member's arc starts with a jerk this close to jlim (or none fits): the
+# braked entry takes over where the arc's start jerk would pass jlim, and skipping it
+# elsewhere saves its solves; the margin below 1 was set with the braked prefix, not tuned.
 BRAKED_ENTRY_JERK = 0.9
 
-# The cruise families are solved only when the best arc member comes this close to vlim:
-# an optimum further inside never touches the limit.
+# The cruise families are solved only when the best arc member comes this close to vlim (or
+# the regenerative optimum cruises): an optimum further inside never touches the limit, and
+# the skip saves the cruise families' solves; set with the skip rule, not tuned.
 CRUISE_MARGIN = 1e-3
 
+# The coast lengths (fractions of tf), in this order, from which a family's search looks for
+# its anchor, the first member that fits (the cruise families take every one that fits):
+# outwards from the regenerative arc cut at its switch (0), and -0.05, the arc left before it.
+# Each start that fails costs a cold solve; the order puts the likely anchors first.
+ANCHOR_COASTS = (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, -0.05)
+
 # The braking times (fractions of tf) of the anchors tried when no family anchors at any
-# coast length (`_candidates`).
+# coast length (`_candidates`): each costs up to three cold solves per family, so they are
+# tried only then; three decades found the arc member of a 15 s move with lambda tf = 20
+# (within 1e-8 of the referee, where the fallback was 0.47 % above it).
 RESCUE_T_B = (1e-3, 1e-2, 0.1)
 
-# Members whose energies differ by less than this (relative) are the same optimum.
+# Members whose energies differ by less than this (relative) are the same optimum: far above
+# the energies' rounding, so that a member that degenerates to the double-S ties it and is
+# kept rather than flagged as a fallback.
 TIE_REL = 1e-9
+
 
 def _peak_velocity(solver: DissipSolver, arcs) -> float:
     return Trajectory(arcs, solver.motor, solver.limits, Move(0.0, solver.D, solver.tf), "dissipative",
@@ -76,6 +91,7 @@ def _coast_start(arcs) -> float:
         t = arc.t1
     return t
 
+
 def _candidates(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     """Every applicable family, solved; [(energy, arcs, name)] and the reasons for the others."""
     tf, lim = solver.tf, solver.limits
@@ -95,7 +111,6 @@ def _candidates(solver: DissipSolver, regen_sol, e_baseline=math.inf):
         prefixes.append(("cruise", (cruise_start(solver, ts0), tc0), (tf, tf)))
     out, why = [], []
     direct = {name: () for name, _, _ in prefixes}
-    fracs = (0.0, 0.1, 0.2, 0.05, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, -0.05)
     if not unlimited:
         v_ds, tj, tp, ta = double_s_phases(lim, solver.D, tf)
         # the fast start of the double-S: its ramp and plateau, then an arc that brings the
@@ -153,7 +168,7 @@ def _candidates(solver: DissipSolver, regen_sol, e_baseline=math.inf):
         if not unlimited:  # without both limits the paper's braking piece is undefined
             fam = Family(solver, name, "brake", scales)
             try:
-                e, arcs, x, T_b = fam.minimise(guess, [(f * tf,) for f in fracs], direct=direct[name])
+                e, arcs, x, T_b = fam.minimise(guess, [(f * tf,) for f in ANCHOR_COASTS], direct=direct[name])
                 out.append((e, arcs, f"{name}/brake"))
                 best = (x, max(tf - T_b - _coast_start(arcs), 0.0), T_b)  # its coast length
                 if name == "arc":
@@ -178,7 +193,7 @@ def _candidates(solver: DissipSolver, regen_sol, e_baseline=math.inf):
             # coast, instant stop, vlim alone")
             cold, sig0 = [tuple(guess) + (T2,) for T2 in (0.02 * tf, min(0.02 * tf, 1.0 / solver.mu2))], 0.3 * tf
         s2_short = min(0.5 / solver.mu2, 0.02 * tf)
-        starts = [(sig0, s2) for s2 in s2s] + [(f * tf, s2_short) for f in fracs]
+        starts = [(sig0, s2) for s2 in s2s] + [(f * tf, s2_short) for f in ANCHOR_COASTS]
         for g in dict.fromkeys(cold):
             try:
                 e, arcs, _, _ = fam.minimise(g, starts, by_braking_time=False)
@@ -209,11 +224,12 @@ def _candidates(solver: DissipSolver, regen_sol, e_baseline=math.inf):
             fam = Family(solver, name, "arc2", tuple(scales) + (tf,))
             try:
                 e, arcs, _, _ = fam.minimise(tuple(guess) + (max(0.5 * tf - ts0, 0.05 * tf),),
-                                             [(f * tf,) for f in fracs])
+                                             [(f * tf,) for f in ANCHOR_COASTS])
                 out.append((e, arcs, f"{name}/arc2"))
             except Infeasible as exc:
                 why.append(str(exc))
     return out, why
+
 
 def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     """The minimum of the integral of max(P, 0) under the limits (section 4)."""
@@ -225,12 +241,12 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     regen = plan_regenerative(motor, limits, move)
     if regen.energy(False) <= regen.energy(True) * (1 + 1e-14) + 1e-300:
         # no negative power anywhere: the regenerative optimum is also this one
-        return _from_regen(regen, "no negative power: the regenerative optimum", fallback=False)
+        return as_dissipative(regen, None, NO_NEGATIVE_POWER)
     solver = DissipSolver(motor.in_move_frame(move.direction), limits, D, move.duration)
-    candidates, why = _candidates(solver, regen.info["solution"], regen.energy(False))
+    candidates, why = _candidates(solver, regen.meta.solution, regen.energy(False))
     if not candidates:
-        # A known gap of the method as built: no family covers this move.
-        return _fallback(regen, "no structure fits: " + "; ".join(dict.fromkeys(why)))[0]  # each reason once
+        # A known gap of the method as built: no family covers this move (the fallback policy).
+        return settle("dissipative", None, regen, "no structure fits: " + "; ".join(dict.fromkeys(why)))
     # the cheapest member; among members equal to rounding (a longer zero-voltage ride in
     # place of a cruise costs the same) the one with the fewest arcs
     e_min = min(c[0] for c in candidates)
@@ -242,43 +258,10 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
         arcs[-1] = arc_from_start(last.kind, last.t0, move.duration - last.t0, last.k, *last.start_state())
     arcs = to_world(arcs, move)
     traj = Trajectory(arcs, motor, limits, move, "dissipative", _case(arcs, limits.velocity), tm,
-                      switch_times=switch_times(arcs))
-    traj.info["family"] = family
-    traj = finish(traj)
-    fallback, e_fallback = _fallback(regen, "the best member costs more")
-    # never worse than the feasible baselines (the regenerative profile, the double-S), to
-    # TIE_REL: a member that degenerates to the double-S is kept, not flagged as a fallback
-    return fallback if e_fallback < traj.energy(False) * (1 - TIE_REL) else traj
-
-FALLBACK_MARK = "fallback to the "  # in the case of a fallback, before what it returns
-
-
-def _fallback(regen: Trajectory, why: str):
-    """The cheaper (without regeneration) of the regenerative optimum and the double-S,
-    returned by the dissipative planner and flagged as such; (trajectory, energy).
-
-    It is feasible and never a wrong profile, but not the dissipative optimum: the
-    case says '(fallback to the regenerative profile: ...)' or '(fallback to the
-    double-S: ...)' and info['fallback'] is True.
-    """
-    best = _from_regen(regen, f"{FALLBACK_MARK}regenerative profile: {why}", fallback=True)
-    e_best = best.energy(False)
-    if math.isfinite(regen.limits.jerk) or math.isfinite(regen.limits.acceleration):
-        ds = plan_double_s(regen.motor, regen.limits, regen.move)
-        e_ds = ds.energy(False)
-        if e_ds < e_best:
-            best, e_best = _from_regen(ds, f"{FALLBACK_MARK}double-S: {why}", fallback=True), e_ds
-    return best, e_best
-
-
-def _from_regen(regen: Trajectory, note: str, fallback: bool) -> Trajectory:
-    """A baseline profile (the regenerative optimum, the double-S) as the dissipative
-    planner's result, its case annotated."""
-    traj = Trajectory(list(regen.arcs), regen.motor, regen.limits, regen.move, "dissipative",
-                      f"{regen.case} ({note})", regen.tmin, switch_times=list(regen.switch_times))
-    if fallback:
-        traj.info["fallback"] = True
-    return finish(traj)
+                      switch_times=switch_times(arcs), meta=PlanMeta(family=family))
+    # never worse than the feasible baselines (the regenerative profile, the double-S): the
+    # fallback policy
+    return settle("dissipative", finish(traj), regen)
 
 
 def _case(arcs, vlim=math.inf) -> str:

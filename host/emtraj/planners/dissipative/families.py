@@ -13,17 +13,28 @@ import numpy as np
 from scipy.optimize import brentq, minimize, minimize_scalar
 
 from .pieces import NUMERIC_ERRORS, DissipSolver, Infeasible
-from .search import (INFEASIBLE_RESIDUAL, LENGTH_XTOL, PLANE_FTOL, ROOT_MAXFEV, ROOT_MAXFEV_WARM, descend_plane,
-                     hybr, predict)
+from .search import (INFEASIBLE_RESIDUAL, LENGTH_XTOL, PENALTY, PLANE_FTOL, ROOT_MAXFEV, ROOT_MAXFEV_WARM,
+                     descend_plane, hybr, predict)
 
 # The longest zero-voltage ride searched, in time constants 1/mu2 of the shorted motor: the
-# speed on it has decayed by e^-40 (or reached zero, when C > 0) long before.
+# speed on it has decayed by e^-40 (or reached zero, when C > 0) long before; searching up to
+# tf instead cost 10 % more evaluations for the same energies.
 SHORT_RIDE_MAX = 40.0
 
 # When the arc cannot level off at vlim from the regenerative start, the cruise family's
 # first guess starts it at this many times lambda (vlim - v*), the least start acceleration
-# from which it can (`cruise_start`).
+# from which it can (`cruise_start`): a margin above 1 so that the guess's neighbours level
+# off too; 1.25 took a vlim-alone bench problem from 5.6 % above the referee to 0.001 %.
 CRUISE_ENTRY = 1.25
+
+# The continuation halves the gap to the nearest solved member up to this many times when
+# neither it nor the cold guess seeds a member: each halving can cost a failed solve, and with
+# no halving past the solved members 18 of the bench and random problems came out dearer.
+HALVINGS = 3
+
+# scipy's Powell, the two-length search's fallback (cut off or cornered): its evaluation budget,
+# a cap against a search that wanders (set with the first two-length search, not tuned).
+POWELL_MAXFEV = 400
 
 # The builders each family is made of, by name (the family "prefix/suffix"): a prefix maps
 # (solver, (t*, c or tc), length, arcs) to (t, p, v, a, costate, durations) at the start of
@@ -33,6 +44,7 @@ PREFIXES = {"arc": DissipSolver.prefix_arc, "braked": DissipSolver.prefix_braked
             "cruise": DissipSolver.prefix_cruise}
 SUFFIXES = {"brake": DissipSolver.suffix_brake, "short": DissipSolver.suffix_short,
             "arc2": DissipSolver.suffix_arc2}
+
 
 class Family:
     """One structure (prefix x suffix) and its minimisation over the free lengths."""
@@ -80,7 +92,7 @@ class Family:
 
     def cost_function(self, cold_guess, solved=None, thorough=True):
         """Energy of the member at params (inf when none fits), by continuation: each
-        solved member seeds its neighbours; when that fails the gap is halved (3 times)
+        solved member seeds its neighbours; when that fails the gap is halved (HALVINGS times)
         so that the root finder follows the family instead of jumping branches.  With
         thorough=False only the nearest solved member seeds it (for `_descend`, whose steps
         are short: a failure there is the family's end, and costs one warm solve)."""
@@ -99,7 +111,7 @@ class Family:
             # it can land on a cheaper branch (random_problem(163) is 0.45 % dearer without it).
             # (past the solved members, the gap is halved before the cold guess is tried)
             deferred = cost.past and depth == 0 and near
-            cold = [(cold_guess, ROOT_MAXFEV)] if depth in (0, 3) and not deferred else []
+            cold = [(cold_guess, ROOT_MAXFEV)] if depth in (0, HALVINGS) and not deferred else []
             for g, budget in guesses + cold:
                 try:
                     arcs, x = self.solve_member(params, g, budget)
@@ -107,7 +119,7 @@ class Family:
                     continue
                 solved[params] = x
                 return arcs
-            if near and depth < 3 and thorough:
+            if near and depth < HALVINGS and thorough:
                 mid = tuple(0.5 * (a + b) for a, b in zip(params, near[0]))
                 if solve(mid, depth + 1) is not None:
                     return solve(params, depth + 1)
@@ -178,7 +190,7 @@ class Family:
         if not anchors:
             raise Infeasible(f"no member of the {self.prefix}/{self.suffix} family fits")
         anchor = min(anchors, key=lambda a: a[1])
-        big = 10.0 * anchor[1] + 1e-300
+        big = PENALTY * anchor[1] + 1e-300
         # With one free length, the feasible interval as the search has found it: a length whose
         # member is not solved although it lies beyond every solved one (the family ends there,
         # or the continuation cannot reach past it) bounds it, and a later length at or past
@@ -223,8 +235,9 @@ class Family:
                 # member by the thorough search (bench 139: the corner at sigma2 = 0 is 1.7 %
                 # above the optimum, at sigma2 = 0.05 tf, which no member along sigma2 leads to)
                 minimize(penalised, list(anchor[0]), method="Powell", bounds=bounds,
-                         options={"xtol": LENGTH_XTOL, "ftol": PLANE_FTOL, "maxfev": 400})
+                         options={"xtol": LENGTH_XTOL, "ftol": PLANE_FTOL, "maxfev": POWELL_MAXFEV})
         return min(self.members.values(), key=lambda m: m[0])
+
 
 def cruise_start(solver: DissipSolver, ts0: float) -> float:
     """The cruise family's first guess of t*: the regenerative one, ts0, or, when the arc

@@ -13,8 +13,12 @@ from ...motion.profile import chain_arcs, chain_end
 from .members import free_length_member, isolated_member
 from .pieces import NUMERIC_ERRORS, DissipSolver, Infeasible, down_to_zero_torque
 
-# The zero-voltage ride of "rise/short", in time constants 1/mu2 of the shorted motor.
+# The zero-voltage ride of "rise/short", in time constants 1/mu2 of the shorted motor: long
+# enough that the speed is within e^-30 of the holding speed (the rest of the ride costs
+# nothing, the cruise absorbs the time); on a random hoist a ride of 5/mu2 was 44 % dearer,
+# 10/mu2 0.25 %.
 SHORT_RIDE = 30.0
+
 
 def _rise(s: DissipSolver, sigma, arcs):
     """The start of a hoist lowering (C' < 0): +jlim (a step without a jerk limit) until the

@@ -9,7 +9,8 @@ import math
 from scipy.optimize import minimize_scalar
 
 from .pieces import NUMERIC_ERRORS, DissipSolver, Infeasible
-from .search import INFEASIBLE_RESIDUAL, LENGTH_XTOL, ROOT_MAXFEV, hybr
+from .search import INFEASIBLE_RESIDUAL, LENGTH_XTOL, PENALTY, ROOT_MAXFEV, hybr
+
 
 def free_length_member(s: DissipSolver, build_at, guesses_at, anchors, lo, hi, scale, family,
                         unknown_scale=None):
@@ -17,7 +18,7 @@ def free_length_member(s: DissipSolver, build_at, guesses_at, anchors, lo, hi, s
     `solve_unknowns` on build_at(x) (continuation: from the nearest solved x first, then
     guesses_at(x); each unknown scaled by unknown_scale(guess), tf by default), and x by
     Eq. 48: the bounded scalar minimiser over (lo, hi) (xatol LENGTH_XTOL scale) from the
-    first of `anchors` that fits; infeasible lengths cost ten times the anchor's energy,
+    first of `anchors` that fits; infeasible lengths cost PENALTY times the anchor's energy,
     growing with the distance to it.  [(energy, arcs, family)] of the best seen, or []."""
     solved, best = {}, []
     unknown_scale = unknown_scale or (lambda g: (s.tf,) * len(g))
@@ -42,7 +43,7 @@ def free_length_member(s: DissipSolver, build_at, guesses_at, anchors, lo, hi, s
             break
     else:
         return []
-    big = 10.0 * e + 1e-300
+    big = PENALTY * e + 1e-300
     minimize_scalar(lambda x: (lambda e: e if math.isfinite(e) else big * (1.0 + abs(x - anchor) / scale))(cost(x)),
                     bounds=(lo, hi), method="bounded", options={"xatol": LENGTH_XTOL * scale})
     return best
@@ -51,7 +52,7 @@ def free_length_member(s: DissipSolver, build_at, guesses_at, anchors, lo, hi, s
 def solve_unknowns(s: DissipSolver, build, guess, scale):
     """hybr on the end conditions of a member outside the families: build(z, arcs) ->
     (residuals (v, p[, t]) at tf, shortest piece), from `guess`, each unknown scaled by
-    `scale`.  (arcs, z) when the residuals meet 1e-10 of (D/tf, D, tf) and the member keeps
+    `scale`.  (arcs, z) when the residuals meet ROOT_ACCEPT of (D/tf, D, tf) and the member keeps
     its limits, else None."""
     tf = s.tf
     res_scale = (s.D / tf, s.D, tf)

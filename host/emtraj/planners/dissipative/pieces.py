@@ -14,14 +14,17 @@ from ...motion.profile import chain_arcs, chain_end
 from ...motion.trajectory import Trajectory, poly_positive_energy
 from ..regenerative import RegenSolver
 
+
 class Infeasible(Exception):
     pass
 
 NUMERIC_ERRORS = (ArithmeticError, ValueError)
 
+
 def _state_after(k, p, v, a, j, s):
     """State s after a start state on an arc of rate k (probe arc centred at the start)."""
     return Arc("", 0.0, 0.0, k, p, v, a, j).state(s)
+
 
 class DissipSolver:
     """The pieces shared by every family (move frame: positive distance D from 0)."""
@@ -506,6 +509,7 @@ class DissipSolver:
         pk = traj.peaks()
         return (pk["velocity"] <= self.vlim * (1 + 1e-12) and pk["jerk"] <= self.jlim * (1 + 1e-9)
                 and pk["acceleration"] <= self.alim * (1 + 1e-12))
+
 
 def down_to_zero_torque(s: DissipSolver, segs, v, a):
     """After the constant-jerk pieces `segs` (ending at v, a with positive torque): -jlim until

@@ -13,8 +13,12 @@ from .members import free_length_member, isolated_member
 from .pieces import DissipSolver, Infeasible, down_to_zero_torque
 
 # "ramp-cruise/brake" with a free cruise speed is tried when lambda alim/jlim exceeds this:
-# the optimal arc's boundary layer is then this many times shorter than a jerk ramp.
+# the optimal arc's boundary layer is then this many times shorter than a jerk ramp, and the
+# member (a scalar search of member solves) is worth its time; at 5 it runs on 33 of the
+# bench's 2,000 problems and changed only the one it was built for (1.8 % above the referee
+# before, within 0.0001 % after).
 STIFF_CORNERS = 5.0
+
 
 def ramp_cruise_member(solver: DissipSolver):
     """"ramp-cruise/brake" below vlim, its cruise speed V the free length: the double-S's
@@ -39,6 +43,7 @@ def ramp_cruise_member(solver: DissipSolver):
     return free_length_member(s, lambda V: _accel_cruise_build(s, V), guesses,
                                [V for V in (f * v_ds for f in (1.05, 1.02, 1.1, 1.2)) if v_lo < V < v_hi],
                                v_lo, v_hi, v_hi, "ramp-cruise/brake")
+
 
 def _ramp_coast_brake(s: DissipSolver, segs, v, a, T_b, arcs):
     """After the constant-jerk pieces `segs` (ending at v, a): -jlim to zero torque, the coast

@@ -11,34 +11,49 @@ import math
 import numpy as np
 from scipy.optimize import minimize_scalar, root
 
-# The member solve (hybr): the step tolerance, and the evaluation budget; a failed solve
-# is the costly case (scipy's default budget is 200 (n + 1)), and a member that does not
-# converge from its neighbour within the warm budget is reached by halving the gap instead.
+# The member solve (hybr on the end conditions scaled by D/tf, D and tf).
+# hybr's step tolerance: near double precision, so that its step test does not end a solve
+# before the end conditions hold (ROOT_FTOL stops it first); set with the first planner.
 ROOT_XTOL = 1e-13
-# A solve stops once the end conditions (v, p, t: relative to D/tf, D, tf) are met to
-# ROOT_FTOL: a few ulps, where hybr's step test alone goes on for 5-15 evaluations
-# hunting in the rounding.  The time is held to 1e-15: the last piece absorbs its error
-# (`plan_dissipative`), and on a +jlim ramp that moves the final acceleration by jlim dt.
+# A solve stops once the end conditions (v, p, t) are met to this: a few ulps, where hybr's
+# step test alone went on for 5-15 evaluations hunting in the rounding.  The time is held to
+# 1e-15: the last piece absorbs its error (`plan_dissipative`), and on a +jlim ramp that
+# moves the final acceleration by jlim dt.
 ROOT_FTOL = (1e-13, 1e-13, 1e-15)
+# A solve that hybr ends is a member only when every scaled residual is within this (hybr can
+# also report no progress at a solution, and a stalled solve must not pass).
+ROOT_ACCEPT = 1e-10
+# The evaluation budgets, cold and from a solved neighbour: failed solves are most of the
+# planner's work, and a member that does not converge from its neighbour within the warm
+# budget is reached by halving the gap instead (converged warm solves take 10-20; a warm
+# budget of 15-30 made random problems dearer by up to 1e-7; scipy's default is 200 (n + 1)).
 ROOT_MAXFEV = 100
-ROOT_MAXFEV_WARM = 40  # from a solved neighbour (converged ones take 10-20; failures are the cost)
-# The scaled residuals F returns where the member is not defined.  A solve whose guess and
-# the points of hybr's first Jacobian are all undefined is given up at once: its Jacobian is
-# zero, so hybr can only wander (of 1,384 such solves on 53 bench and paper problems, 2 ended
-# at a member, 15 evaluations each on average).
+ROOT_MAXFEV_WARM = 40
+# The scaled residuals a member build returns where the member is not defined.  A solve whose
+# guess and the points of hybr's first Jacobian are all undefined is given up at once: its
+# Jacobian is zero, so hybr can only wander (of 1,384 such solves on 53 bench and paper
+# problems, 2 ended at a member, 15 evaluations each on average).
 INFEASIBLE_RESIDUAL = 1e3
-# The free lengths' tolerance, relative to tf: the energy is flat to second order at its
-# minimum, so ~1e-12 relative (1e-4 would save 5-25 % of the time for ~1e-8 of energy).
-LENGTH_XTOL = 1e-6
+# Where no member fits, the searches of Eq. 48 see this many times the anchor's energy, growing
+# with the distance to it: dearer than any member, sloping back towards the family (a plain
+# order of magnitude, not tuned).
+PENALTY = 10.0
 
-# `descend_plane`: at most this many cycles, stopping when one gains less than PLANE_FTOL
-# (relative; scipy Powell's ftol, as before).
+# The free lengths' tolerance, relative to their scale (tf): the energy is flat to second
+# order at its minimum, so ~1e-12 relative in energy (1e-4 would save 5-25 % of the time for
+# ~1e-8 of energy).
+LENGTH_XTOL = 1e-6
+# `descend_plane` (the two-length search): at most PLANE_CYCLES of Powell's cycle, stopping
+# when one gains less than PLANE_FTOL (relative); both are the options of scipy's Powell,
+# which this search replaced and still falls back to, so the two stop alike.
 PLANE_CYCLES = 20
 PLANE_FTOL = 1e-8
-
-# `_descend`'s first step and its largest, relative to the length's scale (tf).
+# `_descend`'s first step and its largest, relative to the length's scale (tf): families are
+# often a few 1e-3 tf wide, so the first step stays inside one; the doubling reaches a far
+# minimum in a handful of steps without jumping over the family's end.
 DESCENT_STEP = 1e-3
 DESCENT_STEP_MAX = 0.1
+
 
 class _Solved(Exception):
     def __init__(self, z):
@@ -48,9 +63,10 @@ class _Solved(Exception):
 class _Undefined(Exception):
     """hybr's first points are all undefined (hybr)."""
 
+
 def hybr(F, z0, maxfev):
     """scipy's hybr on the scaled end conditions F(z) from z0: (z, message), z None unless
-    every residual is within 1e-10.  The end conditions are what counts: hybr's own test
+    every residual is within ROOT_ACCEPT.  The end conditions are what counts: hybr's own test
     is on the step, and can report no progress at a solution ("not <=" also rejects NaN).
 
     F is a member build (tens of microseconds), and scipy evaluates it at z0 twice (its
@@ -82,9 +98,10 @@ def hybr(F, z0, maxfev):
         return done.z, "solved"
     except _Undefined:
         return None, "the member is not defined around the guess"
-    if not max(abs(r) for r in sol.fun) <= 1e-10:
+    if not max(abs(r) for r in sol.fun) <= ROOT_ACCEPT:
         return None, sol.message
     return sol.x, sol.message
+
 
 def predict(solved, q1, params):
     """The unknowns at params from the nearest solved member q1: extrapolated along the
@@ -102,6 +119,7 @@ def predict(solved, q1, params):
         return x1
     u = sum(a * b for a, b in zip(step, d)) / dd
     return [a + u * (a - b) for a, b in zip(x1, solved[q2])]
+
 
 def _descend(cost, x0, e0, lo, hi, scale):
     """The line search of `descend_plane`: Eq. 48 along one line x in [lo, hi], from a
@@ -164,7 +182,7 @@ def _descend(cost, x0, e0, lo, hi, scale):
     if b - a <= tol:
         return min(seen.items(), key=lambda kv: kv[1])
     x_best = min(seen, key=seen.get)
-    big = 10.0 * e0 + 1e-300  # no member: dearer than any, and more so away from the best one
+    big = PENALTY * e0 + 1e-300  # no member: dearer than any, and more so away from the best one
 
     def penalised(x):
         e = f(x)
