@@ -293,21 +293,50 @@ def _check_channel(name: str, x: np.ndarray, unit: str) -> None:
 def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_POLYORDER,
              sampling: str = "tick", counts_per_rev: int | None = None,
              max_rel_error: float = MAX_REL_ERROR, min_r2: float = MIN_R2) -> Identification:
-    """Fit Eqs. 50-55 to a log (a path, CSV text or a {column: array} dict); see the module doc."""
-    from scipy.signal import savgol_filter
+    """Fit Eqs. 50-55 to a log (a path, CSV text or a {column: array} dict); see the module doc.
 
+    The steps, each its own function: check the options, take the rows of the move, check the
+    channels and the sampling, filter, check the excitation, the electrical fit (Eqs. 50-52,
+    with the current's sampling lag), the mechanical fit (Eqs. 53-55) on the samples in
+    motion, and its parameters with their errors."""
+    _check_options(sampling, polyorder, window_s)
+    notes = []
+    t, pos, volt, cur = _move_rows(log, notes)
+    T = _check_log(t, pos, volt, cur)
+    sig = _filter(T, pos, volt, cur, polyorder, window_s, sampling)
+    _check_excitation(sig)
+    fe, gamma, inductance = _electrical_fit(sig, sampling)
+    Ra, kt, se_Ra, se_kt = _electrical_params(fe, max_rel_error, min_r2)
+    if sampling == "tick" and gamma is None:
+        gamma = kt * 0.5 * T  # La = 0: the back-EMF change over half a tick
+    mech = _mechanical_fit(sig, sampling, gamma, Ra, kt, counts_per_rev, min_r2, notes)
+    params, stderr = _mechanical_params(mech, kt, se_kt, max_rel_error, notes)
+    params.update(resistance=Ra, torque_constant=kt)
+    stderr.update(resistance=se_Ra, torque_constant=se_kt)
+    params = {k: params[k] for k in (*PARAMS, "gravity_torque")}  # the order of the report and the file
+    stderr = {k: stderr[k] for k in (*PARAMS, "gravity_torque")}
+    return Identification(params, stderr, fe, mech.fit, T, sig.window, polyorder, sampling, mech.both,
+                          mech.threshold, sig.n, notes, gamma, inductance)
+
+
+def _check_options(sampling: str, polyorder: int, window_s: float) -> None:
+    """The identification's own options (the CLI's --sampling, --polyorder, --window)."""
     if sampling not in SAMPLINGS:
         raise EmtrajError(f"sampling must be one of {', '.join(SAMPLINGS)}, not {sampling!r}")
     if not (isinstance(polyorder, int) and 2 <= polyorder <= 6):
         raise EmtrajError(f"the filter's polynomial order must be an integer in [2, 6], not {polyorder!r}")
     if not (math.isfinite(window_s) and window_s > 0.0):
         raise EmtrajError(f"the filter window must be a positive number of seconds, not {window_s}")
+
+
+def _move_rows(log, notes: list) -> tuple:
+    """t, pos, voltage and current of the move: the log's first contiguous run of MOVING and
+    HOLDING rows when it has a state column (a fault ends the run), else every row."""
     d = log if isinstance(log, dict) else read_log(log)
     missing = [c for c in REQUIRED if c not in d]
     if missing:
         raise EmtrajError(f"the log has no column {', '.join(missing)}")
     t, pos, volt, cur = (np.asarray(d[c], dtype=float) for c in REQUIRED)
-    notes = []
     if "state" in d:
         st = np.asarray(d["state"])
         keep = np.isin(st, MOVING_STATES)
@@ -321,6 +350,11 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
             gaps = np.flatnonzero(np.diff(idx) > 1)
             stop = idx[gaps[0]] + 1 if len(gaps) else idx[-1] + 1
             t, pos, volt, cur = (x[idx[0]:stop] for x in (t, pos, volt, cur))
+    return t, pos, volt, cur
+
+
+def _check_log(t, pos, volt, cur) -> float:
+    """Enough rows, live channels, a moving encoder and even sampling; returns the sample period (s)."""
     n = len(t)
     if n < MIN_SAMPLES:
         raise EmtrajError(f"the log has {n} usable rows: identification needs at least {MIN_SAMPLES} "
@@ -339,13 +373,60 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
         k = bad[0]
         raise EmtrajError(f"the log is not sampled evenly: {dt[k]:.6g} s between rows at t = {t[k]:.6g} s "
                           f"(the period is {T:.6g} s; rows were dropped?)")
+    return T
+
+
+@dataclass
+class _Filtered:
+    """The log through the Savitzky-Golay filter (module doc): interval means and tick values."""
+    period: float  # T, s
+    window: int  # W, samples (odd)
+    polyorder: int
+    cur: np.ndarray  # the raw current samples, A
+    w_m: np.ndarray  # filtered mean velocity of each interval [t_k-1, t_k], rad/s
+    a_m: np.ndarray  # its filtered derivative: the interval's mean acceleration, rad/s^2
+    w_tick: np.ndarray  # the velocity the electrical fit uses: at the tick, or the interval mean, rad/s
+    volt_f: np.ndarray  # filtered voltage, V
+    cur_f: np.ndarray  # filtered current, A
+
+    @property
+    def n(self) -> int:
+        return len(self.cur)
+
+    @property
+    def half(self) -> int:
+        """The half-window dropped at each end (where the filter's fit is one-sided)."""
+        return self.window // 2
+
+    @property
+    def inner(self) -> slice:
+        return slice(self.half, self.n - self.half)
+
+    @property
+    def lag(self) -> int:
+        """The Newey-West lag of the fits, in samples."""
+        return HAC_LAG_WINDOWS * self.window
+
+    def smooth(self, x, deriv: int = 0) -> np.ndarray:
+        return _savgol(x, self.window, self.polyorder, self.period, deriv)
+
+
+def _savgol(x, window: int, polyorder: int, period: float, deriv: int = 0) -> np.ndarray:
+    """The centred Savitzky-Golay filter of the module doc (its deriv-th derivative)."""
+    # scipy.signal costs about 0.6 s of import: only identification pays it
+    from scipy.signal import savgol_filter
+    return savgol_filter(x, window, polyorder, deriv=deriv, delta=period, mode="interp")
+
+
+def _filter(T: float, pos, volt, cur, polyorder: int, window_s: float, sampling: str) -> _Filtered:
+    """Velocity and acceleration from the encoder, and the same smoothing of v and i (module doc)."""
     W = _odd_window(window_s, T, polyorder)
+    n = len(pos)
     if n < 4 * W:
         raise EmtrajError(f"the log has {n} rows, too few for a {W}-sample filter window")
-    h = W // 2
 
     def sg(x, deriv=0):
-        return savgol_filter(x, W, polyorder, deriv=deriv, delta=T, mode="interp")
+        return _savgol(x, W, polyorder, T, deriv)
 
     # interval means: the backward difference is the exact mean velocity of [t_k-1, t_k]
     wbar = np.empty(n)
@@ -354,48 +435,64 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
     w_m, a_m = sg(wbar), sg(wbar, 1)
     # electrical: at the tick (sampled values), or on the interval means
     w_tick = sg(pos, 1) if sampling == "tick" else w_m
-    vf, if_ = sg(volt), sg(cur)
-    sl = slice(h, n - h)
-    Xe = np.column_stack([if_[sl], w_tick[sl]])
-    ye = vf[sl]
-    lag = HAC_LAG_WINDOWS * W
-    # excitation of the regressors, before any fit: a velocity that varies, a current that varies
-    # more than its own noise (the raw samples' scatter about the filtered ones)
+    return _Filtered(T, W, polyorder, cur, w_m, a_m, w_tick, sg(volt), sg(cur))
+
+
+def _check_excitation(sig: _Filtered) -> None:
+    """Before any fit: a velocity that varies, a current that varies more than its own noise (the
+    raw samples' scatter about the filtered ones), and an electrical regressor [i, w] that is not
+    nearly collinear."""
+    sl, w_tick, if_ = sig.inner, sig.w_tick, sig.cur_f
     w_std, w_peak = float(np.std(w_tick[sl])), float(np.max(np.abs(w_tick[sl])))
     if w_std < MIN_VELOCITY_VARIATION * w_peak:
         raise EmtrajError(f"too little excitation: the velocity is nearly constant ({np.mean(w_tick[sl]):.4g} rad/s, "
                           f"std {w_std:.3g} rad/s), so Ra and kt, and F and C, cannot be told apart; log the "
                           "excitation move (emtraj sim --excite, emtraj flash --gen AXIS --excite)")
-    i_sig, i_noise = float(np.std(if_[sl])), float(np.std((cur - if_)[sl]))
+    i_sig, i_noise = float(np.std(if_[sl])), float(np.std((sig.cur - if_)[sl]))
     if i_sig < MIN_CURRENT_SNR * i_noise:
         raise EmtrajError(f"too little excitation: the current varies less than its noise (std {i_sig:.3g} A of the "
                           f"filtered current against {i_noise:.3g} A of scatter): the log needs accelerations; log "
                           "the excitation move")
-    cond_e = _condition(Xe)
+    cond_e = _condition(_electrical_regressor(sig))
     if not cond_e < MAX_CONDITION:
         raise EmtrajError(f"too little excitation: the current and the velocity are nearly proportional over the "
                           f"log (condition number {cond_e:.3g} of the electrical regressor [i, w]), so Ra and kt "
                           "cannot be told apart; log the excitation move (emtraj sim --excite, emtraj flash "
                           "--excite)")
-    # tick sampling: the held voltage of [t_k-1, t_k] = Ra mean(i) + kt mean(w) + La di/dt, and the
-    # sample i_k is mean(i) - (gamma / Ra) a, gamma between 0 (La >> T Ra) and kt T / 2 (La = 0):
-    # fitted (module doc, "The current's sampling lag")
-    gamma = inductance = None
+
+
+def _electrical_regressor(sig: _Filtered) -> np.ndarray:
+    """[i, w] of Eq. 51 (the half-tick form)."""
+    sl = sig.inner
+    return np.column_stack([sig.cur_f[sl], sig.w_tick[sl]])
+
+
+def _electrical_fit(sig: _Filtered, sampling: str) -> tuple:
+    """(Fit, gamma, La) of v_a = Ra i + kt w (Eqs. 50-52): with tick sampling, first the form with
+    the current's sampling lag, v_a = Ra i_k + kt mean(w) + gamma a + La di/dt, kept only when
+    gamma is well determined and physical (module doc, "The current's sampling lag"); gamma and
+    La are None when the half-tick form is used."""
+    sl = sig.inner
+    ye = sig.volt_f[sl]
     if sampling == "tick":
-        Xl = np.column_stack([if_[sl], w_m[sl], a_m[sl], sg(cur, 1)[sl]])
+        # the held voltage of [t_k-1, t_k] = Ra mean(i) + kt mean(w) + La di/dt, and the sample i_k
+        # is mean(i) - (gamma / Ra) a, gamma between 0 (La >> T Ra) and kt T / 2 (La = 0)
+        Xl = np.column_stack([sig.cur_f[sl], sig.w_m[sl], sig.a_m[sl], sig.smooth(sig.cur, 1)[sl]])
         if _condition(Xl) < MAX_CONDITION:
-            fl = fit(Xl, ye, ("i", "w", "a", "di"), lag)
-            g, se_g, g_max = float(fl.coef[2]), float(fl.stderr[2]), float(fl.coef[1]) * 0.5 * T
+            fl = fit(Xl, ye, ("i", "w", "a", "di"), sig.lag)
+            g, se_g, g_max = float(fl.coef[2]), float(fl.stderr[2]), float(fl.coef[1]) * 0.5 * sig.period
             # kept only when it is well determined and physical: 0 <= gamma <= kt T / 2, La >= 0
             if (se_g < LAG_MAX_REL_ERROR * g_max and -3.0 * se_g <= g <= g_max + 3.0 * se_g
                     and fl.coef[3] > -3.0 * fl.stderr[3]):
-                fe, gamma, inductance = fl, min(max(g, 0.0), g_max), max(float(fl.coef[3]), 0.0)
-    if gamma is None:
-        fe = fit(Xe, ye, ("i", "w"), lag)
+                return fl, min(max(g, 0.0), g_max), max(float(fl.coef[3]), 0.0)
+    return fit(_electrical_regressor(sig), ye, ("i", "w"), sig.lag), None, None
+
+
+def _electrical_params(fe: Fit, max_rel_error: float, min_r2: float) -> tuple:
+    """Ra, kt and their standard errors, refused when the fit explains too little, is not
+    physical or too imprecise."""
     Ra, kt = (float(x) for x in fe.coef[:2])
     se_Ra, se_kt = (float(x) for x in fe.stderr[:2])
-    if sampling == "tick" and gamma is None:
-        gamma = kt * 0.5 * T  # La = 0: the back-EMF change over half a tick
     if fe.r2 < min_r2:
         raise EmtrajError(f"the voltage does not follow v_a = Ra i + kt w (R^2 = {fe.r2:.3g}): a bad voltage or "
                           "current channel (scale, sign, wiring), or too little excitation against the noise")
@@ -406,13 +503,27 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
         if s > max_rel_error * v:
             raise EmtrajError(f"too little excitation: {sym} = {v:.4g} has a relative standard error of "
                               f"{100 * s / v:.3g} % (limit {100 * max_rel_error:g} %); {EXCITE_HINT}")
+    return Ra, kt, se_Ra, se_kt
 
-    # mechanical, on the intervals [t_k-1, t_k]: the current sampled at the tick is moved to the
-    # interval's mean (module doc)
-    cur_m = cur + (gamma / Ra) * a_m if sampling == "tick" else cur
-    tau = kt * sg(cur_m)
+
+@dataclass
+class _Mechanical:
+    """The mechanical fit (Eqs. 53-55) and what its parameters are read with."""
+    fit: Fit  # kt i = I a + F w + C (one way), or + Cc sgn(w) + G (both ways)
+    both: bool  # the log moves both ways (gravity separated from Coulomb friction)
+    negative_only: bool  # one way, and that way negative: C = -(the constant column's coefficient)
+    threshold: float  # |w| at and below which the axis is at rest, rad/s
+    tau: np.ndarray  # the fitted torque kt i of the samples used, N m
+    w: np.ndarray  # their velocity, rad/s
+
+
+def _motion_mask(sig: _Filtered, counts_per_rev: int | None) -> tuple:
+    """(the samples in motion for the mechanical fit, the rest threshold in rad/s): |w| above
+    REST_FRACTION of the peak (at least REST_MIN_COUNTS_PER_S counts), with the rest widened by
+    a window on each side so that no filtered sample straddles a stop."""
+    n, h, W, w_m = sig.n, sig.half, sig.window, sig.w_m
     q = 2.0 * math.pi / (counts_per_rev or DEFAULT_COUNTS_PER_REV)
-    peak = float(np.max(np.abs(w_m[sl])))
+    peak = float(np.max(np.abs(w_m[sig.inner])))
     thr = max(REST_FRACTION * peak, REST_MIN_COUNTS_PER_S * q)
     moving = np.abs(w_m) > thr
     moving[:h + 1] = False
@@ -420,7 +531,18 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
     # widen the rest mask by a window: no filtered sample straddles a stop
     rest = ~moving
     rest_wide = np.convolve(rest.astype(float), np.ones(2 * W + 1), mode="same") > 0
-    use = moving & ~rest_wide
+    return moving & ~rest_wide, thr
+
+
+def _mechanical_fit(sig: _Filtered, sampling: str, gamma, Ra: float, kt: float, counts_per_rev,
+                    min_r2: float, notes: list) -> _Mechanical:
+    """kt i = I a + F w + C on the intervals [t_k-1, t_k] in motion (Eqs. 53-55), with a sgn(w)
+    column when the log moves both ways; the current sampled at the tick is moved to the
+    interval's mean first (module doc)."""
+    a_m, w_m = sig.a_m, sig.w_m
+    cur_m = sig.cur + (gamma / Ra) * a_m if sampling == "tick" else sig.cur
+    tau = kt * sig.smooth(cur_m)
+    use, thr = _motion_mask(sig, counts_per_rev)
     if use.sum() < MIN_SAMPLES:
         raise EmtrajError(f"too little excitation: only {int(use.sum())} samples in motion (|w| > {thr:.3g} rad/s) "
                           "for the mechanical fit; log the excitation move")
@@ -446,23 +568,31 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
                           f"collinear (condition number {cond_m:.3g}; the velocity spans {rng:.3g} rad/s, the "
                           f"acceleration RMS is {np.sqrt(np.mean(a_m[use] ** 2)):.3g} rad/s^2); I, F and C need "
                           "varying accelerations at several velocities: log the excitation move")
-    fm = fit(Xm, ym, tuple(names), lag)
+    fm = fit(Xm, ym, tuple(names), sig.lag)
     if fm.r2 < min_r2:
         raise EmtrajError(f"the torque kt i does not follow I a + F w + C (R^2 = {fm.r2:.3g}): too little "
                           "acceleration against the noise, or a bad current or encoder channel")
+    return _Mechanical(fm, both, (sgn < 0).mean() > 0.5, float(thr), ym, w_m[use])
+
+
+def _mechanical_params(mech: _Mechanical, kt: float, se_kt: float, max_rel_error: float, notes: list) -> tuple:
+    """({inertia, viscous_friction, constant_torque, gravity_torque}, their standard errors): the
+    errors include that of kt (first order), and the estimates are refused when not physical or
+    too imprecise (module doc)."""
+    fm = mech.fit
     # errors: the mechanical coefficients are kt * b, b fitted on i (first order in kt's error)
     b = fm.coef / kt
     cov_b = fm.cov / kt ** 2
     se = np.sqrt(np.maximum(kt ** 2 * np.diag(cov_b) + (b * se_kt) ** 2, 0.0))
-    vals = dict(zip(names, (float(x) for x in fm.coef)))
-    errs = dict(zip(names, (float(x) for x in se)))
+    vals = dict(zip(fm.names, (float(x) for x in fm.coef)))
+    errs = dict(zip(fm.names, (float(x) for x in se)))
     I, F = vals["a"], vals["w"]
-    if both:
+    if mech.both:
         C, G = vals["sgn"] + vals["grav"], vals["grav"]
         se_C = math.sqrt(errs["sgn"] ** 2 + errs["grav"] ** 2 + 2 * float(fm.cov[2, 3]))
         se_G = errs["grav"]
     else:
-        C = vals["one"] if (sgn < 0).mean() <= 0.5 else -vals["one"]
+        C = -vals["one"] if mech.negative_only else vals["one"]
         G, se_C, se_G = 0.0, errs["one"], 0.0
     if not I > 0.0:
         raise EmtrajError(f"non-physical mechanical fit: I = {I:.4g} kg m^2 (too little acceleration, or the "
@@ -471,8 +601,8 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
         raise EmtrajError(f"too little excitation: I = {I:.4g} kg m^2 has a relative standard error of "
                           f"{100 * errs['a'] / I:.3g} % (limit {100 * max_rel_error:g} %): the log needs larger "
                           f"accelerations; {EXCITE_HINT}")
-    tau_rms = float(np.sqrt(np.mean(ym ** 2)))
-    w_rms = float(np.sqrt(np.mean(w_m[use] ** 2)))
+    tau_rms = float(np.sqrt(np.mean(mech.tau ** 2)))
+    w_rms = float(np.sqrt(np.mean(mech.w ** 2)))
     if errs["w"] * w_rms > max_rel_error * tau_rms or se_C > max_rel_error * tau_rms:
         raise EmtrajError(f"too little excitation: F and C are poorly separated (F = {F:.4g} +- {errs['w']:.2g}, "
                           f"C = {C:.4g} +- {se_C:.2g}): the log needs cruises at several velocities; log the "
@@ -482,12 +612,8 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
             raise EmtrajError(f"non-physical mechanical fit: F = {F:.4g} N m s/rad is negative")
         notes.append(f"F = {F:.3g} is negative but within 2 standard errors of 0: written as 0")
         F = 0.0
-    params = {"inertia": I, "viscous_friction": F, "constant_torque": C, "resistance": Ra,
-              "torque_constant": kt, "gravity_torque": G}
-    stderr = {"inertia": errs["a"], "viscous_friction": errs["w"], "constant_torque": se_C,
-              "resistance": se_Ra, "torque_constant": se_kt, "gravity_torque": se_G}
-    return Identification(params, stderr, fe, fm, T, W, polyorder, sampling, bool(both), float(thr), n, notes,
-                          gamma, inductance)
+    return ({"inertia": I, "viscous_friction": F, "constant_torque": C, "gravity_torque": G},
+            {"inertia": errs["a"], "viscous_friction": errs["w"], "constant_torque": se_C, "gravity_torque": se_G})
 
 
 # -- output -------------------------------------------------------------------------------------
