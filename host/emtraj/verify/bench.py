@@ -67,7 +67,7 @@ from ..errors import EmtrajError, PlannerError
 from ..motion.profile import MAX_LAMBDA_TF
 from ..motion.tmin import tmin
 from ..planners import C_PLANNERS, ENGINES, default_engine, plan_move
-from ..planners.dissipative import FALLBACK_MARK
+from ..planners.fallback import FALLBACK_MARK
 from ..progress import Progress
 from .oracle import TOL, bc_error, limit_overshoot, velocity_limit_active
 from .randomcases import BENCH_TF_HI, BENCH_TF_LO, bench_problem

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..fileio import atomic_write_text
 from ..motion.profile import MAX_LAMBDA_TF
-from ..planners.dissipative import FALLBACK_MARK
+from ..planners.fallback import FALLBACK_MARK
 from .bench import PLANNERS, TAU_A, case_group
 from .oracle import TOL
 
