@@ -43,7 +43,7 @@ from .. import __version__
 from ..axis.config import SCHEMA, Axis
 from ..errors import EmtrajError
 from ..fileio import atomic_write_files
-from ..motion.arcs import ARC_KIND_OTHER, ARC_KINDS, ArcKind, chc_v, sh3_v, shc_v
+from ..motion.arcs import ARC_KIND_OTHER, ARC_KINDS, ArcKind, basis_v
 from ..motion.trajectory import Trajectory
 from ..planners import plan_with_fallback
 
@@ -372,7 +372,7 @@ def float32_error_bound(traj: Trajectory, t) -> dict:
         x = arc.k * s
         ax = np.abs(x)
         nz = x != 0.0
-        S1, C2, S3, CH = s * shc_v(x), s * s * chc_v(x), s * s * s * sh3_v(x), np.cosh(x)
+        CH, S1, C2, S3 = basis_v(arc.k, s)
         e_shc = np.where(nz, L + 1 + 2 * ax, 0.0)
         e_chc = np.where(nz, 2 * (L + 1) + 1 + 2 * ax, 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -145,8 +145,12 @@ def basis(k: float, s: float, E: float = 0.0):
     negligible wherever the result is not.  e^{|x| - E} carries the rounding of its
     argument, E eps relative: the conditioning of the arc itself in time (k h eps)."""
     x = k * s
-    if E == 0.0:
-        return math.cosh(x), s * shc(x), s * s * chc(x), s * s * s * sh3(x)
+    if E == 0.0:  # shc(x) and chc(x) written out (the planners' hot path): the same operations
+        xh = 0.5 * x
+        if xh != 0.0:
+            h = math.sinh(xh) / xh  # shc(x/2)
+            return math.cosh(x), s * (math.sinh(x) / x), s * s * (0.5 * h * h), s * s * s * sh3(x)
+        return math.cosh(x), s, s * s * 0.5, s * s * s * sh3(x)
     ep, em = math.exp(abs(x) - E), math.exp(-abs(x) - E)
     ch, sh, e = 0.5 * (ep + em), math.copysign(0.5 * (ep - em), x), math.exp(-E)
     return ch, sh / k, (ch - e) / (k * k), (sh - x * e) / (k * k * k)
@@ -245,6 +249,13 @@ def sh3_v(x):
     return np.where(big, direct, series)
 
 
+def basis_v(k: float, s):
+    """`basis` with E = 0 on an array of local times s: (cosh x, S1, C2, S3) at x = k s."""
+    s = np.asarray(s, dtype=float)
+    x = k * s
+    return np.cosh(x), s * shc_v(x), s * s * chc_v(x), s * s * s * sh3_v(x)
+
+
 @dataclass(frozen=True)
 class Arc:
     """One piece of a profile (see module doc).  SI units, world frame."""
@@ -269,17 +280,7 @@ class Arc:
 
     def state(self, s: float):
         """(p, v, a, j) at local time s from the midpoint (scalar)."""
-        if self.scale == 0.0:  # `basis` with E = 0, inline (shc, chc too): the planners' hot path
-            x = self.k * s
-            xh = 0.5 * x
-            if xh != 0.0:
-                h = math.sinh(xh) / xh
-                S1, C2 = s * (math.sinh(x) / x), s * s * (0.5 * h * h)
-            else:
-                S1, C2 = s, s * s * 0.5
-            ch, S3 = math.cosh(x), s * s * s * sh3(x)
-        else:
-            ch, S1, C2, S3 = basis(self.k, s, self.scale)
+        ch, S1, C2, S3 = basis(self.k, s, self.scale)
         return (self.p + self.v * s + self.a * C2 + self.j * S3,
                 self.v + self.a * S1 + self.j * C2,
                 self.a * ch + self.j * S1,
@@ -290,11 +291,7 @@ class Arc:
         if self.scale != 0.0:
             raise ValueError("a scaled (stiff) arc is a probe: cut it with Arc.span")
         s = np.asarray(s, dtype=float)
-        x = self.k * s
-        S1 = s * shc_v(x)
-        C2 = s * s * chc_v(x)
-        S3 = s * s * s * sh3_v(x)
-        ch = np.cosh(x)
+        ch, S1, C2, S3 = basis_v(self.k, s)
         return (self.p + self.v * s + self.a * C2 + self.j * S3,
                 self.v + self.a * S1 + self.j * C2,
                 self.a * ch + self.j * S1,

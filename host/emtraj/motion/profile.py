@@ -6,7 +6,7 @@ import math
 from ..axis.limits import Limits, Move
 from ..axis.model import Motor
 from ..errors import InfeasibleError, PlannerError
-from .arcs import ARC_KINDS, Arc, ArcKind, arc_from_start, basis, centre_scale, chc, sh3, shc
+from .arcs import ARC_KINDS, Arc, ArcKind, arc_from_start, basis, centre_scale
 from .tmin import tmin as compute_tmin
 from .trajectory import Trajectory
 
@@ -15,29 +15,37 @@ CHECK_TOL = 1e-9
 
 
 class ArcFns:
-    """cosh, S1, C2, S3 of `emtraj.motion.arcs` for one rate k (scalar, no cancellation), each
-    times e^{-E} (`arcs.basis`; E = `scale(h)` for an arc whose a is zero h from its ends)."""
+    """cosh, S1, C2, S3 of `emtraj.motion.arcs` for one rate k, one at a time: the components of
+    `arcs.basis` (E = `scale(h)` for an arc whose a is zero h from its ends).  The planners ask
+    for several components at the same (s, E) in a row, so the last basis is kept."""
 
-    __slots__ = ("k",)
+    __slots__ = ("k", "_at", "_basis")
 
     def __init__(self, k: float):
         self.k = k
+        self._at = None  # (s, E) of _basis
+        self._basis = None
 
     def scale(self, h):
         return centre_scale(self.k, h)
 
-    # the plain basis inline (the residuals' hot path); `basis` for E > 0
+    def _get(self, s, E):
+        at = (s, E)
+        if at != self._at or s == 0.0:  # (0.0, E) == (-0.0, E), but S1 and S3 keep s's sign
+            self._at, self._basis = at, basis(self.k, s, E)
+        return self._basis
+
     def cosh(self, s, E=0.0):
-        return math.cosh(self.k * s) if E == 0.0 else basis(self.k, s, E)[0]
+        return self._get(s, E)[0]
 
     def S1(self, s, E=0.0):
-        return s * shc(self.k * s) if E == 0.0 else basis(self.k, s, E)[1]
+        return self._get(s, E)[1]
 
     def C2(self, s, E=0.0):
-        return s * s * chc(self.k * s) if E == 0.0 else basis(self.k, s, E)[2]
+        return self._get(s, E)[2]
 
     def S3(self, s, E=0.0):
-        return s * s * s * sh3(self.k * s) if E == 0.0 else basis(self.k, s, E)[3]
+        return self._get(s, E)[3]
 
     def T2(self, h):
         """C2(h)/S1(h) = tanh(k h/2)/k."""
