@@ -7,10 +7,12 @@ mirror, and turns a C plan into the same `Trajectory` the Python planners return
 * the C writes its arcs in the world frame, in the layout of firmware/core's emtraj_arc_t in a
   double build, already cut so that k duration <= 40 (as `profile.split_arcs` does), and it has
   checked boundary conditions, continuity and limits to EMTRAJ_PLAN_CHECK_TOL before it returns;
-* its exact energies go into the Trajectory's energy cache (info["_energy"]), so that
-  `Trajectory.energy()` returns the engine's own values;
-* info["engine"] = "c", info["solve_time_s"] = the time of the C call alone
-  (time.perf_counter around it), info["family"] and info["fallback"] as the C reports them;
+* its exact energies go into the Trajectory's energy cache, so that `Trajectory.energy()`
+  returns the engine's own values;
+* its `meta` (PlanMeta): engine "c", solve_time_s the time of the C call alone
+  (time.perf_counter around it), the family as the C reports it, and the fallback's reason
+  (`fallback.reason_from_case`: the C flags a fallback, its note is in the case text);
+* its arc kinds are `ArcKind`s (the C codes are ArcKind's: `ArcKind.code`);
 * a status code becomes the exception the Python planners raise for the same cause
   (`STATUS_ERRORS`), with the C's one-line reason.
 
@@ -29,8 +31,9 @@ from pathlib import Path
 from ..axis.limits import Limits, Move
 from ..axis.model import Motor
 from ..errors import ConfigError, EmtrajError, InfeasibleError, PlannerError
-from ..motion.arcs import ARC_KINDS, Arc
-from ..motion.trajectory import Trajectory, switch_times
+from ..motion.arcs import ARC_KIND_OTHER, Arc, ArcKind
+from ..motion.trajectory import PlanMeta, Trajectory, switch_times
+from .fallback import reason_from_case
 
 # -- the ABI of firmware/plan/emtraj_plan.h (EMTRAJ_PLAN_ABI_VERSION 3) --------------------------
 ABI_VERSION = 3
@@ -106,7 +109,7 @@ assert _ARC_STRUCT.size <= _ARC_SIZE
 
 
 class _Engine:
-    """The loaded library, its ABI checked, and the arc kind names of its codes."""
+    """The loaded library, its ABI checked, and the arc kinds of its codes."""
 
     def __init__(self, path: Path):
         self.path = path
@@ -137,7 +140,7 @@ class _Engine:
         except AttributeError as exc:  # a library built from half of the sources
             raise EmtrajError(f"the C planner engine {path} is incomplete ({exc}); {FIX}") from None
         self.lib = lib
-        self.kinds = ARC_KINDS  # the kind codes of emtraj_arc_t (EMTRAJ_PLAN_ARC_*)
+        self.kinds = tuple(ArcKind)  # by the kind codes of emtraj_arc_t (EMTRAJ_PLAN_ARC_*)
         self._local = threading.local()  # per-thread buffers and workspace (the C is re-entrant)
 
     def buffers(self):
@@ -241,11 +244,13 @@ def plan_c(motor: Motor, limits: Limits, move: Move, profile: str, tau_a: float 
     if move.end == move.start:
         # a zero-length move holds still: only gravity loads the motor (profile.hold_trajectory)
         traj_motor = replace(motor, constant_torque=motor.gravity_torque)
-    info = {"engine": "c", "solve_time_s": solve_time, "family": _text(res.family),
-            "fallback": bool(res.fallback),
-            "_energy": {"regen": res.energy_regen, "no_regen": res.energy_no_regen}}
-    return Trajectory(arcs, traj_motor, limits, move, _text(res.planner), _text(res.case_name), res.tmin,
-                      switch_times=switch_times(arcs), info=info)
+    planner, case = _text(res.planner), _text(res.case_name)
+    meta = PlanMeta(engine="c", solve_time_s=solve_time, family=_text(res.family),
+                    fallback=reason_from_case(planner, case, bool(res.fallback)))
+    traj = Trajectory(arcs, traj_motor, limits, move, planner, case, res.tmin, switch_times=switch_times(arcs),
+                      meta=meta)
+    traj.info["_energy"] = {"regen": res.energy_regen, "no_regen": res.energy_no_regen}
+    return traj
 
 
 def tmin_c(distance: float, limits: Limits) -> float:
@@ -262,7 +267,7 @@ def energies_c(traj: Trajectory) -> tuple[float, float]:
         raise PlannerError(f"{n} arcs exceed the C engine's capacity of {MAX_ARCS}")
     buf = (CArc * max(n, 1))()
     for i, a in enumerate(traj.arcs):
-        kind = eng.kinds.index(a.kind) if a.kind in eng.kinds else 255
+        kind = ArcKind(a.kind).code if a.kind in eng.kinds else ARC_KIND_OTHER
         buf[i] = CArc(a.t0, a.t_mid, a.duration, a.k, a.p, a.v, a.a, a.j, kind)
     er, en = ctypes.c_double(), ctypes.c_double()
     mv = traj.move
