@@ -40,3 +40,18 @@ def test_info_view_reads_and_writes_meta():
     assert dataclasses.replace(t, case="other").meta == t.meta
     cleared = dataclasses.replace(t, info={})
     assert cleared.meta == PlanMeta() and dict(cleared.info) == {"_energy": {}}
+
+
+def test_arcs_energy_and_peaks_match_the_trajectory():
+    from emtraj.motion.trajectory import arcs_energy, arcs_peaks
+    from emtraj.planners.axisfile import load_axis
+    from emtraj.planners import plan
+    from pathlib import Path
+    axis = load_axis(Path(__file__).resolve().parents[2] / "examples" / "lab_flywheel.toml")
+    for regen in (True, False):
+        tr = plan(axis, regenerative=regen, engine="python")
+        back = Trajectory(tr.arcs[::-1], tr.motor, tr.limits, Move(1.0, 0.0, 1.0), "x", "", 0.0)
+        for regenerative in (True, False):
+            assert arcs_energy(tr.arcs, tr.motor, regenerative, tr.move.direction) == tr.energy(regenerative)
+            assert arcs_energy(back.arcs, tr.motor, regenerative, -1) == back.energy(regenerative)
+        assert arcs_peaks(tr.arcs) == tr.peaks() and tr.peaks()["velocity"] > 0.0

@@ -115,10 +115,7 @@ class Trajectory:
     info: InitVar[dict | None] = None
 
     def __post_init__(self, info=None):
-        # Power is evaluated in the move frame, where C has its move-frame sign
-        # (Coulomb opposes the motion, gravity keeps its world sign: model.py).
-        self._dir = float(self.move.direction)
-        self._frame_motor = self.motor.in_move_frame(self.move.direction)
+        self._frame = PowerFrame(self.motor, self.move.direction)
         self._energy = {}  # "regen" / "no_regen" -> J (energy())
         self._legacy = {}  # info keys that are not PlanMeta fields (transitional, _InfoView)
         if isinstance(info, _InfoView):  # dataclasses.replace() passes the old view: keep meta
@@ -131,7 +128,7 @@ class Trajectory:
 
     def power_at(self, vel, acc):
         """P, W, for world-frame velocity and acceleration of this move."""
-        return self._frame_motor.power(self._dir * vel, self._dir * acc)
+        return self._frame.power_at(vel, acc)
 
     @property
     def duration(self) -> float:
@@ -174,91 +171,22 @@ class Trajectory:
         return self.power_at(s.vel, s.acc)
 
     # -- energy -------------------------------------------------------------
-    def _arc_pieces(self, arc: Arc):
-        """Sub-intervals of an arc (local times from the midpoint) for exact quadrature."""
-        n = max(1, math.ceil(arc.k * arc.duration / GL_MAX_KL))
-        return np.linspace(-0.5 * arc.duration, 0.5 * arc.duration, n + 1)
-
-    def _arc_power(self, arc: Arc, s):
-        _, v, a, _ = arc.state_v(s)
-        return self.power_at(v, a)
-
-    def _arc_regen_energy(self, arc: Arc) -> float:
-        """Closed form (Arc.regen_energy) in the move frame, where C has its move-frame sign."""
-        a = arc if self._dir > 0 else Arc(arc.kind, arc.t0, arc.duration, arc.k, -arc.p, -arc.v, -arc.a, -arc.j)
-        return a.regen_energy(self._frame_motor.coefficients)
-
-    def _integrate(self, arc: Arc, lo: float, hi: float) -> float:
-        if hi <= lo:
-            return 0.0
-        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        return half * float(GL_WEIGHTS @ self._arc_power(arc, mid + half * GL_NODES))
-
-    def _poly_positive_energy(self, arc: Arc) -> float:
-        d = self._dir
-        return poly_positive_energy(self._frame_motor, d * arc.v, d * arc.a, d * arc.j, 0.5 * arc.duration)
-
     def power_roots(self, arc: Arc) -> list[float]:
-        """The local times inside an arc where P may change sign: the roots of the torque and
-        of w = v_a/kt, in closed form (module doc), polished when k > 0."""
-        h = 0.5 * arc.duration
-        d, m = self._dir, self._frame_motor
-        if arc.k == 0.0:
-            return sorted(r for rs in poly_factor_roots(m, d * arc.v, d * arc.a, d * arc.j, h) for r in rs)
-        if arc.k * h > ENERGY_MAX_KH:  # z^2 = e^{2 k s} would overflow: piece by piece
-            pieces = arc.span(arc.kind, arc.t0, -h, arc.duration)
-            return [piece.t_mid - arc.t_mid + s for piece in pieces for s in self.power_roots(piece)]
-        kr = m.resistance / m.torque_constant ** 2
-
-        def tau(s):
-            _, v, a, _ = arc.state(s)
-            return float(m.torque(d * v, d * a))
-
-        def w(s):
-            _, v, a, _ = arc.state(s)
-            return d * v + kr * float(m.torque(d * v, d * a))
-
-        roots = []
-        for factor, guesses in zip((tau, w), exp_arc_factor_roots(m, d * arc.v, d * arc.a, d * arc.j, arc.k, h)):
-            roots += [polish_root(factor, s, -h, h) for s in guesses]
-        return sorted(roots)
+        """The local times inside an arc where P may change sign (`PowerFrame.power_roots`)."""
+        return self._frame.power_roots(arc)
 
     def energy(self, regenerative: bool) -> float:
-        """Electric energy, J: the integral of P (regenerative) or of max(P, 0)."""
+        """Electric energy, J: the integral of P (regenerative) or of max(P, 0) (`arcs_energy`)."""
         key = "regen" if regenerative else "no_regen"
-        cache = self._energy
-        if key in cache:
-            return cache[key]
-        total = 0.0
-        for arc in self.arcs:
-            if regenerative:
-                total += self._arc_regen_energy(arc)
-                continue
-            if arc.kind in ZERO_POWER_KINDS:
-                continue  # zero torque or zero voltage, so P = 0 exactly (checked in violations)
-            if arc.k == 0.0:
-                total += self._poly_positive_energy(arc)
-                continue
-            cuts = np.unique(np.concatenate([self._arc_pieces(arc), self.power_roots(arc)]))
-            for lo, hi in zip(cuts[:-1], cuts[1:]):
-                mid = 0.5 * (lo + hi)
-                if self.power_at(*arc.state(mid)[1:3]) > 0.0:
-                    total += self._integrate(arc, lo, hi)
-        cache[key] = total
-        return total
+        if key not in self._energy:
+            self._energy[key] = self._frame.energy(self.arcs, regenerative)
+        return self._energy[key]
 
     # -- peaks and checks ---------------------------------------------------
     def peaks(self, ends=None) -> dict:
-        """Exact peaks of |v|, |a|, |j| (ends of arcs and interior stationary points).
-
-        `ends`, the arcs' (start, end) states if the caller has them already."""
-        pv = pa = pj = 0.0
-        for i, arc in enumerate(self.arcs):
-            pts = list(ends[i]) if ends is not None else [arc.start_state(), arc.end_state()]
-            pts += [arc.state(s) for s in arc.interior_extrema()]
-            for _, v, a, j in pts:
-                pv, pa, pj = max(pv, abs(v)), max(pa, abs(a)), max(pj, abs(j))
-        return {"velocity": pv, "acceleration": pa, "jerk": pj}
+        """Exact peaks of |v|, |a|, |j| (`arcs_peaks`); `ends`, the arcs' (start, end) states if
+        the caller has them already."""
+        return arcs_peaks(self.arcs, ends)
 
     def violations(self, tol: float = 1e-9, check_limits: bool = True) -> list[str]:
         """Boundary conditions and limits, relative to the move and the limits.
@@ -302,7 +230,7 @@ class Trajectory:
             errs.append("negative arc duration")
         # zero-power arcs: the coast has zero torque, the short zero voltage (move frame)
         if any(a.kind in ZERO_POWER_KINDS for a in self.arcs):
-            m, sd = self._frame_motor, self._dir
+            m, sd = self._frame.motor, self._frame.sign
             states = [st for pair in ends for st in pair]
             tq_scale = max(abs(float(m.torque(sd * st[1], sd * st[2]))) for st in states)
             va_scale = max(abs(float(m.voltage(sd * st[1], sd * st[2]))) for st in states)
@@ -324,6 +252,106 @@ class Trajectory:
                 errs.append(f"{name} {pk[name]:.10g} exceeds the limit {lim:.10g}")
         return errs
 
+
+
+class PowerFrame:
+    """The electric power of a motor moving one way, and its exact integrals over arcs (module
+    doc).  Power is evaluated in the move frame, where C has its move-frame sign (Coulomb
+    opposes the motion, gravity keeps its world sign: model.py); arcs are in the world frame."""
+
+    def __init__(self, motor: Motor, direction: int):
+        self.sign = float(direction)  # +1 or -1: world = sign * move frame
+        self.motor = motor.in_move_frame(direction)  # the motor with its move-frame C
+
+    def power_at(self, vel, acc):
+        """P, W, for world-frame velocity and acceleration."""
+        return self.motor.power(self.sign * vel, self.sign * acc)
+
+    def _arc_pieces(self, arc: Arc):
+        """Sub-intervals of an arc (local times from the midpoint) for exact quadrature."""
+        n = max(1, math.ceil(arc.k * arc.duration / GL_MAX_KL))
+        return np.linspace(-0.5 * arc.duration, 0.5 * arc.duration, n + 1)
+
+    def _arc_power(self, arc: Arc, s):
+        _, v, a, _ = arc.state_v(s)
+        return self.power_at(v, a)
+
+    def _arc_regen_energy(self, arc: Arc) -> float:
+        """Closed form (Arc.regen_energy) in the move frame, where C has its move-frame sign."""
+        a = arc if self.sign > 0 else Arc(arc.kind, arc.t0, arc.duration, arc.k, -arc.p, -arc.v, -arc.a, -arc.j)
+        return a.regen_energy(self.motor.coefficients)
+
+    def _integrate(self, arc: Arc, lo: float, hi: float) -> float:
+        if hi <= lo:
+            return 0.0
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        return half * float(GL_WEIGHTS @ self._arc_power(arc, mid + half * GL_NODES))
+
+    def _poly_positive_energy(self, arc: Arc) -> float:
+        d = self.sign
+        return poly_positive_energy(self.motor, d * arc.v, d * arc.a, d * arc.j, 0.5 * arc.duration)
+
+    def power_roots(self, arc: Arc) -> list[float]:
+        """The local times inside an arc where P may change sign: the roots of the torque and
+        of w = v_a/kt, in closed form (module doc), polished when k > 0."""
+        h = 0.5 * arc.duration
+        d, m = self.sign, self.motor
+        if arc.k == 0.0:
+            return sorted(r for rs in poly_factor_roots(m, d * arc.v, d * arc.a, d * arc.j, h) for r in rs)
+        if arc.k * h > ENERGY_MAX_KH:  # z^2 = e^{2 k s} would overflow: piece by piece
+            pieces = arc.span(arc.kind, arc.t0, -h, arc.duration)
+            return [piece.t_mid - arc.t_mid + s for piece in pieces for s in self.power_roots(piece)]
+        kr = m.resistance / m.torque_constant ** 2
+
+        def tau(s):
+            _, v, a, _ = arc.state(s)
+            return float(m.torque(d * v, d * a))
+
+        def w(s):
+            _, v, a, _ = arc.state(s)
+            return d * v + kr * float(m.torque(d * v, d * a))
+
+        roots = []
+        for factor, guesses in zip((tau, w), exp_arc_factor_roots(m, d * arc.v, d * arc.a, d * arc.j, arc.k, h)):
+            roots += [polish_root(factor, s, -h, h) for s in guesses]
+        return sorted(roots)
+
+    def energy(self, arcs, regenerative: bool) -> float:
+        """Electric energy of the arcs, J: the integral of P (regenerative) or of max(P, 0)."""
+        total = 0.0
+        for arc in arcs:
+            if regenerative:
+                total += self._arc_regen_energy(arc)
+                continue
+            if arc.kind in ZERO_POWER_KINDS:
+                continue  # zero torque or zero voltage, so P = 0 exactly (checked in violations)
+            if arc.k == 0.0:
+                total += self._poly_positive_energy(arc)
+                continue
+            cuts = np.unique(np.concatenate([self._arc_pieces(arc), self.power_roots(arc)]))
+            for lo, hi in zip(cuts[:-1], cuts[1:]):
+                mid = 0.5 * (lo + hi)
+                if self.power_at(*arc.state(mid)[1:3]) > 0.0:
+                    total += self._integrate(arc, lo, hi)
+        return total
+
+
+def arcs_energy(arcs, motor: Motor, regenerative: bool, direction: int = 1) -> float:
+    """Electric energy, J, of arcs (world frame) driven by `motor` in `direction` (+1, -1): the
+    integral of P (regenerative) or of max(P, 0), as Trajectory.energy, without a Trajectory."""
+    return PowerFrame(motor, direction).energy(arcs, regenerative)
+
+
+def arcs_peaks(arcs, ends=None) -> dict:
+    """Exact peaks of |v|, |a|, |j| over arcs (ends of arcs and interior stationary points):
+    {"velocity", "acceleration", "jerk"}.  `ends`, the arcs' (start, end) states if known."""
+    pv = pa = pj = 0.0
+    for i, arc in enumerate(arcs):
+        pts = list(ends[i]) if ends is not None else [arc.start_state(), arc.end_state()]
+        pts += [arc.state(s) for s in arc.interior_extrema()]
+        for _, v, a, j in pts:
+            pv, pa, pj = max(pv, abs(v)), max(pa, abs(a)), max(pj, abs(j))
+    return {"velocity": pv, "acceleration": pa, "jerk": pj}
 
 
 class _InfoView(MutableMapping):
