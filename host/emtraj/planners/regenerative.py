@@ -67,7 +67,7 @@ from scipy.optimize import brentq, minimize_scalar
 from ..axis.limits import Limits, Move
 from ..axis.model import Motor
 from ..errors import PlannerError
-from ..motion.arcs import Arc
+from ..motion.arcs import Arc, ArcKind
 from ..motion.profile import (ArcFns, chain_arcs, chain_end, check_rate, finish, hold_trajectory, mirror_arc,
                               require_feasible, to_world)
 from ..motion.trajectory import PlanMeta, Trajectory, switch_times
@@ -160,10 +160,10 @@ class RegenSolver:
     def start_segments(self, ts):
         t1, jl, al = self.t1, self.jlim, self.alim
         if math.isinf(jl):
-            return [("accel", ts, 0.0, al)]
+            return [(ArcKind.ACCEL, ts, 0.0, al)]
         if ts <= t1 or math.isinf(al):
-            return [("jerk_up", ts, jl, None)]
-        return [("jerk_up", t1, jl, None), ("accel", ts - t1, 0.0, None)]
+            return [(ArcKind.JERK_UP, ts, jl, None)]
+        return [(ArcKind.JERK_UP, t1, jl, None), (ArcKind.ACCEL, ts - t1, 0.0, None)]
 
     def residual_A(self, ts):
         h = 0.5 * self.tf - ts
@@ -278,8 +278,8 @@ class RegenSolver:
         return ta, tp, tb, 0.0
 
     def segments_B(self, ta, tp, tb, td):
-        return [("jerk_up", ta, self.jlim, None), ("accel", tp, 0.0, None),
-                ("jerk_down", tb, -self.jlim, None), ("jerk_up", td, self.jlim, None)]
+        return [(ArcKind.JERK_UP, ta, self.jlim, None), (ArcKind.ACCEL, tp, 0.0, None),
+                (ArcKind.JERK_DOWN, tb, -self.jlim, None), (ArcKind.JERK_UP, td, self.jlim, None)]
 
     def member_B(self, h, r, cruise, td=0.0):
         """The solution of the braked-entry family for half-arc h, end-jerk ratio r and
@@ -461,15 +461,15 @@ class RegenSolver:
         first = chain_arcs(sol.segments)
         ts, h, jm, vm, E = sol.ts, sol.h, sol.jm, sol.vm, sol.scale
         if sol.cruise <= 0.0 and not sol.with_cruise:
-            centre = (Arc("optimal", ts, 2.0 * h, lam, 0.5 * D, vm, 0.0, jm, E).span("optimal", ts, -h, 2.0 * h)
-                      if h > 0 else [])
+            whole = Arc(ArcKind.OPTIMAL, ts, 2.0 * h, lam, 0.5 * D, vm, 0.0, jm, E)
+            centre = whole.span(ArcKind.OPTIMAL, ts, -h, 2.0 * h) if h > 0 else []
             half = first
         else:
             # half arc ending at the cruise: anchor state (pc, vlim, 0, jm) at its end
             pc = 0.5 * D - 0.5 * sol.cruise * vm
-            probe = Arc("optimal", ts, h, lam, pc, vm, 0.0, jm, E)
-            half = first + (probe.span("optimal", ts, -h, h) if h > 0 else [])
-            centre = ([Arc("cruise", ts + h, sol.cruise, 0.0, 0.5 * D, vm, 0.0, 0.0)]
+            probe = Arc(ArcKind.OPTIMAL, ts, h, lam, pc, vm, 0.0, jm, E)
+            half = first + (probe.span(ArcKind.OPTIMAL, ts, -h, h) if h > 0 else [])
+            centre = ([Arc(ArcKind.CRUISE, ts + h, sol.cruise, 0.0, 0.5 * D, vm, 0.0, 0.0)]
                       if sol.cruise > 0 else [])
         second = [mirror_arc(a, tf, D) for a in reversed(half)]
         return half + centre + second
@@ -498,9 +498,9 @@ def _case_name(sol, solver) -> str:
     active = []
     if sol.segments:
         kinds = {k for k, d, *_ in sol.segments if d > 0}
-        if "jerk_up" in kinds:
+        if ArcKind.JERK_UP in kinds:
             active.append("jerk")
-        if "accel" in kinds:
+        if ArcKind.ACCEL in kinds:
             active.append("acceleration")
     if sol.with_cruise:
         active.append("velocity")
