@@ -4,9 +4,23 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from emtraj.axis.limits import Limits, Move
 from emtraj.axis.model import Motor
+
+
+def _have_casadi() -> bool:
+    try:
+        import casadi  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+# The referee (emtraj.verify.referee) needs casadi; the tests that call it carry this mark, the
+# others in their file run without it.
+needs_casadi = pytest.mark.skipif(not _have_casadi(), reason="the referee needs casadi")
 
 
 def sampled_check(traj, n=4001, tol=1e-9):

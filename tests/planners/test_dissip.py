@@ -1,4 +1,5 @@
-"""The dissipative planner on the paper's cases, against the referee."""
+"""The dissipative planner on the paper's cases, against the referee (the tests marked
+`needs_casadi`; the others run without casadi)."""
 from __future__ import annotations
 
 import math
@@ -15,10 +16,8 @@ from emtraj.motion.profile import MAX_LAMBDA_TF
 from emtraj.verify.randomcases import random_problem
 from emtraj.planners.regenerative import plan_regenerative
 from emtraj.axis.limits import Limits, Move
-from support import sampled_check
-
-pytest.importorskip("casadi")
-from emtraj.verify.referee import solve_referee  # noqa: E402
+from emtraj.verify.referee import solve_referee
+from support import needs_casadi, sampled_check
 
 NO_V = Limits(math.inf, 1e4, 1.5e6)
 CASES = {
@@ -41,6 +40,7 @@ CASES = {
 }
 
 
+@needs_casadi
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_paper_cases_against_referee(name):
     motor, limits, move, structure = CASES[name]
@@ -84,6 +84,7 @@ def test_no_negative_power_returns_the_regenerative_optimum():
     assert "regenerative optimum" in tr.case
 
 
+@needs_casadi
 def test_narrow_negative_power_dip_is_not_the_regenerative_optimum():
     """The regenerative optimum has P < 0 on 0.4 ms of a 92 ms move (down to -1.9 mW, peak 18 W):
     the dissipative planner must see it (it said "no negative power" when the roots of P were
@@ -110,6 +111,7 @@ NO_JERK_F0 = (Motor(6.740015863112551e-05, 0.0, 0.0037326099914025885, 0.1737903
               Move(-13.587823940242039, -11.635214619950622, 0.24911077548549324))
 
 
+@needs_casadi
 def test_no_jerk_limit_coast_then_zero_voltage_stop_against_referee():
     motor, limits, move = NO_JERK_F0
     tr = plan_dissipative(motor, limits, move)
@@ -120,6 +122,7 @@ def test_no_jerk_limit_coast_then_zero_voltage_stop_against_referee():
     assert tr.energy(False) <= ref.energy_J * (1.0 + 1e-6), (tr.energy(False), ref.energy_J)
 
 
+@needs_casadi
 @pytest.mark.parametrize("seed", [492, 1505, 88])
 def test_no_jerk_limit_short_family_against_referee(seed):
     """Without a jerk limit the short family is solved however little the stop costs: these
@@ -134,6 +137,7 @@ def test_no_jerk_limit_short_family_against_referee(seed):
     assert tr.energy(False) <= ref.energy_J * (1.0 + 1e-6), (tr.energy(False), ref.energy_J)
 
 
+@needs_casadi
 def test_without_jerk_and_acceleration_limits():
     """No jerk or acceleration limit (the acceleration steps at both ends): the arc, the
     coast, zero-voltage braking and a second arc -- the referee's optimum (it was a flagged
@@ -147,6 +151,7 @@ def test_without_jerk_and_acceleration_limits():
     assert tr.energy(False) < plan_regenerative(NUMERICAL_MOTOR, Limits(), mv).energy(False) * 0.99
 
 
+@needs_casadi
 def test_zero_voltage_braking_and_second_arc_against_referee():
     """A small, high-resistance motor: braking to the stop would plug the motor (v_a < 0,
     P > 0), so the optimum brakes for free on the zero-voltage arc and ends on a second
@@ -370,6 +375,7 @@ BEYOND_THE_PAPER = {
 }
 
 
+@needs_casadi
 @pytest.mark.parametrize("name", sorted(BEYOND_THE_PAPER))
 def test_structures_beyond_the_paper_against_referee(name):
     motor, limits, move, structure, family = BEYOND_THE_PAPER[name]
@@ -431,6 +437,7 @@ HOIST_LOWERING = {
 }
 
 
+@needs_casadi
 @pytest.mark.parametrize("name", sorted(HOIST_LOWERING))
 def test_gravity_doing_the_work_rise_cruise_zero_voltage_stop(name):
     """Gravity does the work: +jlim to zero torque (a step without jlim), the free fall
@@ -485,7 +492,7 @@ RANDOM_SEEDS = range(200)
 REFEREE_EVERY = 10  # the default run referees one seed in 10; `-m slow` referees the others
 
 
-def _refereed_by_default(seed):  # every 10th seed of each chunk of test_random_cases
+def _refereed_by_default(seed):  # every 10th seed of each chunk of test_random_cases_against_referee
     return (seed // 4) % REFEREE_EVERY == 0
 
 
@@ -517,17 +524,23 @@ def _against_referee(seed, p, tr):
 
 @pytest.mark.parametrize("chunk", range(4))
 def test_random_cases(chunk):
-    planned = refereed = 0
+    planned = sum(_random_case(seed) is not None for seed in RANDOM_SEEDS[chunk::4])
+    assert planned >= 45
+
+
+@needs_casadi
+@pytest.mark.parametrize("chunk", range(4))
+def test_random_cases_against_referee(chunk):
+    refereed = 0
     for seed in RANDOM_SEEDS[chunk::4]:
-        case = _random_case(seed)
-        if case is None:
-            continue
-        planned += 1
         if _refereed_by_default(seed):
-            refereed += _against_referee(seed, *case)
-    assert planned >= 45 and refereed >= 4
+            case = _random_case(seed)
+            if case is not None:
+                refereed += _against_referee(seed, *case)
+    assert refereed >= 4
 
 
+@needs_casadi
 @pytest.mark.slow
 @pytest.mark.parametrize("chunk", range(4))
 def test_random_cases_against_referee_all(chunk):
