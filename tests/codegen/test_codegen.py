@@ -154,7 +154,7 @@ def test_peano_constants_bound_the_hermite_kernels():
     th = np.linspace(0, 1, 801)[:, None]
     sig = np.linspace(0, 1, 801)[None, :]
     herm, _ = symbolic.lut_functions()
-    for n, c in codegen.HERMITE_CJ.items():
+    for n, c in codegen.lut.HERMITE_CJ.items():
         g = lambda t: np.where(t >= sig, (t - sig) ** n / math.factorial(n), 0.0)  # noqa: E731
         gp = lambda t: np.where(t >= sig, (t - sig) ** (n - 1) / math.factorial(n - 1), 0.0)  # noqa: E731
         zero, one = np.zeros_like(sig), np.ones_like(sig)
@@ -299,7 +299,7 @@ def test_lut_mode(lab_axis):
     assert f"#define EMTRAJ_TRAJ_LUT_N_SAMPLES {n}\n" in t and "EMTRAJ_MODE_LUT" in t
     rows = t[t.index("emtraj_trajectory_samples["):t.index("};")]
     vals = np.array(_literals(rows)).reshape(-1, 4)
-    lut = codegen.lut_samples(traj, 1e-3)
+    lut = codegen.lut.lut_samples(traj, 1e-3)
     assert vals.shape == (n, 4)
     assert np.array_equal(vals, np.column_stack([lut.pos, lut.vel, lut.acc, lut.volt]))
     assert abs(vals[0, 0] - lab_axis.move.start) < 1e-12 and math.isclose(vals[-1, 0], lab_axis.move.end, rel_tol=1e-12)
@@ -314,12 +314,12 @@ def test_lut_mode(lab_axis):
 
 
 def test_lut_times():
-    assert np.array_equal(codegen.lut_times(1.0, 0.25), [0, 0.25, 0.5, 0.75, 1.0])
-    t = codegen.lut_times(0.8, 0.25)
+    assert np.array_equal(codegen.lut.lut_times(1.0, 0.25), [0, 0.25, 0.5, 0.75, 1.0])
+    t = codegen.lut.lut_times(0.8, 0.25)
     assert np.allclose(t, [0, 0.25, 0.5, 0.75, 0.8]) and t[-1] == 0.8
-    t = codegen.lut_times(2.3, 1e-3)
+    t = codegen.lut.lut_times(2.3, 1e-3)
     assert len(t) == 2301 and t[-1] == 2.3 and t[1] == 1e-3
-    assert np.array_equal(codegen.lut_times(0.1, 1.0), [0.0, 0.1])
+    assert np.array_equal(codegen.lut.lut_times(0.1, 1.0), [0.0, 0.1])
 
 
 def test_strict_undefined(tmp_path):
@@ -464,7 +464,7 @@ def test_stiff_profile_header_builds_in_float(tmp_path):
 
 # -- the LUT's size, and the tables in flash on a Teensy 4.x -----------------------------------
 def test_gen_refuses_a_lut_over_the_flash_budget(tmp_path, capsys):
-    """A LUT above codegen.LUT_MAX_BYTES: one line on stderr, exit 2, nothing written."""
+    """A LUT above codegen.lut.LUT_MAX_BYTES: one line on stderr, exit 2, nothing written."""
     path = tmp_path / "tiny.toml"
     path.write_text(TINY)
     out = tmp_path / "out"
@@ -475,15 +475,15 @@ def test_gen_refuses_a_lut_over_the_flash_budget(tmp_path, capsys):
     assert not out.exists()
     # the period it suggests is the shortest that fits, to 3 digits
     suggested = float(re.search(r"--lut-period (\S+) or longer", err).group(1))
-    n_max = codegen.LUT_MAX_BYTES // codegen.LUT_SAMPLE_BYTES
+    n_max = codegen.lut.LUT_MAX_BYTES // codegen.lut.LUT_SAMPLE_BYTES
     assert n_max == 131072
-    assert codegen.check_lut_size(0.5, suggested) <= n_max
+    assert codegen.lut.check_lut_size(0.5, suggested) <= n_max
     with pytest.raises(codegen.EmtrajError, match="lookup table"):
-        codegen.check_lut_size(0.5, suggested * 0.995)
+        codegen.lut.check_lut_size(0.5, suggested * 0.995)
 
 
 def test_lut_size_limit_is_inclusive(tiny, monkeypatch):
-    monkeypatch.setattr(codegen, "LUT_MAX_BYTES", 11 * codegen.LUT_SAMPLE_BYTES)
+    monkeypatch.setattr(codegen.lut, "LUT_MAX_BYTES", 11 * codegen.lut.LUT_SAMPLE_BYTES)
     traj, note = codegen.plan_for_gen(tiny)
     text = codegen.render(tiny, traj, "lut", lut_period=0.05, note=note)["emtraj_trajectory.h"]
     assert "#define EMTRAJ_TRAJ_LUT_N_SAMPLES 11\n" in text  # 0, 0.05, ..., 0.5: exactly at the limit
@@ -496,11 +496,11 @@ def test_the_lab_excitation_fits_in_lut_mode(lab_axis):
     """The identification excitation (30.5 s, 1 ms) was the case that did not fit in RAM."""
     from emtraj.rig.excite import excitation
     exc = excitation(lab_axis)
-    n = codegen.check_lut_size(exc.duration, lab_axis.sections["controller"]["period"])
+    n = codegen.lut.check_lut_size(exc.duration, lab_axis.sections["controller"]["period"])
     assert n == math.floor(exc.duration / 1e-3) + 2 == 30535
     # 488,560 B in float: more than the 512 KiB of RAM1 minus the sketch's code (2 x 32 KiB of
     # ITCM) and variables (50 KB), so it must be in flash, and far below LUT_MAX_BYTES
-    assert n * 16 == 488_560 and n * codegen.LUT_SAMPLE_BYTES < codegen.LUT_MAX_BYTES / 4
+    assert n * 16 == 488_560 and n * codegen.lut.LUT_SAMPLE_BYTES < codegen.lut.LUT_MAX_BYTES / 4
 
 
 def _arm_sections(obj: Path) -> dict:
@@ -615,4 +615,4 @@ def test_a_coarse_lut_needs_eight_intervals(tmp_path, capsys):
     assert not out.exists()
     assert cli(["gen", str(path), "--out", str(out), "--mode", "lut", "--lut-period", "0.0375"]) == 0
     assert "#define EMTRAJ_TRAJ_LUT_N_SAMPLES 9\n" in (out / "emtraj_trajectory.h").read_text()
-    codegen.check_lut_period(0.3, 0.3, 1e-3 + 0.3)  # not coarser than the control period: accepted
+    codegen.lut.check_lut_period(0.3, 0.3, 1e-3 + 0.3)  # not coarser than the control period: accepted

@@ -6,7 +6,7 @@ natively (`make -C firmware lib`, the same -Wall -Wextra -Werror
 ctypes, and evaluated at >= 10,000 random times:
 
 * double: within 1e-9 relative (position to the move, the rest to their peaks);
-* float: within the derived first-order bound emtraj.codegen.float32_error_bound
+* float: within the derived first-order bound emtraj.codegen.bounds.float32_error_bound
   at every sample (docs/codegen.md), and the resulting relative bounds are
   reported (terminal summary);
 * lut mode: C equals the Python reference interpolation (double 1e-9, float
@@ -35,6 +35,7 @@ except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib
 
 from emtraj import codegen
+import emtraj.codegen.bounds  # noqa: F401 (codegen.bounds below)
 from emtraj.planners.axisfile import axis_from_dict
 from emtraj.errors import PlannerError
 from emtraj.planners import plan
@@ -126,7 +127,7 @@ def make(*targets, check=True, **variables):
 class Case:
     def __init__(self, name, axis, traj, note):
         self.name, self.axis, self.traj, self.note = name, axis, traj, note
-        self.scales = codegen.error_scales(traj)
+        self.scales = codegen.bounds.error_scales(traj)
         self.libs = {}
 
 
@@ -201,10 +202,10 @@ def _random_times(traj, n, rng, margin=0.05):
 
 def _python(traj, t):
     s = traj.sample(t)
-    ff = codegen.ff_coefficients(traj)
+    ff = codegen.lut.ff_coefficients(traj)
     volt = ff["ff_const"] + ff["ff_vel"] * s.vel + ff["ff_acc"] * s.acc
     held = ~((t >= 0.0) & (t <= traj.duration))
-    volt = np.where(held, codegen.hold_voltage(traj), volt)
+    volt = np.where(held, codegen.lut.hold_voltage(traj), volt)
     return s.pos, s.vel, s.acc, s.jerk, volt
 
 
@@ -257,7 +258,7 @@ def test_float_within_derived_bound(build_root, name):
     st, *cq = c.eval(t)
     assert np.all(st == 0)
     py = _python(case.traj, t)
-    bound = codegen.float32_error_bound(case.traj, t)
+    bound = codegen.bounds.float32_error_bound(case.traj, t)
     parts = []
     for q, cv, pv in zip(Q, cq, py):
         err = np.abs(cv - pv)
@@ -296,12 +297,12 @@ def _lut_params():
 def test_lut_equals_python_and_bounded(build_root, name):
     case = get_case(build_root, name, modes=("lut",))
     period = case.axis.sections["controller"]["period"]
-    lut = codegen.lut_samples(case.traj, period)
+    lut = codegen.lut.lut_samples(case.traj, period)
     rng = np.random.default_rng(99)
     # C double == Python reference interpolation
     t = _random_times(case.traj, N_RANDOM, rng)
     st, *cq = case.libs[("lut", "double")].eval(t)
-    ref = codegen.lut_eval(lut, t)
+    ref = codegen.lut.lut_eval(lut, t)
     for q, cv, pv in zip(Q, cq, ref):
         err = float(np.max(np.abs(cv - pv)) / case.scales[q])
         assert err <= DOUBLE_REL, f"{name} lut {q}: double C differs from the reference by {err:.3g}"
@@ -309,8 +310,8 @@ def test_lut_equals_python_and_bounded(build_root, name):
     tf32 = _float_times(case.traj, N_RANDOM, rng)
     st, *cq = case.libs[("lut", "float")].eval(tf32)
     assert np.all(st == 0)
-    ref = codegen.lut_eval(lut, tf32)
-    fb = codegen.float32_lut_bound(lut, tf32)
+    ref = codegen.lut.lut_eval(lut, tf32)
+    fb = codegen.bounds.float32_lut_bound(lut, tf32)
     for q, cv, pv in zip(Q, cq, ref):
         err = np.abs(cv - pv)
         bad = np.flatnonzero(err > fb[q])
@@ -321,8 +322,8 @@ def test_lut_equals_python_and_bounded(build_root, name):
     tt = (lut.t[:-1, None] + np.diff(lut.t)[:, None] * th[None, :]).ravel()
     tt = np.concatenate([tt, lut.t])
     exact = _python(case.traj, tt)
-    interp = codegen.lut_eval(lut, tt)
-    bound = codegen.lut_error_bound(case.traj, lut)
+    interp = codegen.lut.lut_eval(lut, tt)
+    bound = codegen.lut.lut_error_bound(case.traj, lut)
     idx = np.clip(np.searchsorted(lut.t, tt, side="right") - 1, 0, lut.n - 2)
     parts = []
     for q, e, i in zip(("pos", "vel", "acc", "volt"), (0, 1, 2, 4), (0, 1, 2, 4)):

@@ -222,7 +222,7 @@ def test_gen_lut_feed_forward_per_move():
     from emtraj import codegen
     from emtraj.codegen.symbolic import ff_coefficients, hold_voltage
     axis, traj = planned_cycle(HOIST)
-    lut = codegen.lut_samples(traj, 1e-3)
+    lut = codegen.lut.lut_samples(traj, 1e-3)
     m = axis.motor
     lift, unload, lower = traj.segments[0], traj.segments[1], traj.segments[2]
     i_dwell = int((unload.t0 + 0.5 * unload.duration) / 1e-3)

@@ -25,27 +25,26 @@ root of the source tree this module sits in (an editable install: host/ is
 the package dir and templates/ is its sibling); the package data
 emtraj/templates of an installed wheel (pyproject maps templates/ there).
 
-This module also holds the numerical side of the generated code: the
-lookup-table sampling and its Python reference interpolation (the same
-sympy expressions as the C), the a-priori bound of the interpolation error,
-and the derived float32 error bound of the coefficient evaluator (docs/codegen.md).
+The numerical side of the generated code sits beside this module: `codegen.lut` (the
+lookup-table sampling, its Python reference interpolation with the same sympy expressions as
+the C, the a-priori bound of the interpolation error), `codegen.bounds` (the derived float32
+error bounds of the evaluators, docs/codegen.md) and `codegen.symbolic` (the formulas printed
+into C).
 """
 from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 
 from .. import __version__
 from ..axis.config import SCHEMA, Axis
 from ..errors import EmtrajError
 from ..fileio import atomic_write_files
-from ..motion.arcs import ARC_KIND_OTHER, ARC_KINDS, ArcKind, basis_v
+from ..motion.arcs import ARC_KIND_OTHER, ARC_KINDS, ArcKind
 from ..motion.trajectory import Trajectory
 from ..planners import plan_with_fallback
+from .lut import check_lut_period, check_lut_size, ff_coefficients, hold_voltage, lut_samples
 
 # Version of the layout of the generated tables (emtraj_traj_t); must equal
 # EMTRAJ_SCHEMA_VERSION in firmware/core/emtraj_traj.h.
@@ -161,280 +160,6 @@ def plan_for_gen(axis: Axis, regenerative: bool | None = None, profile: str = "o
     return plan_with_fallback(axis, regenerative, profile, fallback)
 
 
-# -- lookup table -----------------------------------------------------------------------------
-@dataclass
-class Lut:
-    period: float  # s
-    t: np.ndarray  # sample times: i period, and tf last
-    pos: np.ndarray
-    vel: np.ndarray
-    acc: np.ndarray
-    volt: np.ndarray
-    duration: float
-    start: float
-    end: float
-    hold_volt: float
-
-    @property
-    def last_width(self) -> float:
-        return float(self.t[-1] - self.t[-2])
-
-    @property
-    def n(self) -> int:
-        return len(self.t)
-
-
-def ff_coefficients(traj: Trajectory) -> dict:
-    from .symbolic import ff_coefficients as ffc
-    return ffc(traj.motor, traj.move.direction)
-
-
-def hold_voltage(traj: Trajectory) -> float:
-    from .symbolic import hold_voltage as hv
-    return hv(traj.motor)
-
-
-def lut_times(duration: float, period: float) -> np.ndarray:
-    """i period for i = 0 .. floor(tf/period), then tf (replacing a last point within 1e-9 period)."""
-    if not (period > 0.0 and math.isfinite(period)):
-        raise EmtrajError(f"the LUT period must be a positive number of seconds, not {period}")
-    n_full = int(math.floor(duration / period * (1.0 + 1e-12)))
-    if n_full + 2 > 10_000_000:
-        raise EmtrajError(f"a LUT period of {period:g} s gives more than 1e7 samples over {duration:g} s")
-    t = np.arange(n_full + 1) * period
-    if duration - t[-1] > 1e-9 * period:
-        t = np.append(t, duration)
-    else:
-        t[-1] = duration
-    if len(t) < 2:
-        t = np.array([0.0, duration])
-    return t
-
-
-# The largest lookup table that `emtraj gen --mode lut` writes, in bytes, counted at
-# LUT_SAMPLE_BYTES per sample: four doubles, the larger of the two builds of the same header
-# (float takes half).  A Teensy 4.1 has 7936 KiB (8,126,464 B) of program flash, where
-# EMTRAJ_TABLE_ATTR (firmware/core/emtraj_traj.h) puts the table; the firmware itself takes
-# about 70 KB, and 4 MiB leaves more than 3.5 MiB to it.  That is 131,072 samples: 131 s at the
-# 1 ms control period (the lab axis' 30.5 s excitation takes 977 KB).
-LUT_SAMPLE_BYTES = 32  # B per sample: pos, vel, acc, volt in double
-LUT_MAX_BYTES = 4 * 1024 * 1024  # B
-
-
-def check_lut_size(duration: float, period: float) -> int:
-    """The number of samples of the LUT, or EmtrajError when its table exceeds LUT_MAX_BYTES."""
-    n = len(lut_times(duration, period))
-    if n * LUT_SAMPLE_BYTES <= LUT_MAX_BYTES:
-        return n
-    n_max = LUT_MAX_BYTES // LUT_SAMPLE_BYTES
-    shortest = duration / (n_max - 2)  # s: floor(tf / period) + 2 <= n_max samples
-    digits = 10 ** (math.floor(math.log10(shortest)) - 2)
-    shortest = math.ceil(shortest / digits * (1.0 + 1e-12)) * digits  # 3 digits, rounded up
-    raise EmtrajError(
-        f"the lookup table of this {duration:g} s move at a period of {period:g} s has {n:,} samples, "
-        f"{n * LUT_SAMPLE_BYTES:,} B at {LUT_SAMPLE_BYTES} B each, more than the {LUT_MAX_BYTES:,} B "
-        f"({n_max:,} samples) that a LUT may take in a Teensy 4.1's flash: use --mode coeffs, or "
-        f"--lut-period {shortest:.3g} or longer")
-
-
-def lut_samples(traj: Trajectory, period: float) -> Lut:
-    t = lut_times(traj.duration, period)
-    smp = traj.sample(t)
-    ff = ff_coefficients(traj)
-    volt = ff["ff_const"] + ff["ff_vel"] * smp.vel + smp.acc * ff["ff_acc"]
-    per_move = getattr(traj, "feed_forward_voltage", None)  # a cycle (emtraj.rig.cycle): per move
-    if per_move is not None:
-        volt = per_move(t, smp.vel, smp.acc)
-    return Lut(period, t, smp.pos, smp.vel, smp.acc, volt, traj.duration, traj.move.start,
-               traj.move.end, hold_voltage(traj))
-
-
-def lut_eval(lut: Lut, t):
-    """Python reference of the C lut evaluator: (pos, vel, acc, jerk, volt) at t (vectorised)."""
-    from .symbolic import lut_functions
-    herm, lerp = lut_functions()
-    t = np.atleast_1d(np.asarray(t, dtype=float))
-    last = lut.n - 2
-    u = t * (1.0 / lut.period)
-    i = np.where(u >= last, last, np.where(u > 0, np.floor(np.where(np.isfinite(u), u, 0.0)), 0)).astype(int)
-    i = np.clip(i, 0, last)
-    w = np.where(i == last, lut.last_width, lut.period)
-    th = (t - i * lut.period) / w
-    p0, p1, v0, v1 = lut.pos[i], lut.pos[i + 1], lut.vel[i], lut.vel[i + 1]
-    a0, a1, f0, f1 = lut.acc[i], lut.acc[i + 1], lut.volt[i], lut.volt[i + 1]
-    with np.errstate(invalid="ignore", over="ignore"):  # t = +-inf: replaced below
-        out = [herm(p0, p1 - p0, w * v0, w * v1, th), herm(v0, v1 - v0, w * a0, w * a1, th),
-               lerp(a0, a1 - a0, th), (a1 - a0) / w, lerp(f0, f1 - f0, th)]
-    out = [np.asarray(o, dtype=float) * np.ones_like(t) for o in out]
-    before, after = ~(t >= 0.0), t > lut.duration  # NaN holds the start, like the C
-    for o, b_val, a_val in zip(out, (lut.start, 0.0, 0.0, 0.0, lut.hold_volt),
-                               (lut.end, 0.0, 0.0, 0.0, lut.hold_volt)):
-        o[before] = b_val
-        o[after] = a_val
-    return tuple(out)
-
-
-# Peano-kernel constants of the interpolants on a unit interval (docs/codegen.md):
-# cubic Hermite: error <= w^4/384 max|f''''| + sum over jumps of c_n w^n |jump of f^(n)|;
-# linear: error <= w^2/8 max|f''| + |jump of f| + w/4 |jump of f'|.
-HERMITE_C4 = 1.0 / 384.0
-HERMITE_CJ = {1: 4.0 / 27.0, 2: 0.016152, 3: 1.0 / 192.0}
-LINEAR_C2 = 1.0 / 8.0
-LINEAR_CJ = {0: 1.0, 1: 0.25}
-
-
-def _arc_max(arc, which: str) -> float:
-    h = 0.5 * arc.duration
-    idx = {"vel": 1, "acc": 2, "jerk": 3}[which]
-    return max(abs(arc.state(s)[idx]) for s in [-h, h] + arc.interior_extrema())
-
-
-def lut_error_bound(traj: Trajectory, lut: Lut) -> dict:
-    """A-priori bound of the interpolation error on each LUT interval: {q: array over intervals}.
-
-    q in pos, vel, acc, volt.  The smooth part uses the largest k^2|a| and
-    k^2|j| (and |j|) over the arcs that overlap the interval; every arc
-    boundary b in (t_i, t_i+1] adds its derivative jumps (the samples take the
-    right-hand values, so a jump at the right node counts, one at the left
-    node does not).
-    """
-    t = lut.t
-    n_int = len(t) - 1
-    w = np.diff(t)
-    k2a = np.zeros(n_int)
-    k2j = np.zeros(n_int)
-    jmax = np.zeros(n_int)
-    for arc in traj.arcs:
-        lo = max(0, int(np.searchsorted(t, arc.t0, side="right")) - 1)
-        hi = min(n_int, int(np.searchsorted(t, arc.t1, side="left")))
-        k2 = arc.k * arc.k
-        sl = slice(lo, max(hi, lo + 1))
-        ma, mj = _arc_max(arc, "acc"), _arc_max(arc, "jerk")
-        k2a[sl] = np.maximum(k2a[sl], k2 * ma)
-        k2j[sl] = np.maximum(k2j[sl], k2 * mj)
-        jmax[sl] = np.maximum(jmax[sl], mj)
-    b = {"pos": HERMITE_C4 * w**4 * k2a, "vel": HERMITE_C4 * w**4 * k2j,
-         "acc": LINEAR_C2 * w**2 * k2a}
-    lin_v = LINEAR_C2 * w**2 * jmax
-    lin_a = b["acc"].copy()
-    for left, right in zip(traj.arcs[:-1], traj.arcs[1:]):
-        tb = right.t0
-        i = int(np.searchsorted(t, tb, side="left")) - 1  # t_i < tb <= t_i+1
-        if not 0 <= i < n_int:
-            continue
-        _, vl, al, jl = left.end_state()
-        _, vr, ar, jr = right.start_state()
-        dv, da, dj = abs(vr - vl), abs(ar - al), abs(jr - jl)
-        dk2a = abs(right.k**2 * ar - left.k**2 * al)
-        wi = w[i]
-        b["pos"][i] += HERMITE_CJ[1] * wi * dv + HERMITE_CJ[2] * wi**2 * da + HERMITE_CJ[3] * wi**3 * dj
-        b["vel"][i] += HERMITE_CJ[1] * wi * da + HERMITE_CJ[2] * wi**2 * dj + HERMITE_CJ[3] * wi**3 * dk2a
-        b["acc"][i] += LINEAR_CJ[0] * da + LINEAR_CJ[1] * wi * dj
-        lin_a[i] += LINEAR_CJ[0] * da + LINEAR_CJ[1] * wi * dj
-        lin_v[i] += LINEAR_CJ[0] * dv + LINEAR_CJ[1] * wi * da
-    ff = ff_coefficients(traj)
-    b["volt"] = abs(ff["ff_vel"]) * lin_v + abs(ff["ff_acc"]) * lin_a
-    return b
-
-
-# -- float32 error bound of the coefficient evaluator ---------------------------------------
-U32 = 2.0 ** -24  # unit roundoff of float32
-LIBM_ULP_U = 4.0  # sinhf/coshf within 2 ulp = 4 u (relative)
-
-
-def float32_error_bound(traj: Trajectory, t) -> dict:
-    """Derived first-order bound of |C float - exact| at float32 times t in [0, tf].
-
-    Returns {pos, vel, acc, jerk, volt: arrays}.  The model (docs/codegen.md):
-    every stored coefficient and every operation rounds with relative error
-    <= u = 2^-24, sinhf/coshf are within 4u, the sh3 series (Horner, positive
-    terms, 8 steps) within 17u, the direct sh3 within 4u kappa + 4u where
-    kappa = sinh|x|/(sinh|x| - |x|) is its cancellation factor (<= 6.7 for
-    |x| >= 1); x = k s carries 2u, which moves each basis function by at
-    most 2u|x| relative.  The local time s = t - tmid carries
-    u(|tmid| + |s|), which moves each output by that times its derivative.
-    A sum of n terms adds (n - 1) u times the sum of their magnitudes.
-    Times within a few ulp of an arc boundary are excluded by the caller
-    (the float arc selection may pick the neighbour there).
-    """
-    u, L = U32, LIBM_ULP_U
-    t = np.atleast_1d(np.asarray(t, dtype=float))
-    starts = np.array([a.t0 for a in traj.arcs])
-    idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(traj.arcs) - 1)
-    out = {q: np.zeros_like(t) for q in ("pos", "vel", "acc", "jerk", "volt")}
-    ff = ff_coefficients(traj)
-    for i, arc in enumerate(traj.arcs):
-        m = idx == i
-        if not m.any():
-            continue
-        s = t[m] - arc.t_mid
-        pos, vel, acc, jerk = arc.state_v(s)
-        x = arc.k * s
-        ax = np.abs(x)
-        nz = x != 0.0
-        CH, S1, C2, S3 = basis_v(arc.k, s)
-        e_shc = np.where(nz, L + 1 + 2 * ax, 0.0)
-        e_chc = np.where(nz, 2 * (L + 1) + 1 + 2 * ax, 0.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            kappa = np.where(ax >= 1.0, np.sinh(ax) / (np.sinh(ax) - ax), 0.0)
-        e_sh3 = np.where(ax < 1.0, 17 + 2 * ax, L * kappa + 4 + 2 * ax)
-        e_ch = np.where(nz, L + 2 * ax, 0.0)
-        ds = u * (abs(arc.t_mid) + np.abs(s))
-        b_pos = u * (4 * abs(arc.p) + 5 * np.abs(arc.v * s) + (7 + e_chc) * np.abs(arc.a * C2)
-                     + (8 + e_sh3) * np.abs(arc.j * S3)) + np.abs(vel) * ds
-        b_vel = u * (3 * abs(arc.v) + (5 + e_shc) * np.abs(arc.a * S1) + (6 + e_chc) * np.abs(arc.j * C2)) \
-            + np.abs(acc) * ds
-        b_acc = u * ((3 + e_ch) * np.abs(arc.a * CH) + (4 + e_shc) * np.abs(arc.j * S1)) + np.abs(jerk) * ds
-        b_jerk = u * ((3 + e_ch) * np.abs(arc.j * CH) + (8 + e_shc) * np.abs(arc.a * arc.k**2 * S1)) \
-            + np.abs(arc.k**2 * acc) * ds
-        tv, ta = np.abs(ff["ff_vel"] * vel), np.abs(ff["ff_acc"] * acc)
-        b_volt = abs(ff["ff_vel"]) * b_vel + abs(ff["ff_acc"]) * b_acc \
-            + u * (3 * abs(ff["ff_const"]) + 4 * tv + 4 * ta)
-        for q, val in (("pos", b_pos), ("vel", b_vel), ("acc", b_acc), ("jerk", b_jerk), ("volt", b_volt)):
-            out[q][m] = val
-    return out
-
-
-def float32_lut_bound(lut: Lut, t) -> dict:
-    """Derived bound of |C float lut - Python double lut| at float32 times t in [0, tf] (docs)."""
-    u = U32
-    t = np.atleast_1d(np.asarray(t, dtype=float))
-    last = lut.n - 2
-    i = np.clip(np.floor(t / lut.period).astype(int), 0, last)
-    w = np.where(i == last, lut.last_width, lut.period)
-    p0, p1, v0, v1 = lut.pos[i], lut.pos[i + 1], lut.vel[i], lut.vel[i + 1]
-    a0, a1, f0, f1 = lut.acc[i], lut.acc[i + 1], lut.volt[i], lut.volt[i + 1]
-    pos, vel, acc, jerk, volt = lut_eval(lut, t)
-    dt = 2 * np.abs(t) + 3 * w  # the time error of th, times w
-    # Within a few ulp of a node the float index may pick the neighbouring interval:
-    # pos, vel, acc and volt are continuous there, the jerk (an interval's slope) is not.
-    slope = np.diff(lut.acc) / np.diff(lut.t)
-    delta = 8 * u * (np.abs(t) + lut.period)
-    i_lo = np.clip(np.floor((t - delta) / lut.period).astype(int), 0, last)
-    i_hi = np.clip(np.floor((t + delta) / lut.period).astype(int), 0, last)
-    jerk_switch = np.abs(slope[i_hi] - slope[i_lo])
-    return {
-        "pos": u * (9 * (np.abs(p0) + np.abs(p1)) + 31 * np.abs(p1 - p0) + 27 * w * (np.abs(v0) + np.abs(v1))
-                    + np.abs(vel) * dt),
-        "vel": u * (9 * (np.abs(v0) + np.abs(v1)) + 31 * np.abs(v1 - v0) + 27 * w * (np.abs(a0) + np.abs(a1))
-                    + np.abs(acc) * dt),
-        "acc": u * (3 * np.abs(a0) + np.abs(a1) + 3 * np.abs(a1 - a0) + np.abs(jerk) * dt),
-        "jerk": u * ((np.abs(a0) + np.abs(a1)) / w + 3 * np.abs(a1 - a0) / w) + jerk_switch,
-        "volt": u * (3 * np.abs(f0) + np.abs(f1) + 3 * np.abs(f1 - f0) + np.abs((f1 - f0) / w) * dt),
-    }
-
-
-def error_scales(traj: Trajectory) -> dict:
-    """What the errors are relative to: the move for pos, the peaks for the rest."""
-    pk = traj.peaks()
-    d = abs(traj.move.distance) or max(abs(traj.move.start), abs(traj.move.end), 1.0)
-    ff = ff_coefficients(traj)
-    s = traj.sample(np.linspace(0.0, traj.duration, 2001))
-    vmax = float(np.max(np.abs(ff["ff_const"] + ff["ff_vel"] * s.vel + ff["ff_acc"] * s.acc)))
-    return {"pos": d, "vel": pk["velocity"] or 1.0, "acc": pk["acceleration"] or 1.0,
-            "jerk": pk["jerk"] or 1.0, "volt": vmax or 1.0}
-
-
 # -- rendering -------------------------------------------------------------------------
 def _params(axis: Axis) -> list[dict]:
     sections = []
@@ -539,20 +264,6 @@ def gen_flags(axis: Axis, traj: Trajectory, mode: str, lut_period: float | None 
     if allow_saturation:
         flags.append("--allow-saturation")
     return flags
-
-
-# A lookup table coarser than the control period must still cut the move into this many intervals
-# (a 0.3 s move at a 5 s period would otherwise be a 2-sample table: a straight line).
-MIN_LUT_INTERVALS = 8
-
-
-def check_lut_period(duration: float, period: float, control_period: float) -> None:
-    """EmtrajError when a LUT period longer than the control period leaves fewer than
-    MIN_LUT_INTERVALS intervals over the move."""
-    if period > control_period and duration / period < MIN_LUT_INTERVALS:
-        raise EmtrajError(f"a LUT period of {period:g} s gives {len(lut_times(duration, period))} samples over "
-                          f"this {duration:g} s move: use --lut-period {duration / MIN_LUT_INTERVALS:.3g} or "
-                          f"shorter (at least {MIN_LUT_INTERVALS} intervals), or --mode coeffs")
 
 
 def render(axis: Axis, traj: Trajectory, mode: str = "coeffs", lut_period: float | None = None,
