@@ -38,7 +38,7 @@ def register(sub):
 def _planned(axis, regen, profile, engine):
     """The trajectory and the engine's own time (the C call, or the Python planner's call)."""
     traj = plan(axis, regen, profile, engine)
-    return traj, traj.info["solve_time_s"]
+    return traj, traj.meta.solve_time_s
 
 
 def run(args) -> int:
@@ -58,7 +58,7 @@ def run(args) -> int:
             raise EmtrajError(f"cannot write {args.csv}: {exc.strerror or exc}") from None
         print(f"wrote {args.csv} ({rows} rows, every {dt:g} s)", file=sys.stderr if args.json else sys.stdout)
     rep = trajectory_report(traj, solve_time)
-    rep["engine"] = traj.info["engine"]
+    rep["engine"] = traj.meta.engine
     rep["drive"] = drive.report(axis, traj)
     if traj.planner == "trapezoid":
         rep["breaks"] = trapezoid_breaches(traj)

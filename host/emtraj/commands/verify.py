@@ -57,8 +57,8 @@ def _planner(axis, regenerative: bool, engine: str | None = None) -> dict:
         traj = plan(axis, regenerative=regenerative, engine=engine)
     except EmtrajError as exc:
         return {"energy_J": None, "solve_time_s": None, "engine": engine, "error": str(exc)}
-    return {"energy_J": float(traj.energy(regenerative)), "solve_time_s": traj.info["solve_time_s"],
-            "engine": traj.info["engine"], "case": traj.case, "structure": traj.structure,
+    return {"energy_J": float(traj.energy(regenerative)), "solve_time_s": traj.meta.solve_time_s,
+            "engine": traj.meta.engine, "case": traj.case, "structure": traj.structure,
             "peak": _floats(traj.peaks()), "error": None}
 
 

@@ -20,9 +20,7 @@ from ..fileio import atomic_write_text
 from ..motion.trajectory import Trajectory
 from . import plan
 from .baselines import trapezoid_breaches
-
-# Two energies closer than this (relative) are equal: the regenerative bound is reached.
-BOUND_REACHED_REL = 1e-9
+from .fallback import BOUND_REACHED_REL
 
 
 def format_energy(x: float) -> str:
@@ -107,7 +105,7 @@ def optimality(traj: Trajectory, regen_opt: Trajectory) -> dict:
     e = traj.energy(False)
     gap = e - bound
     reached = gap <= BOUND_REACHED_REL * max(abs(e), abs(bound))
-    fallback = bool(traj.info.get("fallback"))
+    fallback = traj.meta.is_fallback
     return {"lower_bound_J": bound, "gap_bound_percent": 100.0 * gap / bound if bound else None,
             "reaches_bound": bool(reached), "fallback": fallback, "optimal": bool(reached or not fallback)}
 
