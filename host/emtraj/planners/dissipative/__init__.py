@@ -13,7 +13,7 @@ import math
 
 from ...axis.limits import Limits, Move
 from ...axis.model import Motor
-from ...motion.arcs import arc_from_start
+from ...motion.arcs import BRAKING_KINDS, ArcKind, arc_from_start
 from ...motion.profile import check_rate, finish, hold_trajectory, require_feasible, to_world
 from ...motion.tmin import accel_phase_time
 from ...motion.trajectory import PlanMeta, Trajectory, poly_positive_energy, switch_times
@@ -76,7 +76,7 @@ def _braking_cost(solver: DissipSolver, arcs) -> float:
     by kind: with F = 0 the coast is polynomial too)."""
     tail = []
     for arc in reversed(arcs):
-        if arc.kind not in ("jerk_down", "decel", "jerk_up"):
+        if arc.kind not in (ArcKind.JERK_DOWN, ArcKind.DECEL, ArcKind.JERK_UP):
             break
         tail.append(arc)
     return sum(poly_positive_energy(solver.motor, a.v, a.a, a.j, 0.5 * a.duration) for a in tail)
@@ -86,7 +86,7 @@ def _coast_start(arcs) -> float:
     """Where the coast begins (the end of the last optimal arc before it), or where braking does."""
     t = 0.0
     for arc in arcs:
-        if arc.kind in ("coast", "jerk_down", "decel", "short"):
+        if arc.kind in BRAKING_KINDS:
             return arc.t0
         t = arc.t1
     return t
@@ -266,9 +266,9 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
 
 def _case(arcs, vlim=math.inf) -> str:
     kinds = [a.kind for a in arcs]
-    parts = ["coast" if "coast" in kinds else "no coast"]
-    if any(a.kind == "cruise" and abs(a.v) >= a_lim for a in arcs for a_lim in [vlim * (1 - 1e-9)]):
+    parts = ["coast" if ArcKind.COAST in kinds else "no coast"]
+    if any(a.kind == ArcKind.CRUISE and abs(a.v) >= a_lim for a in arcs for a_lim in [vlim * (1 - 1e-9)]):
         parts.append("velocity")
-    if "short" in kinds:
+    if ArcKind.SHORT in kinds:
         parts.append("zero-voltage braking, second arc")
     return "dissipative: " + ", ".join(parts)

@@ -8,7 +8,7 @@ import math
 
 from scipy.optimize import brentq
 
-from ...motion.arcs import arc_from_start, decay_state, real_quadratic_roots
+from ...motion.arcs import ArcKind, arc_from_start, decay_state, real_quadratic_roots
 from ...motion.profile import chain_arcs, chain_end
 from .members import free_length_member, isolated_member
 from .pieces import NUMERIC_ERRORS, DissipSolver, Infeasible, down_to_zero_torque
@@ -31,8 +31,8 @@ def _rise(s: DissipSolver, sigma, arcs):
         raise Infeasible("negative coast")
     a_c = -s.C / s.I  # the coast's acceleration at rest
     if a_c >= s.alim:
-        rise = ([("jerk_up", s.t1, jl, None), ("accel", sigma, 0.0, None)] if math.isfinite(jl)
-                else [("accel", sigma, 0.0, s.alim)])
+        rise = ([(ArcKind.JERK_UP, s.t1, jl, None), (ArcKind.ACCEL, sigma, 0.0, None)] if math.isfinite(jl)
+                else [(ArcKind.ACCEL, sigma, 0.0, s.alim)])
         p, v, a = chain_end(rise)
         if arcs is not None:
             arcs += chain_arcs(rise)
@@ -42,9 +42,9 @@ def _rise(s: DissipSolver, sigma, arcs):
         roots = [r for r in real_quadratic_roots(0.5 * s.F * jl, s.I * jl, s.C) if r > 0.0]
         if not roots:
             raise Infeasible("the rise never reaches zero torque")
-        rise = [("jerk_up", min(roots), jl, None)]
+        rise = [(ArcKind.JERK_UP, min(roots), jl, None)]
     else:
-        rise = [("accel", 0.0, 0.0, a_c)]
+        rise = [(ArcKind.ACCEL, 0.0, 0.0, a_c)]
     p, v, a = chain_end(rise)
     if arcs is not None:
         arcs += chain_arcs(rise)
@@ -57,10 +57,10 @@ def _fall_and_level(s: DissipSolver, t, p, v, a, sigma, arcs):
     (a step without a jerk limit) down to a = 0.  Returns (pieces, t, p, v) at the end."""
     jl = s.jlim
     if arcs is not None and sigma > 0.0:
-        arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
+        arcs.append(arc_from_start(ArcKind.COAST, t, sigma, s.mu, p, v, a, -s.mu * a))
     p, v, a, _ = decay_state(s.mu, p, v, a, sigma)
     t += sigma
-    down = [("jerk_down", a / jl, -jl, None)] if math.isfinite(jl) else [("cruise", 0.0, 0.0, 0.0)]
+    down = [(ArcKind.JERK_DOWN, a / jl, -jl, None)] if math.isfinite(jl) else [(ArcKind.CRUISE, 0.0, 0.0, 0.0)]
     if arcs is not None:
         arcs += chain_arcs(down, t, p, v, a)
     p, v, _ = chain_end(down, p, v, a)
@@ -73,7 +73,7 @@ def _cruise_then_brake(s: DissipSolver, t, p, v, T_b, arcs):
     tc = s.tf - T_b - t
     if tc < 0.0:
         raise Infeasible("no room for the cruise")
-    cruise = [("cruise", tc, 0.0, 0.0)]
+    cruise = [(ArcKind.CRUISE, tc, 0.0, 0.0)]
     if arcs is not None:
         arcs += chain_arcs(cruise, t, p, v)
     p, v, a = chain_end(cruise, p, v)
@@ -217,7 +217,7 @@ def rise_short_member(solver: DissipSolver, guesses, mode="cruise"):
         if tc < 0.0 or sigma2 < 0.0:
             raise Infeasible("negative cruise or ride")
         durs, t, p, v = _rise(s, sigma, arcs)
-        segs = [("cruise", tc, 0.0, 0.0)]
+        segs = [(ArcKind.CRUISE, tc, 0.0, 0.0)]
         if arcs is not None:
             arcs += chain_arcs(segs, t, p, v)
         p, v, a = chain_end(segs, p, v)

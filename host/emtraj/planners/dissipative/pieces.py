@@ -9,7 +9,8 @@ import math
 
 from ...axis.limits import Limits, Move
 from ...axis.model import Motor
-from ...motion.arcs import Arc, arc_from_start, decay_state, log_positive_quadratic_roots, real_quadratic_roots
+from ...motion.arcs import (BRAKING_KINDS, ZERO_POWER_KINDS, Arc, ArcKind, arc_from_start, decay_state,
+                            log_positive_quadratic_roots, real_quadratic_roots)
 from ...motion.profile import chain_arcs, chain_end
 from ...motion.trajectory import Trajectory, poly_positive_energy
 from ..regenerative import RegenSolver
@@ -23,7 +24,7 @@ NUMERIC_ERRORS = (ArithmeticError, ValueError)
 
 def _state_after(k, p, v, a, j, s):
     """State s after a start state on an arc of rate k (probe arc centred at the start)."""
-    return Arc("", 0.0, 0.0, k, p, v, a, j).state(s)
+    return Arc(ArcKind.OPTIMAL, 0.0, 0.0, k, p, v, a, j).state(s)
 
 
 class DissipSolver:
@@ -81,7 +82,7 @@ class DissipSolver:
         (Eqs. 37-40), and the arc's jerk there (from the last Newton step), or None.
 
         `arc` is an optimal arc held by its state (p, v, a, j[, E]) at its local time 0 (a
-        probe: Arc("optimal", 0, 0, lambda, *centre)), and it starts at s0 (s0 = 0: the start
+        probe: Arc(ArcKind.OPTIMAL, 0, 0, lambda, *centre)), and it starts at s0 (s0 = 0: the start
         state itself; s0 < 0: centred where a = 0, which stays well conditioned on stiff arcs,
         lambda T >> 1; a and j held times e^{E}, `arcs.basis`).  With z = exp(lambda s),
         a = P z + M / z, P = (a_c + j_c/lambda)/2, M = (a_c - j_c/lambda)/2, and
@@ -153,7 +154,7 @@ class DissipSolver:
         t_m + sigma.  When the arc's jerk at the switch is beyond -jlim it is left where the
         jerk reaches -jlim instead, for a -jlim ramp to zero torque (`jerk_limited_exit`),
         and t_m is the ramp's end.  Returns (t, p, v, a, durations)."""
-        probe = Arc("optimal", 0.0, 0.0, self.lam, *centre)
+        probe = Arc(ArcKind.OPTIMAL, 0.0, 0.0, self.lam, *centre)
         switch = self.switch_time(probe, s0, s_max)
         if switch is None:
             raise Infeasible("torque never reaches zero")
@@ -171,18 +172,18 @@ class DissipSolver:
         if s_end < 0.0:
             raise Infeasible("arc shorter than zero")
         if arcs is not None and s_end > 0.0:
-            arcs += probe.span("optimal", t, s0, s_end)
+            arcs += probe.span(ArcKind.OPTIMAL, t, s0, s_end)
         t += s_end
         p, v, a, _ = probe.state(s0 + s_end)
         if ramp > 0.0:
-            segs = [("jerk_down", ramp, -self.jlim, None)]
+            segs = [(ArcKind.JERK_DOWN, ramp, -self.jlim, None)]
             if arcs is not None:
                 arcs += chain_arcs(segs, t, p, v, a)
             p, v, a = chain_end(segs, p, v, a)
             t += ramp
         if sigma > 0.0:
             if arcs is not None:
-                arcs.append(arc_from_start("coast", t, sigma, self.mu, p, v, a, -self.mu * a))
+                arcs.append(arc_from_start(ArcKind.COAST, t, sigma, self.mu, p, v, a, -self.mu * a))
             p, v, a, _ = decay_state(self.mu, p, v, a, sigma)
             t += sigma
         return t, p, v, a, [s_end]
@@ -257,7 +258,7 @@ class DissipSolver:
         tb = (a - a_e) / self.jlim
         if tb < 0.0:
             raise Infeasible("negative braking ramp")
-        segs = segs + [("jerk_down", tb, -self.jlim, None)]
+        segs = segs + [(ArcKind.JERK_DOWN, tb, -self.jlim, None)]
         p, v, _ = chain_end(segs)
         t0 = sum(d for _, d, _, _ in segs)
         if arcs is not None:
@@ -287,12 +288,12 @@ class DissipSolver:
         pe = p + vl * h + jm * self.regen.fn.S3(h, E)
         if arcs is not None:
             arcs += chain_arcs(segs)
-            arcs += Arc("optimal", 0.0, 0.0, lam, pe, vl, 0.0, jm, E).span("optimal", t0, -h, h)
+            arcs += Arc(ArcKind.OPTIMAL, 0.0, 0.0, lam, pe, vl, 0.0, jm, E).span(ArcKind.OPTIMAL, t0, -h, h)
         if tc < 0.0:
             raise Infeasible("negative cruise")
         t = t0 + h
         if arcs is not None and tc > 0.0:
-            arcs.append(Arc("cruise", t, tc, 0.0, pe + 0.5 * vl * tc, vl, 0.0, 0.0))
+            arcs.append(Arc(ArcKind.CRUISE, t, tc, 0.0, pe + 0.5 * vl * tc, vl, 0.0, 0.0))
         t += tc
         centre = (pe + vl * tc, vl, 0.0, jm, E)  # the second arc's, where it leaves vlim
         if math.isinf(self.jlim) or self.torque(vl, 0.0) == 0.0:
@@ -306,7 +307,7 @@ class DissipSolver:
                 raise Infeasible("the coast would start before the cruise ends")
             p2, a2 = centre[0], -(self.F * vl + self.C) / self.I
             if arcs is not None and sigma > 0.0:
-                arcs.append(arc_from_start("coast", t, sigma, self.mu, p2, vl, a2, -self.mu * a2))
+                arcs.append(arc_from_start(ArcKind.COAST, t, sigma, self.mu, p2, vl, a2, -self.mu * a2))
             p2, v2, a2, _ = decay_state(self.mu, p2, vl, a2, sigma)
             return t + sigma, p2, v2, a2, self.costate(centre), [d for _, d, _, _ in segs] + [h, tc, sigma]
         t, p2, v2, a2, durs = self.arc_to_switch(arcs, t, centre, 0.0, length, tf - t)
@@ -316,14 +317,14 @@ class DissipSolver:
     def braking_segments(self, a_so, T_b):
         jl, al = self.jlim, self.alim
         if math.isinf(jl):
-            return [("decel", T_b, 0.0, -al)]
+            return [(ArcKind.DECEL, T_b, 0.0, -al)]
         tb1 = 0.5 * (T_b + a_so / jl)
         tb3 = T_b - tb1
         tb2 = 0.0
         if a_so - jl * tb1 < -al:
             tb1, tb3 = (al + a_so) / jl, self.t1
             tb2 = T_b - tb1 - tb3
-        return [("jerk_down", tb1, -jl, None), ("decel", tb2, 0.0, None), ("jerk_up", tb3, jl, None)]
+        return [(ArcKind.JERK_DOWN, tb1, -jl, None), (ArcKind.DECEL, tb2, 0.0, None), (ArcKind.JERK_UP, tb3, jl, None)]
 
     def suffix_brake(self, t, p, v, a, ref, y, sigma2, arcs):
         """The constrained braking piece (replaces Eq. 45) over the time left."""
@@ -353,7 +354,7 @@ class DissipSolver:
                  if u >= max(0.0, -c)]
         if roots and a - jl * min(roots) >= -al:
             u = min(roots)
-            return [("jerk_down", u, -jl, None), ("jerk_up", u + c, jl, None)]
+            return [(ArcKind.JERK_DOWN, u, -jl, None), (ArcKind.JERK_UP, u + c, jl, None)]
         if math.isinf(al):
             raise Infeasible("no tangent entry to the short-circuit bound")
         u, w = (al + a) / jl, (a_t + al) / jl  # with the -alim plateau tp
@@ -361,7 +362,7 @@ class DissipSolver:
         tp = (dv - (v_t - v)) / al
         if u < 0.0 or w < 0.0 or tp < 0.0:
             raise Infeasible("no tangent entry to the short-circuit bound")
-        return [("jerk_down", u, -jl, None), ("decel", tp, 0.0, None), ("jerk_up", w, jl, None)]
+        return [(ArcKind.JERK_DOWN, u, -jl, None), (ArcKind.DECEL, tp, 0.0, None), (ArcKind.JERK_UP, w, jl, None)]
 
     def suffix_short(self, t, p, v, a, ref, y, sigma2, arcs):
         """Braking to the short-circuit bound, the zero-voltage arc (sigma2), the second
@@ -373,18 +374,18 @@ class DissipSolver:
         v_sw = (al - self.C / self.I) / self.mu2  # below this speed the short brakes less than alim
         if math.isinf(jl):  # the acceleration steps: to -alim while the short brakes harder
             if v > v_sw:
-                brake.append(("decel", (v - v_sw) / al, 0.0, -al))
+                brake.append((ArcKind.DECEL, (v - v_sw) / al, 0.0, -al))
         else:  # -jlim until the acceleration meets -alim or the short-circuit bound
             hits = [r for r in real_quadratic_roots(-0.5 * self.mu2 * jl, self.mu2 * a - jl, a - self.a_short(v))
                     if r >= 0.0]
             t_short = min(hits) if hits else math.inf
             t_alim = (al + a) / jl
             if t_alim < t_short:
-                brake.append(("jerk_down", t_alim, -jl, None))
+                brake.append((ArcKind.JERK_DOWN, t_alim, -jl, None))
                 v_plateau = v + a * t_alim - 0.5 * jl * t_alim ** 2
-                brake.append(("decel", max(v_plateau - v_sw, 0.0) / al, 0.0, None))
+                brake.append((ArcKind.DECEL, max(v_plateau - v_sw, 0.0) / al, 0.0, None))
             else:
-                brake.append(("jerk_down", t_short, -jl, None))
+                brake.append((ArcKind.JERK_DOWN, t_short, -jl, None))
             a_follow = -jl / self.mu2  # the short arc's jerk -mu2 a stays within jlim above this
             if self.a_short(chain_end(brake, p, v, a)[1]) < a_follow * (1 + 1e-12):
                 brake = self.tangent_entry(v, a, a_follow)
@@ -395,7 +396,7 @@ class DissipSolver:
         a = self.a_short(v)
         if sigma2 > 0.0:
             if arcs is not None:
-                arcs.append(arc_from_start("short", t, sigma2, self.mu2, p, v, a, -self.mu2 * a))
+                arcs.append(arc_from_start(ArcKind.SHORT, t, sigma2, self.mu2, p, v, a, -self.mu2 * a))
             p, v, a, _ = decay_state(self.mu2, p, v, a, sigma2)
             t += sigma2
         res, durs = self.second_arc_to_stop(t, p, v, a, ref, y[0], arcs)
@@ -433,11 +434,11 @@ class DissipSolver:
                         break
                 s_arc = min(s_arc, T2)
         if arcs is not None and s_arc > 0.0:
-            arcs.append(arc_from_start("optimal", t, s_arc, lam, p, v, a, j2))
+            arcs.append(arc_from_start(ArcKind.OPTIMAL, t, s_arc, lam, p, v, a, j2))
         p, v, a, _ = _state_after(lam, p, v, a, j2, s_arc)
         t += s_arc
         if s_arc < T2:
-            plateau = [("decel", T2 - s_arc, 0.0, -al)]
+            plateau = [(ArcKind.DECEL, T2 - s_arc, 0.0, -al)]
             if arcs is not None:
                 arcs += chain_arcs(plateau, t, p, v, a)
             p, v, a = chain_end(plateau, p, v, a)
@@ -445,7 +446,7 @@ class DissipSolver:
         t_e = -a / jl if math.isfinite(jl) else 0.0  # without a jerk limit a steps to 0 at tf
         if t_e < 0.0:
             raise Infeasible("the second arc ends decelerating upwards")
-        end = [("jerk_up", t_e, jl, None)] if t_e > 0.0 else []
+        end = [(ArcKind.JERK_UP, t_e, jl, None)] if t_e > 0.0 else []
         if arcs is not None:
             arcs += chain_arcs(end, t, p, v, a)
         pf, vf, _ = chain_end(end, p, v, a)
@@ -469,9 +470,9 @@ class DissipSolver:
         coef = self.motor.coefficients
         total, rest, braking = 0.0, [], False
         for arc in arcs:
-            if arc.kind in ("coast", "jerk_down", "decel", "short"):
+            if arc.kind in BRAKING_KINDS:
                 braking = True
-            if arc.duration <= 0.0 or arc.kind in ("coast", "short"):
+            if arc.duration <= 0.0 or arc.kind in ZERO_POWER_KINDS:
                 continue
             if arc.k == 0.0:
                 total += poly_positive_energy(self.motor, arc.v, arc.a, arc.j, 0.5 * arc.duration)
@@ -530,9 +531,9 @@ def down_to_zero_torque(s: DissipSolver, segs, v, a):
         if not roots:
             raise Infeasible("the ramp never reaches zero torque")
         if a - jl * min(roots) >= -al:
-            segs = segs + [("jerk_down", min(roots), -jl, None)]
+            segs = segs + [(ArcKind.JERK_DOWN, min(roots), -jl, None)]
             return (segs,) + chain_end(segs)
-        down, a_hold = [("jerk_down", (a + al) / jl, -jl, None)], None
+        down, a_hold = [(ArcKind.JERK_DOWN, (a + al) / jl, -jl, None)], None
     # the coast would brake harder than alim (friction: -(F v + C)/I < -alim): hold -alim, the
     # torque -I alim + F v + C falling with v, until it is zero at v_c = (I alim - C)/F, where
     # the coast starts at -alim (test_dissip's "-alim held until the coast brakes within alim":
@@ -540,5 +541,5 @@ def down_to_zero_torque(s: DissipSolver, segs, v, a):
     _, v, _ = chain_end(segs + down)
     if s.F <= 0.0 or s.torque(v, -al) <= 0.0:
         raise Infeasible("the ramp never reaches zero torque within alim")
-    segs = segs + down + [("decel", (v - (s.I * al - s.C) / s.F) / al, 0.0, a_hold)]
+    segs = segs + down + [(ArcKind.DECEL, (v - (s.I * al - s.C) / s.F) / al, 0.0, a_hold)]
     return (segs,) + chain_end(segs)

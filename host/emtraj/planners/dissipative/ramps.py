@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from ...motion.arcs import arc_from_start, decay_state
+from ...motion.arcs import ArcKind, arc_from_start, decay_state
 from ...motion.profile import chain_arcs, chain_end
 from ...motion.tmin import accel_phase_time
 from ..baselines import accel_ramps, double_s_phases
@@ -55,7 +55,7 @@ def _ramp_coast_brake(s: DissipSolver, segs, v, a, T_b, arcs):
         raise Infeasible("no room for the coast")
     if arcs is not None:
         arcs += chain_arcs(segs)
-        arcs.append(arc_from_start("coast", t, sigma, s.mu, p, v, a, -s.mu * a))
+        arcs.append(arc_from_start(ArcKind.COAST, t, sigma, s.mu, p, v, a, -s.mu * a))
     p, v, a, _ = decay_state(s.mu, p, v, a, sigma)
     res, durs = s.suffix_brake(t + sigma, p, v, a, None, (), 0.0, arcs)
     return res, min([d for _, d, _, _ in segs] + durs)
@@ -66,16 +66,17 @@ def _accel_cruise_build(s: DissipSolver, V):
     a cruise tc, then `_ramp_coast_brake`."""
     tj, tp = accel_ramps(V, s.alim, s.jlim)
     if math.isinf(s.jlim):  # steps of the acceleration (no zero-length ramps: 0 x inf jerk)
-        accel, cruise_a = [("accel", tp, 0.0, s.alim)], 0.0
+        accel, cruise_a = [(ArcKind.ACCEL, tp, 0.0, s.alim)], 0.0
     else:
-        accel = [("jerk_up", tj, s.jlim, None), ("accel", tp, 0.0, None), ("jerk_down", tj, -s.jlim, None)]
+        accel = [(ArcKind.JERK_UP, tj, s.jlim, None), (ArcKind.ACCEL, tp, 0.0, None),
+                 (ArcKind.JERK_DOWN, tj, -s.jlim, None)]
         cruise_a = None
 
     def build(z, arcs):
         tc, T_b = z
         if tc < 0.0:
             raise Infeasible("negative cruise")
-        segs = accel + [("cruise", tc, 0.0, cruise_a)]
+        segs = accel + [(ArcKind.CRUISE, tc, 0.0, cruise_a)]
         _, v, a = chain_end(segs)
         return _ramp_coast_brake(s, segs, v, a, T_b, arcs)
 
