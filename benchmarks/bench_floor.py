@@ -34,6 +34,9 @@ import numpy as np  # noqa: E402
 from scipy.optimize import minimize_scalar  # noqa: E402
 
 import emtraj.planners.dissipative as dissip  # noqa: E402
+from emtraj.planners.dissipative.families import Family, cruise_start  # noqa: E402
+from emtraj.planners.dissipative.pieces import DissipSolver  # noqa: E402
+from emtraj.planners.dissipative.search import LENGTH_XTOL  # noqa: E402
 from emtraj.axis.model import Motor  # noqa: E402
 from emtraj.planners.regenerative import plan_regenerative  # noqa: E402
 from emtraj.axis.limits import Limits, Move  # noqa: E402
@@ -43,7 +46,7 @@ TARGET_MS = 3.0  # ms per dissipative plan: the budget this floor is measured ag
 PAPER_MS = {False: 23.3, True: 47.3}  # the paper's MATLAB means (Table 2)
 
 
-class Counted(dissip.Family):
+class Counted(Family):
     """A family that counts the evaluations of its end conditions."""
 
     evaluations = 0
@@ -66,15 +69,15 @@ def case(vlim_on: bool, repeat: int):
     tf = 0.185 if vlim_on else 0.20
     limits = Limits(100 * math.pi if vlim_on else math.inf, 1e4, 1.5e6)
     move = Move(0.0, 44.0, tf)
-    sol = plan_regenerative(MOTOR, limits, move).info["solution"]
-    solver = dissip.DissipSolver(MOTOR, limits, 44.0, tf)
+    sol = plan_regenerative(MOTOR, limits, move).meta.solution
+    solver = DissipSolver(MOTOR, limits, 44.0, tf)
     ts0 = solver.start_guess(sol)
     # the paper's structure: Fig. 4a (arc, coast, brake) or, with vlim, Fig. 4b (the cruise)
     if vlim_on:
-        prefix, guess = "cruise", (dissip._cruise_start(solver, ts0), sol["cruise"] if sol["cruise"] > 0 else 0.05 * tf)
+        prefix, guess = "cruise", (cruise_start(solver, ts0), sol.cruise if sol.cruise > 0 else 0.05 * tf)
     else:
-        prefix, guess = "arc", (ts0, sol["h"])
-    starts = [(f * tf,) for f in (0.0, 0.1, 0.2, 0.05, 0.3)]  # coast lengths, as `_families`'s first
+        prefix, guess = "arc", (ts0, sol.h)
+    starts = [(f * tf,) for f in dissip.ANCHOR_COASTS[:5]]  # the planner's first coast lengths
 
     # the family as the planner solves it (anchors at coast lengths, then Eq. 48 over T_b)
     def family_run():
@@ -106,7 +109,7 @@ def case(vlim_on: bool, repeat: int):
     lo, hi = 0.9 * T_b, min(1.1 * T_b, tf)
     with np.errstate(invalid="ignore"):  # a T_b past the family's end costs inf (no member)
         res = minimize_scalar(lambda t: cost([t]), bounds=(lo, hi), method="bounded",
-                              options={"xatol": dissip.LENGTH_XTOL * tf})
+                              options={"xatol": LENGTH_XTOL * tf})
     floor = res.nfev * t_warm
 
     t_plan, _ = best_of(lambda: dissip.plan_dissipative(MOTOR, limits, move), repeat)

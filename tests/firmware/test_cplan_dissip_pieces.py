@@ -604,7 +604,7 @@ def recorded_search(lib, tally, probs, limit=200):
 
 
 # Bench problems whose optimum is a member outside the families (one of each, and the hold at
-# -alim of _down_to_zero_torque, the jerk-limited exit, the stiff ramp-cruise).
+# -alim of down_to_zero_torque, the jerk-limited exit, the stiff ramp-cruise).
 MEMBER_SEEDS = (909, 798, 1370, 1776, 1479, 1825, 671, 345, 1576)
 RISE_SHORT_MODES = {"rise/short": 0, "rise/short (no cruise)": 1, "rise/short (at vlim)": 2}
 

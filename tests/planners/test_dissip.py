@@ -295,7 +295,7 @@ BEYOND_THE_PAPER = {
     # randomcases.bench_problem(852): vlim and jlim, no acceleration limit: the arc to vlim
     # needs a* > lambda (vlim - v*), and the regenerative start is below that, so the cruise
     # family's first guess is the start with a* = CRUISE_ENTRY lambda (vlim - v*)
-    # (`_cruise_start`; was the "arc/brake" member just below vlim, 1.8 % above the referee)
+    # (`families.cruise_start`; was the "arc/brake" member just below vlim, 1.8 % above the referee)
     "cruise from a jerk-limited start (bench problem 852)": (
         Motor(0.00013611339241504384, 2.3999810880659695e-05, 0.0, 0.015267812836820339,
               0.03043619882913473),
@@ -337,7 +337,7 @@ BEYOND_THE_PAPER = {
     # +jlim, -jlim until friction brings the torque to zero at a = -0.44 a_peak, a coast of
     # 0.01 tf, the braking piece over 0.38 tf.  The double-S's braking time (0.495 tf) is too
     # far for the root finder; the guess with the braking piece over the time left after the
-    # ramp to zero torque is not (`_ramp_no_coast_guess`; was "braked/brake", 0.47 % above)
+    # ramp to zero torque is not (`ramps.ramp_no_coast_guess`; was "braked/brake", 0.47 % above)
     "ramp to zero torque well below a = 0 (bench problem 1576)": (
         Motor(0.01694553627993024, 0.10329655703458342, 0.0018014228047607697, 0.025892458749147654,
               0.2884647606768346),
