@@ -7,6 +7,9 @@ Every module's imports are read with `ast` (function-local ones too) and checked
   utilities (errors, fileio, progress) import only each other and are importable from
   anywhere; the package root (emtraj/__init__.py: the public API, and __version__), __main__
   and cli sit on top.
+
+And the tests' own rule: no file under tests/ imports a test_*.py module; shared helpers live in
+conftest.py or a tests-only module (support.py, firmware/ep_structs.py, firmware/qemu_support.py).
 """
 from __future__ import annotations
 
@@ -149,3 +152,31 @@ def test_the_checks_catch_an_upward_import_and_a_circle():
     assert len(upward_imports(planted, mods)) == len(before) + 1
     with pytest.raises(AssertionError, match="folder 'plots' is not in LAYERS"):
         rank("emtraj.plots.figures")
+
+
+# -- the tests: helpers live in conftest.py or tests-only modules, never in a test file ---------------
+TESTS = Path(__file__).resolve().parent
+
+
+def imports_of_test_files(root: Path = TESTS) -> list[str]:
+    """(file:line imports module) of every import of a test_*.py module by any file under root."""
+    bad = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            bad += [f"{path.relative_to(root)}:{node.lineno} imports {n}" for n in names
+                    if n.split(".")[-1].startswith("test_")]
+    return bad
+
+
+def test_no_test_file_imports_another():
+    bad = imports_of_test_files()
+    assert not bad, "move the shared helper to conftest.py or a tests-only module:\n" + "\n".join(bad)
+
+
+def test_the_check_catches_a_test_file_imported(tmp_path):
+    (tmp_path / "test_a.py").write_text("def helper():\n    return 1\n")
+    (tmp_path / "test_b.py").write_text("import math\n\ndef test_b():\n    from test_a import helper\n")
+    (tmp_path / "support.py").write_text("import test_a\n")
+    assert imports_of_test_files(tmp_path) == ["support.py:1 imports test_a", "test_b.py:4 imports test_a"]

@@ -144,7 +144,7 @@ def test_cli_on_target_moves_json(tmp_path, cache):
 
 # -- the on-target path on an emulated Cortex-M7 (firmware/plan/qemu, make ontarget-run) -----------
 def _qemu_tools_missing() -> list[str]:
-    from test_cplan_qemu import MISSING
+    from qemu_support import MISSING
     return MISSING
 
 
@@ -153,7 +153,7 @@ def ontarget_qemu(tmp_path_factory):
     missing = _qemu_tools_missing()
     if missing:
         pytest.skip(f"the emulated Cortex-M7 needs {', '.join(missing)}")
-    from test_cplan_qemu import qh
+    from qemu_support import qh
     build = tmp_path_factory.mktemp("qemu_ontarget")
     res = subprocess.run(["make", "-s", "-C", str(ROOT / "firmware" / "plan" / "qemu"), f"BUILD={build}",
                           f"PYTHON={sys.executable}", "ontarget-run"],
@@ -170,7 +170,7 @@ def test_on_target_path_on_the_m7(ontarget_qemu):
     test 3, the dissipative optimum with the velocity limit) differs by 2e-12 in its switch
     times, the rest agree to 1e-12 or bit for bit."""
     from emtraj.planners import cengine as cplan
-    from test_cplan_qemu import compare, host_result
+    from qemu_support import compare, host_result
     M7_TOL = 1e-10
     if not cplan.available():
         pytest.skip("the host C engine (emtraj._cplan) is not built")
