@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from ..axis.limits import Limits, Move
 from ..axis.model import Motor
@@ -53,8 +54,19 @@ class ArcFns:
         return math.tanh(0.5 * x) / self.k if x != 0.0 else 0.5 * h
 
 
+class Segment(NamedTuple):
+    """One constant-jerk piece of a chain (`chain_end`, `chain_arcs`).  A plain tuple
+    (kind, duration, jerk, a_jump) is read the same way."""
+
+    kind: ArcKind  # what the piece does (move frame)
+    duration: float  # s
+    jerk: float  # rad/s^3, constant over the piece
+    a_jump: float | None = None  # rad/s^2: the acceleration the piece starts at (a step, possible
+    #                              only without a jerk limit); None: continue from the previous
+
+
 def chain_end(segments, p=0.0, v=0.0, a=0.0):
-    """End state (p, v, a) of constant-jerk segments [(kind, duration, jerk, a_jump)].
+    """End state (p, v, a) of constant-jerk segments (Segment, or (kind, duration, jerk, a_jump)).
 
     `a_jump` (or None) sets the acceleration at the segment start: an
     acceleration step, possible only without a jerk limit.

@@ -1,4 +1,5 @@
-"""ArcKind (the arc kinds and their C codes) and PlanMeta with the Trajectory's info view."""
+"""The typed records of motion: ArcKind (the arc kinds and their C codes), PlanMeta with the
+Trajectory's info view, Segment, and the motion-level energy and peaks of arcs."""
 import dataclasses
 
 from emtraj.axis.limits import Limits, Move
@@ -55,3 +56,15 @@ def test_arcs_energy_and_peaks_match_the_trajectory():
             assert arcs_energy(tr.arcs, tr.motor, regenerative, tr.move.direction) == tr.energy(regenerative)
             assert arcs_energy(back.arcs, tr.motor, regenerative, -1) == back.energy(regenerative)
         assert arcs_peaks(tr.arcs) == tr.peaks() and tr.peaks()["velocity"] > 0.0
+
+
+def test_segments_chain_as_tuples_do():
+    from emtraj.motion.profile import Segment, chain_arcs, chain_end
+    typed = [Segment(ArcKind.JERK_UP, 0.1, 10.0), Segment(ArcKind.ACCEL, 0.2, 0.0, 1.5),
+             Segment(ArcKind.JERK_DOWN, 0.1, -10.0)]
+    plain = [("jerk_up", 0.1, 10.0, None), ("accel", 0.2, 0.0, 1.5), ("jerk_down", 0.1, -10.0, None)]
+    assert chain_end(typed) == chain_end(plain)
+    _, v, a = chain_end(typed)
+    assert abs(v - (0.05 + 0.3 + 0.1)) < 1e-15 and abs(a - 0.5) < 1e-15  # 0.05 up, 0.2 at 1.5, 0.1 down
+    assert chain_arcs(typed) == chain_arcs(plain)
+    assert [a.kind for a in chain_arcs(typed)] == ["jerk_up", "accel", "jerk_down"]
