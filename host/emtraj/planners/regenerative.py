@@ -70,7 +70,7 @@ from ..errors import PlannerError
 from ..motion.arcs import Arc, ArcKind
 from ..motion.profile import (ArcFns, chain_arcs, chain_end, check_rate, finish, hold_trajectory, mirror_arc,
                               require_feasible, to_world)
-from ..motion.trajectory import PlanMeta, Trajectory, switch_times
+from ..motion.trajectory import PlanMeta, Trajectory, arcs_energy, switch_times
 from .fallback import settle
 
 # Halvings that locate an end of the braked-entry family (`fitting_end`): 2^-32 ~ 2e-10 of the
@@ -434,9 +434,7 @@ class RegenSolver:
 
     def energy(self, sol):
         """Regenerative energy of a move-frame solution (for the 1-D minimisation)."""
-        traj = Trajectory(self.arcs(sol), self.motor, self.limits, Move(0.0, self.D, self.tf),
-                          "regenerative", "", 0.0)
-        return traj.energy(True)
+        return arcs_energy(self.arcs(sol), self.motor, True)
 
     # -- driver ----------------------------------------------------------------
     def arc_jerk_ok(self, sol):
