@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import minimize_scalar
 
 from ..errors import DriveLimitError
 from .trajectory import Trajectory
@@ -69,7 +70,6 @@ def electrical_peaks(traj: Trajectory) -> ElectricalPeaks:
     """Peaks of |v_a|, |i_a|, P and -P over the move, from the planner's model: every arc sampled
     SAMPLES_PER_ARC times (ends included), then each quantity's best sample refined by a bounded
     scalar maximisation between its neighbours."""
-    from scipy.optimize import minimize_scalar
     m = traj.motor.in_move_frame(traj.move.direction)
     d = float(traj.move.direction)
     if not traj.arcs:  # a zero-length move: the hold

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import NamedTuple
 
 from ..axis.limits import Limits, Move
@@ -128,7 +129,6 @@ def hold_trajectory(motor: Motor, limits: Limits, move: Move, planner: str) -> T
     At rest only gravity loads the motor (Coulomb friction is static), so the
     holding torque is `gravity_torque` and the energy is Ra G^2/kt^2 * tf.
     """
-    from dataclasses import replace
     hold_motor = replace(motor, constant_torque=motor.gravity_torque)
     arcs = [Arc(ArcKind.HOLD, 0.0, move.duration, 0.0, move.start, 0.0, 0.0, 0.0)]
     return Trajectory(arcs, hold_motor, limits, move, planner, "hold", 0.0)
