@@ -41,6 +41,8 @@ def test_info_view_reads_and_writes_meta():
     assert dataclasses.replace(t, case="other").meta == t.meta
     cleared = dataclasses.replace(t, info={})
     assert cleared.meta == PlanMeta() and dict(cleared.info) == {"_energy": {}}
+    cleared.set_energies(3.0, 4.0)
+    assert (cleared.energy(True), cleared.energy(False)) == (3.0, 4.0)
 
 
 def test_arcs_energy_and_peaks_match_the_trajectory():

@@ -182,6 +182,11 @@ class Trajectory:
             self._energy[key] = self._frame.energy(self.arcs, regenerative)
         return self._energy[key]
 
+    def set_energies(self, regen: float, no_regen: float) -> None:
+        """Record the energies, J (with and without regeneration), when they are known exactly
+        already (the C engine computes them with the plan): `energy` then returns them."""
+        self._energy = {"regen": regen, "no_regen": no_regen}
+
     # -- peaks and checks ---------------------------------------------------
     def peaks(self, ends=None) -> dict:
         """Exact peaks of |v|, |a|, |j| (`arcs_peaks`); `ends`, the arcs' (start, end) states if
