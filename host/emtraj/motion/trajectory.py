@@ -60,11 +60,11 @@ ROOT_BRACKET_GROWTH = 8.0
 
 @dataclass
 class Samples:
-    t: np.ndarray
-    pos: np.ndarray
-    vel: np.ndarray
-    acc: np.ndarray
-    jerk: np.ndarray
+    t: np.ndarray  # s
+    pos: np.ndarray  # rad
+    vel: np.ndarray  # rad/s
+    acc: np.ndarray  # rad/s^2
+    jerk: np.ndarray  # rad/s^3
 
 
 def switch_times(arcs) -> list[float]:
