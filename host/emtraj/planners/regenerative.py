@@ -55,7 +55,10 @@ B. Braked entry (not in the paper).  The optimal arc's jerk is
    only r in (0, 1] is a member (`braked_entry_cruise`).
 
 The planner tries A, then A+v if the peak velocity exceeds vlim, then B (and
-B+v) if the arc's jerk exceeds jlim; `profile.finish` checks the result.
+B+v) if the arc's jerk exceeds jlim; `profile.finish` checks the result, and a braked
+entry gives way to the double-S where that is cheaper (`fallback.settle`, rule 1).  The
+solution (`RegenSolution`) goes with the trajectory in `PlanMeta.solution`: the
+dissipative planner starts from it.
 """
 from __future__ import annotations
 
