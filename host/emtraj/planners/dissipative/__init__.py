@@ -131,7 +131,7 @@ def _candidates(solver: DissipSolver, regen_sol, e_baseline=math.inf):
                 tv = max(tf - 2.0 * ta_v, 0.0)  # the cruise, shortened to leave room for a coast
                 out += ramp_members(solver, [(f * tv, ta_v) for f in (0.9, 0.75, 0.5, 0.25)], to_vlim=True)
     if solver.C < 0.0:  # gravity does the work (a hoist lowering); with or without limits
-        a_c = min(-solver.C / solver.I, lim.acceleration)  # the free fall's, or alim (`_rise`)
+        a_c = min(-solver.C / solver.I, lim.acceleration)  # the free fall's, or alim (`hoist._rise`)
         if unlimited:  # no double-S: its speed and acceleration time from the mean speed
             v_ds, tj, tp, ta = 1.5 * solver.D / tf, 0.0, 0.0, 0.1 * tf
         out += rise_members(solver, [(f * v_ds / a_c, ta) for f in (1.0, 0.5, 0.1)])

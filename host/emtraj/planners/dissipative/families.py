@@ -94,7 +94,7 @@ class Family:
         """Energy of the member at params (inf when none fits), by continuation: each
         solved member seeds its neighbours; when that fails the gap is halved (HALVINGS times)
         so that the root finder follows the family instead of jumping branches.  With
-        thorough=False only the nearest solved member seeds it (for `_descend`, whose steps
+        thorough=False only the nearest solved member seeds it (for `search._descend`, whose steps
         are short: a failure there is the family's end, and costs one warm solve)."""
         solved = {} if solved is None else solved
 
@@ -155,10 +155,11 @@ class Family:
         free length: sigma = 0 is the regenerative arc cut at its switch, close to the cold
         guess (for the "cruise" prefix every start that fits is an anchor).  The search then
         runs over T_b, which covers the whole family (a fast arc with a long coast as well as
-        a slow one), where sigma would leave it once the arc and the coast no longer fit in tf.  `direct` adds anchors solved in T_b
-        directly, [(T_b params, guess)] (the fast start of the double-S: the other end of
-        the family).  Infeasible members cost a penalty that grows with the distance to
-        the anchor.  Returns (energy, arcs, unknowns, T_b)."""
+        a slow one), where sigma would leave it once the arc and the coast no longer fit in
+        tf.  `direct` adds anchors solved in T_b directly, [(T_b params, guess)] (the fast
+        start of the double-S: the other end of the family).  Infeasible members cost a
+        penalty that grows with the distance to the anchor.  Returns (energy, arcs, unknowns,
+        T_b)."""
         tf = self.s.tf
         self.by_sigma = True
         solved = {}
@@ -244,12 +245,12 @@ def cruise_start(solver: DissipSolver, ts0: float) -> float:
     cannot level off at vlim from it (a* <= lambda (vlim - v*)), the start with
     a* = CRUISE_ENTRY lambda (vlim - v*).
 
-    The arc levels off at vlim only from a* > lambda (vlim - v*) (`prefix_cruise`); from a
-    start below that every member near the guess is infeasible, and the root finder cannot
-    move (test_dissip's "cruise, long coast, instant stop, vlim alone": the regenerative arc's
-    a* is 0.88 lambda vlim; "cruise from a jerk-limited start": 0.93).
-    a* and v* grow with t* (`start`: the ramp, then alim; without a jerk limit ref exp(10
-    t*/tf) for t* < 0, then alim held for t*), so the margin is monotone: a root by brentq."""
+    The arc levels off at vlim only from a* > lambda (vlim - v*) (`DissipSolver.prefix_cruise`);
+    from a start below that every member near the guess is infeasible, and the root finder
+    cannot move (test_dissip's "cruise, long coast, instant stop, vlim alone": the regenerative
+    arc's a* is 0.88 lambda vlim; "cruise from a jerk-limited start": 0.93).  a* and v* grow
+    with t* (`DissipSolver.start`: the ramp, then alim; without a jerk limit ref exp(10 t*/tf)
+    for t* < 0, then alim held for t*), so the margin is monotone: a root by brentq."""
     lam, vl, tf = solver.lam, solver.vlim, solver.tf
 
     def margin(ts, entry=CRUISE_ENTRY):

@@ -178,7 +178,7 @@ def driven_arc_rise_member(solver: DissipSolver, guesses, c_starts):
 def rise_short_member(solver: DissipSolver, guesses, mode="cruise"):
     """The hoist lowering's stop on the zero-voltage bound (not in the paper): after the rise
     and the generating cruise (`rise_members`), braking is free down to the short-circuit
-    bound (the `suffix_short` entry), and riding it is free too.  With C' < 0 the shorted
+    bound (the `DissipSolver.suffix_short` entry), and riding it is free too.  With C' < 0 the shorted
     motor holds the load at v0 = -C'/(I mu2) (a_short(v0) = 0), so the bound leads to v0,
     where only the last stop plugs: an optimal arc (jerk j2, T2: the costate is not fixed by
     an earlier arc here, so j2 is an unknown) and the +jlim ramp to rest.

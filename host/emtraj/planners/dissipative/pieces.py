@@ -315,6 +315,9 @@ class DissipSolver:
 
     # -- suffixes ---------------------------------------------------------------
     def braking_segments(self, a_so, T_b):
+        """The braking piece from the acceleration a_so over T_b: -jlim for tb1, -alim for tb2
+        if reached, +jlim for tb3 to a = 0 (without the plateau tb1 = (T_b + a_so/jlim)/2; with
+        it tb1 = (alim + a_so)/jlim, tb3 = alim/jlim); without a jerk limit -alim over T_b."""
         jl, al = self.jlim, self.alim
         if math.isinf(jl):
             return [(ArcKind.DECEL, T_b, 0.0, -al)]
@@ -324,7 +327,8 @@ class DissipSolver:
         if a_so - jl * tb1 < -al:
             tb1, tb3 = (al + a_so) / jl, self.t1
             tb2 = T_b - tb1 - tb3
-        return [(ArcKind.JERK_DOWN, tb1, -jl, None), (ArcKind.DECEL, tb2, 0.0, None), (ArcKind.JERK_UP, tb3, jl, None)]
+        return [(ArcKind.JERK_DOWN, tb1, -jl, None), (ArcKind.DECEL, tb2, 0.0, None),
+                (ArcKind.JERK_UP, tb3, jl, None)]
 
     def suffix_brake(self, t, p, v, a, ref, y, sigma2, arcs):
         """The constrained braking piece (replaces Eq. 45) over the time left."""
