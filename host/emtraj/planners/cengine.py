@@ -249,7 +249,7 @@ def plan_c(motor: Motor, limits: Limits, move: Move, profile: str, tau_a: float 
                     fallback=reason_from_case(planner, case, bool(res.fallback)))
     traj = Trajectory(arcs, traj_motor, limits, move, planner, case, res.tmin, switch_times=switch_times(arcs),
                       meta=meta)
-    traj.info["_energy"] = {"regen": res.energy_regen, "no_regen": res.energy_no_regen}
+    traj.set_energies(res.energy_regen, res.energy_no_regen)
     return traj
 
 
