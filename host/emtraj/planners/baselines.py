@@ -21,7 +21,7 @@ from ..axis.limits import Limits, Move
 from ..axis.model import Motor
 from ..errors import ConfigError, InfeasibleError
 from ..motion.arcs import ArcKind
-from ..motion.profile import chain_arcs, finish, hold_trajectory, require_feasible, to_world
+from ..motion.profile import Segment, chain_arcs, finish, hold_trajectory, require_feasible, to_world
 from ..motion.tmin import accel_phase_time, double_s_duration, peak_velocity_no_cruise
 from ..motion.trajectory import Trajectory, switch_times
 
@@ -35,7 +35,8 @@ def plan_trapezoid(motor: Motor, limits: Limits, move: Move, tau_a: float = 0.2)
     Ta = tau_a * tf
     V = D / (tf - Ta)
     A = V / Ta
-    segs = [(ArcKind.ACCEL, Ta, 0.0, A), (ArcKind.CRUISE, tf - 2.0 * Ta, 0.0, 0.0), (ArcKind.DECEL, Ta, 0.0, -A)]
+    segs = [Segment(ArcKind.ACCEL, Ta, 0.0, A), Segment(ArcKind.CRUISE, tf - 2.0 * Ta, 0.0, 0.0),
+            Segment(ArcKind.DECEL, Ta, 0.0, -A)]
     arcs = to_world(chain_arcs(segs), move)
     tm = require_feasible(limits, move) if D > 0 else 0.0
     traj = Trajectory(arcs, motor, limits, move, "trapezoid", f"trapezoid, tau_a = {tau_a:g}", tm,
@@ -100,11 +101,13 @@ def plan_double_s(motor: Motor, limits: Limits, move: Move) -> Trajectory:
     V, tj, tp, ta = double_s_phases(limits, D, tf)
     tv = max(tf - 2.0 * ta, 0.0)
     if math.isinf(jmax):
-        segs = [(ArcKind.ACCEL, tp, 0.0, amax), (ArcKind.CRUISE, tv, 0.0, 0.0), (ArcKind.DECEL, tp, 0.0, -amax)]
+        segs = [Segment(ArcKind.ACCEL, tp, 0.0, amax), Segment(ArcKind.CRUISE, tv, 0.0, 0.0),
+                Segment(ArcKind.DECEL, tp, 0.0, -amax)]
     else:
-        segs = [(ArcKind.JERK_UP, tj, jmax, None), (ArcKind.ACCEL, tp, 0.0, None), (ArcKind.JERK_DOWN, tj, -jmax, None),
-                (ArcKind.CRUISE, tv, 0.0, None), (ArcKind.JERK_DOWN, tj, -jmax, None), (ArcKind.DECEL, tp, 0.0, None),
-                (ArcKind.JERK_UP, tj, jmax, None)]
+        segs = [Segment(ArcKind.JERK_UP, tj, jmax), Segment(ArcKind.ACCEL, tp, 0.0),
+                Segment(ArcKind.JERK_DOWN, tj, -jmax), Segment(ArcKind.CRUISE, tv, 0.0),
+                Segment(ArcKind.JERK_DOWN, tj, -jmax), Segment(ArcKind.DECEL, tp, 0.0),
+                Segment(ArcKind.JERK_UP, tj, jmax)]
     arcs = to_world(chain_arcs(segs), move)
     traj = Trajectory(arcs, motor, limits, move, "double-s", f"double-S, V = {V:.6g} rad/s", tm,
                       switch_times=switch_times(arcs))

@@ -276,5 +276,5 @@ def energies_c(traj: Trajectory) -> tuple[float, float]:
     return er.value, en.value
 
 
-__all__ = ["ABI_VERSION", "MAX_ARCS", "WORKSPACE_BYTES", "PROFILE_CODES", "available", "energies_c", "engine", "library_path",
-           "plan_c", "tmin_c"]
+__all__ = ["ABI_VERSION", "MAX_ARCS", "WORKSPACE_BYTES", "PROFILE_CODES", "available", "energies_c", "engine",
+           "library_path", "plan_c", "tmin_c"]

@@ -71,8 +71,8 @@ from ..axis.limits import Limits, Move
 from ..axis.model import Motor
 from ..errors import PlannerError
 from ..motion.arcs import Arc, ArcKind
-from ..motion.profile import (ArcFns, chain_arcs, chain_end, check_rate, finish, hold_trajectory, mirror_arc,
-                              require_feasible, to_world)
+from ..motion.profile import (ArcFns, Segment, chain_arcs, chain_end, check_rate, finish, hold_trajectory,
+                              mirror_arc, require_feasible, to_world)
 from ..motion.trajectory import PlanMeta, Trajectory, arcs_energy, switch_times
 from .fallback import settle
 
@@ -113,7 +113,7 @@ class RegenSolution:
     jm: float  # rad/s^3, the arc's jerk coefficient j_m, times e^{E} when scaled
     scale: float  # E, the exponent the arc's basis is held scaled by (`arcs.basis`; 0: plain)
     vm: float  # rad/s, the velocity at the arc's centre (vlim with a cruise)
-    segments: list  # the start's constant-jerk segments (`profile.chain_arcs`)
+    segments: list[Segment]  # the start's constant-jerk pieces (`profile.chain_arcs`)
     cruise: float  # s, the cruise at vlim between the two half arcs (0: none)
     a_entry: float | None = None  # rad/s^2, the free start's step into the arc (Eq. 21), else None
     # a member of the braked-entry family (structures B, B+v: `RegenSolver.member_B`), else None
@@ -163,10 +163,10 @@ class RegenSolver:
     def start_segments(self, ts):
         t1, jl, al = self.t1, self.jlim, self.alim
         if math.isinf(jl):
-            return [(ArcKind.ACCEL, ts, 0.0, al)]
+            return [Segment(ArcKind.ACCEL, ts, 0.0, al)]
         if ts <= t1 or math.isinf(al):
-            return [(ArcKind.JERK_UP, ts, jl, None)]
-        return [(ArcKind.JERK_UP, t1, jl, None), (ArcKind.ACCEL, ts - t1, 0.0, None)]
+            return [Segment(ArcKind.JERK_UP, ts, jl)]
+        return [Segment(ArcKind.JERK_UP, t1, jl), Segment(ArcKind.ACCEL, ts - t1, 0.0)]
 
     def residual_A(self, ts):
         h = 0.5 * self.tf - ts
@@ -281,8 +281,8 @@ class RegenSolver:
         return ta, tp, tb, 0.0
 
     def segments_B(self, ta, tp, tb, td):
-        return [(ArcKind.JERK_UP, ta, self.jlim, None), (ArcKind.ACCEL, tp, 0.0, None),
-                (ArcKind.JERK_DOWN, tb, -self.jlim, None), (ArcKind.JERK_UP, td, self.jlim, None)]
+        return [Segment(ArcKind.JERK_UP, ta, self.jlim), Segment(ArcKind.ACCEL, tp, 0.0),
+                Segment(ArcKind.JERK_DOWN, tb, -self.jlim), Segment(ArcKind.JERK_UP, td, self.jlim)]
 
     def member_B(self, h, r, cruise, td=0.0):
         """The solution of the braked-entry family for half-arc h, end-jerk ratio r and
@@ -498,7 +498,7 @@ def plan_regenerative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
 def _case_name(sol, solver) -> str:
     active = []
     if sol.segments:
-        kinds = {k for k, d, *_ in sol.segments if d > 0}
+        kinds = {seg.kind for seg in sol.segments if seg.duration > 0}
         if ArcKind.JERK_UP in kinds:
             active.append("jerk")
         if ArcKind.ACCEL in kinds:
