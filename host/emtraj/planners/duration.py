@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import minimize_scalar
 
 from ..axis.limits import Limits, Move
 from ..axis.model import Motor
@@ -247,8 +248,6 @@ def least_energy_duration(motor: Motor, limits: Limits, start: float, end: float
     """The duration of least energy (module doc) of the optimal profile of one accounting.
 
     `planner` defaults to the accounting's own optimum ("regenerative" or "dissipative")."""
-    from scipy.optimize import minimize_scalar
-
     planner = planner or ("regenerative" if regenerative else "dissipative")
     tm, lo, hi = duration_bounds(limits, end - start, max_duration)
     cache: dict = {}
