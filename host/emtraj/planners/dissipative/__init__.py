@@ -93,12 +93,35 @@ def _coast_start(arcs) -> float:
 
 
 def _candidates(solver: DissipSolver, regen_sol, e_baseline=math.inf):
-    """Every applicable family, solved; [(energy, arcs, name)] and the reasons for the others."""
-    tf, lim = solver.tf, solver.limits
+    """Every applicable structure, solved: [(energy, arcs, name)] and the reasons for the
+    families that did not fit.  The members outside the families come first, then the
+    families; the rescue anchors and the "arc2" families only where nothing else serves.
+    (The order is the tie-break of `plan_dissipative`'s choice among equal energies.)"""
+    lim = solver.limits
     ts0 = solver.start_guess(regen_sol)
+    prefixes = _prefixes(solver, regen_sol, ts0)
+    unlimited = math.isinf(lim.jerk) and math.isinf(lim.acceleration)
+    double_s = None if unlimited else double_s_phases(lim, solver.D, solver.tf)
+    direct = _fast_start_anchors(solver, double_s) if double_s else {name: () for name, _, _ in prefixes}
+    out, why = [], []
+    if double_s:
+        out += _ramp_candidates(solver, double_s)
+    if solver.C < 0.0:  # gravity does the work (a hoist lowering); with or without limits
+        out += _hoist_candidates(solver, double_s)
+    _family_candidates(solver, regen_sol, prefixes, direct, not unlimited, out, why)
+    if not out and not unlimited:
+        _rescue_candidates(solver, prefixes, out, why)
+    if not out or min(e for e, _, _ in out) >= e_baseline:
+        _arc2_candidates(solver, prefixes, ts0, out, why)
+    return out, why
+
+
+def _prefixes(solver: DissipSolver, regen_sol, ts0):
+    """The applicable prefixes [(name, first guess of its unknowns, their scales)], guessed
+    from the regenerative optimum."""
+    tf, lim = solver.tf, solver.limits
     c0 = regen_sol.h if regen_sol.h > 0.0 else 0.25 * tf  # the regen arc: a = 0 at its centre
     tc0 = regen_sol.cruise if regen_sol.cruise > 0 else 0.05 * tf
-    unlimited = math.isinf(lim.jerk) and math.isinf(lim.acceleration)
     prefixes = [("arc", (ts0, c0), (tf, tf))]
     if math.isfinite(lim.jerk):
         if regen_sol.braked:
@@ -109,52 +132,77 @@ def _candidates(solver: DissipSolver, regen_sol, e_baseline=math.inf):
             prefixes.append(("braked", (ts0, solver.braked_c(a_s, 0.1 * solver.t1)), (tf, tf)))
     if math.isfinite(lim.velocity):
         prefixes.append(("cruise", (cruise_start(solver, ts0), tc0), (tf, tf)))
-    out, why = [], []
-    direct = {name: () for name, _, _ in prefixes}
-    if not unlimited:
-        v_ds, tj, tp, ta = double_s_phases(lim, solver.D, tf)
-        # the fast start of the double-S: its ramp and plateau, then an arc that brings the
-        # acceleration down at ~ jlim, or a few times the arc's own rate lambda a* (slower,
-        # and the arc's cosh part would turn it back up: the other end of the family from
-        # the regenerative arc, a short arc and a long coast)
-        a_pk = min(lim.jerk * tj, lim.acceleration) if tj > 0.0 else lim.acceleration
-        rates = sorted({min(0.99 * lim.jerk, f * solver.lam * a_pk) for f in (1.5, 3.0)}
-                       | {0.99 * lim.jerk} - {math.inf})
-        direct = {"arc": [((ta,), (tj + tp, a_pk / r)) for r in rates if r > 0.0],
-                  "braked": [((ta,), (tj + tp, solver.braked_c(a_pk, 0.5 * tj)))],
-                  "cruise": [((ta,), (tj + tp, max(tf - 2.0 * ta, 0.0)))]}
-        if math.isfinite(lim.jerk) or math.isfinite(lim.acceleration):
-            out += ramp_members(solver, [(tj + tp, ta)] + ramp_no_coast_guess(solver, tj + tp))
-            out += ramp_cruise_member(solver)
-            if math.isfinite(lim.velocity):
-                ta_v = accel_phase_time(lim.velocity, lim.acceleration, lim.jerk)
-                tv = max(tf - 2.0 * ta_v, 0.0)  # the cruise, shortened to leave room for a coast
-                out += ramp_members(solver, [(f * tv, ta_v) for f in (0.9, 0.75, 0.5, 0.25)], to_vlim=True)
-    if solver.C < 0.0:  # gravity does the work (a hoist lowering); with or without limits
-        a_c = min(-solver.C / solver.I, lim.acceleration)  # the free fall's, or alim (`hoist._rise`)
-        if unlimited:  # no double-S: its speed and acceleration time from the mean speed
-            v_ds, tj, tp, ta = 1.5 * solver.D / tf, 0.0, 0.0, 0.1 * tf
-        out += rise_members(solver, [(f * v_ds / a_c, ta) for f in (1.0, 0.5, 0.1)])
-        v0 = max(-solver.C / (solver.I * solver.mu2), 1e-9 * v_ds)  # the short's holding speed
+    return prefixes
 
-        def rise_guesses(T2):  # coast to ~ the double-S speed, a cruise over most of tf
-            return [(f * v_ds / a_c, (1.0 - f * v_ds / a_c / tf) * 0.8 * tf, -2.0 * v0 / T2 ** 2)
-                    for f in (1.0, 0.5)]
-        out += rise_short_member(solver, rise_guesses)
-        ride = min(1.0 / solver.mu2, 0.05 * tf)  # a few time constants of the short
 
-        def no_cruise_guesses(T2):  # the rise over a third to half of tf, then the stop
-            return [(f * tf, ride, -2.0 * v0 / T2 ** 2) for f in (0.4, 0.3, 0.2)]
-        out += rise_short_member(solver, no_cruise_guesses, "no cruise")
+def _fast_start_anchors(solver: DissipSolver, double_s):
+    """Each prefix's anchors solved directly in T_b, {name: [(T_b params, guess)]}: the fast
+    start of the double-S (its phases `double_s`), its ramp and plateau, then an arc that brings
+    the acceleration down at ~ jlim, or a few times the arc's own rate lambda a* (slower, and
+    the arc's cosh part would turn it back up: the other end of the family from the
+    regenerative arc, a short arc and a long coast)."""
+    tf, lim = solver.tf, solver.limits
+    _, tj, tp, ta = double_s
+    a_pk = min(lim.jerk * tj, lim.acceleration) if tj > 0.0 else lim.acceleration
+    rates = sorted({min(0.99 * lim.jerk, f * solver.lam * a_pk) for f in (1.5, 3.0)}
+                   | {0.99 * lim.jerk} - {math.inf})
+    return {"arc": [((ta,), (tj + tp, a_pk / r)) for r in rates if r > 0.0],
+            "braked": [((ta,), (tj + tp, solver.braked_c(a_pk, 0.5 * tj)))],
+            "cruise": [((ta,), (tj + tp, max(tf - 2.0 * ta, 0.0)))]}
 
-        def at_vlim_guesses(T2):  # a cruise at vlim over most of what is left
-            return [(f * tf, ride, -2.0 * v0 / T2 ** 2) for f in (0.6, 0.4, 0.2)]
-        out += rise_short_member(solver, at_vlim_guesses, "at vlim")
-        if math.isfinite(lim.velocity) and not unlimited:
-            t_stop = accel_phase_time(lim.velocity, lim.acceleration, lim.jerk)  # from vlim
-            from_vlim = [(f * tf, t_stop) for f in (0.1, 0.05, 0.2)]  # T_b: the quickest stop
-            out += driven_rise_members(solver, [(tj + tp, f * ta) for f in (1.0, 0.5)] + from_vlim)
-            out += driven_arc_rise_member(solver, from_vlim, [f * tf for f in (0.1, 0.05, 0.2, 0.3)])
+
+def _ramp_candidates(solver: DissipSolver, double_s):
+    """The ramp members (`ramps`), guessed from the double-S's phases `double_s`."""
+    tf, lim = solver.tf, solver.limits
+    _, tj, tp, ta = double_s
+    out = ramp_members(solver, [(tj + tp, ta)] + ramp_no_coast_guess(solver, tj + tp))
+    out += ramp_cruise_member(solver)
+    if math.isfinite(lim.velocity):
+        ta_v = accel_phase_time(lim.velocity, lim.acceleration, lim.jerk)
+        tv = max(tf - 2.0 * ta_v, 0.0)  # the cruise, shortened to leave room for a coast
+        out += ramp_members(solver, [(f * tv, ta_v) for f in (0.9, 0.75, 0.5, 0.25)], to_vlim=True)
+    return out
+
+
+def _hoist_candidates(solver: DissipSolver, double_s):
+    """The members when gravity does the work (`hoist`), guessed from the double-S's phases
+    `double_s` (None without jerk and acceleration limits: from the mean speed instead)."""
+    tf, lim = solver.tf, solver.limits
+    a_c = min(-solver.C / solver.I, lim.acceleration)  # the free fall's, or alim (`hoist._rise`)
+    if double_s is None:  # no double-S: its speed and acceleration time from the mean speed
+        v_ds, tj, tp, ta = 1.5 * solver.D / tf, 0.0, 0.0, 0.1 * tf
+    else:
+        v_ds, tj, tp, ta = double_s
+    out = rise_members(solver, [(f * v_ds / a_c, ta) for f in (1.0, 0.5, 0.1)])
+    v0 = max(-solver.C / (solver.I * solver.mu2), 1e-9 * v_ds)  # the short's holding speed
+
+    def rise_guesses(T2):  # coast to ~ the double-S speed, a cruise over most of tf
+        return [(f * v_ds / a_c, (1.0 - f * v_ds / a_c / tf) * 0.8 * tf, -2.0 * v0 / T2 ** 2)
+                for f in (1.0, 0.5)]
+    out += rise_short_member(solver, rise_guesses)
+    ride = min(1.0 / solver.mu2, 0.05 * tf)  # a few time constants of the short
+
+    def no_cruise_guesses(T2):  # the rise over a third to half of tf, then the stop
+        return [(f * tf, ride, -2.0 * v0 / T2 ** 2) for f in (0.4, 0.3, 0.2)]
+    out += rise_short_member(solver, no_cruise_guesses, "no cruise")
+
+    def at_vlim_guesses(T2):  # a cruise at vlim over most of what is left
+        return [(f * tf, ride, -2.0 * v0 / T2 ** 2) for f in (0.6, 0.4, 0.2)]
+    out += rise_short_member(solver, at_vlim_guesses, "at vlim")
+    if math.isfinite(lim.velocity) and double_s is not None:
+        t_stop = accel_phase_time(lim.velocity, lim.acceleration, lim.jerk)  # from vlim
+        from_vlim = [(f * tf, t_stop) for f in (0.1, 0.05, 0.2)]  # T_b: the quickest stop
+        out += driven_rise_members(solver, [(tj + tp, f * ta) for f in (1.0, 0.5)] + from_vlim)
+        out += driven_arc_rise_member(solver, from_vlim, [f * tf for f in (0.1, 0.05, 0.2, 0.3)])
+    return out
+
+
+def _family_candidates(solver: DissipSolver, regen_sol, prefixes, direct, braking_piece, out, why):
+    """The prefix x suffix families, each prefix with the "brake" suffix (when the braking
+    piece is defined: `braking_piece`) and then the "short" suffix, unless a skip rule says it
+    cannot matter; appended to `out` (read by the cruise skip rule too), the reasons of the
+    failures to `why`."""
+    tf, lim = solver.tf, solver.limits
     arc_j0 = None  # the arc's start jerk in the best "arc" member
     for name, guess, scales in prefixes:
         if (name == "braked" and not regen_sol.braked and arc_j0 is not None
@@ -165,7 +213,7 @@ def _candidates(solver: DissipSolver, regen_sol, e_baseline=math.inf):
             if v_peak < (1.0 - CRUISE_MARGIN) * lim.velocity:
                 continue
         best = None
-        if not unlimited:  # without both limits the paper's braking piece is undefined
+        if braking_piece:  # without both limits the paper's braking piece is undefined
             fam = Family(solver, name, "brake", scales)
             try:
                 e, arcs, x, T_b = fam.minimise(guess, [(f * tf,) for f in ANCHOR_COASTS], direct=direct[name])
@@ -201,34 +249,39 @@ def _candidates(solver: DissipSolver, regen_sol, e_baseline=math.inf):
                 break
             except Infeasible as exc:
                 why.append(str(exc))
-    if not out and not unlimited:
-        # no anchor fitted at any coast length: on a long move with lambda tf >> 1 the braking
-        # piece after a coast of a given length can take far too much speed, and no member is
-        # near the cold guess; one of a given braking time is (test_dissip's "long arc anchored by
-        # its braking time": the arc over the whole move, a coast over 0.5 % of it and
-        # T_b = 5e-4 tf; it was a fallback, 0.47 % above the referee).  Tried only here, as it
-        # costs up to 3 cold solves per family.
-        for name, guess, scales in prefixes:
-            fam = Family(solver, name, "brake", scales)
-            try:
-                e, arcs, _, _ = fam.minimise(guess, [], direct=[((f * tf,), guess) for f in RESCUE_T_B])
-                out.append((e, arcs, f"{name}/brake"))
-            except Infeasible as exc:
-                why.append(str(exc))
-    if not out or min(e for e, _, _ in out) >= e_baseline:
-        # nothing beats the regenerative profile: its negative power is small (or none of
-        # the structures above fits); its second half after a coast is the candidate left
-        for name, guess, scales in prefixes:
-            if name == "braked":
-                continue
-            fam = Family(solver, name, "arc2", tuple(scales) + (tf,))
-            try:
-                e, arcs, _, _ = fam.minimise(tuple(guess) + (max(0.5 * tf - ts0, 0.05 * tf),),
-                                             [(f * tf,) for f in ANCHOR_COASTS])
-                out.append((e, arcs, f"{name}/arc2"))
-            except Infeasible as exc:
-                why.append(str(exc))
-    return out, why
+
+
+def _rescue_candidates(solver: DissipSolver, prefixes, out, why):
+    """The "brake" families from anchors of a given braking time (`RESCUE_T_B`), when no member
+    fitted at all: on a long move with lambda tf >> 1 the braking piece after a coast of a given
+    length can take far too much speed, and no member is near the cold guess; one of a given
+    braking time is (test_dissip's "long arc anchored by its braking time": the arc over the
+    whole move, a coast over 0.5 % of it and T_b = 5e-4 tf; it was a fallback, 0.47 % above the
+    referee).  Tried only there, as it costs up to 3 cold solves per family."""
+    for name, guess, scales in prefixes:
+        fam = Family(solver, name, "brake", scales)
+        try:
+            e, arcs, _, _ = fam.minimise(guess, [], direct=[((f * solver.tf,), guess) for f in RESCUE_T_B])
+            out.append((e, arcs, f"{name}/brake"))
+        except Infeasible as exc:
+            why.append(str(exc))
+
+
+def _arc2_candidates(solver: DissipSolver, prefixes, ts0, out, why):
+    """The "arc2" families (the "arc" and "cruise" prefixes), when nothing beats the
+    regenerative profile: its negative power is small (or none of the structures fits), and its
+    second half after a coast is the candidate left."""
+    tf = solver.tf
+    for name, guess, scales in prefixes:
+        if name == "braked":
+            continue
+        fam = Family(solver, name, "arc2", tuple(scales) + (tf,))
+        try:
+            e, arcs, _, _ = fam.minimise(tuple(guess) + (max(0.5 * tf - ts0, 0.05 * tf),),
+                                         [(f * tf,) for f in ANCHOR_COASTS])
+            out.append((e, arcs, f"{name}/arc2"))
+        except Infeasible as exc:
+            why.append(str(exc))
 
 
 def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
