@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from types import SimpleNamespace
 
 import pytest
 
@@ -15,6 +16,7 @@ from emtraj.cli import main
 from emtraj.verify.randomcases import bench_problem
 from emtraj.planners.regenerative import plan_regenerative
 from emtraj.axis.limits import Limits, Move
+from emtraj.motion.trajectory import PlanMeta
 
 
 @pytest.fixture(scope="module")
@@ -44,18 +46,27 @@ def test_measures_see_errors(numerical):
     assert oracle.limit_overshoot(over) == pytest.approx(1 / 0.99 - 1, rel=1e-9)
 
 
-def test_case_groups():
+def test_case_groups_read_the_plan_meta():
+    """The groups and the fallback flag come from PlanMeta; the case text only names the structure."""
+    def plan(case, **meta):
+        return SimpleNamespace(case=case, meta=PlanMeta(**meta))
     g = bench.case_group
-    assert g("regenerative", "jerk+velocity") == "jerk+velocity"
-    assert g("dissipative", "jerk (fallback to the regenerative profile: no structure fits: x)") == \
-        "fallback: regenerative profile"
-    assert g("dissipative", "double-S, V = 3.4 rad/s (fallback to the double-S: no structure fits: x)") == \
-        "fallback: double-S"
-    assert bench.is_fallback("dissipative", "double-S, V = 3.4 rad/s (fallback to the double-S: x)")
-    assert not bench.is_fallback("dissipative", "dissipative: coast")
-    assert g("dissipative", "jerk (no negative power: the regenerative optimum)") == \
-        "no negative power (regenerative optimum)"
-    assert g("dissipative", "dissipative: coast, velocity") == "coast, velocity"
+    assert g("regenerative", plan("jerk+velocity", family="A+v")) == "jerk+velocity"
+    fb = plan("jerk (fallback to the regenerative profile: no structure fits: x)",
+              fallback="regenerative profile: no structure fits: x")
+    assert g("dissipative", fb) == "fallback: regenerative profile" and bench.is_fallback(fb)
+    ds = plan("double-S, V = 3.4 rad/s (fallback to the double-S: x)", fallback="double-S: x")
+    assert g("dissipative", ds) == "fallback: double-S" and bench.is_fallback(ds)
+    # the meta decides, not the text: a case that reads like a fallback but is not one
+    coast = plan("dissipative: coast (fallback to the double-S: x)", family="arc/brake")
+    assert g("dissipative", coast) == "coast" and not bench.is_fallback(coast)
+    assert g("dissipative", plan("dissipative: coast, velocity", family="cruise/brake")) == "coast, velocity"
+    for meta in ({}, {"family": ""}, {"optimal_by_bound": True}):  # the regenerative optimum, as the optimum
+        assert g("dissipative", plan("jerk (no negative power: the regenerative optimum)", **meta)) == \
+            "no negative power (regenerative optimum)"
+    regen_ds = plan("jerk+acceleration, braked entry: the double-S is cheaper here",
+                    fallback="double-S: the double-S is cheaper here")
+    assert bench.is_fallback(regen_ds) and not bench.is_fallback(plan("jerk+velocity"))
 
 
 def test_out_of_range_is_its_own_outcome(monkeypatch):

@@ -18,7 +18,7 @@ each outcome is measured, independently of the planners' own checks:
 * the engines side by side: C of the problems (--compare C, evenly spaced) are
   also planned on every other engine that plans the profile (the C engine and the
   Python reference), timing both the engine's own time
-  (Trajectory.info["solve_time_s"]: the C call alone, or the Python planner) and
+  (PlanMeta.solve_time_s: the C call alone, or the Python planner) and
   the whole `plan_move()` call (with the conversion to a Trajectory), next to the
   referee's time and the paper's Table 2; the ratios are of medians over those
   same problems.
@@ -26,12 +26,11 @@ each outcome is measured, independently of the planners' own checks:
 Outcomes: success (a profile came back), failure (an EmtrajError or any other
 exception: listed with its seed), out of range (the documented limit
 lambda * tf > profile.MAX_LAMBDA_TF, a clear PlannerError: listed
-separately), and fallback, counted separately as feasible but not optimal:
-for the dissipative planner a case containing "fallback to the" (the cheaper
-of the regenerative optimum and the double-S, returned because no structure
-fitted or the best one came out dearer), for the regenerative planner a case
-naming the double-S (the baseline returned because the structure found was
-dearer).
+separately), and fallback (PlanMeta.fallback, with its reason), counted
+separately as feasible but not optimal: for the dissipative planner the
+cheaper of the regenerative optimum and the double-S, returned because no
+structure fitted or the best one came out dearer; for the regenerative
+planner the double-S, returned because the structure found was dearer.
 
 K of the successful problems (evenly spaced) are also solved by the referee
 (`emtraj.verify.referee.solve_referee`) in both accountings; the gap is
@@ -67,7 +66,6 @@ from ..errors import EmtrajError, PlannerError
 from ..motion.profile import MAX_LAMBDA_TF
 from ..motion.tmin import tmin
 from ..planners import C_PLANNERS, ENGINES, default_engine, plan_move
-from ..planners.fallback import FALLBACK_MARK
 from ..progress import Progress
 from .oracle import TOL, bc_error, limit_overshoot, velocity_limit_active
 from .randomcases import BENCH_TF_HI, BENCH_TF_LO, bench_problem
@@ -92,25 +90,25 @@ PLANNERS = ("regenerative", "dissipative")
 
 # -- the outcome classes ----------------------------------------------------------------------
 
-def case_group(planner: str, case: str) -> str:
-    """A few latency groups: the regenerative case names as they are, the dissipative ones normalised."""
+def case_group(planner: str, traj) -> str:
+    """A few latency groups: the regenerative case names as they are; a dissipative plan by its
+    PlanMeta (a fallback, by the baseline it returns; the regenerative optimum returned as the
+    optimum, by the bound or because the move has no negative power: no family), else by the
+    structure its case names."""
     if planner == "regenerative":
-        return case
-    if FALLBACK_MARK in case:
-        return "fallback: " + case.partition(FALLBACK_MARK)[2].partition(":")[0]
-    if "no negative power" in case:
+        return traj.case
+    meta = traj.meta
+    if meta.is_fallback:
+        return "fallback: " + meta.fallback.partition(":")[0]
+    if meta.optimal_by_bound or not meta.family:
         return "no negative power (regenerative optimum)"
-    c = case.split(" (")[0]
-    if c.startswith("dissipative: "):
-        c = c[len("dissipative: "):]
-    return c
+    c = traj.case.split(" (")[0]
+    return c[len("dissipative: "):] if c.startswith("dissipative: ") else c
 
 
-def is_fallback(planner: str, case: str) -> bool:
+def is_fallback(traj) -> bool:
     """A feasible profile that is not the planner's optimum (see the module doc)."""
-    if planner == "dissipative":
-        return FALLBACK_MARK in case
-    return "double-s" in case.lower()
+    return traj.meta.is_fallback
 
 
 def _saving(e_opt, e_base):
@@ -150,11 +148,12 @@ def _plan(planner, p, engine=None):
         out["user_error"] = isinstance(exc, EmtrajError)
         return out, None
     out["time_s"] = time.perf_counter() - t0
-    out["engine_time_s"] = traj.info["solve_time_s"]
+    out["engine_time_s"] = traj.meta.solve_time_s
     out["status"] = "ok"
     out["case"] = traj.case
-    out["group"] = case_group(planner, traj.case)
-    out["fallback"] = bool(traj.info.get("fallback")) or is_fallback(planner, traj.case)
+    out["group"] = case_group(planner, traj)
+    out["fallback"] = is_fallback(traj)
+    out["fallback_reason"] = traj.meta.fallback
     out["vlim_active"] = velocity_limit_active(traj)
     out["structure"] = traj.structure
     try:
@@ -184,7 +183,7 @@ def _other_engines(planner, p, main) -> dict:
                         "call_time_s": time.perf_counter() - t0}
             continue
         call = time.perf_counter() - t0
-        out[eng] = {"status": "ok", "call_time_s": call, "engine_time_s": traj.info["solve_time_s"],
+        out[eng] = {"status": "ok", "call_time_s": call, "engine_time_s": traj.meta.solve_time_s,
                     "energy_J": traj.energy(planner == "regenerative")}
     return out
 
@@ -389,7 +388,8 @@ def summarise(records, refs, meta) -> dict:
             else:
                 if o["fallback"]:
                     st["fallback"] += 1
-                    fallbacks.append({"seed": r["seed"], "planner": planner, "case": o["case"]})
+                    fallbacks.append({"seed": r["seed"], "planner": planner, "case": o["case"],
+                                      "reason": o.get("fallback_reason")})
                 if o["bc_error"] > worst_bc["value"]:
                     worst_bc = {"value": o["bc_error"], "seed": r["seed"], "planner": planner}
                 if o["limit_overshoot"] > worst_ov["value"]:

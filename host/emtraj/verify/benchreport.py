@@ -16,8 +16,7 @@ import numpy as np
 
 from ..fileio import atomic_write_text
 from ..motion.profile import MAX_LAMBDA_TF
-from ..planners.fallback import FALLBACK_MARK
-from .bench import PLANNERS, TAU_A, case_group
+from .bench import PLANNERS, TAU_A
 from .oracle import TOL
 
 REPORT_MD = "bench.md"
@@ -151,14 +150,14 @@ def markdown(rep) -> str:
         L.append(", ".join(f"{s} ({lt:.3g})" for s, lt in sorted(by.items())))
     else:
         L.append("None.")
-    for planner, title, marker in (("dissipative", "Dissipative fallbacks (the regenerative profile or the "
-                                    "double-S, the cheaper)", FALLBACK_MARK),
-                                   ("regenerative", "Regenerative fallbacks (the double-S)", None)):
+    for planner, title in (("dissipative", "Dissipative fallbacks (the regenerative profile or the double-S, "
+                                           "the cheaper)"),
+                           ("regenerative", "Regenerative fallbacks (the double-S)")):
         L += ["", f"### {title}: feasible, not optimal", ""]
         groups = {}
         for f in rep["fallback_details"]:
-            if f["planner"] == planner:
-                reason = (f["case"].partition(marker)[2].rstrip(")").lstrip(": ") if marker else "") or f["case"]
+            if f["planner"] == planner:  # the dissipative ones by their reason, the regenerative by case
+                reason = (f.get("reason") if planner == "dissipative" else None) or f["case"]
                 groups.setdefault(reason, []).append(f["seed"])
         for reason, seeds in sorted(groups.items(), key=lambda kv: -len(kv[1])):
             L.append(f"- {len(seeds)}: {_md(reason)}: seeds {', '.join(map(str, seeds))}")
@@ -185,6 +184,7 @@ def markdown(rep) -> str:
               "feasible profile).", "",
               "| seed | regen planner J | referee J | gap | dissip planner J | referee J | gap | dissip case |",
               "|---|---|---|---|---|---|---|---|"]
+        groups_by_seed = {r["seed"]: r["dissipative"].get("group", "") for r in rep.get("records", ())}
         for row in ref["rows"]:
             cells = [str(row["seed"])]
             for planner in PLANNERS:
@@ -193,7 +193,7 @@ def markdown(rep) -> str:
                     cells += [f"{c['planner_J']:.6g}", f"{c['referee_J']:.6g}", _gap(c["gap"])]
                 else:
                     cells += ["", c["referee"], ""]
-            cells.append(_md(case_group("dissipative", row["dissipative"].get("case", ""))))
+            cells.append(_md(groups_by_seed.get(row["seed"], "")))
             L.append("| " + " | ".join(cells) + " |")
         L += ["", f"Max gap: regenerative {_gap(ref['max_gap']['regenerative'])}, dissipative "
               f"{_gap(ref['max_gap']['dissipative'])}; min gap: regenerative "
