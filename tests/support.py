@@ -1,13 +1,12 @@
 """Tests-only helpers shared by several test files (imported as `from support import ...`)."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
 from emtraj.axis.limits import Limits, Move
 from emtraj.axis.model import Motor
+from emtraj.verify import oracle
 
 
 def _have_casadi() -> bool:
@@ -24,24 +23,14 @@ needs_casadi = pytest.mark.skipif(not _have_casadi(), reason="the referee needs 
 
 
 def sampled_check(traj, n=4001, tol=1e-9):
-    """Independent of Trajectory.violations: dense samples against the limits and BCs."""
-    t = np.linspace(0.0, traj.duration, n)
-    s = traj.sample(t)
-    D = abs(traj.move.distance)
-    assert abs(s.pos[0] - traj.move.start) <= tol * D
-    assert abs(s.pos[-1] - traj.move.end) <= tol * D
-    vs = max(np.max(np.abs(s.vel)), 1e-300)
-    assert abs(s.vel[0]) <= tol * vs and abs(s.vel[-1]) <= tol * vs
-    if math.isfinite(traj.limits.jerk):
-        as_ = max(np.max(np.abs(s.acc)), 1e-300)
-        assert abs(s.acc[0]) <= tol * as_ and abs(s.acc[-1]) <= tol * as_
-    for arr, lim in ((s.vel, traj.limits.velocity), (s.acc, traj.limits.acceleration),
-                     (s.jerk, traj.limits.jerk)):
-        if math.isfinite(lim):
-            assert np.max(np.abs(arr)) <= lim * (1 + tol)
-    # the position is monotone on a rest-to-rest optimum (no overshoot)
+    """Independent of Trajectory.violations: verify's oracle (boundary conditions and the joints
+    between arcs; every finite limit against the exact peaks and dense samples) within tol, and a
+    position that is monotone on n samples (a rest-to-rest optimum does not overshoot)."""
+    assert oracle.bc_error(traj) <= tol
+    assert oracle.limit_overshoot(traj) <= tol
+    s = traj.sample(np.linspace(0.0, traj.duration, n))
     d = np.diff(s.pos) * traj.move.direction
-    assert np.all(d >= -tol * D)
+    assert np.all(d >= -tol * abs(traj.move.distance))
 
 
 # An axis and move whose regenerative optimum has P < 0 on 0.4 ms only (0.0471-0.0476 s, down to
