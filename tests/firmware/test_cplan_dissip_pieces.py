@@ -287,8 +287,8 @@ def setup(lib, motor, limits, move):
 def py_family(s, prefix, x, length, suffix, T2, sigma2, want=True):
     arcs = [] if want else None
     try:
-        t, p, v, a, ref, durs = getattr(s, "prefix_" + prefix)(list(x), length, arcs)
-        res, durs2 = getattr(s, "suffix_" + suffix)(t, p, v, a, ref, (T2,), sigma2, arcs)
+        t, p, v, a, ref, durs = families.PREFIXES[prefix](s, list(x), length, arcs)
+        res, durs2 = families.SUFFIXES[suffix](s, t, p, v, a, ref, (T2,), sigma2, arcs)
     except NUMERIC:
         return None
     return ([py_tuple(a) for a in arcs] if want else None, list(res), min(durs + durs2), (t, p, v, a), ref)
