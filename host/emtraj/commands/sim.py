@@ -239,10 +239,9 @@ def run_excite(args) -> int:
     if args.json:
         print(json.dumps(_finite(rep), indent=2, allow_nan=False))
     else:
-        info = traj.info["excitation"]
         print(f"{rep['axis']}: {traj.case}; {traj.duration:.4g} s, seed {rep['seed']}")
         print(f"tracking   RMS {1e3 * rep['tracking_rms_rad']:.4f} mrad, max {1e3 * rep['tracking_max_rad']:.4f} mrad; "
-              f"peak motor voltage {rep['peak_motor_voltage_V']:.3f} V (peak velocity {info['peak_velocity']:.4g} "
+              f"peak motor voltage {rep['peak_motor_voltage_V']:.3f} V (peak velocity {traj.design.peak_velocity:.4g} "
               "rad/s)")
         print(ident.report(plant_settings(axis).motor()).replace("  true  ", "  plant "))
         if rep["files"]:

@@ -37,7 +37,7 @@ import numpy as np
 from ..axis.config import Axis, _check_value, read_toml
 from ..axis.limits import Move
 from ..errors import ConfigError, EmtrajError
-from ..motion.arcs import Arc
+from ..motion.arcs import Arc, ArcKind
 from ..motion.profile import hold_trajectory
 from ..motion.trajectory import Trajectory, switch_times
 from ..planners import plan_move, planner_name
@@ -486,18 +486,18 @@ def cycle_trajectory(alloc: Allocation, engine=None) -> CycleTrajectory:
             arcs += [_shifted(a, t) for a in traj.arcs]
             segments.append(Segment(s, t, dur, traj.energy(True), traj.energy(False)))
         elif dur > 0.0:
-            arcs.append(Arc("hold", t, dur, 0.0, s.start, 0.0, 0.0, 0.0))
+            arcs.append(Arc(ArcKind.HOLD, t, dur, 0.0, s.start, 0.0, 0.0, 0.0))
             segments.append(Segment(s, t, dur, p_hold * dur, p_hold * dur))
         t += dur
     if alloc.idle > 0.0:
         end = cycle.steps[-1].end
-        arcs.append(Arc("hold", t, alloc.idle, 0.0, end, 0.0, 0.0, 0.0))
+        arcs.append(Arc(ArcKind.HOLD, t, alloc.idle, 0.0, end, 0.0, 0.0, 0.0))
         segments.append(Segment(None, t, alloc.idle, p_hold * alloc.idle, p_hold * alloc.idle))
         t += alloc.idle
     # the sum of the steps rounds: the last hold ends at the cycle time exactly
     last = arcs[-1]
-    if last.kind == "hold" and 0.0 < abs(t - cycle.cycle_time) <= 1e-12 * cycle.cycle_time:
-        arcs[-1] = Arc("hold", last.t0, cycle.cycle_time - last.t0, 0.0, last.p, 0.0, 0.0, 0.0)
+    if last.kind == ArcKind.HOLD and 0.0 < abs(t - cycle.cycle_time) <= 1e-12 * cycle.cycle_time:
+        arcs[-1] = Arc(ArcKind.HOLD, last.t0, cycle.cycle_time - last.t0, 0.0, last.p, 0.0, 0.0, 0.0)
         t = cycle.cycle_time
     move = Move(cycle.start, cycle.steps[-1].end, t)
     n_moves, n_dwells = len(cycle.moves), len(cycle.steps) - len(cycle.moves)

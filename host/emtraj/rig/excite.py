@@ -52,7 +52,8 @@ import numpy as np
 from ..axis.config import Axis
 from ..axis.limits import Move
 from ..errors import EmtrajError
-from ..motion.profile import chain_arcs
+from ..motion.arcs import ArcKind
+from ..motion.profile import Segment, chain_arcs
 from ..motion.trajectory import Trajectory
 
 # Velocity levels (fractions of the excitation's peak velocity) and the
@@ -111,9 +112,9 @@ def _transition(dv: float, amax: float, jmax: float) -> list:
         tj, tp = amax / jmax, dv / amax - amax / jmax
     else:
         tj, tp = math.sqrt(dv / jmax), 0.0
-    up, down = ("accel", "decel") if s > 0 else ("decel", "accel")
-    return [("jerk_up" if s > 0 else "jerk_down", tj, s * jmax, None), (up, tp, 0.0, None),
-            ("jerk_down" if s > 0 else "jerk_up", tj, -s * jmax, None)]
+    rise, level, fall = ((ArcKind.JERK_UP, ArcKind.ACCEL, ArcKind.JERK_DOWN) if s > 0 else
+                         (ArcKind.JERK_DOWN, ArcKind.DECEL, ArcKind.JERK_UP))
+    return [Segment(rise, tj, s * jmax), Segment(level, tp, 0.0), Segment(fall, tj, -s * jmax)]
 
 
 def _segments(spec: ExcitationSpec, V: float, A: float, J: float, direction: float, repeats: int) -> list:
@@ -124,13 +125,24 @@ def _segments(spec: ExcitationSpec, V: float, A: float, J: float, direction: flo
         v_prev = 0.0
         for lev, acc in zip(spec.levels, spec.accels):
             segs += _transition(direction * lev * V - v_prev, acc * A, J)
-            segs.append(("cruise", spec.cruise, 0.0, None))
+            segs.append(Segment(ArcKind.CRUISE, spec.cruise, 0.0))
             v_prev = direction * lev * V
         segs += _transition(-v_prev, spec.accels[-1] * A, J)
-        segs.append(("hold", spec.rest, 0.0, None))
+        segs.append(Segment(ArcKind.HOLD, spec.rest, 0.0))
     return segs
 
 
+@dataclass(frozen=True)
+class ExcitationDesign:
+    """The peaks an excitation was designed with (module doc)."""
+    peak_velocity: float  # rad/s, the top level
+    peak_acceleration: float  # rad/s^2, the largest a transition reaches
+    jerk: float  # rad/s^3, of every transition
+    bidirectional: bool  # half the repeats in each direction
+    repeats: int  # staircases per direction
+
+
+@dataclass
 class Excitation(Trajectory):
     """A Trajectory that may reverse: its power uses Coulomb friction with the sign of the velocity.
 
@@ -138,8 +150,10 @@ class Excitation(Trajectory):
     of the move); the excitation goes both ways, so `power_at` and `energy` use
     tau = I a + F v + Cc sgn(v) + G (Cc = C - G) and integrate numerically.
     They only fill the informational energies of the generated header and of
-    the simulation report.
+    the simulation report.  `design` holds the peaks it was designed with.
     """
+
+    design: ExcitationDesign | None = None
 
     def power_at(self, vel, acc):
         m = self.motor
@@ -150,7 +164,7 @@ class Excitation(Trajectory):
 
     def energy(self, regenerative: bool) -> float:
         key = "regen" if regenerative else "no_regen"
-        cache = self.info.setdefault("_energy", {})
+        cache = self._energy  # Trajectory's private cache of energy()
         if key not in cache:
             n = max(2001, int(self.duration / 1e-4) + 1)
             t = np.linspace(0.0, self.duration, n)
@@ -190,7 +204,7 @@ def excitation(axis: Axis, spec: ExcitationSpec | None = None) -> Excitation:
     accels = [min(f * A, math.sqrt(dv * V * J)) for dv, f in zip(steps, spec.accels)]
     # both ways: half the repeats in each direction (the same length of log)
     reps = max(1, spec.repeats // 2) if spec.bidirectional else spec.repeats
-    segs = [("hold", spec.rest, 0.0, None)] + _segments(spec, V, A, J, 1.0, reps)
+    segs = [Segment(ArcKind.HOLD, spec.rest, 0.0)] + _segments(spec, V, A, J, 1.0, reps)
     if spec.bidirectional:
         segs += _segments(spec, V, A, J, -1.0, reps)
     arcs = chain_arcs(segs, p=axis.move.start)
@@ -202,9 +216,7 @@ def excitation(axis: Axis, spec: ExcitationSpec | None = None) -> Excitation:
     case = (f"identification excitation: {len(spec.levels)} velocity levels up to {V:.4g} rad/s, "
             f"accelerations up to {max(accels):.4g} rad/s^2, jerk {J:.4g} rad/s^3, x{reps}"
             + (", both directions" if spec.bidirectional else ""))
-    traj = Excitation(arcs, m, axis.limits, move, "excitation", case, 0.0,
-                      switch_times=[a.t0 for a in arcs[1:]])
-    traj.info["excitation"] = {"peak_velocity": V, "peak_acceleration": max(accels), "jerk": J,
-                               "bidirectional": spec.bidirectional, "repeats": reps}
-    return traj
+    return Excitation(arcs, m, axis.limits, move, "excitation", case, 0.0,
+                      switch_times=[a.t0 for a in arcs[1:]],
+                      design=ExcitationDesign(V, max(accels), J, spec.bidirectional, reps))
 

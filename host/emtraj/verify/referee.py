@@ -473,7 +473,7 @@ def _trajectory(L, x, h, motor, limits, move, D, tf, tm, regenerative):
     arcs = to_world(chain_arcs(segs), move)
     kind = "regenerative" if regenerative else "dissipative"
     traj = Trajectory(arcs, motor, limits, move, "referee",
-                      f"direct transcription, N = {L.N}, {kind}", tm, info={"n_intervals": L.N})
+                      f"direct transcription, N = {L.N}, {kind}", tm)
     sgn = float(move.direction)
     nodes = {"pos": move.start + sgn * x[L.sl_p] * D, "vel": sgn * x[L.sl_v] * vs,
              "acc": sgn * np.append(a0_m, a0_m[-1] + da_m[-1]), "jerk": sgn * jerk_m}
