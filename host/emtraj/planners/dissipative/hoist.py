@@ -9,7 +9,7 @@ import math
 from scipy.optimize import brentq
 
 from ...motion.arcs import ArcKind, arc_from_start, decay_state, real_quadratic_roots
-from ...motion.profile import chain_arcs, chain_end
+from ...motion.profile import Segment, chain_arcs, chain_end
 from .members import free_length_member, isolated_member
 from .pieces import NUMERIC_ERRORS, DissipSolver, Infeasible, down_to_zero_torque
 
@@ -31,25 +31,25 @@ def _rise(s: DissipSolver, sigma, arcs):
         raise Infeasible("negative coast")
     a_c = -s.C / s.I  # the coast's acceleration at rest
     if a_c >= s.alim:
-        rise = ([(ArcKind.JERK_UP, s.t1, jl, None), (ArcKind.ACCEL, sigma, 0.0, None)] if math.isfinite(jl)
-                else [(ArcKind.ACCEL, sigma, 0.0, s.alim)])
+        rise = ([Segment(ArcKind.JERK_UP, s.t1, jl), Segment(ArcKind.ACCEL, sigma, 0.0)] if math.isfinite(jl)
+                else [Segment(ArcKind.ACCEL, sigma, 0.0, s.alim)])
         p, v, a = chain_end(rise)
         if arcs is not None:
             arcs += chain_arcs(rise)
-        down, t, p, v = _fall_and_level(s, sum(d for _, d, _, _ in rise), p, v, a, 0.0, arcs)
-        return [d for _, d, _, _ in rise + down], t, p, v
+        down, t, p, v = _fall_and_level(s, sum(seg.duration for seg in rise), p, v, a, 0.0, arcs)
+        return [seg.duration for seg in rise + down], t, p, v
     if math.isfinite(jl):
         roots = [r for r in real_quadratic_roots(0.5 * s.F * jl, s.I * jl, s.C) if r > 0.0]
         if not roots:
             raise Infeasible("the rise never reaches zero torque")
-        rise = [(ArcKind.JERK_UP, min(roots), jl, None)]
+        rise = [Segment(ArcKind.JERK_UP, min(roots), jl)]
     else:
-        rise = [(ArcKind.ACCEL, 0.0, 0.0, a_c)]
+        rise = [Segment(ArcKind.ACCEL, 0.0, 0.0, a_c)]
     p, v, a = chain_end(rise)
     if arcs is not None:
         arcs += chain_arcs(rise)
-    down, t, p, v = _fall_and_level(s, sum(d for _, d, _, _ in rise), p, v, a, sigma, arcs)
-    return [d for _, d, _, _ in rise + down], t, p, v
+    down, t, p, v = _fall_and_level(s, sum(seg.duration for seg in rise), p, v, a, sigma, arcs)
+    return [seg.duration for seg in rise + down], t, p, v
 
 
 def _fall_and_level(s: DissipSolver, t, p, v, a, sigma, arcs):
@@ -60,11 +60,12 @@ def _fall_and_level(s: DissipSolver, t, p, v, a, sigma, arcs):
         arcs.append(arc_from_start(ArcKind.COAST, t, sigma, s.mu, p, v, a, -s.mu * a))
     p, v, a, _ = decay_state(s.mu, p, v, a, sigma)
     t += sigma
-    down = [(ArcKind.JERK_DOWN, a / jl, -jl, None)] if math.isfinite(jl) else [(ArcKind.CRUISE, 0.0, 0.0, 0.0)]
+    down = ([Segment(ArcKind.JERK_DOWN, a / jl, -jl)] if math.isfinite(jl)
+            else [Segment(ArcKind.CRUISE, 0.0, 0.0, 0.0)])
     if arcs is not None:
         arcs += chain_arcs(down, t, p, v, a)
     p, v, _ = chain_end(down, p, v, a)
-    return down, t + sum(d for _, d, _, _ in down), p, v
+    return down, t + sum(seg.duration for seg in down), p, v
 
 
 def _cruise_then_brake(s: DissipSolver, t, p, v, T_b, arcs):
@@ -73,7 +74,7 @@ def _cruise_then_brake(s: DissipSolver, t, p, v, T_b, arcs):
     tc = s.tf - T_b - t
     if tc < 0.0:
         raise Infeasible("no room for the cruise")
-    cruise = [(ArcKind.CRUISE, tc, 0.0, 0.0)]
+    cruise = [Segment(ArcKind.CRUISE, tc, 0.0, 0.0)]
     if arcs is not None:
         arcs += chain_arcs(cruise, t, p, v)
     p, v, a = chain_end(cruise, p, v)
@@ -121,7 +122,7 @@ def _fall_to_vlim_then_brake(s: DissipSolver, t, p, v, a, T_b, arcs):
     sigma = brentq(short_of_vlim, 0.0, room, xtol=1e-15 * tf, rtol=8.9e-16)
     down, t, p, v = _fall_and_level(s, t, p, v, a, sigma, arcs)
     res, durs = _cruise_then_brake(s, t, p, v, T_b, arcs)
-    return res, [d for _, d, _, _ in down] + [sigma] + durs
+    return res, [seg.duration for seg in down] + [sigma] + durs
 
 
 def driven_rise_members(solver: DissipSolver, guesses):
@@ -142,8 +143,8 @@ def driven_rise_members(solver: DissipSolver, guesses):
         segs, p, v, a = down_to_zero_torque(s, segs, v, a)
         if arcs is not None:
             arcs += chain_arcs(segs)
-        res, durs = _fall_to_vlim_then_brake(s, sum(d for _, d, _, _ in segs), p, v, a, T_b, arcs)
-        return res, min([d for _, d, _, _ in segs] + durs)
+        res, durs = _fall_to_vlim_then_brake(s, sum(seg.duration for seg in segs), p, v, a, T_b, arcs)
+        return res, min([seg.duration for seg in segs] + durs)
 
     return isolated_member(s, build, guesses, "driven-rise/brake")
 
@@ -169,7 +170,7 @@ def driven_arc_rise_member(solver: DissipSolver, guesses, c_starts):
             arcs += chain_arcs(segs)
         t, p, v, a, durs = s.arc_to_switch(arcs, t0, centre, -c, ("sigma", 0.0), tf - t0)
         res, durs2 = _fall_to_vlim_then_brake(s, t, p, v, a, T_b, arcs)
-        return res, min([d for _, d, _, _ in segs] + durs + durs2)
+        return res, min([seg.duration for seg in segs] + durs + durs2)
 
     return free_length_member(s, lambda c: (lambda z, arcs: build(z, c, arcs)), lambda c: guesses,
                                c_starts, 0.0, tf, tf, "driven-arc-rise/brake")
@@ -217,7 +218,7 @@ def rise_short_member(solver: DissipSolver, guesses, mode="cruise"):
         if tc < 0.0 or sigma2 < 0.0:
             raise Infeasible("negative cruise or ride")
         durs, t, p, v = _rise(s, sigma, arcs)
-        segs = [(ArcKind.CRUISE, tc, 0.0, 0.0)]
+        segs = [Segment(ArcKind.CRUISE, tc, 0.0, 0.0)]
         if arcs is not None:
             arcs += chain_arcs(segs, t, p, v)
         p, v, a = chain_end(segs, p, v)

@@ -11,7 +11,7 @@ from ...axis.limits import Limits, Move
 from ...axis.model import Motor
 from ...motion.arcs import (BRAKING_KINDS, ZERO_POWER_KINDS, Arc, ArcKind, arc_from_start, decay_state,
                             log_positive_quadratic_roots, real_quadratic_roots)
-from ...motion.profile import chain_arcs, chain_end
+from ...motion.profile import Segment, chain_arcs, chain_end
 from ...motion.trajectory import Trajectory, poly_positive_energy
 from ..regenerative import RegenSolver
 
@@ -176,7 +176,7 @@ class DissipSolver:
         t += s_end
         p, v, a, _ = probe.state(s0 + s_end)
         if ramp > 0.0:
-            segs = [(ArcKind.JERK_DOWN, ramp, -self.jlim, None)]
+            segs = [Segment(ArcKind.JERK_DOWN, ramp, -self.jlim)]
             if arcs is not None:
                 arcs += chain_arcs(segs, t, p, v, a)
             p, v, a = chain_end(segs, p, v, a)
@@ -200,7 +200,7 @@ class DissipSolver:
             raise Infeasible("the arc does not bring the acceleration down to zero")
         E = self.regen.fn.scale(c)
         jc = -a / self.regen.fn.S1(c, E)
-        return segs, sum(d for _, d, _, _ in segs), self.centre_after(p, v, jc, c, E)
+        return segs, sum(seg.duration for seg in segs), self.centre_after(p, v, jc, c, E)
 
     def centre_after(self, p, v, jc, c, E=0.0):
         """The state (p_c, v_c, 0, j_c, E) where an optimal arc's acceleration is zero, c after
@@ -225,7 +225,7 @@ class DissipSolver:
         if arcs is not None:
             arcs += chain_arcs(segs)
         t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, centre, -x[1], length, self.tf - t0)
-        return t, p2, v2, a2, self.costate(centre), [d for _, d, _, _ in segs] + durs
+        return t, p2, v2, a2, self.costate(centre), [seg.duration for seg in segs] + durs
 
     def braked_entry(self, c):
         """The acceleration at which the braked entry's arc starts when its acceleration
@@ -258,14 +258,14 @@ class DissipSolver:
         tb = (a - a_e) / self.jlim
         if tb < 0.0:
             raise Infeasible("negative braking ramp")
-        segs = segs + [(ArcKind.JERK_DOWN, tb, -self.jlim, None)]
+        segs = segs + [Segment(ArcKind.JERK_DOWN, tb, -self.jlim)]
         p, v, _ = chain_end(segs)
-        t0 = sum(d for _, d, _, _ in segs)
+        t0 = sum(seg.duration for seg in segs)
         if arcs is not None:
             arcs += chain_arcs(segs)
         centre = self.centre_after(p, v, jc, c, E)
         t, p2, v2, a2, durs = self.arc_to_switch(arcs, t0, centre, -c, length, self.tf - t0)
-        return t, p2, v2, a2, self.costate(centre), [d for _, d, _, _ in segs] + durs
+        return t, p2, v2, a2, self.costate(centre), [seg.duration for seg in segs] + durs
 
     def prefix_cruise(self, x, length, arcs):
         """start(t*) -> arc to vlim (a = 0) -> cruise tc -> second arc -> switch -> coast.
@@ -276,7 +276,7 @@ class DissipSolver:
         ts, tc = x
         tf, vl, lam = self.tf, self.vlim, self.lam
         segs, (a, v, p) = self.start(ts)
-        t0 = sum(d for _, d, _, _ in segs)
+        t0 = sum(seg.duration for seg in segs)
         if v >= vl or a <= 0.0:
             raise Infeasible("start reaches vlim")
         if lam * (vl - v) >= a:  # tanh(lambda h/2) = lambda (vl - v)/a has no root
@@ -309,9 +309,10 @@ class DissipSolver:
             if arcs is not None and sigma > 0.0:
                 arcs.append(arc_from_start(ArcKind.COAST, t, sigma, self.mu, p2, vl, a2, -self.mu * a2))
             p2, v2, a2, _ = decay_state(self.mu, p2, vl, a2, sigma)
-            return t + sigma, p2, v2, a2, self.costate(centre), [d for _, d, _, _ in segs] + [h, tc, sigma]
+            durs = [seg.duration for seg in segs] + [h, tc, sigma]
+            return t + sigma, p2, v2, a2, self.costate(centre), durs
         t, p2, v2, a2, durs = self.arc_to_switch(arcs, t, centre, 0.0, length, tf - t)
-        return t, p2, v2, a2, self.costate(centre), [d for _, d, _, _ in segs] + [h, tc] + durs
+        return t, p2, v2, a2, self.costate(centre), [seg.duration for seg in segs] + [h, tc] + durs
 
     # -- suffixes ---------------------------------------------------------------
     def braking_segments(self, a_so, T_b):
@@ -320,15 +321,15 @@ class DissipSolver:
         it tb1 = (alim + a_so)/jlim, tb3 = alim/jlim); without a jerk limit -alim over T_b."""
         jl, al = self.jlim, self.alim
         if math.isinf(jl):
-            return [(ArcKind.DECEL, T_b, 0.0, -al)]
+            return [Segment(ArcKind.DECEL, T_b, 0.0, -al)]
         tb1 = 0.5 * (T_b + a_so / jl)
         tb3 = T_b - tb1
         tb2 = 0.0
         if a_so - jl * tb1 < -al:
             tb1, tb3 = (al + a_so) / jl, self.t1
             tb2 = T_b - tb1 - tb3
-        return [(ArcKind.JERK_DOWN, tb1, -jl, None), (ArcKind.DECEL, tb2, 0.0, None),
-                (ArcKind.JERK_UP, tb3, jl, None)]
+        return [Segment(ArcKind.JERK_DOWN, tb1, -jl), Segment(ArcKind.DECEL, tb2, 0.0),
+                Segment(ArcKind.JERK_UP, tb3, jl)]
 
     def suffix_brake(self, t, p, v, a, ref, y, sigma2, arcs):
         """The constrained braking piece (replaces Eq. 45) over the time left."""
@@ -339,7 +340,7 @@ class DissipSolver:
         pf, vf, _ = chain_end(bsegs, p, v, a)
         if arcs is not None:
             arcs += chain_arcs(bsegs, t, p, v, a)
-        return (vf, pf - self.D), [d for _, d, _, _ in bsegs]
+        return (vf, pf - self.D), [seg.duration for seg in bsegs]
 
     def tangent_entry(self, v, a, a_t):
         """-jlim [, -alim], then +jlim up to the short-circuit bound, met where its jerk is
@@ -358,7 +359,7 @@ class DissipSolver:
                  if u >= max(0.0, -c)]
         if roots and a - jl * min(roots) >= -al:
             u = min(roots)
-            return [(ArcKind.JERK_DOWN, u, -jl, None), (ArcKind.JERK_UP, u + c, jl, None)]
+            return [Segment(ArcKind.JERK_DOWN, u, -jl), Segment(ArcKind.JERK_UP, u + c, jl)]
         if math.isinf(al):
             raise Infeasible("no tangent entry to the short-circuit bound")
         u, w = (al + a) / jl, (a_t + al) / jl  # with the -alim plateau tp
@@ -366,7 +367,8 @@ class DissipSolver:
         tp = (dv - (v_t - v)) / al
         if u < 0.0 or w < 0.0 or tp < 0.0:
             raise Infeasible("no tangent entry to the short-circuit bound")
-        return [(ArcKind.JERK_DOWN, u, -jl, None), (ArcKind.DECEL, tp, 0.0, None), (ArcKind.JERK_UP, w, jl, None)]
+        return [Segment(ArcKind.JERK_DOWN, u, -jl), Segment(ArcKind.DECEL, tp, 0.0),
+                Segment(ArcKind.JERK_UP, w, jl)]
 
     def suffix_short(self, t, p, v, a, ref, y, sigma2, arcs):
         """Braking to the short-circuit bound, the zero-voltage arc (sigma2), the second
@@ -378,25 +380,25 @@ class DissipSolver:
         v_sw = (al - self.C / self.I) / self.mu2  # below this speed the short brakes less than alim
         if math.isinf(jl):  # the acceleration steps: to -alim while the short brakes harder
             if v > v_sw:
-                brake.append((ArcKind.DECEL, (v - v_sw) / al, 0.0, -al))
+                brake.append(Segment(ArcKind.DECEL, (v - v_sw) / al, 0.0, -al))
         else:  # -jlim until the acceleration meets -alim or the short-circuit bound
             hits = [r for r in real_quadratic_roots(-0.5 * self.mu2 * jl, self.mu2 * a - jl, a - self.a_short(v))
                     if r >= 0.0]
             t_short = min(hits) if hits else math.inf
             t_alim = (al + a) / jl
             if t_alim < t_short:
-                brake.append((ArcKind.JERK_DOWN, t_alim, -jl, None))
+                brake.append(Segment(ArcKind.JERK_DOWN, t_alim, -jl))
                 v_plateau = v + a * t_alim - 0.5 * jl * t_alim ** 2
-                brake.append((ArcKind.DECEL, max(v_plateau - v_sw, 0.0) / al, 0.0, None))
+                brake.append(Segment(ArcKind.DECEL, max(v_plateau - v_sw, 0.0) / al, 0.0))
             else:
-                brake.append((ArcKind.JERK_DOWN, t_short, -jl, None))
+                brake.append(Segment(ArcKind.JERK_DOWN, t_short, -jl))
             a_follow = -jl / self.mu2  # the short arc's jerk -mu2 a stays within jlim above this
             if self.a_short(chain_end(brake, p, v, a)[1]) < a_follow * (1 + 1e-12):
                 brake = self.tangent_entry(v, a, a_follow)
         if arcs is not None:
             arcs += chain_arcs(brake, t, p, v, a)
         p, v, a = chain_end(brake, p, v, a)
-        t += sum(d for _, d, _, _ in brake)
+        t += sum(seg.duration for seg in brake)
         a = self.a_short(v)
         if sigma2 > 0.0:
             if arcs is not None:
@@ -404,7 +406,7 @@ class DissipSolver:
             p, v, a, _ = decay_state(self.mu2, p, v, a, sigma2)
             t += sigma2
         res, durs = self.second_arc_to_stop(t, p, v, a, ref, y[0], arcs)
-        return res, [d for _, d, _, _ in brake] + durs
+        return res, [seg.duration for seg in brake] + durs
 
     def second_arc_to_stop(self, t, p, v, a, ref, T2, arcs):
         """The second optimal arc (jerk lambda^2 (v - v_ref) + j_ref: the first arc's
@@ -442,7 +444,7 @@ class DissipSolver:
         p, v, a, _ = _state_after(lam, p, v, a, j2, s_arc)
         t += s_arc
         if s_arc < T2:
-            plateau = [(ArcKind.DECEL, T2 - s_arc, 0.0, -al)]
+            plateau = [Segment(ArcKind.DECEL, T2 - s_arc, 0.0, -al)]
             if arcs is not None:
                 arcs += chain_arcs(plateau, t, p, v, a)
             p, v, a = chain_end(plateau, p, v, a)
@@ -450,7 +452,7 @@ class DissipSolver:
         t_e = -a / jl if math.isfinite(jl) else 0.0  # without a jerk limit a steps to 0 at tf
         if t_e < 0.0:
             raise Infeasible("the second arc ends decelerating upwards")
-        end = [(ArcKind.JERK_UP, t_e, jl, None)] if t_e > 0.0 else []
+        end = [Segment(ArcKind.JERK_UP, t_e, jl)] if t_e > 0.0 else []
         if arcs is not None:
             arcs += chain_arcs(end, t, p, v, a)
         pf, vf, _ = chain_end(end, p, v, a)
@@ -535,9 +537,9 @@ def down_to_zero_torque(s: DissipSolver, segs, v, a):
         if not roots:
             raise Infeasible("the ramp never reaches zero torque")
         if a - jl * min(roots) >= -al:
-            segs = segs + [(ArcKind.JERK_DOWN, min(roots), -jl, None)]
+            segs = segs + [Segment(ArcKind.JERK_DOWN, min(roots), -jl)]
             return (segs,) + chain_end(segs)
-        down, a_hold = [(ArcKind.JERK_DOWN, (a + al) / jl, -jl, None)], None
+        down, a_hold = [Segment(ArcKind.JERK_DOWN, (a + al) / jl, -jl)], None
     # the coast would brake harder than alim (friction: -(F v + C)/I < -alim): hold -alim, the
     # torque -I alim + F v + C falling with v, until it is zero at v_c = (I alim - C)/F, where
     # the coast starts at -alim (test_dissip's "-alim held until the coast brakes within alim":
@@ -545,5 +547,5 @@ def down_to_zero_torque(s: DissipSolver, segs, v, a):
     _, v, _ = chain_end(segs + down)
     if s.F <= 0.0 or s.torque(v, -al) <= 0.0:
         raise Infeasible("the ramp never reaches zero torque within alim")
-    segs = segs + down + [(ArcKind.DECEL, (v - (s.I * al - s.C) / s.F) / al, 0.0, a_hold)]
+    segs = segs + down + [Segment(ArcKind.DECEL, (v - (s.I * al - s.C) / s.F) / al, 0.0, a_hold)]
     return (segs,) + chain_end(segs)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from ...motion.arcs import ArcKind, arc_from_start, decay_state
-from ...motion.profile import chain_arcs, chain_end
+from ...motion.profile import Segment, chain_arcs, chain_end
 from ...motion.tmin import accel_phase_time
 from ..baselines import accel_ramps, double_s_phases
 from .members import free_length_member, isolated_member
@@ -49,7 +49,7 @@ def _ramp_coast_brake(s: DissipSolver, segs, v, a, T_b, arcs):
     """After the constant-jerk pieces `segs` (ending at v, a): -jlim to zero torque, the coast
     up to tf - T_b, and the braking piece over T_b.  Returns (residuals at tf, shortest piece)."""
     segs, p, v, a = down_to_zero_torque(s, segs, v, a)
-    t = sum(d for _, d, _, _ in segs)
+    t = sum(seg.duration for seg in segs)
     sigma = s.tf - T_b - t
     if sigma < 0.0:
         raise Infeasible("no room for the coast")
@@ -58,7 +58,7 @@ def _ramp_coast_brake(s: DissipSolver, segs, v, a, T_b, arcs):
         arcs.append(arc_from_start(ArcKind.COAST, t, sigma, s.mu, p, v, a, -s.mu * a))
     p, v, a, _ = decay_state(s.mu, p, v, a, sigma)
     res, durs = s.suffix_brake(t + sigma, p, v, a, None, (), 0.0, arcs)
-    return res, min([d for _, d, _, _ in segs] + durs)
+    return res, min([seg.duration for seg in segs] + durs)
 
 
 def _accel_cruise_build(s: DissipSolver, V):
@@ -66,17 +66,17 @@ def _accel_cruise_build(s: DissipSolver, V):
     a cruise tc, then `_ramp_coast_brake`."""
     tj, tp = accel_ramps(V, s.alim, s.jlim)
     if math.isinf(s.jlim):  # steps of the acceleration (no zero-length ramps: 0 x inf jerk)
-        accel, cruise_a = [(ArcKind.ACCEL, tp, 0.0, s.alim)], 0.0
+        accel, cruise_a = [Segment(ArcKind.ACCEL, tp, 0.0, s.alim)], 0.0
     else:
-        accel = [(ArcKind.JERK_UP, tj, s.jlim, None), (ArcKind.ACCEL, tp, 0.0, None),
-                 (ArcKind.JERK_DOWN, tj, -s.jlim, None)]
+        accel = [Segment(ArcKind.JERK_UP, tj, s.jlim), Segment(ArcKind.ACCEL, tp, 0.0),
+                 Segment(ArcKind.JERK_DOWN, tj, -s.jlim)]
         cruise_a = None
 
     def build(z, arcs):
         tc, T_b = z
         if tc < 0.0:
             raise Infeasible("negative cruise")
-        segs = accel + [(ArcKind.CRUISE, tc, 0.0, cruise_a)]
+        segs = accel + [Segment(ArcKind.CRUISE, tc, 0.0, cruise_a)]
         _, v, a = chain_end(segs)
         return _ramp_coast_brake(s, segs, v, a, T_b, arcs)
 
@@ -96,7 +96,7 @@ def ramp_no_coast_guess(s: DissipSolver, ts):
         segs, _, _, _ = down_to_zero_torque(s, segs, v, a)
     except Infeasible:
         return []
-    T_b = 0.95 * (s.tf - sum(d for _, d, _, _ in segs))
+    T_b = 0.95 * (s.tf - sum(seg.duration for seg in segs))
     return [(ts, T_b)] if T_b > 0.0 else []
 
 
