@@ -36,7 +36,7 @@ from emtraj.errors import EmtrajError
 from emtraj.planners import C_PLANNERS, plan, plan_move
 from emtraj.verify.randomcases import bench_problem, random_problem
 from emtraj.axis.limits import Limits, Move
-from emtraj.motion.trajectory import Trajectory
+from emtraj.motion.trajectory import arcs_energy
 
 TOL = 1e-9  # boundary conditions, limits, energies (relative)
 TIE = 1e-9  # two families whose energies differ by less than this are the same optimum
@@ -144,26 +144,26 @@ def test_missing_library_names_the_fix(monkeypatch):
     axis = load_axis(EXAMPLES / "numerical_200ms.toml")
     with pytest.raises(EmtrajError, match=r"not built .*C compiler.*--engine python"):
         plan(axis, engine="c")
-    assert plan(axis, engine="python").info["engine"] == "python"  # the reference still plans
+    assert plan(axis, engine="python").meta.engine == "python"  # the reference still plans
 
 
-def test_default_engine_and_info():
+def test_default_engine_and_meta():
     axis = load_axis(EXAMPLES / "numerical_185ms.toml")
     tr = plan(axis)
-    assert tr.info["engine"] == "c" and tr.planner == "regenerative"
-    assert 0.0 < tr.info["solve_time_s"] < 0.05
-    assert set(tr.info["_energy"]) == {"regen", "no_regen"}
-    assert tr.energy(True) == tr.info["_energy"]["regen"]
-    assert isinstance(tr.info["family"], str) and tr.info["family"]
-    assert tr.info["fallback"] is False
+    assert tr.meta.engine == "c" and tr.planner == "regenerative"
+    assert 0.0 < tr.meta.solve_time_s < 0.05
+    # the energies are the engine's own (those of the library's energy function on its arcs)
+    assert (tr.energy(True), tr.energy(False)) == cplan.energies_c(tr)
+    assert isinstance(tr.meta.family, str) and tr.meta.family
+    assert tr.meta.fallback is None and not tr.meta.optimal_by_bound
     for profile in ("double-s", "trapezoid"):
         b = plan(axis, profile=profile)
-        assert (b.info["engine"], b.planner) == ("c", profile)
+        assert (b.meta.engine, b.planner) == ("c", profile)
     lab = load_axis(EXAMPLES / "lab_flywheel.toml")  # a dissipative drive
-    assert plan(lab, profile="double-s").info["engine"] == "c"
+    assert plan(lab, profile="double-s").meta.engine == "c"
     tr = plan(lab)
-    assert (tr.info["engine"], tr.planner, tr.info["fallback"]) == ("c", "dissipative", False)
-    assert plan(lab, engine="python").info["engine"] == "python"
+    assert (tr.meta.engine, tr.planner, tr.meta.fallback) == ("c", "dissipative", None)
+    assert plan(lab, engine="python").meta.engine == "python"
 
 
 def test_tmin_and_energies_of_the_library():
@@ -191,16 +191,15 @@ def _axis_text(motor, limits, move) -> str:
 
 def _family(traj) -> str | None:
     """The structure family the Python reference chose (regen: its solution's structure)."""
-    if "family" in traj.info:
-        return traj.info["family"]
-    sol = traj.info.get("solution")
+    if traj.meta.family is not None:
+        return traj.meta.family
+    sol = traj.meta.solution
     return sol.structure if sol is not None else None
 
 
 def _fresh_energies(traj):
     """The Python integrals of a trajectory's arcs (not the engine's cached values)."""
-    t = Trajectory(list(traj.arcs), traj.motor, traj.limits, traj.move, traj.planner, traj.case, traj.tmin)
-    return t.energy(True), t.energy(False)
+    return tuple(arcs_energy(traj.arcs, traj.motor, regen, traj.move.direction) for regen in (True, False))
 
 
 def compare(motor, limits, move, planner, where=""):
@@ -218,7 +217,7 @@ def compare(motor, limits, move, planner, where=""):
         assert type(py) is type(c), f"{tag}: python {py!r}, C {c!r}"
         assert str(py) == str(c), f"{tag}: messages differ"
         return "refused alike"
-    assert c.info["engine"] == "c" and py.info["engine"] == "python"
+    assert c.meta.engine == "c" and py.meta.engine == "python"
     assert c.planner == py.planner, tag
     assert c.tmin == pytest.approx(py.tmin, rel=1e-12, abs=0.0), tag
     assert abs(c.duration - move.duration) == 0.0
@@ -232,7 +231,7 @@ def compare(motor, limits, move, planner, where=""):
     regen = planner != "dissipative"
     ec, ep = c.energy(regen), py.energy(regen)
     scale = max(abs(ep), 1e-300)
-    fam_c, fam_p = c.info.get("family"), _family(py)
+    fam_c, fam_p = c.meta.family, _family(py)
     assert ec <= ep + TOL * scale, f"{tag}: C {ec!r} J above the Python reference {ep!r} J " \
                                    f"({(ec - ep) / scale:.3g} relative; families {fam_c!r}, {fam_p!r})"
     if planner in ("regenerative", "dissipative") and fam_p is not None:

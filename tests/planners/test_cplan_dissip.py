@@ -155,29 +155,29 @@ def _compare(motor, limits, move, where):
         assert type(py) is type(c), f"{tag}: python {py!r}, c {c!r}"
         assert str(py) == str(c), f"{tag}: refusals differ:\n  python {py}\n  c      {c}"
         return "same refusal", ""
-    assert c.info["engine"] == "c" and c.planner == "dissipative", tag
+    assert c.meta.engine == "c" and c.planner == "dissipative", tag
     errs = c.violations(VIOLATION_TOL)
     assert not errs, f"{tag}: the C plan violates {errs}"
     e_py, e_c = py.energy(False), c.energy(False)
     rel = (e_c - e_py) / abs(e_py) if e_py else e_c - e_py
     allowed = KNOWN_DEARER.get(where, ENERGY_TOL)
     assert rel <= allowed, f"{tag}: C {e_c!r} J is {rel:.3e} above the Python {e_py!r} J ({c.case})"
-    fam_py, fam_c = py.info.get("family", ""), c.info.get("family", "")
-    if bool(py.info.get("fallback")) != bool(c.info.get("fallback")) and abs(rel) <= EDGE_TOL:
+    fam_py, fam_c = py.meta.family or "", c.meta.family or ""
+    if py.meta.is_fallback != c.meta.is_fallback and abs(rel) <= EDGE_TOL:
         # the regenerative profile either way: its two energies are equal to about 1e-14, where
         # "no negative power" is decided, and the engines' integrals differ in the last digits
         edge = {"(no negative power: the regenerative optimum)", "(fallback to the regenerative profile"}
         assert {k for k in edge if k in py.case} | {k for k in edge if k in c.case} == edge, \
             f"{tag}: fallback python {py.case!r}, c {c.case!r}"
         return "no-negative-power edge", f"{where}: python {py.case[:60]!r}..., c {c.case!r}"
-    assert bool(py.info.get("fallback")) == bool(c.info.get("fallback")) or rel < -ENERGY_TOL, \
+    assert py.meta.is_fallback == c.meta.is_fallback or rel < -ENERGY_TOL, \
         f"{tag}: fallback python {py.case!r}, c {c.case!r}"
     if rel > ENERGY_TOL:
         return "known, C dearer", f"{where}: C {fam_c} {rel:.3e} above Python {fam_py}"
     if fam_py != fam_c:
         assert abs(rel) <= TIE or rel < 0.0, f"{tag}: family python {fam_py}, c {fam_c} ({rel:.3e})"
-    if fam_py == fam_c and bool(py.info.get("fallback")) == bool(c.info.get("fallback")):
-        if c.info.get("fallback"):
+    if fam_py == fam_c and py.meta.is_fallback == c.meta.is_fallback:
+        if c.meta.is_fallback:
             assert py.case.startswith(c.case[:-3] if len(c.case) >= 300 else c.case), \
                 f"{tag}: case python {py.case!r}, c {c.case!r}"
         elif py.case != c.case and rel >= -ENERGY_TOL:
@@ -226,9 +226,9 @@ def test_the_examples_plan_on_the_c_engine_by_default():
     for name in ("numerical_200ms", "lab_flywheel"):
         ax = load_axis(EXAMPLES / f"{name}.toml")
         tr = plan_move(ax.motor, ax.limits, ax.move, "dissipative")
-        assert tr.info["engine"] == "c" and tr.planner == "dissipative"
-        assert tr.info["family"] in ("arc/brake", "cruise/brake") and tr.info["fallback"] is False
-        assert tr.info["solve_time_s"] < 0.05
+        assert tr.meta.engine == "c" and tr.planner == "dissipative"
+        assert tr.meta.family in ("arc/brake", "cruise/brake") and tr.meta.fallback is None
+        assert tr.meta.solve_time_s < 0.05
 
 
 def test_parity_on_some_bench_and_random_problems():
@@ -275,7 +275,7 @@ def _scale(n, first_seed=0):
             else:
                 failures.append(f"{where}: {exc} (Python: {py if isinstance(py, Exception) else 'plans it'})")
             continue
-        times.append(tr.info["solve_time_s"])
+        times.append(tr.meta.solve_time_s)
         errs = tr.violations(VIOLATION_TOL)
         e = tr.energy(False)
         regen = plan_move(p.motor, p.limits, p.move, "regenerative", "c")
@@ -287,7 +287,7 @@ def _scale(n, first_seed=0):
                 errs.append(f"{e!r} J above the double-S's {ds.energy(False)!r} J")
         if errs:
             failures.append(f"{where}: {errs}")
-        counts["fallback" if tr.info["fallback"] else "member"] += 1
+        counts["fallback" if tr.meta.is_fallback else "member"] += 1
     times.sort()
     if times:
         counts["median us"] = round(1e6 * times[len(times) // 2])

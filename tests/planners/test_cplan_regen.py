@@ -166,7 +166,7 @@ def compare(engine, name, motor, limits, move) -> str:
         return "refused by both"
     assert res.status == 0, f"C refuses ({res.reason.decode()}) but the Python plans: {where}"
     assert res.case_name.decode() == traj.case, where
-    sol = traj.info.get("solution")
+    sol = traj.meta.solution
     if sol is not None:
         assert res.family.decode() == sol.structure, where
     e_py, e_c = traj.energy(True), res.energy_regen

@@ -262,7 +262,7 @@ def test_braked_entry_overshoots_into_a_dipping_arc_near_tmin():
     tr = plan_regenerative(NEAR_TMIN_MOTOR, NEAR_TMIN_LIMITS, NEAR_TMIN_MOVE)
     sampled_check(tr)
     assert tr.structure == ["jerk_up", "jerk_down", "optimal", "jerk_down", "jerk_up"]
-    sol = tr.info["solution"]
+    sol = tr.meta.solution
     assert sol.entry_ratio < 0.0 and sol.jm > 0.0  # entered with a < 0: the arc's velocity dips
     pk = tr.peaks()
     assert pk["velocity"] > abs(sol.vm) * 1.03  # the overshoot, inside the braking ramp
@@ -282,7 +282,7 @@ def test_near_tmin_braked_entry_against_referee(ratio):
     move = Move(NEAR_TMIN_MOVE.start, NEAR_TMIN_MOVE.end, ratio * tm)
     tr = plan_regenerative(NEAR_TMIN_MOTOR, NEAR_TMIN_LIMITS, move)
     sampled_check(tr)
-    assert tr.info["solution"].structure == "B"
+    assert tr.meta.solution.structure == "B"
     ref = solve_referee(NEAR_TMIN_MOTOR, NEAR_TMIN_LIMITS, move, True)
     assert tr.energy(True) <= ref.energy_J * (1.0 + 1e-6)
 
@@ -298,7 +298,7 @@ def test_braked_entry_with_a_final_jerk_up_piece_against_referee(seed):
     p = bench_problem(seed)
     tr = plan_regenerative(p.motor, p.limits, p.move)
     sampled_check(tr)
-    sol = tr.info["solution"]
+    sol = tr.meta.solution
     assert sol.structure == "B" and sol.pieces[3] > 0.0
     assert tr.structure[:4] == ["jerk_up", "jerk_down", "jerk_up", "optimal"]
     ref = solve_referee(p.motor, p.limits, p.move, True)
