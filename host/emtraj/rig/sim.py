@@ -42,7 +42,7 @@ from ..axis.config import Axis
 from ..codegen import render, write
 from ..errors import EmtrajError
 from ..fileio import atomic_save_figure, atomic_write_text, replace_into
-from ..motion.trajectory import Trajectory
+from ..motion.trajectory import PlanMeta, Trajectory
 from ..planners import plan, planner_name
 from .control import ControllerSettings, PlantSettings, controller_settings, plant_settings
 from .logfile import read_log
@@ -222,7 +222,7 @@ def _pct(measured, predicted):
 
 def on_plant(traj: Trajectory, plant: PlantSettings) -> Trajectory:
     """The same trajectory with the plant's parameters: the energy the true plant needs."""
-    return dataclasses.replace(traj, motor=plant.motor(), info={})
+    return dataclasses.replace(traj, motor=plant.motor(), meta=PlanMeta())
 
 
 def simulate(axis: Axis, profile: str = "optimal", regenerative: bool | None = None, runs: int = DEFAULT_RUNS,
