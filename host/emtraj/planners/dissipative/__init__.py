@@ -22,7 +22,7 @@ from ..fallback import NO_NEGATIVE_POWER, as_dissipative, settle
 from ..regenerative import plan_regenerative
 from .families import Family, cruise_start
 from .hoist import driven_arc_rise_member, driven_rise_members, rise_members, rise_short_member
-from .pieces import DissipSolver, Infeasible
+from .pieces import Candidate, DissipSolver, Infeasible
 from .ramps import ramp_cruise_member, ramp_members, ramp_no_coast_guess
 
 # The short family only saves energy spent while braking (plugging near the stop): with a
@@ -93,9 +93,9 @@ def _coast_start(arcs) -> float:
 
 
 def _candidates(solver: DissipSolver, regen_sol, e_baseline=math.inf):
-    """Every applicable structure, solved: [(energy, arcs, name)] and the reasons for the
-    families that did not fit.  The members outside the families come first, then the
-    families; the rescue anchors and the "arc2" families only where nothing else serves.
+    """Every applicable structure, solved: [Candidate] and the reasons for the families that
+    did not fit.  The members outside the families come first, then the families; the rescue
+    anchors and the "arc2" families only where nothing else serves.
     (The order is the tie-break of `plan_dissipative`'s choice among equal energies.)"""
     lim = solver.limits
     ts0 = solver.start_guess(regen_sol)
@@ -111,7 +111,7 @@ def _candidates(solver: DissipSolver, regen_sol, e_baseline=math.inf):
     _family_candidates(solver, regen_sol, prefixes, direct, not unlimited, out, why)
     if not out and not unlimited:
         _rescue_candidates(solver, prefixes, out, why)
-    if not out or min(e for e, _, _ in out) >= e_baseline:
+    if not out or min(c.energy for c in out) >= e_baseline:
         _arc2_candidates(solver, prefixes, ts0, out, why)
     return out, why
 
@@ -209,7 +209,7 @@ def _family_candidates(solver: DissipSolver, regen_sol, prefixes, direct, brakin
                 and abs(arc_j0) < BRAKED_ENTRY_JERK * lim.jerk):
             continue
         if name == "cruise" and out and regen_sol.cruise <= 0.0:
-            v_peak = max(_peak_velocity(solver, arcs) for _, arcs, _ in out)
+            v_peak = max(_peak_velocity(solver, c.arcs) for c in out)
             if v_peak < (1.0 - CRUISE_MARGIN) * lim.velocity:
                 continue
         best = None
@@ -217,7 +217,7 @@ def _family_candidates(solver: DissipSolver, regen_sol, prefixes, direct, brakin
             fam = Family(solver, name, "brake", scales)
             try:
                 e, arcs, x, T_b = fam.minimise(guess, [(f * tf,) for f in ANCHOR_COASTS], direct=direct[name])
-                out.append((e, arcs, f"{name}/brake"))
+                out.append(Candidate(e, arcs, f"{name}/brake"))
                 best = (x, max(tf - T_b - _coast_start(arcs), 0.0), T_b)  # its coast length
                 if name == "arc":
                     a_s = solver.start(x[0])[1][0]
@@ -245,7 +245,7 @@ def _family_candidates(solver: DissipSolver, regen_sol, prefixes, direct, brakin
         for g in dict.fromkeys(cold):
             try:
                 e, arcs, _, _ = fam.minimise(g, starts, by_braking_time=False)
-                out.append((e, arcs, f"{name}/short"))
+                out.append(Candidate(e, arcs, f"{name}/short"))
                 break
             except Infeasible as exc:
                 why.append(str(exc))
@@ -262,7 +262,7 @@ def _rescue_candidates(solver: DissipSolver, prefixes, out, why):
         fam = Family(solver, name, "brake", scales)
         try:
             e, arcs, _, _ = fam.minimise(guess, [], direct=[((f * solver.tf,), guess) for f in RESCUE_T_B])
-            out.append((e, arcs, f"{name}/brake"))
+            out.append(Candidate(e, arcs, f"{name}/brake"))
         except Infeasible as exc:
             why.append(str(exc))
 
@@ -279,7 +279,7 @@ def _arc2_candidates(solver: DissipSolver, prefixes, ts0, out, why):
         try:
             e, arcs, _, _ = fam.minimise(tuple(guess) + (max(0.5 * tf - ts0, 0.05 * tf),),
                                          [(f * tf,) for f in ANCHOR_COASTS])
-            out.append((e, arcs, f"{name}/arc2"))
+            out.append(Candidate(e, arcs, f"{name}/arc2"))
         except Infeasible as exc:
             why.append(str(exc))
 
@@ -302,9 +302,9 @@ def plan_dissipative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
         return settle("dissipative", None, regen, "no structure fits: " + "; ".join(dict.fromkeys(why)))
     # the cheapest member; among members equal to rounding (a longer zero-voltage ride in
     # place of a cruise costs the same) the one with the fewest arcs
-    e_min = min(c[0] for c in candidates)
-    _, best_arcs, family = min((c for c in candidates if c[0] <= e_min + TIE_REL * abs(e_min)),
-                               key=lambda c: len(c[1]))
+    e_min = min(c.energy for c in candidates)
+    _, best_arcs, family = min((c for c in candidates if c.energy <= e_min + TIE_REL * abs(e_min)),
+                               key=lambda c: len(c.arcs))
     arcs = [a for a in best_arcs if a.duration > 0.0]
     last = arcs[-1]
     if last.t1 != move.duration:  # the time condition holds to the root tolerance: snap the end

@@ -12,6 +12,8 @@ import math
 import numpy as np
 from scipy.optimize import brentq, minimize, minimize_scalar
 
+from typing import NamedTuple
+
 from .pieces import NUMERIC_ERRORS, DissipSolver, Infeasible
 from .search import (INFEASIBLE_RESIDUAL, LENGTH_XTOL, PENALTY, PLANE_FTOL, ROOT_MAXFEV, ROOT_MAXFEV_WARM,
                      descend_plane, hybr, predict)
@@ -46,13 +48,22 @@ SUFFIXES = {"brake": DissipSolver.suffix_brake, "short": DissipSolver.suffix_sho
             "arc2": DissipSolver.suffix_arc2}
 
 
+class Member(NamedTuple):
+    """A solved member of a family."""
+
+    energy: float  # J: the integral of max(P, 0)
+    arcs: list  # its arcs (move frame)
+    unknowns: list  # s: what the end conditions fixed, (t*, c or tc[, T2])
+    braking_time: float  # s: T_b, from the start of the suffix to tf
+
+
 class Family:
     """One structure (prefix x suffix) and its minimisation over the free lengths."""
 
     def __init__(self, solver: DissipSolver, prefix: str, suffix: str, scales):
         self.s, self.prefix, self.suffix = solver, prefix, suffix
         self.scales = scales  # of the unknowns, for the root finder
-        self.members = {}  # params -> (energy, arcs, unknowns, braking time T_b)
+        self.members = {}  # (by_sigma, params) -> Member
         self.by_sigma = False  # the first free length: the coast sigma, or T_b = tf - t_brake
         self._prefix, self._suffix = PREFIXES[prefix], SUFFIXES[suffix]
 
@@ -138,7 +149,7 @@ class Family:
                 return math.inf
             if not math.isfinite(e):
                 return math.inf
-            self.members[(self.by_sigma, params)] = (e, arcs, solved[params], self.last_T_b)
+            self.members[(self.by_sigma, params)] = Member(e, arcs, solved[params], self.last_T_b)
             return e
 
         cost.unsolved = False
@@ -158,8 +169,7 @@ class Family:
         a slow one), where sigma would leave it once the arc and the coast no longer fit in
         tf.  `direct` adds anchors solved in T_b directly, [(T_b params, guess)] (the fast
         start of the double-S: the other end of the family).  Infeasible members cost a
-        penalty that grows with the distance to the anchor.  Returns (energy, arcs, unknowns,
-        T_b)."""
+        penalty that grows with the distance to the anchor.  Returns the cheapest Member."""
         tf = self.s.tf
         self.by_sigma = True
         solved = {}
@@ -237,7 +247,7 @@ class Family:
                 # above the optimum, at sigma2 = 0.05 tf, which no member along sigma2 leads to)
                 minimize(penalised, list(anchor[0]), method="Powell", bounds=bounds,
                          options={"xtol": LENGTH_XTOL, "ftol": PLANE_FTOL, "maxfev": POWELL_MAXFEV})
-        return min(self.members.values(), key=lambda m: m[0])
+        return min(self.members.values(), key=lambda m: m.energy)
 
 
 def cruise_start(solver: DissipSolver, ts0: float) -> float:

@@ -8,7 +8,7 @@ import math
 
 from scipy.optimize import minimize_scalar
 
-from .pieces import NUMERIC_ERRORS, DissipSolver, Infeasible
+from .pieces import NUMERIC_ERRORS, Candidate, DissipSolver, Infeasible
 from .search import INFEASIBLE_RESIDUAL, LENGTH_XTOL, PENALTY, ROOT_MAXFEV, hybr
 
 
@@ -19,7 +19,7 @@ def free_length_member(s: DissipSolver, build_at, guesses_at, anchors, lo, hi, s
     guesses_at(x); each unknown scaled by unknown_scale(guess), tf by default), and x by
     Eq. 48: the bounded scalar minimiser over (lo, hi) (xatol LENGTH_XTOL scale) from the
     first of `anchors` that fits; infeasible lengths cost PENALTY times the anchor's energy,
-    growing with the distance to it.  [(energy, arcs, family)] of the best seen, or []."""
+    growing with the distance to it.  [Candidate] of the best seen, or []."""
     solved, best = {}, []
     unknown_scale = unknown_scale or (lambda g: (s.tf,) * len(g))
 
@@ -32,8 +32,8 @@ def free_length_member(s: DissipSolver, build_at, guesses_at, anchors, lo, hi, s
             if found is not None:
                 solved[x] = found[1]
                 e = s.energy(found[0])
-                if math.isfinite(e) and (not best or e < best[0][0]):
-                    best[:] = [(e, found[0], family)]
+                if math.isfinite(e) and (not best or e < best[0].energy):
+                    best[:] = [Candidate(e, found[0], family)]
                 return e
         return math.inf
 
@@ -81,12 +81,12 @@ def solve_unknowns(s: DissipSolver, build, guess, scale):
 def isolated_member(s: DissipSolver, build, guesses, family: str):
     """A member with no free length: build(z, arcs) -> (residuals (v, p), shortest piece)
     for its two unknowns z (times); the first guess from which hybr meets the end
-    conditions and the limits gives it.  [(energy, arcs, family)] or []."""
+    conditions and the limits gives it.  [Candidate] or []."""
     for g in guesses:
         found = solve_unknowns(s, build, g, (s.tf, s.tf))
         if found is None:
             continue
         e = s.energy(found[0])
         if math.isfinite(e):
-            return [(e, found[0], family)]
+            return [Candidate(e, found[0], family)]
     return []

@@ -6,6 +6,7 @@ for one move; docs/method.md ("The dissipative structure families") has the deri
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from ...axis.limits import Limits, Move
 from ...axis.model import Motor
@@ -18,6 +19,14 @@ from ..regenerative import RegenSolver
 
 class Infeasible(Exception):
     pass
+
+
+class Candidate(NamedTuple):
+    """A solved member offered to the planner's choice (`plan_dissipative`)."""
+
+    energy: float  # J: the integral of max(P, 0)
+    arcs: list  # the member's arcs (move frame)
+    family: str  # its structure's name, "prefix/suffix" or a member's ("ramp/brake", ...)
 
 NUMERIC_ERRORS = (ArithmeticError, ValueError)
 
