@@ -28,8 +28,10 @@ case text says so for people, and `PlanMeta.fallback` for programs, as "<baselin
 
 The C engine (firmware/plan) implements rules 1 and 2 itself, with the same texts
 (emtraj_plan.c: the double-S guard of the regenerative plan; choose_fallback, fallback and
-from_baseline of the dissipative plan); rules 3 and 4 apply to its results here.  The
-engine-parity tests (tests/planners/test_cplan*.py) hold the two engines to the same results.
+from_baseline of the dissipative plan); rules 3 and 4 apply to its results here.  Its ABI
+flags a dissipative fallback but carries the reason only in the case text, from which
+`reason_from_case` reads the same PlanMeta.fallback back.  The engine-parity tests
+(tests/planners/test_cplan*.py, test_fallback.py) hold the two engines to the same results.
 """
 from __future__ import annotations
 
