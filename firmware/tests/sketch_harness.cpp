@@ -26,6 +26,7 @@
 #include <string>
 
 #include "emtraj_params.h" /* EMTRAJ_MOVE_END: where the generated move ends */
+#include "emtraj_plan.h"
 #include "emtraj_plant.h"
 
 /* ---- the rig ---------------------------------------------------------------------------- */
@@ -48,12 +49,33 @@ static bool fault_handler_ran = false;
 
 volatile uint32_t F_CPU_ACTUAL = 600000000u;
 volatile uint32_t GPIO7_DR_CLEAR = 0;
+volatile uint32_t USB1_PORTSC1 = 0; /* USB_PORTSC1_SUSP: the harness's cable is out */
 volatile emtraj_stub_reg32 ARM_DWT_CYCCNT = {0}, CCM_CCGR5 = {0};
 volatile emtraj_stub_reg32 WDOG3_CS = {WDOG_CS_CMD32EN}, WDOG3_CNT = {0}, WDOG3_TOVAL = {0}, WDOG3_WIN = {0};
 extern "C" {
-void (*volatile _VectorsRam[160 + 16])(void);
+void (*volatile _VectorsRam[NVIC_NUM_INTERRUPTS + 16])(void);
 }
 extern "C" void unused_interrupt_vector(void) { fault_handler_ran = true; }
+/* the core's own handlers, as its startup leaves them before setup(): PendSV, SysTick, USB, and
+ * the temperature panic (tempmon.c: its handler calls the crash handler) */
+static void core_pendsv_isr(void) {}
+static void core_systick_isr(void) {}
+static void core_usb_isr(void) {}
+static void core_panic_temp_isr(void) { unused_interrupt_vector(); }
+static const int IRQ_USB1_VECTOR = 16 + 113;
+
+/* The RAM vector table as the Teensy 4 core's startup fills it: every entry its crash handler,
+ * then the handlers it installs itself. */
+static void core_vectors(void)
+{
+    int v;
+    for (v = 0; v < NVIC_NUM_INTERRUPTS + 16; v++)
+        _VectorsRam[v] = unused_interrupt_vector;
+    _VectorsRam[14] = core_pendsv_isr;
+    _VectorsRam[15] = core_systick_isr;
+    _VectorsRam[IRQ_USB1_VECTOR] = core_usb_isr;
+    _VectorsRam[16 + IRQ_TEMPERATURE_PANIC] = core_panic_temp_isr;
+}
 
 void emtraj_stub_reg32::operator=(uint32_t v) volatile
 {
@@ -77,8 +99,29 @@ emtraj_stub_reg32::operator uint32_t() const volatile
     return value;
 }
 
-void pinMode(uint8_t pin, uint8_t mode) { pin_mode[pin] = mode; }
-void digitalWriteFast(uint8_t pin, uint8_t value) { pin_level[pin] = value; }
+/* A GPIO: the output latch drives the pin once it is an output; before that the pin is an
+ * input held by the board (the enable's pull-down).  enable_rises counts the enable pin (9)
+ * going high, whether by a write or by becoming an output with a high latch. */
+static uint8_t pin_latch[64];
+static uint32_t enable_rises = 0;
+static void pin_drive(uint8_t pin, uint8_t level)
+{
+    if (pin == 9 && level && !pin_level[pin])
+        enable_rises++;
+    pin_level[pin] = level;
+}
+void pinMode(uint8_t pin, uint8_t mode)
+{
+    pin_mode[pin] = mode;
+    if (mode == OUTPUT)
+        pin_drive(pin, pin_latch[pin]);
+}
+void digitalWriteFast(uint8_t pin, uint8_t value)
+{
+    pin_latch[pin] = value;
+    if (pin_mode[pin] == OUTPUT)
+        pin_drive(pin, value);
+}
 uint8_t digitalReadFast(uint8_t pin) { return pin_level[pin]; }
 int analogRead(uint8_t) { return 2048; }
 void analogReadResolution(unsigned int) {}
@@ -160,31 +203,89 @@ static const int PIN_ENABLE = 9, PIN_FAULT = 2;
 static bool loop_runs = true, tick_runs = true;
 static int max_overdraw = 0; /* bytes written beyond what the USB buffers took */
 static uint32_t ticks_enabled = 0;
+/* rad/s, the rotor's speed when the enable last fell (-1: it has not): an inhibited drive is
+ * modelled as 0 V, which brakes the rotor in a few tau_m, so the speed after the fact cannot
+ * tell a controlled stop from a drive cut at speed (a real inhibited bridge lets it coast) */
+static double omega_at_off = -1.0;
+static uint8_t enable_seen = 0;
+
+static void watch_enable(void)
+{
+    if (enable_seen && !pin_level[PIN_ENABLE])
+        omega_at_off = fabs(plant.omega);
+    enable_seen = pin_level[PIN_ENABLE];
+}
 
 static double drive_volts(void) { return ((double)dac_code[0] - 2048.0) * CODE_V; }
 
-/* one millisecond: the tick (if it runs), the plant under the drive, five loop() passes */
-static void run_ms(void)
+/* the tick (if it runs) and the plant under the drive for one millisecond */
+static void tick_and_plant(void)
 {
     int s;
     if (tick_runs && tick_fn)
         tick_fn();
+    watch_enable();
     if (pin_level[PIN_ENABLE])
         ticks_enabled++;
     emtraj_plant_set_reference(&plant, pin_level[PIN_ENABLE] ? drive_volts() : 0.0);
     for (s = 0; s < 10; s++)
         emtraj_plant_step(&plant);
+}
+
+/* the host reads: the buffers drain at its rate, up to the four 2 KiB USB buffers */
+static void host_reads(void)
+{
+    host_capacity += host_rate;
+    if (host_capacity > 6144)
+        host_capacity = 6144;
+}
+
+/* one millisecond: the tick and the plant, five loop() passes, the host */
+static void run_ms(void)
+{
+    int s;
+    tick_and_plant();
     for (s = 0; s < 5; s++) {
         micros_now += 200u;
         if (loop_runs)
             loop();
+        watch_enable();
         if (host_capacity < 0 && -host_capacity > max_overdraw)
             max_overdraw = -host_capacity;
     }
-    /* the host reads: the buffers drain at its rate, up to the four 2 KiB USB buffers */
-    host_capacity += host_rate;
-    if (host_capacity > 6144)
-        host_capacity = 6144;
+    host_reads();
+}
+
+/* ---- the planner as the target runs it ---------------------------------------------------
+ * On the Teensy, loop() plans while the tick goes on preempting it.  The harness links the
+ * sketch with -Wl,--wrap=emtraj_plan: the wrapper lets plan_ms milliseconds of ticks, plant
+ * and host pass inside the call (no loop() pass: loop() is the one planning), then plans, and
+ * with plan_poison set puts a NaN into the middle arc of the output (a planner bug). */
+static long plan_ms = 0;
+static bool plan_poison = false;
+static long plans_called = 0;
+
+extern "C" int __real_emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *limits,
+                                  const emtraj_plan_move_t *move, int profile, const emtraj_plan_options_t *opt,
+                                  emtraj_plan_workspace_t *ws, emtraj_plan_arc_t *arcs, uint32_t capacity,
+                                  emtraj_plan_result_t *res);
+extern "C" int __wrap_emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *limits,
+                                  const emtraj_plan_move_t *move, int profile, const emtraj_plan_options_t *opt,
+                                  emtraj_plan_workspace_t *ws, emtraj_plan_arc_t *arcs, uint32_t capacity,
+                                  emtraj_plan_result_t *res)
+{
+    long k;
+    int st;
+    plans_called++;
+    for (k = 0; k < plan_ms; k++) {
+        tick_and_plant();
+        micros_now += 1000u;
+        host_reads();
+    }
+    st = __real_emtraj_plan(motor, limits, move, profile, opt, ws, arcs, capacity, res);
+    if (plan_poison && st == EMTRAJ_PLAN_OK)
+        arcs[res->n_arcs / 2u].a = NAN;
+    return st;
 }
 
 static void run_for(double seconds)
@@ -200,6 +301,15 @@ static void type(const char *line) { host_in += line; }
 static std::string last_status(void)
 {
     size_t at = host_out.rfind("# state ");
+    if (at == std::string::npos)
+        return "";
+    return host_out.substr(at, host_out.find('\n', at) - at);
+}
+
+/* the last "# ..." reply line that starts with `prefix` ("" if none) */
+static std::string last_reply(const char *prefix)
+{
+    size_t at = host_out.rfind(prefix);
     if (at == std::string::npos)
         return "";
     return host_out.substr(at, host_out.find('\n', at) - at);
@@ -243,8 +353,12 @@ static void boot(void)
     pp.dt = 1e-4;
     if (emtraj_plant_init(&plant, &pp, 0.0, 3u) != 0)
         abort();
-    pin_level[PIN_ENABLE] = 1; /* whatever the pin did before reset: setup() must clear it */
+    /* the enable's latch left high (reset clears it, but setup() must not rely on that); the
+     * pin itself is an input, held low by the pull-down */
+    pin_latch[PIN_ENABLE] = 1;
+    pin_level[PIN_ENABLE] = 0;
     pin_level[PIN_FAULT] = 0;
+    core_vectors();
     setup();
 }
 
@@ -260,6 +374,7 @@ static void scenario_boot(void)
     int v;
     boot();
     CHECK(pin_mode[PIN_ENABLE] == OUTPUT && pin_level[PIN_ENABLE] == LOW);
+    CHECK(enable_rises == 0); /* never high, not even for an instruction, during setup() */
     CHECK(pin_mode[PIN_FAULT] == INPUT_PULLUP);
     CHECK(dac_code[0] == 2048 && dac_code[1] == 2048); /* 0 V, and the stage's zero */
     for (v = 3; v <= 6; v++)
@@ -304,12 +419,60 @@ static void scenario_host_stops_reading(void)
     CHECK(pin_level[PIN_ENABLE] == HIGH); /* still moving: 0.25 s of grace */
     run_for(1.0);                          /* then a ramp from 130 rad/s at 350 rad/s^2: 0.37 s */
     CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048);
-    CHECK(fabs(plant.omega) < 1.0); /* at rest when the drive went off */
+    CHECK(omega_at_off >= 0.0 && omega_at_off < 1.0); /* at rest when the drive went off */
     CHECK(max_overdraw == 0);       /* and nothing ever blocked */
     host_rate = 1 << 20; /* the host reads again: the log drains, then the status */
     run_for(0.1);
     status_now();
     CHECK(status_is("fault", "host_stalled"));
+}
+
+/* The cable is pulled from a Teensy powered through VIN while it holds after a move: the core
+ * keeps the last DTR, but the bus idles into suspend; the hold is a lost host's too. */
+static void scenario_cable_pulled(void)
+{
+    boot();
+    type("move\n");
+    run_for(3.5); /* holding, the stream ended */
+    status_now();
+    CHECK(status_is("holding", "none"));
+    USB1_PORTSC1 = USB_PORTSC1_SUSP; /* DTR stays high */
+    host_rate = 0;
+    run_for(0.01);
+    CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048);
+    USB1_PORTSC1 = 0; /* plugged in again */
+    host_rate = 1 << 20;
+    status_now();
+    CHECK(status_is("fault", "host_lost"));
+}
+
+/* `stop` lets the rotor coast; `move` (or `plan` and `go`) from idle while it still turns is
+ * refused instead of grabbing it at speed (a full-voltage brake, then a following-error trip). */
+static void scenario_start_while_turning(void)
+{
+    uint32_t rises;
+    boot();
+    type("move\n");
+    run_for(1.0); /* at speed */
+    type("stop\nmove\n");
+    run_ms();
+    CHECK(last_reply("# refused").find("# refused: the rotor is turning") == 0);
+    type("plan 300 3 regen\ngo\n");
+    run_ms();
+    CHECK(last_reply("# planned").find("# planned regenerative (") == 0);
+    CHECK(last_reply("# refused").find("# refused: the rotor is turning") == 0);
+    rises = enable_rises;
+    run_for(0.05);
+    CHECK(enable_rises == rises && pin_level[PIN_ENABLE] == LOW);
+    status_now();
+    CHECK(status_is("idle", "none"));
+    run_for(2.0); /* at rest again: both run */
+    CHECK(fabs(plant.omega) < 1e-9);
+    type("move\n");
+    run_for(0.01);
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    status_now();
+    CHECK(status_is("moving", "none"));
 }
 
 static void scenario_usb_loss(void)
@@ -322,7 +485,7 @@ static void scenario_usb_loss(void)
     CHECK(pin_level[PIN_ENABLE] == HIGH); /* ramping down, servoed */
     run_for(1.0);
     CHECK(pin_level[PIN_ENABLE] == LOW);
-    CHECK(fabs(plant.omega) < 1.0);
+    CHECK(omega_at_off >= 0.0 && omega_at_off < 1.0);
     host_dtr = true;
     status_now();
     CHECK(status_is("fault", "host_lost"));
@@ -372,7 +535,7 @@ static void scenario_loop_stall(void)
     loop_runs = false; /* loop() hangs: the tick goes on */
     run_for(1.0);
     CHECK(pin_level[PIN_ENABLE] == LOW);
-    CHECK(fabs(plant.omega) < 1.0);
+    CHECK(omega_at_off >= 0.0 && omega_at_off < 1.0);
     loop_runs = true;
     status_now();
     CHECK(status_is("fault", "loop_stall"));
@@ -410,15 +573,26 @@ static void scenario_slow_host(void)
     CHECK(pin_level[PIN_ENABLE] == LOW);
 }
 
+/* Every way into the core's crash handler inhibits the drive first: the faults, NMI, an
+ * interrupt that nobody claimed, and the temperature panic; the core's own handlers stay. */
 static void scenario_crash(void)
 {
+    static const int vectors[] = {3, 4, 5, 6, 2, 16 + 20, 16 + IRQ_TEMPERATURE_PANIC, NVIC_NUM_INTERRUPTS + 15};
+    size_t k;
     boot();
     type("move\n");
     run_for(0.5);
-    GPIO7_DR_CLEAR = 0;
-    _VectorsRam[3](); /* a HardFault */
-    CHECK(GPIO7_DR_CLEAR == (1u << 11)); /* pin 9's bit in the clear register, first */
-    CHECK(fault_handler_ran);            /* then the core's handler */
+    for (k = 0; k < sizeof vectors / sizeof vectors[0]; k++) {
+        GPIO7_DR_CLEAR = 0;
+        fault_handler_ran = false;
+        _VectorsRam[vectors[k]](); /* a HardFault, ..., an unclaimed IRQ, the panic */
+        if (GPIO7_DR_CLEAR != (1u << 11)) /* pin 9's bit in the clear register, first */
+            fprintf(stderr, "vector %d: the enable was not cleared\n", vectors[k]);
+        CHECK(GPIO7_DR_CLEAR == (1u << 11));
+        CHECK(fault_handler_ran); /* then the core's handler */
+    }
+    CHECK(_VectorsRam[14] == core_pendsv_isr && _VectorsRam[15] == core_systick_isr);
+    CHECK(_VectorsRam[IRQ_USB1_VECTOR] == core_usb_isr);
 }
 
 static void scenario_banner(void)
@@ -435,15 +609,6 @@ static void scenario_banner(void)
     type("hello\n");
     run_ms();
     CHECK(host_out.find("# emtraj Teensy 4.1") != std::string::npos);
-}
-
-/* the last "# ..." reply line that starts with `prefix` ("" if none) */
-static std::string last_reply(const char *prefix)
-{
-    size_t at = host_out.rfind(prefix);
-    if (at == std::string::npos)
-        return "";
-    return host_out.substr(at, host_out.find('\n', at) - at);
 }
 
 static void scenario_plan_go(void)
@@ -527,6 +692,129 @@ static void scenario_plan_while_moving(void)
     CHECK(fabs(plant.theta - (double)EMTRAJ_MOVE_END) < 0.01);
 }
 
+/* A command line longer than the sketch's line buffer is refused whole: a truncated line must
+ * never run as another command (here the default profile instead of the one asked for). */
+static void scenario_long_line(void)
+{
+    std::string line = "plan 100 1.5";
+    boot();
+    line.append(60, ' ');
+    line += "regen\n";
+    type(line.c_str());
+    run_for(0.002);
+    CHECK(last_reply("# planned") == "");
+    CHECK(last_reply("# refused").find("# refused: line too long") == 0);
+    CHECK(plans_called == 0);
+    type("go\n"); /* nothing was planned */
+    run_ms();
+    CHECK(last_reply("# refused").find("# refused: no move planned") == 0);
+    CHECK(ticks_enabled == 0);
+    type("plan 100 1.5 regen\n"); /* the next line is read afresh */
+    run_ms();
+    CHECK(last_reply("# planned").find("# planned regenerative (") == 0);
+}
+
+/* A host that stops reading mid-move but keeps sending commands (here `plan`, refused while
+ * the axis moves) is still a host that does not read: the stall rule stops the move. */
+static void scenario_plan_refused_host_stalled(void)
+{
+    int k;
+    boot();
+    type("move\n");
+    run_for(0.5);
+    host_rate = 0;
+    for (k = 0; k < 15; k++) { /* 1.5 s of refused plans, one every 0.1 s */
+        type("plan 10 1\n");
+        run_for(0.1);
+    }
+    CHECK(pin_level[PIN_ENABLE] == LOW); /* stopped before the move's end (tf 2.3 s) */
+    CHECK(omega_at_off >= 0.0 && omega_at_off < 1.0);
+    CHECK(plans_called == 0);
+    host_rate = 1 << 20;
+    run_for(0.1);
+    status_now();
+    CHECK(status_is("fault", "host_stalled"));
+}
+
+/* Planning takes time on the target, the tick servoing the hold meanwhile: a 0.4 s plan is
+ * within the supervisor's stretched 1 s; after the pass the loop timeout is 0.1 s again, for
+ * a plan that was refused as for one that succeeded. */
+static void scenario_plan_slow(void)
+{
+    uint32_t stall_at;
+    boot();
+    type("move\n");
+    run_for(3.5);
+    plan_ms = 400;
+    type("plan 100 1.5\n");
+    run_ms();
+    CHECK(last_reply("# planned").find(" 222.600006 -> 100.000000 rad") != std::string::npos); /* the generated end, in float */
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    type("plan 300 0.5\n"); /* refused by the planner, after 0.4 s */
+    run_ms();
+    CHECK(last_reply("# refused").find("# refused: move duration 0.5 s is at or below t_min") == 0);
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    status_now();
+    CHECK(status_is("holding", "none"));
+    plan_ms = 0;
+    loop_runs = false; /* then loop() stops: the 0.1 s timeout applies again */
+    stall_at = ticks_enabled;
+    run_for(0.5);
+    CHECK(pin_level[PIN_ENABLE] == LOW);
+    CHECK(ticks_enabled - stall_at > 95u && ticks_enabled - stall_at < 110u);
+    loop_runs = true;
+    status_now();
+    CHECK(status_is("fault", "loop_stall"));
+}
+
+/* A plan that hangs: the tick goes on, and the stretched loop timeout (1 s) latches a fault
+ * with the drive off while the planner still runs; the watchdog is fed by the tick. */
+static void scenario_plan_hang(void)
+{
+    uint32_t enabled_at, fed;
+    boot();
+    type("move\n");
+    run_for(3.5);
+    plan_ms = 1500;
+    enabled_at = ticks_enabled;
+    fed = feeds;
+    type("plan 100 1.5\n");
+    run_ms();
+    CHECK(ticks_enabled - enabled_at > 995u && ticks_enabled - enabled_at < 1010u);
+    CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048);
+    CHECK(feeds - fed >= 1500u);
+    plan_ms = 0;
+    status_now();
+    CHECK(status_is("fault", "loop_stall"));
+    type("go\n"); /* a fault is latched: go refuses, the drive stays off */
+    run_for(0.1);
+    CHECK(last_reply("# refused").find("# refused: a fault is latched (loop_stall)") == 0);
+    CHECK(pin_level[PIN_ENABLE] == LOW);
+}
+
+/* A planner that returns a NaN: the plan is refused, nothing is staged, the hold goes on,
+ * and no non-finite value reaches the tick or the DAC. */
+static void scenario_plan_nan(void)
+{
+    boot();
+    type("move\n");
+    run_for(3.5);
+    plan_poison = true;
+    type("plan 100 1.5\n");
+    run_ms();
+    plan_poison = false;
+    CHECK(plans_called == 1);
+    CHECK(last_reply("# planned") == "");
+    CHECK(last_reply("# refused").find("# refused: the planned table is not finite") == 0);
+    type("go\n");
+    run_for(0.5);
+    CHECK(last_reply("# refused").find("# refused: no move planned") == 0);
+    status_now();
+    CHECK(status_is("holding", "none"));
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+    CHECK(fabs(plant.theta - (double)EMTRAJ_MOVE_END) < 0.01);
+}
+
 int main(int argc, char **argv)
 {
     static const struct {
@@ -539,7 +827,12 @@ int main(int argc, char **argv)
                      {"tick_stall", scenario_tick_stall}, {"slow_host", scenario_slow_host},
                      {"crash", scenario_crash},         {"banner", scenario_banner},
                      {"plan_go", scenario_plan_go},     {"plan_refused", scenario_plan_refused},
-                     {"plan_while_moving", scenario_plan_while_moving}};
+                     {"plan_while_moving", scenario_plan_while_moving},
+                     {"long_line", scenario_long_line},
+                     {"plan_refused_host_stalled", scenario_plan_refused_host_stalled},
+                     {"plan_slow", scenario_plan_slow},     {"plan_hang", scenario_plan_hang},
+                     {"plan_nan", scenario_plan_nan},       {"cable_pulled", scenario_cable_pulled},
+                     {"start_while_turning", scenario_start_while_turning}};
     size_t k;
     if (argc != 2) {
         fprintf(stderr, "usage: sketch_harness SCENARIO\n");

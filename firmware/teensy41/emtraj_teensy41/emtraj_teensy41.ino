@@ -26,7 +26,8 @@
  *   bytes, DTR, at most 8 log rows and only as many as the USB buffers take without
  *   blocking, then the supervisor's report.
  *
- * USB serial commands (one per line; replies start with '#', so a CSV reader skips them):
+ * USB serial commands (one per line, 63 bytes at most: a longer line is refused whole; replies
+ * start with '#', so a CSV reader skips them):
  *   move    zero the encoder at the generated move's start, arm, start; stream the log
  *   arm     zero the encoder, servo on, hold the start of the generated move
  *   start   start the armed move
@@ -41,8 +42,11 @@
  *   status  state, fault, metered energies of the window, dropped rows, tick timing
  *   hello   the banner again (it is also sent whenever the host opens the port)
  * plan and go are refused while the axis moves (MOVING, STOPPING) or a fault is latched.
+ * move, arm and go from idle are refused while the rotor still turns (2 counts or more in the
+ * last tick, 3 rad/s at 4096 counts/rev: coasting after a stop), so the servo never grabs it.
  * The host must keep the port open (DTR high, as terminals and pyserial do): closing it,
- * or not reading the stream for 0.25 s, stops a move with a controlled ramp and a fault.
+ * pulling the cable (the bus suspends), or not reading the stream for 0.25 s, stops a move
+ * with a controlled ramp and a fault, and ends a hold with the drive off.
  */
 #include <Arduino.h>
 #include <IntervalTimer.h>
@@ -71,6 +75,7 @@
 #define COMMAND_BYTES_PER_PASS 64 /* loop(): bytes of commands read per pass */
 #define ROWS_PER_PASS 8      /* loop(): log rows written per pass at most */
 #define PLAN_TIMEOUT_TICKS 1000 /* ticks: the loop and host timeouts while loop() plans (at rest) */
+#define TURNING_COUNTS 2     /* counts per tick (3 rad/s at 4096/rev): idle, the rotor still turns */
 
 /* Optional armature voltage / current monitors on the Teensy ADC (0-3.3 V only!).  Leave
  * undefined when the energy is measured by an external DAQ, as in the paper (NI 9215). */
@@ -99,6 +104,7 @@ static volatile bool logging = false;
 static volatile uint32_t tick_cycles_max = 0;  /* CPU cycles, longest tick */
 static volatile uint32_t output_cycles_max = 0; /* CPU cycles, sampling to DAC write, longest */
 static int32_t count_prev = 0;
+static volatile uint32_t count_step = 0; /* counts, |count - count_prev| of the last tick */
 
 typedef struct {
     float t, ref_pos, ref_vel, ref_acc, pos, vel, voltage, current, drive_ref;
@@ -109,8 +115,10 @@ static row_t rows[LOG_ROWS];
 static volatile uint32_t row_head = 0, row_tail = 0, rows_dropped = 0;
 
 /* ---- fault handler: inhibit first ------------------------------------------------------
- * The Teensy 4 core points every exception vector at unused_interrupt_vector(), which saves a
- * crash report, keeps USB alive for 8 s and reboots.  Ours runs before it: one store to the
+ * The Teensy 4 core points every exception vector, and every interrupt without a handler, at
+ * unused_interrupt_vector(), which saves a crash report, stops the timers and interrupts, keeps
+ * USB alive for 8 s and reboots (its temperature panic calls it too; the RTWDOG, left running,
+ * resets the MCU 20 ms after the last tick).  Ours runs before it: one store to the
  * GPIO clear register (no stack, no call that could fault again), then the core's handler
  * with the exception frame untouched.  The DAC is not touched (SPI could fault); the drive
  * is inhibited, and the watchdog or the reboot brings the MCU back with the drive off. */
@@ -142,9 +150,15 @@ extern "C" void emtraj_fault_isr(void)
 
 static void install_fault_handlers(void)
 {
-    /* HardFault, MemManage, BusFault, UsageFault (vectors 3-6 of the RAM table) */
-    for (int v = 3; v <= 6; v++)
-        _VectorsRam[v] = emtraj_fault_isr;
+    /* Every vector of the RAM table that leads to the core's crash handler: the ones it left
+     * at unused_interrupt_vector (NMI, HardFault, MemManage, BusFault, UsageFault, and every
+     * interrupt no handler claimed; entries 0 and 1, the stack and reset, are not used from RAM),
+     * and the temperature panic, whose handler (tempmon.c) calls it.  A handler attached later
+     * (IntervalTimer's PIT) replaces ours as it would have replaced the core's. */
+    for (int v = 2; v < NVIC_NUM_INTERRUPTS + 16; v++)
+        if (_VectorsRam[v] == unused_interrupt_vector)
+            _VectorsRam[v] = emtraj_fault_isr;
+    _VectorsRam[16 + IRQ_TEMPERATURE_PANIC] = emtraj_fault_isr;
 #if defined(__arm__)
     __asm__ volatile("dsb" ::: "memory"); /* the table is in use before the next instruction */
 #endif
@@ -250,6 +264,7 @@ static void control_tick(void)
     const int drive_fault = digitalReadFast(PIN_DRIVE_FAULT) == HIGH;
     emtraj_ref_t ref;
     emtraj_real out;
+    int64_t step;
     uint32_t c1, c2;
 
     /* 2. the energy of that interval, inside [move start, tf + hold] only (NaN: no ADC) */
@@ -263,6 +278,10 @@ static void control_tick(void)
     drive_apply(out);
     c1 = ARM_DWT_CYCCNT;
 
+    /* the encoder's step over this tick, in 64 bits: two int32 counts differ by up to 2^32 - 1 */
+    step = (int64_t)count - (int64_t)count_prev;
+    count_step = (uint32_t)(step < 0 ? -step : step);
+    count_prev = count;
     if (logging) {
         const uint32_t next = (row_head + 1u) % LOG_ROWS;
         if (next == row_tail) {
@@ -274,7 +293,7 @@ static void control_tick(void)
             r->ref_vel = ref.vel;
             r->ref_acc = ref.acc;
             r->pos = (float)(ctrl.cfg.encoder_origin + (double)count * ctrl.cfg.encoder_rad_per_count);
-            r->vel = (float)((double)(count - count_prev) * ctrl.cfg.encoder_rad_per_count / (TICK_US * 1e-6));
+            r->vel = (float)((double)step * ctrl.cfg.encoder_rad_per_count / (TICK_US * 1e-6));
             r->voltage = v;
             r->current = i;
             r->drive_ref = out;
@@ -283,7 +302,6 @@ static void control_tick(void)
         }
         tick_count++;
     }
-    count_prev = count;
     c2 = ARM_DWT_CYCCNT;
     if (c1 - c0 > output_cycles_max)
         output_cycles_max = c1 - c0;
@@ -346,20 +364,36 @@ static void print_status(void)
 }
 
 /* ---- commands ------------------------------------------------------------------------- */
-static bool arm(void)
+/* Idle, with the rotor still turning (coasting after `stop`, a drive fault or a reset): the
+ * servo must not start on it, or it would grab the rotor at speed with the full voltage until
+ * the following error trips.  Call with the tick masked. */
+static bool rotor_turning(void)
 {
-    bool ok;
+    return emtraj_ctrl_state(&ctrl) == EMTRAJ_STATE_IDLE && count_step >= TURNING_COUNTS;
+}
+
+#define TURNING_REASON "the rotor is turning: wait until it is at rest"
+
+#define ARM_OK 0
+#define ARM_NOT_IDLE 1
+#define ARM_TURNING 2
+
+static int arm(void)
+{
+    int st = ARM_NOT_IDLE;
     noInterrupts();
     /* the generated move, from here (a planned one runs with `go`) */
-    ok = emtraj_ctrl_state(&ctrl) == EMTRAJ_STATE_IDLE && emtraj_glue_use_default(&ctrl) == 0;
-    if (ok) {
+    if (rotor_turning()) {
+        st = ARM_TURNING;
+    } else if (emtraj_ctrl_state(&ctrl) == EMTRAJ_STATE_IDLE && emtraj_glue_use_default(&ctrl) == 0) {
         encoder.write(0); /* the move's start is here */
         count_prev = 0;
         emtraj_energy_init(&meter);
-        ok = emtraj_ctrl_arm(&ctrl, emtraj_glue_duration()) == 0;
+        if (emtraj_ctrl_arm(&ctrl, emtraj_glue_duration()) == 0)
+            st = ARM_OK;
     }
     interrupts();
-    return ok;
+    return st;
 }
 
 /* The axis position from the encoder, rad (as the controller forms it). */
@@ -372,7 +406,7 @@ static double measured_position(void)
     return ctrl.cfg.encoder_origin + (double)count * ctrl.cfg.encoder_rad_per_count;
 }
 
-static bool plan_in_progress = false; /* this loop() pass planned: the timeouts are extended */
+static bool plan_in_progress = false; /* this loop() pass plans at rest: the timeouts are extended */
 
 /* `plan END DURATION [regen|dissip]`: in loop(), at rest; the tick goes on servoing. */
 static void plan_command(const char *args)
@@ -383,6 +417,7 @@ static void plan_command(const char *args)
     double end, duration;
     int profile = EMTRAJ_GLUE_PROFILE_DRIVE;
     emtraj_state_t st;
+    bool moving;
     emtraj_glue_plan_t p;
     uint32_t c0, c1;
 
@@ -405,13 +440,17 @@ static void plan_command(const char *args)
     }
     noInterrupts();
     st = emtraj_ctrl_state(&ctrl);
-    /* planning may take tens of ms: the axis is at rest, so the supervisor waits longer for
-     * loop() and the host meanwhile (restored at the end of this pass) */
-    safety.cfg.loop_timeout_ticks = PLAN_TIMEOUT_TICKS;
-    safety.cfg.host_timeout_ticks = PLAN_TIMEOUT_TICKS;
-    plan_in_progress = true;
+    moving = st == EMTRAJ_STATE_MOVING || st == EMTRAJ_STATE_STOPPING;
+    if (!moving) {
+        /* planning may take tens of ms: the axis is at rest, so the supervisor waits longer for
+         * loop() and the host meanwhile (restored at the end of this pass).  Only then: a
+         * refusal while moving keeps the move's timeouts, and is no progress of the host's. */
+        safety.cfg.loop_timeout_ticks = PLAN_TIMEOUT_TICKS;
+        safety.cfg.host_timeout_ticks = PLAN_TIMEOUT_TICKS;
+        plan_in_progress = true;
+    }
     interrupts();
-    if (st == EMTRAJ_STATE_MOVING || st == EMTRAJ_STATE_STOPPING) {
+    if (moving) {
         reply("# refused: the axis is moving (plan at rest)\n");
         return;
     }
@@ -439,7 +478,12 @@ static void go_command(void)
     double here = measured_position();
     bool ok;
     noInterrupts();
-    ok = emtraj_glue_go(&ctrl, here, &why) == 0;
+    if (rotor_turning()) {
+        why = TURNING_REASON;
+        ok = false;
+    } else {
+        ok = emtraj_glue_go(&ctrl, here, &why) == 0;
+    }
     if (ok) {
         emtraj_energy_init(&meter);
         row_head = row_tail = 0;
@@ -488,10 +532,14 @@ static void command(const char *cmd)
         interrupts();
         reply("# reset\n");
     } else if (!strcmp(cmd, "move")) {
-        if (!arm() || !start())
+        const int st = arm();
+        if (st == ARM_TURNING)
+            reply("# refused: " TURNING_REASON "\n");
+        else if (st != ARM_OK || !start())
             reply("# refused: not idle (stop or reset first)\n");
     } else if (!strcmp(cmd, "arm")) {
-        reply(arm() ? "# armed\n" : "# refused: not idle\n");
+        const int st = arm();
+        reply(st == ARM_OK ? "# armed\n" : st == ARM_TURNING ? "# refused: " TURNING_REASON "\n" : "# refused: not idle\n");
     } else if (!strcmp(cmd, "start")) {
         if (!start())
             reply("# refused: not armed\n");
@@ -513,9 +561,11 @@ void setup()
 {
     emtraj_ctrl_config_t cfg;
     emtraj_safety_config_t scfg;
-    /* the drive stays inhibited (the pull-down held it so through reset and boot) */
-    pinMode(PIN_DRIVE_ENABLE, OUTPUT);
+    /* the drive stays inhibited (the pull-down held it so through reset and boot): the latch
+     * is written low first, so the pin drives low from the moment it becomes an output, whatever
+     * the latch held before (reset clears it; nothing here relies on that) */
     digitalWriteFast(PIN_DRIVE_ENABLE, LOW);
+    pinMode(PIN_DRIVE_ENABLE, OUTPUT);
     install_fault_handlers();
     pinMode(PIN_DRIVE_FAULT, INPUT_PULLUP);
     pinMode(PIN_DAC_CS, OUTPUT);
@@ -552,9 +602,10 @@ void loop()
 {
     static char line[64];
     static size_t len = 0;
+    static bool line_too_long = false; /* this line overflowed `line`: it is dropped whole */
     static bool dtr_prev = false;
     char buf[200];
-    bool dtr, progress;
+    bool dtr, host, progress;
     int k;
 
     /* 1. the inhibit path first: a tick that stopped firing means nobody servos */
@@ -566,20 +617,32 @@ void loop()
     }
     interrupts();
 
-    /* 2. commands (stop and reset act before any streaming), a bounded number of bytes */
+    /* 2. commands (stop and reset act before any streaming), a bounded number of bytes; a
+     *    line longer than the buffer is refused whole, never run truncated (its head could be
+     *    another valid command: `plan END DURATION` without the profile asked for) */
     for (k = 0; k < COMMAND_BYTES_PER_PASS && Serial.available() > 0; k++) {
         int c = Serial.read();
         if (c == '\n' || c == '\r') {
             line[len] = '\0';
-            command(line);
+            if (line_too_long)
+                reply("# refused: line too long (63 bytes at most)\n");
+            else
+                command(line);
             len = 0;
+            line_too_long = false;
         } else if (len + 1 < sizeof line) {
             line[len++] = (char)c;
+        } else {
+            line_too_long = true;
         }
     }
 
-    /* 3. the host: the banner whenever it opens the port */
+    /* 3. the host: the banner whenever it opens the port.  It is there while DTR is high and
+     *    the bus is not suspended: the core keeps the last DTR when the cable is pulled (a Teensy
+     *    powered through VIN runs on), but the bus then idles into suspend within 3 ms, as it
+     *    does when the host sleeps */
     dtr = Serial.dtr();
+    host = dtr && !(USB1_PORTSC1 & USB_PORTSC1_SUSP);
     if (dtr && !dtr_prev)
         print_banner();
     dtr_prev = dtr;
@@ -625,7 +688,7 @@ void loop()
     /* 6. tell the supervisor this pass happened, and what it saw of the host */
     noInterrupts();
     /* a pass that planned offered the host no rows: not the host's stall */
-    emtraj_safety_loop(&safety, dtr, logging || row_tail != row_head, progress || plan_in_progress);
+    emtraj_safety_loop(&safety, host, logging || row_tail != row_head, progress || plan_in_progress);
     if (plan_in_progress) {
         safety.cfg.loop_timeout_ticks = safety_cfg.loop_timeout_ticks;
         safety.cfg.host_timeout_ticks = safety_cfg.host_timeout_ticks;

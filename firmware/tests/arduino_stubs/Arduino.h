@@ -1,7 +1,7 @@
 /*
  * Arduino.h (test stub) - declarations only, with the signatures of the Teensyduino API
  * that firmware/teensy41 uses, so that the sketch can be syntax-checked with g++ here
- * (tests/test_c_ctrl.py).  Nothing is implemented here; firmware/tests/sketch_harness.cpp
+ * (tests/firmware/test_c_ctrl.py).  Nothing is implemented here; firmware/tests/sketch_harness.cpp
  * implements these declarations to run the sketch natively (tests/test_sketch.py).
  * The i.MX RT1062 registers the sketch touches directly (GPIO clear register of the enable
  * pin, RTWDOG, clock gate, cycle counter, RAM vector table) are declared as plain volatile
@@ -39,6 +39,8 @@ extern volatile uint32_t F_CPU_ACTUAL;
 
 /* registers (core_pins.h, imxrt.h) */
 extern volatile uint32_t GPIO7_DR_CLEAR;
+extern volatile uint32_t USB1_PORTSC1; /* the USB port's status: SUSP, the bus is suspended */
+#define USB_PORTSC1_SUSP ((uint32_t)(1 << 7))
 #define CORE_PIN9_BIT 11
 #define CORE_PIN9_BITMASK (1 << (CORE_PIN9_BIT))
 #define CORE_PIN9_PORTCLEAR GPIO7_DR_CLEAR
@@ -61,7 +63,9 @@ extern volatile emtraj_stub_reg32 WDOG3_CS, WDOG3_CNT, WDOG3_TOVAL, WDOG3_WIN;
 #define WDOG_CS_ULK ((uint16_t)(1 << 11))
 #define WDOG_CS_CMD32EN ((uint16_t)(1 << 13))
 #define WDOG_CS_FLG ((uint16_t)(1 << 14))
-extern "C" void (*volatile _VectorsRam[160 + 16])(void);
+#define NVIC_NUM_INTERRUPTS 160
+enum IRQ_NUMBER_t { IRQ_TEMPERATURE_PANIC = 64 };
+extern "C" void (*volatile _VectorsRam[NVIC_NUM_INTERRUPTS + 16])(void);
 
 class usb_serial_class {
 public:

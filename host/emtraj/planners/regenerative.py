@@ -1,0 +1,511 @@
+"""The regenerative planner (paper section 3): minimum of the integral of P.
+
+Everything is solved in the move frame (positive displacement D from 0, see
+`emtraj.axis.model`).  With regeneration the cost is time-reversal symmetric, so
+the optimum is antisymmetric in acceleration about tf/2 (docs/errata.md): the
+second half is the mirror image of the first and the central optimal arc has
+zero acceleration at its centre.
+
+The optimal arc (Eq. 17-19) is written about its centre s = 0, where a = 0:
+
+    a(s) = j_m S1(s),  v(s) = v_m + j_m C2(s),  p(s) = D/2 + v_m s + j_m S3(s)
+
+(S1, C2, S3 as in `emtraj.motion.arcs`, with k = lambda; for lambda h > 300 j_m and the basis are
+held scaled by e^{E}, E = lambda h, `arcs.basis`: `RegenSolution.jm` is j_m e^{E} and
+`RegenSolution.scale` is E, so that stiff arcs neither overflow nor underflow).  Every case of Fig. 3 then
+reduces to one unknown and a scalar root (scipy brentq):
+
+A. Paper structure (Fig. 2a): constrained start of length t* (jerk ramp,
+   then constant alim when t* >= t1 = alim/jlim: Eqs. 25/26 with the errata's
+   swap), then the optimal arc on [t*, tf - t*].  With h = tf/2 - t*:
+   a(-h) = a*  gives  j_m = -a*/S1(h);  v(-h) = v*  gives v_m = v* - j_m C2(h);
+   the residual is the position at the centre minus D/2 (Eq. 23/27).
+   Without a jerk limit the start is an acceleration step to alim (or, with no
+   acceleration limit either, Eq. 21 itself: t* = 0 and the acceleration
+   steps at both ends, because the jerk is unbounded).
+
+A+v. Velocity limit (Fig. 2b, section 3.3): the optimal arc is split at its
+   centre by a cruise at vlim.  Unknown h, the half-arc length: velocity
+   continuity v* + a* tanh(lambda h/2)/lambda = vlim gives t* in closed form;
+   the residual is the displacement (Eq. 32, with the cruise of Eq. 35).
+
+B. Braked entry (not in the paper).  The optimal arc's jerk is
+   lambda^2 (v - v_K) and is largest in magnitude at the arc's ends; close to
+   t_min structure A would need more than jlim there.  The start then brakes
+   the acceleration at -jlim before entering the arc: [+j ta, (alim tp),
+   -j tb] -> arc.  The family is written by r, minus the arc's end jerk over
+   jlim: j_m cosh(lambda h) = -r jlim, so the arc is entered at acceleration
+   c jlim with c = r tanh(lambda h)/lambda, and the ramps follow in closed
+   form from c and the remaining time; the residual in h is again the
+   position (or displacement, with a cruise).
+   - r = 1: the jerk is continuous (= -jlim) at the junction (structure B
+     proper); as h -> 0 this becomes the minimum-time double-S.
+   - r = 0: j_m = 0, the "arc" is a cruise: the double-S of duration tf.
+   - r < 0 (no cruise): the -jlim ramp takes the acceleration past zero, the
+     velocity overshoots (its peak, where the ramp crosses a = 0, must stay
+     within vlim) and the arc is entered with a < 0 and dips between its ends.
+     Near t_min this is often the optimum (the referee's profiles have this
+     form): 0.03 % below the double-S on an axis with lambda tf = 39 at 1.017
+     t_min, where the family in r >= 0 had nothing cheaper than the double-S.
+   - r = -1 and beyond: a +jlim piece td before the arc, which the arc
+     continues in jerk: [+j, (alim), -j, +j td] -> arc with end jerk +jlim.
+   The member is chosen by bounded 1-D minimisations of the closed-form energy
+   (`braked_entry`): over the interval of r within the limits (its ends by
+   bisection), then over td when the best r is -1.  With a cruise at vlim (B+v)
+   only r in (0, 1] is a member (`braked_entry_cruise`).
+
+The planner tries A, then A+v if the peak velocity exceeds vlim, then B (and
+B+v) if the arc's jerk exceeds jlim; `profile.finish` checks the result, and a braked
+entry gives way to the double-S where that is cheaper (`fallback.settle`, rule 1).  The
+solution (`RegenSolution`) goes with the trajectory in `PlanMeta.solution`: the
+dissipative planner starts from it.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from scipy.optimize import brentq, minimize_scalar
+
+from ..axis.limits import Limits, Move
+from ..axis.model import Motor
+from ..errors import PlannerError
+from ..motion.arcs import Arc, ArcKind
+from ..motion.profile import (ArcFns, Segment, chain_arcs, chain_end, check_rate, finish, hold_trajectory,
+                              mirror_arc, require_feasible, to_world)
+from ..motion.trajectory import PlanMeta, Trajectory, arcs_energy, switch_times
+from .fallback import settle
+
+# Halvings that locate an end of the braked-entry family (`fitting_end`): 2^-32 ~ 2e-10 of the
+# bracket (in r, of at most 2; in td, of at most tf/4).
+BISECTIONS = 32
+
+
+def fitting_end(fits, inside, outside):
+    """The last point from `inside` (fits) towards `outside` (does not) that fits, by
+    BISECTIONS halvings of the bracket: the end of a family's members within the limits."""
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (inside + outside)
+        inside, outside = (mid, outside) if fits(mid) else (inside, mid)
+    return inside
+
+
+def _brentq(f, lo, hi, scale):
+    """brentq to (almost) machine precision on the unknown, with a clear failure."""
+    try:
+        return brentq(f, lo, hi, xtol=1e-30 * scale, rtol=8.9e-16, maxiter=200)
+    except ValueError as exc:  # no sign change: the structure does not apply
+        raise _NoRoot(str(exc)) from exc
+
+
+class _NoRoot(Exception):
+    pass
+
+
+@dataclass(frozen=True)
+class RegenSolution:
+    """One profile of the regenerative planner in the move frame (module doc): the start's
+    segments, the optimal arc written about its centre, and the cruise at vlim."""
+
+    structure: str  # "A", "A+v", "B" or "B+v" (module doc)
+    ts: float  # s, length of the start (the pieces before the arc)
+    h: float  # s, the arc's half length (centre to end; with a cruise, the half arc)
+    jm: float  # rad/s^3, the arc's jerk coefficient j_m, times e^{E} when scaled
+    scale: float  # E, the exponent the arc's basis is held scaled by (`arcs.basis`; 0: plain)
+    vm: float  # rad/s, the velocity at the arc's centre (vlim with a cruise)
+    segments: list[Segment]  # the start's constant-jerk pieces (`profile.chain_arcs`)
+    cruise: float  # s, the cruise at vlim between the two half arcs (0: none)
+    a_entry: float | None = None  # rad/s^2, the free start's step into the arc (Eq. 21), else None
+    # a member of the braked-entry family (structures B, B+v: `RegenSolver.member_B`), else None
+    pieces: tuple | None = None  # s, (ta, tp, tb, td): +jlim ramp, alim plateau, -jlim ramp, +jlim piece
+    entry_ratio: float | None = None  # s, c: the acceleration entering the arc over jlim
+    v_peak: float | None = None  # rad/s, the highest velocity of the entry and the arc
+    a_low: float | None = None  # rad/s^2, the lowest acceleration (c jlim, or (c - td) jlim)
+    residual: float | None = None  # rad, the position (or displacement) condition's residual
+
+    @property
+    def with_cruise(self) -> bool:
+        """A cruise at vlim splits the arc (A+v, B+v)."""
+        return self.structure.endswith("+v")
+
+    @property
+    def braked(self) -> bool:
+        """The braked entry (B, B+v)."""
+        return self.structure.startswith("B")
+
+
+class RegenSolver:
+    """The regenerative optimum for one axis, limits and move (move frame)."""
+
+    def __init__(self, motor: Motor, limits: Limits, D: float, tf: float):
+        self.motor, self.limits = motor, limits
+        self.coef = motor.coefficients
+        self.lam = self.coef.lam
+        self.fn = ArcFns(self.lam)
+        self.vlim, self.alim, self.jlim = limits.velocity, limits.acceleration, limits.jerk
+        self.D, self.tf = D, tf
+        self.t1 = self.alim / self.jlim if math.isfinite(self.jlim) else 0.0
+
+    # -- structure A ---------------------------------------------------------
+    def start_state(self, ts):
+        """(a*, v*, p*) at the end of the constrained start of length ts (Eqs. 25-26, 28, 30)."""
+        t1, jl, al = self.t1, self.jlim, self.alim
+        if math.isinf(jl):  # acceleration step to alim at t = 0
+            return al, al * ts, 0.5 * al * ts * ts
+        if ts <= t1 or math.isinf(al):
+            return jl * ts, 0.5 * jl * ts * ts, jl * ts ** 3 / 6.0
+        dt = ts - t1
+        # after the ramp (t1, jlim t1^2/2, jlim t1^3/6), constant alim for dt
+        v1 = 0.5 * al * t1  # = jlim t1^2 / 2 (0 without a jerk limit)
+        p1 = al * t1 * t1 / 6.0
+        return al, v1 + al * dt, p1 + v1 * dt + 0.5 * al * dt * dt
+
+    def start_segments(self, ts):
+        t1, jl, al = self.t1, self.jlim, self.alim
+        if math.isinf(jl):
+            return [Segment(ArcKind.ACCEL, ts, 0.0, al)]
+        if ts <= t1 or math.isinf(al):
+            return [Segment(ArcKind.JERK_UP, ts, jl)]
+        return [Segment(ArcKind.JERK_UP, t1, jl), Segment(ArcKind.ACCEL, ts - t1, 0.0)]
+
+    def residual_A(self, ts):
+        h = 0.5 * self.tf - ts
+        a, v, p = self.start_state(ts)
+        if h <= 0.0:
+            return p - 0.5 * self.D
+        E = self.fn.scale(h)
+        jm = -a / self.fn.S1(h, E)
+        vm = v - jm * self.fn.C2(h, E)
+        return p + vm * h + jm * self.fn.S3(h, E) - 0.5 * self.D
+
+    def solve_A(self):
+        tf = self.tf
+        if math.isinf(self.jlim) and math.isinf(self.alim):
+            return self.free_start()
+        if math.isinf(self.jlim):
+            free = self.free_start()
+            if abs(free.a_entry) <= self.alim:
+                return free
+        ts = _brentq(self.residual_A, 0.0, 0.5 * tf, tf)
+        h = 0.5 * tf - ts
+        a, v, _ = self.start_state(ts)
+        E = self.fn.scale(h)
+        jm = -a / self.fn.S1(h, E)
+        return RegenSolution("A", ts, h, jm, E, v - jm * self.fn.C2(h, E), self.start_segments(ts), 0.0)
+
+    def free_start(self):
+        """Eq. 21: no jerk (and no acceleration) limit active; a steps at the ends."""
+        h = 0.5 * self.tf
+        E = self.fn.scale(h)
+        jm = 0.5 * self.D / (self.fn.S3(h, E) - h * self.fn.C2(h, E))
+        vm = -jm * self.fn.C2(h, E)
+        return RegenSolution("A", 0.0, h, jm, E, vm, [], 0.0, a_entry=-jm * self.fn.S1(h, E))
+
+    # -- structure A with a cruise at vlim ----------------------------------
+    def ts_for_cruise(self, h):
+        """t* with v* + a* T2(h) = vlim (velocity continuity into the half arc)."""
+        T2, vl, jl, al, t1 = self.fn.T2(h), self.vlim, self.jlim, self.alim, self.t1
+        if math.isinf(jl):
+            return vl / al - T2
+        ts = -T2 + math.sqrt(T2 * T2 + 2.0 * vl / jl)
+        if ts <= t1 or math.isinf(al):
+            return ts
+        return vl / al + 0.5 * t1 - T2
+
+    def residual_Av(self, h):
+        ts = self.ts_for_cruise(h)
+        a, _, p = self.start_state(ts)
+        E = self.fn.scale(h)
+        jm = -a / self.fn.S1(h, E) if h > 0.0 else 0.0
+        tc = self.tf - 2.0 * ts - 2.0 * h
+        return 2.0 * (p + self.vlim * h + jm * self.fn.S3(h, E)) + self.vlim * tc - self.D
+
+    def residual_free_v(self, h):
+        E = self.fn.scale(h)
+        jm = -self.vlim / self.fn.C2(h, E)
+        return 2.0 * (self.vlim * h + jm * self.fn.S3(h, E)) + self.vlim * (self.tf - 2.0 * h) - self.D
+
+    def solve_Av(self):
+        tf = self.tf
+        if math.isinf(self.alim) or (math.isinf(self.jlim) and self._free_cruise_ok()):
+            if math.isinf(self.jlim):
+                h = _brentq(self.residual_free_v, 1e-9 * tf, 0.5 * tf, tf)
+                E = self.fn.scale(h)
+                jm = -self.vlim / self.fn.C2(h, E)
+                return RegenSolution("A+v", 0.0, h, jm, E, self.vlim, [], tf - 2.0 * h)
+        h = _brentq(self.residual_Av, 0.0, 0.5 * tf, tf)
+        ts = self.ts_for_cruise(h)
+        a, _, _ = self.start_state(ts)
+        E = self.fn.scale(h)
+        jm = -a / self.fn.S1(h, E)
+        tc = tf - 2.0 * ts - 2.0 * h
+        if ts < 0.0 or tc < -1e-12 * tf:
+            raise _NoRoot("cruise structure does not fit")
+        return RegenSolution("A+v", ts, h, jm, E, self.vlim, self.start_segments(ts), max(tc, 0.0))
+
+    def _free_cruise_ok(self):
+        """Without a jerk limit: is the free-start cruise within alim?"""
+        try:
+            h = _brentq(self.residual_free_v, 1e-9 * self.tf, 0.5 * self.tf, self.tf)
+        except _NoRoot:
+            return False
+        E = self.fn.scale(h)
+        jm = -self.vlim / self.fn.C2(h, E)
+        return abs(jm * self.fn.S1(h, E)) <= self.alim
+
+    # -- structure B: braked entry (jerk-saturated, or the family G between B and the double-S)
+    def entry_ratio_B(self, h):
+        """c = a_entry/jlim when the junction jerk is exactly -jlim: tanh(lambda h)/lambda."""
+        E = self.fn.scale(h)
+        return self.fn.S1(h, E) / self.fn.cosh(h, E)
+
+    def piece_B(self, c, T1, td=0.0):
+        """[+j ta, alim tp, -j tb, +j td] of total T1 ending at acceleration c jlim."""
+        ta, tb, tp = 0.5 * (T1 + c) - td, 0.5 * (T1 - c), 0.0
+        if self.jlim * ta > self.alim:
+            ta, tb = self.t1, self.t1 + td - c
+            tp = T1 - ta - tb - td
+        return ta, tp, tb, td
+
+    def piece_B_to_velocity(self, c, v):
+        """[+j ta, alim tp, -j tb] ending at acceleration c jlim and velocity v.
+
+        Without the plateau, tb = ta - c and v = jlim (ta^2 - c^2/2).
+        """
+        jl, al = self.jlim, self.alim
+        ta = math.sqrt(max(v / jl + 0.5 * c * c, 0.0))
+        tb, tp = ta - c, 0.0
+        if jl * ta > al:
+            ta, tb = self.t1, self.t1 - c
+            tp = (v - 0.5 * al * self.t1 - 0.5 * jl * (self.t1 ** 2 - c * c)) / al
+        return ta, tp, tb, 0.0
+
+    def segments_B(self, ta, tp, tb, td):
+        return [Segment(ArcKind.JERK_UP, ta, self.jlim), Segment(ArcKind.ACCEL, tp, 0.0),
+                Segment(ArcKind.JERK_DOWN, tb, -self.jlim), Segment(ArcKind.JERK_UP, td, self.jlim)]
+
+    def member_B(self, h, r, cruise, td=0.0):
+        """The solution of the braked-entry family for half-arc h, end-jerk ratio r and
+        final +jlim piece td (r = 1, td = 0: the jerk-continuous junction of structure B),
+        with its residual.
+
+        r is minus the arc's jerk at its ends over jlim: j_m cosh(lambda h) = -r jlim, so
+        the entry acceleration is c jlim with c = r tanh(lambda h)/lambda (module doc)."""
+        c = r * self.entry_ratio_B(h)
+        E = self.fn.scale(h)
+        jm = -c * self.jlim / self.fn.S1(h, E) if h > 0.0 else 0.0
+        if cruise:
+            pieces = self.piece_B_to_velocity(c, self.vlim + jm * self.fn.C2(h, E))
+            segments = self.segments_B(*pieces)
+            p, v, _ = chain_end(segments)
+            tc = self.tf - 2.0 * (sum(pieces) + h)
+            res = 2.0 * (p + self.vlim * h + jm * self.fn.S3(h, E)) + self.vlim * tc - self.D
+            vm = self.vlim
+        else:
+            pieces = self.piece_B(c, 0.5 * self.tf - h, td)
+            segments = self.segments_B(*pieces)
+            p, v, _ = chain_end(segments)
+            vm, tc = v - jm * self.fn.C2(h, E), 0.0
+            res = p + vm * h + jm * self.fn.S3(h, E) - 0.5 * self.D
+        # the entry's peak velocity: where its -jlim piece crosses a = 0 when it ends at
+        # a_b < 0, v_b + a_b^2/(2 jlim) (c < 0, or td > 0); else the arc's centre
+        _, v_b, a_b = chain_end(segments[:3])
+        v_peak = v_b + 0.5 * a_b * a_b / self.jlim if a_b < 0.0 else max(v, vm)
+        return RegenSolution("B+v" if cruise else "B", sum(pieces), h, jm, E, vm, segments, tc,
+                             pieces=pieces, entry_ratio=c, v_peak=v_peak, a_low=min(c, c - td) * self.jlim,
+                             residual=res)
+
+    def solve_member(self, r, cruise, td=0.0):
+        """Root in h of the braked-entry family for end-jerk ratio r and final +jlim piece td
+        (`member_B`)."""
+        tf = self.tf
+
+        def ramps(h):  # the shorter of ta, tb: both must fit
+            ta, _, tb, _ = self.member_B(h, r, cruise, td).pieces
+            return min(ta, tb)
+
+        lo = 1e-12 * tf
+        hmax = 0.5 * tf
+        if ramps(hmax) < 0.0:  # shorten the arc until they do
+            hmax = _brentq(ramps, lo, hmax, tf)
+        h = _brentq(lambda h: self.member_B(h, r, cruise, td).residual, lo, hmax, tf)
+        sol = self.member_B(h, r, cruise, td)
+        if min(sol.pieces) < -1e-12 * tf or sol.cruise < -1e-12 * tf:
+            raise _NoRoot("braked entry does not fit")
+        return replace(sol, cruise=max(sol.cruise, 0.0),
+                       segments=self.segments_B(*(max(x, 0.0) for x in sol.pieces)))
+
+    def member_ok(self, sol):
+        """Within the limits: the arc's end jerk, the velocity (at the arc's centre, or the
+        entry's peak where it overshoots) and the lowest acceleration (c jlim at the arc's
+        ends, or (c - td) jlim before the last +jlim piece)."""
+        return (self.arc_jerk_ok(sol) and sol.vm <= self.vlim * (1.0 + 1e-12)
+                and sol.v_peak <= self.vlim * (1.0 + 1e-12)
+                and -sol.a_low <= self.alim * (1.0 + 1e-12))
+
+    def solve_B(self):
+        """Braked entry: the cheaper of the best member without a cruise (`braked_entry`) and
+        with a cruise at vlim (`braked_entry_cruise`)."""
+        cands = [c for c in (self.braked_entry(), self.braked_entry_cruise()) if c is not None]
+        if not cands:
+            raise _NoRoot("no braked-entry structure fits")
+        return min(cands, key=lambda c: c[0])[1]
+
+    def braked_entry(self):
+        """(energy, solution) of the best braked entry without a cruise, or None.
+
+        The family runs in r over [-1, 1] (`member_B`): from the arc entered with a < 0 and
+        end jerk +jlim (the entry overshoots in velocity and the arc dips), through the
+        double-S (r = 0), to the jerk-continuous junction of structure B (r = 1).  The
+        members within the limits form an interval about r = 0; its ends, where one does
+        not fit, are found by bisection (BISECTIONS halvings: the entry's velocity peak
+        meets vlim, or its lowest acceleration -alim).  On that interval a bounded 1-D
+        minimisation of the energy (scipy minimize_scalar, xatol 1e-10: the energy is flat
+        to second order at the minimum, so this fixes it to ~1e-15 relative) and the two
+        ends are the candidates.  Where the best is r = -1, the family goes on in td, a
+        +jlim piece before the arc, which the arc continues in jerk: the same bisection
+        for the longest td that fits (at most tf/4: ta, tb >= 0), the same minimisation
+        on [0, td_end] (xatol 1e-10 tf), and its end."""
+        solved = {}
+
+        def member(r, td=0.0):  # the member within the limits, or None
+            if (r, td) not in solved:
+                try:
+                    sol = self.solve_member(r, False, td)
+                except _NoRoot:
+                    sol = None
+                solved[(r, td)] = sol if sol is not None and self.member_ok(sol) else None
+            return solved[(r, td)]
+
+        anchor = next((r for r in (0.0, 1.0) if member(r) is not None), None)
+        if anchor is None:
+            return None
+        r_lo = -1.0 if member(-1.0) is not None else fitting_end(lambda r: member(r) is not None, anchor, -1.0)
+        r_hi = 1.0 if member(1.0) is not None else fitting_end(lambda r: member(r) is not None, anchor, 1.0)
+        e_anchor = self.energy(member(anchor))
+        penalty = e_anchor + 10.0 * abs(e_anchor) + 1.0  # above every member (E < 0 with gravity's help)
+        energies = {}
+
+        def cost(r, td=0.0):  # the energy, or the penalty where no member fits
+            if (r, td) not in energies:
+                sol = member(r, td)
+                energies[(r, td)] = self.energy(sol) if sol is not None else penalty
+            return energies[(r, td)]
+
+        cands = [(cost(r), r, 0.0) for r in (r_lo, r_hi)]
+        if r_hi > r_lo:
+            res = minimize_scalar(cost, bounds=(r_lo, r_hi), method="bounded", options={"xatol": 1e-10})
+            cands.append((cost(res.x), res.x, 0.0))
+        e, r, td = min(cands)
+        if r_lo == -1.0 and r < -1.0 + 1e-6:  # on along td
+            td_hi = 0.25 * self.tf
+            if member(-1.0, td_hi) is None:
+                td_hi = fitting_end(lambda td: member(-1.0, td) is not None, 0.0, td_hi)
+            res = minimize_scalar(lambda td: cost(-1.0, td), bounds=(0.0, td_hi), method="bounded",
+                                  options={"xatol": 1e-10 * self.tf})
+            cands += [(cost(-1.0, td), -1.0, td) for td in (res.x, td_hi)]
+            e, r, td = min(cands)
+        return (e, member(r, td)) if e < penalty else None
+
+    def braked_entry_cruise(self):
+        """(energy, solution) of the best braked entry with a cruise at vlim, or None: a
+        bounded 1-D minimisation of the energy over r in [0, 1] from the jerk-continuous
+        junction (r = 1), which must fit.  For r < 0 the half arc would fall from above vlim
+        to it; r = 0 is no member (the arc is the cruise)."""
+        try:
+            sol_B = self.solve_member(1.0, True)
+        except _NoRoot:
+            return None
+        if not self.member_ok(sol_B):
+            return None
+        e_B = self.energy(sol_B)
+        penalty = e_B + 10.0 * abs(e_B) + 1.0  # above every member (E < 0 with gravity's help)
+
+        def cost(r):
+            try:
+                sol = self.solve_member(r, True)
+            except _NoRoot:
+                return penalty
+            return self.energy(sol) if self.member_ok(sol) else penalty
+
+        res = minimize_scalar(cost, bounds=(0.0, 1.0), method="bounded", options={"xatol": 1e-10})
+        cands = [(e_B, sol_B)]
+        if res.fun < penalty:
+            sol = self.solve_member(res.x, True)
+            cands.append((self.energy(sol), sol))
+        return min(cands, key=lambda c: c[0])
+
+    def energy(self, sol):
+        """Regenerative energy of a move-frame solution (for the 1-D minimisation)."""
+        return arcs_energy(self.arcs(sol), self.motor, True)
+
+    # -- driver ----------------------------------------------------------------
+    def arc_jerk_ok(self, sol):
+        if math.isinf(self.jlim):
+            return True
+        return abs(sol.jm) * self.fn.cosh(sol.h, sol.scale) <= self.jlim * (1.0 + 1e-12)
+
+    def solve(self):
+        sol = self.solve_A()
+        if sol.vm > self.vlim:
+            try:
+                sol = self.solve_Av()
+            except _NoRoot:
+                sol = None
+        if sol is None or not self.arc_jerk_ok(sol):
+            sol = self.solve_B()
+        return sol
+
+    def arcs(self, sol):
+        """Move-frame arcs of a solution (first half, centre, mirrored second half)."""
+        tf, D, lam = self.tf, self.D, self.lam
+        first = chain_arcs(sol.segments)
+        ts, h, jm, vm, E = sol.ts, sol.h, sol.jm, sol.vm, sol.scale
+        if sol.cruise <= 0.0 and not sol.with_cruise:
+            whole = Arc(ArcKind.OPTIMAL, ts, 2.0 * h, lam, 0.5 * D, vm, 0.0, jm, E)
+            centre = whole.span(ArcKind.OPTIMAL, ts, -h, 2.0 * h) if h > 0 else []
+            half = first
+        else:
+            # half arc ending at the cruise: anchor state (pc, vlim, 0, jm) at its end
+            pc = 0.5 * D - 0.5 * sol.cruise * vm
+            probe = Arc(ArcKind.OPTIMAL, ts, h, lam, pc, vm, 0.0, jm, E)
+            half = first + (probe.span(ArcKind.OPTIMAL, ts, -h, h) if h > 0 else [])
+            centre = ([Arc(ArcKind.CRUISE, ts + h, sol.cruise, 0.0, 0.5 * D, vm, 0.0, 0.0)]
+                      if sol.cruise > 0 else [])
+        second = [mirror_arc(a, tf, D) for a in reversed(half)]
+        return half + centre + second
+
+
+def plan_regenerative(motor: Motor, limits: Limits, move: Move) -> Trajectory:
+    """The minimum of the integral of P under the limits (section 3)."""
+    tm = require_feasible(limits, move)
+    D = abs(move.distance)
+    if D == 0.0:
+        return hold_trajectory(motor, limits, move, "regenerative")
+    check_rate(motor.coefficients.lam, move.duration)
+    solver = RegenSolver(motor.in_move_frame(move.direction), limits, D, move.duration)
+    try:
+        sol = solver.solve()
+    except _NoRoot as exc:
+        raise PlannerError(f"regenerative planner found no profile structure for this move ({exc})") from exc
+    arcs = to_world(solver.arcs(sol), move)
+    traj = Trajectory(arcs, motor, limits, move, "regenerative", _case_name(sol, solver), tm,
+                      switch_times=switch_times(arcs), meta=PlanMeta(solution=sol))
+    # a braked entry gives way to the double-S where that is cheaper (the fallback policy)
+    return settle("regenerative", finish(traj))
+
+
+def _case_name(sol, solver) -> str:
+    active = []
+    if sol.segments:
+        kinds = {seg.kind for seg in sol.segments if seg.duration > 0}
+        if ArcKind.JERK_UP in kinds:
+            active.append("jerk")
+        if ArcKind.ACCEL in kinds:
+            active.append("acceleration")
+    if sol.with_cruise:
+        active.append("velocity")
+    name = "+".join(active) if active else "unconstrained"
+    if sol.braked:
+        name += " (jerk-saturated entry)"
+    return name
