@@ -118,8 +118,8 @@ class Family:
                 depth = 1 if near else 0  # no cold guess, no halving (below)
             # The cold guess before the first halving and after the last: from the gaps between
             # it rarely meets the family where the neighbour did not (13 times in 1,300 tries on
-            # seeds 0-29, a quarter of all evaluations), but where the continuation has run out
-            # it can land on a cheaper branch (random_problem(163) is 0.45 % dearer without it).
+            # 30 bench problems, a quarter of all evaluations), but where the continuation has run
+            # out it can land on a cheaper branch (a random problem is 0.45 % dearer without it).
             # (past the solved members, the gap is halved before the cold guess is tried)
             deferred = cost.past and depth == 0 and near
             cold = [(cold_guess, ROOT_MAXFEV)] if depth in (0, HALVINGS) and not deferred else []
@@ -243,8 +243,9 @@ class Family:
             if found is None or found[2]:
                 # cut off from the family, or in a corner of it: Powell (bounded line searches
                 # along each length over the whole box, then conjugate directions), each
-                # member by the thorough search (bench 139: the corner at sigma2 = 0 is 1.7 %
-                # above the optimum, at sigma2 = 0.05 tf, which no member along sigma2 leads to)
+                # member by the thorough search (on an F = C = 0 bench problem the corner at
+                # sigma2 = 0 is 1.7 % above the optimum, at sigma2 = 0.05 tf, which no member
+                # along sigma2 leads to)
                 minimize(penalised, list(anchor[0]), method="Powell", bounds=bounds,
                          options={"xtol": LENGTH_XTOL, "ftol": PLANE_FTOL, "maxfev": POWELL_MAXFEV})
         return min(self.members.values(), key=lambda m: m.energy)

@@ -186,8 +186,8 @@ def rise_short_member(solver: DissipSolver, guesses, mode="cruise"):
 
     mode "cruise": the short is ridden for SHORT_RIDE / mu2 (v within e^-SHORT_RIDE of v0
     relative to its entry: the rest of the ride costs nothing either way, the cruise absorbs
-    the time).  Unknowns (coast sigma, cruise tc, j2) from (v, p, t) at tf.  Without it
-    random_problem(100) plugs all through the quickest stop.
+    the time).  Unknowns (coast sigma, cruise tc, j2) from (v, p, t) at tf.  Without it a
+    random hoist problem plugs all through the quickest stop.
 
     When nothing absorbs the time, the ride's length sigma2 is an unknown instead, and the
     stop leaves the bound before v0: mode "no cruise" (tc = 0: the level-off runs straight
