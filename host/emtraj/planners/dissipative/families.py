@@ -118,7 +118,7 @@ class Family:
                 depth = 1 if near else 0  # no cold guess, no halving (below)
             # The cold guess before the first halving and after the last: from the gaps between
             # it rarely meets the family where the neighbour did not (13 times in 1,300 tries on
-            # 30 bench problems, a quarter of all evaluations), but where the continuation has run
+            # 30 test problems, a quarter of all evaluations), but where the continuation has run
             # out it can land on a cheaper branch (a random problem is 0.45 % dearer without it).
             # (past the solved members, the gap is halved before the cold guess is tried)
             deferred = cost.past and depth == 0 and near
