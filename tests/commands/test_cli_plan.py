@@ -1,6 +1,7 @@
 """`emtraj plan`: the stable JSON/CSV interface and bad input (exit 2, one line, no file)."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -251,10 +252,12 @@ def test_no_negative_power_is_called_optimal(tmp_path, capsys):
 def test_optimality_bound_of_a_fallback(lab_axis):
     """The regenerative optimum's E bounds every profile's E-hat: a fallback is at most that far above."""
     from emtraj.planners import plan
+    from emtraj.planners.fallback import BEST_COSTS_MORE, REGENERATIVE_PROFILE, fallback_reason
     from emtraj.planners.report import optimality
     regen = plan(lab_axis, regenerative=True)
     fake = plan(lab_axis, regenerative=True)
-    fake.info["fallback"] = True  # as if the dissipative planner had returned the regenerative profile
+    # as if the dissipative planner had returned the regenerative profile
+    fake.meta = dataclasses.replace(fake.meta, fallback=fallback_reason(REGENERATIVE_PROFILE, BEST_COSTS_MORE))
     o = optimality(fake, regen)
     assert o["fallback"] and not o["reaches_bound"] and not o["optimal"]
     assert o["gap_bound_percent"] == pytest.approx(100 * (regen.energy(False) / regen.energy(True) - 1), rel=1e-12)

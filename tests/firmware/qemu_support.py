@@ -48,8 +48,8 @@ def host_result(cplan, case) -> dict:
     except EmtrajError as exc:
         return {"error": type(exc), "reason": str(exc)}
     kinds = cplan.engine().kinds
-    return {"planner": traj.planner, "case_name": traj.case, "family": traj.info["family"],
-            "fallback": int(traj.info["fallback"]), "tmin": traj.tmin,
+    return {"planner": traj.planner, "case_name": traj.case, "family": traj.meta.family,
+            "fallback": int(traj.meta.is_fallback), "tmin": traj.tmin,
             "energy_regen": traj.energy(True), "energy_no_regen": traj.energy(False),
             "arcs": [{"kind": kinds.index(a.kind), "t0": a.t0, "duration": a.duration, "k": a.k,
                       "p": a.p, "v": a.v, "a": a.a, "j": a.j} for a in traj.arcs]}

@@ -281,7 +281,7 @@ def setup(lib, motor, limits, move):
     D, tf = abs(move.distance), move.duration
     py = DissipSolver(frame, limits, D, tf)
     c = CSolver(lib, frame, limits, D, tf)
-    return py, c, regen.info["solution"]
+    return py, c, regen.meta.solution
 
 
 def py_family(s, prefix, x, length, suffix, T2, sigma2, want=True):

@@ -45,8 +45,8 @@ def plan_parity(axis, planner: str, move_rep: dict) -> float:
     mv = Move(move_rep["start_rad"], move_rep["end_rad"], move_rep["duration_s"])
     host = plan_move(axis.motor, axis.limits, mv, planner, "c", axis.tau_a)
     assert len(host.arcs) == move_rep["n_arcs"] == len(move_rep["arcs"])
-    worst = max(rel(move_rep["predicted"]["energy_regen_J"], host.info["_energy"]["regen"]),
-                rel(move_rep["predicted"]["energy_no_regen_J"], host.info["_energy"]["no_regen"]),
+    worst = max(rel(move_rep["predicted"]["energy_regen_J"], host.energy(True)),
+                rel(move_rep["predicted"]["energy_no_regen_J"], host.energy(False)),
                 rel(move_rep["tmin_s"], host.tmin))
     scale = max(abs(move_rep["end_rad"]), abs(move_rep["start_rad"]), 1.0)
     for a, h in zip(move_rep["arcs"], host.arcs):
@@ -57,7 +57,7 @@ def plan_parity(axis, planner: str, move_rep: dict) -> float:
                         if x != y else 0.0)
         worst = max(worst, rel(a["tmid"], h.t_mid))
         assert a["kind"] >= 0
-    assert move_rep["family"] == (host.info["family"] or "-")
+    assert move_rep["family"] == (host.meta.family or "-")
     return worst
 
 

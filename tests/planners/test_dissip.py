@@ -117,7 +117,7 @@ def test_no_jerk_limit_coast_then_zero_voltage_stop_against_referee():
     tr = plan_dissipative(motor, limits, move)
     sampled_check(tr)
     assert tr.structure == ["optimal", "coast", "decel", "short", "optimal"]
-    assert tr.info["family"] == "arc/short"
+    assert tr.meta.family == "arc/short"
     ref = solve_referee(motor, limits, move, regenerative=False)
     assert tr.energy(False) <= ref.energy_J * (1.0 + 1e-6), (tr.energy(False), ref.energy_J)
 
@@ -132,7 +132,7 @@ def test_no_jerk_limit_short_family_against_referee(seed):
     assert math.isinf(p.limits.jerk)
     tr = plan_dissipative(p.motor, p.limits, p.move)
     sampled_check(tr)
-    assert tr.info["family"].endswith("/short")
+    assert tr.meta.family.endswith("/short")
     ref = solve_referee(p.motor, p.limits, p.move, regenerative=False)
     assert tr.energy(False) <= ref.energy_J * (1.0 + 1e-6), (tr.energy(False), ref.energy_J)
 
@@ -145,7 +145,7 @@ def test_without_jerk_and_acceleration_limits():
     mv = Move(0.0, 44.0, 0.3)
     tr = plan_dissipative(NUMERICAL_MOTOR, Limits(), mv)
     sampled_check(tr)
-    assert tr.structure == ["optimal", "coast", "short", "optimal"] and "fallback" not in tr.info
+    assert tr.structure == ["optimal", "coast", "short", "optimal"] and not tr.meta.is_fallback
     ref = solve_referee(NUMERICAL_MOTOR, Limits(), mv, regenerative=False)
     assert ref.energy_J * (1 - 2e-3) <= tr.energy(False) <= ref.energy_J * 1.002
     assert tr.energy(False) < plan_regenerative(NUMERICAL_MOTOR, Limits(), mv).energy(False) * 0.99
@@ -381,7 +381,7 @@ def test_structures_beyond_the_paper_against_referee(name):
     motor, limits, move, structure, family = BEYOND_THE_PAPER[name]
     tr = plan_dissipative(motor, limits, move)
     sampled_check(tr)
-    assert tr.structure == structure and tr.info["family"] == family
+    assert tr.structure == structure and tr.meta.family == family
     ref = solve_referee(motor, limits, move, regenerative=False)
     assert ref.energy_J * (1 - 2e-3) <= tr.energy(False) <= ref.energy_J * 1.002, (tr.energy(False), ref.energy_J)
 
@@ -454,7 +454,7 @@ def test_gravity_doing_the_work_rise_cruise_zero_voltage_stop(name):
     motor, limits, move, structure = HOIST_LOWERING[name]
     tr = plan_dissipative(motor, limits, move)
     sampled_check(tr)
-    assert tr.info.get("family", "").startswith("rise/short") and "fallback" not in tr.info
+    assert (tr.meta.family or "").startswith("rise/short") and not tr.meta.is_fallback
     assert tr.structure == structure
     d = move.direction
     m = motor.in_move_frame(d)
@@ -483,7 +483,7 @@ def test_cruise_arc_that_cannot_level_off_at_vlim_is_not_built():
     move = Move(-89.58395381317345, -136.32660834942908, 1.0006527088765647)
     tr = plan_dissipative(motor, limits, move)
     sampled_check(tr)
-    assert "fallback" not in tr.info
+    assert not tr.meta.is_fallback
     assert tr.energy(False) < plan_regenerative(motor, limits, move).energy(False)
 
 
@@ -580,6 +580,6 @@ def test_eq48_search_spends_little_past_the_family_end(example, evaluations, mon
     for module in (families, members):  # the family and the other member solves
         monkeypatch.setattr(module, "hybr", counting_hybr)
     tr = dissip.plan_dissipative(axis.motor, axis.limits, axis.move)
-    assert tr.info["family"] == ("arc/brake" if example == "numerical_200ms" else "cruise/brake")
+    assert tr.meta.family == ("arc/brake" if example == "numerical_200ms" else "cruise/brake")
     assert count[0] <= evaluations
     assert count[0] >= 0.9 * evaluations  # the count is deterministic; a large drop is news too

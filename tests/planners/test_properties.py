@@ -232,7 +232,7 @@ def test_dissipative_fast_arc_long_coast():
     motor, limits = Motor(1e-5, 0.0, 0.0, 1.0, 0.1), Limits(math.inf, math.inf, 1e4)
     move = Move(0.0, 100.0, 7.5238941653774685)
     tr = plan_dissipative(motor, limits, move)
-    assert "coast" in tr.structure and "fallback" not in tr.info
+    assert "coast" in tr.structure and not tr.meta.is_fallback
     e, e_ds = tr.energy(False), plan_double_s(motor, limits, move).energy(False)
     assert e <= e_ds * (1 - 1e-2), (e, e_ds)
     assert abs(e / 9.2106782e-4 - 1) < 1e-5, e
@@ -247,7 +247,7 @@ def test_dissipative_ramp_to_zero_torque_near_tmin():
     limits = Limits(55.75980601094136, 3801.1636435785626, 38020.389946273826)
     move = Move(44.24831439798649, 23.79327788022858, 1.0116911075681285)
     tr = plan_dissipative(motor, limits, move)
-    assert tr.info.get("family") == "ramp/brake"
+    assert tr.meta.family == "ramp/brake"
     e, e_ds = tr.energy(False), plan_double_s(motor, limits, move).energy(False)
     assert e <= e_ds * (1 - 4e-2), (e, e_ds)
     assert abs(e / 3.6586165e-5 - 1) < 1e-5, e
