@@ -29,10 +29,11 @@ their plans.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ..axis.config import Axis, _check_value, read_toml
 from ..axis.limits import Move
@@ -219,7 +220,7 @@ class Surrogate:
         self._fit(d)
 
     def _fit(self, d_new) -> None:
-        from scipy.interpolate import CubicSpline
+        from scipy.interpolate import CubicSpline  # about 0.25 s of import: only allocation pays it
         tm = self.tmin
         d = np.unique(np.concatenate([self.d, d_new]))
         e = np.array([self.energy(tm + di) for di in d])
@@ -260,7 +261,6 @@ class Surrogate:
 
     def best(self, mu: float) -> float:
         """argmin over [lo, hi] of E(t) - mu t (the duration whose marginal energy is mu)."""
-        from scipy.optimize import brentq
         f = self.dense_e - mu * self.dense_t
         k = int(np.argmin(f))
         if k == 0 or k == DENSE - 1:
@@ -340,8 +340,6 @@ def cycle_energy(cycle: Cycle, move_durations, energies: dict, p_hold: float, id
 
 def allocate(cycle: Cycle, regenerative: bool | None = None, engine=None, nodes: int = NODES) -> Allocation:
     """Split the cycle time among the moves for least energy (module doc)."""
-    from scipy.optimize import brentq
-
     regen = cycle.axis.regenerative if regenerative is None else regenerative
     planner, energies = move_energies(cycle, regen, engine)
     p_hold = hold_power(cycle.axis, planner, regen)
@@ -469,7 +467,6 @@ class CycleTrajectory(Trajectory):
 
 
 def _shifted(arc, dt: float):
-    from dataclasses import replace
     return replace(arc, t0=arc.t0 + dt)
 
 

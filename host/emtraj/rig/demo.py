@@ -36,6 +36,7 @@ import math
 import os
 import sys
 import time
+import unicodedata
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -326,7 +327,6 @@ def _grid(rows: list[dict], unicode: bool) -> list[list[str]]:
 
 def _width(text: str) -> int:
     """Columns on a terminal: combining marks (the hat of σ̂) take none."""
-    import unicodedata
     return sum(0 if unicodedata.combining(ch) else 1 for ch in text)
 
 

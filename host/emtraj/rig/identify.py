@@ -98,6 +98,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -652,9 +653,6 @@ def motor_section(ident: Identification, source: str = "", gravity: float | None
 def axis_text(ident: Identification, base_text: str | None = None, log: dict | None = None,
               source: str = "") -> str:
     """A complete axis file: the base file with its [motor] replaced, or [motor] and a [move] from the log."""
-    import re
-
-
     gravity = None
     if base_text is not None:
         try:
