@@ -46,7 +46,7 @@ import numpy as np
 from ..axis.config import Axis
 from ..axis.model import Motor
 from ..errors import EmtrajError
-from ..fileio import atomic_save_figure, atomic_write_text
+from ..fileio import atomic_write_text
 from ..planners import plan
 from ..planners.axisfile import axis_from_dict, load_axis
 from ..progress import Progress
@@ -54,7 +54,8 @@ from .control import plant_settings
 from .excite import excitation
 from .identify import PARAMS, SYMBOLS, identify, write_axis
 from .logfile import read_log
-from .sim import PLOTS_UNAVAILABLE, simulate, source_root
+from .plots import PLOTS_UNAVAILABLE, write_demo_figures
+from .sim import simulate, source_root
 
 DEFAULT_RUNS = 100
 DEFAULT_SEED = 1
@@ -231,7 +232,7 @@ def run_demo(out_dir="demo", runs: int = DEFAULT_RUNS, seed: int = DEFAULT_SEED,
     atomic_write_text(out / "table4.csv", table_csv(rows))
     figs, plots_skipped = {}, None
     if plots:
-        figs = write_figures(out, trajs, reports, rows)
+        figs = write_demo_figures(out, TESTS, trajs, reports, rows)
         if figs is None:
             plots_skipped, figs = PLOTS_UNAVAILABLE, {}
         files.update(figs)
@@ -378,103 +379,6 @@ def table_csv(rows: list[dict]) -> str:
         w.writerow(["" if r[k] is None else (repr(float(r[k])) if isinstance(r[k], (float, np.floating))
                                              else r[k]) for k in keys])
     return buf.getvalue()
-
-
-# -- figures ------------------------------------------------------------------------------------
-COLORS = {1: "tab:blue", 2: "tab:cyan", 3: "tab:red", 4: "tab:orange", 5: "k"}
-
-
-def write_figures(out: Path, trajs: dict, reports: dict, rows: list[dict], dpi: int = 100) -> dict | None:
-    """fig9.png (the five profiles) and test<k>.png (Figs. 10-14): name -> path; None when matplotlib
-    is missing (run_demo then says so, naming the extra)."""
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return None
-    files = {}
-    by = {r["test"]: r for r in rows}
-    fig = overview_figure(plt, trajs, by)
-    try:
-        atomic_save_figure(fig, out / "fig9.png", dpi)
-    finally:
-        plt.close(fig)
-    files["fig9"] = str(out / "fig9.png")
-    for t in TESTS:
-        log = reports[t.number]["files"].get("log")
-        if not log:
-            continue
-        fig = test_figure(plt, t, trajs[t.number], read_log(log), by[t.number])
-        try:
-            atomic_save_figure(fig, out / f"{t.tag}.png", dpi)
-        finally:
-            plt.close(fig)
-        files[t.tag] = str(out / f"{t.tag}.png")
-    return files
-
-
-def overview_figure(plt, trajs: dict, rows: dict, width: float = 8.0):
-    """Fig. 9: velocity, acceleration and planned power of the five tests."""
-    fig, axes = plt.subplots(3, 1, figsize=(width, 0.9 * width), sharex=True)
-    for t in TESTS:
-        tr = trajs[t.number]
-        tt = np.linspace(0.0, tr.duration, 1200)
-        s = tr.sample(tt)
-        r = rows[t.number]
-        ls = "--" if t.vlim is False else "-"
-        lab = f"{t.number} {t.kind}" + ("" if t.kind == "trap" else (" v_lim" if t.vlim else "")) + \
-            f": E {r['E_mJ']:.2f}, Ê {r['Ehat_mJ']:.2f} mJ"
-        axes[0].plot(tt, s.vel, ls, color=COLORS[t.number], lw=1.2, label=lab)
-        axes[1].plot(tt, s.acc, ls, color=COLORS[t.number], lw=1.0)
-        axes[2].plot(tt, 1e3 * tr.power(tt), ls, color=COLORS[t.number], lw=1.0)
-    axes[0].axhline(130.0, color="0.6", lw=0.6, ls=":")
-    axes[0].set_ylabel("velocity, rad/s")
-    axes[1].set_ylabel("acceleration, rad/s²")
-    axes[2].set_ylabel("planned power, mW")
-    axes[2].axhline(0.0, color="k", lw=0.5)
-    axes[2].set_xlabel("t, s")
-    axes[0].legend(loc="lower center", fontsize=7, ncol=2)
-    axes[0].set_title("The five tests of Table 4 (identified model; measured means in the legend)")
-    fig.tight_layout()
-    return fig
-
-
-def test_figure(plt, test: Test, traj, d: dict, row: dict):
-    """Figs. 10-14 for one test: position, its tracking error (in a panel of its own, so that it
-    hides nothing), velocity, voltage and current, power."""
-    t = d["t"]
-    c = COLORS[test.number]
-    fig, (ax_pos, ax_err, ax_vel, ax_v, ax_p) = plt.subplots(
-        5, 1, figsize=(8, 10), sharex=True, gridspec_kw={"height_ratios": [1.0, 0.6, 1.0, 1.0, 1.0]})
-    ax_pos.plot(t, d["ref_pos"], "k--", lw=1, label="reference")
-    ax_pos.plot(t, d["pos"], color=c, lw=0.9, label="encoder")
-    ax_pos.set_ylabel("position, rad")
-    ax_pos.legend(loc="upper left", fontsize=8)
-    ax_err.plot(t, 1e3 * (d["ref_pos"] - d["pos"]), color="tab:gray", lw=0.4)
-    ax_err.axhline(0.0, color="k", lw=0.5)
-    ax_err.set_ylabel("tracking error, mrad")
-    ax_vel.plot(t, d["ref_vel"], "k--", lw=1, label="reference")
-    ax_vel.plot(t, d["vel_true"] if "vel_true" in d else d["vel"], color=c, lw=0.9, label="plant")
-    ax_vel.set_ylabel("velocity, rad/s")
-    ax_vel.legend(loc="lower center", fontsize=8)
-    ax_v.plot(t, d["voltage"], lw=0.5, color="tab:green")
-    ax_v.set_ylabel("voltage, V", color="tab:green")
-    ax_i = ax_v.twinx()
-    ax_i.plot(t, 1e3 * d["current"], lw=0.4, color="tab:purple", alpha=0.8)
-    ax_i.set_ylabel("current, mA", color="tab:purple")
-    ax_p.plot(t, 1e3 * d["power"], lw=0.4, color="0.55", label="measured v i (run 0)")
-    tt = np.clip(t, 0.0, traj.duration)
-    p_plan = np.where(t <= traj.duration, traj.power(tt), np.nan)
-    ax_p.plot(t, 1e3 * p_plan, color=c, lw=1.2, label="planned (identified model)")
-    ax_p.axhline(0.0, color="k", lw=0.5)
-    ax_p.set_ylabel("power, mW")
-    ax_p.set_xlabel("t, s")
-    ax_p.legend(loc="upper right", fontsize=8)
-    ax_pos.set_title(f"{test.label}: E {row['E_mJ']:.2f} mJ ({row['err_E_pct']:+.2f} %), "
-                     f"Ê {row['Ehat_mJ']:.2f} mJ ({row['err_Ehat_pct']:+.2f} %)", fontsize=10)
-    fig.tight_layout()
-    return fig
 
 
 def identification_lines(ident, truth) -> list[str]:

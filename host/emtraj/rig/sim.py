@@ -41,11 +41,11 @@ import numpy as np
 from ..axis.config import Axis
 from ..codegen import render, write
 from ..errors import EmtrajError
-from ..fileio import atomic_save_figure, atomic_write_text, replace_into
+from ..fileio import atomic_write_text, replace_into
 from ..motion.trajectory import PlanMeta, Trajectory
 from ..planners import plan, planner_name
 from .control import ControllerSettings, PlantSettings, controller_settings, plant_settings
-from .logfile import read_log
+from .plots import write_plot
 
 DEFAULT_RUNS = 10
 DEFAULT_SEED = 1
@@ -345,10 +345,6 @@ def _write_report(report: dict, out_dir, tag: str, plot: bool, title: str) -> di
     return report
 
 
-# Why a plot is skipped without the [plots] extra (write_plot, and emtraj.rig.demo's figures).
-PLOTS_UNAVAILABLE = "matplotlib is not installed (pip install 'emtraj[plots]')"
-
-
 # -- planning on the target (--on-target, --moves) ---------------------------------------------
 PLAN_PROFILE_CODES = {"regenerative": 0, "dissipative": 1, "double-s": 2, "trapezoid": 3}  # EMTRAJ_PROFILE_*
 PLAN_ARC_FIELDS = ("t0", "tmid", "duration", "k", "p", "v", "a", "j")
@@ -493,45 +489,3 @@ def simulate_on_target(axis: Axis, profile: str = "optimal", regenerative: bool 
         "final_state": totals[0]["final_state"], "files": files,
     }
     return _write_report(report, out_dir, tag, plot, f"{planner}, planned on the target, seed {seed}")
-
-
-def write_plot(log_path, png_path, title: str) -> str | None:
-    """Position, tracking error, velocity, voltage, current and power against t; None, or why it was
-    skipped.  The tracking error has a panel of its own (on a twin axis it would cover the position)."""
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return PLOTS_UNAVAILABLE
-    d = read_log(log_path)
-    t = d["t"]
-    fig, (ax_pos, ax_err, *axes) = plt.subplots(
-        6, 1, figsize=(8, 11), sharex=True, gridspec_kw={"height_ratios": [1.0, 0.6, 1.0, 1.0, 1.0, 1.0]})
-    ax_pos.plot(t, d["ref_pos"], "k--", lw=1, label="reference")
-    ax_pos.plot(t, d["pos"], lw=1, label="encoder")
-    ax_pos.set_ylabel("position, rad")
-    ax_pos.legend(loc="upper left", fontsize=8)
-    ax_err.plot(t, 1e3 * (d["ref_pos"] - d["pos"]), color="tab:red", lw=0.6)
-    ax_err.axhline(0.0, color="k", lw=0.5)
-    ax_err.set_ylabel("tracking error, mrad")
-    axes = [ax_pos, *axes]  # axes[1:]: velocity, voltage, current, power, as before
-    axes[1].plot(t, d["ref_vel"], "k--", lw=1, label="reference")
-    axes[1].plot(t, d["vel_true"] if "vel_true" in d else d["vel"], lw=1, label="plant")
-    axes[1].set_ylabel("velocity, rad/s")
-    axes[1].legend(loc="upper left", fontsize=8)
-    axes[2].plot(t, d["voltage"], lw=0.6)
-    axes[2].set_ylabel("voltage, V")
-    axes[3].plot(t, 1e3 * d["current"], lw=0.6)
-    axes[3].set_ylabel("current, mA")
-    axes[4].plot(t, 1e3 * d["power"], lw=0.6)
-    axes[4].axhline(0.0, color="k", lw=0.5)
-    axes[4].set_ylabel("power, mW")
-    axes[4].set_xlabel("t, s")
-    ax_pos.set_title(title)
-    fig.tight_layout()
-    try:
-        atomic_save_figure(fig, png_path)
-    finally:
-        plt.close(fig)
-    return None
