@@ -412,7 +412,7 @@ def _check_member(tally, ctx, what, c_out, p_out, s, cs, D, tf):
         tally.rel("energy", e_c, float(s.energy(parcs)), 1e-300 + s.I * (D / tf) ** 2 * 1e-15)
         tally.rel("braking cost", cs.braking_cost(pa), dissip._braking_cost(s, parcs), 0.0)
         tally.rel("coast start", cs.coast_start(pa), dissip._coast_start(parcs), tf)
-        tally.rel("peak velocity", cs.peak_velocity(pa), dissip._peak_velocity(s, parcs), D / tf)
+        tally.rel("peak velocity", cs.peak_velocity(pa), dissip._peak_velocity(parcs), D / tf)
 
 
 MEMBER_IDS = {"ramp/brake": 0, "step/brake": 0, "ramp-cruise/brake": 1, "step-cruise/brake": 1,

@@ -16,7 +16,7 @@ from ...axis.model import Motor
 from ...motion.arcs import BRAKING_KINDS, ArcKind, arc_from_start
 from ...motion.profile import check_rate, finish, hold_trajectory, require_feasible, to_world
 from ...motion.tmin import accel_phase_time
-from ...motion.trajectory import PlanMeta, Trajectory, poly_positive_energy, switch_times
+from ...motion.trajectory import PlanMeta, Trajectory, arcs_peaks, poly_positive_energy, switch_times
 from ..baselines import double_s_phases
 from ..fallback import NO_NEGATIVE_POWER, as_dissipative, settle
 from ..regenerative import plan_regenerative
@@ -66,9 +66,9 @@ RESCUE_T_B = (1e-3, 1e-2, 0.1)
 TIE_REL = 1e-9
 
 
-def _peak_velocity(solver: DissipSolver, arcs) -> float:
-    return Trajectory(arcs, solver.motor, solver.limits, Move(0.0, solver.D, solver.tf), "dissipative",
-                      "", 0.0).peaks()["velocity"]
+def _peak_velocity(arcs) -> float:
+    """The highest speed over a member's arcs."""
+    return arcs_peaks(arcs)["velocity"]
 
 
 def _braking_cost(solver: DissipSolver, arcs) -> float:
@@ -209,7 +209,7 @@ def _family_candidates(solver: DissipSolver, regen_sol, prefixes, direct, brakin
                 and abs(arc_j0) < BRAKED_ENTRY_JERK * lim.jerk):
             continue
         if name == "cruise" and out and regen_sol.cruise <= 0.0:
-            v_peak = max(_peak_velocity(solver, c.arcs) for c in out)
+            v_peak = max(_peak_velocity(c.arcs) for c in out)
             if v_peak < (1.0 - CRUISE_MARGIN) * lim.velocity:
                 continue
         best = None

@@ -8,12 +8,12 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from ...axis.limits import Limits, Move
+from ...axis.limits import Limits
 from ...axis.model import Motor
 from ...motion.arcs import (BRAKING_KINDS, ZERO_POWER_KINDS, Arc, ArcKind, arc_from_start, decay_state,
                             log_positive_quadratic_roots, real_quadratic_roots)
 from ...motion.profile import Segment, chain_arcs, chain_end
-from ...motion.trajectory import Trajectory, poly_positive_energy
+from ...motion.trajectory import arcs_energy, arcs_peaks, poly_positive_energy
 from ..regenerative import RegenSolver
 
 
@@ -496,8 +496,7 @@ class DissipSolver:
             else:
                 rest.append(arc)
         if rest:
-            total += Trajectory(rest, self.motor, self.limits, Move(0.0, self.D, self.tf),
-                                "dissipative", "", 0.0).energy(False)
+            total += arcs_energy(rest, self.motor, False)
         return total
 
     def driving(self, arc):
@@ -521,8 +520,8 @@ class DissipSolver:
         return True
 
     def peak_ok(self, arcs):
-        traj = Trajectory(arcs, self.motor, self.limits, Move(0.0, self.D, self.tf), "dissipative", "", 0.0)
-        pk = traj.peaks()
+        """The member's arcs keep the velocity, acceleration and jerk limits (to rounding)."""
+        pk = arcs_peaks(arcs)
         return (pk["velocity"] <= self.vlim * (1 + 1e-12) and pk["jerk"] <= self.jlim * (1 + 1e-9)
                 and pk["acceleration"] <= self.alim * (1 + 1e-12))
 
