@@ -24,25 +24,17 @@ def _traj(**kw):
     return Trajectory([arc], motor, Limits(), Move(0.0, 1.0, 1.0), "trapezoid", "test", 1.0, **kw)
 
 
-def test_info_view_reads_and_writes_meta():
-    t = _traj(info={"engine": "c", "fallback": False, "family": "arc/brake", "_energy": {"regen": 2.0}})
-    assert t.meta == PlanMeta(engine="c", family="arc/brake")
-    assert t.info["fallback"] is False and t.energy(True) == 2.0
-    t.info["fallback"] = True
-    assert t.meta.is_fallback and t.info["fallback"] is True
-    t.info["fallback"] = False
-    t.info["optimal_by_bound"] = True
-    assert t.meta.fallback is None and t.meta.optimal_by_bound and t.info["optimal_by_bound"] is True
-    p = _traj()
-    assert "fallback" not in p.info and p.meta == PlanMeta()
-    p.info["fallback"] = True
-    assert p.info["fallback"] is True and p.meta.fallback
-    # replace() keeps meta; info={} clears it and the energy cache, as assigning a new dict did
-    assert dataclasses.replace(t, case="other").meta == t.meta
-    cleared = dataclasses.replace(t, info={})
-    assert cleared.meta == PlanMeta() and dict(cleared.info) == {"_energy": {}}
-    cleared.set_energies(3.0, 4.0)
-    assert (cleared.energy(True), cleared.energy(False)) == (3.0, 4.0)
+def test_plan_meta_and_the_private_energy_cache():
+    t = _traj(meta=PlanMeta(engine="c", family="arc/brake", fallback="no structure fits"))
+    assert t.meta.is_fallback and not PlanMeta().is_fallback and not hasattr(t, "info")
+    t.set_energies(3.0, 4.0)
+    assert (t.energy(True), t.energy(False)) == (3.0, 4.0)
+    # replace() keeps the report, the copy computes its own energies: a 1 rad/s cruise for 1 s
+    # against F = 1e-3 N m s takes tau = 1e-3 N m and P = tau (v + Ra tau/kt^2) = 1.1e-3 W
+    other = dataclasses.replace(t, case="other")
+    assert other.meta == t.meta and abs(other.energy(True) - 1.1e-3) < 1e-15
+    moved = dataclasses.replace(t, motor=dataclasses.replace(t.motor, resistance=2.0), meta=PlanMeta())
+    assert moved.meta == PlanMeta() and abs(moved.energy(False) - 1.2e-3) < 1e-15
 
 
 def test_arcs_energy_and_peaks_match_the_trajectory():

@@ -39,8 +39,7 @@ suite checks against scipy.integrate.quad.
 from __future__ import annotations
 
 import math
-from collections.abc import MutableMapping
-from dataclasses import InitVar, dataclass, field, fields, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import brentq
@@ -91,17 +90,10 @@ class PlanMeta:
         return self.fallback is not None
 
 
-# The reason a fallback gets when it is recorded through the legacy `Trajectory.info["fallback"]`.
-FALLBACK_UNSTATED = "fallback"
-
-
 @dataclass
 class Trajectory:
-    """A planned rest-to-rest move.  `arcs` tile [0, duration] in order.
-
-    `meta` is what the planner reports (PlanMeta).  The energies are cached privately; `info`
-    is the older dict-shaped view of both (`_InfoView`), kept while callers move to `meta`:
-    `info=` to the constructor fills `meta` (and seeds the energy cache from "_energy")."""
+    """A planned rest-to-rest move.  `arcs` tile [0, duration] in order; `meta` is what the
+    planner reports about it.  The energies are cached privately (`energy`, `set_energies`)."""
 
     arcs: list[Arc]
     motor: Motor
@@ -112,19 +104,10 @@ class Trajectory:
     tmin: float  # s
     switch_times: list[float] = field(default_factory=list)
     meta: PlanMeta = field(default_factory=PlanMeta)
-    info: InitVar[dict | None] = None
 
-    def __post_init__(self, info=None):
+    def __post_init__(self):
         self._frame = PowerFrame(self.motor, self.move.direction)
         self._energy = {}  # "regen" / "no_regen" -> J (energy())
-        self._legacy = {}  # info keys that are not PlanMeta fields (transitional, _InfoView)
-        if isinstance(info, _InfoView):  # dataclasses.replace() passes the old view: keep meta
-            self._legacy = dict(info._traj._legacy)
-        elif info is not None:  # a dict replaces the whole report, as assigning info did
-            self.meta = PlanMeta()
-            view = _InfoView(self)
-            for key, value in info.items():
-                view[key] = value
 
     def power_at(self, vel, acc):
         """P, W, for world-frame velocity and acceleration of this move."""
@@ -358,62 +341,6 @@ def arcs_peaks(arcs, ends=None) -> dict:
             pv, pa, pj = max(pv, abs(v)), max(pa, abs(a)), max(pj, abs(j))
     return {"velocity": pv, "acceleration": pa, "jerk": pj}
 
-
-class _InfoView(MutableMapping):
-    """`Trajectory.info`: the report as the dict it used to be, read from and written to `meta`
-    (transitional, while callers move to `meta`).  "fallback" reads as a bool (present when the
-    engine is C, when it is a fallback or when the bound re-labelled one, as before); "_energy"
-    is the energy cache itself; keys that are not PlanMeta fields are kept aside."""
-
-    _FIELDS = ("engine", "solve_time_s", "family", "solution")
-
-    def __init__(self, traj: Trajectory):
-        self._traj = traj
-
-    def _items(self) -> dict:
-        meta = self._traj.meta
-        out = {name: getattr(meta, name) for name in self._FIELDS if getattr(meta, name) is not None}
-        if meta.fallback is not None or meta.optimal_by_bound or meta.engine == "c":
-            out["fallback"] = meta.is_fallback
-        if meta.optimal_by_bound:
-            out["optimal_by_bound"] = True
-        out["_energy"] = self._traj._energy
-        out.update(self._traj._legacy)
-        return out
-
-    def __getitem__(self, key):
-        return self._items()[key]
-
-    def __iter__(self):
-        return iter(self._items())
-
-    def __len__(self):
-        return len(self._items())
-
-    def __setitem__(self, key, value):
-        traj = self._traj
-        if key == "_energy":
-            traj._energy = value
-        elif key == "fallback":
-            keep = traj.meta.fallback if traj.meta.fallback is not None else FALLBACK_UNSTATED
-            traj.meta = replace(traj.meta, fallback=keep if value else None)
-        elif key in self._FIELDS or key == "optimal_by_bound":
-            traj.meta = replace(traj.meta, **{key: value})
-        else:
-            traj._legacy[key] = value
-
-    def __delitem__(self, key):
-        if key in self._FIELDS or key in ("fallback", "optimal_by_bound"):
-            default = next(f.default for f in fields(PlanMeta) if f.name == key)
-            self._traj.meta = replace(self._traj.meta, **{key: default})
-        elif key == "_energy":
-            self._traj._energy = {}
-        else:
-            del self._traj._legacy[key]
-
-
-# Set after the class is built: the dataclass takes `info` as an init-only argument.
-Trajectory.info = property(_InfoView, doc=_InfoView.__doc__)
 
 
 def poly_positive_energy(m: Motor, vc: float, ac: float, jc: float, h: float) -> float:
