@@ -51,17 +51,16 @@ SH3_SERIES = tuple(1.0 / math.factorial(2 * n + 3) for n in range(9))
 SH3_SERIES_RADIUS = 1.0
 
 
-
 class ArcKind(enum.StrEnum):
     """What an arc does, in the move frame.  Each member is its name as a string (it compares,
     hashes and formats as that string), and its place in this list is its C code (`code`: the
     kind of emtraj_arc_t in the C planner and in the generated tables): append, never reorder."""
 
     HOLD = "hold"            # at rest (a zero-length move)
-    JERK_UP = "jerk_up"      # jerk at +jlim (move frame)
-    JERK_DOWN = "jerk_down"  # jerk at -jlim
-    ACCEL = "accel"          # constant acceleration, at +alim in the baselines
-    DECEL = "decel"          # constant deceleration
+    JERK_UP = "jerk_up"      # constant positive jerk (+jlim in the planners)
+    JERK_DOWN = "jerk_down"  # constant negative jerk (-jlim in the planners)
+    ACCEL = "accel"          # constant positive acceleration, zero jerk
+    DECEL = "decel"          # constant negative acceleration, zero jerk
     OPTIMAL = "optimal"      # the unconstrained optimal arc (Eq. 17-19)
     CRUISE = "cruise"        # constant velocity
     COAST = "coast"          # zero torque (section 4.1, Eq. 41-42)
@@ -80,8 +79,10 @@ class ArcKind(enum.StrEnum):
 
     @property
     def braking(self) -> bool:
-        """The arc slows the move down (coast, short, jerk down, deceleration): once one is
-        reached, the dissipative planner's members are in their braking part."""
+        """A kind the dissipative planner's members brake with (coast, short, jerk down,
+        deceleration): in a member, the first such arc after the optimal arc starts its braking
+        part, where the power may change sign (a jerk down inside a baseline's acceleration is
+        not braking: the property names the kind, the member decides)."""
         return self in (ArcKind.COAST, ArcKind.JERK_DOWN, ArcKind.DECEL, ArcKind.SHORT)
 
     @property
