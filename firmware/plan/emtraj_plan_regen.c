@@ -141,17 +141,24 @@ static double fn_scale(const rs_t *rs, double h)
     return ep_centre_scale(rs->lam, h);
 }
 
-static double fn_basis(const rs_t *rs, double s, double E, int which)
+/* The basis (cosh, S1, C2, S3) at s, each times e^{-E}: formed once per point, as every
+ * residual below needs three or four of its terms at the same h (one ep_basis costs four libm
+ * calls). */
+typedef struct {
+    double ch, S1, C2, S3;
+} rs_basis_t;
+
+static rs_basis_t fn_basis(const rs_t *rs, double s, double E)
 {
     double b[4];
+    rs_basis_t r;
     ep_basis(rs->lam, s, E, b);
-    return b[which];
+    r.ch = b[0];
+    r.S1 = b[1];
+    r.C2 = b[2];
+    r.S3 = b[3];
+    return r;
 }
-
-static double fn_cosh(const rs_t *rs, double s, double E) { return fn_basis(rs, s, E, 0); }
-static double fn_S1(const rs_t *rs, double s, double E) { return fn_basis(rs, s, E, 1); }
-static double fn_C2(const rs_t *rs, double s, double E) { return fn_basis(rs, s, E, 2); }
-static double fn_S3(const rs_t *rs, double s, double E) { return fn_basis(rs, s, E, 3); }
 
 /* C2(h)/S1(h) = tanh(k h/2)/k. */
 static double fn_T2(const rs_t *rs, double h)
@@ -328,38 +335,41 @@ size_t ep_regen_start_segments(double jlim, double alim, double ts, ep_seg_t seg
 static double residual_A(const rs_t *rs, double ts, const void *arg)
 {
     const double h = 0.5 * rs->tf - ts;
-    double a, v, p, E, jm, vm;
+    double a, v, p, jm, vm;
+    rs_basis_t b;
     (void)arg;
     start_state(rs, ts, &a, &v, &p);
     if (h <= 0.0)
         return p - 0.5 * rs->D;
-    E = fn_scale(rs, h);
-    jm = -a / fn_S1(rs, h, E);
-    vm = v - jm * fn_C2(rs, h, E);
-    return p + vm * h + jm * fn_S3(rs, h, E) - 0.5 * rs->D;
+    b = fn_basis(rs, h, fn_scale(rs, h));
+    jm = -a / b.S1;
+    vm = v - jm * b.C2;
+    return p + vm * h + jm * b.S3 - 0.5 * rs->D;
 }
 
 /* Eq. 21: no jerk (and no acceleration) limit active; a steps at the ends. */
 static void free_start(const rs_t *rs, rs_sol_t *sol)
 {
     const double h = 0.5 * rs->tf, E = fn_scale(rs, h);
-    const double jm = 0.5 * rs->D / (fn_S3(rs, h, E) - h * fn_C2(rs, h, E));
+    const rs_basis_t b = fn_basis(rs, h, E);
+    const double jm = 0.5 * rs->D / (b.S3 - h * b.C2);
     memset(sol, 0, sizeof *sol);
     sol->structure = RS_A;
     sol->ts = 0.0;
     sol->h = h;
     sol->jm = jm;
     sol->scale = E;
-    sol->vm = -jm * fn_C2(rs, h, E);
+    sol->vm = -jm * b.C2;
     sol->nseg = 0;
     sol->cruise = 0.0;
-    sol->a_entry = -jm * fn_S1(rs, h, E);
+    sol->a_entry = -jm * b.S1;
 }
 
 static int solve_A(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
 {
     const double tf = rs->tf;
     double ts, h, a, v, p, E, jm;
+    rs_basis_t b;
     if (isinf(rs->jlim) && isinf(rs->alim)) {
         free_start(rs, sol);
         return 0;
@@ -374,14 +384,15 @@ static int solve_A(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
     h = 0.5 * tf - ts;
     start_state(rs, ts, &a, &v, &p);
     E = fn_scale(rs, h);
-    jm = -a / fn_S1(rs, h, E);
+    b = fn_basis(rs, h, E);
+    jm = -a / b.S1;
     memset(sol, 0, sizeof *sol);
     sol->structure = RS_A;
     sol->ts = ts;
     sol->h = h;
     sol->jm = jm;
     sol->scale = E;
-    sol->vm = v - jm * fn_C2(rs, h, E);
+    sol->vm = v - jm * b.C2;
     start_segments(rs, ts, sol);
     sol->cruise = 0.0;
     return 0;
@@ -405,32 +416,34 @@ static double ts_for_cruise(const rs_t *rs, double h)
 static double residual_Av(const rs_t *rs, double h, const void *arg)
 {
     const double ts = ts_for_cruise(rs, h);
-    double a, v, p, E, jm, tc;
+    double a, v, p, jm, tc;
+    rs_basis_t b;
     (void)arg;
     start_state(rs, ts, &a, &v, &p);
-    E = fn_scale(rs, h);
-    jm = h > 0.0 ? -a / fn_S1(rs, h, E) : 0.0;
+    b = fn_basis(rs, h, fn_scale(rs, h));
+    jm = h > 0.0 ? -a / b.S1 : 0.0;
     tc = rs->tf - 2.0 * ts - 2.0 * h;
-    return 2.0 * (p + rs->vlim * h + jm * fn_S3(rs, h, E)) + rs->vlim * tc - rs->D;
+    return 2.0 * (p + rs->vlim * h + jm * b.S3) + rs->vlim * tc - rs->D;
 }
 
 static double residual_free_v(const rs_t *rs, double h, const void *arg)
 {
-    const double E = fn_scale(rs, h);
-    const double jm = -rs->vlim / fn_C2(rs, h, E);
+    const rs_basis_t b = fn_basis(rs, h, fn_scale(rs, h));
+    const double jm = -rs->vlim / b.C2;
     (void)arg;
-    return 2.0 * (rs->vlim * h + jm * fn_S3(rs, h, E)) + rs->vlim * (rs->tf - 2.0 * h) - rs->D;
+    return 2.0 * (rs->vlim * h + jm * b.S3) + rs->vlim * (rs->tf - 2.0 * h) - rs->D;
 }
 
 /* Without a jerk limit: is the free-start cruise within alim? */
 static int free_cruise_ok(const rs_t *rs)
 {
-    double h, E, jm;
+    double h, jm;
+    rs_basis_t b;
     if (rs_root(rs, residual_free_v, NULL, 1e-9 * rs->tf, 0.5 * rs->tf, &h, NULL))
         return 0;
-    E = fn_scale(rs, h);
-    jm = -rs->vlim / fn_C2(rs, h, E);
-    return fabs(jm * fn_S1(rs, h, E)) <= rs->alim;
+    b = fn_basis(rs, h, fn_scale(rs, h));
+    jm = -rs->vlim / b.C2;
+    return fabs(jm * b.S1) <= rs->alim;
 }
 
 static int solve_Av(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
@@ -446,7 +459,7 @@ static int solve_Av(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
             sol->structure = RS_AV;
             sol->ts = 0.0;
             sol->h = h;
-            sol->jm = -rs->vlim / fn_C2(rs, h, E);
+            sol->jm = -rs->vlim / fn_basis(rs, h, E).C2;
             sol->scale = E;
             sol->vm = rs->vlim;
             sol->nseg = 0;
@@ -459,7 +472,7 @@ static int solve_Av(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
     ts = ts_for_cruise(rs, h);
     start_state(rs, ts, &a, &v, &p);
     E = fn_scale(rs, h);
-    jm = -a / fn_S1(rs, h, E);
+    jm = -a / fn_basis(rs, h, E).S1;
     tc = tf - 2.0 * ts - 2.0 * h;
     if (ts < 0.0 || tc < -RS_NEG_TOL * tf) {
         rs_fail(err, "cruise structure does not fit");
@@ -478,13 +491,6 @@ static int solve_Av(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
 }
 
 /* ---- structure B: braked entry ------------------------------------------------------------- */
-
-/* tanh(lambda h)/lambda: the entry ratio c of the jerk-continuous junction (r = 1). */
-static double entry_ratio_B(const rs_t *rs, double h)
-{
-    const double E = fn_scale(rs, h);
-    return fn_S1(rs, h, E) / fn_cosh(rs, h, E);
-}
 
 /* [+j ta, alim tp, -j tb, +j td] of total T1 ending at acceleration c jlim. */
 static void piece_B(const rs_t *rs, double c, double T1, double td, double pieces[4])
@@ -540,27 +546,29 @@ static double pieces_sum(const double pieces[4])
  * overshoots and the arc dips).  Its residual in sol->res. */
 static void member_B(const rs_t *rs, double h, double r, int cruise, double td, rs_sol_t *sol)
 {
-    const double c = r * entry_ratio_B(rs, h);
+    /* the entry ratio of the jerk-continuous junction (r = 1) is tanh(lambda h)/lambda */
     const double E = fn_scale(rs, h);
-    const double jm = h > 0.0 ? -c * rs->jlim / fn_S1(rs, h, E) : 0.0;
+    const rs_basis_t b = fn_basis(rs, h, E);
+    const double c = r * (b.S1 / b.ch);
+    const double jm = h > 0.0 ? -c * rs->jlim / b.S1 : 0.0;
     double end[3], entry[3], v_b, a_b;
     memset(sol, 0, sizeof *sol);
     if (cruise) {
         double tc;
-        piece_B_to_velocity(rs, c, rs->vlim + jm * fn_C2(rs, h, E), sol->pieces);
+        piece_B_to_velocity(rs, c, rs->vlim + jm * b.C2, sol->pieces);
         segments_B(rs, sol->pieces, sol);
         ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
         tc = rs->tf - 2.0 * (pieces_sum(sol->pieces) + h);
-        sol->res = 2.0 * (end[0] + rs->vlim * h + jm * fn_S3(rs, h, E)) + rs->vlim * tc - rs->D;
+        sol->res = 2.0 * (end[0] + rs->vlim * h + jm * b.S3) + rs->vlim * tc - rs->D;
         sol->vm = rs->vlim;
         sol->cruise = tc;
     } else {
         piece_B(rs, c, 0.5 * rs->tf - h, td, sol->pieces);
         segments_B(rs, sol->pieces, sol);
         ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
-        sol->vm = end[1] - jm * fn_C2(rs, h, E);
+        sol->vm = end[1] - jm * b.C2;
         sol->cruise = 0.0;
-        sol->res = end[0] + sol->vm * h + jm * fn_S3(rs, h, E) - 0.5 * rs->D;
+        sol->res = end[0] + sol->vm * h + jm * b.S3 - 0.5 * rs->D;
     }
     /* the entry's peak velocity: where its -jlim piece crosses a = 0 when it ends at
      * a_b < 0, v_b + a_b^2/(2 jlim) (c < 0, or td > 0); else the arc's centre */
@@ -644,7 +652,7 @@ static int arc_jerk_ok(const rs_t *rs, const rs_sol_t *sol)
 {
     if (isinf(rs->jlim))
         return 1;
-    return fabs(sol->jm) * fn_cosh(rs, sol->h, sol->scale) <= rs->jlim * (1.0 + RS_LIMIT_SLACK);
+    return fabs(sol->jm) * fn_basis(rs, sol->h, sol->scale).ch <= rs->jlim * (1.0 + RS_LIMIT_SLACK);
 }
 
 /* Within the limits: the arc's end jerk, the velocity (at the arc's centre, or the entry's
