@@ -109,7 +109,7 @@ void emtraj_plan_energies(const emtraj_plan_motor_t *motor, const emtraj_plan_mo
     for (i = 0; i < n_arcs; ++i) {
         const ep_arc_t a = frame_arc(&arcs[i], dir);
         er += ep_arc_regen_energy(&a, &c);
-        enr += ep_arc_positive_energy(&a, &m);
+        enr += ep_arc_positive_energy_closed(&a, &m, &c);
     }
     if (energy_regen != NULL)
         *energy_regen = er;

@@ -36,14 +36,20 @@
  *   they are within about 4 sqrt(eps) |sigma| of each other, where f stays within eps of
  *   its scale: the energy it moves is below eps^1.5 of the arc's.
  *
- *   The cuts (the roots and the grid below) split the arc into pieces of one sign; P is
- *   evaluated at each piece's middle, and every positive piece is integrated with 16-point
- *   Gauss-Legendre on sub-intervals of k length <= 1/2 (trajectory.py's grid), each node
- *   from the state at the piece's middle in the centred basis (the node values of the basis
- *   are shared by all whole sub-intervals).  P is a combination of e^{+-k s}, e^{+-2 k s}
- *   and 1, which the rule integrates there to about 1e-30 relative, so the energy is exact
- *   to rounding (~1e-14 relative).  Stiff (scaled) arcs and arcs of k d > 40 are taken piece
- *   by piece (k d <= 40), each from the state at its own midpoint, so nothing overflows.
+ *   The roots cut the arc into pieces of one sign, and P at a piece's middle gives its sign.
+ *   A plan's reported energy (emtraj_plan_energies, ep_arc_positive_energy_closed) integrates
+ *   each positive piece in closed form: on it max(P, 0) = P, whose integral is the regenerative
+ *   closed form above over the piece taken as an arc of its own, centred at its middle (an arc
+ *   without a root is one piece, its regenerative energy).  The dissipative search's cost
+ *   (ep_arc_positive_energy) keeps the Python reference's quadrature, so that its minimisers
+ *   walk the Python's path: each positive piece, cut further at trajectory.py's grid of
+ *   sub-intervals of k length <= 1/2, by 16-point Gauss-Legendre, each node from the state at
+ *   the piece's middle in the centred basis (the node values of the basis are shared by all
+ *   whole sub-intervals).  P is a combination of e^{+-k s}, e^{+-2 k s} and 1, which the rule
+ *   integrates there to about 1e-30 relative.  Both are exact to rounding (~1e-14 relative)
+ *   and agree to 2.4e-15 relative on the energies of the bench problems' plans.  Stiff
+ *   (scaled) arcs and arcs of k d > 40 are taken piece by piece (k d <= 40), each from the
+ *   state at its own midpoint, so nothing overflows.
  *
  *   Coast (tau = 0) and short (v_a = 0) arcs have P = 0 exactly: 0.
  */
@@ -341,8 +347,33 @@ static double gl_piece(const ep_arc_t *arc, const power_law_t *pl, double lo, do
     return half * acc;
 }
 
-/* The integral of max(P, 0) over one plain arc of rate k > 0 and k d <= ROOT_PIECE_KD. */
-static double positive_piece(const ep_arc_t *arc, const power_law_t *pl)
+/* The integral of max(P, 0) over [lo, hi] of a plain arc of rate k > 0 on which P has one
+ * sign: 0 where P <= 0 at the piece's middle, else the integral of P itself in closed form
+ * (regen_closed_form) over the piece taken as an arc of its own, centred at its middle. */
+static double closed_piece(const ep_arc_t *arc, const power_law_t *pl, const ep_coef_t *c,
+                           double lo, double hi)
+{
+    ep_arc_t piece = *arc;
+    double st[4], tau;
+    if (!(hi > lo))
+        return 0.0;
+    ep_arc_state(arc, 0.5 * (lo + hi), st);
+    tau = pl->I * st[2] + pl->F * st[1] + pl->C;
+    if (!(tau * (st[1] + pl->kr * tau) > 0.0))
+        return 0.0;
+    piece.duration = hi - lo;
+    piece.p = st[0];
+    piece.v = st[1];
+    piece.a = st[2];
+    piece.j = st[3];
+    return regen_closed_form(&piece, c);
+}
+
+/* The integral of max(P, 0) over one plain arc of rate k > 0 and k d <= ROOT_PIECE_KD.  The
+ * roots of P's two factors cut it into pieces of one sign; c NULL integrates each positive
+ * piece by Gauss-Legendre on trajectory.py's grid (the Python reference's quadrature), else
+ * in closed form (closed_piece: no grid, and an arc without a root is one piece). */
+static double positive_piece(const ep_arc_t *arc, const power_law_t *pl, const ep_coef_t *c)
 {
     const double h = 0.5 * arc->duration, k = arc->k;
     const double t0 = pl->I * arc->a + pl->F * arc->v + pl->C;
@@ -358,11 +389,21 @@ static double positive_piece(const ep_arc_t *arc, const power_law_t *pl)
     n = factor_roots(k, h, arc->v + pl->kr * t0, arc->a + pl->kr * t1, arc->j + pl->kr * t2, tmp);
     for (i = 0; i < n; ++i)
         roots[nr++] = polish_root(arc, pl, 1, tmp[i], h);
+    if (c != NULL && nr == 0) /* one sign over the whole arc: its sign at the midpoint */
+        return t0 * (arc->v + pl->kr * t0) > 0.0 ? regen_closed_form(arc, c) : 0.0;
     for (i = 1; i < nr; ++i) { /* insertion sort of at most 8 */
         const double x = roots[i];
         for (j = i - 1; j >= 0 && roots[j] > x; --j)
             roots[j + 1] = roots[j];
         roots[j + 1] = x;
+    }
+    if (c != NULL) {
+        double lo = -h;
+        for (i = 0; i < nr; ++i) {
+            total += closed_piece(arc, pl, c, lo, roots[i]);
+            lo = roots[i] > lo ? roots[i] : lo;
+        }
+        return total + closed_piece(arc, pl, c, lo, h);
     }
     /* the quadrature grid of trajectory.py (numpy.linspace(-h, h, n + 1)), merged with the
      * roots: every consecutive pair of cuts is one piece */
@@ -391,7 +432,9 @@ static double positive_piece(const ep_arc_t *arc, const power_law_t *pl)
     return total;
 }
 
-double ep_arc_positive_energy(const ep_arc_t *arc, const emtraj_plan_motor_t *m_frame)
+/* max(P, 0) over one move-frame arc (c: positive_piece's closed form, or NULL). */
+static double positive_energy(const ep_arc_t *arc, const emtraj_plan_motor_t *m_frame,
+                              const ep_coef_t *c)
 {
     power_law_t pl;
     double total = 0.0;
@@ -402,14 +445,25 @@ double ep_arc_positive_energy(const ep_arc_t *arc, const emtraj_plan_motor_t *m_
         return poly_positive_energy(m_frame, arc->v, arc->a, arc->j, 0.5 * arc->duration);
     pl = power_law(m_frame);
     if (arc->scale == 0.0 && !(arc->k * arc->duration > ROOT_PIECE_KD))
-        return positive_piece(arc, &pl);
+        return positive_piece(arc, &pl, c);
     n = ep_span_count(arc->k, arc->duration, ROOT_PIECE_KD);
     for (i = 0; i < n; ++i) {
         const ep_arc_t piece = ep_span_piece(arc, arc->kind, 0.0, -0.5 * arc->duration,
                                              arc->duration, n, i);
-        total += positive_piece(&piece, &pl);
+        total += positive_piece(&piece, &pl, c);
     }
     return total;
+}
+
+double ep_arc_positive_energy(const ep_arc_t *arc, const emtraj_plan_motor_t *m_frame)
+{
+    return positive_energy(arc, m_frame, NULL);
+}
+
+double ep_arc_positive_energy_closed(const ep_arc_t *arc, const emtraj_plan_motor_t *m_frame,
+                                     const ep_coef_t *c)
+{
+    return positive_energy(arc, m_frame, c);
 }
 
 double ep_energy_regen(const ep_arc_t *arcs, size_t n, const emtraj_plan_motor_t *m_frame)
