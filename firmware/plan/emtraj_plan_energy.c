@@ -109,22 +109,23 @@ static double series(const double *c, int n, double x2)
  * and cosh C2 (the even basis products), without cancellation. */
 static void arc_integrals(double k, double h, double I[6])
 {
-    const double x = k * h;
+    /* each of shc(x), shc(2x) and h^3 formed once (a libm call each) */
+    const double x = k * h, shc1 = ep_shc(x), shc2 = ep_shc(2.0 * x), h3 = pow(h, 3.0);
     double q, r;
-    I[0] = 2.0 * h * ep_shc(x);
-    I[1] = h * (1.0 + ep_shc(2.0 * x));
-    I[2] = 4.0 * pow(h, 3.0) * ep_sh3(2.0 * x);
-    I[3] = 2.0 * pow(h, 3.0) * ep_sh3(x);
+    I[0] = 2.0 * h * shc1;
+    I[1] = h * (1.0 + shc2);
+    I[2] = 4.0 * h3 * ep_sh3(2.0 * x);
+    I[3] = 2.0 * h3 * ep_sh3(x);
     if (fabs(x) < 1.0) {
         const double x2 = x * x;
         q = series(Q4_SERIES, 14, x2);
         r = series(R2_SERIES, 14, x2);
     } else {
-        q = (3.0 + ep_shc(2.0 * x) - 4.0 * ep_shc(x)) / pow(x, 4.0);
-        r = (1.0 + ep_shc(2.0 * x) - 2.0 * ep_shc(x)) / (x * x);
+        q = (3.0 + shc2 - 4.0 * shc1) / pow(x, 4.0);
+        r = (1.0 + shc2 - 2.0 * shc1) / (x * x);
     }
     I[4] = pow(h, 5.0) * q;
-    I[5] = pow(h, 3.0) * r;
+    I[5] = h3 * r;
 }
 
 /* The closed form of Arc.regen_energy for one plain arc (k h <= EP_ENERGY_MAX_KH). */
