@@ -108,8 +108,9 @@ void emtraj_plan_energies(const emtraj_plan_motor_t *motor, const emtraj_plan_mo
     ep_coefficients(&m, &c);
     for (i = 0; i < n_arcs; ++i) {
         const ep_arc_t a = frame_arc(&arcs[i], dir);
-        er += ep_arc_regen_energy(&a, &c);
-        enr += ep_arc_positive_energy_closed(&a, &m, &c);
+        const double e = ep_arc_regen_energy(&a, &c);
+        er += e;
+        enr += ep_arc_positive_energy_closed(&a, &m, &c, e);
     }
     if (energy_regen != NULL)
         *energy_regen = er;

@@ -56,18 +56,50 @@ static void peak_update(const double st[4], double *pv, double *pa, double *pj)
         *pj = fabs(st[3]);
 }
 
-static void peaks_of(const arc_src_t *src, size_t n, double *pv, double *pa, double *pj)
+/* The largest deviations at the joins of consecutive arcs (peaks_of): of the time (the gap),
+ * and of p, v and a from one arc's end to the next one's start; bad: one of them is NaN. */
+typedef struct {
+    double gap, dp, dv, da;
+    int bad;
+} joins_t;
+
+static void join_update(double x, double *m, int *bad)
+{
+    if (!(x <= *m)) {
+        if (isnan(x))
+            *bad = 1;
+        else
+            *m = x;
+    }
+}
+
+/* The peaks of |v|, |a| and |j|, and (joins not NULL) the deviations at the joins, from one
+ * evaluation of each arc's end states (the check needs both). */
+static void peaks_of(const arc_src_t *src, size_t n, double *pv, double *pa, double *pj,
+                     joins_t *joins)
 {
     size_t i;
+    double prev_end[4] = {0.0, 0.0, 0.0, 0.0}, prev_t = 0.0;
     *pv = *pa = *pj = 0.0;
+    if (joins != NULL) {
+        joins->gap = joins->dp = joins->dv = joins->da = 0.0;
+        joins->bad = 0;
+    }
     for (i = 0; i < n; ++i) {
         const ep_arc_t arc = arc_at(src, i);
         double st[4], s[2];
         int ne, e;
         ep_arc_start_state(&arc, st);
         peak_update(st, pv, pa, pj);
-        ep_arc_end_state(&arc, st);
-        peak_update(st, pv, pa, pj);
+        if (joins != NULL && i > 0) {
+            join_update(fabs(prev_t - arc.t0), &joins->gap, &joins->bad);
+            join_update(fabs(prev_end[0] - st[0]), &joins->dp, &joins->bad);
+            join_update(fabs(prev_end[1] - st[1]), &joins->dv, &joins->bad);
+            join_update(fabs(prev_end[2] - st[2]), &joins->da, &joins->bad);
+        }
+        ep_arc_end_state(&arc, prev_end);
+        peak_update(prev_end, pv, pa, pj);
+        prev_t = arc.t0 + arc.duration;
         ne = ep_interior_extrema(&arc, s);
         for (e = 0; e < ne; ++e) {
             ep_arc_state(&arc, s[e], st);
@@ -81,7 +113,7 @@ void ep_peaks(const ep_arc_t *arcs, size_t n, double *pv, double *pa, double *pj
     arc_src_t src;
     src.frame = arcs;
     src.world = NULL;
-    peaks_of(&src, n, pv, pa, pj);
+    peaks_of(&src, n, pv, pa, pj, NULL);
 }
 
 /* The torque (N m) and voltage (V) of a world state in the move frame (Motor.torque and
@@ -110,6 +142,7 @@ static int violations_of(const arc_src_t *src, size_t n, const emtraj_plan_motor
     const double scale_p = d > 1e-300 ? d : 1e-300;
     double pv, pa, pj, vscale, ascale, first[4], last[4], t_prev = 0.0;
     ep_arc_t arc0, arcn;
+    joins_t joins;
     size_t i;
     int any_zero_power = 0;
     if (n == 0) {
@@ -117,7 +150,7 @@ static int violations_of(const arc_src_t *src, size_t n, const emtraj_plan_motor
             return 0;
         FAIL("no arcs for a non-zero move");
     }
-    peaks_of(src, n, &pv, &pa, &pj);
+    peaks_of(src, n, &pv, &pa, &pj, &joins);
     vscale = pv > d / tf ? pv : d / tf;
     ascale = pa > 1e-300 ? pa : 1e-300;
     arc0 = arc_at(src, 0);
@@ -132,19 +165,24 @@ static int violations_of(const arc_src_t *src, size_t n, const emtraj_plan_motor
         FAIL("end velocities %.3g, %.3g rad/s are not zero", first[1], last[1]);
     if (jerk_limited && !(fabs(first[2]) <= tol * ascale && fabs(last[2]) <= tol * ascale))
         FAIL("end accelerations %.3g, %.3g rad/s^2 are not zero", first[2], last[2]);
-    for (i = 0; i + 1 < n; ++i) {
-        const ep_arc_t prev = arc_at(src, i), nxt = arc_at(src, i + 1);
-        double e[4], s0[4];
-        if (!(fabs((prev.t0 + prev.duration) - nxt.t0) <= TILE_TOL * tf))
-            FAIL("gap between arcs at t=%.6g s", prev.t0 + prev.duration);
-        ep_arc_end_state(&prev, e);
-        ep_arc_start_state(&nxt, s0);
-        if (!(fabs(e[0] - s0[0]) <= tol * scale_p && fabs(e[1] - s0[1]) <= tol * vscale))
-            FAIL("discontinuity at t=%.6g s", nxt.t0);
-        if (jerk_limited && !(fabs(e[2] - s0[2]) <= tol * ascale))
-            FAIL("acceleration jump at t=%.6g s", nxt.t0);
-        t_prev = nxt.t0;
-    }
+    /* the joins: every test passes when the largest deviation does; else each join in turn,
+     * for the first that fails */
+    if (!(!joins.bad && joins.gap <= TILE_TOL * tf && joins.dp <= tol * scale_p
+          && joins.dv <= tol * vscale && (!jerk_limited || joins.da <= tol * ascale)))
+        for (i = 0; i + 1 < n; ++i) {
+            const ep_arc_t prev = arc_at(src, i), nxt = arc_at(src, i + 1);
+            double e[4], s0[4];
+            if (!(fabs((prev.t0 + prev.duration) - nxt.t0) <= TILE_TOL * tf))
+                FAIL("gap between arcs at t=%.6g s", prev.t0 + prev.duration);
+            ep_arc_end_state(&prev, e);
+            ep_arc_start_state(&nxt, s0);
+            if (!(fabs(e[0] - s0[0]) <= tol * scale_p && fabs(e[1] - s0[1]) <= tol * vscale))
+                FAIL("discontinuity at t=%.6g s", nxt.t0);
+            if (jerk_limited && !(fabs(e[2] - s0[2]) <= tol * ascale))
+                FAIL("acceleration jump at t=%.6g s", nxt.t0);
+        }
+    if (n > 1)
+        t_prev = arcn.t0;
     if (!(fabs((arcn.t0 + arcn.duration) - tf) <= TILE_TOL * tf) || arc0.t0 != 0.0 || t_prev < 0)
         FAIL("arcs do not tile [0, duration]");
     for (i = 0; i < n; ++i) {

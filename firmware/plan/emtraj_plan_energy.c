@@ -373,8 +373,10 @@ static double closed_piece(const ep_arc_t *arc, const power_law_t *pl, const ep_
 /* The integral of max(P, 0) over one plain arc of rate k > 0 and k d <= ROOT_PIECE_KD.  The
  * roots of P's two factors cut it into pieces of one sign; c NULL integrates each positive
  * piece by Gauss-Legendre on trajectory.py's grid (the Python reference's quadrature), else
- * in closed form (closed_piece: no grid, and an arc without a root is one piece). */
-static double positive_piece(const ep_arc_t *arc, const power_law_t *pl, const ep_coef_t *c)
+ * in closed form (closed_piece: no grid, and an arc without a root is one piece, whose
+ * integral is `whole`, the arc's regen_closed_form, when the caller has it, else NAN). */
+static double positive_piece(const ep_arc_t *arc, const power_law_t *pl, const ep_coef_t *c,
+                             double whole)
 {
     const double h = 0.5 * arc->duration, k = arc->k;
     const double t0 = pl->I * arc->a + pl->F * arc->v + pl->C;
@@ -390,8 +392,11 @@ static double positive_piece(const ep_arc_t *arc, const power_law_t *pl, const e
     n = factor_roots(k, h, arc->v + pl->kr * t0, arc->a + pl->kr * t1, arc->j + pl->kr * t2, tmp);
     for (i = 0; i < n; ++i)
         roots[nr++] = polish_root(arc, pl, 1, tmp[i], h);
-    if (c != NULL && nr == 0) /* one sign over the whole arc: its sign at the midpoint */
-        return t0 * (arc->v + pl->kr * t0) > 0.0 ? regen_closed_form(arc, c) : 0.0;
+    if (c != NULL && nr == 0) { /* one sign over the whole arc: its sign at the midpoint */
+        if (!(t0 * (arc->v + pl->kr * t0) > 0.0))
+            return 0.0;
+        return isnan(whole) ? regen_closed_form(arc, c) : whole;
+    }
     for (i = 1; i < nr; ++i) { /* insertion sort of at most 8 */
         const double x = roots[i];
         for (j = i - 1; j >= 0 && roots[j] > x; --j)
@@ -433,9 +438,10 @@ static double positive_piece(const ep_arc_t *arc, const power_law_t *pl, const e
     return total;
 }
 
-/* max(P, 0) over one move-frame arc (c: positive_piece's closed form, or NULL). */
+/* max(P, 0) over one move-frame arc (c: positive_piece's closed form, or NULL; regen: the
+ * arc's ep_arc_regen_energy, or NAN). */
 static double positive_energy(const ep_arc_t *arc, const emtraj_plan_motor_t *m_frame,
-                              const ep_coef_t *c)
+                              const ep_coef_t *c, double regen)
 {
     power_law_t pl;
     double total = 0.0;
@@ -446,25 +452,25 @@ static double positive_energy(const ep_arc_t *arc, const emtraj_plan_motor_t *m_
         return poly_positive_energy(m_frame, arc->v, arc->a, arc->j, 0.5 * arc->duration);
     pl = power_law(m_frame);
     if (arc->scale == 0.0 && !(arc->k * arc->duration > ROOT_PIECE_KD))
-        return positive_piece(arc, &pl, c);
+        return positive_piece(arc, &pl, c, regen); /* k h <= 20: regen is its closed form */
     n = ep_span_count(arc->k, arc->duration, ROOT_PIECE_KD);
     for (i = 0; i < n; ++i) {
         const ep_arc_t piece = ep_span_piece(arc, arc->kind, 0.0, -0.5 * arc->duration,
                                              arc->duration, n, i);
-        total += positive_piece(&piece, &pl, c);
+        total += positive_piece(&piece, &pl, c, (double)NAN);
     }
     return total;
 }
 
 double ep_arc_positive_energy(const ep_arc_t *arc, const emtraj_plan_motor_t *m_frame)
 {
-    return positive_energy(arc, m_frame, NULL);
+    return positive_energy(arc, m_frame, NULL, (double)NAN);
 }
 
 double ep_arc_positive_energy_closed(const ep_arc_t *arc, const emtraj_plan_motor_t *m_frame,
-                                     const ep_coef_t *c)
+                                     const ep_coef_t *c, double regen)
 {
-    return positive_energy(arc, m_frame, c);
+    return positive_energy(arc, m_frame, c, regen);
 }
 
 double ep_energy_regen(const ep_arc_t *arcs, size_t n, const emtraj_plan_motor_t *m_frame)

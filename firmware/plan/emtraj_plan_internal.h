@@ -121,10 +121,11 @@ double ep_arc_regen_energy(const ep_arc_t *arc, const ep_coef_t *c);
  * of P, found as the roots of its two factors tau and v + (Ra/kt^2) tau, each a quadratic
  * in e^{k s} (closed form: no sign change can be missed); coast and short arcs are 0. */
 double ep_arc_positive_energy(const ep_arc_t *arc, const emtraj_plan_motor_t *m_frame);
-/* The same integral with every positive piece in closed form (c: the coefficients of m_frame),
- * equal to the above to rounding: a plan's reported energy (emtraj_plan_energies). */
+/* The same integral with every positive piece in closed form (c: the coefficients of m_frame;
+ * regen: the arc's ep_arc_regen_energy, the answer where P > 0 throughout), equal to the
+ * above to rounding: a plan's reported energy (emtraj_plan_energies). */
 double ep_arc_positive_energy_closed(const ep_arc_t *arc, const emtraj_plan_motor_t *m_frame,
-                                     const ep_coef_t *c);
+                                     const ep_coef_t *c, double regen);
 /* Sums over move-frame arcs. */
 double ep_energy_regen(const ep_arc_t *arcs, size_t n, const emtraj_plan_motor_t *m_frame);
 double ep_energy_no_regen(const ep_arc_t *arcs, size_t n, const emtraj_plan_motor_t *m_frame);
