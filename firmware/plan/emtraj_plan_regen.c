@@ -101,6 +101,7 @@ typedef struct {
     double vlim, alim, jlim;          /* rad/s, rad/s^2, rad/s^3 (INFINITY: none) */
     double D, tf;                     /* rad, s */
     double t1;                        /* s, alim/jlim (0 without a jerk limit) */
+    double t1_sq;                     /* s^2, t1^2 (as pow forms it) */
 } rs_t;
 
 /* One member of a structure (the Python solution dict). */
@@ -516,7 +517,7 @@ static void piece_B_to_velocity(const rs_t *rs, double c, double v, double piece
     if (jl * ta > al) {
         ta = rs->t1;
         tb = rs->t1 - c;
-        tp = (v - 0.5 * al * rs->t1 - 0.5 * jl * (pow(rs->t1, 2.0) - c * c)) / al;
+        tp = (v - 0.5 * al * rs->t1 - 0.5 * jl * (rs->t1_sq - c * c)) / al;
     }
     pieces[0] = ta;
     pieces[1] = tp;
@@ -531,6 +532,14 @@ static void segments_B(const rs_t *rs, const double pieces[4], rs_sol_t *sol)
     set_seg(&sol->seg[2], EMTRAJ_PLAN_ARC_JERK_DOWN, pieces[2], -rs->jlim, (double)NAN);
     set_seg(&sol->seg[3], EMTRAJ_PLAN_ARC_JERK_UP, pieces[3], rs->jlim, (double)NAN);
     sol->nseg = 4;
+}
+
+/* The state (p, v, a) from rest after the first three segments of a braked entry (entry: the
+ * end of its -jlim piece) and after all four (end), the chain walked once. */
+static void chain_B(const ep_seg_t seg[4], double entry[3], double end[3])
+{
+    ep_chain_end(seg, 3, 0.0, 0.0, 0.0, entry);
+    ep_chain_end(seg + 3, 1, entry[0], entry[1], entry[2], end);
 }
 
 /* Python's sum() of the four pieces (from 0, left to right). */
@@ -557,7 +566,7 @@ static void member_B(const rs_t *rs, double h, double r, int cruise, double td, 
         double tc;
         piece_B_to_velocity(rs, c, rs->vlim + jm * b.C2, sol->pieces);
         segments_B(rs, sol->pieces, sol);
-        ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
+        chain_B(sol->seg, entry, end);
         tc = rs->tf - 2.0 * (pieces_sum(sol->pieces) + h);
         sol->res = 2.0 * (end[0] + rs->vlim * h + jm * b.S3) + rs->vlim * tc - rs->D;
         sol->vm = rs->vlim;
@@ -565,14 +574,13 @@ static void member_B(const rs_t *rs, double h, double r, int cruise, double td, 
     } else {
         piece_B(rs, c, 0.5 * rs->tf - h, td, sol->pieces);
         segments_B(rs, sol->pieces, sol);
-        ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
+        chain_B(sol->seg, entry, end);
         sol->vm = end[1] - jm * b.C2;
         sol->cruise = 0.0;
         sol->res = end[0] + sol->vm * h + jm * b.S3 - 0.5 * rs->D;
     }
     /* the entry's peak velocity: where its -jlim piece crosses a = 0 when it ends at
      * a_b < 0, v_b + a_b^2/(2 jlim) (c < 0, or td > 0); else the arc's centre */
-    ep_chain_end(sol->seg, 3, 0.0, 0.0, 0.0, entry);
     v_b = entry[1];
     a_b = entry[2];
     if (a_b < 0.0)
@@ -1041,6 +1049,7 @@ int ep_plan_regenerative_sol(const emtraj_plan_motor_t *m_frame, const emtraj_pl
     rs.D = D;
     rs.tf = tf;
     rs.t1 = isfinite(rs.jlim) ? rs.alim / rs.jlim : 0.0;
+    rs.t1_sq = pow(rs.t1, 2.0);
     err.text[0] = '\0';
     out->n = 0;
     out->fallback = 0;
