@@ -176,12 +176,12 @@ static double py_max0(double x)
 
 /* ---- roots with regen._brentq's tolerances -------------------------------------------------- */
 
-typedef double (*rs_fn)(const rs_t *rs, double x, const void *arg);
+typedef double (*rs_fn)(const rs_t *rs, double x, void *arg);
 
 typedef struct {
     const rs_t *rs;
     rs_fn f;
-    const void *arg;
+    void *arg;
     int saw_nan;
     double nan_x;
 } rs_root_ctx_t;
@@ -223,7 +223,7 @@ static void py_repr(double x, char *out, size_t cap)
 }
 
 /* The root of f on [lo, hi]; 0, or -1 with the reason (scipy's wording) in err. */
-static int rs_root(const rs_t *rs, rs_fn f, const void *arg, double lo, double hi, double *x,
+static int rs_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
                    rs_err_t *err)
 {
     rs_root_ctx_t c;
@@ -333,7 +333,7 @@ size_t ep_regen_start_segments(double jlim, double alim, double ts, ep_seg_t seg
     return sol.nseg;
 }
 
-static double residual_A(const rs_t *rs, double ts, const void *arg)
+static double residual_A(const rs_t *rs, double ts, void *arg)
 {
     const double h = 0.5 * rs->tf - ts;
     double a, v, p, jm, vm;
@@ -414,7 +414,7 @@ static double ts_for_cruise(const rs_t *rs, double h)
     return vl / al + 0.5 * t1 - T2;
 }
 
-static double residual_Av(const rs_t *rs, double h, const void *arg)
+static double residual_Av(const rs_t *rs, double h, void *arg)
 {
     const double ts = ts_for_cruise(rs, h);
     double a, v, p, jm, tc;
@@ -427,7 +427,7 @@ static double residual_Av(const rs_t *rs, double h, const void *arg)
     return 2.0 * (p + rs->vlim * h + jm * b.S3) + rs->vlim * tc - rs->D;
 }
 
-static double residual_free_v(const rs_t *rs, double h, const void *arg)
+static double residual_free_v(const rs_t *rs, double h, void *arg)
 {
     const rs_basis_t b = fn_basis(rs, h, fn_scale(rs, h));
     const double jm = -rs->vlim / b.C2;
@@ -595,26 +595,56 @@ static void member_B(const rs_t *rs, double h, double r, int cruise, double td, 
     sol->scale = E;
 }
 
+/* Members of one solve_member remembered by h: each root search starts from both ends of
+ * its bracket, which the search or the check before it has built already. */
+#define RS_MEMO 4
+
 typedef struct {
     double r, td;
     int cruise;
+    double memo_h[RS_MEMO];     /* s, the half arcs built */
+    double memo_res[RS_MEMO];   /* rad, their residuals */
+    double memo_ramps[RS_MEMO]; /* s, their shorter ramps */
+    int memo_n, memo_next;      /* entries held, the next to replace */
+    rs_sol_t last;              /* the member built last, at h = last_h (s) */
+    double last_h;
 } rs_member_arg_t;
 
-/* The shorter of ta, tb (both must fit). */
-static double member_ramps(const rs_t *rs, double h, const void *arg)
+/* The residual and the shorter of ta, tb (both must fit) of the member at h. */
+static void member_at(const rs_t *rs, double h, rs_member_arg_t *m, double *res, double *ramps)
 {
-    const rs_member_arg_t *m = (const rs_member_arg_t *)arg;
-    rs_sol_t sol;
-    member_B(rs, h, m->r, m->cruise, m->td, &sol);
-    return sol.pieces[2] < sol.pieces[0] ? sol.pieces[2] : sol.pieces[0];
+    int i;
+    for (i = 0; i < m->memo_n; ++i)
+        if (m->memo_h[i] == h) {
+            *res = m->memo_res[i];
+            *ramps = m->memo_ramps[i];
+            return;
+        }
+    member_B(rs, h, m->r, m->cruise, m->td, &m->last);
+    m->last_h = h;
+    *res = m->last.res;
+    *ramps = m->last.pieces[2] < m->last.pieces[0] ? m->last.pieces[2] : m->last.pieces[0];
+    i = m->memo_next;
+    m->memo_h[i] = h;
+    m->memo_res[i] = *res;
+    m->memo_ramps[i] = *ramps;
+    m->memo_next = (i + 1) % RS_MEMO;
+    if (m->memo_n < RS_MEMO)
+        ++m->memo_n;
 }
 
-static double member_res(const rs_t *rs, double h, const void *arg)
+static double member_ramps(const rs_t *rs, double h, void *arg)
 {
-    const rs_member_arg_t *m = (const rs_member_arg_t *)arg;
-    rs_sol_t sol;
-    member_B(rs, h, m->r, m->cruise, m->td, &sol);
-    return sol.res;
+    double res, ramps;
+    member_at(rs, h, (rs_member_arg_t *)arg, &res, &ramps);
+    return ramps;
+}
+
+static double member_res(const rs_t *rs, double h, void *arg)
+{
+    double res, ramps;
+    member_at(rs, h, (rs_member_arg_t *)arg, &res, &ramps);
+    return res;
 }
 
 /* Python's min() of n values: the first unless a later one is smaller. */
@@ -639,13 +669,18 @@ static int solve_member(const rs_t *rs, double r, int cruise, double td, rs_sol_
     arg.r = r;
     arg.td = td;
     arg.cruise = cruise;
+    arg.memo_n = arg.memo_next = 0;
+    arg.last_h = (double)NAN;
     /* shorten the arc until both ramps fit */
     if (member_ramps(rs, hmax, &arg) < 0.0 &&
         rs_root(rs, member_ramps, &arg, lo, hmax, &hmax, err))
         return -1;
     if (rs_root(rs, member_res, &arg, lo, hmax, &h, err))
         return -1;
-    member_B(rs, h, r, cruise, td, sol);
+    if (arg.last_h == h)
+        *sol = arg.last;
+    else
+        member_B(rs, h, r, cruise, td, sol);
     if (py_min(sol->pieces, 4) < -RS_NEG_TOL * tf || sol->cruise < -RS_NEG_TOL * tf) {
         rs_fail(err, "braked entry does not fit");
         return -1;
