@@ -344,12 +344,18 @@ static emtraj_plan_motor_t test_motor(double C)
 static void check_energy(const ep_arc_t *arc, const emtraj_plan_motor_t *m, double rel)
 {
     ep_coef_t c;
-    double scale, ref_r, ref_p;
+    double scale, ref_r, ref_p, e_r, e_p;
     ep_coefficients(m, &c);
     ref_r = simpson(arc, m, 0, 100000, &scale);
     ref_p = simpson(arc, m, 1, 100000, NULL);
-    assert_close(ep_arc_regen_energy(arc, &c), ref_r, rel * scale);
-    assert_close(ep_arc_positive_energy(arc, m), ref_p, rel * scale);
+    e_r = ep_arc_regen_energy(arc, &c);
+    e_p = ep_arc_positive_energy(arc, m);
+    assert_close(e_r, ref_r, rel * scale);
+    assert_close(e_p, ref_p, rel * scale);
+    /* a plan's reported energy, each positive piece in closed form: the same integral as the
+     * quadrature to rounding */
+    assert_close(ep_arc_positive_energy_closed(arc, m, &c, e_r), e_p, 1e-13 * scale);
+    assert_close(ep_arc_positive_energy_closed(arc, m, &c, (double)NAN), e_p, 1e-13 * scale);
 }
 
 static void test_energy_polynomial_arcs(void **state)
@@ -403,6 +409,8 @@ static void test_energy_stiff_and_scaled_arcs(void **state)
     }
     assert_close(ep_arc_regen_energy(&arc, &c), ref_r, 1e-9 * scale);
     assert_close(ep_arc_positive_energy(&arc, &m), ref_p, 1e-9 * scale);
+    assert_close(ep_arc_positive_energy_closed(&arc, &m, &c, ep_arc_regen_energy(&arc, &c)),
+                 ep_arc_positive_energy(&arc, &m), 1e-13 * scale);
     /* a plain arc of k d = 500 > 2 EP_ENERGY_MAX_KH is summed over pieces as well */
     arc = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 1.0, 500.0, 0.0, 30.0, 1e-3, -2e-3, 0.0);
     check_energy(&arc, &m, 1e-9);
@@ -462,8 +470,11 @@ static void test_energy_zero_power_arcs(void **state)
 {
     const emtraj_plan_motor_t m = test_motor(7.03e-5);
     const ep_arc_t coast = ep_arc_make(EMTRAJ_PLAN_ARC_COAST, 0.0, 0.3, 0.16, 0.0, 10.0, -1.0, 0.16, 0.0);
+    ep_coef_t c;
     (void)state;
     assert_close(ep_arc_positive_energy(&coast, &m), 0.0, 0.0);
+    ep_coefficients(&m, &c);
+    assert_close(ep_arc_positive_energy_closed(&coast, &m, &c, (double)NAN), 0.0, 0.0);
 }
 
 /* ---- checks --------------------------------------------------------------------------------- */
