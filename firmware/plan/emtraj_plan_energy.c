@@ -129,19 +129,35 @@ static void arc_integrals(double k, double h, double I[6])
 }
 
 /* The closed form of Arc.regen_energy for one plain arc (k h <= EP_ENERGY_MAX_KH). */
-static double regen_closed_form(const ep_arc_t *arc, const ep_coef_t *c)
+/* The closed form of Arc.regen_energy for one plain arc (k h <= EP_ENERGY_MAX_KH); mirrored
+ * (or NULL) gets that of its mirror image (ep_mirror_arc: a -> -a, the rest equal), whose
+ * integrals of v a and of a are these negated exactly, so that the sum, in the same order,
+ * is the one regen_closed_form of the mirrored arc forms, to the bit. */
+static double regen_closed_form_pair(const ep_arc_t *arc, const ep_coef_t *c, double *mirrored)
 {
     const double h = 0.5 * arc->duration;
     const double vc = arc->v, ac = arc->a, jc = arc->j;
-    double I[6], int_a2, int_v2, int_va, int_v, int_a;
+    double I[6], int_a2, int_v2, int_va, int_v, int_a, t_a2, t_v2, t_va, t_v, t_a, t_1;
     arc_integrals(arc->k, h, I);
     int_a2 = ac * ac * I[1] + jc * jc * I[2];
     int_v2 = vc * vc * 2.0 * h + ac * ac * I[2] + jc * jc * I[4] + 2.0 * vc * jc * I[3];
     int_va = vc * ac * I[0] + ac * jc * (I[2] + I[5]);
     int_v = 2.0 * vc * h + jc * I[3];
     int_a = ac * I[0];
-    return c->R * int_a2 + c->Q * int_v2 + c->alpha * int_va + c->beta * int_v
-           + c->gamma * int_a + c->delta * 2.0 * h;
+    t_a2 = c->R * int_a2;
+    t_v2 = c->Q * int_v2;
+    t_va = c->alpha * int_va;
+    t_v = c->beta * int_v;
+    t_a = c->gamma * int_a;
+    t_1 = c->delta * 2.0 * h;
+    if (mirrored != NULL)
+        *mirrored = t_a2 + t_v2 - t_va + t_v - t_a + t_1;
+    return t_a2 + t_v2 + t_va + t_v + t_a + t_1;
+}
+
+static double regen_closed_form(const ep_arc_t *arc, const ep_coef_t *c)
+{
+    return regen_closed_form_pair(arc, c, NULL);
 }
 
 double ep_arc_regen_energy(const ep_arc_t *arc, const ep_coef_t *c)
@@ -157,6 +173,17 @@ double ep_arc_regen_energy(const ep_arc_t *arc, const ep_coef_t *c)
         total += regen_closed_form(&piece, c);
     }
     return total;
+}
+
+double ep_arc_regen_energy_pair(const ep_arc_t *arc, const ep_coef_t *c, double *mirrored)
+{
+    if (!(arc->k * 0.5 * arc->duration > EP_ENERGY_MAX_KH) && arc->scale == 0.0)
+        return regen_closed_form_pair(arc, c, mirrored);
+    {
+        const ep_arc_t mirror = ep_mirror_arc(arc, 0.0, 0.0); /* t0 and p: not in the energy */
+        *mirrored = ep_arc_regen_energy(&mirror, c);
+    }
+    return ep_arc_regen_energy(arc, c);
 }
 
 /* ---- without regeneration ------------------------------------------------------------------- */

@@ -116,6 +116,8 @@ size_t ep_trapezoid_arcs(double D, double tf, double tau_a, ep_arc_t *out, size_
 /* Closed-form integral of P over one move-frame arc, J (Arc.regen_energy; stiff or scaled
  * arcs are summed over pieces). */
 double ep_arc_regen_energy(const ep_arc_t *arc, const ep_coef_t *c);
+/* The same, and in *mirrored that of the arc's mirror image (ep_mirror_arc), to the bit. */
+double ep_arc_regen_energy_pair(const ep_arc_t *arc, const ep_coef_t *c, double *mirrored);
 /* Exact integral of max(P, 0) over one move-frame arc, J: polynomial arcs in closed form
  * (trajectory.poly_positive_energy); k > 0 arcs by Gauss-Legendre between the sign changes
  * of P, found as the roots of its two factors tau and v + (Ra/kt^2) tau, each a quadratic

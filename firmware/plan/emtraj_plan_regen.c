@@ -761,15 +761,17 @@ static size_t build_arcs(const rs_t *rs, const rs_sol_t *sol, ep_arc_t *out, siz
 
 /* Regenerative energy of a move-frame solution, J (RegenSolver.energy): the closed-form
  * integral of P over the arcs of build_arcs, summed in their order, but with only the half
- * held (the centre pieces and the mirrored half are integrated as they are made, so that
- * the stack holds RS_HALF_ARCS arcs, not the whole table).  NAN when the half does not fit. */
+ * held (the centre pieces are integrated as they are made, and each mirrored arc's energy is
+ * formed with its original's, from the same integrals: so the stack holds RS_HALF_ARCS
+ * arcs, not the whole table).  NAN when the half does not fit. */
 static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
 {
-    const double tf = rs->tf, D = rs->D, lam = rs->lam;
+    const double D = rs->D, lam = rs->lam;
     const double ts = sol->ts, h = sol->h, jm = sol->jm, vm = sol->vm, E = sol->scale;
     const int plus_v = sol->structure == RS_AV || sol->structure == RS_BV;
     const int whole_centre = sol->cruise <= 0.0 && !plus_v;
     ep_arc_t half[RS_HALF_ARCS];
+    double e_mirror[RS_HALF_ARCS]; /* J, the energies of the mirrored half, formed with the half */
     size_t n_half, n, i;
     double total = 0.0;
     if (sol->nseg > RS_HALF_ARCS)
@@ -785,7 +787,7 @@ static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
             half[n_half++] = ep_span_piece(&probe, EMTRAJ_PLAN_ARC_OPTIMAL, ts, -h, h, n, i);
     }
     for (i = 0; i < n_half; ++i)
-        total += ep_arc_regen_energy(&half[i], &rs->coef);
+        total += ep_arc_regen_energy_pair(&half[i], &rs->coef, &e_mirror[i]);
     if (whole_centre && h > 0.0) {
         const ep_arc_t centre = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, ts, 2.0 * h, lam, 0.5 * D, vm, 0.0,
                                        jm, E);
@@ -800,10 +802,8 @@ static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
                                        vm, 0.0, 0.0, 0.0);
         total += ep_arc_regen_energy(&cruise, &rs->coef);
     }
-    for (i = n_half; i-- > 0;) {
-        const ep_arc_t mirrored = ep_mirror_arc(&half[i], tf, D);
-        total += ep_arc_regen_energy(&mirrored, &rs->coef);
-    }
+    for (i = n_half; i-- > 0;)
+        total += e_mirror[i];
     return total;
 }
 
