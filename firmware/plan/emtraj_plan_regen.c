@@ -561,7 +561,7 @@ static void member_B(const rs_t *rs, double h, double r, int cruise, double td, 
     const double c = r * (b.S1 / b.ch);
     const double jm = h > 0.0 ? -c * rs->jlim / b.S1 : 0.0;
     double end[3], entry[3], v_b, a_b;
-    memset(sol, 0, sizeof *sol);
+    sol->a_entry = 0.0; /* every other field is set below (a member is built ~2,000 times a plan) */
     if (cruise) {
         double tc;
         piece_B_to_velocity(rs, c, rs->vlim + jm * b.C2, sol->pieces);
