@@ -143,7 +143,7 @@ static double fn_scale(const rs_t *rs, double h)
 }
 
 /* The basis (cosh, S1, C2, S3) at s, each times e^{-E}: formed once per point, as every
- * residual below needs three or four of its terms at the same h (one ep_basis costs four libm
+ * residual below needs three or four of its terms at the same h (one ep_basis costs three libm
  * calls). */
 typedef struct {
     double ch, S1, C2, S3;
@@ -561,7 +561,7 @@ static void member_B(const rs_t *rs, double h, double r, int cruise, double td, 
     const double c = r * (b.S1 / b.ch);
     const double jm = h > 0.0 ? -c * rs->jlim / b.S1 : 0.0;
     double end[3], entry[3], v_b, a_b;
-    sol->a_entry = 0.0; /* every other field is set below (a member is built ~2,000 times a plan) */
+    sol->a_entry = 0.0; /* every other field is set below (a braked entry builds ~2,000) */
     if (cruise) {
         double tc;
         piece_B_to_velocity(rs, c, rs->vlim + jm * b.C2, sol->pieces);
