@@ -553,28 +553,52 @@ static double pieces_sum(const double pieces[4])
  * a final +jlim piece td before the arc (r = 1, td = 0: the jerk-continuous junction of
  * structure B; r = 0: the double-S; r < 0: the -jlim ramp takes a below 0, the velocity
  * overshoots and the arc dips).  Its residual in sol->res. */
+/* A member's entry up to its pieces (the first half of member_B, all the ramps need): the
+ * basis at h, the entry ratio c and the centre jerk jm. */
+typedef struct {
+    double E;     /* the basis's scale */
+    rs_basis_t b; /* the basis at h */
+    double c;     /* s, the entry acceleration over jlim */
+    double jm;    /* rad/s^3, the centre jerk (times e^{E}) */
+} rs_entry_t;
+
+static rs_entry_t member_entry(const rs_t *rs, double h, double r, int cruise, double td,
+                               double pieces[4])
+{
+    rs_entry_t en;
+    en.E = fn_scale(rs, h);
+    en.b = fn_basis(rs, h, en.E);
+    /* the entry ratio of the jerk-continuous junction (r = 1) is tanh(lambda h)/lambda */
+    en.c = r * (en.b.S1 / en.b.ch);
+    en.jm = h > 0.0 ? -en.c * rs->jlim / en.b.S1 : 0.0;
+    if (cruise)
+        piece_B_to_velocity(rs, en.c, rs->vlim + en.jm * en.b.C2, pieces);
+    else
+        piece_B(rs, en.c, 0.5 * rs->tf - h, td, pieces);
+    return en;
+}
+
+/* The shorter of a member's ta and tb (both must fit). */
+static double shorter_ramp(const double pieces[4])
+{
+    return pieces[2] < pieces[0] ? pieces[2] : pieces[0];
+}
+
 static void member_B(const rs_t *rs, double h, double r, int cruise, double td, rs_sol_t *sol)
 {
-    /* the entry ratio of the jerk-continuous junction (r = 1) is tanh(lambda h)/lambda */
-    const double E = fn_scale(rs, h);
-    const rs_basis_t b = fn_basis(rs, h, E);
-    const double c = r * (b.S1 / b.ch);
-    const double jm = h > 0.0 ? -c * rs->jlim / b.S1 : 0.0;
+    const rs_entry_t en = member_entry(rs, h, r, cruise, td, sol->pieces);
+    const double c = en.c, jm = en.jm;
+    const rs_basis_t b = en.b;
     double end[3], entry[3], v_b, a_b;
     sol->a_entry = 0.0; /* every other field is set below (a braked entry builds ~2,000) */
+    segments_B(rs, sol->pieces, sol);
+    chain_B(sol->seg, entry, end);
     if (cruise) {
-        double tc;
-        piece_B_to_velocity(rs, c, rs->vlim + jm * b.C2, sol->pieces);
-        segments_B(rs, sol->pieces, sol);
-        chain_B(sol->seg, entry, end);
-        tc = rs->tf - 2.0 * (pieces_sum(sol->pieces) + h);
+        const double tc = rs->tf - 2.0 * (pieces_sum(sol->pieces) + h);
         sol->res = 2.0 * (end[0] + rs->vlim * h + jm * b.S3) + rs->vlim * tc - rs->D;
         sol->vm = rs->vlim;
         sol->cruise = tc;
     } else {
-        piece_B(rs, c, 0.5 * rs->tf - h, td, sol->pieces);
-        segments_B(rs, sol->pieces, sol);
-        chain_B(sol->seg, entry, end);
         sol->vm = end[1] - jm * b.C2;
         sol->cruise = 0.0;
         sol->res = end[0] + sol->vm * h + jm * b.S3 - 0.5 * rs->D;
@@ -592,59 +616,71 @@ static void member_B(const rs_t *rs, double h, double r, int cruise, double td, 
     sol->ts = pieces_sum(sol->pieces);
     sol->h = h;
     sol->jm = jm;
-    sol->scale = E;
+    sol->scale = en.E;
 }
 
 /* Members of one solve_member remembered by h: each root search starts from both ends of
- * its bracket, which the search or the check before it has built already. */
+ * its bracket, which the search or the check before it has evaluated already. */
 #define RS_MEMO 4
 
 typedef struct {
     double r, td;
     int cruise;
-    double memo_h[RS_MEMO];     /* s, the half arcs built */
-    double memo_res[RS_MEMO];   /* rad, their residuals */
+    double memo_h[RS_MEMO];     /* s, the half arcs evaluated */
+    double memo_res[RS_MEMO];   /* rad, their residuals (NAN: only the ramps were formed) */
     double memo_ramps[RS_MEMO]; /* s, their shorter ramps */
     int memo_n, memo_next;      /* entries held, the next to replace */
     rs_sol_t last;              /* the member built last, at h = last_h (s) */
     double last_h;
 } rs_member_arg_t;
 
-/* The residual and the shorter of ta, tb (both must fit) of the member at h. */
-static void member_at(const rs_t *rs, double h, rs_member_arg_t *m, double *res, double *ramps)
+/* The memo's entry at h, or -1. */
+static int memo_find(const rs_member_arg_t *m, double h)
 {
     int i;
     for (i = 0; i < m->memo_n; ++i)
-        if (m->memo_h[i] == h) {
-            *res = m->memo_res[i];
-            *ramps = m->memo_ramps[i];
-            return;
-        }
-    member_B(rs, h, m->r, m->cruise, m->td, &m->last);
-    m->last_h = h;
-    *res = m->last.res;
-    *ramps = m->last.pieces[2] < m->last.pieces[0] ? m->last.pieces[2] : m->last.pieces[0];
-    i = m->memo_next;
+        if (m->memo_h[i] == h)
+            return i;
+    return -1;
+}
+
+/* Remember (h, res, ramps) in entry i (-1: a new one, replacing the oldest). */
+static void memo_put(rs_member_arg_t *m, int i, double h, double res, double ramps)
+{
+    if (i < 0) {
+        i = m->memo_next;
+        m->memo_next = (i + 1) % RS_MEMO;
+        if (m->memo_n < RS_MEMO)
+            ++m->memo_n;
+    }
     m->memo_h[i] = h;
-    m->memo_res[i] = *res;
-    m->memo_ramps[i] = *ramps;
-    m->memo_next = (i + 1) % RS_MEMO;
-    if (m->memo_n < RS_MEMO)
-        ++m->memo_n;
+    m->memo_res[i] = res;
+    m->memo_ramps[i] = ramps;
 }
 
 static double member_ramps(const rs_t *rs, double h, void *arg)
 {
-    double res, ramps;
-    member_at(rs, h, (rs_member_arg_t *)arg, &res, &ramps);
+    rs_member_arg_t *m = (rs_member_arg_t *)arg;
+    const int i = memo_find(m, h);
+    double pieces[4], ramps;
+    if (i >= 0)
+        return m->memo_ramps[i];
+    (void)member_entry(rs, h, m->r, m->cruise, m->td, pieces);
+    ramps = shorter_ramp(pieces);
+    memo_put(m, -1, h, (double)NAN, ramps);
     return ramps;
 }
 
 static double member_res(const rs_t *rs, double h, void *arg)
 {
-    double res, ramps;
-    member_at(rs, h, (rs_member_arg_t *)arg, &res, &ramps);
-    return res;
+    rs_member_arg_t *m = (rs_member_arg_t *)arg;
+    const int i = memo_find(m, h);
+    if (i >= 0 && !isnan(m->memo_res[i]))
+        return m->memo_res[i];
+    member_B(rs, h, m->r, m->cruise, m->td, &m->last);
+    m->last_h = h;
+    memo_put(m, i, h, m->last.res, shorter_ramp(m->last.pieces));
+    return m->last.res;
 }
 
 /* Python's min() of n values: the first unless a later one is smaller. */
