@@ -101,6 +101,7 @@ typedef struct {
     double vlim, alim, jlim;          /* rad/s, rad/s^2, rad/s^3 (INFINITY: none) */
     double D, tf;                     /* rad, s */
     double t1;                        /* s, alim/jlim (0 without a jerk limit) */
+    double t1_sq;                     /* s^2, t1^2 (as pow forms it) */
 } rs_t;
 
 /* One member of a structure (the Python solution dict). */
@@ -141,17 +142,24 @@ static double fn_scale(const rs_t *rs, double h)
     return ep_centre_scale(rs->lam, h);
 }
 
-static double fn_basis(const rs_t *rs, double s, double E, int which)
+/* The basis (cosh, S1, C2, S3) at s, each times e^{-E}: formed once per point, as every
+ * residual below needs three or four of its terms at the same h (one ep_basis costs three libm
+ * calls). */
+typedef struct {
+    double ch, S1, C2, S3;
+} rs_basis_t;
+
+static rs_basis_t fn_basis(const rs_t *rs, double s, double E)
 {
     double b[4];
+    rs_basis_t r;
     ep_basis(rs->lam, s, E, b);
-    return b[which];
+    r.ch = b[0];
+    r.S1 = b[1];
+    r.C2 = b[2];
+    r.S3 = b[3];
+    return r;
 }
-
-static double fn_cosh(const rs_t *rs, double s, double E) { return fn_basis(rs, s, E, 0); }
-static double fn_S1(const rs_t *rs, double s, double E) { return fn_basis(rs, s, E, 1); }
-static double fn_C2(const rs_t *rs, double s, double E) { return fn_basis(rs, s, E, 2); }
-static double fn_S3(const rs_t *rs, double s, double E) { return fn_basis(rs, s, E, 3); }
 
 /* C2(h)/S1(h) = tanh(k h/2)/k. */
 static double fn_T2(const rs_t *rs, double h)
@@ -168,12 +176,12 @@ static double py_max0(double x)
 
 /* ---- roots with regen._brentq's tolerances -------------------------------------------------- */
 
-typedef double (*rs_fn)(const rs_t *rs, double x, const void *arg);
+typedef double (*rs_fn)(const rs_t *rs, double x, void *arg);
 
 typedef struct {
     const rs_t *rs;
     rs_fn f;
-    const void *arg;
+    void *arg;
     int saw_nan;
     double nan_x;
 } rs_root_ctx_t;
@@ -215,7 +223,7 @@ static void py_repr(double x, char *out, size_t cap)
 }
 
 /* The root of f on [lo, hi]; 0, or -1 with the reason (scipy's wording) in err. */
-static int rs_root(const rs_t *rs, rs_fn f, const void *arg, double lo, double hi, double *x,
+static int rs_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
                    rs_err_t *err)
 {
     rs_root_ctx_t c;
@@ -325,41 +333,44 @@ size_t ep_regen_start_segments(double jlim, double alim, double ts, ep_seg_t seg
     return sol.nseg;
 }
 
-static double residual_A(const rs_t *rs, double ts, const void *arg)
+static double residual_A(const rs_t *rs, double ts, void *arg)
 {
     const double h = 0.5 * rs->tf - ts;
-    double a, v, p, E, jm, vm;
+    double a, v, p, jm, vm;
+    rs_basis_t b;
     (void)arg;
     start_state(rs, ts, &a, &v, &p);
     if (h <= 0.0)
         return p - 0.5 * rs->D;
-    E = fn_scale(rs, h);
-    jm = -a / fn_S1(rs, h, E);
-    vm = v - jm * fn_C2(rs, h, E);
-    return p + vm * h + jm * fn_S3(rs, h, E) - 0.5 * rs->D;
+    b = fn_basis(rs, h, fn_scale(rs, h));
+    jm = -a / b.S1;
+    vm = v - jm * b.C2;
+    return p + vm * h + jm * b.S3 - 0.5 * rs->D;
 }
 
 /* Eq. 21: no jerk (and no acceleration) limit active; a steps at the ends. */
 static void free_start(const rs_t *rs, rs_sol_t *sol)
 {
     const double h = 0.5 * rs->tf, E = fn_scale(rs, h);
-    const double jm = 0.5 * rs->D / (fn_S3(rs, h, E) - h * fn_C2(rs, h, E));
+    const rs_basis_t b = fn_basis(rs, h, E);
+    const double jm = 0.5 * rs->D / (b.S3 - h * b.C2);
     memset(sol, 0, sizeof *sol);
     sol->structure = RS_A;
     sol->ts = 0.0;
     sol->h = h;
     sol->jm = jm;
     sol->scale = E;
-    sol->vm = -jm * fn_C2(rs, h, E);
+    sol->vm = -jm * b.C2;
     sol->nseg = 0;
     sol->cruise = 0.0;
-    sol->a_entry = -jm * fn_S1(rs, h, E);
+    sol->a_entry = -jm * b.S1;
 }
 
 static int solve_A(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
 {
     const double tf = rs->tf;
     double ts, h, a, v, p, E, jm;
+    rs_basis_t b;
     if (isinf(rs->jlim) && isinf(rs->alim)) {
         free_start(rs, sol);
         return 0;
@@ -374,14 +385,15 @@ static int solve_A(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
     h = 0.5 * tf - ts;
     start_state(rs, ts, &a, &v, &p);
     E = fn_scale(rs, h);
-    jm = -a / fn_S1(rs, h, E);
+    b = fn_basis(rs, h, E);
+    jm = -a / b.S1;
     memset(sol, 0, sizeof *sol);
     sol->structure = RS_A;
     sol->ts = ts;
     sol->h = h;
     sol->jm = jm;
     sol->scale = E;
-    sol->vm = v - jm * fn_C2(rs, h, E);
+    sol->vm = v - jm * b.C2;
     start_segments(rs, ts, sol);
     sol->cruise = 0.0;
     return 0;
@@ -402,35 +414,37 @@ static double ts_for_cruise(const rs_t *rs, double h)
     return vl / al + 0.5 * t1 - T2;
 }
 
-static double residual_Av(const rs_t *rs, double h, const void *arg)
+static double residual_Av(const rs_t *rs, double h, void *arg)
 {
     const double ts = ts_for_cruise(rs, h);
-    double a, v, p, E, jm, tc;
+    double a, v, p, jm, tc;
+    rs_basis_t b;
     (void)arg;
     start_state(rs, ts, &a, &v, &p);
-    E = fn_scale(rs, h);
-    jm = h > 0.0 ? -a / fn_S1(rs, h, E) : 0.0;
+    b = fn_basis(rs, h, fn_scale(rs, h));
+    jm = h > 0.0 ? -a / b.S1 : 0.0;
     tc = rs->tf - 2.0 * ts - 2.0 * h;
-    return 2.0 * (p + rs->vlim * h + jm * fn_S3(rs, h, E)) + rs->vlim * tc - rs->D;
+    return 2.0 * (p + rs->vlim * h + jm * b.S3) + rs->vlim * tc - rs->D;
 }
 
-static double residual_free_v(const rs_t *rs, double h, const void *arg)
+static double residual_free_v(const rs_t *rs, double h, void *arg)
 {
-    const double E = fn_scale(rs, h);
-    const double jm = -rs->vlim / fn_C2(rs, h, E);
+    const rs_basis_t b = fn_basis(rs, h, fn_scale(rs, h));
+    const double jm = -rs->vlim / b.C2;
     (void)arg;
-    return 2.0 * (rs->vlim * h + jm * fn_S3(rs, h, E)) + rs->vlim * (rs->tf - 2.0 * h) - rs->D;
+    return 2.0 * (rs->vlim * h + jm * b.S3) + rs->vlim * (rs->tf - 2.0 * h) - rs->D;
 }
 
 /* Without a jerk limit: is the free-start cruise within alim? */
 static int free_cruise_ok(const rs_t *rs)
 {
-    double h, E, jm;
+    double h, jm;
+    rs_basis_t b;
     if (rs_root(rs, residual_free_v, NULL, 1e-9 * rs->tf, 0.5 * rs->tf, &h, NULL))
         return 0;
-    E = fn_scale(rs, h);
-    jm = -rs->vlim / fn_C2(rs, h, E);
-    return fabs(jm * fn_S1(rs, h, E)) <= rs->alim;
+    b = fn_basis(rs, h, fn_scale(rs, h));
+    jm = -rs->vlim / b.C2;
+    return fabs(jm * b.S1) <= rs->alim;
 }
 
 static int solve_Av(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
@@ -446,7 +460,7 @@ static int solve_Av(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
             sol->structure = RS_AV;
             sol->ts = 0.0;
             sol->h = h;
-            sol->jm = -rs->vlim / fn_C2(rs, h, E);
+            sol->jm = -rs->vlim / fn_basis(rs, h, E).C2;
             sol->scale = E;
             sol->vm = rs->vlim;
             sol->nseg = 0;
@@ -459,7 +473,7 @@ static int solve_Av(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
     ts = ts_for_cruise(rs, h);
     start_state(rs, ts, &a, &v, &p);
     E = fn_scale(rs, h);
-    jm = -a / fn_S1(rs, h, E);
+    jm = -a / fn_basis(rs, h, E).S1;
     tc = tf - 2.0 * ts - 2.0 * h;
     if (ts < 0.0 || tc < -RS_NEG_TOL * tf) {
         rs_fail(err, "cruise structure does not fit");
@@ -478,13 +492,6 @@ static int solve_Av(const rs_t *rs, rs_sol_t *sol, rs_err_t *err)
 }
 
 /* ---- structure B: braked entry ------------------------------------------------------------- */
-
-/* tanh(lambda h)/lambda: the entry ratio c of the jerk-continuous junction (r = 1). */
-static double entry_ratio_B(const rs_t *rs, double h)
-{
-    const double E = fn_scale(rs, h);
-    return fn_S1(rs, h, E) / fn_cosh(rs, h, E);
-}
 
 /* [+j ta, alim tp, -j tb, +j td] of total T1 ending at acceleration c jlim. */
 static void piece_B(const rs_t *rs, double c, double T1, double td, double pieces[4])
@@ -510,7 +517,7 @@ static void piece_B_to_velocity(const rs_t *rs, double c, double v, double piece
     if (jl * ta > al) {
         ta = rs->t1;
         tb = rs->t1 - c;
-        tp = (v - 0.5 * al * rs->t1 - 0.5 * jl * (pow(rs->t1, 2.0) - c * c)) / al;
+        tp = (v - 0.5 * al * rs->t1 - 0.5 * jl * (rs->t1_sq - c * c)) / al;
     }
     pieces[0] = ta;
     pieces[1] = tp;
@@ -527,6 +534,14 @@ static void segments_B(const rs_t *rs, const double pieces[4], rs_sol_t *sol)
     sol->nseg = 4;
 }
 
+/* The state (p, v, a) from rest after the first three segments of a braked entry (entry: the
+ * end of its -jlim piece) and after all four (end), the chain walked once. */
+static void chain_B(const ep_seg_t seg[4], double entry[3], double end[3])
+{
+    ep_chain_end(seg, 3, 0.0, 0.0, 0.0, entry);
+    ep_chain_end(seg + 3, 1, entry[0], entry[1], entry[2], end);
+}
+
 /* Python's sum() of the four pieces (from 0, left to right). */
 static double pieces_sum(const double pieces[4])
 {
@@ -538,33 +553,58 @@ static double pieces_sum(const double pieces[4])
  * a final +jlim piece td before the arc (r = 1, td = 0: the jerk-continuous junction of
  * structure B; r = 0: the double-S; r < 0: the -jlim ramp takes a below 0, the velocity
  * overshoots and the arc dips).  Its residual in sol->res. */
+/* A member's entry up to its pieces (the first half of member_B, all the ramps need): the
+ * basis at h, the entry ratio c and the centre jerk jm. */
+typedef struct {
+    double E;     /* the basis's scale */
+    rs_basis_t b; /* the basis at h */
+    double c;     /* s, the entry acceleration over jlim */
+    double jm;    /* rad/s^3, the centre jerk (times e^{E}) */
+} rs_entry_t;
+
+static rs_entry_t member_entry(const rs_t *rs, double h, double r, int cruise, double td,
+                               double pieces[4])
+{
+    rs_entry_t en;
+    en.E = fn_scale(rs, h);
+    en.b = fn_basis(rs, h, en.E);
+    /* the entry ratio of the jerk-continuous junction (r = 1) is tanh(lambda h)/lambda */
+    en.c = r * (en.b.S1 / en.b.ch);
+    en.jm = h > 0.0 ? -en.c * rs->jlim / en.b.S1 : 0.0;
+    if (cruise)
+        piece_B_to_velocity(rs, en.c, rs->vlim + en.jm * en.b.C2, pieces);
+    else
+        piece_B(rs, en.c, 0.5 * rs->tf - h, td, pieces);
+    return en;
+}
+
+/* The shorter of a member's ta and tb (both must fit). */
+static double shorter_ramp(const double pieces[4])
+{
+    return pieces[2] < pieces[0] ? pieces[2] : pieces[0];
+}
+
 static void member_B(const rs_t *rs, double h, double r, int cruise, double td, rs_sol_t *sol)
 {
-    const double c = r * entry_ratio_B(rs, h);
-    const double E = fn_scale(rs, h);
-    const double jm = h > 0.0 ? -c * rs->jlim / fn_S1(rs, h, E) : 0.0;
+    const rs_entry_t en = member_entry(rs, h, r, cruise, td, sol->pieces);
+    const double c = en.c, jm = en.jm;
+    const rs_basis_t b = en.b;
     double end[3], entry[3], v_b, a_b;
-    memset(sol, 0, sizeof *sol);
+    sol->a_entry = 0.0; /* every other field is set below (a braked entry builds ~2,000) */
+    segments_B(rs, sol->pieces, sol);
+    chain_B(sol->seg, entry, end);
     if (cruise) {
-        double tc;
-        piece_B_to_velocity(rs, c, rs->vlim + jm * fn_C2(rs, h, E), sol->pieces);
-        segments_B(rs, sol->pieces, sol);
-        ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
-        tc = rs->tf - 2.0 * (pieces_sum(sol->pieces) + h);
-        sol->res = 2.0 * (end[0] + rs->vlim * h + jm * fn_S3(rs, h, E)) + rs->vlim * tc - rs->D;
+        const double tc = rs->tf - 2.0 * (pieces_sum(sol->pieces) + h);
+        sol->res = 2.0 * (end[0] + rs->vlim * h + jm * b.S3) + rs->vlim * tc - rs->D;
         sol->vm = rs->vlim;
         sol->cruise = tc;
     } else {
-        piece_B(rs, c, 0.5 * rs->tf - h, td, sol->pieces);
-        segments_B(rs, sol->pieces, sol);
-        ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
-        sol->vm = end[1] - jm * fn_C2(rs, h, E);
+        sol->vm = end[1] - jm * b.C2;
         sol->cruise = 0.0;
-        sol->res = end[0] + sol->vm * h + jm * fn_S3(rs, h, E) - 0.5 * rs->D;
+        sol->res = end[0] + sol->vm * h + jm * b.S3 - 0.5 * rs->D;
     }
     /* the entry's peak velocity: where its -jlim piece crosses a = 0 when it ends at
      * a_b < 0, v_b + a_b^2/(2 jlim) (c < 0, or td > 0); else the arc's centre */
-    ep_chain_end(sol->seg, 3, 0.0, 0.0, 0.0, entry);
     v_b = entry[1];
     a_b = entry[2];
     if (a_b < 0.0)
@@ -576,29 +616,71 @@ static void member_B(const rs_t *rs, double h, double r, int cruise, double td, 
     sol->ts = pieces_sum(sol->pieces);
     sol->h = h;
     sol->jm = jm;
-    sol->scale = E;
+    sol->scale = en.E;
 }
+
+/* Members of one solve_member remembered by h: each root search starts from both ends of
+ * its bracket, which the search or the check before it has evaluated already. */
+#define RS_MEMO 4
 
 typedef struct {
     double r, td;
     int cruise;
+    double memo_h[RS_MEMO];     /* s, the half arcs evaluated */
+    double memo_res[RS_MEMO];   /* rad, their residuals (NAN: only the ramps were formed) */
+    double memo_ramps[RS_MEMO]; /* s, their shorter ramps */
+    int memo_n, memo_next;      /* entries held, the next to replace */
+    rs_sol_t last;              /* the member built last, at h = last_h (s) */
+    double last_h;
 } rs_member_arg_t;
 
-/* The shorter of ta, tb (both must fit). */
-static double member_ramps(const rs_t *rs, double h, const void *arg)
+/* The memo's entry at h, or -1. */
+static int memo_find(const rs_member_arg_t *m, double h)
 {
-    const rs_member_arg_t *m = (const rs_member_arg_t *)arg;
-    rs_sol_t sol;
-    member_B(rs, h, m->r, m->cruise, m->td, &sol);
-    return sol.pieces[2] < sol.pieces[0] ? sol.pieces[2] : sol.pieces[0];
+    int i;
+    for (i = 0; i < m->memo_n; ++i)
+        if (m->memo_h[i] == h)
+            return i;
+    return -1;
 }
 
-static double member_res(const rs_t *rs, double h, const void *arg)
+/* Remember (h, res, ramps) in entry i (-1: a new one, replacing the oldest). */
+static void memo_put(rs_member_arg_t *m, int i, double h, double res, double ramps)
 {
-    const rs_member_arg_t *m = (const rs_member_arg_t *)arg;
-    rs_sol_t sol;
-    member_B(rs, h, m->r, m->cruise, m->td, &sol);
-    return sol.res;
+    if (i < 0) {
+        i = m->memo_next;
+        m->memo_next = (i + 1) % RS_MEMO;
+        if (m->memo_n < RS_MEMO)
+            ++m->memo_n;
+    }
+    m->memo_h[i] = h;
+    m->memo_res[i] = res;
+    m->memo_ramps[i] = ramps;
+}
+
+static double member_ramps(const rs_t *rs, double h, void *arg)
+{
+    rs_member_arg_t *m = (rs_member_arg_t *)arg;
+    const int i = memo_find(m, h);
+    double pieces[4], ramps;
+    if (i >= 0)
+        return m->memo_ramps[i];
+    (void)member_entry(rs, h, m->r, m->cruise, m->td, pieces);
+    ramps = shorter_ramp(pieces);
+    memo_put(m, -1, h, (double)NAN, ramps);
+    return ramps;
+}
+
+static double member_res(const rs_t *rs, double h, void *arg)
+{
+    rs_member_arg_t *m = (rs_member_arg_t *)arg;
+    const int i = memo_find(m, h);
+    if (i >= 0 && !isnan(m->memo_res[i]))
+        return m->memo_res[i];
+    member_B(rs, h, m->r, m->cruise, m->td, &m->last);
+    m->last_h = h;
+    memo_put(m, i, h, m->last.res, shorter_ramp(m->last.pieces));
+    return m->last.res;
 }
 
 /* Python's min() of n values: the first unless a later one is smaller. */
@@ -623,13 +705,18 @@ static int solve_member(const rs_t *rs, double r, int cruise, double td, rs_sol_
     arg.r = r;
     arg.td = td;
     arg.cruise = cruise;
+    arg.memo_n = arg.memo_next = 0;
+    arg.last_h = (double)NAN;
     /* shorten the arc until both ramps fit */
     if (member_ramps(rs, hmax, &arg) < 0.0 &&
         rs_root(rs, member_ramps, &arg, lo, hmax, &hmax, err))
         return -1;
     if (rs_root(rs, member_res, &arg, lo, hmax, &h, err))
         return -1;
-    member_B(rs, h, r, cruise, td, sol);
+    if (arg.last_h == h)
+        *sol = arg.last;
+    else
+        member_B(rs, h, r, cruise, td, sol);
     if (py_min(sol->pieces, 4) < -RS_NEG_TOL * tf || sol->cruise < -RS_NEG_TOL * tf) {
         rs_fail(err, "braked entry does not fit");
         return -1;
@@ -644,7 +731,7 @@ static int arc_jerk_ok(const rs_t *rs, const rs_sol_t *sol)
 {
     if (isinf(rs->jlim))
         return 1;
-    return fabs(sol->jm) * fn_cosh(rs, sol->h, sol->scale) <= rs->jlim * (1.0 + RS_LIMIT_SLACK);
+    return fabs(sol->jm) * fn_basis(rs, sol->h, sol->scale).ch <= rs->jlim * (1.0 + RS_LIMIT_SLACK);
 }
 
 /* Within the limits: the arc's end jerk, the velocity (at the arc's centre, or the entry's
@@ -710,15 +797,17 @@ static size_t build_arcs(const rs_t *rs, const rs_sol_t *sol, ep_arc_t *out, siz
 
 /* Regenerative energy of a move-frame solution, J (RegenSolver.energy): the closed-form
  * integral of P over the arcs of build_arcs, summed in their order, but with only the half
- * held (the centre pieces and the mirrored half are integrated as they are made, so that
- * the stack holds RS_HALF_ARCS arcs, not the whole table).  NAN when the half does not fit. */
+ * held (the centre pieces are integrated as they are made, and each mirrored arc's energy is
+ * formed with its original's, from the same integrals: so the stack holds RS_HALF_ARCS
+ * arcs, not the whole table).  NAN when the half does not fit. */
 static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
 {
-    const double tf = rs->tf, D = rs->D, lam = rs->lam;
+    const double D = rs->D, lam = rs->lam;
     const double ts = sol->ts, h = sol->h, jm = sol->jm, vm = sol->vm, E = sol->scale;
     const int plus_v = sol->structure == RS_AV || sol->structure == RS_BV;
     const int whole_centre = sol->cruise <= 0.0 && !plus_v;
     ep_arc_t half[RS_HALF_ARCS];
+    double e_mirror[RS_HALF_ARCS]; /* J, the energies of the mirrored half, formed with the half */
     size_t n_half, n, i;
     double total = 0.0;
     if (sol->nseg > RS_HALF_ARCS)
@@ -734,7 +823,7 @@ static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
             half[n_half++] = ep_span_piece(&probe, EMTRAJ_PLAN_ARC_OPTIMAL, ts, -h, h, n, i);
     }
     for (i = 0; i < n_half; ++i)
-        total += ep_arc_regen_energy(&half[i], &rs->coef);
+        total += ep_arc_regen_energy_pair(&half[i], &rs->coef, &e_mirror[i]);
     if (whole_centre && h > 0.0) {
         const ep_arc_t centre = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, ts, 2.0 * h, lam, 0.5 * D, vm, 0.0,
                                        jm, E);
@@ -749,10 +838,8 @@ static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
                                        vm, 0.0, 0.0, 0.0);
         total += ep_arc_regen_energy(&cruise, &rs->coef);
     }
-    for (i = n_half; i-- > 0;) {
-        const ep_arc_t mirrored = ep_mirror_arc(&half[i], tf, D);
-        total += ep_arc_regen_energy(&mirrored, &rs->coef);
-    }
+    for (i = n_half; i-- > 0;)
+        total += e_mirror[i];
     return total;
 }
 
@@ -1033,6 +1120,7 @@ int ep_plan_regenerative_sol(const emtraj_plan_motor_t *m_frame, const emtraj_pl
     rs.D = D;
     rs.tf = tf;
     rs.t1 = isfinite(rs.jlim) ? rs.alim / rs.jlim : 0.0;
+    rs.t1_sq = pow(rs.t1, 2.0);
     err.text[0] = '\0';
     out->n = 0;
     out->fallback = 0;
