@@ -311,11 +311,11 @@ def identify(log, window_s: float = DEFAULT_WINDOW_S, polyorder: int = DEFAULT_P
     if sampling == "tick" and gamma is None:
         gamma = kt * 0.5 * T  # La = 0: the back-EMF change over half a tick
     mech = _mechanical_fit(sig, sampling, gamma, Ra, kt, counts_per_rev, min_r2, notes)
-    params, stderr = _mechanical_params(mech, kt, se_kt, max_rel_error, notes)
-    params.update(resistance=Ra, torque_constant=kt)
-    stderr.update(resistance=se_Ra, torque_constant=se_kt)
-    params = {k: params[k] for k in (*PARAMS, "gravity_torque")}  # the order of the report and the file
-    stderr = {k: stderr[k] for k in (*PARAMS, "gravity_torque")}
+    mech_params, mech_stderr = _mechanical_params(mech, kt, se_kt, max_rel_error, notes)
+    electrical = {"resistance": (Ra, se_Ra), "torque_constant": (kt, se_kt)}
+    order = (*PARAMS, "gravity_torque")  # the order of the report and of the axis file
+    params = {k: electrical[k][0] if k in electrical else mech_params[k] for k in order}
+    stderr = {k: electrical[k][1] if k in electrical else mech_stderr[k] for k in order}
     return Identification(params, stderr, fe, mech.fit, T, sig.window, polyorder, sampling, mech.both,
                           mech.threshold, sig.n, notes, gamma, inductance)
 
