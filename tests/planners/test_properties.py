@@ -255,6 +255,22 @@ def test_dissipative_ramp_to_zero_torque_near_tmin():
 
 # -- what a move asks of the drive (emtraj.motion.drive) ----------------------------------------------------
 
+def test_power_peak_in_a_stiff_arcs_boundary_layer():
+    """The power peaks within a fraction of a sample step of a stiff optimal arc's start (its jerk
+    there is -1e5 rad/s^3): the peak is refined on every arc, not only on the arc whose sample is
+    best (which is the acceleration step before it, 0.5 % lower).  The values are the model's
+    maxima on a 200,001-point grid of each arc."""
+    from emtraj.motion.drive import electrical_peaks
+    motor = Motor(inertia=1.539926526059492e-06, viscous_friction=1.5399265260594922e-07, constant_torque=0.0,
+                  resistance=1.0, torque_constant=0.1778279410038923)
+    traj = plan_regenerative(motor, Limits(velocity=100.0, acceleration=2206.73406908459, jerk=math.inf),
+                             Move(0.0, 237.13737056616552, 2.6583584962414295))
+    pk = electrical_peaks(traj)
+    assert pk.power_W == pytest.approx(0.1451745537614542, rel=1e-9)
+    assert pk.regen_power_W == pytest.approx(0.1438987472767139, rel=1e-9)
+    assert pk.voltage_V == pytest.approx(16.18614624687674, rel=1e-12)
+
+
 @props(25)
 @given(problems())
 def test_electrical_peaks_match_the_world_frame_model(problem):
@@ -265,18 +281,36 @@ def test_electrical_peaks_match_the_world_frame_model(problem):
     motor, limits, move = problem
     note(describe(motor, limits, move))
     traj = plan_regenerative(motor, limits, move)
+    coulomb = motor.constant_torque - motor.gravity_torque
+
+    def model(t):  # |v_a|, |i_a|, P, -P of the world-frame model at the times t
+        s = traj.sample(t)
+        tau = motor.inertia * s.acc + motor.viscous_friction * s.vel + move.direction * coulomb + motor.gravity_torque
+        i = tau / motor.torque_constant
+        v = motor.resistance * i + motor.torque_constant * s.vel
+        return np.abs(v), np.abs(i), v * i, -v * i
+
     t = np.concatenate([np.linspace(0.0, move.duration, 20001)] +
                        [np.linspace(a.t0, a.t1, 2001) for a in traj.arcs])  # every arc resolved
-    s = traj.sample(t)
-    coulomb = motor.constant_torque - motor.gravity_torque
-    tau = motor.inertia * s.acc + motor.viscous_friction * s.vel + move.direction * coulomb + motor.gravity_torque
-    i = tau / motor.torque_constant
-    v = motor.resistance * i + motor.torque_constant * s.vel
+    # and both sides of every join: without a jerk limit the acceleration, so i and P, jump there
+    t = np.unique(np.concatenate([t] + [[np.nextafter(a.t0, np.inf), np.nextafter(a.t1, -np.inf)]
+                                        for a in traj.arcs]))
+    joins = [a.t0 for a in traj.arcs] + [traj.arcs[-1].t1]
+    coarse = model(t)
+    scale = np.max(np.abs(coarse[2])) + np.max(coarse[0]) + np.max(coarse[1])
     pk = electrical_peaks(traj)
-    for got, want in ((pk.voltage_V, np.max(np.abs(v))), (pk.current_A, np.max(np.abs(i))),
-                      (pk.power_W, max(np.max(v * i), 0.0)), (pk.regen_power_W, max(np.max(-v * i), 0.0))):
-        # a maximum: at least every sample (to rounding), and above them by no more than the
-        # samples' spacing allows
-        floor = 1e-12 * (np.max(np.abs(v * i)) + np.max(np.abs(v)) + np.max(np.abs(i)))
-        assert got >= want * (1 - 1e-12) - floor, (got, want)
-        assert got <= want * (1 + 1e-5) + floor, (got, want)
+    for q, got in enumerate((pk.voltage_V, pk.current_A, pk.power_W, pk.regen_power_W)):
+        # the model's own maximum: the grid, refined around its five best local maxima (off plateaus) and at
+        # every join (a peak can sit between two samples of a stiff arc, two peaks can nearly
+        # tie, and a peak can sit just inside an arc's end, beside a plateau)
+        c = coarse[q]
+        left, right = np.roll(c, 1), np.roll(c, -1)
+        local = np.flatnonzero((c >= left) & (c >= right) & ((c > left) | (c > right)))  # not a plateau
+        around = set(local[np.argsort(c[local])[-5:]].tolist()) | set(np.searchsorted(t, joins).tolist())
+        fine = [t] + [np.linspace(t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)], 2001) for k in around]
+        want = max(float(np.max(model(np.concatenate(fine))[q])), 0.0)
+        # to the planner's join tolerance: the model samples each arc on its own side of a join,
+        # and the planned states on the two sides agree to TOL each way, not to rounding
+        floor = 2 * TOL * scale
+        assert got >= want - floor, (q, got, want)
+        assert got <= want + floor, (q, got, want)

@@ -18,13 +18,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from ..errors import DriveLimitError
 from .trajectory import Trajectory
 
-# Samples per arc (and per piece of a stiff arc) at which v_a, i and P are evaluated.  The peaks
-# of these smooth functions are found to a relative error of about (1/SAMPLES_PER_ARC)^2.
+# Samples per arc at which v_a, i and P are evaluated before each peak is refined (`_refine`).
 SAMPLES_PER_ARC = 257
 ALLOW_FLAG = "--allow-saturation"
 
@@ -67,31 +65,51 @@ def _quantities(m, d: float, arc, s):
 
 
 def electrical_peaks(traj: Trajectory) -> ElectricalPeaks:
-    """Peaks of |v_a|, |i_a|, P and -P over the move, from the planner's model: every arc sampled
-    SAMPLES_PER_ARC times (ends included), then each quantity's best sample refined by a bounded
-    scalar maximisation between its neighbours."""
+    """Peaks of |v_a|, |i_a|, P and -P over the move, from the planner's model.
+
+    Every arc is sampled SAMPLES_PER_ARC times (ends included).  A peak can be narrower than the
+    sample spacing: a stiff optimal arc (large lambda) has boundary layers at its ends, where the
+    power peaks within a fraction of a sample step.  So on EVERY arc, not only the one whose
+    sample is best, each quantity is refined around its best sample and in the first and last
+    sample steps (`_refine`), and the peak is the largest of all of them."""
     m = traj.motor.in_move_frame(traj.move.direction)
     d = float(traj.move.direction)
     if not traj.arcs:  # a zero-length move: the hold
         cur = m.current(0.0, 0.0)
         return ElectricalPeaks(abs(m.resistance * cur), abs(cur), m.resistance * cur * cur, 0.0)
-    best = [(-math.inf, None, 0.0, 0.0, 0.0)] * 4  # (value, arc, s, lo, hi) per quantity
+    peaks = [-math.inf] * 4
+    n = SAMPLES_PER_ARC
     for arc in traj.arcs:
         h = 0.5 * arc.duration
-        s = np.linspace(-h, h, SAMPLES_PER_ARC)
-        for q, values in enumerate(_quantities(m, d, arc, s)):
-            i = int(np.argmax(values))
-            if values[i] > best[q][0]:
-                best[q] = (float(values[i]), arc, float(s[i]), float(s[max(i - 1, 0)]),
-                           float(s[min(i + 1, len(s) - 1)]))
-    peaks = []
-    for q, (value, arc, s0, lo, hi) in enumerate(best):
-        if hi > lo:
-            res = minimize_scalar(lambda x: -float(_quantities(m, d, arc, x)[q][0]), bounds=(lo, hi),
-                                  method="bounded", options={"xatol": 1e-12 * max(hi - lo, 1e-300)})
-            value = max(value, -float(res.fun))
-        peaks.append(value)
+        s = np.linspace(-h, h, n)
+        values = _quantities(m, d, arc, s)
+        for q in range(4):
+            i = int(np.argmax(values[q]))
+            peaks[q] = max(peaks[q], float(values[q][i]))
+            for k in sorted({max(i - 1, 0), 0, n - 2}):  # the best sample's neighbours, the ends
+                peaks[q] = max(peaks[q], _refine(m, d, arc, q, float(s[k]), float(s[min(k + 2, n - 1)])))
     return ElectricalPeaks(peaks[0], peaks[1], peaks[2], max(peaks[3], 0.0))
+
+
+# Points per zoom and zooms of `_refine`: each zoom narrows the bracket by (ZOOM_POINTS - 1)/2,
+# so the peak's place is found to (2/64)^3 of the bracket, its value to rounding.
+ZOOM_POINTS = 65
+ZOOMS = 4
+
+
+def _refine(m, d: float, arc, q: int, lo: float, hi: float) -> float:
+    """The largest value of quantity q on [lo, hi] (arc-local times): a grid, zoomed ZOOMS times
+    onto its best point's neighbours (vectorised; the quantities are smooth within an arc)."""
+    best = -math.inf
+    for _ in range(ZOOMS):
+        if not hi > lo:
+            break
+        x = np.linspace(lo, hi, ZOOM_POINTS)
+        v = _quantities(m, d, arc, x)[q]
+        i = int(np.argmax(v))
+        best = max(best, float(v[i]))
+        lo, hi = float(x[max(i - 1, 0)]), float(x[min(i + 1, ZOOM_POINTS - 1)])
+    return best
 
 
 # The [drive] keys that set what the drive gives, in the order `plan` names them.
