@@ -225,6 +225,16 @@ def on_plant(traj: Trajectory, plant: PlantSettings) -> Trajectory:
     return dataclasses.replace(traj, motor=plant.motor(), meta=PlanMeta())
 
 
+def check_run_options(runs, seed, hold: float) -> None:
+    """The runs, the seed and the hold of a simulation (the library's callers, not only the CLI)."""
+    if not (isinstance(runs, int) and 1 <= runs <= 100000):
+        raise EmtrajError(f"--runs must be an integer in [1, 100000], not {runs}")
+    if not (isinstance(seed, int) and 0 <= seed < 2 ** 63):
+        raise EmtrajError(f"--seed must be a non-negative integer below 2^63, not {seed}")
+    if not (math.isfinite(hold) and hold >= 0.0):
+        raise EmtrajError(f"hold must be a non-negative number of seconds, not {hold}")
+
+
 def simulate(axis: Axis, profile: str = "optimal", regenerative: bool | None = None, runs: int = DEFAULT_RUNS,
              seed: int = DEFAULT_SEED, out_dir=None, precision: str = "float", hold: float = DEFAULT_HOLD,
              mode: str | None = None, plot: bool = True, cache_dir=None, traj: Trajectory | None = None,
@@ -237,12 +247,7 @@ def simulate(axis: Axis, profile: str = "optimal", regenerative: bool | None = N
     are then made in chunks of `chunk` (default: a tenth of them) with the same
     seeds as one call (run r uses seed + r either way).
     """
-    if not (isinstance(runs, int) and 1 <= runs <= 100000):
-        raise EmtrajError(f"--runs must be an integer in [1, 100000], not {runs}")
-    if not (isinstance(seed, int) and 0 <= seed < 2 ** 63):
-        raise EmtrajError(f"--seed must be a non-negative integer below 2^63, not {seed}")
-    if not (math.isfinite(hold) and hold >= 0.0):
-        raise EmtrajError(f"hold must be a non-negative number of seconds, not {hold}")
+    check_run_options(runs, seed, hold)
     if traj is None:
         traj = plan(axis, regenerative, profile)
     ctrl = controller_settings(axis)
@@ -408,12 +413,7 @@ def simulate_on_target(axis: Axis, profile: str = "optimal", regenerative: bool 
     the on-target plan (t_min, energies, family, arcs count) and the measured energies (mean
     and std over the runs) of its own window [0, tf + hold]."""
 
-    if not (isinstance(runs, int) and 1 <= runs <= 100000):
-        raise EmtrajError(f"--runs must be an integer in [1, 100000], not {runs}")
-    if not (isinstance(seed, int) and 0 <= seed < 2 ** 63):
-        raise EmtrajError(f"--seed must be a non-negative integer below 2^63, not {seed}")
-    if not (math.isfinite(hold) and hold >= 0.0):
-        raise EmtrajError(f"hold must be a non-negative number of seconds, not {hold}")
+    check_run_options(runs, seed, hold)
     planner = planner_name(axis, regenerative, profile)
     if moves is None:
         moves = [(axis.move.end, axis.move.duration)]
