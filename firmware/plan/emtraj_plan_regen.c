@@ -83,6 +83,10 @@
 /* Halvings that locate an end of the braked-entry family (fitting_end): 2^-32 ~ 2e-10 of the
  * bracket (in r, of at most 2; in td, of at most tf/4). */
 #define RS_BISECTIONS 32
+/* Tolerance of the root in r of the braked entry's switching function (regen.R_XTOL,
+ * dimensionless): the energy is flat to second order there, so 1e-10 fixes it to ~1e-15
+ * relative. */
+#define RS_R_XTOL 1e-10
 /* A best r within this of -1 (dimensionless) goes on along td. */
 #define RS_R_ON_TD 1e-6
 /* The first half of a solution, before splitting: at most 4 chain segments and ceil(lambda h
@@ -896,9 +900,59 @@ static double entry_cost(const rs_cost_ctx_t *cc, double r, double td)
     return entry_member(cc->rs, r, td, &sol) == 0 ? sol_energy(cc->rs, &sol) : cc->penalty;
 }
 
-static double cost_in_r(double r, void *ctx)
+/* The switching function G at the start of a member's -jlim piece (no cruise;
+ * RegenSolver.entry_switching): the family's optimality condition in r (docs/method.md, "The
+ * braked entry's optimum").  G(t) is the integral from t to the junction ts of
+ * g = 2 R a + 2 Q (D/2 - p) - mu (T - t), T = tf/2, mu = 2 Q v(ts) + 2 R r jlim (the multiplier
+ * that makes g vanish on the arc, whose jerk at ts is -r jlim), each constant-jerk piece in
+ * closed form. */
+static double entry_switching(const rs_t *rs, const rs_sol_t *sol, double r)
 {
-    return entry_cost((const rs_cost_ctx_t *)ctx, r, 0.0);
+    const double R = rs->coef.R, Q = rs->coef.Q, T = 0.5 * rs->tf, half_D = 0.5 * rs->D;
+    double end[3], st[3], p, v, a, t, mu, total = 0.0;
+    size_t i;
+    ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
+    mu = 2.0 * Q * end[1] + 2.0 * R * r * rs->jlim;
+    ep_chain_end(sol->seg, 2, 0.0, 0.0, 0.0, st);
+    p = st[0];
+    v = st[1];
+    a = st[2];
+    t = sol->pieces[0] + sol->pieces[1];
+    for (i = 2; i < 4; ++i) {
+        const double d = sol->seg[i].duration, j = sol->seg[i].jerk;
+        const double int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)));
+        const double dv = d * (a + 0.5 * d * j);
+        total += 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d));
+        p += d * (v + d * (0.5 * a + d * j / 6.0));
+        v += dv;
+        a += d * j;
+        t += d;
+    }
+    return total;
+}
+
+/* The switching function of the member r (NAN when it does not solve: the root gives up). */
+static double switching_in_r(double r, void *ctx)
+{
+    const rs_t *rs = (const rs_t *)ctx;
+    rs_sol_t sol;
+    if (solve_member(rs, r, 0, 0.0, &sol, NULL))
+        return (double)NAN;
+    return entry_switching(rs, &sol, r);
+}
+
+/* The r in (r_lo, r_hi) where the family's energy is stationary (RegenSolver.stationary_r):
+ * the root of the switching function (ep_brent_root, xtol RS_R_XTOL); 0 with it in *r, or -1
+ * when the function keeps its sign over the interval (the minimum is at an end) or a member on
+ * the way does not solve. */
+static int stationary_r(const rs_t *rs, double r_lo, double r_hi, double *r)
+{
+    const double s_lo = switching_in_r(r_lo, (void *)rs);
+    const double s_hi = isnan(s_lo) ? (double)NAN : switching_in_r(r_hi, (void *)rs);
+    if (!((s_lo < 0.0 && 0.0 < s_hi) || (s_hi < 0.0 && 0.0 < s_lo)))
+        return -1;
+    return ep_brent_root(switching_in_r, (void *)rs, r_lo, r_hi, RS_R_XTOL, RS_RTOL, RS_MAXITER,
+                         r) == 0 ? 0 : -1;
 }
 
 static double cost_in_td(double td, void *ctx)
@@ -971,11 +1025,12 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
     cands[n].r = r_hi;
     cands[n++].td = 0.0;
     if (r_hi > r_lo) {
-        const double r = ep_brent_min(cost_in_r, &cc, r_lo, r_hi, RS_R_XATOL, RS_MIN_MAXITER,
-                                      NULL);
-        cands[n].e = entry_cost(&cc, r, 0.0);
-        cands[n].r = r;
-        cands[n++].td = 0.0;
+        double r;
+        if (stationary_r(rs, r_lo, r_hi, &r) == 0) {
+            cands[n].e = entry_cost(&cc, r, 0.0);
+            cands[n].r = r;
+            cands[n++].td = 0.0;
+        }
     }
     best = cand_min(cands, n);
     if (r_lo == -1.0 && best.r < -1.0 + RS_R_ON_TD) {

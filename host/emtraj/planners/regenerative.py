@@ -79,6 +79,9 @@ from .fallback import settle
 # Halvings that locate an end of the braked-entry family (`fitting_end`): 2^-32 ~ 2e-10 of the
 # bracket (in r, of at most 2; in td, of at most tf/4).
 BISECTIONS = 32
+# Tolerance of the root in r of the braked entry's switching function (`stationary_r`): the
+# energy is flat to second order there, so 1e-10 fixes it to ~1e-15 relative.
+R_XTOL = 1e-10
 
 
 def fitting_end(fits, inside, outside):
@@ -393,9 +396,9 @@ class RegenSolver:
             return energies[(r, td)]
 
         cands = [(cost(r), r, 0.0) for r in (r_lo, r_hi)]
-        if r_hi > r_lo:
-            res = minimize_scalar(cost, bounds=(r_lo, r_hi), method="bounded", options={"xatol": 1e-10})
-            cands.append((cost(res.x), res.x, 0.0))
+        r_opt = self.stationary_r(r_lo, r_hi) if r_hi > r_lo else None
+        if r_opt is not None:
+            cands.append((cost(r_opt), r_opt, 0.0))
         e, r, td = min(cands)
         if r_lo == -1.0 and r < -1.0 + 1e-6:  # on along td
             td_hi = 0.25 * self.tf
@@ -406,6 +409,45 @@ class RegenSolver:
             cands += [(cost(-1.0, td), -1.0, td) for td in (res.x, td_hi)]
             e, r, td = min(cands)
         return (e, member(r, td)) if e < penalty else None
+
+    def entry_switching(self, sol, r):
+        """The switching function G at the start of the member's -jlim piece (no cruise): the
+        optimality condition of the family in r (module doc, "The braked entry's optimum").
+
+        G(t) = integral from t to the junction ts of g, g(t) = 2 R a + 2 Q (D/2 - p) - mu (T - t),
+        T = tf/2, with mu = 2 Q v(ts) + 2 R r jlim, the multiplier that makes g vanish on the arc
+        (its jerk at ts is -r jlim).  Each constant-jerk piece integrates in closed form."""
+        R, Q, T, half_D = self.coef.R, self.coef.Q, 0.5 * self.tf, 0.5 * self.D
+        segments = sol.segments
+        _, v_s, _ = chain_end(segments)
+        mu = 2.0 * Q * v_s + 2.0 * R * r * self.jlim
+        p, v, a = chain_end(segments[:2])
+        t = sol.pieces[0] + sol.pieces[1]
+        total = 0.0
+        for _, d, j, _ in segments[2:]:
+            int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)))
+            dv = d * (a + 0.5 * d * j)
+            total += 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d))
+            p += d * (v + d * (0.5 * a + d * j / 6.0))
+            v += dv
+            a += d * j
+            t += d
+        return total
+
+    def stationary_r(self, r_lo, r_hi):
+        """The r in (r_lo, r_hi) where the family's energy is stationary: the root of
+        `entry_switching` (brentq, xtol R_XTOL), or None when it keeps its sign over the
+        interval (the minimum is at an end) or a member on the way does not solve."""
+        def switching(r):
+            return self.entry_switching(self.solve_member(r, False), r)
+
+        try:
+            s_lo, s_hi = switching(r_lo), switching(r_hi)
+            if not (s_lo < 0.0 < s_hi or s_hi < 0.0 < s_lo):
+                return None
+            return brentq(switching, r_lo, r_hi, xtol=R_XTOL, rtol=8.9e-16, maxiter=200)
+        except (_NoRoot, ValueError, RuntimeError):
+            return None
 
     def braked_entry_cruise(self):
         """(energy, solution) of the best braked entry with a cruise at vlim, or None: a
