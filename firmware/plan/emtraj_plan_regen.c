@@ -106,6 +106,7 @@ typedef struct {
     double D, tf;                     /* rad, s */
     double t1;                        /* s, alim/jlim (0 without a jerk limit) */
     double t1_sq;                     /* s^2, t1^2 (as pow forms it) */
+    struct rs_entry_memo *memo;       /* the braked entry's members solved so far (mutable) */
 } rs_t;
 
 /* One member of a structure (the Python solution dict). */
@@ -866,25 +867,64 @@ static double fitting_end(const rs_t *rs, rs_fits_fn fits, double inside, double
     return inside;
 }
 
+/* The members without a cruise solved by one plan, remembered by (r, td) as the Python's
+ * braked_entry remembers them (`solved`, `energies`): the search asks for the ends of the
+ * family several times (whether they fit, their energies, their switching functions). */
+#define RS_ENTRY_MEMO 4
+
+typedef struct {
+    double r, td;  /* the member's end-jerk ratio and final +jlim piece (s) */
+    int solved;    /* solve_member found it */
+    int fits;      /* and it is within the limits (member_ok) */
+    double energy; /* J, its energy once asked for (NAN before) */
+    rs_sol_t sol;
+} rs_memo_entry_t;
+
+struct rs_entry_memo {
+    rs_memo_entry_t entry[RS_ENTRY_MEMO];
+    int n, next; /* entries held, the next to replace */
+};
+
+/* The memo's entry of the member (r, td), solved now if it is not held (replacing the oldest). */
+static rs_memo_entry_t *memo_member(const rs_t *rs, double r, double td)
+{
+    struct rs_entry_memo *m = rs->memo;
+    rs_memo_entry_t *e;
+    int i;
+    for (i = 0; i < m->n; ++i)
+        if (m->entry[i].r == r && m->entry[i].td == td)
+            return &m->entry[i];
+    e = &m->entry[m->next];
+    m->next = (m->next + 1) % RS_ENTRY_MEMO;
+    if (m->n < RS_ENTRY_MEMO)
+        ++m->n;
+    e->r = r;
+    e->td = td;
+    e->solved = solve_member(rs, r, 0, td, &e->sol, NULL) == 0;
+    e->fits = e->solved && member_ok(rs, &e->sol);
+    e->energy = (double)NAN;
+    return e;
+}
+
 /* The member without a cruise within the limits (regen.braked_entry's member()); 0 when it
  * fits. */
 static int entry_member(const rs_t *rs, double r, double td, rs_sol_t *sol)
 {
-    if (solve_member(rs, r, 0, td, sol, NULL))
+    const rs_memo_entry_t *e = memo_member(rs, r, td);
+    if (!e->fits)
         return -1;
-    return member_ok(rs, sol) ? 0 : -1;
+    *sol = e->sol;
+    return 0;
 }
 
 static int fits_r(const rs_t *rs, double r)
 {
-    rs_sol_t sol;
-    return entry_member(rs, r, 0.0, &sol) == 0;
+    return memo_member(rs, r, 0.0)->fits;
 }
 
 static int fits_td(const rs_t *rs, double td)
 {
-    rs_sol_t sol;
-    return entry_member(rs, -1.0, td, &sol) == 0;
+    return memo_member(rs, -1.0, td)->fits;
 }
 
 typedef struct {
@@ -896,8 +936,12 @@ typedef struct {
 /* Energy of the member (r, td), J; the penalty when it does not fit. */
 static double entry_cost(const rs_cost_ctx_t *cc, double r, double td)
 {
-    rs_sol_t sol;
-    return entry_member(cc->rs, r, td, &sol) == 0 ? sol_energy(cc->rs, &sol) : cc->penalty;
+    rs_memo_entry_t *e = memo_member(cc->rs, r, td);
+    if (!e->fits)
+        return cc->penalty;
+    if (isnan(e->energy))
+        e->energy = sol_energy(cc->rs, &e->sol);
+    return e->energy;
 }
 
 /* The switching function G at the start of a member's -jlim piece (no cruise;
@@ -935,10 +979,8 @@ static double entry_switching(const rs_t *rs, const rs_sol_t *sol, double r)
 static double switching_in_r(double r, void *ctx)
 {
     const rs_t *rs = (const rs_t *)ctx;
-    rs_sol_t sol;
-    if (solve_member(rs, r, 0, 0.0, &sol, NULL))
-        return (double)NAN;
-    return entry_switching(rs, &sol, r);
+    const rs_memo_entry_t *e = memo_member(rs, r, 0.0);
+    return e->solved ? entry_switching(rs, &e->sol, r) : (double)NAN;
 }
 
 /* The r in (r_lo, r_hi) where the family's energy is stationary (RegenSolver.stationary_r):
@@ -1006,10 +1048,9 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
     rs_cost_ctx_t cc;
     double anchor, r_lo, r_hi;
     int n = 0;
-    rs_sol_t probe;
-    if (entry_member(rs, 0.0, 0.0, &probe) == 0)
+    if (fits_r(rs, 0.0))
         anchor = 0.0;
-    else if (entry_member(rs, 1.0, 0.0, &probe) == 0)
+    else if (fits_r(rs, 1.0))
         anchor = 1.0;
     else
         return -1;
@@ -1017,7 +1058,8 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
     r_hi = fits_r(rs, 1.0) ? 1.0 : fitting_end(rs, fits_r, anchor, 1.0);
     cc.rs = rs;
     cc.r = -1.0;
-    cc.penalty = penalty_above(sol_energy(rs, &probe)); /* the anchor's */
+    cc.penalty = 0.0;
+    cc.penalty = penalty_above(entry_cost(&cc, anchor, 0.0)); /* the anchor's (it fits) */
     cands[n].e = entry_cost(&cc, r_lo, 0.0);
     cands[n].r = r_lo;
     cands[n++].td = 0.0;
@@ -1165,7 +1207,10 @@ int ep_plan_regenerative_sol(const emtraj_plan_motor_t *m_frame, const emtraj_pl
     rs_t rs;
     rs_sol_t sol;
     rs_err_t err;
+    struct rs_entry_memo memo;
     size_t n;
+    memo.n = memo.next = 0;
+    rs.memo = &memo;
     ep_coefficients(m_frame, &rs.coef);
     rs.motor = m_frame;
     rs.lam = sqrt(rs.coef.Q / rs.coef.R);
