@@ -83,6 +83,9 @@
 /* Halvings that locate an end of the braked-entry family (fitting_end): 2^-32 ~ 2e-10 of the
  * bracket (in r, of at most 2; in td, of at most tf/4). */
 #define RS_BISECTIONS 32
+/* Of which the first RS_COARSE_BISECTIONS (2^-12 ~ 2.4e-4 of the bracket) are always made, the
+ * rest only where the end may be the optimum (fitting_end). */
+#define RS_COARSE_BISECTIONS 12
 /* Tolerance of the root in r of the braked entry's switching function (regen.R_XTOL,
  * dimensionless): the energy is flat to second order there, so 1e-10 fixes it to ~1e-15
  * relative. */
@@ -851,13 +854,19 @@ static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
 /* ---- the braked-entry minimisations --------------------------------------------------------- */
 
 /* The last point from `inside` (fits) towards `outside` (does not) that fits, by
- * RS_BISECTIONS halvings of the bracket (regen.fitting_end). */
+ * RS_BISECTIONS halvings of the bracket (regen.fitting_end).  The halvings stop after
+ * RS_COARSE_BISECTIONS unless the end so far costs less than e_anchor (cost(x, ctx)), the
+ * energy of the member the search started from: only then may the end be the family's
+ * optimum (where it is not, the energy rises towards that end). */
 typedef int (*rs_fits_fn)(const rs_t *rs, double x);
 
-static double fitting_end(const rs_t *rs, rs_fits_fn fits, double inside, double outside)
+static double fitting_end(const rs_t *rs, rs_fits_fn fits, double inside, double outside,
+                          ep_fn1 cost, void *ctx, double e_anchor)
 {
     int i;
     for (i = 0; i < RS_BISECTIONS; ++i) {
+        if (i == RS_COARSE_BISECTIONS && !(cost(inside, ctx) < e_anchor))
+            break;
         const double mid = 0.5 * (inside + outside);
         if (fits(rs, mid))
             inside = mid;
@@ -997,6 +1006,11 @@ static int stationary_r(const rs_t *rs, double r_lo, double r_hi, double *r)
                          r) == 0 ? 0 : -1;
 }
 
+static double cost_in_r(double r, void *ctx)
+{
+    return entry_cost((const rs_cost_ctx_t *)ctx, r, 0.0);
+}
+
 static double cost_in_td(double td, void *ctx)
 {
     const rs_cost_ctx_t *cc = (const rs_cost_ctx_t *)ctx;
@@ -1046,7 +1060,7 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
 {
     rs_cand_t cands[5], best;
     rs_cost_ctx_t cc;
-    double anchor, r_lo, r_hi;
+    double anchor, e_anchor, r_lo, r_hi;
     int n = 0;
     if (fits_r(rs, 0.0))
         anchor = 0.0;
@@ -1054,12 +1068,13 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
         anchor = 1.0;
     else
         return -1;
-    r_lo = fits_r(rs, -1.0) ? -1.0 : fitting_end(rs, fits_r, anchor, -1.0);
-    r_hi = fits_r(rs, 1.0) ? 1.0 : fitting_end(rs, fits_r, anchor, 1.0);
     cc.rs = rs;
     cc.r = -1.0;
     cc.penalty = 0.0;
-    cc.penalty = penalty_above(entry_cost(&cc, anchor, 0.0)); /* the anchor's (it fits) */
+    e_anchor = entry_cost(&cc, anchor, 0.0); /* it fits */
+    cc.penalty = penalty_above(e_anchor);
+    r_lo = fits_r(rs, -1.0) ? -1.0 : fitting_end(rs, fits_r, anchor, -1.0, cost_in_r, &cc, e_anchor);
+    r_hi = fits_r(rs, 1.0) ? 1.0 : fitting_end(rs, fits_r, anchor, 1.0, cost_in_r, &cc, e_anchor);
     cands[n].e = entry_cost(&cc, r_lo, 0.0);
     cands[n].r = r_lo;
     cands[n++].td = 0.0;
@@ -1079,7 +1094,7 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
         /* on along td */
         double td_hi = 0.25 * rs->tf, td;
         if (!fits_td(rs, td_hi))
-            td_hi = fitting_end(rs, fits_td, 0.0, td_hi);
+            td_hi = fitting_end(rs, fits_td, 0.0, td_hi, cost_in_td, &cc, entry_cost(&cc, -1.0, 0.0));
         td = ep_brent_min(cost_in_td, &cc, 0.0, td_hi, RS_TD_XATOL * rs->tf, RS_MIN_MAXITER,
                           NULL);
         cands[n].e = entry_cost(&cc, -1.0, td);

@@ -79,15 +79,24 @@ from .fallback import settle
 # Halvings that locate an end of the braked-entry family (`fitting_end`): 2^-32 ~ 2e-10 of the
 # bracket (in r, of at most 2; in td, of at most tf/4).
 BISECTIONS = 32
+# Of which the first COARSE_BISECTIONS (2^-12 ~ 2.4e-4 of the bracket) are always made, the rest
+# only where the end may be the optimum (`fitting_end`'s refine).
+COARSE_BISECTIONS = 12
 # Tolerance of the root in r of the braked entry's switching function (`stationary_r`): the
 # energy is flat to second order there, so 1e-10 fixes it to ~1e-15 relative.
 R_XTOL = 1e-10
 
 
-def fitting_end(fits, inside, outside):
+def fitting_end(fits, inside, outside, refine=None):
     """The last point from `inside` (fits) towards `outside` (does not) that fits, by
-    BISECTIONS halvings of the bracket: the end of a family's members within the limits."""
-    for _ in range(BISECTIONS):
+    BISECTIONS halvings of the bracket: the end of a family's members within the limits.
+    With `refine`, the halvings stop after COARSE_BISECTIONS unless refine(the end so far) is
+    true (the end may be the family's optimum: it is cheaper than the member the search
+    started from; where it is not, the energy rises towards that end, so its exact place
+    does not matter)."""
+    for i in range(BISECTIONS):
+        if i == COARSE_BISECTIONS and refine is not None and not refine(inside):
+            break
         mid = 0.5 * (inside + outside)
         inside, outside = (mid, outside) if fits(mid) else (inside, mid)
     return inside
@@ -383,8 +392,6 @@ class RegenSolver:
         anchor = next((r for r in (0.0, 1.0) if member(r) is not None), None)
         if anchor is None:
             return None
-        r_lo = -1.0 if member(-1.0) is not None else fitting_end(lambda r: member(r) is not None, anchor, -1.0)
-        r_hi = 1.0 if member(1.0) is not None else fitting_end(lambda r: member(r) is not None, anchor, 1.0)
         e_anchor = self.energy(member(anchor))
         penalty = e_anchor + 10.0 * abs(e_anchor) + 1.0  # above every member (E < 0 with gravity's help)
         energies = {}
@@ -395,6 +402,13 @@ class RegenSolver:
                 energies[(r, td)] = self.energy(sol) if sol is not None else penalty
             return energies[(r, td)]
 
+        def r_end(outside):
+            if member(outside) is not None:
+                return outside
+            return fitting_end(lambda r: member(r) is not None, anchor, outside,
+                               refine=lambda r: cost(r) < e_anchor)
+
+        r_lo, r_hi = r_end(-1.0), r_end(1.0)
         cands = [(cost(r), r, 0.0) for r in (r_lo, r_hi)]
         r_opt = self.stationary_r(r_lo, r_hi) if r_hi > r_lo else None
         if r_opt is not None:
@@ -403,7 +417,8 @@ class RegenSolver:
         if r_lo == -1.0 and r < -1.0 + 1e-6:  # on along td
             td_hi = 0.25 * self.tf
             if member(-1.0, td_hi) is None:
-                td_hi = fitting_end(lambda td: member(-1.0, td) is not None, 0.0, td_hi)
+                td_hi = fitting_end(lambda td: member(-1.0, td) is not None, 0.0, td_hi,
+                                    refine=lambda td: cost(-1.0, td) < cost(-1.0))
             res = minimize_scalar(lambda td: cost(-1.0, td), bounds=(0.0, td_hi), method="bounded",
                                   options={"xatol": 1e-10 * self.tf})
             cands += [(cost(-1.0, td), -1.0, td) for td in (res.x, td_hi)]
