@@ -75,10 +75,9 @@
 #define RS_LIMIT_SLACK 1e-12
 /* A phase or cruise shorter than -RS_NEG_TOL tf (s) means the structure does not fit. */
 #define RS_NEG_TOL 1e-12
-/* The bounded minimisers of the braked entry: xatol RS_R_XATOL in r (dimensionless), RS_TD_XATOL
- * tf in td (s), at most RS_MIN_MAXITER evaluations (scipy's default). */
+/* The bounded minimiser of the braked entry with a cruise: xatol RS_R_XATOL in r
+ * (dimensionless), at most RS_MIN_MAXITER evaluations (scipy's default). */
 #define RS_R_XATOL 1e-10
-#define RS_TD_XATOL 1e-10
 #define RS_MIN_MAXITER 500
 /* Halvings that locate an end of the braked-entry family (fitting_end): 2^-32 ~ 2e-10 of the
  * bracket (in r, of at most 2; in td, of at most tf/4). */
@@ -855,9 +854,10 @@ static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
 
 /* The last point from `inside` (fits) towards `outside` (does not) that fits, by
  * RS_BISECTIONS halvings of the bracket (regen.fitting_end).  The halvings stop after
- * RS_COARSE_BISECTIONS unless the end so far costs less than e_anchor (cost(x, ctx)), the
- * energy of the member the search started from: only then may the end be the family's
- * optimum (where it is not, the energy rises towards that end). */
+ * RS_COARSE_BISECTIONS unless cost(the end so far, ctx) < e_anchor: in r, the energy against
+ * the anchor's (only an end cheaper than the member the search started from may be the
+ * family's optimum; where it is not, the energy rises towards that end); in td, the energy's
+ * slope against 0 (the energy still falls there). */
 typedef int (*rs_fits_fn)(const rs_t *rs, double x);
 
 static double fitting_end(const rs_t *rs, rs_fits_fn fits, double inside, double outside,
@@ -984,6 +984,83 @@ static double entry_switching(const rs_t *rs, const rs_sol_t *sol, double r)
     return total;
 }
 
+/* The derivative of the energy along the family in td at r = -1, over 2 jlim
+ * (RegenSolver.td_slope): t1' G(t1) + t2' G(t2) - 2 t3' G(t3) over the entry's switch times
+ * t1 = ta, t2 = ta + tp, t3 = t2 + tb, each t_k' = dt_k/dtd + dt_k/dh h' with the half arc
+ * following the position condition, h' = -res_td/res_h (the pieces' derivatives from
+ * piece_B's closed forms, the residual's from the entry's states: lengthening piece k by e
+ * moves the entry's end by e (a_k + u_k rho, v_k + a_k rho + u_k rho^2/2) in (v, p), rho the
+ * time after piece k). */
+static double td_slope(const rs_t *rs, const rs_sol_t *sol)
+{
+    static const double PLATEAU[4][3] = {{0.0, 0.0, 0.0}, {1.0, 1.0, -2.0}, {-1.0, 0.0, 1.0},
+                                         {0.0, 0.0, 1.0}};
+    static const double RAMPS[4][3] = {{0.5, 0.5, -1.0}, {0.0, 0.0, 0.0}, {-0.5, 0.5, 0.0},
+                                       {0.0, 0.0, 1.0}};
+    const double R = rs->coef.R, Q = rs->coef.Q, T = 0.5 * rs->tf, half_D = 0.5 * rs->D;
+    const double jl = rs->jlim, r = -1.0, h = sol->h, E = sol->scale;
+    const rs_basis_t b = fn_basis(rs, h, E);
+    const double tau = b.S1 / b.ch;
+    const double sech2 = E == 0.0 ? 1.0 / (b.ch * b.ch) : 0.0;
+    const double W = (b.S3 - h * b.C2) / b.ch;
+    const double dW = -tau * (h + rs->lam * rs->lam * W);
+    const double(*dpieces)[3] = sol->pieces[1] != 0.0 ? PLATEAU : RAMPS;
+    const double dc_dh = r * sech2;
+    const double ts = pieces_sum(sol->pieces);
+    double d_h[4], d_td[4], integrals[4], end[3], p = 0.0, v = 0.0, a = 0.0, t = 0.0;
+    double mu, res_h, res_td = 0.0, dh, G1, G2, G3, t1, t2, t3;
+    int k;
+    ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
+    mu = 2.0 * Q * end[1] + 2.0 * R * r * jl;
+    res_h = end[1] - r * jl * dW;
+    for (k = 0; k < 4; ++k) {
+        const double d = sol->seg[k].duration, j = sol->seg[k].jerk;
+        const double int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)));
+        const double dv = d * (a + 0.5 * d * j);
+        double rho, dres;
+        d_h[k] = dpieces[k][0] * dc_dh - dpieces[k][1];
+        d_td[k] = dpieces[k][2];
+        integrals[k] = 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d));
+        p += d * (v + d * (0.5 * a + d * j / 6.0));
+        v += dv;
+        a += d * j;
+        t += d;
+        rho = ts - t;
+        dres = v + a * rho + 0.5 * j * rho * rho + h * (a + j * rho);
+        res_h += dres * d_h[k];
+        res_td += dres * d_td[k];
+    }
+    dh = -res_td / res_h;
+    G1 = integrals[1] + integrals[2] + integrals[3];
+    G2 = integrals[2] + integrals[3];
+    G3 = integrals[3];
+    t1 = d_td[0] + d_h[0] * dh;
+    t2 = t1 + d_td[1] + d_h[1] * dh;
+    t3 = t2 + d_td[2] + d_h[2] * dh;
+    return 0.5 * (t1 * G1 + t2 * G2) - t3 * G3;
+}
+
+/* td_slope of the member (-1, td) (NAN when it does not solve). */
+static double slope_in_td(double td, void *ctx)
+{
+    const rs_t *rs = (const rs_t *)ctx;
+    const rs_memo_entry_t *e = memo_member(rs, -1.0, td);
+    return e->solved ? td_slope(rs, &e->sol) : (double)NAN;
+}
+
+/* The td in (0, td_hi) where the family's energy at r = -1 is stationary
+ * (RegenSolver.stationary_td): the root of td_slope (xtol RS_R_XTOL tf); 0 with it in *td, or
+ * -1 (no sign change, or a member that does not solve). */
+static int stationary_td(const rs_t *rs, double td_hi, double *td)
+{
+    const double s_lo = slope_in_td(0.0, (void *)rs);
+    const double s_hi = isnan(s_lo) ? (double)NAN : slope_in_td(td_hi, (void *)rs);
+    if (!((s_lo < 0.0 && 0.0 < s_hi) || (s_hi < 0.0 && 0.0 < s_lo)))
+        return -1;
+    return ep_brent_root(slope_in_td, (void *)rs, 0.0, td_hi, RS_R_XTOL * rs->tf, RS_RTOL,
+                         RS_MAXITER, td) == 0 ? 0 : -1;
+}
+
 /* The switching function of the member r (NAN when it does not solve: the root gives up). */
 static double switching_in_r(double r, void *ctx)
 {
@@ -1009,12 +1086,6 @@ static int stationary_r(const rs_t *rs, double r_lo, double r_hi, double *r)
 static double cost_in_r(double r, void *ctx)
 {
     return entry_cost((const rs_cost_ctx_t *)ctx, r, 0.0);
-}
-
-static double cost_in_td(double td, void *ctx)
-{
-    const rs_cost_ctx_t *cc = (const rs_cost_ctx_t *)ctx;
-    return entry_cost(cc, cc->r, td);
 }
 
 /* E + 10 |E| + 1, J: above every member of a family whose member of energy E fits (E < 0
@@ -1093,13 +1164,13 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
     if (r_lo == -1.0 && best.r < -1.0 + RS_R_ON_TD) {
         /* on along td */
         double td_hi = 0.25 * rs->tf, td;
-        if (!fits_td(rs, td_hi))
-            td_hi = fitting_end(rs, fits_td, 0.0, td_hi, cost_in_td, &cc, entry_cost(&cc, -1.0, 0.0));
-        td = ep_brent_min(cost_in_td, &cc, 0.0, td_hi, RS_TD_XATOL * rs->tf, RS_MIN_MAXITER,
-                          NULL);
-        cands[n].e = entry_cost(&cc, -1.0, td);
-        cands[n].r = -1.0;
-        cands[n++].td = td;
+        if (!fits_td(rs, td_hi)) /* refined only while the energy still falls there */
+            td_hi = fitting_end(rs, fits_td, 0.0, td_hi, slope_in_td, (void *)rs, 0.0);
+        if (stationary_td(rs, td_hi, &td) == 0) {
+            cands[n].e = entry_cost(&cc, -1.0, td);
+            cands[n].r = -1.0;
+            cands[n++].td = td;
+        }
         cands[n].e = entry_cost(&cc, -1.0, td_hi);
         cands[n].r = -1.0;
         cands[n++].td = td_hi;

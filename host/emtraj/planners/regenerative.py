@@ -416,12 +416,11 @@ class RegenSolver:
         e, r, td = min(cands)
         if r_lo == -1.0 and r < -1.0 + 1e-6:  # on along td
             td_hi = 0.25 * self.tf
-            if member(-1.0, td_hi) is None:
+            if member(-1.0, td_hi) is None:  # refined only while the energy still falls there
                 td_hi = fitting_end(lambda td: member(-1.0, td) is not None, 0.0, td_hi,
-                                    refine=lambda td: cost(-1.0, td) < cost(-1.0))
-            res = minimize_scalar(lambda td: cost(-1.0, td), bounds=(0.0, td_hi), method="bounded",
-                                  options={"xatol": 1e-10 * self.tf})
-            cands += [(cost(-1.0, td), -1.0, td) for td in (res.x, td_hi)]
+                                    refine=lambda td: self.td_slope(member(-1.0, td)) < 0.0)
+            td_opt = self.stationary_td(td_hi)
+            cands += [(cost(-1.0, td), -1.0, td) for td in ([] if td_opt is None else [td_opt]) + [td_hi]]
             e, r, td = min(cands)
         return (e, member(r, td)) if e < penalty else None
 
@@ -448,6 +447,73 @@ class RegenSolver:
             a += d * j
             t += d
         return total
+
+    def td_slope(self, sol):
+        """The derivative of the energy along the family in td at r = -1 (over 2 jlim; its sign
+        and its zero are what the search needs), by the switching function: the energy moves
+        with the three switch times of the entry, t1 = ta, t2 = ta + tp, t3 = t2 + tb, as
+        dE/dtd ~ t1' G(t1) + t2' G(t2) - 2 t3' G(t3) (the jerk steps by -jlim at t1 and t2, by
+        +2 jlim at t3; none at the junction), each t_k' = dt_k/dtd + dt_k/dh h' with the half arc
+        h following the position condition, h' = -res_td/res_h (module doc).  The pieces'
+        derivatives come from `piece_B`'s closed forms, the residual's from the entry's state
+        (lengthening piece k by e moves the entry's end by e (a_k + u_k rho, v_k + a_k rho +
+        u_k rho^2/2) in (v, p), rho the time after piece k)."""
+        R, Q, T, half_D, jl, r = self.coef.R, self.coef.Q, 0.5 * self.tf, 0.5 * self.D, self.jlim, -1.0
+        h, E = sol.h, sol.scale
+        ch, S1, C2, S3 = (self.fn.cosh(h, E), self.fn.S1(h, E), self.fn.C2(h, E), self.fn.S3(h, E))
+        tau = S1 / ch
+        sech2 = 1.0 / (ch * ch) if E == 0.0 else 0.0
+        W = (S3 - h * C2) / ch
+        dW = -tau * (h + self.lam * self.lam * W)
+        # d(piece)/d(c, T1, td), piece_B's two branches
+        if sol.pieces[1] != 0.0:
+            dpieces = ((0.0, 0.0, 0.0), (1.0, 1.0, -2.0), (-1.0, 0.0, 1.0), (0.0, 0.0, 1.0))
+        else:
+            dpieces = ((0.5, 0.5, -1.0), (0.0, 0.0, 0.0), (-0.5, 0.5, 0.0), (0.0, 0.0, 1.0))
+        dc_dh = r * sech2
+        d_h = [dc * dc_dh - dT1 for dc, dT1, _ in dpieces]
+        d_td = [dtd for _, _, dtd in dpieces]
+        # the entry's states at the pieces' ends, and the integrals of g over each piece
+        ts = sum(sol.pieces)
+        _, v_e, _ = chain_end(sol.segments)
+        mu = 2.0 * Q * v_e + 2.0 * R * r * jl
+        p = v = a = t = 0.0
+        res_h, res_td, integrals = v_e - r * jl * dW, 0.0, []
+        for k, (_, d, j, _) in enumerate(sol.segments):
+            int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)))
+            dv = d * (a + 0.5 * d * j)
+            integrals.append(2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d)))
+            p += d * (v + d * (0.5 * a + d * j / 6.0))
+            v += dv
+            a += d * j
+            t += d
+            rho = ts - t
+            dres = v + a * rho + 0.5 * j * rho * rho + h * (a + j * rho)
+            res_h += dres * d_h[k]
+            res_td += dres * d_td[k]
+        dh = -res_td / res_h
+        G1 = integrals[1] + integrals[2] + integrals[3]
+        G2 = integrals[2] + integrals[3]
+        G3 = integrals[3]
+        t1 = d_td[0] + d_h[0] * dh
+        t2 = t1 + d_td[1] + d_h[1] * dh
+        t3 = t2 + d_td[2] + d_h[2] * dh
+        return 0.5 * (t1 * G1 + t2 * G2) - t3 * G3
+
+    def stationary_td(self, td_hi):
+        """The td in (0, td_hi) where the family's energy at r = -1 is stationary: the root of
+        `td_slope` (brentq, xtol R_XTOL tf), or None (no sign change, or a member that does not
+        solve)."""
+        def slope(td):
+            return self.td_slope(self.solve_member(-1.0, False, td))
+
+        try:
+            s_lo, s_hi = slope(0.0), slope(td_hi)
+            if not (s_lo < 0.0 < s_hi or s_hi < 0.0 < s_lo):
+                return None
+            return brentq(slope, 0.0, td_hi, xtol=R_XTOL * self.tf, rtol=8.9e-16, maxiter=200)
+        except (_NoRoot, ValueError, RuntimeError):
+            return None
 
     def stationary_r(self, r_lo, r_hi):
         """The r in (r_lo, r_hi) where the family's energy is stationary: the root of
