@@ -40,16 +40,22 @@
  *      (its peak v_b + a_b^2/(2 jlim), where the ramp crosses a = 0, must stay within vlim)
  *      and the arc dips between its ends (near t_min often the optimum); past r = -1 a +jlim
  *      piece td before the arc continues the family, the arc keeping the jerk continuous.
- *      The member is chosen by bounded 1-D minimisations of the closed-form energy
- *      (ep_brent_min): over the interval of r within the limits (its ends, where a member
- *      stops fitting, by 32 bisections), plus both ends; then over td in [0, td_end] when
- *      the best r is -1.  With a cruise (B+v) r runs over [0, 1] from the r = 1 member.  A
- *      member outside the limits costs E + 10 |E| + 1, E the energy of the member the
- *      search starts from (r = 0 or 1; with a cruise r = 1).  xatol is 1e-10 in r and
- *      1e-10 tf in td: the energy is flat to second order at the minimum, so this fixes it
- *      to about 1e-15 relative (and leaves the member itself free within that flat
- *      valley: where the minimum is flat, two engines whose roots differ in the last bit
- *      return members of the same energy whose arcs differ).
+ *      The member is chosen by the family's optimality condition (docs/method.md, "The
+ *      braked entry's optimum"): the energy moves with the entry's switch times only, as the
+ *      switching function G (the integral of g = 2 R a + 2 Q (D/2 - p) - mu (T - t) from the
+ *      switch to the junction; g vanishes on the arc) at each.  Along r the stationary point
+ *      is the root of G at the start of the -jlim ramp (entry_switching), plus both ends of
+ *      the interval of r within the limits (where a member stops fitting, by bisection:
+ *      12 halvings, 32 where that end is cheaper than the anchor); along td (when the best
+ *      r is -1) the root of the energy's slope (td_slope) and the end.  With a cruise (B+v)
+ *      a bounded minimisation of the closed-form energy (ep_brent_min) over r in [0, 1]
+ *      from the r = 1 member.  A member outside the limits costs E + 10 |E| + 1, E the
+ *      energy of the member the search starts from (r = 0 or 1; with a cruise r = 1).  The
+ *      roots' xtol is 1e-10 in r and 1e-10 tf in td, the minimiser's xatol 1e-10: the energy
+ *      is flat to second order at the minimum, so this fixes it to about 1e-15 relative (and
+ *      leaves the member itself free within that flat valley: where the minimum is flat,
+ *      two engines whose roots differ in the last bit return members of the same energy
+ *      whose arcs differ).
  *
  * The driver tries A, then A+v if the peak velocity exceeds vlim, then B (and B+v) if the
  * arc's jerk exceeds jlim.  Tolerances: every root to xtol 1e-30 tf, rtol 8.9e-16 (machine

@@ -49,10 +49,15 @@ B. Braked entry (not in the paper).  The optimal arc's jerk is
      t_min, where the family in r >= 0 had nothing cheaper than the double-S.
    - r = -1 and beyond: a +jlim piece td before the arc, which the arc
      continues in jerk: [+j, (alim), -j, +j td] -> arc with end jerk +jlim.
-   The member is chosen by bounded 1-D minimisations of the closed-form energy
-   (`braked_entry`): over the interval of r within the limits (its ends by
-   bisection), then over td when the best r is -1.  With a cruise at vlim (B+v)
-   only r in (0, 1] is a member (`braked_entry_cruise`).
+   The member is chosen by the family's optimality condition (`braked_entry`,
+   docs/method.md): the energy moves with the entry's switch times only, as the
+   switching function G (the integral of g = 2 R a + 2 Q (D/2 - p) - mu (T - t)
+   from the switch to the junction, g vanishing on the arc) at each; along r the
+   stationary point is the root of G at the start of the -jlim ramp
+   (`entry_switching`), along td (when the best r is -1) the root of the slope
+   (`td_slope`).  The ends of the family within the limits (by bisection) are
+   candidates too.  With a cruise at vlim (B+v) only r in (0, 1] is a member, by a
+   bounded 1-D minimisation of the closed-form energy (`braked_entry_cruise`).
 
 The planner tries A, then A+v if the peak velocity exceeds vlim, then B (and
 B+v) if the arc's jerk exceeds jlim; `profile.finish` checks the result, and a braked
@@ -370,14 +375,16 @@ class RegenSolver:
         end jerk +jlim (the entry overshoots in velocity and the arc dips), through the
         double-S (r = 0), to the jerk-continuous junction of structure B (r = 1).  The
         members within the limits form an interval about r = 0; its ends, where one does
-        not fit, are found by bisection (BISECTIONS halvings: the entry's velocity peak
-        meets vlim, or its lowest acceleration -alim).  On that interval a bounded 1-D
-        minimisation of the energy (scipy minimize_scalar, xatol 1e-10: the energy is flat
-        to second order at the minimum, so this fixes it to ~1e-15 relative) and the two
-        ends are the candidates.  Where the best is r = -1, the family goes on in td, a
-        +jlim piece before the arc, which the arc continues in jerk: the same bisection
-        for the longest td that fits (at most tf/4: ta, tb >= 0), the same minimisation
-        on [0, td_end] (xatol 1e-10 tf), and its end."""
+        not fit, are found by bisection (`fitting_end`: the entry's velocity peak meets
+        vlim, or its lowest acceleration -alim; refined past COARSE_BISECTIONS only where
+        the end is cheaper than the anchor).  The two ends and the stationary point between
+        them, the root of the switching function (`stationary_r`, xtol 1e-10: the energy is
+        flat to second order there, so this fixes it to ~1e-15 relative), are the
+        candidates.  Where the best is r = -1, the family goes on in td, a +jlim piece
+        before the arc, which the arc continues in jerk: the same bisection for the longest
+        td that fits (at most tf/4: ta, tb >= 0; refined only while the energy still falls
+        there), the root of the slope on [0, td_end] (`stationary_td`, xtol 1e-10 tf), and
+        its end."""
         solved = {}
 
         def member(r, td=0.0):  # the member within the limits, or None
