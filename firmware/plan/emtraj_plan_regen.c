@@ -884,15 +884,17 @@ static double fitting_end(const rs_t *rs, rs_fits_fn fits, double inside, double
 
 /* The members without a cruise solved by one plan, remembered by (r, td) as the Python's
  * braked_entry remembers them (`solved`, `energies`): the search asks for the ends of the
- * family several times (whether they fit, their energies, their switching functions). */
+ * family several times (whether they fit, their energies, their switching functions).  An
+ * entry keeps the root h, not the member: member_at rebuilds it (one member_B, the same
+ * numbers solve_member returned), so that the memo costs the stack little. */
 #define RS_ENTRY_MEMO 4
 
 typedef struct {
     double r, td;  /* the member's end-jerk ratio and final +jlim piece (s) */
     int solved;    /* solve_member found it */
     int fits;      /* and it is within the limits (member_ok) */
+    double h;      /* s, its half arc (the root) */
     double energy; /* J, its energy once asked for (NAN before) */
-    rs_sol_t sol;
 } rs_memo_entry_t;
 
 struct rs_entry_memo {
@@ -900,11 +902,22 @@ struct rs_entry_memo {
     int n, next; /* entries held, the next to replace */
 };
 
+/* The member (r, td) without a cruise at its root h, as solve_member returned it. */
+static void member_at(const rs_t *rs, const rs_memo_entry_t *e, rs_sol_t *sol)
+{
+    int i;
+    member_B(rs, e->h, e->r, 0, e->td, sol);
+    sol->cruise = py_max0(sol->cruise);
+    for (i = 0; i < 4; ++i)
+        sol->seg[i].duration = py_max0(sol->pieces[i]);
+}
+
 /* The memo's entry of the member (r, td), solved now if it is not held (replacing the oldest). */
 static rs_memo_entry_t *memo_member(const rs_t *rs, double r, double td)
 {
     struct rs_entry_memo *m = rs->memo;
     rs_memo_entry_t *e;
+    rs_sol_t sol;
     int i;
     for (i = 0; i < m->n; ++i)
         if (m->entry[i].r == r && m->entry[i].td == td)
@@ -915,8 +928,9 @@ static rs_memo_entry_t *memo_member(const rs_t *rs, double r, double td)
         ++m->n;
     e->r = r;
     e->td = td;
-    e->solved = solve_member(rs, r, 0, td, &e->sol, NULL) == 0;
-    e->fits = e->solved && member_ok(rs, &e->sol);
+    e->solved = solve_member(rs, r, 0, td, &sol, NULL) == 0;
+    e->fits = e->solved && member_ok(rs, &sol);
+    e->h = sol.h;
     e->energy = (double)NAN;
     return e;
 }
@@ -928,7 +942,7 @@ static int entry_member(const rs_t *rs, double r, double td, rs_sol_t *sol)
     const rs_memo_entry_t *e = memo_member(rs, r, td);
     if (!e->fits)
         return -1;
-    *sol = e->sol;
+    member_at(rs, e, sol);
     return 0;
 }
 
@@ -954,8 +968,11 @@ static double entry_cost(const rs_cost_ctx_t *cc, double r, double td)
     rs_memo_entry_t *e = memo_member(cc->rs, r, td);
     if (!e->fits)
         return cc->penalty;
-    if (isnan(e->energy))
-        e->energy = sol_energy(cc->rs, &e->sol);
+    if (isnan(e->energy)) {
+        rs_sol_t sol;
+        member_at(cc->rs, e, &sol);
+        e->energy = sol_energy(cc->rs, &sol);
+    }
     return e->energy;
 }
 
@@ -1051,7 +1068,11 @@ static double slope_in_td(double td, void *ctx)
 {
     const rs_t *rs = (const rs_t *)ctx;
     const rs_memo_entry_t *e = memo_member(rs, -1.0, td);
-    return e->solved ? td_slope(rs, &e->sol) : (double)NAN;
+    rs_sol_t sol;
+    if (!e->solved)
+        return (double)NAN;
+    member_at(rs, e, &sol);
+    return td_slope(rs, &sol);
 }
 
 /* The td in (0, td_hi) where the family's energy at r = -1 is stationary
@@ -1072,7 +1093,11 @@ static double switching_in_r(double r, void *ctx)
 {
     const rs_t *rs = (const rs_t *)ctx;
     const rs_memo_entry_t *e = memo_member(rs, r, 0.0);
-    return e->solved ? entry_switching(rs, &e->sol, r) : (double)NAN;
+    rs_sol_t sol;
+    if (!e->solved)
+        return (double)NAN;
+    member_at(rs, e, &sol);
+    return entry_switching(rs, &sol, r);
 }
 
 /* The r in (r_lo, r_hi) where the family's energy is stationary (RegenSolver.stationary_r):
