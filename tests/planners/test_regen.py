@@ -305,6 +305,50 @@ def test_braked_entry_with_a_final_jerk_up_piece_against_referee(seed):
     assert tr.energy(True) <= ref.energy_J * (1.0 + 1e-6)
 
 
+def _braked_solver(seed):
+    from emtraj.verify.randomcases import bench_problem
+    from emtraj.planners.regenerative import RegenSolver
+    p = bench_problem(seed)
+    return RegenSolver(p.motor.in_move_frame(p.move.direction), p.limits, abs(p.move.distance),
+                       p.move.duration)
+
+
+@pytest.mark.parametrize("seed", [1978, 82, 629])  # r interior: after an alim plateau, without, r < 0
+def test_braked_entry_switching_function_is_the_energy_slope_in_r(seed):
+    """The braked entry's optimality condition in r: the energy's slope along the family is a
+    positive multiple of -G(t_sw) (dt_sw/dr < 0), so the energy falls where G > 0, and the
+    member at the root of G is the minimum over r (below its neighbours and a grid)."""
+    sv = _braked_solver(seed)
+    r_opt = sv.stationary_r(-1.0, 1.0)
+    assert r_opt is not None and -1.0 < r_opt < 1.0
+    e_opt = sv.energy(sv.solve_member(r_opt, False))
+    for r in (-0.9, -0.4, 0.3, 0.8):
+        lo, hi = sv.solve_member(r - 1e-4, False), sv.solve_member(r + 1e-4, False)
+        slope = (sv.energy(hi) - sv.energy(lo)) / 2e-4
+        G = sv.entry_switching(sv.solve_member(r, False), r)
+        assert slope * G < 0.0, (r, slope, G)
+    grid = [sv.energy(sv.solve_member(r, False)) for r in np.linspace(-1.0, 1.0, 21)]
+    assert e_opt <= min(grid) * (1.0 + 1e-15)
+    for dr in (-1e-3, 1e-3):
+        assert e_opt <= sv.energy(sv.solve_member(r_opt + dr, False))
+
+
+def test_braked_entry_td_slope_is_the_energy_slope():
+    """Along td (r = -1) the slope of `td_slope` times 4 jlim (twice the half's 2 jlim) is the
+    derivative of the energy (central differences of the closed form, to 1 %), on bench
+    problem 9, whose optimum is that family's (at the end of the members that fit)."""
+    sv = _braked_solver(9)
+    for f in (0.0003, 0.0006, 0.001, 0.0015):
+        td, dt = f * sv.tf, 2e-5 * sv.tf
+        fd = (sv.energy(sv.solve_member(-1.0, False, td + dt))
+              - sv.energy(sv.solve_member(-1.0, False, td - dt))) / (2.0 * dt)
+        slope = 4.0 * sv.jlim * sv.td_slope(sv.solve_member(-1.0, False, td))
+        assert slope == pytest.approx(fd, rel=1e-2)
+    e, sol = sv.braked_entry()
+    assert sol.pieces[3] > 0.0
+    assert e <= 1.2413112346 * (1.0 + 1e-10)  # J: the bounded minimisation's member, or cheaper
+
+
 def dense_positive_energy(tr, arc, n=400):
     """The integral of max(P, 0) over an arc by adaptive quadrature on n equal pieces."""
     f = lambda t: max(float(tr.power(t)[0]), 0.0)  # noqa: E731
