@@ -95,6 +95,10 @@
  * dimensionless): the energy is flat to second order there, so 1e-10 fixes it to ~1e-15
  * relative. */
 #define RS_R_XTOL 1e-10
+/* The probes that bracket the root of the cruise family's slope from r = 1/2
+ * (stationary_cruise): r = 1 - 2^-k towards 1, 2^-k towards 0 (regen.CRUISE_PROBES). */
+static const int RS_CRUISE_PROBES[] = {2, 4, 7, 10};
+#define RS_N_CRUISE_PROBES 4
 /* A best r within this of -1 (dimensionless) goes on along td. */
 #define RS_R_ON_TD 1e-6
 /* The first half of a solution, before splitting: at most 4 chain segments and ceil(lambda h
@@ -1213,6 +1217,128 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
     return 0;
 }
 
+/* The derivative of the energy along the family with a cruise (B+v) in r, over 2
+ * (RegenSolver.cruise_slope): with mu = 2 Q vlim, g vanishes on the cruise and is
+ * 2 R j_m (t - t_c) on the half arc (t_c its end), so the energy moves with the entry's switch
+ * times (G at ta and ta + tp, jlim each) and with the half arc itself,
+ * 2 R j_m (j_m' (h C2 - S3) - j_m t_c' (C2 - h S1)); dE/dr = L_r + L_h h', h' = -res_r/res_h
+ * (the pieces' derivatives from piece_B_to_velocity). */
+static double cruise_slope(const rs_t *rs, const rs_sol_t *sol, double r)
+{
+    const double R = rs->coef.R, Q = rs->coef.Q, T = 0.5 * rs->tf, half_D = 0.5 * rs->D;
+    const double jl = rs->jlim, h = sol->h, E = sol->scale, lam2 = rs->lam * rs->lam;
+    const rs_basis_t b = fn_basis(rs, h, E);
+    const double tau = b.S1 / b.ch;
+    const double sech2 = E == 0.0 ? 1.0 / (b.ch * b.ch) : 0.0;
+    const double c_h = r * sech2, c_r = tau;
+    const double v_h = -r * jl * b.S1 * sech2, v_r = -jl * b.C2 / b.ch;
+    const double ta = sol->pieces[0], tp = sol->pieces[1], c = r * tau; /* the entry ratio */
+    const double ts = pieces_sum(sol->pieces), mu = 2.0 * Q * rs->vlim, jm = sol->jm;
+    double dp[3][2], d_h[3], d_r[3], integrals[3], p = 0.0, v = 0.0, a = 0.0, t = 0.0;
+    double res_h = 2.0 * jm * (b.C2 - lam2 * tau * b.S3), res_r = -2.0 * jl * b.S3 / b.ch;
+    double G1, G2, decay, arc_r, arc_h, L_r, L_h;
+    int k;
+    if (tp != 0.0 || rs->jlim * ta > rs->alim) { /* after an alim plateau: d/d(c, v) */
+        dp[0][0] = 0.0;
+        dp[0][1] = 0.0;
+        dp[1][0] = jl * c / rs->alim;
+        dp[1][1] = 1.0 / rs->alim;
+        dp[2][0] = -1.0;
+        dp[2][1] = 0.0;
+    } else {
+        dp[0][0] = c / (2.0 * ta);
+        dp[0][1] = 1.0 / (2.0 * jl * ta);
+        dp[1][0] = 0.0;
+        dp[1][1] = 0.0;
+        dp[2][0] = dp[0][0] - 1.0;
+        dp[2][1] = dp[0][1];
+    }
+    for (k = 0; k < 3; ++k) {
+        const double d = sol->seg[k].duration, j = sol->seg[k].jerk;
+        const double int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)));
+        const double dv = d * (a + 0.5 * d * j);
+        double rho, dres;
+        d_h[k] = dp[k][0] * c_h + dp[k][1] * v_h;
+        d_r[k] = dp[k][0] * c_r + dp[k][1] * v_r;
+        integrals[k] = 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d));
+        p += d * (v + d * (0.5 * a + d * j / 6.0));
+        v += dv;
+        a += d * j;
+        t += d;
+        rho = ts - t;
+        dres = 2.0 * (v + a * rho + 0.5 * j * rho * rho) - 2.0 * rs->vlim;
+        res_h += dres * d_h[k];
+        res_r += dres * d_r[k];
+    }
+    G1 = integrals[1] + integrals[2];
+    G2 = integrals[2];
+    decay = E > 0.0 ? exp(-E) : 1.0;
+    arc_r = 2.0 * R * decay * jm *
+            ((-jl / b.ch) * (h * b.C2 - b.S3) - jm * (d_r[0] + d_r[1] + d_r[2]) * (b.C2 - h * b.S1));
+    arc_h = 2.0 * R * decay * jm *
+            ((-jm * lam2 * tau) * (h * b.C2 - b.S3) -
+             jm * (d_h[0] + d_h[1] + d_h[2] + 1.0) * (b.C2 - h * b.S1));
+    L_r = jl * (d_r[0] * G1 + (d_r[0] + d_r[1]) * G2) + arc_r;
+    L_h = jl * (d_h[0] * G1 + (d_h[0] + d_h[1]) * G2) + arc_h;
+    return L_r - L_h * res_r / res_h;
+}
+
+/* cruise_slope of the member r with a cruise (NAN when it does not solve). */
+static double slope_in_cruise(double r, void *ctx)
+{
+    const rs_t *rs = (const rs_t *)ctx;
+    rs_sol_t sol;
+    if (solve_member(rs, r, 1, 0.0, &sol, NULL))
+        return (double)NAN;
+    return cruise_slope(rs, &sol, r);
+}
+
+/* The r in (0, 1) where the energy of the family with a cruise is stationary
+ * (RegenSolver.stationary_cruise): the root of cruise_slope (xtol RS_R_XTOL), bracketed from
+ * r = 1/2 by RS_CRUISE_PROBES towards the side the energy falls to; 0 with it in *r, or -1 (no
+ * bracket, or a member that does not solve: a NAN slope compares false everywhere).  The slope
+ * vanishes at r = 1 itself, so the bracket stops short of it. */
+static int stationary_cruise(const rs_t *rs, double *r)
+{
+    double lo = 0.5, hi = 0.5, x, s;
+    const double s_mid = slope_in_cruise(0.5, (void *)rs);
+    int k, found = 0;
+    if (isnan(s_mid))
+        return -1;
+    if (s_mid < 0.0) {
+        for (k = 0; k < RS_N_CRUISE_PROBES && !found; ++k) {
+            x = 1.0 - ldexp(1.0, -RS_CRUISE_PROBES[k]);
+            s = slope_in_cruise(x, (void *)rs);
+            if (isnan(s))
+                return -1;
+            if (s > 0.0) {
+                hi = x;
+                found = 1;
+            }
+        }
+    } else if (s_mid > 0.0) {
+        for (k = 0; k < RS_N_CRUISE_PROBES && !found; ++k) {
+            x = ldexp(1.0, -RS_CRUISE_PROBES[k]);
+            s = slope_in_cruise(x, (void *)rs);
+            if (isnan(s))
+                return -1;
+            if (s < 0.0) {
+                lo = x;
+                found = 1;
+            } else {
+                hi = x;
+            }
+        }
+    } else {
+        *r = 0.5;
+        return 0;
+    }
+    if (!found)
+        return -1;
+    return ep_brent_root(slope_in_cruise, (void *)rs, lo, hi, RS_R_XTOL, RS_RTOL, RS_MAXITER, r) == 0
+               ? 0 : -1;
+}
+
 static double cost_cruise(double r, void *ctx)
 {
     const rs_cost_ctx_t *cc = (const rs_cost_ctx_t *)ctx;
@@ -1236,8 +1362,18 @@ static int braked_entry_cruise(const rs_t *rs, double *e_out, rs_sol_t *sol)
     cc.rs = rs;
     cc.r = 0.0;
     cc.penalty = penalty_above(e_B);
-    r = ep_brent_min(cost_cruise, &cc, 0.0, 1.0, RS_R_XATOL, RS_MIN_MAXITER, &f_min);
     *e_out = e_B;
+    if (stationary_cruise(rs, &r) == 0 && solve_member(rs, r, 1, 0.0, &sol_r, NULL) == 0 &&
+        member_ok(rs, &sol_r)) { /* the root of the slope, when it fits */
+        const double e_r = sol_energy(rs, &sol_r);
+        if (e_r < e_B) { /* min() keeps the first of equals: the r = 1 member */
+            *sol = sol_r;
+            *e_out = e_r;
+        }
+        return 0;
+    }
+    /* no bracket of the slope's root: the bounded minimisation of the energy */
+    r = ep_brent_min(cost_cruise, &cc, 0.0, 1.0, RS_R_XATOL, RS_MIN_MAXITER, &f_min);
     if (f_min < cc.penalty && solve_member(rs, r, 1, 0.0, &sol_r, NULL) == 0) {
         const double e_r = sol_energy(rs, &sol_r);
         if (e_r < e_B) { /* min() keeps the first of equals: the r = 1 member */
@@ -1252,7 +1388,7 @@ static int braked_entry_cruise(const rs_t *rs, double *e_out, rs_sol_t *sol)
 static int solve_B(const rs_t *rs, rs_sol_t *best, rs_err_t *err)
 {
     rs_sol_t sol_v;
-    double e, e_v;
+    double e = 0.0, e_v = 0.0; /* set when have, have_v */
     const int have = braked_entry(rs, &e, best) == 0;
     const int have_v = braked_entry_cruise(rs, &e_v, &sol_v) == 0;
     if (!have && !have_v) {

@@ -349,6 +349,21 @@ def test_braked_entry_td_slope_is_the_energy_slope():
     assert e <= 1.2413112346 * (1.0 + 1e-10)  # J: the bounded minimisation's member, or cheaper
 
 
+@pytest.mark.parametrize("seed", [68, 99])  # with a cruise: without and after an alim plateau
+def test_braked_entry_cruise_slope_is_the_energy_slope(seed):
+    """With a cruise at vlim (B+v) twice `cruise_slope` is the derivative of the energy in r
+    (central differences, to 1e-4), and the member at its root is the family's minimum."""
+    sv = _braked_solver(seed)
+    for r in (0.2, 0.4, 0.6, 0.8):
+        fd = (sv.energy(sv.solve_member(r + 1e-4, True)) - sv.energy(sv.solve_member(r - 1e-4, True))) / 2e-4
+        assert 2.0 * sv.cruise_slope(sv.solve_member(r, True), r) == pytest.approx(fd, rel=1e-4)
+    r_opt = sv.stationary_cruise()
+    assert r_opt is not None and 0.0 < r_opt < 1.0
+    e_opt = sv.energy(sv.solve_member(r_opt, True))
+    for dr in (-1e-3, 1e-3):
+        assert e_opt <= sv.energy(sv.solve_member(r_opt + dr, True))
+
+
 def dense_positive_energy(tr, arc, n=400):
     """The integral of max(P, 0) over an arc by adaptive quadrature on n equal pieces."""
     f = lambda t: max(float(tr.power(t)[0]), 0.0)  # noqa: E731

@@ -90,6 +90,9 @@ COARSE_BISECTIONS = 12
 # Tolerance of the root in r of the braked entry's switching function (`stationary_r`): the
 # energy is flat to second order there, so 1e-10 fixes it to ~1e-15 relative.
 R_XTOL = 1e-10
+# The probes that bracket the root of the cruise family's slope from r = 1/2 (`stationary_cruise`):
+# r = 1 - 2^-k towards 1, 2^-k towards 0.
+CRUISE_PROBES = (2, 4, 7, 10)
 
 
 def fitting_end(fits, inside, outside, refine=None):
@@ -507,6 +510,54 @@ class RegenSolver:
         t3 = t2 + d_td[2] + d_h[2] * dh
         return 0.5 * (t1 * G1 + t2 * G2) - t3 * G3
 
+    def cruise_slope(self, sol, r):
+        """The derivative of the energy along the family with a cruise (B+v) in r, over 2 (its
+        sign and its zero are what the search needs).  With mu = 2 Q vlim, g vanishes on the
+        cruise and is 2 R j_m (t - t_c) on the half arc (t_c its end), so the energy moves with
+        the entry's switch times (G at ta and ta + tp, jlim each) and with the half arc itself:
+        2 R j_m (j_m' (h C2 - S3) - j_m t_c' (C2 - h S1)); dE/dr = L_r + L_h h',
+        h' = -res_r/res_h (module doc; the pieces' derivatives from piece_B_to_velocity)."""
+        R, Q, T, half_D, jl = self.coef.R, self.coef.Q, 0.5 * self.tf, 0.5 * self.D, self.jlim
+        h, E, lam2 = sol.h, sol.scale, self.lam * self.lam
+        ch, S1, C2, S3 = (self.fn.cosh(h, E), self.fn.S1(h, E), self.fn.C2(h, E), self.fn.S3(h, E))
+        tau = S1 / ch
+        sech2 = 1.0 / (ch * ch) if E == 0.0 else 0.0
+        c_h, c_r = r * sech2, tau
+        v_h, v_r = -r * jl * S1 * sech2, -jl * C2 / ch
+        ta, tp, c = sol.pieces[0], sol.pieces[1], r * tau  # c: the entry ratio
+        if tp != 0.0 or self.jlim * ta > self.alim:  # after an alim plateau
+            dta, dtp, dtb = (0.0, 0.0), (jl * c / self.alim, 1.0 / self.alim), (-1.0, 0.0)
+        else:  # d/d(c, v)
+            dta = (c / (2.0 * ta), 1.0 / (2.0 * jl * ta))
+            dtp, dtb = (0.0, 0.0), (dta[0] - 1.0, dta[1])
+        dpieces = (dta, dtp, dtb)
+        d_h = [dc * c_h + dv * v_h for dc, dv in dpieces]
+        d_r = [dc * c_r + dv * v_r for dc, dv in dpieces]
+        ts = sum(sol.pieces)
+        mu = 2.0 * Q * self.vlim
+        p = v = a = t = 0.0
+        jm = sol.jm
+        res_h, res_r, integrals = 2.0 * jm * (C2 - lam2 * tau * S3), -2.0 * jl * S3 / ch, []
+        for k, (_, d, j, _) in enumerate(sol.segments[:3]):
+            int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)))
+            dv = d * (a + 0.5 * d * j)
+            integrals.append(2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d)))
+            p += d * (v + d * (0.5 * a + d * j / 6.0))
+            v += dv
+            a += d * j
+            t += d
+            rho = ts - t
+            dres = 2.0 * (v + a * rho + 0.5 * j * rho * rho) - 2.0 * self.vlim
+            res_h += dres * d_h[k]
+            res_r += dres * d_r[k]
+        G1, G2 = integrals[1] + integrals[2], integrals[2]
+        decay = math.exp(-E) if E > 0.0 else 1.0
+        arc = (2.0 * R * decay * jm * ((-jl / ch) * (h * C2 - S3) - jm * (d_r[0] + d_r[1] + d_r[2]) * (C2 - h * S1)),
+               2.0 * R * decay * jm * ((-jm * lam2 * tau) * (h * C2 - S3) - jm * (d_h[0] + d_h[1] + d_h[2] + 1.0) * (C2 - h * S1)))
+        L_r = jl * (d_r[0] * G1 + (d_r[0] + d_r[1]) * G2) + arc[0]
+        L_h = jl * (d_h[0] * G1 + (d_h[0] + d_h[1]) * G2) + arc[1]
+        return L_r - L_h * res_r / res_h
+
     def stationary_td(self, td_hi):
         """The td in (0, td_hi) where the family's energy at r = -1 is stationary: the root of
         `td_slope` (brentq, xtol R_XTOL tf), or None (no sign change, or a member that does not
@@ -558,12 +609,50 @@ class RegenSolver:
                 return penalty
             return self.energy(sol) if self.member_ok(sol) else penalty
 
-        res = minimize_scalar(cost, bounds=(0.0, 1.0), method="bounded", options={"xatol": 1e-10})
         cands = [(e_B, sol_B)]
+        r_opt = self.stationary_cruise()
+        if r_opt is not None:  # the root of the slope, when it fits
+            sol = self.solve_member(r_opt, True)
+            if self.member_ok(sol):
+                cands.append((self.energy(sol), sol))
+                return min(cands, key=lambda c: c[0])
+        # no bracket of the slope's root: the bounded minimisation of the energy
+        res = minimize_scalar(cost, bounds=(0.0, 1.0), method="bounded", options={"xatol": 1e-10})
         if res.fun < penalty:
             sol = self.solve_member(res.x, True)
             cands.append((self.energy(sol), sol))
         return min(cands, key=lambda c: c[0])
+
+    def stationary_cruise(self):
+        """The r in (0, 1) where the energy of the family with a cruise is stationary: the root
+        of `cruise_slope` (brentq, xtol R_XTOL), bracketed from r = 1/2 by CRUISE_PROBES
+        towards the side the energy falls to (1 - 2^-k above, 2^-k below), or None (no
+        bracket, or a member that does not solve).  The slope vanishes at r = 1 itself (the
+        jerk-continuous junction), so the bracket stops short of it."""
+        def slope(r):
+            return self.cruise_slope(self.solve_member(r, True), r)
+
+        try:
+            lo = hi = 0.5
+            s_mid = slope(0.5)
+            if s_mid < 0.0:
+                hi = next((x for x in (1.0 - 2.0 ** -k for k in CRUISE_PROBES) if slope(x) > 0.0), None)
+            elif s_mid > 0.0:
+                for k in CRUISE_PROBES:
+                    x = 2.0 ** -k
+                    if slope(x) < 0.0:
+                        lo = x
+                        break
+                    hi = x
+                else:
+                    lo = None
+            else:
+                return 0.5
+            if lo is None or hi is None:
+                return None
+            return brentq(slope, lo, hi, xtol=R_XTOL, rtol=8.9e-16, maxiter=200)
+        except (_NoRoot, ValueError, RuntimeError):
+            return None
 
     def energy(self, sol):
         """Regenerative energy of a move-frame solution (for the 1-D minimisation)."""
