@@ -96,9 +96,10 @@
  * relative. */
 #define RS_R_XTOL 1e-10
 /* The probes that bracket the root of the cruise family's slope from r = 1/2
- * (stationary_cruise): r = 1 - 2^-k towards 1, 2^-k towards 0 (regen.CRUISE_PROBES). */
-static const int RS_CRUISE_PROBES[] = {2, 4, 7, 10};
-#define RS_N_CRUISE_PROBES 4
+ * (stationary_cruise, regen.CRUISE_PROBES): r = x_k towards 0 and 1 - x_k towards 1,
+ * x_k = 0.5 RS_CRUISE_PROBE_RATIO^k for k = 1 .. RS_CRUISE_PROBES (dimensionless). */
+#define RS_CRUISE_PROBES 10
+#define RS_CRUISE_PROBE_RATIO 0.75
 /* A best r within this of -1 (dimensionless) goes on along td. */
 #define RS_R_ON_TD 1e-6
 /* The first half of a solution, before splitting: at most 4 chain segments and ceil(lambda h
@@ -1300,25 +1301,26 @@ static double slope_in_cruise(double r, void *ctx)
  * vanishes at r = 1 itself, so the bracket stops short of it. */
 static int stationary_cruise(const rs_t *rs, double *r)
 {
-    double lo = 0.5, hi = 0.5, x, s;
+    double lo = 0.5, hi = 0.5, x = 0.5, s;
     const double s_mid = slope_in_cruise(0.5, (void *)rs);
     int k, found = 0;
     if (isnan(s_mid))
         return -1;
-    if (s_mid < 0.0) {
-        for (k = 0; k < RS_N_CRUISE_PROBES && !found; ++k) {
-            x = 1.0 - ldexp(1.0, -RS_CRUISE_PROBES[k]);
-            s = slope_in_cruise(x, (void *)rs);
+    if (s_mid == 0.0) {
+        *r = 0.5;
+        return 0;
+    }
+    for (k = 0; k < RS_CRUISE_PROBES && !found; ++k) {
+        x *= RS_CRUISE_PROBE_RATIO;
+        if (s_mid < 0.0) { /* the energy falls towards r = 1 */
+            s = slope_in_cruise(1.0 - x, (void *)rs);
             if (isnan(s))
                 return -1;
             if (s > 0.0) {
-                hi = x;
+                hi = 1.0 - x;
                 found = 1;
             }
-        }
-    } else if (s_mid > 0.0) {
-        for (k = 0; k < RS_N_CRUISE_PROBES && !found; ++k) {
-            x = ldexp(1.0, -RS_CRUISE_PROBES[k]);
+        } else {
             s = slope_in_cruise(x, (void *)rs);
             if (isnan(s))
                 return -1;
@@ -1329,9 +1331,6 @@ static int stationary_cruise(const rs_t *rs, double *r)
                 hi = x;
             }
         }
-    } else {
-        *r = 0.5;
-        return 0;
     }
     if (!found)
         return -1;

@@ -91,8 +91,10 @@ COARSE_BISECTIONS = 12
 # energy is flat to second order there, so 1e-10 fixes it to ~1e-15 relative.
 R_XTOL = 1e-10
 # The probes that bracket the root of the cruise family's slope from r = 1/2 (`stationary_cruise`):
-# r = 1 - 2^-k towards 1, 2^-k towards 0.
-CRUISE_PROBES = (2, 4, 7, 10)
+# r = x_k towards 0 and 1 - x_k towards 1, x_k = 0.5 * 0.75^k for k = 1 .. CRUISE_PROBES (down to
+# 0.028: the family stops solving well above r = 0, so the steps are gentle).
+CRUISE_PROBES = 10
+CRUISE_PROBE_RATIO = 0.75
 
 
 def fitting_end(fits, inside, outside, refine=None):
@@ -626,7 +628,7 @@ class RegenSolver:
     def stationary_cruise(self):
         """The r in (0, 1) where the energy of the family with a cruise is stationary: the root
         of `cruise_slope` (brentq, xtol R_XTOL), bracketed from r = 1/2 by CRUISE_PROBES
-        towards the side the energy falls to (1 - 2^-k above, 2^-k below), or None (no
+        towards the side the energy falls to (1 - x_k above, x_k below), or None (no
         bracket, or a member that does not solve).  The slope vanishes at r = 1 itself (the
         jerk-continuous junction), so the bracket stops short of it."""
         def slope(r):
@@ -635,20 +637,21 @@ class RegenSolver:
         try:
             lo = hi = 0.5
             s_mid = slope(0.5)
-            if s_mid < 0.0:
-                hi = next((x for x in (1.0 - 2.0 ** -k for k in CRUISE_PROBES) if slope(x) > 0.0), None)
-            elif s_mid > 0.0:
-                for k in CRUISE_PROBES:
-                    x = 2.0 ** -k
-                    if slope(x) < 0.0:
-                        lo = x
-                        break
-                    hi = x
-                else:
-                    lo = None
-            else:
+            if s_mid == 0.0:
                 return 0.5
-            if lo is None or hi is None:
+            x, found = 0.5, False
+            for _ in range(CRUISE_PROBES):
+                x *= CRUISE_PROBE_RATIO
+                if s_mid < 0.0:  # the energy falls towards r = 1
+                    if slope(1.0 - x) > 0.0:
+                        hi, found = 1.0 - x, True
+                        break
+                elif slope(x) < 0.0:
+                    lo, found = x, True
+                    break
+                else:
+                    hi = x
+            if not found:
                 return None
             return brentq(slope, lo, hi, xtol=R_XTOL, rtol=8.9e-16, maxiter=200)
         except (_NoRoot, ValueError, RuntimeError):
