@@ -48,8 +48,9 @@
  *      the interval of r within the limits (where a member stops fitting, by bisection:
  *      12 halvings, 32 where that end is cheaper than the anchor); along td (when the best
  *      r is -1) the root of the energy's slope (td_slope) and the end.  With a cruise (B+v)
- *      a bounded minimisation of the closed-form energy (ep_brent_min) over r in [0, 1]
- *      from the r = 1 member.  A member outside the limits costs E + 10 |E| + 1, E the
+ *      the r = 1 member and the root of the energy's slope in r (cruise_slope), or where
+ *      that root has no bracket a bounded minimisation of the closed-form energy
+ *      (ep_brent_min) over r in [0, 1].  A member outside the limits costs E + 10 |E| + 1, E the
  *      energy of the member the search starts from (r = 0 or 1; with a cruise r = 1).  The
  *      roots' xtol is 1e-10 in r and 1e-10 tf in td, the minimiser's xatol 1e-10: the energy
  *      is flat to second order at the minimum, so this fixes it to about 1e-15 relative (and
@@ -1347,9 +1348,10 @@ static double cost_cruise(double r, void *ctx)
     return member_ok(cc->rs, &sol) ? sol_energy(cc->rs, &sol) : cc->penalty;
 }
 
-/* The best braked entry with a cruise at vlim (regen.braked_entry_cruise): a bounded
- * minimisation over r in [0, 1] from the jerk-continuous junction (r = 1), which must fit;
- * a member that does not fit costs E_B + 10 |E_B| + 1, above every member. */
+/* The best braked entry with a cruise at vlim (regen.braked_entry_cruise): the
+ * jerk-continuous junction (r = 1), which must fit, and the root of the energy's slope
+ * (stationary_cruise), or where that has no bracket a bounded minimisation over r in [0, 1],
+ * where a member that does not fit costs E_B + 10 |E_B| + 1, above every member. */
 static int braked_entry_cruise(const rs_t *rs, double *e_out, rs_sol_t *sol)
 {
     rs_cost_ctx_t cc;

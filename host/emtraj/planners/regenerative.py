@@ -56,8 +56,9 @@ B. Braked entry (not in the paper).  The optimal arc's jerk is
    stationary point is the root of G at the start of the -jlim ramp
    (`entry_switching`), along td (when the best r is -1) the root of the slope
    (`td_slope`).  The ends of the family within the limits (by bisection) are
-   candidates too.  With a cruise at vlim (B+v) only r in (0, 1] is a member, by a
-   bounded 1-D minimisation of the closed-form energy (`braked_entry_cruise`).
+   candidates too.  With a cruise at vlim (B+v) only r in (0, 1] is a member: the root of
+   the energy's slope in r (`cruise_slope`), or a bounded 1-D minimisation of the
+   closed-form energy where that root has no bracket (`braked_entry_cruise`).
 
 The planner tries A, then A+v if the peak velocity exceeds vlim, then B (and
 B+v) if the arc's jerk exceeds jlim; `profile.finish` checks the result, and a braked
@@ -591,9 +592,10 @@ class RegenSolver:
             return None
 
     def braked_entry_cruise(self):
-        """(energy, solution) of the best braked entry with a cruise at vlim, or None: a
-        bounded 1-D minimisation of the energy over r in [0, 1] from the jerk-continuous
-        junction (r = 1), which must fit.  For r < 0 the half arc would fall from above vlim
+        """(energy, solution) of the best braked entry with a cruise at vlim, or None: the
+        jerk-continuous junction (r = 1), which must fit, and the root of the energy's slope
+        in r (`stationary_cruise`), or where that has no bracket a bounded 1-D minimisation of
+        the energy over r in [0, 1].  For r < 0 the half arc would fall from above vlim
         to it; r = 0 is no member (the arc is the cruise)."""
         try:
             sol_B = self.solve_member(1.0, True)
