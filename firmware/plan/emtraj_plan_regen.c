@@ -97,10 +97,13 @@
  * relative. */
 #define RS_R_XTOL 1e-10
 /* The probes that bracket the root of the cruise family's slope from r = 1/2
- * (stationary_cruise, regen.CRUISE_PROBES): r = x_k towards 0 and 1 - x_k towards 1,
- * x_k = 0.5 RS_CRUISE_PROBE_RATIO^k for k = 1 .. RS_CRUISE_PROBES (dimensionless). */
-#define RS_CRUISE_PROBES 10
-#define RS_CRUISE_PROBE_RATIO 0.75
+ * (stationary_cruise, regen.CRUISE_PROBES; dimensionless): r = x_k towards 0, x_k = 0.5 0.75^k
+ * for k = 1 .. 10 (the family stops solving well above r = 0), and 1 - x_k towards 1,
+ * x_k = 0.5 0.25^k for k = 1 .. 6 (the optimum is often close to r = 1). */
+#define RS_CRUISE_PROBES_DOWN 10
+#define RS_CRUISE_RATIO_DOWN 0.75
+#define RS_CRUISE_PROBES_UP 6
+#define RS_CRUISE_RATIO_UP 0.25
 /* A best r within this of -1 (dimensionless) goes on along td. */
 #define RS_R_ON_TD 1e-6
 /* The first half of a solution, before splitting: at most 4 chain segments and ceil(lambda h
@@ -1302,17 +1305,19 @@ static double slope_in_cruise(double r, void *ctx)
  * vanishes at r = 1 itself, so the bracket stops short of it. */
 static int stationary_cruise(const rs_t *rs, double *r)
 {
-    double lo = 0.5, hi = 0.5, x = 0.5, s;
+    double lo = 0.5, hi = 0.5, x = 0.5, s, ratio;
     const double s_mid = slope_in_cruise(0.5, (void *)rs);
-    int k, found = 0;
+    int k, probes, found = 0;
     if (isnan(s_mid))
         return -1;
     if (s_mid == 0.0) {
         *r = 0.5;
         return 0;
     }
-    for (k = 0; k < RS_CRUISE_PROBES && !found; ++k) {
-        x *= RS_CRUISE_PROBE_RATIO;
+    probes = s_mid < 0.0 ? RS_CRUISE_PROBES_UP : RS_CRUISE_PROBES_DOWN; /* towards r = 1 */
+    ratio = s_mid < 0.0 ? RS_CRUISE_RATIO_UP : RS_CRUISE_RATIO_DOWN;
+    for (k = 0; k < probes && !found; ++k) {
+        x *= ratio;
         if (s_mid < 0.0) { /* the energy falls towards r = 1 */
             s = slope_in_cruise(1.0 - x, (void *)rs);
             if (isnan(s))

@@ -92,10 +92,10 @@ COARSE_BISECTIONS = 12
 # energy is flat to second order there, so 1e-10 fixes it to ~1e-15 relative.
 R_XTOL = 1e-10
 # The probes that bracket the root of the cruise family's slope from r = 1/2 (`stationary_cruise`):
-# r = x_k towards 0 and 1 - x_k towards 1, x_k = 0.5 * 0.75^k for k = 1 .. CRUISE_PROBES (down to
-# 0.028: the family stops solving well above r = 0, so the steps are gentle).
-CRUISE_PROBES = 10
-CRUISE_PROBE_RATIO = 0.75
+# r = x_k towards 0 (x_k = 0.5 * 0.75^k, k = 1 .. 10, down to 0.028: the family stops solving
+# well above r = 0, so the steps are gentle) and 1 - x_k towards 1 (x_k = 0.5 * 0.25^k, k = 1 .. 6,
+# up to 1 - 1.2e-4: the optimum is often close to r = 1, where the slope vanishes).
+CRUISE_PROBES = {False: (10, 0.75), True: (6, 0.25)}  # towards r = 1?: (probes, ratio)
 
 
 def fitting_end(fits, inside, outside, refine=None):
@@ -642,8 +642,9 @@ class RegenSolver:
             if s_mid == 0.0:
                 return 0.5
             x, found = 0.5, False
-            for _ in range(CRUISE_PROBES):
-                x *= CRUISE_PROBE_RATIO
+            probes, ratio = CRUISE_PROBES[s_mid < 0.0]
+            for _ in range(probes):
+                x *= ratio
                 if s_mid < 0.0:  # the energy falls towards r = 1
                     if slope(1.0 - x) > 0.0:
                         hi, found = 1.0 - x, True
