@@ -40,16 +40,23 @@
  *      (its peak v_b + a_b^2/(2 jlim), where the ramp crosses a = 0, must stay within vlim)
  *      and the arc dips between its ends (near t_min often the optimum); past r = -1 a +jlim
  *      piece td before the arc continues the family, the arc keeping the jerk continuous.
- *      The member is chosen by bounded 1-D minimisations of the closed-form energy
- *      (ep_brent_min): over the interval of r within the limits (its ends, where a member
- *      stops fitting, by 32 bisections), plus both ends; then over td in [0, td_end] when
- *      the best r is -1.  With a cruise (B+v) r runs over [0, 1] from the r = 1 member.  A
- *      member outside the limits costs E + 10 |E| + 1, E the energy of the member the
- *      search starts from (r = 0 or 1; with a cruise r = 1).  xatol is 1e-10 in r and
- *      1e-10 tf in td: the energy is flat to second order at the minimum, so this fixes it
- *      to about 1e-15 relative (and leaves the member itself free within that flat
- *      valley: where the minimum is flat, two engines whose roots differ in the last bit
- *      return members of the same energy whose arcs differ).
+ *      The member is chosen by the family's optimality condition (docs/method.md, "The
+ *      braked entry's optimum"): the energy moves with the entry's switch times only, as the
+ *      switching function G (the integral of g = 2 R a + 2 Q (D/2 - p) - mu (T - t) from the
+ *      switch to the junction; g vanishes on the arc) at each.  Along r the stationary point
+ *      is the root of G at the start of the -jlim ramp (entry_switching), plus both ends of
+ *      the interval of r within the limits (where a member stops fitting, by bisection:
+ *      12 halvings, 32 where that end is cheaper than the anchor); along td (when the best
+ *      r is -1) the root of the energy's slope (td_slope) and the end.  With a cruise (B+v)
+ *      the r = 1 member and the root of the energy's slope in r (cruise_slope), or where
+ *      that root has no bracket a bounded minimisation of the closed-form energy
+ *      (ep_brent_min) over r in [0, 1].  A member outside the limits costs E + 10 |E| + 1, E the
+ *      energy of the member the search starts from (r = 0 or 1; with a cruise r = 1).  The
+ *      roots' xtol is 1e-10 in r and 1e-10 tf in td, the minimiser's xatol 1e-10: the energy
+ *      is flat to second order at the minimum, so this fixes it to about 1e-15 relative (and
+ *      leaves the member itself free within that flat valley: where the minimum is flat,
+ *      two engines whose roots differ in the last bit return members of the same energy
+ *      whose arcs differ).
  *
  * The driver tries A, then A+v if the peak velocity exceeds vlim, then B (and B+v) if the
  * arc's jerk exceeds jlim.  Tolerances: every root to xtol 1e-30 tf, rtol 8.9e-16 (machine
@@ -75,14 +82,28 @@
 #define RS_LIMIT_SLACK 1e-12
 /* A phase or cruise shorter than -RS_NEG_TOL tf (s) means the structure does not fit. */
 #define RS_NEG_TOL 1e-12
-/* The bounded minimisers of the braked entry: xatol RS_R_XATOL in r (dimensionless), RS_TD_XATOL
- * tf in td (s), at most RS_MIN_MAXITER evaluations (scipy's default). */
+/* The bounded minimiser of the braked entry with a cruise: xatol RS_R_XATOL in r
+ * (dimensionless), at most RS_MIN_MAXITER evaluations (scipy's default). */
 #define RS_R_XATOL 1e-10
-#define RS_TD_XATOL 1e-10
 #define RS_MIN_MAXITER 500
 /* Halvings that locate an end of the braked-entry family (fitting_end): 2^-32 ~ 2e-10 of the
  * bracket (in r, of at most 2; in td, of at most tf/4). */
 #define RS_BISECTIONS 32
+/* Of which the first RS_COARSE_BISECTIONS (2^-12 ~ 2.4e-4 of the bracket) are always made, the
+ * rest only where the end may be the optimum (fitting_end). */
+#define RS_COARSE_BISECTIONS 12
+/* Tolerance of the root in r of the braked entry's switching function (regen.R_XTOL,
+ * dimensionless): the energy is flat to second order there, so 1e-10 fixes it to ~1e-15
+ * relative. */
+#define RS_R_XTOL 1e-10
+/* The probes that bracket the root of the cruise family's slope from r = 1/2
+ * (stationary_cruise, regen.CRUISE_PROBES; dimensionless): r = x_k towards 0, x_k = 0.5 0.75^k
+ * for k = 1 .. 10 (the family stops solving well above r = 0), and 1 - x_k towards 1,
+ * x_k = 0.5 0.25^k for k = 1 .. 6 (the optimum is often close to r = 1). */
+#define RS_CRUISE_PROBES_DOWN 10
+#define RS_CRUISE_RATIO_DOWN 0.75
+#define RS_CRUISE_PROBES_UP 6
+#define RS_CRUISE_RATIO_UP 0.25
 /* A best r within this of -1 (dimensionless) goes on along td. */
 #define RS_R_ON_TD 1e-6
 /* The first half of a solution, before splitting: at most 4 chain segments and ceil(lambda h
@@ -102,6 +123,7 @@ typedef struct {
     double D, tf;                     /* rad, s */
     double t1;                        /* s, alim/jlim (0 without a jerk limit) */
     double t1_sq;                     /* s^2, t1^2 (as pow forms it) */
+    struct rs_entry_memo *memo;       /* the braked entry's members solved so far (mutable) */
 } rs_t;
 
 /* One member of a structure (the Python solution dict). */
@@ -846,13 +868,20 @@ static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
 /* ---- the braked-entry minimisations --------------------------------------------------------- */
 
 /* The last point from `inside` (fits) towards `outside` (does not) that fits, by
- * RS_BISECTIONS halvings of the bracket (regen.fitting_end). */
+ * RS_BISECTIONS halvings of the bracket (regen.fitting_end).  The halvings stop after
+ * RS_COARSE_BISECTIONS unless cost(the end so far, ctx) < e_anchor: in r, the energy against
+ * the anchor's (only an end cheaper than the member the search started from may be the
+ * family's optimum; where it is not, the energy rises towards that end); in td, the energy's
+ * slope against 0 (the energy still falls there). */
 typedef int (*rs_fits_fn)(const rs_t *rs, double x);
 
-static double fitting_end(const rs_t *rs, rs_fits_fn fits, double inside, double outside)
+static double fitting_end(const rs_t *rs, rs_fits_fn fits, double inside, double outside,
+                          ep_fn1 cost, void *ctx, double e_anchor)
 {
     int i;
     for (i = 0; i < RS_BISECTIONS; ++i) {
+        if (i == RS_COARSE_BISECTIONS && !(cost(inside, ctx) < e_anchor))
+            break;
         const double mid = 0.5 * (inside + outside);
         if (fits(rs, mid))
             inside = mid;
@@ -862,25 +891,78 @@ static double fitting_end(const rs_t *rs, rs_fits_fn fits, double inside, double
     return inside;
 }
 
+/* The members without a cruise solved by one plan, remembered by (r, td) as the Python's
+ * braked_entry remembers them (`solved`, `energies`): the search asks for the ends of the
+ * family several times (whether they fit, their energies, their switching functions).  An
+ * entry keeps the root h, not the member: member_at rebuilds it (one member_B, the same
+ * numbers solve_member returned), so that the memo costs the stack little. */
+#define RS_ENTRY_MEMO 4
+
+typedef struct {
+    double r, td;  /* the member's end-jerk ratio and final +jlim piece (s) */
+    int solved;    /* solve_member found it */
+    int fits;      /* and it is within the limits (member_ok) */
+    double h;      /* s, its half arc (the root) */
+    double energy; /* J, its energy once asked for (NAN before) */
+} rs_memo_entry_t;
+
+struct rs_entry_memo {
+    rs_memo_entry_t entry[RS_ENTRY_MEMO];
+    int n, next; /* entries held, the next to replace */
+};
+
+/* The member (r, td) without a cruise at its root h, as solve_member returned it. */
+static void member_at(const rs_t *rs, const rs_memo_entry_t *e, rs_sol_t *sol)
+{
+    int i;
+    member_B(rs, e->h, e->r, 0, e->td, sol);
+    sol->cruise = py_max0(sol->cruise);
+    for (i = 0; i < 4; ++i)
+        sol->seg[i].duration = py_max0(sol->pieces[i]);
+}
+
+/* The memo's entry of the member (r, td), solved now if it is not held (replacing the oldest). */
+static rs_memo_entry_t *memo_member(const rs_t *rs, double r, double td)
+{
+    struct rs_entry_memo *m = rs->memo;
+    rs_memo_entry_t *e;
+    rs_sol_t sol;
+    int i;
+    for (i = 0; i < m->n; ++i)
+        if (m->entry[i].r == r && m->entry[i].td == td)
+            return &m->entry[i];
+    e = &m->entry[m->next];
+    m->next = (m->next + 1) % RS_ENTRY_MEMO;
+    if (m->n < RS_ENTRY_MEMO)
+        ++m->n;
+    e->r = r;
+    e->td = td;
+    e->solved = solve_member(rs, r, 0, td, &sol, NULL) == 0;
+    e->fits = e->solved && member_ok(rs, &sol);
+    e->h = sol.h;
+    e->energy = (double)NAN;
+    return e;
+}
+
 /* The member without a cruise within the limits (regen.braked_entry's member()); 0 when it
  * fits. */
 static int entry_member(const rs_t *rs, double r, double td, rs_sol_t *sol)
 {
-    if (solve_member(rs, r, 0, td, sol, NULL))
+    const rs_memo_entry_t *e = memo_member(rs, r, td);
+    if (!e->fits)
         return -1;
-    return member_ok(rs, sol) ? 0 : -1;
+    member_at(rs, e, sol);
+    return 0;
 }
 
 static int fits_r(const rs_t *rs, double r)
 {
-    rs_sol_t sol;
-    return entry_member(rs, r, 0.0, &sol) == 0;
+    return memo_member(rs, r, 0.0)->fits;
 }
 
 static int fits_td(const rs_t *rs, double td)
 {
-    rs_sol_t sol;
-    return entry_member(rs, -1.0, td, &sol) == 0;
+    return memo_member(rs, -1.0, td)->fits;
 }
 
 typedef struct {
@@ -892,19 +974,158 @@ typedef struct {
 /* Energy of the member (r, td), J; the penalty when it does not fit. */
 static double entry_cost(const rs_cost_ctx_t *cc, double r, double td)
 {
+    rs_memo_entry_t *e = memo_member(cc->rs, r, td);
+    if (!e->fits)
+        return cc->penalty;
+    if (isnan(e->energy)) {
+        rs_sol_t sol;
+        member_at(cc->rs, e, &sol);
+        e->energy = sol_energy(cc->rs, &sol);
+    }
+    return e->energy;
+}
+
+/* The switching function G at the start of a member's -jlim piece (no cruise;
+ * RegenSolver.entry_switching): the family's optimality condition in r (docs/method.md, "The
+ * braked entry's optimum").  G(t) is the integral from t to the junction ts of
+ * g = 2 R a + 2 Q (D/2 - p) - mu (T - t), T = tf/2, mu = 2 Q v(ts) + 2 R r jlim (the multiplier
+ * that makes g vanish on the arc, whose jerk at ts is -r jlim), each constant-jerk piece in
+ * closed form. */
+static double entry_switching(const rs_t *rs, const rs_sol_t *sol, double r)
+{
+    const double R = rs->coef.R, Q = rs->coef.Q, T = 0.5 * rs->tf, half_D = 0.5 * rs->D;
+    double end[3], st[3], p, v, a, t, mu, total = 0.0;
+    size_t i;
+    ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
+    mu = 2.0 * Q * end[1] + 2.0 * R * r * rs->jlim;
+    ep_chain_end(sol->seg, 2, 0.0, 0.0, 0.0, st);
+    p = st[0];
+    v = st[1];
+    a = st[2];
+    t = sol->pieces[0] + sol->pieces[1];
+    for (i = 2; i < 4; ++i) {
+        const double d = sol->seg[i].duration, j = sol->seg[i].jerk;
+        const double int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)));
+        const double dv = d * (a + 0.5 * d * j);
+        total += 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d));
+        p += d * (v + d * (0.5 * a + d * j / 6.0));
+        v += dv;
+        a += d * j;
+        t += d;
+    }
+    return total;
+}
+
+/* The derivative of the energy along the family in td at r = -1, over 2 jlim
+ * (RegenSolver.td_slope): t1' G(t1) + t2' G(t2) - 2 t3' G(t3) over the entry's switch times
+ * t1 = ta, t2 = ta + tp, t3 = t2 + tb, each t_k' = dt_k/dtd + dt_k/dh h' with the half arc
+ * following the position condition, h' = -res_td/res_h (the pieces' derivatives from
+ * piece_B's closed forms, the residual's from the entry's states: lengthening piece k by e
+ * moves the entry's end by e (a_k + u_k rho, v_k + a_k rho + u_k rho^2/2) in (v, p), rho the
+ * time after piece k). */
+static double td_slope(const rs_t *rs, const rs_sol_t *sol)
+{
+    static const double PLATEAU[4][3] = {{0.0, 0.0, 0.0}, {1.0, 1.0, -2.0}, {-1.0, 0.0, 1.0},
+                                         {0.0, 0.0, 1.0}};
+    static const double RAMPS[4][3] = {{0.5, 0.5, -1.0}, {0.0, 0.0, 0.0}, {-0.5, 0.5, 0.0},
+                                       {0.0, 0.0, 1.0}};
+    const double R = rs->coef.R, Q = rs->coef.Q, T = 0.5 * rs->tf, half_D = 0.5 * rs->D;
+    const double jl = rs->jlim, r = -1.0, h = sol->h, E = sol->scale;
+    const rs_basis_t b = fn_basis(rs, h, E);
+    const double tau = b.S1 / b.ch;
+    const double sech2 = E == 0.0 ? 1.0 / (b.ch * b.ch) : 0.0;
+    const double W = (b.S3 - h * b.C2) / b.ch;
+    const double dW = -tau * (h + rs->lam * rs->lam * W);
+    const double(*dpieces)[3] = sol->pieces[1] != 0.0 ? PLATEAU : RAMPS;
+    const double dc_dh = r * sech2;
+    const double ts = pieces_sum(sol->pieces);
+    double d_h[4], d_td[4], integrals[4], end[3], p = 0.0, v = 0.0, a = 0.0, t = 0.0;
+    double mu, res_h, res_td = 0.0, dh, G1, G2, G3, t1, t2, t3;
+    int k;
+    ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
+    mu = 2.0 * Q * end[1] + 2.0 * R * r * jl;
+    res_h = end[1] - r * jl * dW;
+    for (k = 0; k < 4; ++k) {
+        const double d = sol->seg[k].duration, j = sol->seg[k].jerk;
+        const double int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)));
+        const double dv = d * (a + 0.5 * d * j);
+        double rho, dres;
+        d_h[k] = dpieces[k][0] * dc_dh - dpieces[k][1];
+        d_td[k] = dpieces[k][2];
+        integrals[k] = 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d));
+        p += d * (v + d * (0.5 * a + d * j / 6.0));
+        v += dv;
+        a += d * j;
+        t += d;
+        rho = ts - t;
+        dres = v + a * rho + 0.5 * j * rho * rho + h * (a + j * rho);
+        res_h += dres * d_h[k];
+        res_td += dres * d_td[k];
+    }
+    dh = -res_td / res_h;
+    G1 = integrals[1] + integrals[2] + integrals[3];
+    G2 = integrals[2] + integrals[3];
+    G3 = integrals[3];
+    t1 = d_td[0] + d_h[0] * dh;
+    t2 = t1 + d_td[1] + d_h[1] * dh;
+    t3 = t2 + d_td[2] + d_h[2] * dh;
+    return 0.5 * (t1 * G1 + t2 * G2) - t3 * G3;
+}
+
+/* td_slope of the member (-1, td) (NAN when it does not solve). */
+static double slope_in_td(double td, void *ctx)
+{
+    const rs_t *rs = (const rs_t *)ctx;
+    const rs_memo_entry_t *e = memo_member(rs, -1.0, td);
     rs_sol_t sol;
-    return entry_member(cc->rs, r, td, &sol) == 0 ? sol_energy(cc->rs, &sol) : cc->penalty;
+    if (!e->solved)
+        return (double)NAN;
+    member_at(rs, e, &sol);
+    return td_slope(rs, &sol);
+}
+
+/* The td in (0, td_hi) where the family's energy at r = -1 is stationary
+ * (RegenSolver.stationary_td): the root of td_slope (xtol RS_R_XTOL tf); 0 with it in *td, or
+ * -1 (no sign change, or a member that does not solve). */
+static int stationary_td(const rs_t *rs, double td_hi, double *td)
+{
+    const double s_lo = slope_in_td(0.0, (void *)rs);
+    const double s_hi = isnan(s_lo) ? (double)NAN : slope_in_td(td_hi, (void *)rs);
+    if (!((s_lo < 0.0 && 0.0 < s_hi) || (s_hi < 0.0 && 0.0 < s_lo)))
+        return -1;
+    return ep_brent_root(slope_in_td, (void *)rs, 0.0, td_hi, RS_R_XTOL * rs->tf, RS_RTOL,
+                         RS_MAXITER, td) == 0 ? 0 : -1;
+}
+
+/* The switching function of the member r (NAN when it does not solve: the root gives up). */
+static double switching_in_r(double r, void *ctx)
+{
+    const rs_t *rs = (const rs_t *)ctx;
+    const rs_memo_entry_t *e = memo_member(rs, r, 0.0);
+    rs_sol_t sol;
+    if (!e->solved)
+        return (double)NAN;
+    member_at(rs, e, &sol);
+    return entry_switching(rs, &sol, r);
+}
+
+/* The r in (r_lo, r_hi) where the family's energy is stationary (RegenSolver.stationary_r):
+ * the root of the switching function (ep_brent_root, xtol RS_R_XTOL); 0 with it in *r, or -1
+ * when the function keeps its sign over the interval (the minimum is at an end) or a member on
+ * the way does not solve. */
+static int stationary_r(const rs_t *rs, double r_lo, double r_hi, double *r)
+{
+    const double s_lo = switching_in_r(r_lo, (void *)rs);
+    const double s_hi = isnan(s_lo) ? (double)NAN : switching_in_r(r_hi, (void *)rs);
+    if (!((s_lo < 0.0 && 0.0 < s_hi) || (s_hi < 0.0 && 0.0 < s_lo)))
+        return -1;
+    return ep_brent_root(switching_in_r, (void *)rs, r_lo, r_hi, RS_R_XTOL, RS_RTOL, RS_MAXITER,
+                         r) == 0 ? 0 : -1;
 }
 
 static double cost_in_r(double r, void *ctx)
 {
     return entry_cost((const rs_cost_ctx_t *)ctx, r, 0.0);
-}
-
-static double cost_in_td(double td, void *ctx)
-{
-    const rs_cost_ctx_t *cc = (const rs_cost_ctx_t *)ctx;
-    return entry_cost(cc, cc->r, td);
 }
 
 /* E + 10 |E| + 1, J: above every member of a family whose member of energy E fits (E < 0
@@ -950,20 +1171,21 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
 {
     rs_cand_t cands[5], best;
     rs_cost_ctx_t cc;
-    double anchor, r_lo, r_hi;
+    double anchor, e_anchor, r_lo, r_hi;
     int n = 0;
-    rs_sol_t probe;
-    if (entry_member(rs, 0.0, 0.0, &probe) == 0)
+    if (fits_r(rs, 0.0))
         anchor = 0.0;
-    else if (entry_member(rs, 1.0, 0.0, &probe) == 0)
+    else if (fits_r(rs, 1.0))
         anchor = 1.0;
     else
         return -1;
-    r_lo = fits_r(rs, -1.0) ? -1.0 : fitting_end(rs, fits_r, anchor, -1.0);
-    r_hi = fits_r(rs, 1.0) ? 1.0 : fitting_end(rs, fits_r, anchor, 1.0);
     cc.rs = rs;
     cc.r = -1.0;
-    cc.penalty = penalty_above(sol_energy(rs, &probe)); /* the anchor's */
+    cc.penalty = 0.0;
+    e_anchor = entry_cost(&cc, anchor, 0.0); /* it fits */
+    cc.penalty = penalty_above(e_anchor);
+    r_lo = fits_r(rs, -1.0) ? -1.0 : fitting_end(rs, fits_r, anchor, -1.0, cost_in_r, &cc, e_anchor);
+    r_hi = fits_r(rs, 1.0) ? 1.0 : fitting_end(rs, fits_r, anchor, 1.0, cost_in_r, &cc, e_anchor);
     cands[n].e = entry_cost(&cc, r_lo, 0.0);
     cands[n].r = r_lo;
     cands[n++].td = 0.0;
@@ -971,23 +1193,24 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
     cands[n].r = r_hi;
     cands[n++].td = 0.0;
     if (r_hi > r_lo) {
-        const double r = ep_brent_min(cost_in_r, &cc, r_lo, r_hi, RS_R_XATOL, RS_MIN_MAXITER,
-                                      NULL);
-        cands[n].e = entry_cost(&cc, r, 0.0);
-        cands[n].r = r;
-        cands[n++].td = 0.0;
+        double r;
+        if (stationary_r(rs, r_lo, r_hi, &r) == 0) {
+            cands[n].e = entry_cost(&cc, r, 0.0);
+            cands[n].r = r;
+            cands[n++].td = 0.0;
+        }
     }
     best = cand_min(cands, n);
     if (r_lo == -1.0 && best.r < -1.0 + RS_R_ON_TD) {
         /* on along td */
         double td_hi = 0.25 * rs->tf, td;
-        if (!fits_td(rs, td_hi))
-            td_hi = fitting_end(rs, fits_td, 0.0, td_hi);
-        td = ep_brent_min(cost_in_td, &cc, 0.0, td_hi, RS_TD_XATOL * rs->tf, RS_MIN_MAXITER,
-                          NULL);
-        cands[n].e = entry_cost(&cc, -1.0, td);
-        cands[n].r = -1.0;
-        cands[n++].td = td;
+        if (!fits_td(rs, td_hi)) /* refined only while the energy still falls there */
+            td_hi = fitting_end(rs, fits_td, 0.0, td_hi, slope_in_td, (void *)rs, 0.0);
+        if (stationary_td(rs, td_hi, &td) == 0) {
+            cands[n].e = entry_cost(&cc, -1.0, td);
+            cands[n].r = -1.0;
+            cands[n++].td = td;
+        }
         cands[n].e = entry_cost(&cc, -1.0, td_hi);
         cands[n].r = -1.0;
         cands[n++].td = td_hi;
@@ -999,6 +1222,128 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
     return 0;
 }
 
+/* The derivative of the energy along the family with a cruise (B+v) in r, over 2
+ * (RegenSolver.cruise_slope): with mu = 2 Q vlim, g vanishes on the cruise and is
+ * 2 R j_m (t - t_c) on the half arc (t_c its end), so the energy moves with the entry's switch
+ * times (G at ta and ta + tp, jlim each) and with the half arc itself,
+ * 2 R j_m (j_m' (h C2 - S3) - j_m t_c' (C2 - h S1)); dE/dr = L_r + L_h h', h' = -res_r/res_h
+ * (the pieces' derivatives from piece_B_to_velocity). */
+static double cruise_slope(const rs_t *rs, const rs_sol_t *sol, double r)
+{
+    const double R = rs->coef.R, Q = rs->coef.Q, T = 0.5 * rs->tf, half_D = 0.5 * rs->D;
+    const double jl = rs->jlim, h = sol->h, E = sol->scale, lam2 = rs->lam * rs->lam;
+    const rs_basis_t b = fn_basis(rs, h, E);
+    const double tau = b.S1 / b.ch;
+    const double sech2 = E == 0.0 ? 1.0 / (b.ch * b.ch) : 0.0;
+    const double c_h = r * sech2, c_r = tau;
+    const double v_h = -r * jl * b.S1 * sech2, v_r = -jl * b.C2 / b.ch;
+    const double ta = sol->pieces[0], tp = sol->pieces[1], c = r * tau; /* the entry ratio */
+    const double ts = pieces_sum(sol->pieces), mu = 2.0 * Q * rs->vlim, jm = sol->jm;
+    double dp[3][2], d_h[3], d_r[3], integrals[3], p = 0.0, v = 0.0, a = 0.0, t = 0.0;
+    double res_h = 2.0 * jm * (b.C2 - lam2 * tau * b.S3), res_r = -2.0 * jl * b.S3 / b.ch;
+    double G1, G2, decay, arc_r, arc_h, L_r, L_h;
+    int k;
+    if (tp != 0.0 || rs->jlim * ta > rs->alim) { /* after an alim plateau: d/d(c, v) */
+        dp[0][0] = 0.0;
+        dp[0][1] = 0.0;
+        dp[1][0] = jl * c / rs->alim;
+        dp[1][1] = 1.0 / rs->alim;
+        dp[2][0] = -1.0;
+        dp[2][1] = 0.0;
+    } else {
+        dp[0][0] = c / (2.0 * ta);
+        dp[0][1] = 1.0 / (2.0 * jl * ta);
+        dp[1][0] = 0.0;
+        dp[1][1] = 0.0;
+        dp[2][0] = dp[0][0] - 1.0;
+        dp[2][1] = dp[0][1];
+    }
+    for (k = 0; k < 3; ++k) {
+        const double d = sol->seg[k].duration, j = sol->seg[k].jerk;
+        const double int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)));
+        const double dv = d * (a + 0.5 * d * j);
+        double rho, dres;
+        d_h[k] = dp[k][0] * c_h + dp[k][1] * v_h;
+        d_r[k] = dp[k][0] * c_r + dp[k][1] * v_r;
+        integrals[k] = 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d));
+        p += d * (v + d * (0.5 * a + d * j / 6.0));
+        v += dv;
+        a += d * j;
+        t += d;
+        rho = ts - t;
+        dres = 2.0 * (v + a * rho + 0.5 * j * rho * rho) - 2.0 * rs->vlim;
+        res_h += dres * d_h[k];
+        res_r += dres * d_r[k];
+    }
+    G1 = integrals[1] + integrals[2];
+    G2 = integrals[2];
+    decay = E > 0.0 ? exp(-E) : 1.0;
+    arc_r = 2.0 * R * decay * jm *
+            ((-jl / b.ch) * (h * b.C2 - b.S3) - jm * (d_r[0] + d_r[1] + d_r[2]) * (b.C2 - h * b.S1));
+    arc_h = 2.0 * R * decay * jm *
+            ((-jm * lam2 * tau) * (h * b.C2 - b.S3) -
+             jm * (d_h[0] + d_h[1] + d_h[2] + 1.0) * (b.C2 - h * b.S1));
+    L_r = jl * (d_r[0] * G1 + (d_r[0] + d_r[1]) * G2) + arc_r;
+    L_h = jl * (d_h[0] * G1 + (d_h[0] + d_h[1]) * G2) + arc_h;
+    return L_r - L_h * res_r / res_h;
+}
+
+/* cruise_slope of the member r with a cruise (NAN when it does not solve). */
+static double slope_in_cruise(double r, void *ctx)
+{
+    const rs_t *rs = (const rs_t *)ctx;
+    rs_sol_t sol;
+    if (solve_member(rs, r, 1, 0.0, &sol, NULL))
+        return (double)NAN;
+    return cruise_slope(rs, &sol, r);
+}
+
+/* The r in (0, 1) where the energy of the family with a cruise is stationary
+ * (RegenSolver.stationary_cruise): the root of cruise_slope (xtol RS_R_XTOL), bracketed from
+ * r = 1/2 by RS_CRUISE_PROBES towards the side the energy falls to; 0 with it in *r, or -1 (no
+ * bracket, or a member that does not solve: a NAN slope compares false everywhere).  The slope
+ * vanishes at r = 1 itself, so the bracket stops short of it. */
+static int stationary_cruise(const rs_t *rs, double *r)
+{
+    double lo = 0.5, hi = 0.5, x = 0.5, s, ratio;
+    const double s_mid = slope_in_cruise(0.5, (void *)rs);
+    int k, probes, found = 0;
+    if (isnan(s_mid))
+        return -1;
+    if (s_mid == 0.0) {
+        *r = 0.5;
+        return 0;
+    }
+    probes = s_mid < 0.0 ? RS_CRUISE_PROBES_UP : RS_CRUISE_PROBES_DOWN; /* towards r = 1 */
+    ratio = s_mid < 0.0 ? RS_CRUISE_RATIO_UP : RS_CRUISE_RATIO_DOWN;
+    for (k = 0; k < probes && !found; ++k) {
+        x *= ratio;
+        if (s_mid < 0.0) { /* the energy falls towards r = 1 */
+            s = slope_in_cruise(1.0 - x, (void *)rs);
+            if (isnan(s))
+                return -1;
+            if (s > 0.0) {
+                hi = 1.0 - x;
+                found = 1;
+            }
+        } else {
+            s = slope_in_cruise(x, (void *)rs);
+            if (isnan(s))
+                return -1;
+            if (s < 0.0) {
+                lo = x;
+                found = 1;
+            } else {
+                hi = x;
+            }
+        }
+    }
+    if (!found)
+        return -1;
+    return ep_brent_root(slope_in_cruise, (void *)rs, lo, hi, RS_R_XTOL, RS_RTOL, RS_MAXITER, r) == 0
+               ? 0 : -1;
+}
+
 static double cost_cruise(double r, void *ctx)
 {
     const rs_cost_ctx_t *cc = (const rs_cost_ctx_t *)ctx;
@@ -1008,9 +1353,10 @@ static double cost_cruise(double r, void *ctx)
     return member_ok(cc->rs, &sol) ? sol_energy(cc->rs, &sol) : cc->penalty;
 }
 
-/* The best braked entry with a cruise at vlim (regen.braked_entry_cruise): a bounded
- * minimisation over r in [0, 1] from the jerk-continuous junction (r = 1), which must fit;
- * a member that does not fit costs E_B + 10 |E_B| + 1, above every member. */
+/* The best braked entry with a cruise at vlim (regen.braked_entry_cruise): the
+ * jerk-continuous junction (r = 1), which must fit, and the root of the energy's slope
+ * (stationary_cruise), or where that has no bracket a bounded minimisation over r in [0, 1],
+ * where a member that does not fit costs E_B + 10 |E_B| + 1, above every member. */
 static int braked_entry_cruise(const rs_t *rs, double *e_out, rs_sol_t *sol)
 {
     rs_cost_ctx_t cc;
@@ -1022,8 +1368,18 @@ static int braked_entry_cruise(const rs_t *rs, double *e_out, rs_sol_t *sol)
     cc.rs = rs;
     cc.r = 0.0;
     cc.penalty = penalty_above(e_B);
-    r = ep_brent_min(cost_cruise, &cc, 0.0, 1.0, RS_R_XATOL, RS_MIN_MAXITER, &f_min);
     *e_out = e_B;
+    if (stationary_cruise(rs, &r) == 0 && solve_member(rs, r, 1, 0.0, &sol_r, NULL) == 0 &&
+        member_ok(rs, &sol_r)) { /* the root of the slope, when it fits */
+        const double e_r = sol_energy(rs, &sol_r);
+        if (e_r < e_B) { /* min() keeps the first of equals: the r = 1 member */
+            *sol = sol_r;
+            *e_out = e_r;
+        }
+        return 0;
+    }
+    /* no bracket of the slope's root: the bounded minimisation of the energy */
+    r = ep_brent_min(cost_cruise, &cc, 0.0, 1.0, RS_R_XATOL, RS_MIN_MAXITER, &f_min);
     if (f_min < cc.penalty && solve_member(rs, r, 1, 0.0, &sol_r, NULL) == 0) {
         const double e_r = sol_energy(rs, &sol_r);
         if (e_r < e_B) { /* min() keeps the first of equals: the r = 1 member */
@@ -1038,7 +1394,7 @@ static int braked_entry_cruise(const rs_t *rs, double *e_out, rs_sol_t *sol)
 static int solve_B(const rs_t *rs, rs_sol_t *best, rs_err_t *err)
 {
     rs_sol_t sol_v;
-    double e, e_v;
+    double e = 0.0, e_v = 0.0; /* set when have, have_v */
     const int have = braked_entry(rs, &e, best) == 0;
     const int have_v = braked_entry_cruise(rs, &e_v, &sol_v) == 0;
     if (!have && !have_v) {
@@ -1110,7 +1466,10 @@ int ep_plan_regenerative_sol(const emtraj_plan_motor_t *m_frame, const emtraj_pl
     rs_t rs;
     rs_sol_t sol;
     rs_err_t err;
+    struct rs_entry_memo memo;
     size_t n;
+    memo.n = memo.next = 0;
+    rs.memo = &memo;
     ep_coefficients(m_frame, &rs.coef);
     rs.motor = m_frame;
     rs.lam = sqrt(rs.coef.Q / rs.coef.R);

@@ -49,10 +49,16 @@ B. Braked entry (not in the paper).  The optimal arc's jerk is
      t_min, where the family in r >= 0 had nothing cheaper than the double-S.
    - r = -1 and beyond: a +jlim piece td before the arc, which the arc
      continues in jerk: [+j, (alim), -j, +j td] -> arc with end jerk +jlim.
-   The member is chosen by bounded 1-D minimisations of the closed-form energy
-   (`braked_entry`): over the interval of r within the limits (its ends by
-   bisection), then over td when the best r is -1.  With a cruise at vlim (B+v)
-   only r in (0, 1] is a member (`braked_entry_cruise`).
+   The member is chosen by the family's optimality condition (`braked_entry`,
+   docs/method.md): the energy moves with the entry's switch times only, as the
+   switching function G (the integral of g = 2 R a + 2 Q (D/2 - p) - mu (T - t)
+   from the switch to the junction, g vanishing on the arc) at each; along r the
+   stationary point is the root of G at the start of the -jlim ramp
+   (`entry_switching`), along td (when the best r is -1) the root of the slope
+   (`td_slope`).  The ends of the family within the limits (by bisection) are
+   candidates too.  With a cruise at vlim (B+v) only r in (0, 1] is a member: the root of
+   the energy's slope in r (`cruise_slope`), or a bounded 1-D minimisation of the
+   closed-form energy where that root has no bracket (`braked_entry_cruise`).
 
 The planner tries A, then A+v if the peak velocity exceeds vlim, then B (and
 B+v) if the arc's jerk exceeds jlim; `profile.finish` checks the result, and a braked
@@ -79,12 +85,29 @@ from .fallback import settle
 # Halvings that locate an end of the braked-entry family (`fitting_end`): 2^-32 ~ 2e-10 of the
 # bracket (in r, of at most 2; in td, of at most tf/4).
 BISECTIONS = 32
+# Of which the first COARSE_BISECTIONS (2^-12 ~ 2.4e-4 of the bracket) are always made, the rest
+# only where the end may be the optimum (`fitting_end`'s refine).
+COARSE_BISECTIONS = 12
+# Tolerance of the root in r of the braked entry's switching function (`stationary_r`): the
+# energy is flat to second order there, so 1e-10 fixes it to ~1e-15 relative.
+R_XTOL = 1e-10
+# The probes that bracket the root of the cruise family's slope from r = 1/2 (`stationary_cruise`):
+# r = x_k towards 0 (x_k = 0.5 * 0.75^k, k = 1 .. 10, down to 0.028: the family stops solving
+# well above r = 0, so the steps are gentle) and 1 - x_k towards 1 (x_k = 0.5 * 0.25^k, k = 1 .. 6,
+# up to 1 - 1.2e-4: the optimum is often close to r = 1, where the slope vanishes).
+CRUISE_PROBES = {False: (10, 0.75), True: (6, 0.25)}  # towards r = 1?: (probes, ratio)
 
 
-def fitting_end(fits, inside, outside):
+def fitting_end(fits, inside, outside, refine=None):
     """The last point from `inside` (fits) towards `outside` (does not) that fits, by
-    BISECTIONS halvings of the bracket: the end of a family's members within the limits."""
-    for _ in range(BISECTIONS):
+    BISECTIONS halvings of the bracket: the end of a family's members within the limits.
+    With `refine`, the halvings stop after COARSE_BISECTIONS unless refine(the end so far) is
+    true (the end may be the family's optimum: it is cheaper than the member the search
+    started from; where it is not, the energy rises towards that end, so its exact place
+    does not matter)."""
+    for i in range(BISECTIONS):
+        if i == COARSE_BISECTIONS and refine is not None and not refine(inside):
+            break
         mid = 0.5 * (inside + outside)
         inside, outside = (mid, outside) if fits(mid) else (inside, mid)
     return inside
@@ -358,14 +381,16 @@ class RegenSolver:
         end jerk +jlim (the entry overshoots in velocity and the arc dips), through the
         double-S (r = 0), to the jerk-continuous junction of structure B (r = 1).  The
         members within the limits form an interval about r = 0; its ends, where one does
-        not fit, are found by bisection (BISECTIONS halvings: the entry's velocity peak
-        meets vlim, or its lowest acceleration -alim).  On that interval a bounded 1-D
-        minimisation of the energy (scipy minimize_scalar, xatol 1e-10: the energy is flat
-        to second order at the minimum, so this fixes it to ~1e-15 relative) and the two
-        ends are the candidates.  Where the best is r = -1, the family goes on in td, a
-        +jlim piece before the arc, which the arc continues in jerk: the same bisection
-        for the longest td that fits (at most tf/4: ta, tb >= 0), the same minimisation
-        on [0, td_end] (xatol 1e-10 tf), and its end."""
+        not fit, are found by bisection (`fitting_end`: the entry's velocity peak meets
+        vlim, or its lowest acceleration -alim; refined past COARSE_BISECTIONS only where
+        the end is cheaper than the anchor).  The two ends and the stationary point between
+        them, the root of the switching function (`stationary_r`, xtol 1e-10: the energy is
+        flat to second order there, so this fixes it to ~1e-15 relative), are the
+        candidates.  Where the best is r = -1, the family goes on in td, a +jlim piece
+        before the arc, which the arc continues in jerk: the same bisection for the longest
+        td that fits (at most tf/4: ta, tb >= 0; refined only while the energy still falls
+        there), the root of the slope on [0, td_end] (`stationary_td`, xtol 1e-10 tf), and
+        its end."""
         solved = {}
 
         def member(r, td=0.0):  # the member within the limits, or None
@@ -380,8 +405,6 @@ class RegenSolver:
         anchor = next((r for r in (0.0, 1.0) if member(r) is not None), None)
         if anchor is None:
             return None
-        r_lo = -1.0 if member(-1.0) is not None else fitting_end(lambda r: member(r) is not None, anchor, -1.0)
-        r_hi = 1.0 if member(1.0) is not None else fitting_end(lambda r: member(r) is not None, anchor, 1.0)
         e_anchor = self.energy(member(anchor))
         penalty = e_anchor + 10.0 * abs(e_anchor) + 1.0  # above every member (E < 0 with gravity's help)
         energies = {}
@@ -392,25 +415,187 @@ class RegenSolver:
                 energies[(r, td)] = self.energy(sol) if sol is not None else penalty
             return energies[(r, td)]
 
+        def r_end(outside):
+            if member(outside) is not None:
+                return outside
+            return fitting_end(lambda r: member(r) is not None, anchor, outside,
+                               refine=lambda r: cost(r) < e_anchor)
+
+        r_lo, r_hi = r_end(-1.0), r_end(1.0)
         cands = [(cost(r), r, 0.0) for r in (r_lo, r_hi)]
-        if r_hi > r_lo:
-            res = minimize_scalar(cost, bounds=(r_lo, r_hi), method="bounded", options={"xatol": 1e-10})
-            cands.append((cost(res.x), res.x, 0.0))
+        r_opt = self.stationary_r(r_lo, r_hi) if r_hi > r_lo else None
+        if r_opt is not None:
+            cands.append((cost(r_opt), r_opt, 0.0))
         e, r, td = min(cands)
         if r_lo == -1.0 and r < -1.0 + 1e-6:  # on along td
             td_hi = 0.25 * self.tf
-            if member(-1.0, td_hi) is None:
-                td_hi = fitting_end(lambda td: member(-1.0, td) is not None, 0.0, td_hi)
-            res = minimize_scalar(lambda td: cost(-1.0, td), bounds=(0.0, td_hi), method="bounded",
-                                  options={"xatol": 1e-10 * self.tf})
-            cands += [(cost(-1.0, td), -1.0, td) for td in (res.x, td_hi)]
+            if member(-1.0, td_hi) is None:  # refined only while the energy still falls there
+                td_hi = fitting_end(lambda td: member(-1.0, td) is not None, 0.0, td_hi,
+                                    refine=lambda td: self.td_slope(member(-1.0, td)) < 0.0)
+            td_opt = self.stationary_td(td_hi)
+            cands += [(cost(-1.0, td), -1.0, td) for td in ([] if td_opt is None else [td_opt]) + [td_hi]]
             e, r, td = min(cands)
         return (e, member(r, td)) if e < penalty else None
 
+    def entry_switching(self, sol, r):
+        """The switching function G at the start of the member's -jlim piece (no cruise): the
+        optimality condition of the family in r (module doc, "The braked entry's optimum").
+
+        G(t) = integral from t to the junction ts of g, g(t) = 2 R a + 2 Q (D/2 - p) - mu (T - t),
+        T = tf/2, with mu = 2 Q v(ts) + 2 R r jlim, the multiplier that makes g vanish on the arc
+        (its jerk at ts is -r jlim).  Each constant-jerk piece integrates in closed form."""
+        R, Q, T, half_D = self.coef.R, self.coef.Q, 0.5 * self.tf, 0.5 * self.D
+        segments = sol.segments
+        _, v_s, _ = chain_end(segments)
+        mu = 2.0 * Q * v_s + 2.0 * R * r * self.jlim
+        p, v, a = chain_end(segments[:2])
+        t = sol.pieces[0] + sol.pieces[1]
+        total = 0.0
+        for _, d, j, _ in segments[2:]:
+            int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)))
+            dv = d * (a + 0.5 * d * j)
+            total += 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d))
+            p += d * (v + d * (0.5 * a + d * j / 6.0))
+            v += dv
+            a += d * j
+            t += d
+        return total
+
+    def td_slope(self, sol):
+        """The derivative of the energy along the family in td at r = -1 (over 2 jlim; its sign
+        and its zero are what the search needs), by the switching function: the energy moves
+        with the three switch times of the entry, t1 = ta, t2 = ta + tp, t3 = t2 + tb, as
+        dE/dtd ~ t1' G(t1) + t2' G(t2) - 2 t3' G(t3) (the jerk steps by -jlim at t1 and t2, by
+        +2 jlim at t3; none at the junction), each t_k' = dt_k/dtd + dt_k/dh h' with the half arc
+        h following the position condition, h' = -res_td/res_h (module doc).  The pieces'
+        derivatives come from `piece_B`'s closed forms, the residual's from the entry's state
+        (lengthening piece k by e moves the entry's end by e (a_k + u_k rho, v_k + a_k rho +
+        u_k rho^2/2) in (v, p), rho the time after piece k)."""
+        R, Q, T, half_D, jl, r = self.coef.R, self.coef.Q, 0.5 * self.tf, 0.5 * self.D, self.jlim, -1.0
+        h, E = sol.h, sol.scale
+        ch, S1, C2, S3 = (self.fn.cosh(h, E), self.fn.S1(h, E), self.fn.C2(h, E), self.fn.S3(h, E))
+        tau = S1 / ch
+        sech2 = 1.0 / (ch * ch) if E == 0.0 else 0.0
+        W = (S3 - h * C2) / ch
+        dW = -tau * (h + self.lam * self.lam * W)
+        # d(piece)/d(c, T1, td), piece_B's two branches
+        if sol.pieces[1] != 0.0:
+            dpieces = ((0.0, 0.0, 0.0), (1.0, 1.0, -2.0), (-1.0, 0.0, 1.0), (0.0, 0.0, 1.0))
+        else:
+            dpieces = ((0.5, 0.5, -1.0), (0.0, 0.0, 0.0), (-0.5, 0.5, 0.0), (0.0, 0.0, 1.0))
+        dc_dh = r * sech2
+        d_h = [dc * dc_dh - dT1 for dc, dT1, _ in dpieces]
+        d_td = [dtd for _, _, dtd in dpieces]
+        # the entry's states at the pieces' ends, and the integrals of g over each piece
+        ts = sum(sol.pieces)
+        _, v_e, _ = chain_end(sol.segments)
+        mu = 2.0 * Q * v_e + 2.0 * R * r * jl
+        p = v = a = t = 0.0
+        res_h, res_td, integrals = v_e - r * jl * dW, 0.0, []
+        for k, (_, d, j, _) in enumerate(sol.segments):
+            int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)))
+            dv = d * (a + 0.5 * d * j)
+            integrals.append(2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d)))
+            p += d * (v + d * (0.5 * a + d * j / 6.0))
+            v += dv
+            a += d * j
+            t += d
+            rho = ts - t
+            dres = v + a * rho + 0.5 * j * rho * rho + h * (a + j * rho)
+            res_h += dres * d_h[k]
+            res_td += dres * d_td[k]
+        dh = -res_td / res_h
+        G1 = integrals[1] + integrals[2] + integrals[3]
+        G2 = integrals[2] + integrals[3]
+        G3 = integrals[3]
+        t1 = d_td[0] + d_h[0] * dh
+        t2 = t1 + d_td[1] + d_h[1] * dh
+        t3 = t2 + d_td[2] + d_h[2] * dh
+        return 0.5 * (t1 * G1 + t2 * G2) - t3 * G3
+
+    def cruise_slope(self, sol, r):
+        """The derivative of the energy along the family with a cruise (B+v) in r, over 2 (its
+        sign and its zero are what the search needs).  With mu = 2 Q vlim, g vanishes on the
+        cruise and is 2 R j_m (t - t_c) on the half arc (t_c its end), so the energy moves with
+        the entry's switch times (G at ta and ta + tp, jlim each) and with the half arc itself:
+        2 R j_m (j_m' (h C2 - S3) - j_m t_c' (C2 - h S1)); dE/dr = L_r + L_h h',
+        h' = -res_r/res_h (module doc; the pieces' derivatives from piece_B_to_velocity)."""
+        R, Q, T, half_D, jl = self.coef.R, self.coef.Q, 0.5 * self.tf, 0.5 * self.D, self.jlim
+        h, E, lam2 = sol.h, sol.scale, self.lam * self.lam
+        ch, S1, C2, S3 = (self.fn.cosh(h, E), self.fn.S1(h, E), self.fn.C2(h, E), self.fn.S3(h, E))
+        tau = S1 / ch
+        sech2 = 1.0 / (ch * ch) if E == 0.0 else 0.0
+        c_h, c_r = r * sech2, tau
+        v_h, v_r = -r * jl * S1 * sech2, -jl * C2 / ch
+        ta, tp, c = sol.pieces[0], sol.pieces[1], r * tau  # c: the entry ratio
+        if tp != 0.0 or self.jlim * ta > self.alim:  # after an alim plateau
+            dta, dtp, dtb = (0.0, 0.0), (jl * c / self.alim, 1.0 / self.alim), (-1.0, 0.0)
+        else:  # d/d(c, v)
+            dta = (c / (2.0 * ta), 1.0 / (2.0 * jl * ta))
+            dtp, dtb = (0.0, 0.0), (dta[0] - 1.0, dta[1])
+        dpieces = (dta, dtp, dtb)
+        d_h = [dc * c_h + dv * v_h for dc, dv in dpieces]
+        d_r = [dc * c_r + dv * v_r for dc, dv in dpieces]
+        ts = sum(sol.pieces)
+        mu = 2.0 * Q * self.vlim
+        p = v = a = t = 0.0
+        jm = sol.jm
+        res_h, res_r, integrals = 2.0 * jm * (C2 - lam2 * tau * S3), -2.0 * jl * S3 / ch, []
+        for k, (_, d, j, _) in enumerate(sol.segments[:3]):
+            int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)))
+            dv = d * (a + 0.5 * d * j)
+            integrals.append(2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d)))
+            p += d * (v + d * (0.5 * a + d * j / 6.0))
+            v += dv
+            a += d * j
+            t += d
+            rho = ts - t
+            dres = 2.0 * (v + a * rho + 0.5 * j * rho * rho) - 2.0 * self.vlim
+            res_h += dres * d_h[k]
+            res_r += dres * d_r[k]
+        G1, G2 = integrals[1] + integrals[2], integrals[2]
+        decay = math.exp(-E) if E > 0.0 else 1.0
+        arc = (2.0 * R * decay * jm * ((-jl / ch) * (h * C2 - S3) - jm * (d_r[0] + d_r[1] + d_r[2]) * (C2 - h * S1)),
+               2.0 * R * decay * jm * ((-jm * lam2 * tau) * (h * C2 - S3) - jm * (d_h[0] + d_h[1] + d_h[2] + 1.0) * (C2 - h * S1)))
+        L_r = jl * (d_r[0] * G1 + (d_r[0] + d_r[1]) * G2) + arc[0]
+        L_h = jl * (d_h[0] * G1 + (d_h[0] + d_h[1]) * G2) + arc[1]
+        return L_r - L_h * res_r / res_h
+
+    def stationary_td(self, td_hi):
+        """The td in (0, td_hi) where the family's energy at r = -1 is stationary: the root of
+        `td_slope` (brentq, xtol R_XTOL tf), or None (no sign change, or a member that does not
+        solve)."""
+        def slope(td):
+            return self.td_slope(self.solve_member(-1.0, False, td))
+
+        try:
+            s_lo, s_hi = slope(0.0), slope(td_hi)
+            if not (s_lo < 0.0 < s_hi or s_hi < 0.0 < s_lo):
+                return None
+            return brentq(slope, 0.0, td_hi, xtol=R_XTOL * self.tf, rtol=8.9e-16, maxiter=200)
+        except (_NoRoot, ValueError, RuntimeError):
+            return None
+
+    def stationary_r(self, r_lo, r_hi):
+        """The r in (r_lo, r_hi) where the family's energy is stationary: the root of
+        `entry_switching` (brentq, xtol R_XTOL), or None when it keeps its sign over the
+        interval (the minimum is at an end) or a member on the way does not solve."""
+        def switching(r):
+            return self.entry_switching(self.solve_member(r, False), r)
+
+        try:
+            s_lo, s_hi = switching(r_lo), switching(r_hi)
+            if not (s_lo < 0.0 < s_hi or s_hi < 0.0 < s_lo):
+                return None
+            return brentq(switching, r_lo, r_hi, xtol=R_XTOL, rtol=8.9e-16, maxiter=200)
+        except (_NoRoot, ValueError, RuntimeError):
+            return None
+
     def braked_entry_cruise(self):
-        """(energy, solution) of the best braked entry with a cruise at vlim, or None: a
-        bounded 1-D minimisation of the energy over r in [0, 1] from the jerk-continuous
-        junction (r = 1), which must fit.  For r < 0 the half arc would fall from above vlim
+        """(energy, solution) of the best braked entry with a cruise at vlim, or None: the
+        jerk-continuous junction (r = 1), which must fit, and the root of the energy's slope
+        in r (`stationary_cruise`), or where that has no bracket a bounded 1-D minimisation of
+        the energy over r in [0, 1].  For r < 0 the half arc would fall from above vlim
         to it; r = 0 is no member (the arc is the cruise)."""
         try:
             sol_B = self.solve_member(1.0, True)
@@ -428,12 +613,52 @@ class RegenSolver:
                 return penalty
             return self.energy(sol) if self.member_ok(sol) else penalty
 
-        res = minimize_scalar(cost, bounds=(0.0, 1.0), method="bounded", options={"xatol": 1e-10})
         cands = [(e_B, sol_B)]
+        r_opt = self.stationary_cruise()
+        if r_opt is not None:  # the root of the slope, when it fits
+            sol = self.solve_member(r_opt, True)
+            if self.member_ok(sol):
+                cands.append((self.energy(sol), sol))
+                return min(cands, key=lambda c: c[0])
+        # no bracket of the slope's root: the bounded minimisation of the energy
+        res = minimize_scalar(cost, bounds=(0.0, 1.0), method="bounded", options={"xatol": 1e-10})
         if res.fun < penalty:
             sol = self.solve_member(res.x, True)
             cands.append((self.energy(sol), sol))
         return min(cands, key=lambda c: c[0])
+
+    def stationary_cruise(self):
+        """The r in (0, 1) where the energy of the family with a cruise is stationary: the root
+        of `cruise_slope` (brentq, xtol R_XTOL), bracketed from r = 1/2 by CRUISE_PROBES
+        towards the side the energy falls to (1 - x_k above, x_k below), or None (no
+        bracket, or a member that does not solve).  The slope vanishes at r = 1 itself (the
+        jerk-continuous junction), so the bracket stops short of it."""
+        def slope(r):
+            return self.cruise_slope(self.solve_member(r, True), r)
+
+        try:
+            lo = hi = 0.5
+            s_mid = slope(0.5)
+            if s_mid == 0.0:
+                return 0.5
+            x, found = 0.5, False
+            probes, ratio = CRUISE_PROBES[s_mid < 0.0]
+            for _ in range(probes):
+                x *= ratio
+                if s_mid < 0.0:  # the energy falls towards r = 1
+                    if slope(1.0 - x) > 0.0:
+                        hi, found = 1.0 - x, True
+                        break
+                elif slope(x) < 0.0:
+                    lo, found = x, True
+                    break
+                else:
+                    hi = x
+            if not found:
+                return None
+            return brentq(slope, lo, hi, xtol=R_XTOL, rtol=8.9e-16, maxiter=200)
+        except (_NoRoot, ValueError, RuntimeError):
+            return None
 
     def energy(self, sol):
         """Regenerative energy of a move-frame solution (for the 1-D minimisation)."""
