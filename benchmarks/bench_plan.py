@@ -12,7 +12,7 @@ Rows, each with and without the velocity limit:
   on each engine, regenerative, and the first M of them dissipative (the Python reference takes
   0.05-1 s a plan), grouped by whether the velocity limit is active in the plan.
 
-Three times per plan: the engine's own (`Trajectory.info["solve_time_s"]`: the C call alone, or
+Three times per plan: the engine's own (`Trajectory.meta.solve_time_s`: the C call alone, or
 the Python planner's call), the whole `emtraj.planners.plan_move()` call, which includes the
 conversion to a Trajectory, and that call followed by both energies (`Trajectory.energy(True)`
 and `(False)`).  The C engine computes both exact energies (and checks the profile) inside its
@@ -62,7 +62,7 @@ def timed_plan(motor, limits, move, planner, engine):
     tr = plan_move(motor, limits, move, planner, engine)
     t1 = time.perf_counter()
     tr.energy(True), tr.energy(False)
-    return tr, tr.info["solve_time_s"], t1 - t0, time.perf_counter() - t0
+    return tr, tr.meta.solve_time_s, t1 - t0, time.perf_counter() - t0
 
 
 def timed_plans(motor, limits, move, planner, engine, repeat):
