@@ -29,8 +29,9 @@
  * -O2) a plan's worst case along the call graph is 5.6 KB without the libm and libc frames
  * (-fstack-usage, firmware/plan/stack_report.py), and the deepest stack painted in QEMU over
  * the paper's cases, the lab flywheel and 20 bench problems, libm and snprintf included, is
- * 5.9 KB (6.0 KB through the firmware's move command): give a plan 8 KB.  Re-entrant: two calls at the same time need two workspaces (the
- * host binding keeps one per thread; a sketch a static one).
+ * 5.9 KB (6.0 KB through the firmware's move command): give a plan 8 KB.  Re-entrant: two
+ * calls at the same time need two workspaces (the host binding keeps one per thread; a sketch
+ * a static one).
  */
 #ifndef EMTRAJ_PLAN_H
 #define EMTRAJ_PLAN_H
