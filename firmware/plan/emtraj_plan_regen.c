@@ -985,6 +985,22 @@ static double entry_cost(const rs_cost_ctx_t *cc, double r, double td)
     return e->energy;
 }
 
+/* The integral of g = 2 R a + 2 Q (D/2 - p) - mu (T - t) (entry_switching) over one
+ * constant-jerk piece (duration d, jerk j) entered in the state st = (p, v, a, t), in closed form
+ * (RegenSolver.g_piece); st is advanced to the piece's end. */
+static double g_piece(const rs_t *rs, double mu, double d, double j, double st[4])
+{
+    const double R = rs->coef.R, Q = rs->coef.Q, T = 0.5 * rs->tf, half_D = 0.5 * rs->D;
+    const double p = st[0], v = st[1], a = st[2], t = st[3];
+    const double int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)));
+    const double dv = d * (a + 0.5 * d * j);
+    st[0] = p + d * (v + d * (0.5 * a + d * j / 6.0));
+    st[1] = v + dv;
+    st[2] = a + d * j;
+    st[3] = t + d;
+    return 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d));
+}
+
 /* The switching function G at the start of a member's -jlim piece (no cruise;
  * RegenSolver.entry_switching): the family's optimality condition in r (docs/method.md, "The
  * braked entry's optimum").  G(t) is the integral from t to the junction ts of
@@ -993,26 +1009,15 @@ static double entry_cost(const rs_cost_ctx_t *cc, double r, double td)
  * closed form. */
 static double entry_switching(const rs_t *rs, const rs_sol_t *sol, double r)
 {
-    const double R = rs->coef.R, Q = rs->coef.Q, T = 0.5 * rs->tf, half_D = 0.5 * rs->D;
-    double end[3], st[3], p, v, a, t, mu, total = 0.0;
+    const double R = rs->coef.R, Q = rs->coef.Q;
+    double end[3], st[4], mu, total = 0.0;
     size_t i;
     ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
     mu = 2.0 * Q * end[1] + 2.0 * R * r * rs->jlim;
     ep_chain_end(sol->seg, 2, 0.0, 0.0, 0.0, st);
-    p = st[0];
-    v = st[1];
-    a = st[2];
-    t = sol->pieces[0] + sol->pieces[1];
-    for (i = 2; i < 4; ++i) {
-        const double d = sol->seg[i].duration, j = sol->seg[i].jerk;
-        const double int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)));
-        const double dv = d * (a + 0.5 * d * j);
-        total += 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d));
-        p += d * (v + d * (0.5 * a + d * j / 6.0));
-        v += dv;
-        a += d * j;
-        t += d;
-    }
+    st[3] = sol->pieces[0] + sol->pieces[1];
+    for (i = 2; i < 4; ++i)
+        total += g_piece(rs, mu, sol->seg[i].duration, sol->seg[i].jerk, st);
     return total;
 }
 
@@ -1029,7 +1034,7 @@ static double td_slope(const rs_t *rs, const rs_sol_t *sol)
                                          {0.0, 0.0, 1.0}};
     static const double RAMPS[4][3] = {{0.5, 0.5, -1.0}, {0.0, 0.0, 0.0}, {-0.5, 0.5, 0.0},
                                        {0.0, 0.0, 1.0}};
-    const double R = rs->coef.R, Q = rs->coef.Q, T = 0.5 * rs->tf, half_D = 0.5 * rs->D;
+    const double R = rs->coef.R, Q = rs->coef.Q;
     const double jl = rs->jlim, r = -1.0, h = sol->h, E = sol->scale;
     const rs_basis_t b = fn_basis(rs, h, E);
     const double tau = b.S1 / b.ch;
@@ -1039,26 +1044,20 @@ static double td_slope(const rs_t *rs, const rs_sol_t *sol)
     const double(*dpieces)[3] = sol->pieces[1] != 0.0 ? PLATEAU : RAMPS;
     const double dc_dh = r * sech2;
     const double ts = pieces_sum(sol->pieces);
-    double d_h[4], d_td[4], integrals[4], end[3], p = 0.0, v = 0.0, a = 0.0, t = 0.0;
+    double d_h[4], d_td[4], integrals[4], end[3], st[4] = {0.0, 0.0, 0.0, 0.0};
     double mu, res_h, res_td = 0.0, dh, G1, G2, G3, t1, t2, t3;
     int k;
     ep_chain_end(sol->seg, 4, 0.0, 0.0, 0.0, end);
     mu = 2.0 * Q * end[1] + 2.0 * R * r * jl;
     res_h = end[1] - r * jl * dW;
     for (k = 0; k < 4; ++k) {
-        const double d = sol->seg[k].duration, j = sol->seg[k].jerk;
-        const double int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)));
-        const double dv = d * (a + 0.5 * d * j);
+        const double j = sol->seg[k].jerk;
         double rho, dres;
         d_h[k] = dpieces[k][0] * dc_dh - dpieces[k][1];
         d_td[k] = dpieces[k][2];
-        integrals[k] = 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d));
-        p += d * (v + d * (0.5 * a + d * j / 6.0));
-        v += dv;
-        a += d * j;
-        t += d;
-        rho = ts - t;
-        dres = v + a * rho + 0.5 * j * rho * rho + h * (a + j * rho);
+        integrals[k] = g_piece(rs, mu, sol->seg[k].duration, j, st);
+        rho = ts - st[3];
+        dres = st[1] + st[2] * rho + 0.5 * j * rho * rho + h * (st[2] + j * rho);
         res_h += dres * d_h[k];
         res_td += dres * d_td[k];
     }
@@ -1230,7 +1229,7 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
  * (the pieces' derivatives from piece_B_to_velocity). */
 static double cruise_slope(const rs_t *rs, const rs_sol_t *sol, double r)
 {
-    const double R = rs->coef.R, Q = rs->coef.Q, T = 0.5 * rs->tf, half_D = 0.5 * rs->D;
+    const double R = rs->coef.R, Q = rs->coef.Q;
     const double jl = rs->jlim, h = sol->h, E = sol->scale, lam2 = rs->lam * rs->lam;
     const rs_basis_t b = fn_basis(rs, h, E);
     const double tau = b.S1 / b.ch;
@@ -1239,7 +1238,7 @@ static double cruise_slope(const rs_t *rs, const rs_sol_t *sol, double r)
     const double v_h = -r * jl * b.S1 * sech2, v_r = -jl * b.C2 / b.ch;
     const double ta = sol->pieces[0], tp = sol->pieces[1], c = r * tau; /* the entry ratio */
     const double ts = pieces_sum(sol->pieces), mu = 2.0 * Q * rs->vlim, jm = sol->jm;
-    double dp[3][2], d_h[3], d_r[3], integrals[3], p = 0.0, v = 0.0, a = 0.0, t = 0.0;
+    double dp[3][2], d_h[3], d_r[3], integrals[3], st[4] = {0.0, 0.0, 0.0, 0.0};
     double res_h = 2.0 * jm * (b.C2 - lam2 * tau * b.S3), res_r = -2.0 * jl * b.S3 / b.ch;
     double G1, G2, decay, arc_r, arc_h, L_r, L_h;
     int k;
@@ -1259,19 +1258,13 @@ static double cruise_slope(const rs_t *rs, const rs_sol_t *sol, double r)
         dp[2][1] = dp[0][1];
     }
     for (k = 0; k < 3; ++k) {
-        const double d = sol->seg[k].duration, j = sol->seg[k].jerk;
-        const double int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)));
-        const double dv = d * (a + 0.5 * d * j);
+        const double j = sol->seg[k].jerk;
         double rho, dres;
         d_h[k] = dp[k][0] * c_h + dp[k][1] * v_h;
         d_r[k] = dp[k][0] * c_r + dp[k][1] * v_r;
-        integrals[k] = 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d));
-        p += d * (v + d * (0.5 * a + d * j / 6.0));
-        v += dv;
-        a += d * j;
-        t += d;
-        rho = ts - t;
-        dres = 2.0 * (v + a * rho + 0.5 * j * rho * rho) - 2.0 * rs->vlim;
+        integrals[k] = g_piece(rs, mu, sol->seg[k].duration, j, st);
+        rho = ts - st[3];
+        dres = 2.0 * (st[1] + st[2] * rho + 0.5 * j * rho * rho) - 2.0 * rs->vlim;
         res_h += dres * d_h[k];
         res_r += dres * d_r[k];
     }

@@ -444,7 +444,7 @@ class RegenSolver:
         G(t) = integral from t to the junction ts of g, g(t) = 2 R a + 2 Q (D/2 - p) - mu (T - t),
         T = tf/2, with mu = 2 Q v(ts) + 2 R r jlim, the multiplier that makes g vanish on the arc
         (its jerk at ts is -r jlim).  Each constant-jerk piece integrates in closed form."""
-        R, Q, T, half_D = self.coef.R, self.coef.Q, 0.5 * self.tf, 0.5 * self.D
+        R, Q = self.coef.R, self.coef.Q
         segments = sol.segments
         _, v_s, _ = chain_end(segments)
         mu = 2.0 * Q * v_s + 2.0 * R * r * self.jlim
@@ -452,14 +452,19 @@ class RegenSolver:
         t = sol.pieces[0] + sol.pieces[1]
         total = 0.0
         for _, d, j, _ in segments[2:]:
-            int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)))
-            dv = d * (a + 0.5 * d * j)
-            total += 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d))
-            p += d * (v + d * (0.5 * a + d * j / 6.0))
-            v += dv
-            a += d * j
-            t += d
+            g, p, v, a, t = self.g_piece(mu, d, j, p, v, a, t)
+            total += g
         return total
+
+    def g_piece(self, mu, d, j, p, v, a, t):
+        """The integral of g = 2 R a + 2 Q (D/2 - p) - mu (T - t) (`entry_switching`) over one
+        constant-jerk piece (duration d, jerk j) entered at time t in the state (p, v, a), in
+        closed form; returns it and the state (p, v, a, t) at the piece's end."""
+        R, Q, T, half_D = self.coef.R, self.coef.Q, 0.5 * self.tf, 0.5 * self.D
+        int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)))
+        dv = d * (a + 0.5 * d * j)
+        g = 2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d))
+        return g, p + d * (v + d * (0.5 * a + d * j / 6.0)), v + dv, a + d * j, t + d
 
     def td_slope(self, sol):
         """The derivative of the energy along the family in td at r = -1 (over 2 jlim; its sign
@@ -471,7 +476,7 @@ class RegenSolver:
         derivatives come from `piece_B`'s closed forms, the residual's from the entry's state
         (lengthening piece k by e moves the entry's end by e (a_k + u_k rho, v_k + a_k rho +
         u_k rho^2/2) in (v, p), rho the time after piece k)."""
-        R, Q, T, half_D, jl, r = self.coef.R, self.coef.Q, 0.5 * self.tf, 0.5 * self.D, self.jlim, -1.0
+        R, Q, jl, r = self.coef.R, self.coef.Q, self.jlim, -1.0
         h, E = sol.h, sol.scale
         ch, S1, C2, S3 = (self.fn.cosh(h, E), self.fn.S1(h, E), self.fn.C2(h, E), self.fn.S3(h, E))
         tau = S1 / ch
@@ -493,13 +498,8 @@ class RegenSolver:
         p = v = a = t = 0.0
         res_h, res_td, integrals = v_e - r * jl * dW, 0.0, []
         for k, (_, d, j, _) in enumerate(sol.segments):
-            int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)))
-            dv = d * (a + 0.5 * d * j)
-            integrals.append(2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d)))
-            p += d * (v + d * (0.5 * a + d * j / 6.0))
-            v += dv
-            a += d * j
-            t += d
+            g, p, v, a, t = self.g_piece(mu, d, j, p, v, a, t)
+            integrals.append(g)
             rho = ts - t
             dres = v + a * rho + 0.5 * j * rho * rho + h * (a + j * rho)
             res_h += dres * d_h[k]
@@ -520,7 +520,7 @@ class RegenSolver:
         the entry's switch times (G at ta and ta + tp, jlim each) and with the half arc itself:
         2 R j_m (j_m' (h C2 - S3) - j_m t_c' (C2 - h S1)); dE/dr = L_r + L_h h',
         h' = -res_r/res_h (module doc; the pieces' derivatives from piece_B_to_velocity)."""
-        R, Q, T, half_D, jl = self.coef.R, self.coef.Q, 0.5 * self.tf, 0.5 * self.D, self.jlim
+        R, Q, jl = self.coef.R, self.coef.Q, self.jlim
         h, E, lam2 = sol.h, sol.scale, self.lam * self.lam
         ch, S1, C2, S3 = (self.fn.cosh(h, E), self.fn.S1(h, E), self.fn.C2(h, E), self.fn.S3(h, E))
         tau = S1 / ch
@@ -542,13 +542,8 @@ class RegenSolver:
         jm = sol.jm
         res_h, res_r, integrals = 2.0 * jm * (C2 - lam2 * tau * S3), -2.0 * jl * S3 / ch, []
         for k, (_, d, j, _) in enumerate(sol.segments[:3]):
-            int_p = d * (p + d * (0.5 * v + d * (a / 6.0 + d * j / 24.0)))
-            dv = d * (a + 0.5 * d * j)
-            integrals.append(2.0 * R * dv + 2.0 * Q * (half_D * d - int_p) - mu * (d * (T - t - 0.5 * d)))
-            p += d * (v + d * (0.5 * a + d * j / 6.0))
-            v += dv
-            a += d * j
-            t += d
+            g, p, v, a, t = self.g_piece(mu, d, j, p, v, a, t)
+            integrals.append(g)
             rho = ts - t
             dres = 2.0 * (v + a * rho + 0.5 * j * rho * rho) - 2.0 * self.vlim
             res_h += dres * d_h[k]
