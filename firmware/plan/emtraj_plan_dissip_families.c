@@ -235,7 +235,7 @@ static double penalised_params(pen_ctx_t *p, const double *params_in)
     double e;
     double lo, hi;
     if (p->np == 1 && (params[0] <= p->unsolved_lo || params[0] >= p->unsolved_hi))
-        return p->big * (1.0 + dist);
+        return with_penalty((double)INFINITY, p->big, dist); /* past the family's end: no solve */
     if (p->np == 1) {
         solved_range(p->c->solved, &lo, &hi);
         p->c->past = params[0] > hi || params[0] < lo;
@@ -249,7 +249,7 @@ static double penalised_params(pen_ctx_t *p, const double *params_in)
         else if (params[0] < lo)
             p->unsolved_lo = fmax(p->unsolved_lo, params[0]);
     }
-    return isfinite(e) ? e : p->big * (1.0 + dist);
+    return with_penalty(e, p->big, dist);
 }
 
 static double penalised_1d(double x, void *vctx)
@@ -335,7 +335,7 @@ static int minimise(family_t *f, const double *cold, const double (*starts)[2], 
     pen.anchor[0] = anchors[ia].params[0];
     pen.anchor[1] = anchors[ia].params[1];
     pen.np = f->np;
-    pen.big = PENALTY_FACTOR * anchors[ia].e + PENALTY_FLOOR;
+    pen.big = penalty_scale(anchors[ia].e);
     pen.tf = tf;
     pen.unsolved_lo = -(double)INFINITY;
     pen.unsolved_hi = (double)INFINITY;

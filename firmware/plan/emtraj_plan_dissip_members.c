@@ -160,7 +160,7 @@ static double free_penalised(double x, void *vctx)
 {
     free_pen_t *p = (free_pen_t *)vctx;
     const double e = free_cost(x, p->m);
-    return isfinite(e) ? e : p->big * (1.0 + fabs(x - p->anchor) / p->scale);
+    return with_penalty(e, p->big, fabs(x - p->anchor) / p->scale);
 }
 
 /* members.free_length_member: x by the bounded minimiser over (lo, hi) from the first anchor
@@ -182,7 +182,7 @@ void ep_free_length_member(cands_t *C, free_t *m, const double *anchors, size_t 
     if (i == na)
         return;
     p.m = m;
-    p.big = PENALTY_FACTOR * e + PENALTY_FLOOR;
+    p.big = penalty_scale(e);
     p.anchor = anchors[i];
     p.scale = scale;
     (void)ep_brent_min(free_penalised, &p, lo, hi, LENGTH_XTOL * scale, BOUNDED_MAXITER, NULL);

@@ -225,7 +225,7 @@ static double descend_penalised(double x, void *vctx)
 {
     descend_pen_t *p = (descend_pen_t *)vctx;
     const double e = memo_f(p->m, x);
-    return isfinite(e) ? e : p->big * (1.0 + fabs(x - p->x_best) / p->scale);
+    return with_penalty(e, p->big, fabs(x - p->x_best) / p->scale);
 }
 
 static double clip(double x, double lo, double hi)
@@ -310,7 +310,7 @@ static int descend(memo_t *m, line_fn fn, void *ctx, double x0, double e0, doubl
         double e_best;
         p.m = m;
         memo_best(m, &p.x_best, &e_best);
-        p.big = PENALTY_FACTOR * e0 + PENALTY_FLOOR;
+        p.big = penalty_scale(e0);
         p.scale = scale;
         (void)ep_brent_min(descend_penalised, &p, a, b, tol, BOUNDED_MAXITER, NULL);
     }

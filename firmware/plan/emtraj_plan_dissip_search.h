@@ -52,6 +52,20 @@ static const double ROOT_FTOL[3] = {1e-13, 1e-13, 1e-15};
  * floor keeps it positive at zero energy (J). */
 #define PENALTY_FACTOR 10.0
 #define PENALTY_FLOOR 1e-300
+
+/* The cost of a length with no member, at the anchor whose energy is e_ref (J)
+ * (search.penalty_scale). */
+static inline double penalty_scale(double e_ref)
+{
+    return PENALTY_FACTOR * e_ref + PENALTY_FLOOR;
+}
+
+/* e, or where the length has no member (e not finite) big (1 + dist): dearer than any member,
+ * and more so at the relative distance dist from the anchor (search.with_penalty). */
+static inline double with_penalty(double e, double big, double dist)
+{
+    return isfinite(e) ? e : big * (1.0 + dist);
+}
 /* Powell's search over the two lengths of "short": xtol (relative to the box), ftol (relative
  * energy), the evaluation budget. */
 #define POWELL_MAXFEV 400

@@ -15,8 +15,8 @@ from scipy.optimize import brentq, minimize, minimize_scalar
 from typing import NamedTuple
 
 from .pieces import NUMERIC_ERRORS, DissipSolver, Infeasible
-from .search import (INFEASIBLE_RESIDUAL, LENGTH_XTOL, PENALTY, PLANE_FTOL, ROOT_MAXFEV, ROOT_MAXFEV_WARM,
-                     descend_plane, hybr, predict)
+from .search import (INFEASIBLE_RESIDUAL, LENGTH_XTOL, PLANE_FTOL, ROOT_MAXFEV, ROOT_MAXFEV_WARM,
+                     descend_plane, hybr, penalty_scale, predict, with_penalty)
 
 # The longest zero-voltage ride searched, in time constants 1/mu2 of the shorted motor: the
 # speed on it has decayed by e^-40 (or reached zero, when C > 0) long before; searching up to
@@ -201,7 +201,7 @@ class Family:
         if not anchors:
             raise Infeasible(f"no member of the {self.prefix}/{self.suffix} family fits")
         anchor = min(anchors, key=lambda a: a[1])
-        big = PENALTY * anchor[1] + 1e-300
+        big = penalty_scale(anchor[1])
         # With one free length, the feasible interval as the search has found it: a length whose
         # member is not solved although it lies beyond every solved one (the family ends there,
         # or the continuation cannot reach past it) bounds it, and a later length at or past
@@ -217,7 +217,7 @@ class Family:
                 params = (params[0], abs(params[1]))
             dist = math.sqrt(sum((a - b) ** 2 for a, b in zip(params, anchor[0]))) / tf
             if len(params) == 1 and not unsolved[0] < params[0] < unsolved[1]:
-                return big * (1.0 + dist)
+                return with_penalty(math.inf, big, dist)  # past the family's end: no solve
             if len(params) == 1:
                 lengths = [q[0] for q in solved]
                 lo, hi = min(lengths, default=math.inf), max(lengths, default=-math.inf)
@@ -230,7 +230,7 @@ class Family:
                     unsolved[1] = min(unsolved[1], float(params[0]))
                 elif params[0] < min(lengths, default=math.inf):
                     unsolved[0] = max(unsolved[0], float(params[0]))
-            return e if math.isfinite(e) else big * (1.0 + dist)
+            return with_penalty(e, big, dist)
 
         if len(anchor[0]) == 1:
             minimize_scalar(lambda s_: penalised([s_]), bounds=(0.0, tf), method="bounded",

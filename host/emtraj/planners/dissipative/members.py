@@ -9,7 +9,7 @@ import math
 from scipy.optimize import minimize_scalar
 
 from .pieces import NUMERIC_ERRORS, Candidate, DissipSolver, Infeasible
-from .search import INFEASIBLE_RESIDUAL, LENGTH_XTOL, PENALTY, ROOT_MAXFEV, hybr
+from .search import INFEASIBLE_RESIDUAL, LENGTH_XTOL, ROOT_MAXFEV, hybr, penalty_scale, with_penalty
 
 
 def free_length_member(s: DissipSolver, build_at, guesses_at, anchors, lo, hi, scale, family,
@@ -43,8 +43,8 @@ def free_length_member(s: DissipSolver, build_at, guesses_at, anchors, lo, hi, s
             break
     else:
         return []
-    big = PENALTY * e + 1e-300
-    minimize_scalar(lambda x: (lambda e: e if math.isfinite(e) else big * (1.0 + abs(x - anchor) / scale))(cost(x)),
+    big = penalty_scale(e)
+    minimize_scalar(lambda x: with_penalty(cost(x), big, abs(x - anchor) / scale),
                     bounds=(lo, hi), method="bounded", options={"xatol": LENGTH_XTOL * scale})
     return best
 

@@ -38,6 +38,18 @@ INFEASIBLE_RESIDUAL = 1e3
 # with the distance to it: dearer than any member, sloping back towards the family (a plain
 # order of magnitude, not tuned).
 PENALTY = 10.0
+PENALTY_FLOOR = 1e-300  # J: keeps the penalty above zero where the anchor's energy is zero
+
+
+def penalty_scale(e_ref):
+    """The cost of a length with no member, at the anchor whose energy is e_ref (J)."""
+    return PENALTY * e_ref + PENALTY_FLOOR
+
+
+def with_penalty(e, big, dist):
+    """e, or where the length has no member (e not finite) big (1 + dist): dearer than any
+    member, and more so at the relative distance dist from the anchor."""
+    return e if math.isfinite(e) else big * (1.0 + dist)
 
 # The free lengths' tolerance, relative to their scale (tf): the energy is flat to second
 # order at its minimum, so ~1e-12 relative in energy (1e-4 would save 5-25 % of the time for
@@ -182,11 +194,10 @@ def _descend(cost, x0, e0, lo, hi, scale):
     if b - a <= tol:
         return min(seen.items(), key=lambda kv: kv[1])
     x_best = min(seen, key=seen.get)
-    big = PENALTY * e0 + 1e-300  # no member: dearer than any, and more so away from the best one
+    big = penalty_scale(e0)  # no member: dearer than any, and more so away from the best one
 
     def penalised(x):
-        e = f(x)
-        return e if math.isfinite(e) else big * (1.0 + abs(x - x_best) / scale)
+        return with_penalty(f(x), big, abs(x - x_best) / scale)
 
     minimize_scalar(penalised, bounds=(a, b), method="bounded", options={"xatol": tol})
     return min(seen.items(), key=lambda kv: kv[1])
