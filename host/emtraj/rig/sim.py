@@ -225,6 +225,17 @@ def on_plant(traj: Trajectory, plant: PlantSettings) -> Trajectory:
     return dataclasses.replace(traj, motor=plant.motor(), meta=PlanMeta())
 
 
+def make_output_dir(out_dir) -> Path:
+    """The folder a simulation writes its log and report into, created if need be (one line,
+    EmtrajError, when it cannot be)."""
+    out_dir = Path(out_dir)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise EmtrajError(f"cannot write to {out_dir}: {exc.strerror or exc}") from None
+    return out_dir
+
+
 def check_run_options(runs, seed, hold: float) -> None:
     """The runs, the seed and the hold of a simulation (the library's callers, not only the CLI)."""
     if not (isinstance(runs, int) and 1 <= runs <= 100000):
@@ -260,11 +271,7 @@ def simulate(axis: Axis, profile: str = "optimal", regenerative: bool | None = N
     files = {}
     log_tmp = None
     if out_dir is not None:
-        out_dir = Path(out_dir)
-        try:
-            out_dir.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise EmtrajError(f"cannot write to {out_dir}: {exc.strerror or exc}") from None
+        out_dir = make_output_dir(out_dir)
         fd, log_tmp = tempfile.mkstemp(prefix=f".sim_{tag}.", suffix=".csv.tmp", dir=out_dir)
         os.close(fd)
     try:
@@ -436,11 +443,7 @@ def simulate_on_target(axis: Axis, profile: str = "optimal", regenerative: bool 
         plans = parse_plan_log(plan_log)
         files = {}
         if out_dir is not None:
-            out_dir = Path(out_dir)
-            try:
-                out_dir.mkdir(parents=True, exist_ok=True)
-            except OSError as exc:
-                raise EmtrajError(f"cannot write to {out_dir}: {exc.strerror or exc}") from None
+            out_dir = make_output_dir(out_dir)
             log_path = out_dir / f"sim_{tag}.csv"
             replace_into(log_tmp, log_path)
             files["log"] = str(log_path)
