@@ -20,7 +20,6 @@ from emtraj.cli import main as cli
 from emtraj.axis.config import SCHEMA
 from emtraj.planners.axisfile import load_axis
 from emtraj.axis.model import Motor
-from emtraj.planners import plan
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
