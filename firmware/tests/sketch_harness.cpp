@@ -815,6 +815,37 @@ static void scenario_plan_nan(void)
     CHECK(fabs(plant.theta - (double)EMTRAJ_MOVE_END) < 0.01);
 }
 
+/* A line the last host left unfinished is not the next host's: `move` typed in a terminal that
+ * sends each key at once, then the terminal closed (DTR low) or the cable pulled (the bus
+ * suspends) before Enter, must not run when the next host opens the port and sends a newline. */
+static void scenario_partial_line_new_host(void)
+{
+    boot();
+    type("move"); /* no Enter */
+    run_for(0.01);
+    host_dtr = false; /* the terminal is closed */
+    run_for(0.05);
+    host_dtr = true; /* another one opens the port, and its user presses Enter */
+    run_for(0.01);
+    type("\n");
+    run_for(0.05);
+    CHECK(enable_rises == 0 && ticks_enabled == 0);
+    type("arm"); /* the same with the cable pulled and plugged in again */
+    run_for(0.01);
+    USB1_PORTSC1 = USB_PORTSC1_SUSP;
+    run_for(0.05);
+    USB1_PORTSC1 = 0;
+    run_for(0.01);
+    type("\n");
+    run_for(0.05);
+    CHECK(enable_rises == 0 && ticks_enabled == 0);
+    status_now();
+    CHECK(status_is("idle", "none"));
+    type("move\n"); /* a whole line of the new host runs */
+    run_for(0.01);
+    CHECK(pin_level[PIN_ENABLE] == HIGH);
+}
+
 int main(int argc, char **argv)
 {
     static const struct {
@@ -832,7 +863,8 @@ int main(int argc, char **argv)
                      {"plan_refused_host_stalled", scenario_plan_refused_host_stalled},
                      {"plan_slow", scenario_plan_slow},     {"plan_hang", scenario_plan_hang},
                      {"plan_nan", scenario_plan_nan},       {"cable_pulled", scenario_cable_pulled},
-                     {"start_while_turning", scenario_start_while_turning}};
+                     {"start_while_turning", scenario_start_while_turning},
+                     {"partial_line_new_host", scenario_partial_line_new_host}};
     size_t k;
     if (argc != 2) {
         fprintf(stderr, "usage: sketch_harness SCENARIO\n");

@@ -22,12 +22,13 @@
  *     one log row into a ring buffer (dropped and counted when full)
  *     feed the hardware watchdog (RTWDOG): only here, so a stuck tick resets the MCU,
  *       and a reset inhibits the drive
- *   loop(), bounded, every pass: the inhibit path (a stalled tick), at most 64 command
- *   bytes, DTR, at most 8 log rows and only as many as the USB buffers take without
+ *   loop(), bounded, every pass: the inhibit path (a stalled tick), DTR, at most 64 command
+ *   bytes, at most 8 log rows and only as many as the USB buffers take without
  *   blocking, then the supervisor's report.
  *
- * USB serial commands (one per line, 63 bytes at most: a longer line is refused whole; replies
- * start with '#', so a CSV reader skips them):
+ * USB serial commands (one per line, 63 bytes at most: a longer line is refused whole, and a
+ * line the host left unfinished when it closed the port is dropped; replies start with '#', so
+ * a CSV reader skips them):
  *   move    zero the encoder at the generated move's start, arm, start; stream the log
  *   arm     zero the encoder, servo on, hold the start of the generated move
  *   start   start the armed move
@@ -604,6 +605,7 @@ void loop()
     static size_t len = 0;
     static bool line_too_long = false; /* this line overflowed `line`: it is dropped whole */
     static bool dtr_prev = false;
+    static bool host_prev = false; /* the host as the last pass saw it */
     char buf[200];
     bool dtr, host, progress;
     int k;
@@ -617,7 +619,24 @@ void loop()
     }
     interrupts();
 
-    /* 2. commands (stop and reset act before any streaming), a bounded number of bytes; a
+    /* 2. the host: the banner whenever it opens the port.  It is there while DTR is high and
+     *    the bus is not suspended: the core keeps the last DTR when the cable is pulled (a Teensy
+     *    powered through VIN runs on), but the bus then idles into suspend within 3 ms, as it
+     *    does when the host sleeps.  A line left unfinished when the host comes or goes is
+     *    dropped: a terminal sends each key at once, so `move` typed and the terminal closed
+     *    before Enter must not run on the next host's first newline. */
+    dtr = Serial.dtr();
+    host = dtr && !(USB1_PORTSC1 & USB_PORTSC1_SUSP);
+    if (dtr && !dtr_prev)
+        print_banner();
+    if (host != host_prev) {
+        len = 0;
+        line_too_long = false;
+    }
+    dtr_prev = dtr;
+    host_prev = host;
+
+    /* 3. commands (stop and reset act before any streaming), a bounded number of bytes; a
      *    line longer than the buffer is refused whole, never run truncated (its head could be
      *    another valid command: `plan END DURATION` without the profile asked for) */
     for (k = 0; k < COMMAND_BYTES_PER_PASS && Serial.available() > 0; k++) {
@@ -636,16 +655,6 @@ void loop()
             line_too_long = true;
         }
     }
-
-    /* 3. the host: the banner whenever it opens the port.  It is there while DTR is high and
-     *    the bus is not suspended: the core keeps the last DTR when the cable is pulled (a Teensy
-     *    powered through VIN runs on), but the bus then idles into suspend within 3 ms, as it
-     *    does when the host sleeps */
-    dtr = Serial.dtr();
-    host = dtr && !(USB1_PORTSC1 & USB_PORTSC1_SUSP);
-    if (dtr && !dtr_prev)
-        print_banner();
-    dtr_prev = dtr;
 
     /* 4. stream at most ROWS_PER_PASS rows, each only if the USB buffers take it now */
     progress = row_tail == row_head; /* nothing waiting counts as progress */
