@@ -846,6 +846,27 @@ static void scenario_partial_line_new_host(void)
     CHECK(pin_level[PIN_ENABLE] == HIGH);
 }
 
+/* A line with a byte that is not printable text (a NUL from line noise or a binary sender, a
+ * terminal's backspace) is refused whole: the NUL would end the C string early, and the head
+ * before it run as another command (here the drive's profile instead of the one asked for). */
+static void scenario_unprintable_line(void)
+{
+    static const char nul_line[] = "plan 100 1.5\0 regen\n";
+    boot();
+    host_in.append(nul_line, sizeof nul_line - 1u);
+    run_for(0.002);
+    CHECK(plans_called == 0);
+    CHECK(last_reply("# planned") == "");
+    CHECK(last_reply("# refused").find("# refused: a byte that is not printable text") == 0);
+    type("mvo\b\bove\n"); /* typed with corrections: not run either */
+    run_for(0.002);
+    CHECK(last_reply("# refused").find("# refused: a byte that is not printable text") == 0);
+    CHECK(ticks_enabled == 0);
+    type("plan 100 1.5 regen\n"); /* the next line is read afresh */
+    run_ms();
+    CHECK(last_reply("# planned").find("# planned regenerative (") == 0);
+}
+
 int main(int argc, char **argv)
 {
     static const struct {
@@ -864,7 +885,8 @@ int main(int argc, char **argv)
                      {"plan_slow", scenario_plan_slow},     {"plan_hang", scenario_plan_hang},
                      {"plan_nan", scenario_plan_nan},       {"cable_pulled", scenario_cable_pulled},
                      {"start_while_turning", scenario_start_while_turning},
-                     {"partial_line_new_host", scenario_partial_line_new_host}};
+                     {"partial_line_new_host", scenario_partial_line_new_host},
+                     {"unprintable_line", scenario_unprintable_line}};
     size_t k;
     if (argc != 2) {
         fprintf(stderr, "usage: sketch_harness SCENARIO\n");

@@ -278,7 +278,7 @@ def test_platformio_env():
 SKETCH_SCENARIOS = ("boot", "move", "host_stops_reading", "usb_loss", "drive_fault", "stop", "loop_stall",
                     "tick_stall", "slow_host", "crash", "banner", "plan_go", "plan_refused", "plan_while_moving",
                     "plan_slow", "plan_hang", "long_line", "plan_refused_host_stalled", "plan_nan",
-                    "cable_pulled", "start_while_turning", "partial_line_new_host")
+                    "cable_pulled", "start_while_turning", "partial_line_new_host", "unprintable_line")
 
 
 @pytest.fixture(scope="module")
@@ -319,7 +319,8 @@ def test_sketch_on_the_simulated_rig(sketch_harness, scenario):
     stall end in a controlled stop with the rotor at rest when the drive goes off; a drive fault
     and `stop` turn the drive off at once; a stopped tick is caught by loop() and starves the
     watchdog; a slow host loses rows but never blocks; a crash clears the enable pin first;
-    the banner follows the host opening the port; an overlong line is refused whole; a pulled
+    the banner follows the host opening the port; an overlong line, or one with a NUL or a
+    backspace, is refused whole; a pulled
     cable (DTR left high, the bus suspended) ends a hold as a lost host; move and go are refused
     while the rotor coasts; a line the last host left unfinished does not run on the next host's
     newline.  With the

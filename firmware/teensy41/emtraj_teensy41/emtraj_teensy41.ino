@@ -26,9 +26,9 @@
  *   bytes, at most 8 log rows and only as many as the USB buffers take without
  *   blocking, then the supervisor's report.
  *
- * USB serial commands (one per line, 63 bytes at most: a longer line is refused whole, and a
- * line the host left unfinished when it closed the port is dropped; replies start with '#', so
- * a CSV reader skips them):
+ * USB serial commands (one per line of printable ASCII, 63 bytes at most: a longer line, or one
+ * with another byte, is refused whole, and a line the host left unfinished when it closed the
+ * port is dropped; replies start with '#', so a CSV reader skips them):
  *   move    zero the encoder at the generated move's start, arm, start; stream the log
  *   arm     zero the encoder, servo on, hold the start of the generated move
  *   start   start the armed move
@@ -604,6 +604,7 @@ void loop()
     static char line[64];
     static size_t len = 0;
     static bool line_too_long = false; /* this line overflowed `line`: it is dropped whole */
+    static bool line_unprintable = false; /* this line has a byte outside ASCII 32-126: dropped whole */
     static bool dtr_prev = false;
     static bool host_prev = false; /* the host as the last pass saw it */
     char buf[200];
@@ -632,23 +633,30 @@ void loop()
     if (host != host_prev) {
         len = 0;
         line_too_long = false;
+        line_unprintable = false;
     }
     dtr_prev = dtr;
     host_prev = host;
 
     /* 3. commands (stop and reset act before any streaming), a bounded number of bytes; a
      *    line longer than the buffer is refused whole, never run truncated (its head could be
-     *    another valid command: `plan END DURATION` without the profile asked for) */
+     *    another valid command: `plan END DURATION` without the profile asked for), and so is
+     *    a line with a byte that is not printable text (a NUL would end it early just the same) */
     for (k = 0; k < COMMAND_BYTES_PER_PASS && Serial.available() > 0; k++) {
         int c = Serial.read();
         if (c == '\n' || c == '\r') {
             line[len] = '\0';
             if (line_too_long)
                 reply("# refused: line too long (63 bytes at most)\n");
+            else if (line_unprintable)
+                reply("# refused: a byte that is not printable text (ASCII 32-126)\n");
             else
                 command(line);
             len = 0;
             line_too_long = false;
+            line_unprintable = false;
+        } else if (c < ' ' || c > '~') {
+            line_unprintable = true;
         } else if (len + 1 < sizeof line) {
             line[len++] = (char)c;
         } else {
