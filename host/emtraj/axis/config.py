@@ -92,6 +92,11 @@ MAX_MAGNITUDE = 1e100
 MIN_MAGNITUDE = 1e-100
 # Integer keys become C ints in the generated headers and the simulator's arguments.
 MAX_INT = 2 ** 31 - 1
+# V, the largest drive reference the Teensy's DAC stage makes (firmware/teensy41/README.md): the
+# MCP4822's top code 4095 is 2047 codes of 0.5 mV above the stage's zero (code 2048), times the
+# x10 difference stage.  A [drive] reference_limit above it would let the DAC clip where the
+# controller, which saturates at reference_limit, does not see it.
+DAC_REFERENCE_MAX_V = 2047 * 0.0005 * 10.0
 
 
 @dataclass
@@ -209,6 +214,10 @@ def parse(data: dict) -> dict:
         out[sec] = vals
     if not 0.0 < out["baseline"]["tau_a"] <= 0.5:
         raise ConfigError(f"[baseline] tau_a must be in (0, 0.5], not {out['baseline']['tau_a']:g}")
+    if out["drive"]["reference_limit"] > DAC_REFERENCE_MAX_V:
+        raise ConfigError(f"[drive] reference_limit = {out['drive']['reference_limit']:g} V is above the "
+                          f"{DAC_REFERENCE_MAX_V:.3f} V the Teensy's DAC stage can output: the reference would "
+                          f"clip where the controller does not see it")
     if out["gen"]["mode"] not in ("coeffs", "lut"):
         raise ConfigError(f"[gen] mode must be 'coeffs' or 'lut', not {out['gen']['mode']!r}")
     return out
