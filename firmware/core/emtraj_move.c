@@ -11,6 +11,18 @@
  * default 1 ms tick this is 23 days. */
 #define MOVE_MAX_TICKS 1.9e9 /* ticks, below the controller's 2e9 */
 
+/* The positions a move may start and end at, in encoder counts.  The sketch's encoder count is
+ * an int32 (QuadEncoder): a move that crossed its wrap would jump by 2^32 counts mid-move, trip
+ * encoder_jump and cut the drive at speed; the margin of 2^24 counts leaves room for an
+ * overshoot by the following-error limit and a coast after a trip.  Moves from HOLDING never
+ * re-zero the count, so it adds up over a sequence of moves. */
+#define MOVE_MAX_COUNTS (2147483647.0 - 16777216.0) /* counts from the encoder's zero */
+/* In a float build the tick's reference is a float of the absolute position, whose resolution
+ * is 2^-23 of its magnitude: within 2^23 counts of 0 it resolves one count (12,868 rad at 4096
+ * counts/rev).  Beyond, the reference moves in steps coarser than the encoder (0.25 rad near
+ * the int32 wrap), each a kick of the PID. */
+#define MOVE_FLOAT_COUNTS 8388608.0 /* counts from 0, 2^(FLT_MANT_DIG - 1) */
+
 static void set_reason(emtraj_move_t *m, const char *text)
 {
     size_t n = strlen(text);
@@ -106,6 +118,31 @@ static int table_finite(const emtraj_move_table_t *tb)
     return 1;
 }
 
+/* 0 when position x (rad) is one the controller measures and references without a wrap or a
+ * step coarser than one count (MOVE_MAX_COUNTS, MOVE_FLOAT_COUNTS), with the refusal in
+ * m->reason naming `what` ("start" or "end"); else 1. */
+static int within_counts(emtraj_move_t *m, const emtraj_ctrl_t *c, const char *what, double x)
+{
+    const double q = c->cfg.encoder_rad_per_count, origin = c->cfg.encoder_origin;
+    char buf[EMTRAJ_MOVE_TEXT];
+    if (!(fabs(x - origin) <= MOVE_MAX_COUNTS * q)) {
+        snprintf(buf, sizeof buf, "the %s is beyond the encoder's count range (%.0f to %.0f rad: a 32-bit count)",
+                 what, origin - MOVE_MAX_COUNTS * q, origin + MOVE_MAX_COUNTS * q);
+        set_reason(m, buf);
+        return 0;
+    }
+#ifdef EMTRAJ_FLOAT
+    if (!(fabs(x) <= MOVE_FLOAT_COUNTS * q)) {
+        snprintf(buf, sizeof buf,
+                 "the %s is beyond +-%.0f rad, where the controller's float reference is coarser than one count",
+                 what, MOVE_FLOAT_COUNTS * q);
+        set_reason(m, buf);
+        return 0;
+    }
+#endif
+    return 1;
+}
+
 /* The emtraj_traj_t of a planned table (coeffs mode; emtraj_traj.h's fields). */
 static void fill_traj(emtraj_move_table_t *tb, const emtraj_plan_motor_t *mo, double duration, uint32_t n_arcs)
 {
@@ -153,6 +190,8 @@ int emtraj_move_plan(emtraj_move_t *m, const emtraj_ctrl_t *c, double measured, 
         set_reason(m, "the start, the end and the duration must be finite numbers");
         return EMTRAJ_MOVE_E_INPUT;
     }
+    if (!within_counts(m, c, "start", mv.start) || !within_counts(m, c, "end", end))
+        return EMTRAJ_MOVE_E_INPUT;
     st = emtraj_plan(&m->motor, &m->limits, &mv, profile, &m->options, &m->workspace, m->plan_arcs,
                     EMTRAJ_MOVE_MAX_ARCS, &m->result);
     m->plan_status = st;

@@ -31,7 +31,11 @@
  * EMTRAJ_MOVE_E_MOVED):
  *   EMTRAJ_MOVE_E_BUSY      the axis is moving (MOVING, STOPPING): plan and go only at rest;
  *   EMTRAJ_MOVE_E_FAULT     a fault is latched: reset first;
- *   EMTRAJ_MOVE_E_INPUT     end, duration or the profile is not a number or not meaningful;
+ *   EMTRAJ_MOVE_E_INPUT     end, duration or the profile is not a number or not meaningful,
+ *                           or the start or end lies where the encoder's int32 count would
+ *                           wrap (2^31 - 2^24 counts from its zero) or, in a float build,
+ *                           beyond 2^23 counts of 0, where the float reference is coarser than
+ *                           one count (12,868 rad at 4096 counts/rev);
  *   EMTRAJ_MOVE_E_PLAN      the planner refused (infeasible duration, out of range, no member,
  *                           the table's EMTRAJ_MOVE_MAX_ARCS exceeded, ...): plan_status holds
  *                           its EMTRAJ_PLAN_E_* code and the reason is the planner's; or the

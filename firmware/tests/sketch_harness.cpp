@@ -867,6 +867,44 @@ static void scenario_unprintable_line(void)
     CHECK(last_reply("# planned").find("# planned regenerative (") == 0);
 }
 
+/* Positions the controller cannot servo well are refused at rest: in the sketch's float build,
+ * beyond 2^23 counts of 0 (12,868 rad) the float reference moves in steps coarser than one
+ * count (0.25 rad near the int32 wrap, each a kick of the PID); past the int32 count's wrap the
+ * count would jump by 2^32 mid-move, trip encoder_jump and cut the drive at speed.  Moves from
+ * holding never re-zero the count, so a sequence of them gets there. */
+static void scenario_plan_past_encoder_range(void)
+{
+    const double q = 6.283185307179586 / 4096.0; /* rad per count */
+    const int64_t near_top = 2147483647LL - 1000000LL; /* counts: 1534 rad below the int32 wrap */
+    boot();
+    enc_offset = -(int64_t)llround(12800.0 / q); /* the axis was left at 12,800 rad */
+    run_for(0.01);
+    type("plan 12900 1.5 regen\n");
+    run_ms();
+    CHECK(last_reply("# planned") == "");
+    CHECK(last_reply("# refused") == "# refused: the end is beyond +-12868 rad, where the controller's float "
+                                      "reference is coarser than one count");
+    type("go\n");
+    run_for(0.05);
+    CHECK(last_reply("# refused").find("# refused: no move planned") == 0);
+    CHECK(ticks_enabled == 0);
+    type("plan 12850 1.5 regen\ngo\n"); /* inside: it runs */
+    run_for(2.0);
+    status_now();
+    CHECK(status_is("holding", "none"));
+    CHECK(fabs(plant.theta - 50.0) < 0.01);
+    type("stop\n");
+    run_for(2.0);
+    enc_offset = emtraj_plant_encoder_counts(&plant) - near_top; /* now near the wrap */
+    type("plan 3200000 30 regen\n");
+    run_ms();
+    CHECK(last_reply("# refused") == "# refused: the start is beyond the encoder's count range (-3268463 to "
+                                      "3268463 rad: a 32-bit count)");
+    CHECK(plans_called == 1);
+    status_now();
+    CHECK(status_is("idle", "none"));
+}
+
 int main(int argc, char **argv)
 {
     static const struct {
@@ -886,7 +924,8 @@ int main(int argc, char **argv)
                      {"plan_nan", scenario_plan_nan},       {"cable_pulled", scenario_cable_pulled},
                      {"start_while_turning", scenario_start_while_turning},
                      {"partial_line_new_host", scenario_partial_line_new_host},
-                     {"unprintable_line", scenario_unprintable_line}};
+                     {"unprintable_line", scenario_unprintable_line},
+                     {"plan_past_encoder_range", scenario_plan_past_encoder_range}};
     size_t k;
     if (argc != 2) {
         fprintf(stderr, "usage: sketch_harness SCENARIO\n");

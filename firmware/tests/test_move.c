@@ -261,6 +261,36 @@ static void test_go_refuses_a_moved_start(void **state)
     assert_int_equal(emtraj_move_go(&mv, &c, 1.0 + 1.5 * RAD_PER_COUNT), EMTRAJ_MOVE_OK);
 }
 
+/* Starts and ends the controller cannot servo well are refused, nothing staged: past the
+ * encoder's int32 count (a wrap mid-move trips encoder_jump at speed), and in float beyond 2^23
+ * counts of 0, where the float reference is coarser than one count. */
+static void test_positions_beyond_the_encoder_range(void **state)
+{
+    emtraj_ctrl_t c;
+#ifdef EMTRAJ_FLOAT
+    const double edge = 8388608.0 * RAD_PER_COUNT; /* rad, 12,867.96 */
+    const char *why = "float reference is coarser than one count";
+#else
+    const double edge = (2147483647.0 - 16777216.0) * RAD_PER_COUNT; /* rad, 3,268,495.5 */
+    const char *why = "beyond the encoder's count range";
+#endif
+    (void)state;
+    setup_ctrl(&c);
+    assert_int_equal(emtraj_move_plan(&mv, &c, edge - 60.0, edge + 10.0, 1.5, EMTRAJ_PROFILE_REGENERATIVE),
+                     EMTRAJ_MOVE_E_INPUT);
+    assert_non_null(strstr(mv.reason, "the end is beyond"));
+    assert_non_null(strstr(mv.reason, why));
+    assert_false(emtraj_move_ready(&mv));
+    assert_int_equal(emtraj_move_plan(&mv, &c, -edge - 10.0, -edge + 40.0, 1.5, EMTRAJ_PROFILE_REGENERATIVE),
+                     EMTRAJ_MOVE_E_INPUT);
+    assert_non_null(strstr(mv.reason, "the start is beyond"));
+    /* inside, by a count's worth less than the edge: planned */
+    assert_int_equal(emtraj_move_plan(&mv, &c, edge - 60.0, edge - 10.0, 1.5, EMTRAJ_PROFILE_REGENERATIVE),
+                     EMTRAJ_MOVE_OK);
+    assert_true(emtraj_move_ready(&mv));
+    assert_int_equal(emtraj_ctrl_fault(&c), EMTRAJ_FAULT_NONE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -270,6 +300,7 @@ int main(void)
         cmocka_unit_test(test_busy_and_fault),
         cmocka_unit_test(test_sequence_starts_where_the_last_ended),
         cmocka_unit_test(test_go_refuses_a_moved_start),
+        cmocka_unit_test(test_positions_beyond_the_encoder_range),
     };
     return cmocka_run_group_tests_name("emtraj_move (" EMTRAJ_PRECISION_TEXT ")", tests, NULL, NULL);
 }

@@ -278,7 +278,8 @@ def test_platformio_env():
 SKETCH_SCENARIOS = ("boot", "move", "host_stops_reading", "usb_loss", "drive_fault", "stop", "loop_stall",
                     "tick_stall", "slow_host", "crash", "banner", "plan_go", "plan_refused", "plan_while_moving",
                     "plan_slow", "plan_hang", "long_line", "plan_refused_host_stalled", "plan_nan",
-                    "cable_pulled", "start_while_turning", "partial_line_new_host", "unprintable_line")
+                    "cable_pulled", "start_while_turning", "partial_line_new_host", "unprintable_line",
+                    "plan_past_encoder_range")
 
 
 @pytest.fixture(scope="module")
@@ -323,7 +324,8 @@ def test_sketch_on_the_simulated_rig(sketch_harness, scenario):
     backspace, is refused whole; a pulled
     cable (DTR left high, the bus suspended) ends a hold as a lost host; move and go are refused
     while the rotor coasts; a line the last host left unfinished does not run on the next host's
-    newline.  With the
+    newline; a plan past the encoder's count range or the float reference's resolution is
+    refused.  With the
     planner wrapped: a slow plan keeps the hold and the timeouts come back after the pass, a
     hanging plan latches loop_stall at 1 s, a NaN plan is refused, and refused plans are no
     host progress."""
