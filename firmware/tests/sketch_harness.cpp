@@ -139,7 +139,19 @@ void IntervalTimer::priority(uint8_t) {}
 QuadEncoder::QuadEncoder(uint8_t, uint8_t, uint8_t, uint8_t, uint8_t, uint8_t, uint8_t) {}
 void QuadEncoder::setInitConfig() {}
 void QuadEncoder::init() {}
-int32_t QuadEncoder::read() { return (int32_t)(emtraj_plant_encoder_counts(&plant) - enc_offset); }
+/* the decoder's count: as wired, frozen at its last value (a broken wire), or counting backwards
+ * (A and B swapped) */
+enum { ENC_OK, ENC_STUCK, ENC_REVERSED };
+static int enc_mode = ENC_OK;
+static int32_t enc_stuck_at = 0;
+int32_t QuadEncoder::read()
+{
+    const int32_t n = (int32_t)(emtraj_plant_encoder_counts(&plant) - enc_offset);
+    if (enc_mode == ENC_STUCK)
+        return enc_stuck_at;
+    enc_stuck_at = n;
+    return enc_mode == ENC_REVERSED ? -n : n;
+}
 void QuadEncoder::write(uint32_t value) { enc_offset = emtraj_plant_encoder_counts(&plant) - (int32_t)value; }
 
 SPISettings::SPISettings(uint32_t, uint8_t, uint8_t) {}
@@ -905,6 +917,29 @@ static void scenario_plan_past_encoder_range(void)
     CHECK(status_is("idle", "none"));
 }
 
+/* A decoder that stops counting (a broken wire) or counts backwards (A and B swapped) at the
+ * start of a move: the reference runs away from the count, and following_error cuts the drive
+ * within a tenth of a second, before the rotor is past the move's own speed. */
+static void encoder_fault_at_start(int mode)
+{
+    uint32_t enabled_at;
+    boot();
+    enc_mode = mode;
+    type("move\n");
+    run_ms();
+    enabled_at = ticks_enabled;
+    run_for(0.2);
+    CHECK(pin_level[PIN_ENABLE] == LOW && dac_code[0] == 2048);
+    CHECK(ticks_enabled - enabled_at < 100u);
+    CHECK(omega_at_off >= 0.0 && omega_at_off < 40.0); /* rad/s; the move itself is at 35 rad/s by 0.1 s */
+    enc_mode = ENC_OK;
+    status_now();
+    CHECK(status_is("fault", "following_error"));
+}
+
+static void scenario_encoder_stuck(void) { encoder_fault_at_start(ENC_STUCK); }
+static void scenario_encoder_reversed(void) { encoder_fault_at_start(ENC_REVERSED); }
+
 int main(int argc, char **argv)
 {
     static const struct {
@@ -925,7 +960,9 @@ int main(int argc, char **argv)
                      {"start_while_turning", scenario_start_while_turning},
                      {"partial_line_new_host", scenario_partial_line_new_host},
                      {"unprintable_line", scenario_unprintable_line},
-                     {"plan_past_encoder_range", scenario_plan_past_encoder_range}};
+                     {"plan_past_encoder_range", scenario_plan_past_encoder_range},
+                     {"encoder_stuck", scenario_encoder_stuck},
+                     {"encoder_reversed", scenario_encoder_reversed}};
     size_t k;
     if (argc != 2) {
         fprintf(stderr, "usage: sketch_harness SCENARIO\n");

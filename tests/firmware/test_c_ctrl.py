@@ -279,7 +279,7 @@ SKETCH_SCENARIOS = ("boot", "move", "host_stops_reading", "usb_loss", "drive_fau
                     "tick_stall", "slow_host", "crash", "banner", "plan_go", "plan_refused", "plan_while_moving",
                     "plan_slow", "plan_hang", "long_line", "plan_refused_host_stalled", "plan_nan",
                     "cable_pulled", "start_while_turning", "partial_line_new_host", "unprintable_line",
-                    "plan_past_encoder_range")
+                    "plan_past_encoder_range", "encoder_stuck", "encoder_reversed")
 
 
 @pytest.fixture(scope="module")
@@ -325,7 +325,8 @@ def test_sketch_on_the_simulated_rig(sketch_harness, scenario):
     cable (DTR left high, the bus suspended) ends a hold as a lost host; move and go are refused
     while the rotor coasts; a line the last host left unfinished does not run on the next host's
     newline; a plan past the encoder's count range or the float reference's resolution is
-    refused.  With the
+    refused; a decoder that freezes or counts backwards at a move's start trips
+    following_error within 0.1 s.  With the
     planner wrapped: a slow plan keeps the hold and the timeouts come back after the pass, a
     hanging plan latches loop_stall at 1 s, a NaN plan is refused, and refused plans are no
     host progress."""
