@@ -940,6 +940,27 @@ static void encoder_fault_at_start(int mode)
 static void scenario_encoder_stuck(void) { encoder_fault_at_start(ENC_STUCK); }
 static void scenario_encoder_reversed(void) { encoder_fault_at_start(ENC_REVERSED); }
 
+/* Run on the sketch built with a calibrated DAC_STAGE_GAIN of 9.5 (tests/firmware/test_c_ctrl.py):
+ * the stage then tops out at 9.72 V, below the generated [drive] reference_limit of 10 V, where
+ * the DAC would clip unseen by the controller.  The sketch refuses the config: FAULT(config)
+ * from boot, never enabled, and `reset` does not clear it. */
+static void scenario_dac_below_reference_limit(void)
+{
+    boot();
+    run_for(0.01);
+    status_now();
+    CHECK(status_is("fault", "config"));
+    type("move\n");
+    run_for(0.05);
+    type("reset\narm\n");
+    run_for(0.05);
+    type("plan 10 1\ngo\n");
+    run_for(0.05);
+    CHECK(enable_rises == 0 && ticks_enabled == 0);
+    status_now();
+    CHECK(status_is("fault", "config"));
+}
+
 int main(int argc, char **argv)
 {
     static const struct {
@@ -962,7 +983,8 @@ int main(int argc, char **argv)
                      {"unprintable_line", scenario_unprintable_line},
                      {"plan_past_encoder_range", scenario_plan_past_encoder_range},
                      {"encoder_stuck", scenario_encoder_stuck},
-                     {"encoder_reversed", scenario_encoder_reversed}};
+                     {"encoder_reversed", scenario_encoder_reversed},
+                     {"dac_below_reference_limit", scenario_dac_below_reference_limit}};
     size_t k;
     if (argc != 2) {
         fprintf(stderr, "usage: sketch_harness SCENARIO\n");

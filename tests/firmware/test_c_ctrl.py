@@ -302,15 +302,22 @@ def sketch_harness(tmp_path_factory):
         subprocess.run(["gcc", "-std=c99", "-pedantic", *flags, *own, *inc, "-c", str(src), "-o", str(obj)],
                        check=True)
         objs.append(obj)
-    for src, lang in ((sketch / "emtraj_teensy41.ino", ["-x", "c++"]),
-                      (ROOT / "firmware" / "tests" / "sketch_harness.cpp", [])):
-        obj = d / (src.stem + "_cxx.o")
-        subprocess.run(["g++", "-std=gnu++17", *flags, *inc, "-c", *lang, str(src), "-o", str(obj)], check=True)
-        objs.append(obj)
-    exe = d / "sketch_harness"
-    # the harness wraps the planner: planning time with the tick running, a planner's NaN
-    subprocess.run(["g++", "-o", str(exe), *map(str, objs), "-Wl,--wrap=emtraj_plan", "-lm"], check=True)
-    return exe
+    harness = d / "sketch_harness_cxx.o"
+    subprocess.run(["g++", "-std=gnu++17", *flags, *inc, "-c", str(ROOT / "firmware" / "tests" / "sketch_harness.cpp"),
+                    "-o", str(harness)], check=True)
+    exes = {}
+    # the sketch as it ships, and with a calibrated DAC stage gain whose range is below the
+    # generated [drive] reference_limit
+    for name, extra in (("sketch_harness", []), ("sketch_harness_low_stage_gain", ["-DDAC_STAGE_GAIN=9.5f"])):
+        ino = d / f"{name}_ino.o"
+        subprocess.run(["g++", "-std=gnu++17", *flags, *extra, *inc, "-c", "-x", "c++",
+                        str(sketch / "emtraj_teensy41.ino"), "-o", str(ino)], check=True)
+        exe = d / name
+        # the harness wraps the planner: planning time with the tick running, a planner's NaN
+        subprocess.run(["g++", "-o", str(exe), *map(str, objs), str(ino), str(harness), "-Wl,--wrap=emtraj_plan",
+                        "-lm"], check=True)
+        exes[name] = exe
+    return exes
 
 
 @pytest.mark.parametrize("scenario", SKETCH_SCENARIOS)
@@ -330,6 +337,19 @@ def test_sketch_on_the_simulated_rig(sketch_harness, scenario):
     planner wrapped: a slow plan keeps the hold and the timeouts come back after the pass, a
     hanging plan latches loop_stall at 1 s, a NaN plan is refused, and refused plans are no
     host progress."""
-    res = subprocess.run([str(sketch_harness), scenario], capture_output=True, text=True, timeout=60)
+    res = subprocess.run([str(sketch_harness["sketch_harness"]), scenario], capture_output=True, text=True,
+                         timeout=60)
     assert res.returncode == 0, res.stdout + res.stderr
     assert res.stdout.startswith(f"{scenario}: ok")
+
+
+def test_sketch_refuses_a_reference_limit_past_its_dac_stage(sketch_harness):
+    """With DAC_STAGE_GAIN calibrated to 9.5 the stage tops out at 9.72 V, below the generated
+    reference_limit of 10 V: the sketch starts in FAULT(config), never enables the drive, and
+    `reset` does not clear it.  The shipped sketch (gain 10, 10.235 V) runs the move instead."""
+    low = subprocess.run([str(sketch_harness["sketch_harness_low_stage_gain"]), "dac_below_reference_limit"],
+                         capture_output=True, text=True, timeout=60)
+    assert low.returncode == 0 and low.stdout.startswith("dac_below_reference_limit: ok"), low.stdout + low.stderr
+    shipped = subprocess.run([str(sketch_harness["sketch_harness"]), "dac_below_reference_limit"],
+                             capture_output=True, text=True, timeout=60)
+    assert shipped.returncode == 1 and "FAILED; # state moving fault none" in shipped.stdout

@@ -67,8 +67,11 @@
 #define PIN_DAC_CS 10        /* MCP4822 CS; MOSI 11, SCK 13 (SPI), LDAC tied to GND */
 #define DAC_SPI_HZ 20000000  /* Hz, MCP4822: up to 20 MHz */
 #define DAC_MID_CODE 2048    /* channel B holds 1.024 V: the stage's zero */
+#ifndef DAC_STAGE_GAIN
 #define DAC_STAGE_GAIN 10.0f /* V out per V of (A - B): 100k / 10k; calibrate, see README.md */
+#endif
 #define DAC_VOLTS_PER_CODE 0.0005f /* V per code, MCP4822 at gain 1x (2.048 V reference) */
+#define DAC_TOP_CODE 4095    /* the MCP4822's 12-bit top code */
 #define TIMER_PRIORITY 32    /* NVIC: lower is more urgent; the core leaves USB and the rest at 128 */
 #define TICK_US 1000         /* us, must equal [controller] period */
 #define WATCHDOG_TIMEOUT_MS 20 /* ms without a tick before the RTWDOG resets the MCU */
@@ -206,8 +209,8 @@ static void dac_set(uint8_t channel, int32_t code)
 {
     if (code < 0)
         code = 0;
-    if (code > 4095)
-        code = 4095;
+    if (code > DAC_TOP_CODE)
+        code = DAC_TOP_CODE;
     dac_write((uint16_t)((channel ? 0x8000u : 0u) | 0x2000u | 0x1000u | (uint16_t)code));
 }
 
@@ -585,6 +588,12 @@ void setup()
     emtraj_glue_config(&cfg);
     if (EMTRAJ_FABS(cfg.period - (emtraj_real)(TICK_US * 1e-6)) > EMTRAJ_R(1e-7))
         cfg.period = EMTRAJ_R(0.0); /* [controller] period differs from the timer: refuse (config fault) */
+    /* the controller saturates at [drive] reference_limit and holds its integrator there; a limit
+     * past the stage's top (10.235 V at the nominal gain; half a code of rounding allowed) would
+     * let the DAC clip where the controller does not see it: refuse (config fault) */
+    if (cfg.reference_limit
+        > (emtraj_real)(((float)DAC_TOP_CODE + 0.5f - (float)DAC_MID_CODE) * DAC_VOLTS_PER_CODE * DAC_STAGE_GAIN))
+        cfg.reference_limit = EMTRAJ_R(0.0);
     emtraj_ctrl_init(&ctrl, &cfg); /* a bad config starts in FAULT: drive off; `status` says config */
     emtraj_glue_move_init(cfg.encoder_rad_per_count); /* the generated move is the default */
     emtraj_energy_init(&meter);
