@@ -615,3 +615,29 @@ def test_a_coarse_lut_needs_eight_intervals(tmp_path, capsys):
     assert cli(["gen", str(path), "--out", str(out), "--mode", "lut", "--lut-period", "0.0375"]) == 0
     assert "#define EMTRAJ_TRAJ_LUT_N_SAMPLES 9\n" in (out / "emtraj_trajectory.h").read_text()
     codegen.lut.check_lut_period(0.3, 0.3, 1e-3 + 0.3)  # not coarser than the control period: accepted
+
+
+def test_the_float_position_range_is_the_firmware_s():
+    """One bound, stated in both places: the generated move and the move the firmware plans."""
+    src = (Path(__file__).resolve().parents[2] / "firmware" / "core" / "emtraj_move.c").read_text()
+    c_value = float(re.search(r"#define MOVE_FLOAT_COUNTS ([0-9.]+)", src).group(1))
+    assert c_value == codegen.FLOAT_EXACT_COUNTS == 8388608
+
+
+@pytest.mark.parametrize("start, end, refused", [(12860.0, 12867.9, False), (12869.0, 12880.0, True),
+                                                 (-12870.0, -12860.0, True)])
+def test_a_move_beyond_the_float_position_range_is_refused(tmp_path, capsys, start, end, refused):
+    # 2^23 counts at the lab axis's 4096 counts/rev is 12,867.96 rad
+    text = (Path(__file__).resolve().parents[2] / "examples" / "lab_flywheel.toml").read_text()
+    text = text.replace("start = 0.0 ", f"start = {start!r} ", 1).replace("end = 222.6 ", f"end = {end!r} ", 1)
+    axis = tmp_path / "axis.toml"
+    axis.write_text(text)
+    out = tmp_path / "out"
+    rc = cli(["gen", str(axis), "--out", str(out), "--profile", "double-s"])
+    err = capsys.readouterr().err.splitlines()
+    if not refused:
+        assert rc == 0 and out.exists()
+        return
+    assert rc == 2 and not out.exists()
+    assert err == [f"emtraj gen: error: [move] positions must lie within 12868 rad of 0 (2^23 encoder counts, "
+                   f"where the firmware's float reference resolves one count), not {max(abs(start), abs(end)):g} rad"]

@@ -109,6 +109,12 @@ def float_literal(x: float) -> str:
 # float's smallest normal number.  The same header builds in float and in double.
 FLT_MIN = 1.1754943508222875e-38
 
+# The Teensy build's reference is a float of the absolute position, which resolves one encoder
+# count only within 2^(FLT_MANT_DIG - 1) counts of 0; beyond, the reference moves in steps
+# coarser than the encoder, each a kick of the PID.  The firmware refuses a move it plans there
+# (MOVE_FLOAT_COUNTS in firmware/core/emtraj_move.c); the generated move is held to the same.
+FLOAT_EXACT_COUNTS = 2 ** 23  # counts from the encoder's zero
+
 
 def c_real(x) -> str:
     """An emtraj_real literal: EMTRAJ_R(1.25) (1.25f in float builds); INFINITY for inf.
@@ -211,10 +217,20 @@ def _kind_value(kind: str) -> str:
     return f"EMTRAJ_ARC_{ArcKind(kind).name}" if kind in ARC_KINDS else "EMTRAJ_ARC_OTHER"
 
 
+def check_position_range(axis: Axis, traj: Trajectory) -> None:
+    """Refuse a move whose start or end lies beyond FLOAT_EXACT_COUNTS encoder counts of 0."""
+    rad = FLOAT_EXACT_COUNTS * 2.0 * math.pi / axis.sections["encoder"]["counts_per_rev"]
+    far = max(abs(traj.move.start), abs(traj.move.end))
+    if far > rad:
+        raise EmtrajError(f"[move] positions must lie within {rad:.6g} rad of 0 (2^23 encoder counts, where the "
+                          f"firmware's float reference resolves one count), not {far:g} rad")
+
+
 def context(axis: Axis, traj: Trajectory, mode: str, lut_period: float | None = None, note: str = "",
             schema_version: int = SCHEMA_VERSION) -> dict:
     if mode not in MODES:
         raise EmtrajError(f"--mode must be one of {', '.join(MODES)}, not {mode!r}")
+    check_position_range(axis, traj)
     ctrl = axis.sections["controller"]
     period = lut_period or axis.sections["gen"]["lut_period"] or ctrl["period"]
     input_name = c_comment(axis.path.name if axis.path is not None else "<axis>")
