@@ -102,6 +102,21 @@ static int motion_at(const ep_arc_t *arc, double s, double out[4])
     return 0;
 }
 
+/* motion_at at s0 = -c of an arc whose basis at +c, b (basis_form(k, c, scale)), the caller
+ * has formed already: the basis is odd in s for S1 and even for cosh and C2, to the bit
+ * (sinh and the quotients flip sign exactly), so the state is basis_arc_state's at -c without
+ * its libm calls. */
+static int motion_at_minus(const ep_arc_t *arc, double s0, const double b[4], double out[4])
+{
+    const double ch = b[0], S1 = -b[1], C2 = b[2];
+    if (overflows_at(arc, s0))
+        return EP_INFEASIBLE;
+    out[1] = arc->v + arc->a * S1 + arc->j * C2;
+    out[2] = arc->a * ch + arc->j * S1;
+    out[3] = arc->j * ch + arc->a * arc->k * arc->k * S1;
+    return 0;
+}
+
 /* _state_after: the state s after a start state on an arc of rate k. */
 static int state_after(double k, double p, double v, double a, double j, double s, double out[4])
 {
@@ -242,14 +257,14 @@ void ep_ds_start(const ep_dsolver_t *s, double ts, ep_seg_t segs[2], size_t *nse
 /* The first s in (0, s_max] after local time s0 of the probe arc where the torque is zero,
  * and the arc's jerk there (from the last Newton step): 0; DS_NONE when there is none;
  * EP_INFEASIBLE when the torque is not positive at the start. */
-static int switch_time(const ep_dsolver_t *s, const ep_arc_t *arc, double s0, double s_max,
-                       double *s_out, double *j_out)
+static int switch_time(const ep_dsolver_t *s, const ep_arc_t *arc, double s0, const double *b_c,
+                       double s_max, double *s_out, double *j_out)
 {
     const double ac = arc->a, jc = arc->j, E = arc->scale;
     const double I = s->I, F = s->F, C = s->C, lam = s->lam;
     double st[4], roots[2], best = 0.0, sw, j = 0.0;
     int n, i, have = 0, it;
-    if (motion_at(arc, s0, st))
+    if (b_c ? motion_at_minus(arc, s0, b_c, st) : motion_at(arc, s0, st))
         return EP_INFEASIBLE;
     if (ep_ds_torque(s, st[1], st[2]) <= 0.0)
         return EP_INFEASIBLE; /* no positive torque at the arc start (e.g. C' < 0) */
@@ -332,13 +347,13 @@ static int jerk_limited_exit(const ep_dsolver_t *s, const ep_arc_t *probe, doubl
 
 /* DissipSolver.arc_to_switch: tpva = (t, p, v, a) at the end, *s_end the arc's length. */
 static int arc_to_switch(const ep_dsolver_t *s, ep_arcs_t *arcs, double t, const double centre[5],
-                         double s0, int length_kind, double length, double s_max,
-                         double tpva[4], double *s_end_out)
+                         double s0, const double *b_c, int length_kind, double length,
+                         double s_max, double tpva[4], double *s_end_out)
 {
     const ep_arc_t probe = ep_arc_make(EMTRAJ_PLAN_ARC_OPTIMAL, 0.0, 0.0, s->lam, centre[0],
                                        centre[1], centre[2], centre[3], centre[4]);
     double tm = 0.0, j_m = 0.0, s_exit, ramp = 0.0, sigma, s_end, st[4], p, v, a;
-    int rc = switch_time(s, &probe, s0, s_max, &tm, &j_m);
+    int rc = switch_time(s, &probe, s0, b_c, s_max, &tm, &j_m);
     if (rc)
         return EP_INFEASIBLE; /* raised, or "torque never reaches zero" */
     s_exit = tm;
@@ -409,11 +424,12 @@ static void centre_after(double p, double v, double jc, double c, double E, cons
     centre[4] = E;
 }
 
-/* arc_centre: the start's segments, their length t0 and the arc's centre. */
+/* arc_centre: the start's segments, their length t0, the arc's centre and b, the basis at
+ * (lambda, c, E) (the arc's start, at -c, is read from it). */
 static int arc_centre(const ep_dsolver_t *s, double ts, double c, seglist_t *segs, double *t0,
-                      double centre[5])
+                      double centre[5], double b[4])
 {
-    double avp[3], E, b[4];
+    double avp[3], E;
     if (ds_start(s, ts, segs, avp))
         return EP_INFEASIBLE;
     if (c <= 0.0 || avp[0] <= 0.0)
@@ -446,12 +462,13 @@ static int prefix_arc(const ep_dsolver_t *s, const double x[2], int length_kind,
                       ep_arcs_t *arcs, ep_ds_state_t *out)
 {
     seglist_t segs;
-    double t0 = 0.0, centre[5], tpva[4], s_end = 0.0;
+    double t0 = 0.0, centre[5], b[4], tpva[4], s_end = 0.0;
     dmin_t dm = {0.0, 0};
-    if (arc_centre(s, x[0], x[1], &segs, &t0, centre))
+    if (arc_centre(s, x[0], x[1], &segs, &t0, centre, b))
         return EP_INFEASIBLE;
     chain_into(arcs, &segs, 0.0, 0.0, 0.0, 0.0);
-    if (arc_to_switch(s, arcs, t0, centre, -x[1], length_kind, length, s->tf - t0, tpva, &s_end))
+    if (arc_to_switch(s, arcs, t0, centre, -x[1], b, length_kind, length, s->tf - t0, tpva,
+                      &s_end))
         return EP_INFEASIBLE;
     set_tpva(out, tpva);
     set_costate(out, centre);
@@ -499,7 +516,7 @@ static int prefix_braked(const ep_dsolver_t *s, const double x[2], int length_ki
     t0 = seg_sum(&segs);
     chain_into(arcs, &segs, 0.0, 0.0, 0.0, 0.0);
     centre_after(e[0], e[1], jc, c, E, b, centre);
-    if (arc_to_switch(s, arcs, t0, centre, -c, length_kind, length, s->tf - t0, tpva, &s_end))
+    if (arc_to_switch(s, arcs, t0, centre, -c, b, length_kind, length, s->tf - t0, tpva, &s_end))
         return EP_INFEASIBLE;
     set_tpva(out, tpva);
     set_costate(out, centre);
@@ -587,7 +604,8 @@ static int prefix_cruise(const ep_dsolver_t *s, const double x[2], int length_ki
     }
     {
         double s_end = 0.0;
-        if (arc_to_switch(s, arcs, t, centre, 0.0, length_kind, length, tf - t, tpva, &s_end))
+        if (arc_to_switch(s, arcs, t, centre, 0.0, NULL, length_kind, length, tf - t, tpva,
+                          &s_end))
             return EP_INFEASIBLE;
         dm_add(&dm, s_end);
     }
@@ -1066,14 +1084,16 @@ int ep_ds_start_segs(const ep_dsolver_t *s, double ts, seglist_t *segs, double a
 int ep_ds_arc_centre(const ep_dsolver_t *s, double ts, double c, seglist_t *segs, double *t0,
                      double centre[5])
 {
-    return arc_centre(s, ts, c, segs, t0, centre);
+    double b[4];
+    return arc_centre(s, ts, c, segs, t0, centre, b);
 }
 
 int ep_ds_arc_to_switch(const ep_dsolver_t *s, ep_arcs_t *arcs, double t, const double centre[5],
                         double s0, int length_kind, double length, double s_max, double tpva[4],
                         double *s_end_out)
 {
-    return arc_to_switch(s, arcs, t, centre, s0, length_kind, length, s_max, tpva, s_end_out);
+    return arc_to_switch(s, arcs, t, centre, s0, NULL, length_kind, length, s_max, tpva,
+                         s_end_out);
 }
 
 int ep_ds_suffix_brake_at(const ep_dsolver_t *s, double t, double p, double v, double a,
