@@ -117,6 +117,12 @@ static int motion_at_minus(const ep_arc_t *arc, double s0, const double b[4], do
     return 0;
 }
 
+/* e^{-E} of an arc's scale E: 1 without one (exp(-0) is 1 exactly; the call is saved). */
+static double unscale(double E)
+{
+    return E == 0.0 ? 1.0 : exp(-E);
+}
+
 /* _state_after: the state s after a start state on an arc of rate k. */
 static int state_after(double k, double p, double v, double a, double j, double s, double out[4])
 {
@@ -277,7 +283,7 @@ static int switch_time(const ep_dsolver_t *s, const ep_arc_t *arc, double s0, co
                 roots[i] = (double)NAN; /* dropped below */
     } else {
         const double P = 0.5 * (ac + jc / lam), M = 0.5 * (ac - jc / lam);
-        const double vv = arc->v - jc * exp(-E) / (lam * lam);
+        const double vv = arc->v - jc * unscale(E) / (lam * lam);
         const double al1 = P * (I + F / lam), al2 = F * vv + C, al3 = M * (I - F / lam);
         n = ep_log_positive_quadratic_roots(al1, al2, al3, -2.0 * E, roots);
         for (i = 0; i < n; ++i)
@@ -446,7 +452,7 @@ static int arc_centre(const ep_dsolver_t *s, double ts, double c, seglist_t *seg
 static void set_costate(ep_ds_state_t *out, const double centre[5])
 {
     out->ref_v = centre[1];
-    out->ref_j = centre[3] * exp(-centre[4]);
+    out->ref_j = centre[3] * unscale(centre[4]);
     out->has_ref = 1;
 }
 
