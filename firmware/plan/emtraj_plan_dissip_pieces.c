@@ -942,12 +942,10 @@ int ep_ds_peak_ok(const ep_dsolver_t *s, const ep_arc_t *arcs, size_t n)
 {
     double pv, pa, pj;
     size_t i;
-    for (i = 0; i < n; ++i) { /* an end state that overflows: Python raises, the member is out */
-        double st[4];
-        if (state_at(&arcs[i], 0.5 * arcs[i].duration, st)
-            || state_at(&arcs[i], -0.5 * arcs[i].duration, st))
+    for (i = 0; i < n; ++i) /* an end state that overflows: Python raises, the member is out */
+        if (overflows_at(&arcs[i], 0.5 * arcs[i].duration)
+            || overflows_at(&arcs[i], -0.5 * arcs[i].duration))
             return 0;
-    }
     ep_peaks(arcs, n, &pv, &pa, &pj);
     return pv <= s->vlim * (1 + DS_PEAK_VA_SLACK) && pj <= s->jlim * (1 + DS_PEAK_J_SLACK)
            && pa <= s->alim * (1 + DS_PEAK_VA_SLACK);
