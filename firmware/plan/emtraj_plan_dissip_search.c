@@ -119,22 +119,29 @@ int ep_solve_end_conditions(const ep_dsolver_t *s, raw_build_fn build, const voi
 }
 
 /* The index of the solved member nearest to params (the first of equals), or -1. */
-long ep_solved_nearest(const solved_tab_t *t, const double *params, int np, long skip)
+/* The nearest of entries [from, to) of the table to params, against (best, dbest) so far. */
+static long nearest_in(const solved_tab_t *t, const double *params, int np, size_t from,
+                       size_t to, long best, double *dbest)
 {
-    long best = -1;
-    double dbest = 0.0;
     size_t i;
-    for (i = 0; i < t->n; ++i) {
-        double d;
-        if ((long)i == skip)
-            continue;
-        d = dist2(t->tab[i].params, params, np);
-        if (best < 0 || d < dbest) {
+    for (i = from; i < to; ++i) {
+        const double d = dist2(t->tab[i].params, params, np);
+        if (best < 0 || d < *dbest) {
             best = (long)i;
-            dbest = d;
+            *dbest = d;
         }
     }
     return best;
+}
+
+long ep_solved_nearest(const solved_tab_t *t, const double *params, int np, long skip)
+{
+    double dbest = 0.0;
+    long best;
+    if (skip < 0 || (size_t)skip >= t->n) /* the scan in two parts round the entry left out */
+        return nearest_in(t, params, np, 0, t->n, -1, &dbest);
+    best = nearest_in(t, params, np, 0, (size_t)skip, -1, &dbest);
+    return nearest_in(t, params, np, (size_t)skip + 1, t->n, best, &dbest);
 }
 
 void ep_solved_put(solved_tab_t *t, const double *params, int np, const double *x, int nx)
