@@ -11,6 +11,19 @@
 
 #include "emtraj_plan_dissip_search.h"
 
+/* The failed cold solves a cost function remembers (16 bytes each). */
+#define COLD_FAILED_CAP 24
+
+/* The free lengths whose solve from the cold guess has failed (the last COLD_FAILED_CAP, a
+ * ring): that solve depends on nothing but the lengths (the family, its cold guess and its
+ * by_sigma mode are fixed while the ring is kept) and leaves nothing behind when it fails, so
+ * the same lengths would fail again; they are not solved again (the halvings of several
+ * probes, and the anchors' starts, meet the same lengths). */
+typedef struct {
+    double params[COLD_FAILED_CAP][2];
+    int n, next;
+} cold_failed_t;
+
 static const char *const PREFIX_NAMES[3] = {"arc", "braked", "cruise"};
 static const char *const SUFFIX_NAMES[3] = {"brake", "short", "arc2"};
 
@@ -82,7 +95,27 @@ typedef struct {
     int thorough;
     int unsolved; /* the last cost_eval found no member (its solve failed) */
     int past;     /* the length being solved lies beyond every solved member (penalised_params) */
+    cold_failed_t *cold_failed; /* shared by the copies of a cost function (the walk's) */
 } cost_t;
+
+/* The cold solve at params failed before (in the same by_sigma mode: the ring is emptied
+ * when the mode changes). */
+static int cold_failed_before(const cold_failed_t *r, const double *params)
+{
+    int i;
+    for (i = 0; i < r->n; ++i)
+        if (memcmp(r->params[i], params, sizeof r->params[i]) == 0) /* to the bit */
+            return 1;
+    return 0;
+}
+
+static void note_cold_failed(cold_failed_t *r, const double *params)
+{
+    memcpy(r->params[r->next], params, sizeof r->params[r->next]);
+    r->next = (r->next + 1) % COLD_FAILED_CAP;
+    if (r->n < COLD_FAILED_CAP)
+        r->n++;
+}
 
 /* cost_function's solve(params, depth) without its halving: the member from the nearest solved
  * one (predicted), then, at the first and the last depth, from the cold guess.  0 and the
@@ -105,12 +138,13 @@ static int solve_attempt(cost_t *c, const double *params, int depth, long *near_
         depth = near >= 0 ? 1 : 0; /* no cold guess, no halving */
     if (c->past && depth == 0 && near >= 0)
         return EP_INFEASIBLE; /* past the solved members: halve the gap before the cold guess */
-    if (depth == 0 || depth == HALVING_DEPTH) {
+    if ((depth == 0 || depth == HALVING_DEPTH) && !cold_failed_before(c->cold_failed, params)) {
         if (solve_member(f, params, c->cold, ROOT_MAXFEV, x) == 0) {
             ep_solved_put(c->solved, params, f->np, x, f->nx);
             memcpy(f->last_x, x, sizeof x);
             return 0;
         }
+        note_cold_failed(c->cold_failed, params);
     }
     return EP_INFEASIBLE;
 }
@@ -278,6 +312,7 @@ static int minimise(family_t *f, const double *cold, const double (*starts)[2], 
     const double tf = s->tf;
     solved_tab_t solved;
     cost_t cost;
+    cold_failed_t cold_failed;
     anchor_t *const anchors = f->bufs.anchors;
     size_t na = 0, i, ia;
     pen_ctx_t pen;
@@ -293,6 +328,8 @@ static int minimise(family_t *f, const double *cold, const double (*starts)[2], 
     cost.thorough = 1;
     cost.unsolved = 0;
     cost.past = 0;
+    cold_failed.n = cold_failed.next = 0;
+    cost.cold_failed = &cold_failed;
     for (i = 0; i < nstarts; ++i) {
         const double e = cost_eval(&cost, starts[i]);
         if (isfinite(e) && na < MAX_ANCHORS) {
@@ -309,6 +346,7 @@ static int minimise(family_t *f, const double *cold, const double (*starts)[2], 
     if (by_braking_time) {
         f->by_sigma = 0;
         solved.n = solved.next = 0;
+        cold_failed.n = cold_failed.next = 0; /* the lengths are braking times now */
         for (i = 0; i < na; ++i)
             ep_solved_put(&solved, anchors[i].params, f->np, anchors[i].x, f->nx);
         for (i = 0; i < ndirect; ++i) {
