@@ -124,6 +124,8 @@ typedef struct {
     double t1;                        /* s, alim/jlim (0 without a jerk limit) */
     double t1_sq;                     /* s^2, t1^2 (as pow forms it) */
     struct rs_entry_memo *memo;       /* the braked entry's members solved so far (mutable) */
+    struct rs_hint *hints;            /* the warm starts of member solves, [2 cruise + root]
+                                       * (root 0: the ramps' end, 1: the residual; mutable) */
 } rs_t;
 
 /* One member of a structure (the Python solution dict). */
@@ -200,12 +202,48 @@ static double py_max0(double x)
 
 typedef double (*rs_fn)(const rs_t *rs, double x, void *arg);
 
+/* The last two evaluations of a root's function at distinct points (regen._Traced): the
+ * secant slope there starts the next member's solve (warm_root). */
+typedef struct {
+    int n;        /* evaluations held (0 .. 2) */
+    double x[2];  /* the points, oldest first */
+    double y[2];  /* the values */
+} rs_trace_t;
+
+static void trace_put(rs_trace_t *t, double x, double y)
+{
+    if (t->n > 0 && t->x[t->n - 1] == x)
+        return;
+    if (t->n == 2) {
+        t->x[0] = t->x[1];
+        t->y[0] = t->y[1];
+        t->n = 1;
+    }
+    t->x[t->n] = x;
+    t->y[t->n] = y;
+    ++t->n;
+}
+
+/* The secant slope through the last two evaluations; 0 with it in *slope, or -1. */
+static int trace_slope(const rs_trace_t *t, double *slope)
+{
+    double s;
+    if (t->n < 2)
+        return -1;
+    s = (t->y[1] - t->y[0]) / (t->x[1] - t->x[0]);
+    if (!isfinite(s) || s == 0.0)
+        return -1;
+    *slope = s;
+    return 0;
+}
+
 typedef struct {
     const rs_t *rs;
     rs_fn f;
     void *arg;
     int saw_nan;
     double nan_x;
+    rs_trace_t *trace; /* NULL, or where the evaluations are traced */
 } rs_root_ctx_t;
 
 static double rs_root_eval(double x, void *ctx)
@@ -216,6 +254,8 @@ static double rs_root_eval(double x, void *ctx)
         c->saw_nan = 1;
         c->nan_x = x;
     }
+    if (c->trace)
+        trace_put(c->trace, x, y);
     return y;
 }
 
@@ -244,9 +284,10 @@ static void py_repr(double x, char *out, size_t cap)
     snprintf(out, cap, "%s", buf);
 }
 
-/* The root of f on [lo, hi]; 0, or -1 with the reason (scipy's wording) in err. */
-static int rs_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
-                   rs_err_t *err)
+/* The root of f on [lo, hi], its evaluations traced in trace (may be NULL); 0, or -1 with the
+ * reason (scipy's wording) in err. */
+static int rs_root_traced(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
+                          rs_err_t *err, rs_trace_t *trace)
 {
     rs_root_ctx_t c;
     int st;
@@ -255,6 +296,7 @@ static int rs_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, dou
     c.arg = arg;
     c.saw_nan = 0;
     c.nan_x = 0.0;
+    c.trace = trace;
     st = ep_brent_root(rs_root_eval, &c, lo, hi, RS_XTOL * rs->tf, RS_RTOL, RS_MAXITER, x);
     if (st == 0)
         return 0;
@@ -272,6 +314,83 @@ static int rs_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, dou
             rs_fail(err, "f(a) and f(b) must have different signs");
     }
     return -1;
+}
+
+/* The root of f on [lo, hi]; 0, or -1 with the reason (scipy's wording) in err. */
+static int rs_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
+                   rs_err_t *err)
+{
+    return rs_root_traced(rs, f, arg, lo, hi, x, err, NULL);
+}
+
+/* Secant steps from the previous member's root before a member's solve gives up its warm
+ * start and takes the cold root over the whole bracket (regen.WARM_STEPS). */
+#define RS_WARM_STEPS 4
+
+/* A warm start (regen.warm_root's hint): the root of the member solved before along the
+ * search and the slope of its function there. */
+typedef struct rs_hint {
+    int ok;       /* held */
+    double x;     /* s, the root */
+    double slope; /* the function's slope there (rad/s, or s/s for the ramps) */
+} rs_hint_t;
+
+/* The root of f on [lo, hi] (rs_root), started warm from *hint (regen.warm_root): a Newton
+ * step with the hint's slope, then up to RS_WARM_STEPS secant steps within (lo, hi); the first
+ * two points of opposite signs bracket the root for rs_root.  Where none is found (or there is
+ * no hint) the cold root on [lo, hi] is taken.  Where a root is found, *hint then holds it and
+ * the secant slope of the last two evaluations (regen.RegenSolver._warm_root). */
+static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
+                     rs_err_t *err, rs_hint_t *hint)
+{
+    rs_trace_t trace;
+    double x_prev, f_prev, xk, fx, slope;
+    int k, st = 1; /* 1: not settled yet */
+    trace.n = 0;
+    if (hint->ok && lo < hint->x && hint->x < hi) {
+        x_prev = hint->x;
+        f_prev = f(rs, x_prev, arg);
+        trace_put(&trace, x_prev, f_prev);
+        if (f_prev == 0.0) {
+            *x = x_prev;
+            st = 0;
+        }
+        xk = x_prev - f_prev / hint->slope;
+        for (k = 0; st == 1 && k < RS_WARM_STEPS; ++k) {
+            if (!(lo < xk && xk < hi))
+                break;
+            fx = f(rs, xk, arg);
+            trace_put(&trace, xk, fx);
+            if (fx == 0.0) {
+                *x = xk;
+                st = 0;
+                break;
+            }
+            if (!(isfinite(fx) && isfinite(f_prev)) || fx == f_prev)
+                break;
+            if ((fx < 0.0) != (f_prev < 0.0)) {
+                st = rs_root_traced(rs, f, arg, xk < x_prev ? xk : x_prev,
+                                    xk < x_prev ? x_prev : xk, x, err, &trace);
+                break;
+            }
+            {
+                const double x_next = xk - fx * (xk - x_prev) / (fx - f_prev);
+                x_prev = xk;
+                f_prev = fx;
+                xk = x_next;
+            }
+        }
+    }
+    if (st == 1)
+        st = rs_root_traced(rs, f, arg, lo, hi, x, err, &trace);
+    if (st == 0) {
+        hint->ok = trace_slope(&trace, &slope) == 0;
+        if (hint->ok) {
+            hint->x = *x;
+            hint->slope = slope;
+        }
+    }
+    return st;
 }
 
 /* ---- structure A ---------------------------------------------------------------------------- */
@@ -716,7 +835,9 @@ static double py_min(const double *x, int n)
     return m;
 }
 
-/* The root in h of the braked-entry family for end-jerk ratio r and final piece td. */
+/* The root in h of the braked-entry family for end-jerk ratio r and final piece td; both roots
+ * (the ramps' end, then the residual) start warm (warm_root) from the member solved before in
+ * the same family (rs->hints). */
 static int solve_member(const rs_t *rs, double r, int cruise, double td, rs_sol_t *sol,
                         rs_err_t *err)
 {
@@ -729,11 +850,12 @@ static int solve_member(const rs_t *rs, double r, int cruise, double td, rs_sol_
     arg.cruise = cruise;
     arg.memo_n = arg.memo_next = 0;
     arg.last_h = (double)NAN;
-    /* shorten the arc until both ramps fit */
+    /* shorten the arc until both ramps fit; both roots start warm from the member solved
+     * before in the same family (warm_root) */
     if (member_ramps(rs, hmax, &arg) < 0.0 &&
-        rs_root(rs, member_ramps, &arg, lo, hmax, &hmax, err))
+        warm_root(rs, member_ramps, &arg, lo, hmax, &hmax, err, &rs->hints[2 * cruise]))
         return -1;
-    if (rs_root(rs, member_res, &arg, lo, hmax, &h, err))
+    if (warm_root(rs, member_res, &arg, lo, hmax, &h, err, &rs->hints[2 * cruise + 1]))
         return -1;
     if (arg.last_h == h)
         *sol = arg.last;
@@ -765,6 +887,29 @@ static int member_ok(const rs_t *rs, const rs_sol_t *sol)
     return arc_jerk_ok(rs, sol) && sol->vm <= rs->vlim * (1.0 + RS_LIMIT_SLACK) &&
            sol->v_peak <= rs->vlim * (1.0 + RS_LIMIT_SLACK) &&
            -sol->a_low <= rs->alim * (1.0 + RS_LIMIT_SLACK);
+}
+
+/* How far a member without a cruise is within the velocity and acceleration limits member_ok
+ * checks, the lesser of (limit - value)/limit over them (< 0 outside; INFINITY without either
+ * limit; regen.RegenSolver.member_margin): where a family's members stop fitting, the root
+ * that fitting_end interpolates.  (The arc's end jerk is |r| jlim, within the limit by
+ * construction on the searches' |r| <= 1.) */
+static double member_margin(const rs_t *rs, const rs_sol_t *sol)
+{
+    const double slack = 1.0 + RS_LIMIT_SLACK;
+    const double v = sol->v_peak > sol->vm ? sol->v_peak : sol->vm; /* Python's max(vm, v_peak) */
+    double m = INFINITY, lim;
+    lim = rs->vlim * slack;
+    if (!isinf(lim)) {
+        const double t = (lim - v) / lim;
+        m = t < m ? t : m;
+    }
+    lim = rs->alim * slack;
+    if (!isinf(lim)) {
+        const double t = (lim + sol->a_low) / lim;
+        m = t < m ? t : m;
+    }
+    return m;
 }
 
 /* ---- arcs and energy ------------------------------------------------------------------------ */
@@ -872,18 +1017,74 @@ static double sol_energy(const rs_t *rs, const rs_sol_t *sol)
  * RS_COARSE_BISECTIONS unless cost(the end so far, ctx) < e_anchor: in r, the energy against
  * the anchor's (only an end cheaper than the member the search started from may be the
  * family's optimum; where it is not, the energy rises towards that end); in td, the energy's
- * slope against 0 (the energy still falls there). */
-typedef int (*rs_fits_fn)(const rs_t *rs, double x);
+ * slope against 0 (the energy still falls there).
+ *
+ * probe(x) tells whether the member x fits, with its margin to the limits (member_margin;
+ * NAN where it does not solve) and its residual at the shortest arc (member_reach: the
+ * member stops solving where that changes sign).  The halvings are those of a plain
+ * bisection, but a midpoint is tested only where the place of the family's end is not known
+ * yet: the end is held in a bracket [p_in, p_out] (p_in fits, p_out does not), which each
+ * probe narrows at the root of the fit function (fit_value) interpolated between the
+ * bracket's ends (regula falsi, the Illinois way: the end kept twice has its value halved),
+ * or at the midpoint where that is not known at p_out.  A midpoint on p_in's side fits and one
+ * on p_out's side does not, so where the members that fit form an interval the end is the
+ * bisection's to the bit, after a few probes instead of one per halving. */
+typedef int (*rs_probe_fn)(const rs_t *rs, double x, double *margin, double *reach);
 
-static double fitting_end(const rs_t *rs, rs_fits_fn fits, double inside, double outside,
+/* The fit function of fitting_end at x (regen.fitting_end's fit_value): the lesser of the
+ * margin and the reach over reach_in (the reach at the search's inside end), NAN where
+ * neither is known or where its sign disagrees with whether x fits; returns whether x fits. */
+static int fit_value(const rs_t *rs, rs_probe_fn probe, double x, double reach_in, double *value)
+{
+    double margin, reach, v = (double)NAN;
+    const int fits = probe(rs, x, &margin, &reach);
+    if (reach_in != 0.0 && isfinite(reach / reach_in))
+        v = reach / reach_in;
+    if (!isnan(margin))
+        v = isnan(v) ? margin : (v < margin ? v : margin); /* Python's min(margin, v) */
+    if (!isnan(v) && (v >= 0.0) != (fits != 0))
+        v = (double)NAN;
+    *value = v;
+    return fits;
+}
+
+static double fitting_end(const rs_t *rs, rs_probe_fn probe, double inside, double outside,
                           ep_fn1 cost, void *ctx, double e_anchor)
 {
-    int i;
+    const double d = outside > inside ? 1.0 : -1.0; /* the direction from inside to outside */
+    double margin, reach_in, p_in, m_in, p_out, m_out;
+    int i, kept = 0; /* the bracket's end the last probe kept: +1 p_in, -1 p_out (Illinois) */
+    (void)probe(rs, inside, &margin, &reach_in);
+    p_in = inside;
+    (void)fit_value(rs, probe, inside, reach_in, &m_in);
+    p_out = outside;
+    (void)fit_value(rs, probe, outside, reach_in, &m_out);
     for (i = 0; i < RS_BISECTIONS; ++i) {
         if (i == RS_COARSE_BISECTIONS && !(cost(inside, ctx) < e_anchor))
             break;
         const double mid = 0.5 * (inside + outside);
-        if (fits(rs, mid))
+        while (d * (mid - p_in) > 0.0 && d * (p_out - mid) > 0.0) { /* the end not known there */
+            double x = mid, m;
+            if (!isnan(m_in) && !isnan(m_out) && m_in > m_out) {
+                x = p_in + (p_out - p_in) * (m_in / (m_in - m_out));
+                if (!(d * (x - p_in) > 0.0 && d * (p_out - x) > 0.0))
+                    x = mid;
+            }
+            if (fit_value(rs, probe, x, reach_in, &m)) {
+                p_in = x;
+                m_in = m;
+                if (kept == -1 && !isnan(m_out))
+                    m_out *= 0.5;
+                kept = -1;
+            } else {
+                p_out = x;
+                m_out = m;
+                if (kept == 1 && !isnan(m_in))
+                    m_in *= 0.5;
+                kept = 1;
+            }
+        }
+        if (d * (mid - p_in) <= 0.0)
             inside = mid;
         else
             outside = mid;
@@ -904,6 +1105,8 @@ typedef struct {
     int fits;      /* and it is within the limits (member_ok) */
     double h;      /* s, its half arc (the root) */
     double energy; /* J, its energy once asked for (NAN before) */
+    double margin; /* its member_margin (NAN: it does not solve) */
+    double reach;  /* rad, its member_reach once asked for (NAN before) */
 } rs_memo_entry_t;
 
 struct rs_entry_memo {
@@ -941,6 +1144,8 @@ static rs_memo_entry_t *memo_member(const rs_t *rs, double r, double td)
     e->fits = e->solved && member_ok(rs, &sol);
     e->h = sol.h;
     e->energy = (double)NAN;
+    e->margin = e->solved ? member_margin(rs, &sol) : (double)NAN;
+    e->reach = (double)NAN;
     return e;
 }
 
@@ -963,6 +1168,37 @@ static int fits_r(const rs_t *rs, double r)
 static int fits_td(const rs_t *rs, double td)
 {
     return memo_member(rs, -1.0, td)->fits;
+}
+
+/* The residual of the member (r, td) without a cruise at the shortest arc its solve tries
+ * (h = 1e-12 tf, rad; regen.RegenSolver.reach): the root in h stops existing where this changes
+ * sign (the arc shrinks to nothing), so fitting_end interpolates its root too. */
+static double member_reach(const rs_t *rs, double r, double td)
+{
+    rs_sol_t sol;
+    member_B(rs, 1e-12 * rs->tf, r, 0, td, &sol);
+    return sol.res;
+}
+
+/* fitting_end's probe of the member (r, td): whether it fits, its margin and its reach. */
+static int probe_member(const rs_t *rs, double r, double td, double *margin, double *reach)
+{
+    rs_memo_entry_t *e = memo_member(rs, r, td);
+    if (isnan(e->reach))
+        e->reach = member_reach(rs, r, td);
+    *margin = e->margin;
+    *reach = e->reach;
+    return e->fits;
+}
+
+static int probe_r(const rs_t *rs, double r, double *margin, double *reach)
+{
+    return probe_member(rs, r, 0.0, margin, reach);
+}
+
+static int probe_td(const rs_t *rs, double td, double *margin, double *reach)
+{
+    return probe_member(rs, -1.0, td, margin, reach);
 }
 
 typedef struct {
@@ -1183,8 +1419,8 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
     cc.penalty = 0.0;
     e_anchor = entry_cost(&cc, anchor, 0.0); /* it fits */
     cc.penalty = penalty_above(e_anchor);
-    r_lo = fits_r(rs, -1.0) ? -1.0 : fitting_end(rs, fits_r, anchor, -1.0, cost_in_r, &cc, e_anchor);
-    r_hi = fits_r(rs, 1.0) ? 1.0 : fitting_end(rs, fits_r, anchor, 1.0, cost_in_r, &cc, e_anchor);
+    r_lo = fits_r(rs, -1.0) ? -1.0 : fitting_end(rs, probe_r, anchor, -1.0, cost_in_r, &cc, e_anchor);
+    r_hi = fits_r(rs, 1.0) ? 1.0 : fitting_end(rs, probe_r, anchor, 1.0, cost_in_r, &cc, e_anchor);
     cands[n].e = entry_cost(&cc, r_lo, 0.0);
     cands[n].r = r_lo;
     cands[n++].td = 0.0;
@@ -1204,7 +1440,7 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
         /* on along td */
         double td_hi = 0.25 * rs->tf, td;
         if (!fits_td(rs, td_hi)) /* refined only while the energy still falls there */
-            td_hi = fitting_end(rs, fits_td, 0.0, td_hi, slope_in_td, (void *)rs, 0.0);
+            td_hi = fitting_end(rs, probe_td, 0.0, td_hi, slope_in_td, (void *)rs, 0.0);
         if (stationary_td(rs, td_hi, &td) == 0) {
             cands[n].e = entry_cost(&cc, -1.0, td);
             cands[n].r = -1.0;
@@ -1460,9 +1696,12 @@ int ep_plan_regenerative_sol(const emtraj_plan_motor_t *m_frame, const emtraj_pl
     rs_sol_t sol;
     rs_err_t err;
     struct rs_entry_memo memo;
+    rs_hint_t hints[4];
     size_t n;
     memo.n = memo.next = 0;
     rs.memo = &memo;
+    memset(hints, 0, sizeof hints);
+    rs.hints = hints;
     ep_coefficients(m_frame, &rs.coef);
     rs.motor = m_frame;
     rs.lam = sqrt(rs.coef.Q / rs.coef.R);

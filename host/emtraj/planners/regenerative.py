@@ -98,18 +98,63 @@ R_XTOL = 1e-10
 CRUISE_PROBES = {False: (10, 0.75), True: (6, 0.25)}  # towards r = 1?: (probes, ratio)
 
 
-def fitting_end(fits, inside, outside, refine=None):
+def fitting_end(probe, inside, outside, refine=None):
     """The last point from `inside` (fits) towards `outside` (does not) that fits, by
     BISECTIONS halvings of the bracket: the end of a family's members within the limits.
     With `refine`, the halvings stop after COARSE_BISECTIONS unless refine(the end so far) is
     true (the end may be the family's optimum: it is cheaper than the member the search
     started from; where it is not, the energy rises towards that end, so its exact place
-    does not matter)."""
+    does not matter).
+
+    probe(x) is (fits, margin, reach): whether the member x fits, its margin to the limits
+    (`RegenSolver.member_margin`, >= 0 where it fits, None where it does not solve) and its
+    residual at the shortest arc (`RegenSolver.reach`: the member stops solving where that
+    changes sign).  The halvings are those of a plain bisection, but a midpoint is tested
+    only where the place of the family's end is not known yet: the end is held in a bracket
+    [p_in, p_out] (p_in fits, p_out does not), which each probe narrows, at the root of the
+    fit function (the lesser of the margin and the reach over the reach at `inside`)
+    interpolated between the bracket's ends (regula falsi, the Illinois way: the end kept
+    twice has its value halved), or at the midpoint where that is not known at p_out.  A
+    midpoint on p_in's side fits and one on p_out's side does not, so where the members that
+    fit form an interval the end is the bisection's to the bit, after a few probes instead
+    of one per halving."""
+    d = 1.0 if outside > inside else -1.0  # the direction from inside to outside
+    reach_in = probe(inside)[2]
+
+    def fit_value(x):  # (fits, the fit function or None: see above)
+        fits, margin, reach = probe(x)
+        value = reach / reach_in if reach_in != 0.0 and math.isfinite(reach / reach_in) else None
+        if margin is not None:
+            value = margin if value is None else min(margin, value)
+        if value is not None and (value >= 0.0) != fits:  # no root of it there
+            value = None
+        return fits, value
+
+    p_in, m_in = inside, fit_value(inside)[1]
+    p_out, m_out = outside, fit_value(outside)[1]
+    kept = 0  # the bracket's end kept by the last probes: +1 p_in, -1 p_out (Illinois)
     for i in range(BISECTIONS):
         if i == COARSE_BISECTIONS and refine is not None and not refine(inside):
             break
         mid = 0.5 * (inside + outside)
-        inside, outside = (mid, outside) if fits(mid) else (inside, mid)
+        while d * (mid - p_in) > 0.0 and d * (p_out - mid) > 0.0:  # the end not known there
+            x = mid
+            if m_in is not None and m_out is not None and m_in > m_out:
+                x = p_in + (p_out - p_in) * (m_in / (m_in - m_out))
+                if not (d * (x - p_in) > 0.0 and d * (p_out - x) > 0.0):
+                    x = mid
+            fits, m = fit_value(x)
+            if fits:
+                p_in, m_in = x, m
+                if kept == -1 and m_out is not None:
+                    m_out *= 0.5
+                kept = -1
+            else:
+                p_out, m_out = x, m
+                if kept == 1 and m_in is not None:
+                    m_in *= 0.5
+                kept = 1
+        inside, outside = (mid, outside) if d * (mid - p_in) <= 0.0 else (inside, mid)
     return inside
 
 
@@ -123,6 +168,61 @@ def _brentq(f, lo, hi, scale):
 
 class _NoRoot(Exception):
     pass
+
+
+# Secant steps from the previous member's root before a member's solve gives up its warm start
+# (`warm_root`) and takes the cold root over the whole bracket.
+WARM_STEPS = 4
+
+
+class _Traced:
+    """f, remembering its last two evaluations at distinct points (the secant slope there)."""
+
+    def __init__(self, f):
+        self.f, self.last = f, []
+
+    def __call__(self, x):
+        y = self.f(x)
+        if not self.last or self.last[-1][0] != x:
+            self.last = (self.last + [(x, y)])[-2:]
+        return y
+
+    def slope(self):
+        """The secant slope through the last two evaluations, or None."""
+        if len(self.last) < 2:
+            return None
+        (x0, y0), (x1, y1) = self.last
+        s = (y1 - y0) / (x1 - x0)
+        return s if math.isfinite(s) and s != 0.0 else None
+
+
+def warm_root(f, lo, hi, scale, hint):
+    """The root of f on [lo, hi] (`_brentq`), started warm from hint = (x0, slope): the root of
+    the member solved before along the search and the residual's slope there.  A Newton step
+    with that slope, then up to WARM_STEPS secant steps, each within (lo, hi); the first two
+    points of opposite signs bracket the root for `_brentq`.  Where none is found (or hint is
+    None) the cold root on [lo, hi] is taken, so a warm start never does worse than it: the
+    residuals are monotone in h (the members solved on the bench problems have one sign
+    change on [lo, hi]), so a bracket inside (lo, hi) holds the cold root's root."""
+    if hint is None or not lo < hint[0] < hi:
+        return _brentq(f, lo, hi, scale)
+    x_prev, slope = hint
+    f_prev = f(x_prev)
+    if f_prev == 0.0:
+        return x_prev
+    x = x_prev - f_prev / slope
+    for _ in range(WARM_STEPS):
+        if not lo < x < hi:
+            break
+        fx = f(x)
+        if fx == 0.0:
+            return x
+        if not (math.isfinite(fx) and math.isfinite(f_prev)) or fx == f_prev:
+            break
+        if (fx < 0.0) != (f_prev < 0.0):
+            return _brentq(f, min(x, x_prev), max(x, x_prev), scale)
+        x, x_prev, f_prev = x - fx * (x - x_prev) / (fx - f_prev), x, fx
+    return _brentq(f, lo, hi, scale)
 
 
 @dataclass(frozen=True)
@@ -168,6 +268,10 @@ class RegenSolver:
         self.vlim, self.alim, self.jlim = limits.velocity, limits.acceleration, limits.jerk
         self.D, self.tf = D, tf
         self.t1 = self.alim / self.jlim if math.isfinite(self.jlim) else 0.0
+        # the warm starts of the braked entry's member solves (`solve_member`): per family
+        # (with a cruise or not) and root (the ramps' end, the residual), (root, slope) of the
+        # member solved last
+        self.hints = {}
 
     # -- structure A ---------------------------------------------------------
     def start_state(self, ts):
@@ -340,7 +444,8 @@ class RegenSolver:
 
     def solve_member(self, r, cruise, td=0.0):
         """Root in h of the braked-entry family for end-jerk ratio r and final +jlim piece td
-        (`member_B`)."""
+        (`member_B`).  Both roots (the ramps' end, then the residual) start warm from the
+        member solved before in the same family (`warm_root`, `hints`)."""
         tf = self.tf
 
         def ramps(h):  # the shorter of ta, tb: both must fit
@@ -350,13 +455,38 @@ class RegenSolver:
         lo = 1e-12 * tf
         hmax = 0.5 * tf
         if ramps(hmax) < 0.0:  # shorten the arc until they do
-            hmax = _brentq(ramps, lo, hmax, tf)
-        h = _brentq(lambda h: self.member_B(h, r, cruise, td).residual, lo, hmax, tf)
+            hmax = self._warm_root(ramps, lo, hmax, (cruise, "ramps"))
+        h = self._warm_root(lambda h: self.member_B(h, r, cruise, td).residual, lo, hmax,
+                            (cruise, "residual"))
         sol = self.member_B(h, r, cruise, td)
         if min(sol.pieces) < -1e-12 * tf or sol.cruise < -1e-12 * tf:
             raise _NoRoot("braked entry does not fit")
         return replace(sol, cruise=max(sol.cruise, 0.0),
                        segments=self.segments_B(*(max(x, 0.0) for x in sol.pieces)))
+
+    def _warm_root(self, f, lo, hi, key):
+        """`warm_root` from hints[key], which then holds this root and the slope there."""
+        traced = _Traced(f)
+        x = warm_root(traced, lo, hi, self.tf, self.hints.get(key))
+        slope = traced.slope()
+        self.hints[key] = None if slope is None else (x, slope)
+        return x
+
+    def member_margin(self, sol):
+        """How far a member without a cruise is within the velocity and acceleration limits
+        `member_ok` checks, the lesser of (limit - value)/limit over them (< 0 outside; inf
+        without either limit): where a family's members stop fitting, the root that
+        `fitting_end` interpolates.  (The arc's end jerk is |r| jlim, within the limit by
+        construction on the searches' |r| <= 1.)"""
+        slack = 1.0 + 1e-12
+        terms = [(self.vlim * slack, max(sol.vm, sol.v_peak)), (self.alim * slack, -sol.a_low)]
+        return min(((lim - val) / lim for lim, val in terms if not math.isinf(lim)), default=math.inf)
+
+    def reach(self, r, td=0.0):
+        """The residual of the member (r, td) without a cruise at the shortest arc its solve
+        tries (h = 1e-12 tf): the root in h stops existing where this changes sign (the arc
+        shrinks to nothing), so `fitting_end` interpolates its root too."""
+        return self.member_B(1e-12 * self.tf, r, False, td).residual
 
     def member_ok(self, sol):
         """Within the limits: the arc's end jerk, the velocity (at the arc's centre, or the
@@ -391,16 +521,21 @@ class RegenSolver:
         td that fits (at most tf/4: ta, tb >= 0; refined only while the energy still falls
         there), the root of the slope on [0, td_end] (`stationary_td`, xtol 1e-10 tf), and
         its end."""
-        solved = {}
+        solved = {}  # (r, td) -> (the member within the limits or None, its margin or None)
 
-        def member(r, td=0.0):  # the member within the limits, or None
+        def probe(r, td=0.0):  # (fits, margin, reach) of the member (`fitting_end`)
             if (r, td) not in solved:
                 try:
                     sol = self.solve_member(r, False, td)
                 except _NoRoot:
                     sol = None
-                solved[(r, td)] = sol if sol is not None and self.member_ok(sol) else None
-            return solved[(r, td)]
+                margin = None if sol is None else self.member_margin(sol)
+                solved[(r, td)] = (sol if sol is not None and self.member_ok(sol) else None, margin)
+            return solved[(r, td)][0] is not None, solved[(r, td)][1], self.reach(r, td)
+
+        def member(r, td=0.0):  # the member within the limits, or None
+            probe(r, td)
+            return solved[(r, td)][0]
 
         anchor = next((r for r in (0.0, 1.0) if member(r) is not None), None)
         if anchor is None:
@@ -418,8 +553,7 @@ class RegenSolver:
         def r_end(outside):
             if member(outside) is not None:
                 return outside
-            return fitting_end(lambda r: member(r) is not None, anchor, outside,
-                               refine=lambda r: cost(r) < e_anchor)
+            return fitting_end(probe, anchor, outside, refine=lambda r: cost(r) < e_anchor)
 
         r_lo, r_hi = r_end(-1.0), r_end(1.0)
         cands = [(cost(r), r, 0.0) for r in (r_lo, r_hi)]
@@ -430,7 +564,7 @@ class RegenSolver:
         if r_lo == -1.0 and r < -1.0 + 1e-6:  # on along td
             td_hi = 0.25 * self.tf
             if member(-1.0, td_hi) is None:  # refined only while the energy still falls there
-                td_hi = fitting_end(lambda td: member(-1.0, td) is not None, 0.0, td_hi,
+                td_hi = fitting_end(lambda td: probe(-1.0, td), 0.0, td_hi,
                                     refine=lambda td: self.td_slope(member(-1.0, td)) < 0.0)
             td_opt = self.stationary_td(td_hi)
             cands += [(cost(-1.0, td), -1.0, td) for td in ([] if td_opt is None else [td_opt]) + [td_hi]]
