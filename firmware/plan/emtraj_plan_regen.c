@@ -202,8 +202,10 @@ static double py_max0(double x)
 
 typedef double (*rs_fn)(const rs_t *rs, double x, void *arg);
 
-/* The last two evaluations of a root's function at distinct points (regen._Traced): the
- * secant slope there starts the next member's solve (warm_root). */
+/* The first two evaluations of a root's function at distinct points (regen._Traced): the
+ * chord through them (over a warm start's Newton step, or the cold root's bracket) is the slope
+ * the next member's solve starts with (the last evaluations, within rounding of the root, would
+ * give a slope of rounding noise). */
 typedef struct {
     int n;        /* evaluations held (0 .. 2) */
     double x[2];  /* the points, oldest first */
@@ -212,19 +214,14 @@ typedef struct {
 
 static void trace_put(rs_trace_t *t, double x, double y)
 {
-    if (t->n > 0 && t->x[t->n - 1] == x)
+    if (t->n == 2 || (t->n == 1 && t->x[0] == x))
         return;
-    if (t->n == 2) {
-        t->x[0] = t->x[1];
-        t->y[0] = t->y[1];
-        t->n = 1;
-    }
     t->x[t->n] = x;
     t->y[t->n] = y;
     ++t->n;
 }
 
-/* The secant slope through the last two evaluations; 0 with it in *slope, or -1. */
+/* The chord's slope through the first two evaluations; 0 with it in *slope, or -1. */
 static int trace_slope(const rs_trace_t *t, double *slope)
 {
     double s;
@@ -336,10 +333,22 @@ typedef struct rs_hint {
 } rs_hint_t;
 
 /* The root of f on [lo, hi] (rs_root), started warm from *hint (regen.warm_root): a Newton
- * step with the hint's slope, then up to RS_WARM_STEPS secant steps within (lo, hi); the first
+ * step with the hint's slope, then up to RS_WARM_STEPS secant steps within (lo, hi), each at
+ * least the roots' relative tolerance long (warm_step); the first
  * two points of opposite signs bracket the root for rs_root.  Where none is found (or there is
  * no hint) the cold root on [lo, hi] is taken.  Where a root is found, *hint then holds it and
- * the secant slope of the last two evaluations (regen.RegenSolver._warm_root). */
+ * the chord's slope of this solve (rs_trace_t; the hint's slope where that has none;
+ * regen.RegenSolver._warm_root). */
+/* x + dx, but at least the roots' relative tolerance away from x (a warm start on the root
+ * then brackets it; regen.warm_root's step). */
+static double warm_step(double x, double dx)
+{
+    const double floor_dx = 2.0 * RS_RTOL * fabs(x);
+    if (isnan(dx))
+        return dx;
+    return x + (fabs(dx) >= floor_dx ? dx : copysign(floor_dx, dx));
+}
+
 static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
                      rs_err_t *err, rs_hint_t *hint)
 {
@@ -355,7 +364,7 @@ static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, d
             *x = x_prev;
             st = 0;
         }
-        xk = x_prev - f_prev / hint->slope;
+        xk = warm_step(x_prev, -f_prev / hint->slope);
         for (k = 0; st == 1 && k < RS_WARM_STEPS; ++k) {
             if (!(lo < xk && xk < hi))
                 break;
@@ -374,7 +383,7 @@ static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, d
                 break;
             }
             {
-                const double x_next = xk - fx * (xk - x_prev) / (fx - f_prev);
+                const double x_next = warm_step(xk, -fx * (xk - x_prev) / (fx - f_prev));
                 x_prev = xk;
                 f_prev = fx;
                 xk = x_next;
@@ -384,11 +393,11 @@ static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, d
     if (st == 1)
         st = rs_root_traced(rs, f, arg, lo, hi, x, err, &trace);
     if (st == 0) {
-        hint->ok = trace_slope(&trace, &slope) == 0;
-        if (hint->ok) {
-            hint->x = *x;
+        if (trace_slope(&trace, &slope) == 0) {
             hint->slope = slope;
-        }
+            hint->ok = 1;
+        } /* else the hint's slope, where there is a hint */
+        hint->x = *x;
     }
     return st;
 }

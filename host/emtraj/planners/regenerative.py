@@ -176,22 +176,25 @@ WARM_STEPS = 4
 
 
 class _Traced:
-    """f, remembering its last two evaluations at distinct points (the secant slope there)."""
+    """f, remembering its first two evaluations at distinct points: the chord through them
+    (over the warm start's Newton step, or the cold root's bracket) is the slope the next
+    member's solve starts with.  (The last evaluations, within rounding of the root, would
+    give a slope of rounding noise.)"""
 
     def __init__(self, f):
-        self.f, self.last = f, []
+        self.f, self.first = f, []
 
     def __call__(self, x):
         y = self.f(x)
-        if not self.last or self.last[-1][0] != x:
-            self.last = (self.last + [(x, y)])[-2:]
+        if len(self.first) < 2 and (not self.first or self.first[0][0] != x):
+            self.first.append((x, y))
         return y
 
     def slope(self):
-        """The secant slope through the last two evaluations, or None."""
-        if len(self.last) < 2:
+        """The chord's slope through the first two evaluations, or None."""
+        if len(self.first) < 2:
             return None
-        (x0, y0), (x1, y1) = self.last
+        (x0, y0), (x1, y1) = self.first
         s = (y1 - y0) / (x1 - x0)
         return s if math.isfinite(s) and s != 0.0 else None
 
@@ -199,18 +202,25 @@ class _Traced:
 def warm_root(f, lo, hi, scale, hint):
     """The root of f on [lo, hi] (`_brentq`), started warm from hint = (x0, slope): the root of
     the member solved before along the search and the residual's slope there.  A Newton step
-    with that slope, then up to WARM_STEPS secant steps, each within (lo, hi); the first two
+    with that slope, then up to WARM_STEPS secant steps, each within (lo, hi) and at least the
+    root's relative tolerance long (so that a start on the root brackets it); the first two
     points of opposite signs bracket the root for `_brentq`.  Where none is found (or hint is
     None) the cold root on [lo, hi] is taken, so a warm start never does worse than it: the
     residuals are monotone in h (the members solved on the bench problems have one sign
     change on [lo, hi]), so a bracket inside (lo, hi) holds the cold root's root."""
     if hint is None or not lo < hint[0] < hi:
         return _brentq(f, lo, hi, scale)
+    def step(x, dx):  # x + dx, but at least the root's relative tolerance away from x
+        if math.isnan(dx):
+            return dx
+        floor = 2.0 * 8.9e-16 * abs(x)
+        return x + (dx if abs(dx) >= floor else math.copysign(floor, dx))
+
     x_prev, slope = hint
     f_prev = f(x_prev)
     if f_prev == 0.0:
         return x_prev
-    x = x_prev - f_prev / slope
+    x = step(x_prev, -f_prev / slope)
     for _ in range(WARM_STEPS):
         if not lo < x < hi:
             break
@@ -221,7 +231,7 @@ def warm_root(f, lo, hi, scale, hint):
             break
         if (fx < 0.0) != (f_prev < 0.0):
             return _brentq(f, min(x, x_prev), max(x, x_prev), scale)
-        x, x_prev, f_prev = x - fx * (x - x_prev) / (fx - f_prev), x, fx
+        x, x_prev, f_prev = step(x, -fx * (x - x_prev) / (fx - f_prev)), x, fx
     return _brentq(f, lo, hi, scale)
 
 
@@ -465,10 +475,13 @@ class RegenSolver:
                        segments=self.segments_B(*(max(x, 0.0) for x in sol.pieces)))
 
     def _warm_root(self, f, lo, hi, key):
-        """`warm_root` from hints[key], which then holds this root and the slope there."""
-        traced = _Traced(f)
-        x = warm_root(traced, lo, hi, self.tf, self.hints.get(key))
+        """`warm_root` from hints[key], which then holds this root and the chord's slope of
+        this solve (`_Traced`; the hint's slope where that has none)."""
+        traced, hint = _Traced(f), self.hints.get(key)
+        x = warm_root(traced, lo, hi, self.tf, hint)
         slope = traced.slope()
+        if slope is None and hint is not None:
+            slope = hint[1]
         self.hints[key] = None if slope is None else (x, slope)
         return x
 
