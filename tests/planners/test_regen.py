@@ -450,3 +450,53 @@ def test_power_roots_of_a_tiny_rate_arc():
     ref = quad(lambda t: max(float(traj.power(t)[0]), 0.0), 0.0, arc.duration, points=cuts,
                limit=500, epsabs=0.0, epsrel=1e-13)[0]
     assert traj.energy(False) == pytest.approx(ref, rel=1e-12)
+
+
+def _plain_bisection(fits, inside, outside, halvings):
+    for _ in range(halvings):
+        mid = 0.5 * (inside + outside)
+        inside, outside = (mid, outside) if fits(mid) else (inside, mid)
+    return inside
+
+
+@pytest.mark.parametrize("end, inside, outside", [(0.3, 0.0, 1.0), (-0.7137, 0.0, -1.0), (0.4321, 1.0, -1.0),
+                                                   (0.123456789, 0.0, 0.25)])
+def test_fitting_end_is_the_bisection_with_few_probes(end, inside, outside):
+    from emtraj.planners.regenerative import BISECTIONS, fitting_end
+    d = 1.0 if outside > inside else -1.0
+    probes = []
+
+    def probe(x):  # a margin with a smooth nonlinear root at `end`; no reach
+        probes.append(x)
+        m = d * (end - x) * (1.0 + 0.3 * x * x)
+        return m >= 0.0, m, 1.0
+
+    fits = lambda x: probe(x)[0]  # noqa: E731
+    want = _plain_bisection(fits, inside, outside, BISECTIONS)
+    probes.clear()
+    assert fitting_end(probe, inside, outside) == want
+    assert len(set(probes)) <= 14  # instead of one per halving (32)
+
+
+def test_fitting_end_follows_the_reach_where_members_stop_solving():
+    from emtraj.planners.regenerative import BISECTIONS, fitting_end
+    calls = []
+
+    def probe(x):  # no member past 0.0207 (no margin there), the reach changes sign at it
+        calls.append(x)
+        solves = x <= 0.0207
+        return solves, (math.inf if solves else None), 2e-9 * (1.0 - x / 0.0207)
+
+    want = _plain_bisection(lambda x: x <= 0.0207, 0.0, 0.25, BISECTIONS)
+    calls.clear()
+    assert fitting_end(probe, 0.0, 0.25) == want
+    assert len(set(calls)) <= 22  # instead of 32
+
+
+@pytest.mark.parametrize("hint", [None, (0.61, -3.0), (0.2, -1.0), (0.7390851332151607, -1.67), (0.95, 5.0)])
+def test_warm_root_equals_the_cold_root(hint):
+    from scipy.optimize import brentq
+    from emtraj.planners.regenerative import warm_root
+    f = lambda x: math.cos(x) - x  # noqa: E731
+    cold = brentq(f, 0.0, 1.0, xtol=1e-30, rtol=8.9e-16, maxiter=200)
+    assert warm_root(f, 0.0, 1.0, 1.0, hint) == pytest.approx(cold, rel=4e-15)
