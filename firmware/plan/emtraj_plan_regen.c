@@ -324,21 +324,19 @@ static int rs_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, dou
  * start and takes the cold root over the whole bracket (regen.WARM_STEPS). */
 #define RS_WARM_STEPS 4
 
-/* A warm start (regen.warm_root's hint): the root of the member solved before along the
- * search and the slope of its function there. */
+/* The warm start of a family's member solves (regen.RegenSolver.hints): the root of the member
+ * solved last along the search, the slope of its function there, and where the members lie
+ * along the search (s = r - td/tf: the family in td continues the one in r past r = -1). */
 typedef struct rs_hint {
     int ok;       /* held */
     double x;     /* s, the root */
     double slope; /* the function's slope there (rad/s, or s/s for the ramps) */
+    double s;     /* the member's place along the search (dimensionless) */
+    int has_prev; /* the member solved before it is held too: */
+    double s0;    /* its place along the search (dimensionless) */
+    double x0;    /* s, its root */
 } rs_hint_t;
 
-/* The root of f on [lo, hi] (rs_root), started warm from *hint (regen.warm_root): a Newton
- * step with the hint's slope, then up to RS_WARM_STEPS secant steps within (lo, hi), each at
- * least the roots' relative tolerance long (warm_step); the first
- * two points of opposite signs bracket the root for rs_root.  Where none is found (or there is
- * no hint) the cold root on [lo, hi] is taken.  Where a root is found, *hint then holds it and
- * the chord's slope of this solve (rs_trace_t; the hint's slope where that has none;
- * regen.RegenSolver._warm_root). */
 /* x + dx, but at least the roots' relative tolerance away from x (a warm start on the root
  * then brackets it; regen.warm_root's step). */
 static double warm_step(double x, double dx)
@@ -349,22 +347,29 @@ static double warm_step(double x, double dx)
     return x + (fabs(dx) >= floor_dx ? dx : copysign(floor_dx, dx));
 }
 
+/* The root of f on [lo, hi] (rs_root), started warm from x_start with the slope slope_start
+ * when have_start (regen.warm_root): a Newton step with that slope, then up to RS_WARM_STEPS
+ * secant steps within (lo, hi), each at least the roots' relative tolerance long (warm_step);
+ * the first two points of opposite signs bracket the root for rs_root.  Where none is found
+ * (or there is no start) the cold root on [lo, hi] is taken.  Where a root is found, *slope
+ * is the chord's slope of this solve (rs_trace_t) and *have_slope says whether it has one. */
 static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
-                     rs_err_t *err, rs_hint_t *hint)
+                     rs_err_t *err, int have_start, double x_start, double slope_start,
+                     double *slope, int *have_slope)
 {
     rs_trace_t trace;
-    double x_prev, f_prev, xk, fx, slope;
+    double x_prev, f_prev, xk, fx;
     int k, st = 1; /* 1: not settled yet */
     trace.n = 0;
-    if (hint->ok && lo < hint->x && hint->x < hi) {
-        x_prev = hint->x;
+    if (have_start && lo < x_start && x_start < hi) {
+        x_prev = x_start;
         f_prev = f(rs, x_prev, arg);
         trace_put(&trace, x_prev, f_prev);
         if (f_prev == 0.0) {
             *x = x_prev;
             st = 0;
         }
-        xk = warm_step(x_prev, -f_prev / hint->slope);
+        xk = warm_step(x_prev, -f_prev / slope_start);
         for (k = 0; st == 1 && k < RS_WARM_STEPS; ++k) {
             if (!(lo < xk && xk < hi))
                 break;
@@ -392,12 +397,34 @@ static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, d
     }
     if (st == 1)
         st = rs_root_traced(rs, f, arg, lo, hi, x, err, &trace);
-    if (st == 0) {
-        if (trace_slope(&trace, &slope) == 0) {
+    if (st == 0)
+        *have_slope = trace_slope(&trace, slope) == 0;
+    return st;
+}
+
+/* A member solve's root (regen.RegenSolver._warm_root): warm_root started from *hint, at the
+ * root extrapolated linearly along the search from the two members solved last (where the
+ * member, at s, is within twice their distance of the last), else at the last one's root.
+ * Where a root is found, *hint then holds it with the chord's slope of this solve (the
+ * hint's slope where that has none). */
+static int member_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
+                       rs_err_t *err, rs_hint_t *hint, double s)
+{
+    double x_start = hint->x, slope = 0.0;
+    int st, have_slope = 0;
+    if (hint->ok && hint->has_prev && hint->s != hint->s0 &&
+        fabs(s - hint->s) <= 2.0 * fabs(hint->s - hint->s0))
+        x_start = hint->x + (hint->x - hint->x0) * ((s - hint->s) / (hint->s - hint->s0));
+    st = warm_root(rs, f, arg, lo, hi, x, err, hint->ok, x_start, hint->slope, &slope, &have_slope);
+    if (st == 0 && (have_slope || hint->ok)) {
+        hint->has_prev = hint->ok;
+        hint->s0 = hint->s;
+        hint->x0 = hint->x;
+        if (have_slope)
             hint->slope = slope;
-            hint->ok = 1;
-        } /* else the hint's slope, where there is a hint */
         hint->x = *x;
+        hint->s = s;
+        hint->ok = 1;
     }
     return st;
 }
@@ -862,9 +889,9 @@ static int solve_member(const rs_t *rs, double r, int cruise, double td, rs_sol_
     /* shorten the arc until both ramps fit; both roots start warm from the member solved
      * before in the same family (warm_root) */
     if (member_ramps(rs, hmax, &arg) < 0.0 &&
-        warm_root(rs, member_ramps, &arg, lo, hmax, &hmax, err, &rs->hints[2 * cruise]))
+        member_root(rs, member_ramps, &arg, lo, hmax, &hmax, err, &rs->hints[2 * cruise], r - td / tf))
         return -1;
-    if (warm_root(rs, member_res, &arg, lo, hmax, &h, err, &rs->hints[2 * cruise + 1]))
+    if (member_root(rs, member_res, &arg, lo, hmax, &h, err, &rs->hints[2 * cruise + 1], r - td / tf))
         return -1;
     if (arg.last_h == h)
         *sol = arg.last;

@@ -278,9 +278,9 @@ class RegenSolver:
         self.vlim, self.alim, self.jlim = limits.velocity, limits.acceleration, limits.jerk
         self.D, self.tf = D, tf
         self.t1 = self.alim / self.jlim if math.isfinite(self.jlim) else 0.0
-        # the warm starts of the braked entry's member solves (`solve_member`): per family
-        # (with a cruise or not) and root (the ramps' end, the residual), (root, slope) of the
-        # member solved last
+        # the warm starts of the braked entry's member solves (`solve_member`, `_warm_root`): per
+        # family (with a cruise or not) and root (the ramps' end, the residual), (root, slope,
+        # s, (s, root) of the member before) of the member solved last
         self.hints = {}
 
     # -- structure A ---------------------------------------------------------
@@ -465,24 +465,37 @@ class RegenSolver:
         lo = 1e-12 * tf
         hmax = 0.5 * tf
         if ramps(hmax) < 0.0:  # shorten the arc until they do
-            hmax = self._warm_root(ramps, lo, hmax, (cruise, "ramps"))
+            hmax = self._warm_root(ramps, lo, hmax, (cruise, "ramps"), r - td / tf)
         h = self._warm_root(lambda h: self.member_B(h, r, cruise, td).residual, lo, hmax,
-                            (cruise, "residual"))
+                            (cruise, "residual"), r - td / tf)
         sol = self.member_B(h, r, cruise, td)
         if min(sol.pieces) < -1e-12 * tf or sol.cruise < -1e-12 * tf:
             raise _NoRoot("braked entry does not fit")
         return replace(sol, cruise=max(sol.cruise, 0.0),
                        segments=self.segments_B(*(max(x, 0.0) for x in sol.pieces)))
 
-    def _warm_root(self, f, lo, hi, key):
-        """`warm_root` from hints[key], which then holds this root and the chord's slope of
-        this solve (`_Traced`; the hint's slope where that has none)."""
+    def _warm_root(self, f, lo, hi, key, s):
+        """`warm_root` from hints[key] for the member at s along the search (s = r - td/tf: the
+        family in td continues the one in r past r = -1): started at the root extrapolated
+        linearly along the search from the two members solved last (where s is within twice
+        their distance of the last), else at the last one's root, with its slope.  hints[key]
+        then holds this root, the chord's slope of this solve (`_Traced`; the hint's slope
+        where that has none), s, and the last member's (s, root)."""
         traced, hint = _Traced(f), self.hints.get(key)
-        x = warm_root(traced, lo, hi, self.tf, hint)
+        start = None
+        if hint is not None:
+            x1, slope, s1, prev = hint
+            x_start = x1
+            if prev is not None:
+                s0, x0 = prev
+                if s1 != s0 and abs(s - s1) <= 2.0 * abs(s1 - s0):
+                    x_start = x1 + (x1 - x0) * ((s - s1) / (s1 - s0))
+            start = (x_start, slope)
+        x = warm_root(traced, lo, hi, self.tf, start)
         slope = traced.slope()
         if slope is None and hint is not None:
             slope = hint[1]
-        self.hints[key] = None if slope is None else (x, slope)
+        self.hints[key] = None if slope is None else (x, slope, s, None if hint is None else (hint[2], hint[0]))
         return x
 
     def member_margin(self, sol):
