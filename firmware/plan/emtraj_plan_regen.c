@@ -410,16 +410,22 @@ static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, d
 static int member_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
                        rs_err_t *err, rs_hint_t *hint, double s)
 {
-    double x_start = hint->x, slope = 0.0;
+    double x_start = 0.0, slope_start = 0.0, slope = 0.0;
     int st, have_slope = 0;
-    if (hint->ok && hint->has_prev && hint->s != hint->s0 &&
-        fabs(s - hint->s) <= 2.0 * fabs(hint->s - hint->s0))
-        x_start = hint->x + (hint->x - hint->x0) * ((s - hint->s) / (hint->s - hint->s0));
-    st = warm_root(rs, f, arg, lo, hi, x, err, hint->ok, x_start, hint->slope, &slope, &have_slope);
+    if (hint->ok) { /* (the other fields are set only with ok) */
+        x_start = hint->x;
+        slope_start = hint->slope;
+        if (hint->has_prev && hint->s != hint->s0 &&
+            fabs(s - hint->s) <= 2.0 * fabs(hint->s - hint->s0))
+            x_start = hint->x + (hint->x - hint->x0) * ((s - hint->s) / (hint->s - hint->s0));
+    }
+    st = warm_root(rs, f, arg, lo, hi, x, err, hint->ok, x_start, slope_start, &slope, &have_slope);
     if (st == 0 && (have_slope || hint->ok)) {
         hint->has_prev = hint->ok;
-        hint->s0 = hint->s;
-        hint->x0 = hint->x;
+        if (hint->ok) {
+            hint->s0 = hint->s;
+            hint->x0 = hint->x;
+        }
         if (have_slope)
             hint->slope = slope;
         hint->x = *x;
@@ -1734,9 +1740,11 @@ int ep_plan_regenerative_sol(const emtraj_plan_motor_t *m_frame, const emtraj_pl
     struct rs_entry_memo memo;
     rs_hint_t hints[4];
     size_t n;
+    int i;
     memo.n = memo.next = 0;
     rs.memo = &memo;
-    memset(hints, 0, sizeof hints);
+    for (i = 0; i < 4; ++i)
+        hints[i].ok = 0; /* the other fields are set with ok */
     rs.hints = hints;
     ep_coefficients(m_frame, &rs.coef);
     rs.motor = m_frame;
