@@ -9,14 +9,26 @@ mirror, and turns a C plan into the same `Trajectory` the Python planners return
   checked boundary conditions, continuity and limits to EMTRAJ_PLAN_CHECK_TOL before it returns;
 * its exact energies go into the Trajectory's energy cache, so that `Trajectory.energy()`
   returns the engine's own values;
-* its `meta` (PlanMeta): engine "c", solve_time_s the time of the C call alone
-  (time.perf_counter around it), the family as the C reports it, and the fallback's reason
-  (`fallback.reason_from_case`: the C flags a fallback, its note is in the case text);
+* its `meta` (PlanMeta): engine "c", solve_time_s the engine's own time (below), the family
+  as the C reports it, and the fallback's reason (`fallback.reason_from_case`: the C flags a
+  fallback, its note is in the case text);
 * its arc kinds are `ArcKind`s (the C codes are ArcKind's: `ArcKind.code`);
 * a status code becomes the exception the Python planners raise for the same cause
   (`STATUS_ERRORS`), with the C's one-line reason.
 
 No CPython API is involved: the library is plain C, so the binding needs nothing but ctypes.
+
+The times of a C plan:
+
+* `solve_time_s`, the engine's own time: the time of `emtraj_plan()` alone, taken inside the
+  library with the POSIX monotonic clock (`emtraj_plan_call()`, firmware/plan/host: the host's
+  build only).  It covers everything the engine does: the input checks, the solve, the world
+  arcs, the profile check and both exact energies; not the ctypes call nor the conversion to a
+  Trajectory.
+* the whole `plan_c()` (or `emtraj.planners.plan_move()`) call, which the caller times: the
+  above, plus one ctypes call with a single pointer (the inputs are packed into this thread's
+  preallocated call record, `CCall`), the reading of the result and the building of the
+  Trajectory and its arcs.
 """
 from __future__ import annotations
 
@@ -24,7 +36,6 @@ import ctypes
 import importlib.machinery
 import struct
 import threading
-import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -102,6 +113,20 @@ class CResult(ctypes.Structure):
                 ("case_name", ctypes.c_char * TEXT), ("reason", ctypes.c_char * TEXT)]
 
 
+class CCall(ctypes.Structure):
+    """emtraj_plan_call_t (firmware/plan/host/emtraj_plan_timed.c): emtraj_plan()'s arguments in
+    one record, and the time of the call, s."""
+    _fields_ = [("motor", CMotor), ("limits", CLimits), ("move", CMove), ("options", COptions),
+                ("profile", ctypes.c_int), ("capacity", ctypes.c_uint32),
+                ("workspace", ctypes.c_void_p), ("arcs", ctypes.c_void_p), ("result", ctypes.c_void_p),
+                ("seconds", ctypes.c_double)]
+
+
+# A call's inputs as raw bytes, at the start of CCall: the motor's six numbers, the limits' three,
+# the move's three, tau_a, and the profile code (native order and padding).
+_CALL_INPUT = struct.Struct("@13di")
+assert CCall.profile.offset == _CALL_INPUT.size - ctypes.sizeof(ctypes.c_int)
+
 # One arc as raw bytes: t0, tmid, duration, k, p, v, a, j, kind (native order and padding).
 _ARC_STRUCT = struct.Struct("@8dB")
 _ARC_SIZE = ctypes.sizeof(CArc)
@@ -131,6 +156,8 @@ class _Engine:
             lib.emtraj_plan.argtypes = [ctypes.POINTER(CMotor), ctypes.POINTER(CLimits), ctypes.POINTER(CMove),
                                         ctypes.c_int, ctypes.POINTER(COptions), ctypes.POINTER(CWorkspace),
                                         ctypes.POINTER(CArc), ctypes.c_uint32, ctypes.POINTER(CResult)]
+            lib.emtraj_plan_call.restype = ctypes.c_int
+            lib.emtraj_plan_call.argtypes = [ctypes.c_void_p]
             lib.emtraj_plan_tmin.restype = ctypes.c_double
             lib.emtraj_plan_tmin.argtypes = [ctypes.c_double, ctypes.POINTER(CLimits)]
             lib.emtraj_plan_energies.restype = None
@@ -149,7 +176,21 @@ class _Engine:
         if not hasattr(loc, "arcs"):
             loc.arcs, loc.res, loc.ws = (CArc * MAX_ARCS)(), CResult(), CWorkspace()
             loc.view = memoryview(loc.arcs).cast("B")
+            call = CCall()
+            call.capacity = MAX_ARCS
+            call.workspace = ctypes.addressof(loc.ws)
+            call.arcs = ctypes.addressof(loc.arcs)
+            call.result = ctypes.addressof(loc.res)
+            loc.call, loc.call_view, loc.call_address = call, memoryview(call).cast("B"), ctypes.addressof(call)
         return loc.arcs, loc.res, loc.view, loc.ws
+
+    def call(self):
+        """This thread's call record (its buffers' addresses filled in), a byte view of it, and
+        its address."""
+        loc = self._local
+        if not hasattr(loc, "call"):
+            self.buffers()
+        return loc.call, loc.call_view, loc.call_address
 
 
 FIX = ("reinstall emtraj with a C compiler present (Debian: apt-get install gcc, then "
@@ -171,9 +212,11 @@ def library_path() -> Path | None:
 
 
 def source_files() -> list[Path]:
-    """firmware/plan's sources when this package runs from the source tree (editable install)."""
+    """firmware/plan's sources, and those of its host-only folder, when this package runs from the
+    source tree (editable install)."""
     plan_dir = Path(__file__).resolve().parents[3] / "firmware" / "plan"
-    return sorted(p for p in plan_dir.glob("*") if p.suffix in (".c", ".h")) if plan_dir.is_dir() else []
+    return sorted(p for d in (plan_dir, plan_dir / "host") if d.is_dir() for p in d.glob("*")
+                  if p.suffix in (".c", ".h"))
 
 
 def stale_sources(path: Path) -> list[str]:
@@ -224,13 +267,13 @@ def plan_c(motor: Motor, limits: Limits, move: Move, profile: str, tau_a: float 
     if code is None:
         raise ValueError(f"unknown profile {profile!r}")
     eng = engine()
-    arcs_buf, res, view, ws = eng.buffers()
-    cm, cl, cmv = _c_motor(motor), CLimits(limits.velocity, limits.acceleration, limits.jerk), \
-        CMove(move.start, move.end, move.duration)
-    opt = COptions(tau_a)
-    t0 = time.perf_counter()
-    status = eng.lib.emtraj_plan(cm, cl, cmv, code, opt, ws, arcs_buf, MAX_ARCS, res)
-    solve_time = time.perf_counter() - t0
+    _arcs_buf, res, view, _ws = eng.buffers()
+    call, call_view, call_address = eng.call()
+    _CALL_INPUT.pack_into(call_view, 0, motor.inertia, motor.viscous_friction, motor.constant_torque,
+                          motor.resistance, motor.torque_constant, motor.gravity_torque, limits.velocity,
+                          limits.acceleration, limits.jerk, move.start, move.end, move.duration, tau_a, code)
+    status = eng.lib.emtraj_plan_call(call_address)
+    solve_time = call.seconds  # emtraj_plan() alone, timed inside the library (module doc)
     if status != STATUS_OK:
         name, exc = STATUS_ERRORS.get(status, ("unknown", PlannerError))
         reason = _text(res.reason) or f"status {status} ({name})"
