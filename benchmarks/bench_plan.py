@@ -2,22 +2,32 @@
 """Planning latency of the C engine, the Python reference and the referee, next to the paper's
 Table 2 (a script, not a test).
 
-    python3 benchmarks/bench_plan.py [--problems N] [--dissipative M] [--repeat R] [--referee K]
+    python3 benchmarks/bench_plan.py [--problems N] [--dissipative M] [--repeat R]
+        [--bench-repeat RB] [--bench-repeat-dissipative RD] [--referee K]
 
 Rows, each with and without the velocity limit:
 
 * the paper's cases (the numerical axis of Table 1, 44 rad: 0.20 s, where the velocity limit is
   inactive, and 0.185 s, where it is active), planned R times on each engine, both ways;
-* N seeded bench problems (`emtraj.verify.randomcases.bench_problem(seed)`, seeds 0..N-1), planned once
-  on each engine, regenerative, and the first M of them dissipative (the Python reference takes
-  0.05-1 s a plan), grouped by whether the velocity limit is active in the plan.
+* N seeded bench problems (`emtraj.verify.randomcases.bench_problem(seed)`, seeds 0..N-1), each
+  planned RB times in a row on each engine (the C engine first), regenerative, and the first M
+  of them RD times dissipative (the Python reference takes 0.05-1 s a plan), grouped by whether
+  the velocity limit is active in the plan.  A problem's time is the median of its RB (RD) plans;
+  the rows' statistics are over the problems.  Beside them, the median over the problems of
+  each problem's first ("cold") plan on that engine: the C engine's first plan of a problem runs
+  right after the Python engine planned the previous one, with the caches cold.
 
-Three times per plan: the engine's own (`Trajectory.meta.solve_time_s`: the C call alone, or
-the Python planner's call), the whole `emtraj.planners.plan_move()` call, which includes the
-conversion to a Trajectory, and that call followed by both energies (`Trajectory.energy(True)`
-and `(False)`).  The C engine computes both exact energies (and checks the profile) inside its
-own time, the Python reference only when they are asked for, so the last time is the one that
-compares the same work.  The referee (CasADi + IPOPT, the optional `verify` extra) is
+Three times per plan:
+
+* the engine's own (`Trajectory.meta.solve_time_s`).  C: the time of `emtraj_plan()` alone,
+  taken inside the library with the monotonic clock (the input checks, the solve, the world
+  arcs, the profile check and both exact energies; not the ctypes call).  Python: the
+  planner's call (the solve and the arcs; no energy);
+* the whole `emtraj.planners.plan_move()` call: the engine's time plus the binding (C: one
+  ctypes call and the conversion of its result to a Trajectory) or the Python planner's wrapping;
+* that call followed by both energies (`Trajectory.energy(True)` and `(False)`).  The C engine
+  computes both exact energies inside its own time, the Python reference only when they are
+  asked for, so this is the time that compares the same work.  The referee (CasADi + IPOPT, the optional `verify` extra) is
 timed K times on each paper case.  The ratios are of medians measured in this one run.
 """
 from __future__ import annotations
@@ -71,6 +81,14 @@ def timed_plans(motor, limits, move, planner, engine, repeat):
     return tuple(np.array(x) for x in zip(*out))
 
 
+def timed_repeats(motor, limits, move, planner, engine, repeat):
+    """(the first plan's trajectory, the medians of `repeat` plans' three times, the first plan's
+    three times), s."""
+    runs = [timed_plan(motor, limits, move, planner, engine) for _ in range(max(1, repeat))]
+    medians = tuple(float(np.median([r[i] for r in runs])) for i in (1, 2, 3))
+    return runs[0][0], medians, runs[0][1:]
+
+
 def stats(x):
     return (float(np.median(x)), float(np.percentile(x, 99)), float(np.max(x))) if len(x) else None
 
@@ -90,10 +108,16 @@ def main():
     ap.add_argument("--problems", type=int, default=1000)
     ap.add_argument("--dissipative", type=int, default=100, metavar="M",
                     help="bench problems also planned dissipative on both engines (default 100)")
-    ap.add_argument("--repeat", type=int, default=200)
+    ap.add_argument("--repeat", type=int, default=200, help="plans of each paper case (default 200)")
+    ap.add_argument("--bench-repeat", type=int, default=5, metavar="RB",
+                    help="plans of each bench problem in a row on each engine, regenerative; its time is "
+                         "their median (default 5)")
+    ap.add_argument("--bench-repeat-dissipative", type=int, default=1, metavar="RD",
+                    help="the same for the dissipative plans (default 1)")
     ap.add_argument("--referee", type=int, default=2)
     args = ap.parse_args()
-    rows = []  # (name, planner, vlim, engine, n, engine stats, call stats, with-energies stats)
+    # (name, planner, vlim, engine, n, engine stats, call stats, with-energies stats, first-call engine median)
+    rows = []
     referee = {}
     for planner in ("regenerative", "dissipative"):
         for vlim, tf in ((False, 0.20), (True, 0.185)):
@@ -104,7 +128,7 @@ def main():
                 rep = args.repeat if planner == "regenerative" else max(3, args.repeat // (10 if engine == "c" else 40))
                 plan_move(MOTOR, LIMITS, mv, planner, engine)  # warm-up (imports, buffers)
                 e, c, w = timed_plans(MOTOR, LIMITS, mv, planner, engine, rep)
-                rows.append(("paper case", planner, vlim, engine, len(e), stats(e), stats(c), stats(w)))
+                rows.append(("paper case", planner, vlim, engine, len(e), stats(e), stats(c), stats(w), None))
             if args.referee:
                 try:
                     from emtraj.verify.referee import solve_referee
@@ -114,7 +138,9 @@ def main():
                 except EmtrajError as exc:  # casadi missing
                     print(f"referee skipped: {exc}", file=sys.stderr)
                     args.referee = 0
-    times = {}  # (planner, vlim, engine) -> (engine times, call times, with-energies times)
+    # (planner, vlim, engine) -> (engine, call and with-energies times: each problem's median; the
+    # engine time of each problem's first plan)
+    times = {}
     for seed in range(args.problems):
         p = bench_problem(seed)
         if p.motor.coefficients.lam * p.move.duration > MAX_LAMBDA_TF:
@@ -124,31 +150,34 @@ def main():
             for engine in ("c", "python"):
                 if engine == "c" and planner not in C_PLANNERS:
                     continue
-                tr, *ts = timed_plan(p.motor, p.limits, p.move, planner, engine)
+                rep = args.bench_repeat if planner == "regenerative" else args.bench_repeat_dissipative
+                tr, medians, first = timed_repeats(p.motor, p.limits, p.move, planner, engine, rep)
                 if vl is None:
                     vl = math.isfinite(p.limits.velocity) and \
                         tr.peaks()["velocity"] >= p.limits.velocity * (1 - 1e-9)
-                for acc, t in zip(times.setdefault((planner, vl, engine), ([], [], [])), ts):
+                for acc, t in zip(times.setdefault((planner, vl, engine), ([], [], [], [])), (*medians, first[0])):
                     acc.append(t)
     for (planner, vl, engine), ts in sorted(times.items()):
         n = args.problems if planner == "regenerative" else min(args.dissipative, args.problems)
         rows.append((f"bench problems 0..{n - 1}", planner, vl, engine, len(ts[0]),
-                     *(stats(np.array(t)) for t in ts)))
+                     *(stats(np.array(t)) for t in ts[:3]), float(np.median(ts[3]))))
 
     print("| problems | planner | vlim active | engine | n | engine median | p99 | max | plan() median | p99 "
-          "| max | with energies median | p99 | max | paper (MATLAB) | referee | paper ICLOCS2 |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, planner, vl, engine, n, es, cs, ws in rows:
+          "| max | with energies median | p99 | max | paper (MATLAB) | referee | paper ICLOCS2 "
+          "| engine median, first plan |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, planner, vl, engine, n, es, cs, ws, cold in rows:
         key = (planner, vl)
         ref = referee.get(key) if name == "paper case" else None
         print(f"| {name} | {planner} | {'yes' if vl else 'no'} | {engine} | {n} | {fmt(es[0])} | {fmt(es[1])} | "
               f"{fmt(es[2])} | {fmt(cs[0])} | {fmt(cs[1])} | {fmt(cs[2])} | {fmt(ws[0])} | {fmt(ws[1])} | "
               f"{fmt(ws[2])} | {PAPER_MS[key]:g} ms | {fmt(ref)} | "
-              f"{PAPER_ICLOCS_S[key]:g} s |")
+              f"{PAPER_ICLOCS_S[key]:g} s | {fmt(cold)} |")
     print()
     print("| problems | planner | vlim active | C engine median | C plan() median | Python / C (engine) | "
-          "Python / C (plan()) | Python / C (with energies) | referee / C | paper / C |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "Python / C (plan()) | Python / C (with energies) | referee / C | paper / C | "
+          "Python / C (engine, first plan) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     verdicts = []
     by = {(r[0], r[1], r[2], r[3]): r for r in rows}
     for (name, planner, vl, engine), r in by.items():
@@ -160,7 +189,8 @@ def main():
         print(f"| {name} | {planner} | {'yes' if vl else 'no'} | {fmt(ce)} | {fmt(cc)} | "
               f"{ratio(py[5][0], ce) if py else ''} | {ratio(py[6][0], cc) if py else ''} | "
               f"{ratio(py[7][0], r[7][0]) if py else ''} | {ratio(ref, ce)} | "
-              f"{ratio(PAPER_MS[(planner, vl)] * 1e-3, ce)} |")
+              f"{ratio(PAPER_MS[(planner, vl)] * 1e-3, ce)} | "
+              f"{ratio(py[8], r[8]) if py and r[8] is not None else ''} |")
         verdicts.append((planner, f"{name}, vlim {'on' if vl else 'off'}", r[5], cc, py[5][0] / ce if py else None,
                          py[7][0] / r[7][0] if py else None, ref / ce if ref else None))
     print()
