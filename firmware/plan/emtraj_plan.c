@@ -96,6 +96,47 @@ static emtraj_plan_motor_t energy_motor(const emtraj_plan_motor_t *motor,
     return ep_in_move_frame(&m, move->end >= move->start ? 1 : -1);
 }
 
+/* The regenerative energies of a plan's arcs met so far, for the arcs it repeats: a profile's
+ * ramps come back mirrored (a -> -a, the rest equal: the braking ramps of the accelerating
+ * ones, whose energy ep_arc_regen_energy_pair forms with the arc's own, to the bit), and an arc
+ * equal to an earlier one has its energy.  Only arcs of the closed form (k h <=
+ * EP_ENERGY_MAX_KH: the pair's mirror is exact there), at most ENERGY_MEMO of them. */
+#define ENERGY_MEMO 8
+typedef struct {
+    double k, duration, v, a, j; /* the arc: 1/s, s, rad/s, rad/s^2, rad/s^3 */
+    double e, e_mirror;          /* J, its regenerative energy and its mirror image's */
+} regen_memo_t;
+
+static double memo_regen_energy(const ep_arc_t *a, const ep_coef_t *c, regen_memo_t *memo,
+                                size_t *n_memo)
+{
+    double e, e_mirror;
+    size_t i;
+    if (!(a->k * (0.5 * a->duration) <= EP_ENERGY_MAX_KH) || a->scale != 0.0)
+        return ep_arc_regen_energy(a, c); /* summed over pieces: no mirror in closed form */
+    for (i = 0; i < *n_memo; ++i) {
+        const regen_memo_t *m = &memo[i];
+        if (m->duration == a->duration && m->k == a->k && m->v == a->v && m->j == a->j) {
+            if (m->a == a->a) /* (+0 and -0 alike: their energies are the same) */
+                return m->e;
+            if (m->a == -a->a)
+                return m->e_mirror;
+        }
+    }
+    e = ep_arc_regen_energy_pair(a, c, &e_mirror);
+    if (*n_memo < ENERGY_MEMO) {
+        regen_memo_t *m = &memo[(*n_memo)++];
+        m->k = a->k;
+        m->duration = a->duration;
+        m->v = a->v;
+        m->a = a->a;
+        m->j = a->j;
+        m->e = e;
+        m->e_mirror = e_mirror;
+    }
+    return e;
+}
+
 void emtraj_plan_energies(const emtraj_plan_motor_t *motor, const emtraj_plan_move_t *move,
                           const emtraj_plan_arc_t *arcs, uint32_t n_arcs,
                           double *energy_regen, double *energy_no_regen)
@@ -103,12 +144,14 @@ void emtraj_plan_energies(const emtraj_plan_motor_t *motor, const emtraj_plan_mo
     const emtraj_plan_motor_t m = energy_motor(motor, move);
     const double dir = move->end >= move->start ? 1.0 : -1.0;
     ep_coef_t c;
+    regen_memo_t memo[ENERGY_MEMO];
+    size_t n_memo = 0;
     double er = 0.0, enr = 0.0;
     uint32_t i;
     ep_coefficients(&m, &c);
     for (i = 0; i < n_arcs; ++i) {
         const ep_arc_t a = frame_arc(&arcs[i], dir);
-        const double e = ep_arc_regen_energy(&a, &c);
+        const double e = memo_regen_energy(&a, &c, memo, &n_memo);
         er += e;
         enr += ep_arc_positive_energy_closed(&a, &m, &c, e);
     }
@@ -240,23 +283,12 @@ static int rate_out_of_range(double k, double tf, char *reason, size_t cap)
     return 1;
 }
 
-/* dst = src, truncated to cap bytes with the NUL. */
-static void copy_text(char *dst, size_t cap, const char *src)
-{
-    size_t i = 0;
-    if (cap == 0)
-        return;
-    for (; i + 1 < cap && src[i] != '\0'; ++i)
-        dst[i] = src[i];
-    dst[i] = '\0';
-}
-
 /* dst += src, truncated to cap bytes with the NUL. */
 static void append_text(char *dst, size_t cap, const char *src)
 {
     const size_t len = strlen(dst);
     if (len + 1 < cap)
-        copy_text(dst + len, cap - len, src);
+        ep_copy_text(dst + len, cap - len, src);
 }
 
 static int fail(emtraj_plan_result_t *res, int status)
@@ -319,7 +351,7 @@ static int write_world(ep_arc_t *work, size_t n, const emtraj_plan_move_t *move,
 /* profile.finish's refusal: "<planner> planner produced an invalid profile (<case>): why". */
 static int invalid_profile(emtraj_plan_result_t *res, const char *why)
 {
-    copy_text(res->reason, sizeof res->reason, res->planner);
+    ep_copy_text(res->reason, sizeof res->reason, res->planner);
     append_text(res->reason, sizeof res->reason, " planner produced an invalid profile (");
     append_text(res->reason, sizeof res->reason, res->case_name);
     append_text(res->reason, sizeof res->reason, "): ");
@@ -356,7 +388,7 @@ static int hold(const emtraj_plan_motor_t *motor, const emtraj_plan_move_t *move
 {
     emtraj_plan_arc_t *a = arcs;
     if (cap < 1) {
-        copy_text(res->reason, sizeof res->reason,
+        ep_copy_text(res->reason, sizeof res->reason,
                   "the profile's arcs do not fit in the caller's table of 0");
         return fail(res, EMTRAJ_PLAN_E_CAPACITY);
     }
@@ -369,8 +401,8 @@ static int hold(const emtraj_plan_motor_t *motor, const emtraj_plan_move_t *move
     a->kind = EMTRAJ_PLAN_ARC_HOLD;
     res->n_arcs = 1;
     res->tmin = 0.0;
-    copy_text(res->family, sizeof res->family, "hold");
-    copy_text(res->case_name, sizeof res->case_name, "hold");
+    ep_copy_text(res->family, sizeof res->family, "hold");
+    ep_copy_text(res->case_name, sizeof res->case_name, "hold");
     emtraj_plan_energies(motor, move, arcs, 1, &res->energy_regen, &res->energy_no_regen);
     res->status = EMTRAJ_PLAN_OK;
     return EMTRAJ_PLAN_OK;
@@ -394,17 +426,17 @@ static int plan_double_s(const emtraj_plan_motor_t *motor, const emtraj_plan_lim
     size_t n;
     int st;
     if (isinf(lim->acceleration) && isinf(lim->jerk)) {
-        copy_text(res->reason, sizeof res->reason,
+        ep_copy_text(res->reason, sizeof res->reason,
                   "a double-S profile needs an acceleration or a jerk limit");
         return fail(res, EMTRAJ_PLAN_E_INFEASIBLE);
     }
     n = double_s(lim, D, move->duration, work, 7, res->case_name, sizeof res->case_name);
     if (n == 0) {
-        copy_text(res->reason, sizeof res->reason,
+        ep_copy_text(res->reason, sizeof res->reason,
                   "double-S: no cruise velocity gives the move's duration");
         return fail(res, EMTRAJ_PLAN_E_INVALID);
     }
-    copy_text(res->family, sizeof res->family, "double-s");
+    ep_copy_text(res->family, sizeof res->family, "double-s");
     st = finish(work, n, motor, lim, move, 1, arcs, cap, res);
     return st == EMTRAJ_PLAN_OK ? (res->status = st) : fail(res, st);
 }
@@ -417,7 +449,7 @@ static int plan_trapezoid(const emtraj_plan_motor_t *motor, const emtraj_plan_li
     const size_t n = ep_trapezoid_arcs(D, move->duration, tau_a, work, 3);
     int st;
     snprintf(res->case_name, sizeof res->case_name, "trapezoid, tau_a = %g", tau_a);
-    copy_text(res->family, sizeof res->family, "trapezoid");
+    ep_copy_text(res->family, sizeof res->family, "trapezoid");
     st = finish(work, n, motor, lim, move, 0, arcs, cap, res);
     return st == EMTRAJ_PLAN_OK ? (res->status = st) : fail(res, st);
 }
@@ -443,8 +475,8 @@ static int plan_regen_into(const emtraj_plan_motor_t *motor, const emtraj_plan_l
                                   sizeof res->reason);
     if (st != EMTRAJ_PLAN_OK)
         return fail(res, st);
-    copy_text(res->family, sizeof res->family, out->family);
-    copy_text(res->case_name, sizeof res->case_name, out->case_name);
+    ep_copy_text(res->family, sizeof res->family, out->family);
+    ep_copy_text(res->case_name, sizeof res->case_name, out->case_name);
     *n_keep = out->n;
     if (keep != NULL)
         memcpy(keep, work, out->n * sizeof *work);
@@ -460,17 +492,17 @@ static int plan_regen_into(const emtraj_plan_motor_t *motor, const emtraj_plan_l
         const size_t n = double_s(lim, D, move->duration, work, WORK_ARCS, ds_case,
                                   EMTRAJ_PLAN_TEXT);
         if (n > 0 && ep_energy_regen(work, n, &m_frame) < res->energy_regen) {
-            copy_text(opt_case, EMTRAJ_PLAN_TEXT, res->case_name);
-            copy_text(res->planner, sizeof res->planner, "double-s");
-            copy_text(res->case_name, sizeof res->case_name, ds_case);
+            ep_copy_text(opt_case, EMTRAJ_PLAN_TEXT, res->case_name);
+            ep_copy_text(res->planner, sizeof res->planner, "double-s");
+            ep_copy_text(res->case_name, sizeof res->case_name, ds_case);
             *n_keep = n;
             if (keep != NULL)
                 memcpy(keep, work, n * sizeof *work);
             st = finish(work, n, motor, lim, move, 1, arcs, cap, res);
             if (st != EMTRAJ_PLAN_OK)
                 return fail(res, st);
-            copy_text(res->planner, sizeof res->planner, "regenerative");
-            copy_text(res->case_name, sizeof res->case_name, opt_case);
+            ep_copy_text(res->planner, sizeof res->planner, "regenerative");
+            ep_copy_text(res->case_name, sizeof res->case_name, opt_case);
             append_text(res->case_name, sizeof res->case_name, ": the double-S is cheaper here");
         }
     }
@@ -509,11 +541,11 @@ static int from_baseline(const ep_arc_t *work, size_t n, const char *case_name, 
     if (copy != work) /* finish turns its input into the world frame */
         memcpy(copy, work, n * sizeof *work);
     /* "<case> (<note>)", truncated to the text (case_name and note are not res's) */
-    copy_text(res->case_name, sizeof res->case_name, case_name);
+    ep_copy_text(res->case_name, sizeof res->case_name, case_name);
     append_text(res->case_name, sizeof res->case_name, " (");
     append_text(res->case_name, sizeof res->case_name, note);
     append_text(res->case_name, sizeof res->case_name, ")");
-    copy_text(res->planner, sizeof res->planner, "dissipative");
+    ep_copy_text(res->planner, sizeof res->planner, "dissipative");
     res->family[0] = '\0'; /* no dissipative family */
     res->fallback = fallback;
     st = finish(copy, n, motor, lim, move, 1, arcs, cap, res);
@@ -559,7 +591,7 @@ static int fallback(const ep_arc_t *regen_work, size_t n_regen, const char *rege
     double e;
     choose_fallback(lim, &m_frame, D, move->duration, e_regen, ds, &n_ds, ds_case,
                     EMTRAJ_PLAN_TEXT, &use_ds, &e);
-    copy_text(note, EMTRAJ_PLAN_TEXT, use_ds ? "fallback to the double-S: "
+    ep_copy_text(note, EMTRAJ_PLAN_TEXT, use_ds ? "fallback to the double-S: "
                                              : "fallback to the regenerative profile: ");
     append_text(note, EMTRAJ_PLAN_TEXT, why);
     if (use_ds)
@@ -581,12 +613,12 @@ static int plan_dissipative(const emtraj_plan_motor_t *motor, const emtraj_plan_
     double e_regen_nr, e_fb;
     int st;
     /* the regenerative plan of the move (with its double-S guard) */
-    copy_text(res->planner, sizeof res->planner, "regenerative");
+    ep_copy_text(res->planner, sizeof res->planner, "regenerative");
     st = plan_regen_into(motor, lim, move, D, ws, arcs, cap, res, regen_work, &n_regen, &sol);
-    copy_text(res->planner, sizeof res->planner, "dissipative");
+    ep_copy_text(res->planner, sizeof res->planner, "dissipative");
     if (st != EMTRAJ_PLAN_OK)
         return fail(res, st);
-    copy_text(regen_case, EMTRAJ_PLAN_TEXT, res->case_name);
+    ep_copy_text(regen_case, EMTRAJ_PLAN_TEXT, res->case_name);
     e_regen_nr = res->energy_no_regen;
     if (res->energy_no_regen <= res->energy_regen * (1 + NO_NEGATIVE_POWER_REL) + 1e-300)
         /* no negative power anywhere: the regenerative optimum is also this one */
@@ -601,17 +633,17 @@ static int plan_dissipative(const emtraj_plan_motor_t *motor, const emtraj_plan_
                              out, why, EMTRAJ_PLAN_TEXT);
     if (st == EMTRAJ_PLAN_E_NO_MEMBER) {
         char *const text = ws->no_member;
-        copy_text(text, EMTRAJ_PLAN_TEXT, "no structure fits: "); /* truncated to the text */
+        ep_copy_text(text, EMTRAJ_PLAN_TEXT, "no structure fits: "); /* truncated to the text */
         append_text(text, EMTRAJ_PLAN_TEXT, why);
         return fallback(regen_work, n_regen, regen_case, e_regen_nr, text, motor, lim, move, D,
                         ws, arcs, cap, res);
     }
     if (st != EMTRAJ_PLAN_OK) {
-        copy_text(res->reason, sizeof res->reason, why);
+        ep_copy_text(res->reason, sizeof res->reason, why);
         return fail(res, st);
     }
-    copy_text(res->family, sizeof res->family, out->family);
-    copy_text(res->case_name, sizeof res->case_name, out->case_name);
+    ep_copy_text(res->family, sizeof res->family, out->family);
+    ep_copy_text(res->case_name, sizeof res->case_name, out->case_name);
     res->fallback = 0;
     st = finish(work, out->n, motor, lim, move, 1, arcs, cap, res);
     if (st != EMTRAJ_PLAN_OK)
@@ -664,11 +696,11 @@ int emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *li
     res->tmin = NAN;
     res->energy_regen = res->energy_no_regen = res->lambda = NAN;
     if (motor == NULL || limits == NULL || move == NULL || (arcs == NULL && capacity > 0)) {
-        copy_text(res->reason, sizeof res->reason, "a NULL motor, limits, move or arc table");
+        ep_copy_text(res->reason, sizeof res->reason, "a NULL motor, limits, move or arc table");
         return fail(res, EMTRAJ_PLAN_E_INPUT);
     }
     if (workspace == NULL) {
-        copy_text(res->reason, sizeof res->reason,
+        ep_copy_text(res->reason, sizeof res->reason,
                   "a NULL workspace: the caller provides one emtraj_plan_workspace_t per plan "
                   "running at a time");
         return fail(res, EMTRAJ_PLAN_E_INPUT);
@@ -677,7 +709,7 @@ int emtraj_plan(const emtraj_plan_motor_t *motor, const emtraj_plan_limits_t *li
         snprintf(res->reason, sizeof res->reason, "unknown profile %d", profile);
         return fail(res, EMTRAJ_PLAN_E_INPUT);
     }
-    copy_text(res->planner, sizeof res->planner, planner_name(profile));
+    ep_copy_text(res->planner, sizeof res->planner, planner_name(profile));
     if (opt == NULL) {
         emtraj_plan_default_options(&defaults);
         opt = &defaults;

@@ -296,3 +296,13 @@ ep_arc_t ep_mirror_arc(const ep_arc_t *arc, double tf, double D)
     return ep_arc_make(kind, tf - (arc->t0 + arc->duration), arc->duration, arc->k, D - arc->p,
                     arc->v, -arc->a, arc->j, arc->scale);
 }
+
+void ep_copy_text(char *dst, size_t cap, const char *src)
+{
+    size_t i = 0;
+    if (cap == 0)
+        return;
+    for (; i + 1 < cap && src[i] != '\0'; ++i)
+        dst[i] = src[i];
+    dst[i] = '\0';
+}

@@ -56,6 +56,7 @@
 #include <math.h>
 
 #include "emtraj_plan_internal.h"
+#include "emtraj_plan_basis.h"
 
 /* Series of q(x) = (3 + shc(2x) - 4 shc(x))/x^4 = sum_{n>=2} (4^n - 4)/(2n+1)! x^(2n-4) and
  * r(x) = (1 + shc(2x) - 2 shc(x))/x^2 = sum_{n>=1} (4^n - 2)/(2n+1)! x^(2n-2), used for
@@ -109,14 +110,21 @@ static double series(const double *c, int n, double x2)
  * and cosh C2 (the even basis products), without cancellation. */
 static void arc_integrals(double k, double h, double I[6])
 {
-    /* each of shc(x), shc(2x) and h^3 formed once (a libm call each) */
-    const double x = k * h, shc1 = ep_shc(x), shc2 = ep_shc(2.0 * x), h3 = pow(h, 3.0);
+    /* sinh x and sinh 2x formed once each, for shc and sh3 of x and of 2x (ep_shc's and ep_sh3's
+     * bits: sh3_given_sinh reads the same sinh they form), and h^3 once */
+    const double x = k * h, two_x = 2.0 * x;
+    const double sinh1 = basis_sinh(x), sinh2 = basis_sinh(two_x);
+    const double shc1 = x != 0.0 ? sinh1 / x : 1.0, shc2 = two_x != 0.0 ? sinh2 / two_x : 1.0;
+    const double h3 = pow(h, 3.0);
     double q, r;
     I[0] = 2.0 * h * shc1;
     I[1] = h * (1.0 + shc2);
-    I[2] = 4.0 * h3 * ep_sh3(2.0 * x);
-    I[3] = 2.0 * h3 * ep_sh3(x);
-    if (fabs(x) < 1.0) {
+    I[2] = 4.0 * h3 * sh3_given_sinh(two_x, sinh2);
+    I[3] = 2.0 * h3 * sh3_given_sinh(x, sinh1);
+    if (x == 0.0) { /* the series at 0: their constant terms (Horner's sum is exactly these) */
+        q = Q4_SERIES[0];
+        r = R2_SERIES[0];
+    } else if (fabs(x) < 1.0) {
         const double x2 = x * x;
         q = series(Q4_SERIES, 14, x2);
         r = series(R2_SERIES, 14, x2);
@@ -128,7 +136,6 @@ static void arc_integrals(double k, double h, double I[6])
     I[5] = h3 * r;
 }
 
-/* The closed form of Arc.regen_energy for one plain arc (k h <= EP_ENERGY_MAX_KH). */
 /* The closed form of Arc.regen_energy for one plain arc (k h <= EP_ENERGY_MAX_KH); mirrored
  * (or NULL) gets that of its mirror image (ep_mirror_arc: a -> -a, the rest equal), whose
  * integrals of v a and of a are these negated exactly, so that the sum, in the same order,

@@ -182,6 +182,12 @@ int ep_brent_root(ep_fn1 f, void *ctx, double lo, double hi, double xtol, double
 double ep_brent_min(ep_fn1 f, void *ctx, double lo, double hi, double xatol, int maxiter,
                     double *fmin);
 
+/* ---- texts --------------------------------------------------------------------------------- */
+
+/* dst = src, truncated to cap bytes with the NUL (snprintf(dst, cap, "%s", src) without the
+ * formatter: the case and family names every plan copies). */
+void ep_copy_text(char *dst, size_t cap, const char *src);
+
 /* ---- planners ------------------------------------------------------------------------------- */
 
 /* Planner output before splitting and the move-frame -> world conversion. */

@@ -1443,7 +1443,7 @@ static void case_name(const rs_sol_t *sol, char *out, size_t cap)
         strcat(name, "unconstrained");
     if (sol->structure == RS_B || sol->structure == RS_BV)
         strcat(name, " (jerk-saturated entry)");
-    snprintf(out, cap, "%s", name);
+    ep_copy_text(out, cap, name);
 }
 
 int ep_plan_regenerative(const emtraj_plan_motor_t *m_frame, const emtraj_plan_limits_t *lim,
@@ -1490,11 +1490,11 @@ int ep_plan_regenerative_sol(const emtraj_plan_motor_t *m_frame, const emtraj_pl
         return EMTRAJ_PLAN_E_CAPACITY;
     }
     out->n = n;
-    snprintf(out->family, sizeof out->family, "%s", RS_NAMES[sol.structure]);
+    ep_copy_text(out->family, sizeof out->family, RS_NAMES[sol.structure]);
     case_name(&sol, out->case_name, sizeof out->case_name);
     if (sol_out != NULL) { /* the solution dict the dissipative planner starts from */
         memset(sol_out, 0, sizeof *sol_out);
-        snprintf(sol_out->structure, sizeof sol_out->structure, "%s", RS_NAMES[sol.structure]);
+        ep_copy_text(sol_out->structure, sizeof sol_out->structure, RS_NAMES[sol.structure]);
         sol_out->ts = sol.ts;
         sol_out->h = sol.h;
         sol_out->jm = sol.jm;
