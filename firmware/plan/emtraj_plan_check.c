@@ -16,8 +16,10 @@
  */
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "emtraj_plan_internal.h"
+#include "emtraj_plan_basis.h"
 
 #define TILE_TOL 1e-12 /* joins and the end time, relative to tf */
 
@@ -46,6 +48,32 @@ static ep_arc_t arc_at(const arc_src_t *src, size_t i)
     return a;
 }
 
+/* Arc.state at s, ep_arc_state's bits: a polynomial arc (k = 0, unscaled) from its basis at
+ * x = k s = 0 written out (cosh = 1, S1 = s, C2 = s^2/2, S3 = s^3 sh3(0), the values the
+ * general basis forms there), through the same final sums. */
+static void state_at(const ep_arc_t *arc, double s, double out[4])
+{
+    if (arc->k == 0.0 && arc->scale == 0.0) {
+        const double ch = 1.0, S1 = s, C2 = s * s * 0.5, S3 = s * s * s * SH3_SERIES[0];
+        out[0] = arc->p + arc->v * s + arc->a * C2 + arc->j * S3;
+        out[1] = arc->v + arc->a * S1 + arc->j * C2;
+        out[2] = arc->a * ch + arc->j * S1;
+        out[3] = arc->j * ch + arc->a * arc->k * arc->k * S1;
+        return;
+    }
+    ep_arc_state(arc, s, out);
+}
+
+static void start_state(const ep_arc_t *arc, double out[4])
+{
+    state_at(arc, -0.5 * arc->duration, out);
+}
+
+static void end_state(const ep_arc_t *arc, double out[4])
+{
+    state_at(arc, 0.5 * arc->duration, out);
+}
+
 static void peak_update(const double st[4], double *pv, double *pa, double *pj)
 {
     if (fabs(st[1]) > *pv)
@@ -57,10 +85,12 @@ static void peak_update(const double st[4], double *pv, double *pa, double *pj)
 }
 
 /* The largest deviations at the joins of consecutive arcs (peaks_of): of the time (the gap),
- * and of p, v and a from one arc's end to the next one's start; bad: one of them is NaN. */
+ * and of p, v and a from one arc's end to the next one's start; bad: one of them is NaN; and
+ * the profile's first and last states (of the first arc's start, the last arc's end). */
 typedef struct {
     double gap, dp, dv, da;
     int bad;
+    double first[4], last[4];
 } joins_t;
 
 static void join_update(double x, double *m, int *bad)
@@ -89,23 +119,27 @@ static void peaks_of(const arc_src_t *src, size_t n, double *pv, double *pa, dou
         const ep_arc_t arc = arc_at(src, i);
         double st[4], s[2];
         int ne, e;
-        ep_arc_start_state(&arc, st);
+        start_state(&arc, st);
         peak_update(st, pv, pa, pj);
+        if (joins != NULL && i == 0)
+            memcpy(joins->first, st, sizeof st);
         if (joins != NULL && i > 0) {
             join_update(fabs(prev_t - arc.t0), &joins->gap, &joins->bad);
             join_update(fabs(prev_end[0] - st[0]), &joins->dp, &joins->bad);
             join_update(fabs(prev_end[1] - st[1]), &joins->dv, &joins->bad);
             join_update(fabs(prev_end[2] - st[2]), &joins->da, &joins->bad);
         }
-        ep_arc_end_state(&arc, prev_end);
+        end_state(&arc, prev_end);
         peak_update(prev_end, pv, pa, pj);
         prev_t = arc.t0 + arc.duration;
         ne = ep_interior_extrema(&arc, s);
         for (e = 0; e < ne; ++e) {
-            ep_arc_state(&arc, s[e], st);
+            state_at(&arc, s[e], st);
             peak_update(st, pv, pa, pj);
         }
     }
+    if (joins != NULL)
+        memcpy(joins->last, prev_end, sizeof prev_end);
 }
 
 void ep_peaks(const ep_arc_t *arcs, size_t n, double *pv, double *pa, double *pj)
@@ -140,7 +174,8 @@ static int violations_of(const arc_src_t *src, size_t n, const emtraj_plan_motor
 {
     const double d = fabs(end - start);
     const double scale_p = d > 1e-300 ? d : 1e-300;
-    double pv, pa, pj, vscale, ascale, first[4], last[4], t_prev = 0.0;
+    double pv, pa, pj, vscale, ascale, t_prev = 0.0;
+    const double *first, *last;
     ep_arc_t arc0, arcn;
     joins_t joins;
     size_t i;
@@ -155,8 +190,8 @@ static int violations_of(const arc_src_t *src, size_t n, const emtraj_plan_motor
     ascale = pa > 1e-300 ? pa : 1e-300;
     arc0 = arc_at(src, 0);
     arcn = arc_at(src, n - 1);
-    ep_arc_start_state(&arc0, first);
-    ep_arc_end_state(&arcn, last);
+    first = joins.first; /* the states peaks_of formed */
+    last = joins.last;
     if (!(fabs(first[0] - start) <= tol * scale_p))
         FAIL("start position off by %.3g rad", first[0] - start);
     if (!(fabs(last[0] - end) <= tol * scale_p))
@@ -174,8 +209,8 @@ static int violations_of(const arc_src_t *src, size_t n, const emtraj_plan_motor
             double e[4], s0[4];
             if (!(fabs((prev.t0 + prev.duration) - nxt.t0) <= TILE_TOL * tf))
                 FAIL("gap between arcs at t=%.6g s", prev.t0 + prev.duration);
-            ep_arc_end_state(&prev, e);
-            ep_arc_start_state(&nxt, s0);
+            end_state(&prev, e);
+            start_state(&nxt, s0);
             if (!(fabs(e[0] - s0[0]) <= tol * scale_p && fabs(e[1] - s0[1]) <= tol * vscale))
                 FAIL("discontinuity at t=%.6g s", nxt.t0);
             if (jerk_limited && !(fabs(e[2] - s0[2]) <= tol * ascale))
@@ -199,7 +234,7 @@ static int violations_of(const arc_src_t *src, size_t n, const emtraj_plan_motor
             double st[4], tq, va;
             int end_i;
             for (end_i = 0; end_i < 2; ++end_i) {
-                ep_arc_state(&a, end_i == 0 ? -0.5 * a.duration : 0.5 * a.duration, st);
+                state_at(&a, end_i == 0 ? -0.5 * a.duration : 0.5 * a.duration, st);
                 torque_voltage(m_frame, dir, st, &tq, &va);
                 if (fabs(tq) > tq_scale)
                     tq_scale = fabs(tq);
@@ -216,7 +251,7 @@ static int violations_of(const arc_src_t *src, size_t n, const emtraj_plan_motor
             if (a.kind != EMTRAJ_PLAN_ARC_COAST && a.kind != EMTRAJ_PLAN_ARC_SHORT)
                 continue;
             for (end_i = 0; end_i < 2; ++end_i) {
-                ep_arc_state(&a, end_i == 0 ? -0.5 * a.duration : 0.5 * a.duration, st);
+                state_at(&a, end_i == 0 ? -0.5 * a.duration : 0.5 * a.duration, st);
                 torque_voltage(m_frame, dir, st, &tq, &va);
                 if (a.kind == EMTRAJ_PLAN_ARC_COAST && fabs(tq) > tol * tq_scale)
                     FAIL("coast arc at t=%.6g s has torque %.3g N m, not zero", a.t0, tq);
