@@ -54,6 +54,8 @@
  *   Coast (tau = 0) and short (v_a = 0) arcs have P = 0 exactly: 0.
  */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 
 #include "emtraj_plan_internal.h"
 #include "emtraj_plan_basis.h"
@@ -97,6 +99,36 @@ static const double GL_WEIGHTS[16] = {
  * few ulp, except near a double root, where a step is kept only if it reduces |f|). */
 #define NEWTON_STEPS 4
 
+/* x^n for a small integer n >= 2 with the bits of the libm's pow(x, n), mostly without it.
+ * The product is formed in double-double (fma keeps each step's rounding error; the pair
+ * hi + lo is x^n to ~1e-30 relative), so hi is x^n correctly rounded.  The libm's pow (glibc
+ * since 2.28 and newlib: both the ARM optimized-routines pow) is not correctly rounded (in
+ * glibc pow(x, 2) differs from x * x about once in 1,200) but it is within 0.54 ulp of x^n,
+ * so wherever x^n lies within 0.46 ulp of hi, hi is the only double pow can return.  hi is
+ * taken when |lo| < 0.4 ulp(hi) (about four calls in five), pow itself otherwise, and where
+ * hi is a power of two (its spacing differs on the two sides), tiny (the fma's error term
+ * would underflow) or not finite. */
+#define POW_INT_MIN_EXPONENT 200u /* biased exponent of hi above which no error term underflows */
+
+static double pow_int(double x, int n)
+{
+    double hi = x, lo = 0.0, ulp;
+    uint64_t bits, biased;
+    int i;
+    for (i = 1; i < n; ++i) {
+        const double p = hi * x, err = fma(hi, x, -p), t = err + lo * x;
+        hi = p + t;
+        lo = t - (hi - p);
+    }
+    memcpy(&bits, &hi, sizeof bits);
+    biased = bits >> 52; /* the sign bit too: a negative hi takes pow */
+    if (biased <= POW_INT_MIN_EXPONENT || biased >= 0x7ffu || (bits & 0xfffffffffffffu) == 0)
+        return pow(x, (double)n);
+    bits = (biased - 52u) << 52; /* ulp(hi) = 2^(e - 52) */
+    memcpy(&ulp, &bits, sizeof ulp);
+    return fabs(lo) < 0.4 * ulp ? hi : pow(x, (double)n);
+}
+
 static double series(const double *c, int n, double x2)
 {
     double acc = 0.0;
@@ -115,7 +147,7 @@ static void arc_integrals(double k, double h, double I[6])
     const double x = k * h, two_x = 2.0 * x;
     const double sinh1 = basis_sinh(x), sinh2 = basis_sinh(two_x);
     const double shc1 = x != 0.0 ? sinh1 / x : 1.0, shc2 = two_x != 0.0 ? sinh2 / two_x : 1.0;
-    const double h3 = pow(h, 3.0);
+    const double h3 = pow_int(h, 3);
     double q, r;
     I[0] = 2.0 * h * shc1;
     I[1] = h * (1.0 + shc2);
@@ -129,10 +161,10 @@ static void arc_integrals(double k, double h, double I[6])
         q = series(Q4_SERIES, 14, x2);
         r = series(R2_SERIES, 14, x2);
     } else {
-        q = (3.0 + shc2 - 4.0 * shc1) / pow(x, 4.0);
+        q = (3.0 + shc2 - 4.0 * shc1) / pow_int(x, 4);
         r = (1.0 + shc2 - 2.0 * shc1) / (x * x);
     }
-    I[4] = pow(h, 5.0) * q;
+    I[4] = pow_int(h, 5) * q;
     I[5] = h3 * r;
 }
 
