@@ -74,6 +74,44 @@ static void end_state(const ep_arc_t *arc, double out[4])
     state_at(arc, 0.5 * arc->duration, out);
 }
 
+/* The states at both ends of an arc, start_state's and end_state's bits, from one basis: the
+ * basis at s = -h is the one at +h with S1 and S3 negated, exactly (x = k s changes sign, the
+ * sinh of -x is that of x negated and the cosh the same, and S1 = s sinh x/x, C2 = s^2 chc(x)
+ * and S3 = s^3 sh3(x) are formed from them by products and quotients alone; ep_basis forms
+ * ep_arc_state's values of a plain arc).  A scaled arc takes its two states. */
+static void end_states(const ep_arc_t *arc, double first[4], double last[4])
+{
+    const double h = 0.5 * arc->duration, s = -0.5 * arc->duration;
+    double b[4], ch, S1, C2, S3;
+    if (arc->scale != 0.0) {
+        start_state(arc, first);
+        end_state(arc, last);
+        return;
+    }
+    if (arc->k == 0.0) { /* state_at's polynomial basis */
+        ch = 1.0;
+        S1 = h;
+        C2 = h * h * 0.5;
+        S3 = h * h * h * SH3_SERIES[0];
+    } else {
+        ep_basis(arc->k, h, 0.0, b);
+        ch = b[0];
+        S1 = b[1];
+        C2 = b[2];
+        S3 = b[3];
+    }
+    last[0] = arc->p + arc->v * h + arc->a * C2 + arc->j * S3;
+    last[1] = arc->v + arc->a * S1 + arc->j * C2;
+    last[2] = arc->a * ch + arc->j * S1;
+    last[3] = arc->j * ch + arc->a * arc->k * arc->k * S1;
+    S1 = -S1;
+    S3 = -S3;
+    first[0] = arc->p + arc->v * s + arc->a * C2 + arc->j * S3;
+    first[1] = arc->v + arc->a * S1 + arc->j * C2;
+    first[2] = arc->a * ch + arc->j * S1;
+    first[3] = arc->j * ch + arc->a * arc->k * arc->k * S1;
+}
+
 static void peak_update(const double st[4], double *pv, double *pa, double *pj)
 {
     if (fabs(st[1]) > *pv)
@@ -117,9 +155,9 @@ static void peaks_of(const arc_src_t *src, size_t n, double *pv, double *pa, dou
     }
     for (i = 0; i < n; ++i) {
         const ep_arc_t arc = arc_at(src, i);
-        double st[4], s[2];
+        double st[4], end[4], s[2];
         int ne, e;
-        start_state(&arc, st);
+        end_states(&arc, st, end);
         peak_update(st, pv, pa, pj);
         if (joins != NULL && i == 0)
             memcpy(joins->first, st, sizeof st);
@@ -129,7 +167,7 @@ static void peaks_of(const arc_src_t *src, size_t n, double *pv, double *pa, dou
             join_update(fabs(prev_end[1] - st[1]), &joins->dv, &joins->bad);
             join_update(fabs(prev_end[2] - st[2]), &joins->da, &joins->bad);
         }
-        end_state(&arc, prev_end);
+        memcpy(prev_end, end, sizeof end);
         peak_update(prev_end, pv, pa, pj);
         prev_t = arc.t0 + arc.duration;
         ne = ep_interior_extrema(&arc, s);
