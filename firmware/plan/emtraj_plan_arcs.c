@@ -299,10 +299,12 @@ ep_arc_t ep_mirror_arc(const ep_arc_t *arc, double tf, double D)
 
 void ep_copy_text(char *dst, size_t cap, const char *src)
 {
-    size_t i = 0;
+    size_t n;
     if (cap == 0)
         return;
-    for (; i + 1 < cap && src[i] != '\0'; ++i)
-        dst[i] = src[i];
-    dst[i] = '\0';
+    n = strlen(src); /* the libc's word-wise strlen and memcpy: a case name is copied whole */
+    if (n > cap - 1)
+        n = cap - 1;
+    memmove(dst, src, n); /* (a caller may copy a text within itself) */
+    dst[n] = '\0';
 }
