@@ -32,7 +32,7 @@
  *   which holds the roots to rounding both when k h is small (z near 1: the z form would
  *   lose eps/(k h) of h, and its coefficient v0 cancels) and when it is large (z near 0 on
  *   the other side).  Each root inside the arc is polished by Newton's method on the stable
- *   evaluation (ep_arc_state) to a few ulp of s.  Rounding can merge two roots only when
+ *   evaluation (Arc.state) to a few ulp of s.  Rounding can merge two roots only when
  *   they are within about 4 sqrt(eps) |sigma| of each other, where f stays within eps of
  *   its scale: the energy it moves is below eps^1.5 of the arc's.
  *
@@ -297,7 +297,7 @@ static void factor_at(const ep_arc_t *arc, const power_law_t *pl, int which, dou
                       double *f, double *df)
 {
     double st[4], tau, dtau;
-    ep_arc_state(arc, s, st);
+    basis_arc_state(arc, s, st, 0); /* v, a, j: no position (their bits either way) */
     tau = pl->I * st[2] + pl->F * st[1] + pl->C;
     dtau = pl->I * st[3] + pl->F * st[2];
     if (which == 0) {
@@ -396,7 +396,7 @@ static double gl_piece(const ep_arc_t *arc, const power_law_t *pl, double lo, do
     int i;
     if (!(hi > lo))
         return 0.0;
-    ep_arc_state(arc, mid, st);
+    basis_arc_state(arc, mid, st, 0); /* v, a, j: no position (their bits either way) */
     tau = pl->I * st[2] + pl->F * st[1] + pl->C;
     if (!(tau * (st[1] + pl->kr * tau) > 0.0))
         return 0.0;
@@ -424,12 +424,12 @@ static double closed_piece(const ep_arc_t *arc, const power_law_t *pl, const ep_
     double st[4], tau;
     if (!(hi > lo))
         return 0.0;
-    ep_arc_state(arc, 0.5 * (lo + hi), st);
+    basis_arc_state(arc, 0.5 * (lo + hi), st, 0); /* v, a, j: the energy reads no position */
     tau = pl->I * st[2] + pl->F * st[1] + pl->C;
     if (!(tau * (st[1] + pl->kr * tau) > 0.0))
         return 0.0;
     piece.duration = hi - lo;
-    piece.p = st[0];
+    piece.p = arc->p; /* not read by the energy */
     piece.v = st[1];
     piece.a = st[2];
     piece.j = st[3];
