@@ -172,7 +172,7 @@ static void peaks_of(const arc_src_t *src, size_t n, double *pv, double *pa, dou
         prev_t = arc.t0 + arc.duration;
         ne = ep_interior_extrema(&arc, s);
         for (e = 0; e < ne; ++e) {
-            state_at(&arc, s[e], st);
+            basis_arc_state(&arc, s[e], st, 0); /* the peaks read v, a, j: no position */
             peak_update(st, pv, pa, pj);
         }
     }
