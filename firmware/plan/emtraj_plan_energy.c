@@ -364,6 +364,29 @@ static int factor_roots(double k, double h, double f0, double f1, double f2, dou
     return n;
 }
 
+/* Upper bounds of S1(h) and C2(h), s and s^2, on a plain arc of rate k > 0: S1(h) = h shc(x)
+ * with x = k h, shc(x) <= shc(1) < SHC_1_BOUND for x <= 1 and shc(x) < e^x/(2x) beyond; and
+ * C2(h) = S1(h) tanh(x/2)/k <= S1(h) min(h/2, 1/k) (tanh y <= min(y, 1)). */
+#define SHC_1_BOUND 1.1753 /* > shc(1) = sinh(1) = 1.17520... (dimensionless) */
+/* A factor is taken to have one sign when |f0| exceeds its other terms' bound by this
+ * (relative): then f stays 1 % of f0 away from 0 on the whole arc, and its closed-form roots,
+ * whatever their rounding, lie outside it too (factor_roots would find none). */
+#define ONE_SIGN_MARGIN 1.01
+
+static void basis_bounds(double k, double h, double *S1_max, double *C2_max)
+{
+    const double x = k * h;
+    *S1_max = h * (x <= 1.0 ? SHC_1_BOUND : exp(x) / (2.0 * x));
+    *C2_max = *S1_max * fmin(0.5 * h, 1.0 / k);
+}
+
+/* f = f0 + f1 S1(s) + f2 C2(s) (file header) has no root on [-h, h]: |S1(s)| <= S1(h) and
+ * 0 <= C2(s) <= C2(h) bound the terms that vary (a NaN never passes). */
+static int one_sign(double f0, double f1, double f2, double S1_max, double C2_max)
+{
+    return fabs(f0) > ONE_SIGN_MARGIN * (fabs(f1) * S1_max + fabs(f2) * C2_max);
+}
+
 /* The basis (cosh, S1, C2) at the 16 nodes of a piece of half-length `half`: the nodes are
  * symmetric, so nodes 15 - i have the same cosh and C2 and the opposite S1. */
 typedef struct {
@@ -448,18 +471,21 @@ static double positive_piece(const ep_arc_t *arc, const power_law_t *pl, const e
     const double t0 = pl->I * arc->a + pl->F * arc->v + pl->C;
     const double t1 = pl->I * arc->j + pl->F * arc->a;
     const double t2 = pl->I * k * k * arc->a + pl->F * arc->j;
-    double roots[8], tmp[4], total = 0.0, step;
+    const double w0 = arc->v + pl->kr * t0, w1 = arc->a + pl->kr * t1, w2 = arc->j + pl->kr * t2;
+    double roots[8], tmp[4], total = 0.0, step, S1_max, C2_max;
     gl_basis_t grid_basis;
     int nr = 0, n, i, j, r = 0;
     size_t ngrid, g;
-    n = factor_roots(k, h, t0, t1, t2, tmp);
+    /* the roots of each factor in closed form, unless a bound shows it has none */
+    basis_bounds(k, h, &S1_max, &C2_max);
+    n = one_sign(t0, t1, t2, S1_max, C2_max) ? 0 : factor_roots(k, h, t0, t1, t2, tmp);
     for (i = 0; i < n; ++i)
         roots[nr++] = polish_root(arc, pl, 0, tmp[i], h);
-    n = factor_roots(k, h, arc->v + pl->kr * t0, arc->a + pl->kr * t1, arc->j + pl->kr * t2, tmp);
+    n = one_sign(w0, w1, w2, S1_max, C2_max) ? 0 : factor_roots(k, h, w0, w1, w2, tmp);
     for (i = 0; i < n; ++i)
         roots[nr++] = polish_root(arc, pl, 1, tmp[i], h);
     if (c != NULL && nr == 0) { /* one sign over the whole arc: its sign at the midpoint */
-        if (!(t0 * (arc->v + pl->kr * t0) > 0.0))
+        if (!(t0 * w0 > 0.0))
             return 0.0;
         return isnan(whole) ? regen_closed_form(arc, c) : whole;
     }
