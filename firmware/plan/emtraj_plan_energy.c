@@ -148,12 +148,16 @@ static void arc_integrals(double k, double h, double I[6])
     const double sinh1 = basis_sinh(x), sinh2 = basis_sinh(two_x);
     const double shc1 = x != 0.0 ? sinh1 / x : 1.0, shc2 = two_x != 0.0 ? sinh2 / two_x : 1.0;
     const double h3 = pow_int(h, 3);
+    /* the series at x = 0 (a polynomial arc): their constant terms, which Horner's sums of
+     * positive terms are there, exactly */
+    const double sh3_2 = x == 0.0 ? SH3_SERIES[0] : sh3_given_sinh(two_x, sinh2);
+    const double sh3_1 = x == 0.0 ? SH3_SERIES[0] : sh3_given_sinh(x, sinh1);
     double q, r;
     I[0] = 2.0 * h * shc1;
     I[1] = h * (1.0 + shc2);
-    I[2] = 4.0 * h3 * sh3_given_sinh(two_x, sinh2);
-    I[3] = 2.0 * h3 * sh3_given_sinh(x, sinh1);
-    if (x == 0.0) { /* the series at 0: their constant terms (Horner's sum is exactly these) */
+    I[2] = 4.0 * h3 * sh3_2;
+    I[3] = 2.0 * h3 * sh3_1;
+    if (x == 0.0) {
         q = Q4_SERIES[0];
         r = R2_SERIES[0];
     } else if (fabs(x) < 1.0) {
