@@ -27,8 +27,10 @@ Three times per plan:
   ctypes call and the conversion of its result to a Trajectory) or the Python planner's wrapping;
 * that call followed by both energies (`Trajectory.energy(True)` and `(False)`).  The C engine
   computes both exact energies inside its own time, the Python reference only when they are
-  asked for, so this is the time that compares the same work.  The referee (CasADi + IPOPT, the optional `verify` extra) is
-timed K times on each paper case.  The ratios are of medians measured in this one run.
+  asked for, so this is the time that compares the same work.
+
+The referee (CasADi + IPOPT, the optional `verify` extra) is timed K times on each paper case.
+The ratios are of medians measured in this one run.
 """
 from __future__ import annotations
 

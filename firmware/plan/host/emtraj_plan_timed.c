@@ -1,7 +1,8 @@
 /*
  * emtraj_plan_timed.c - the host's timed call of the C planner (host only: setup.py compiles
  * this folder into the Python extension; the engine's own builds, firmware/plan/Makefile, the
- * QEMU harness and the PlatformIO library, take the .c files of firmware/plan alone and never this file).
+ * QEMU harness and the PlatformIO library, take the .c files of firmware/plan alone, never
+ * this one).
  *
  * emtraj_plan_call() runs one emtraj_plan() from a single record (the inputs, the caller's
  * buffers, and the time out), so that the ctypes binding passes one pointer instead of nine
