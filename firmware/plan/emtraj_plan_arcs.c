@@ -296,3 +296,15 @@ ep_arc_t ep_mirror_arc(const ep_arc_t *arc, double tf, double D)
     return ep_arc_make(kind, tf - (arc->t0 + arc->duration), arc->duration, arc->k, D - arc->p,
                     arc->v, -arc->a, arc->j, arc->scale);
 }
+
+void ep_copy_text(char *dst, size_t cap, const char *src)
+{
+    size_t n;
+    if (cap == 0)
+        return;
+    n = strlen(src); /* the libc's word-wise strlen and memcpy: a case name is copied whole */
+    if (n > cap - 1)
+        n = cap - 1;
+    memmove(dst, src, n); /* (a caller may copy a text within itself) */
+    dst[n] = '\0';
+}

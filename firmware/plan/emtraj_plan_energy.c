@@ -32,7 +32,7 @@
  *   which holds the roots to rounding both when k h is small (z near 1: the z form would
  *   lose eps/(k h) of h, and its coefficient v0 cancels) and when it is large (z near 0 on
  *   the other side).  Each root inside the arc is polished by Newton's method on the stable
- *   evaluation (ep_arc_state) to a few ulp of s.  Rounding can merge two roots only when
+ *   evaluation (Arc.state) to a few ulp of s.  Rounding can merge two roots only when
  *   they are within about 4 sqrt(eps) |sigma| of each other, where f stays within eps of
  *   its scale: the energy it moves is below eps^1.5 of the arc's.
  *
@@ -54,8 +54,11 @@
  *   Coast (tau = 0) and short (v_a = 0) arcs have P = 0 exactly: 0.
  */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 
 #include "emtraj_plan_internal.h"
+#include "emtraj_plan_basis.h"
 
 /* Series of q(x) = (3 + shc(2x) - 4 shc(x))/x^4 = sum_{n>=2} (4^n - 4)/(2n+1)! x^(2n-4) and
  * r(x) = (1 + shc(2x) - 2 shc(x))/x^2 = sum_{n>=1} (4^n - 2)/(2n+1)! x^(2n-2), used for
@@ -96,6 +99,36 @@ static const double GL_WEIGHTS[16] = {
  * few ulp, except near a double root, where a step is kept only if it reduces |f|). */
 #define NEWTON_STEPS 4
 
+/* x^n for a small integer n >= 2 with the bits of the libm's pow(x, n), mostly without it.
+ * The product is formed in double-double (fma keeps each step's rounding error; the pair
+ * hi + lo is x^n to ~1e-30 relative), so hi is x^n correctly rounded.  The libm's pow (glibc
+ * since 2.28 and newlib: both the ARM optimized-routines pow) is not correctly rounded (in
+ * glibc pow(x, 2) differs from x * x about once in 1,200) but it is within 0.54 ulp of x^n,
+ * so wherever x^n lies within 0.46 ulp of hi, hi is the only double pow can return.  hi is
+ * taken when |lo| < 0.4 ulp(hi) (about four calls in five), pow itself otherwise, and where
+ * hi is a power of two (its spacing differs on the two sides), tiny (the fma's error term
+ * would underflow) or not finite. */
+#define POW_INT_MIN_EXPONENT 200u /* biased exponent of hi above which no error term underflows */
+
+static double pow_int(double x, int n)
+{
+    double hi = x, lo = 0.0, ulp;
+    uint64_t bits, biased;
+    int i;
+    for (i = 1; i < n; ++i) {
+        const double p = hi * x, err = fma(hi, x, -p), t = err + lo * x;
+        hi = p + t;
+        lo = t - (hi - p);
+    }
+    memcpy(&bits, &hi, sizeof bits);
+    biased = bits >> 52; /* the sign bit too: a negative hi takes pow */
+    if (biased <= POW_INT_MIN_EXPONENT || biased >= 0x7ffu || (bits & 0xfffffffffffffu) == 0)
+        return pow(x, (double)n);
+    bits = (biased - 52u) << 52; /* ulp(hi) = 2^(e - 52) */
+    memcpy(&ulp, &bits, sizeof ulp);
+    return fabs(lo) < 0.4 * ulp ? hi : pow(x, (double)n);
+}
+
 static double series(const double *c, int n, double x2)
 {
     double acc = 0.0;
@@ -109,26 +142,36 @@ static double series(const double *c, int n, double x2)
  * and cosh C2 (the even basis products), without cancellation. */
 static void arc_integrals(double k, double h, double I[6])
 {
-    /* each of shc(x), shc(2x) and h^3 formed once (a libm call each) */
-    const double x = k * h, shc1 = ep_shc(x), shc2 = ep_shc(2.0 * x), h3 = pow(h, 3.0);
+    /* sinh x and sinh 2x formed once each, for shc and sh3 of x and of 2x (ep_shc's and ep_sh3's
+     * bits: sh3_given_sinh reads the same sinh they form), and h^3 once */
+    const double x = k * h, two_x = 2.0 * x;
+    const double sinh1 = basis_sinh(x), sinh2 = basis_sinh(two_x);
+    const double shc1 = x != 0.0 ? sinh1 / x : 1.0, shc2 = two_x != 0.0 ? sinh2 / two_x : 1.0;
+    const double h3 = pow_int(h, 3);
+    /* the series at x = 0 (a polynomial arc): their constant terms, which Horner's sums of
+     * positive terms are there, exactly */
+    const double sh3_2 = x == 0.0 ? SH3_SERIES[0] : sh3_given_sinh(two_x, sinh2);
+    const double sh3_1 = x == 0.0 ? SH3_SERIES[0] : sh3_given_sinh(x, sinh1);
     double q, r;
     I[0] = 2.0 * h * shc1;
     I[1] = h * (1.0 + shc2);
-    I[2] = 4.0 * h3 * ep_sh3(2.0 * x);
-    I[3] = 2.0 * h3 * ep_sh3(x);
-    if (fabs(x) < 1.0) {
+    I[2] = 4.0 * h3 * sh3_2;
+    I[3] = 2.0 * h3 * sh3_1;
+    if (x == 0.0) {
+        q = Q4_SERIES[0];
+        r = R2_SERIES[0];
+    } else if (fabs(x) < 1.0) {
         const double x2 = x * x;
         q = series(Q4_SERIES, 14, x2);
         r = series(R2_SERIES, 14, x2);
     } else {
-        q = (3.0 + shc2 - 4.0 * shc1) / pow(x, 4.0);
+        q = (3.0 + shc2 - 4.0 * shc1) / pow_int(x, 4);
         r = (1.0 + shc2 - 2.0 * shc1) / (x * x);
     }
-    I[4] = pow(h, 5.0) * q;
+    I[4] = pow_int(h, 5) * q;
     I[5] = h3 * r;
 }
 
-/* The closed form of Arc.regen_energy for one plain arc (k h <= EP_ENERGY_MAX_KH). */
 /* The closed form of Arc.regen_energy for one plain arc (k h <= EP_ENERGY_MAX_KH); mirrored
  * (or NULL) gets that of its mirror image (ep_mirror_arc: a -> -a, the rest equal), whose
  * integrals of v a and of a are these negated exactly, so that the sum, in the same order,
@@ -258,7 +301,7 @@ static void factor_at(const ep_arc_t *arc, const power_law_t *pl, int which, dou
                       double *f, double *df)
 {
     double st[4], tau, dtau;
-    ep_arc_state(arc, s, st);
+    basis_arc_state(arc, s, st, 0); /* v, a, j: no position (their bits either way) */
     tau = pl->I * st[2] + pl->F * st[1] + pl->C;
     dtau = pl->I * st[3] + pl->F * st[2];
     if (which == 0) {
@@ -325,6 +368,29 @@ static int factor_roots(double k, double h, double f0, double f1, double f2, dou
     return n;
 }
 
+/* Upper bounds of S1(h) and C2(h), s and s^2, on a plain arc of rate k > 0: S1(h) = h shc(x)
+ * with x = k h, shc(x) <= shc(1) < SHC_1_BOUND for x <= 1 and shc(x) < e^x/(2x) beyond; and
+ * C2(h) = S1(h) tanh(x/2)/k <= S1(h) min(h/2, 1/k) (tanh y <= min(y, 1)). */
+#define SHC_1_BOUND 1.1753 /* > shc(1) = sinh(1) = 1.17520... (dimensionless) */
+/* A factor is taken to have one sign when |f0| exceeds its other terms' bound by this
+ * (relative): then f stays 1 % of f0 away from 0 on the whole arc, and its closed-form roots,
+ * whatever their rounding, lie outside it too (factor_roots would find none). */
+#define ONE_SIGN_MARGIN 1.01
+
+static void basis_bounds(double k, double h, double *S1_max, double *C2_max)
+{
+    const double x = k * h;
+    *S1_max = h * (x <= 1.0 ? SHC_1_BOUND : exp(x) / (2.0 * x));
+    *C2_max = *S1_max * fmin(0.5 * h, 1.0 / k);
+}
+
+/* f = f0 + f1 S1(s) + f2 C2(s) (file header) has no root on [-h, h]: |S1(s)| <= S1(h) and
+ * 0 <= C2(s) <= C2(h) bound the terms that vary (a NaN never passes). */
+static int one_sign(double f0, double f1, double f2, double S1_max, double C2_max)
+{
+    return fabs(f0) > ONE_SIGN_MARGIN * (fabs(f1) * S1_max + fabs(f2) * C2_max);
+}
+
 /* The basis (cosh, S1, C2) at the 16 nodes of a piece of half-length `half`: the nodes are
  * symmetric, so nodes 15 - i have the same cosh and C2 and the opposite S1. */
 typedef struct {
@@ -357,7 +423,7 @@ static double gl_piece(const ep_arc_t *arc, const power_law_t *pl, double lo, do
     int i;
     if (!(hi > lo))
         return 0.0;
-    ep_arc_state(arc, mid, st);
+    basis_arc_state(arc, mid, st, 0); /* v, a, j: no position (their bits either way) */
     tau = pl->I * st[2] + pl->F * st[1] + pl->C;
     if (!(tau * (st[1] + pl->kr * tau) > 0.0))
         return 0.0;
@@ -385,12 +451,12 @@ static double closed_piece(const ep_arc_t *arc, const power_law_t *pl, const ep_
     double st[4], tau;
     if (!(hi > lo))
         return 0.0;
-    ep_arc_state(arc, 0.5 * (lo + hi), st);
+    basis_arc_state(arc, 0.5 * (lo + hi), st, 0); /* v, a, j: the energy reads no position */
     tau = pl->I * st[2] + pl->F * st[1] + pl->C;
     if (!(tau * (st[1] + pl->kr * tau) > 0.0))
         return 0.0;
     piece.duration = hi - lo;
-    piece.p = st[0];
+    piece.p = arc->p; /* not read by the energy */
     piece.v = st[1];
     piece.a = st[2];
     piece.j = st[3];
@@ -409,18 +475,21 @@ static double positive_piece(const ep_arc_t *arc, const power_law_t *pl, const e
     const double t0 = pl->I * arc->a + pl->F * arc->v + pl->C;
     const double t1 = pl->I * arc->j + pl->F * arc->a;
     const double t2 = pl->I * k * k * arc->a + pl->F * arc->j;
-    double roots[8], tmp[4], total = 0.0, step;
+    const double w0 = arc->v + pl->kr * t0, w1 = arc->a + pl->kr * t1, w2 = arc->j + pl->kr * t2;
+    double roots[8], tmp[4], total = 0.0, step, S1_max, C2_max;
     gl_basis_t grid_basis;
     int nr = 0, n, i, j, r = 0;
     size_t ngrid, g;
-    n = factor_roots(k, h, t0, t1, t2, tmp);
+    /* the roots of each factor in closed form, unless a bound shows it has none */
+    basis_bounds(k, h, &S1_max, &C2_max);
+    n = one_sign(t0, t1, t2, S1_max, C2_max) ? 0 : factor_roots(k, h, t0, t1, t2, tmp);
     for (i = 0; i < n; ++i)
         roots[nr++] = polish_root(arc, pl, 0, tmp[i], h);
-    n = factor_roots(k, h, arc->v + pl->kr * t0, arc->a + pl->kr * t1, arc->j + pl->kr * t2, tmp);
+    n = one_sign(w0, w1, w2, S1_max, C2_max) ? 0 : factor_roots(k, h, w0, w1, w2, tmp);
     for (i = 0; i < n; ++i)
         roots[nr++] = polish_root(arc, pl, 1, tmp[i], h);
     if (c != NULL && nr == 0) { /* one sign over the whole arc: its sign at the midpoint */
-        if (!(t0 * (arc->v + pl->kr * t0) > 0.0))
+        if (!(t0 * w0 > 0.0))
             return 0.0;
         return isnan(whole) ? regen_closed_form(arc, c) : whole;
     }
