@@ -67,20 +67,3 @@ def test_host_file_stays_out_of_the_engine_builds():
     assert host_c.is_file()
     assert host_c not in set((ROOT / "firmware" / "plan").glob("*.c"))  # Makefile, QEMU, library.json
     assert host_c in cplan.source_files()  # a change to it makes the library stale
-
-
-def test_arcs_are_the_dataclass_arcs():
-    """plan_c fills its Arcs' fields directly: they are the Arcs the constructor makes."""
-    import dataclasses
-    from emtraj.motion.arcs import Arc
-    assert cplan._ARC_BY_DICT  # the fast path is the one in use
-    for seed in range(5):
-        p = bench_problem(seed)
-        tr = cplan.plan_c(p.motor, p.limits, p.move, "regenerative")
-        built = [Arc(*dataclasses.astuple(a)) for a in tr.arcs]
-        assert tr.arcs == built
-        assert [type(a) for a in tr.arcs] == [Arc] * len(built)
-        assert [hash(a) for a in tr.arcs] == [hash(b) for b in built]
-        assert [repr(a) for a in tr.arcs] == [repr(b) for b in built]
-        with pytest.raises(dataclasses.FrozenInstanceError):
-            tr.arcs[0].t0 = 1.0

@@ -33,7 +33,6 @@ The times of a C plan:
 from __future__ import annotations
 
 import ctypes
-import dataclasses
 import importlib.machinery
 import struct
 import threading
@@ -132,23 +131,6 @@ assert CCall.profile.offset == _CALL_INPUT.size - ctypes.sizeof(ctypes.c_int)
 _ARC_STRUCT = struct.Struct("@8dB")
 _ARC_SIZE = ctypes.sizeof(CArc)
 assert _ARC_STRUCT.size <= _ARC_SIZE
-
-# The C's arcs become `Arc`s with their fields filled in directly (the frozen dataclass's
-# __init__ sets each field through object.__setattr__, about half of plan_c's own time): the same
-# objects, equal, hashed and printed alike, as long as Arc keeps its fields in an instance dict and
-# has no __post_init__ (checked here; otherwise the constructor is called).
-_ARC_FIELDS = ("kind", "t0", "duration", "k", "p", "v", "a", "j", "scale")
-_ARC_BY_DICT = (tuple(f.name for f in dataclasses.fields(Arc)) == _ARC_FIELDS
-                and not hasattr(Arc, "__slots__") and not hasattr(Arc, "__post_init__"))
-
-
-def _arc(kind, t0, duration, k, p, v, a, j) -> Arc:
-    """Arc(kind, t0, duration, k, p, v, a, j) (scale 0), without the frozen dataclass's __init__."""
-    if not _ARC_BY_DICT:
-        return Arc(kind, t0, duration, k, p, v, a, j)
-    arc = object.__new__(Arc)
-    arc.__dict__.update(kind=kind, t0=t0, duration=duration, k=k, p=p, v=v, a=a, j=j, scale=0.0)
-    return arc
 
 
 class _Engine:
@@ -298,7 +280,7 @@ def plan_c(motor: Motor, limits: Limits, move: Move, profile: str, tau_a: float 
         raise exc(reason)
     n = res.n_arcs
     kinds = eng.kinds
-    arcs = [_arc(kinds[kind] if kind < len(kinds) else f"kind {kind}", t, d, k, p, v, a, j)
+    arcs = [Arc(kinds[kind] if kind < len(kinds) else f"kind {kind}", t, d, k, p, v, a, j)
             for t, _tmid, d, k, p, v, a, j, kind in
             (_ARC_STRUCT.unpack_from(view, i * _ARC_SIZE) for i in range(n))]
     traj_motor = motor
