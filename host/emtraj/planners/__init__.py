@@ -6,7 +6,7 @@ The default engine is the C engine for every profile (`C_PLANNERS`: the regenera
 dissipative optimum, the double-S and the trapezoid); engine="python" selects the Python
 reference.  Either way the result is the same `Trajectory`, with its `meta` (PlanMeta) saying
 which engine planned it (engine "c" or "python") and the engine's own time (solve_time_s: the
-C call alone, or the Python planner's call).  What a planner returns when its own structures
+time of emtraj_plan() alone, taken inside the C library, or the Python planner's call).  What a planner returns when its own structures
 fail is the one policy of `emtraj.planners.fallback`: a dissipative fallback to the
 regenerative profile that reaches the regenerative bound is reported as the optimum it is
 (`fallback.optimal_by_bound`), and code generation falls back from a failed dissipative plan

@@ -18,8 +18,8 @@ each outcome is measured, independently of the planners' own checks:
 * the engines side by side: C of the problems (--compare C, evenly spaced) are
   also planned on every other engine that plans the profile (the C engine and the
   Python reference), timing both the engine's own time
-  (PlanMeta.solve_time_s: the C call alone, or the Python planner) and
-  the whole `plan_move()` call (with the conversion to a Trajectory), next to the
+  (PlanMeta.solve_time_s: emtraj_plan() alone, timed inside the C library, or
+  the Python planner) and the whole `plan_move()` call (with the conversion to a Trajectory), next to the
   referee's time and the paper's Table 2; the ratios are of medians over those
   same problems.
 

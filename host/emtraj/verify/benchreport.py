@@ -252,7 +252,7 @@ def markdown(rep) -> str:
     eng = rep["engines"]
     L += ["", "## Engines side by side", "",
           f"Plans on the C engine (firmware/plan through ctypes) and on the Python reference "
-          f"(main engine of this run: {eng['main']}; the other engine on evenly spaced problems): the engine's own time (`solve_time_s`: the C call alone, "
+          f"(main engine of this run: {eng['main']}; the other engine on evenly spaced problems): the engine's own time (`solve_time_s`: emtraj_plan() alone, timed inside the C library, "
           f"or the Python planner) and the whole `plan()` call (with the conversion to a Trajectory), per "
           f"call in a worker process; the referee on its problems; the paper's Table 2 (means, MATLAB on a "
           f"Ryzen 4500U; its ICLOCS2 column beside the referee).", "",
