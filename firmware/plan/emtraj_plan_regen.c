@@ -76,6 +76,11 @@
 
 /* Root tolerances (regen._brentq): xtol = RS_XTOL tf (s), rtol (dimensionless). */
 #define RS_XTOL 1e-30
+/* The xtol of a braked-entry member's roots in h (regen.MEMBER_XTOL): RS_MEMBER_XTOL tf (s).
+ * Where a member's arc vanishes (h ~ 1e-11 tf, the family's end in td) its residual is
+ * rounding noise over a bracket ~1e-14 tf wide, which the relative tolerance alone would halve
+ * ~40 times down to ~1e-26 tf; elsewhere (h >~ 1e-2 tf) the relative tolerance is the tighter. */
+#define RS_MEMBER_XTOL 1e-17
 #define RS_RTOL 8.9e-16
 #define RS_MAXITER 200
 /* Relative slack of the jerk and velocity limits on a member (dimensionless). */
@@ -281,10 +286,10 @@ static void py_repr(double x, char *out, size_t cap)
     snprintf(out, cap, "%s", buf);
 }
 
-/* The root of f on [lo, hi], its evaluations traced in trace (may be NULL); 0, or -1 with the
- * reason (scipy's wording) in err. */
+/* The root of f on [lo, hi] to xtol (s) + RS_RTOL relative, its evaluations traced in trace
+ * (may be NULL); 0, or -1 with the reason (scipy's wording) in err. */
 static int rs_root_traced(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
-                          rs_err_t *err, rs_trace_t *trace)
+                          rs_err_t *err, rs_trace_t *trace, double xtol)
 {
     rs_root_ctx_t c;
     int st;
@@ -294,7 +299,7 @@ static int rs_root_traced(const rs_t *rs, rs_fn f, void *arg, double lo, double 
     c.saw_nan = 0;
     c.nan_x = 0.0;
     c.trace = trace;
-    st = ep_brent_root(rs_root_eval, &c, lo, hi, RS_XTOL * rs->tf, RS_RTOL, RS_MAXITER, x);
+    st = ep_brent_root(rs_root_eval, &c, lo, hi, xtol, RS_RTOL, RS_MAXITER, x);
     if (st == 0)
         return 0;
     if (err) {
@@ -317,7 +322,7 @@ static int rs_root_traced(const rs_t *rs, rs_fn f, void *arg, double lo, double 
 static int rs_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
                    rs_err_t *err)
 {
-    return rs_root_traced(rs, f, arg, lo, hi, x, err, NULL);
+    return rs_root_traced(rs, f, arg, lo, hi, x, err, NULL, RS_XTOL * rs->tf);
 }
 
 /* Secant steps from the previous member's root before a member's solve gives up its warm
@@ -359,6 +364,7 @@ static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, d
 {
     rs_trace_t trace;
     double x_prev, f_prev, xk, fx;
+    const double xtol = RS_MEMBER_XTOL * rs->tf;
     int k, st = 1; /* 1: not settled yet */
     trace.n = 0;
     if (have_start && lo < x_start && x_start < hi) {
@@ -384,7 +390,7 @@ static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, d
                 break;
             if ((fx < 0.0) != (f_prev < 0.0)) {
                 st = rs_root_traced(rs, f, arg, xk < x_prev ? xk : x_prev,
-                                    xk < x_prev ? x_prev : xk, x, err, &trace);
+                                    xk < x_prev ? x_prev : xk, x, err, &trace, xtol);
                 break;
             }
             {
@@ -396,7 +402,7 @@ static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, d
         }
     }
     if (st == 1)
-        st = rs_root_traced(rs, f, arg, lo, hi, x, err, &trace);
+        st = rs_root_traced(rs, f, arg, lo, hi, x, err, &trace, xtol);
     if (st == 0)
         *have_slope = trace_slope(&trace, slope) == 0;
     return st;

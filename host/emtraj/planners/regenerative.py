@@ -158,10 +158,11 @@ def fitting_end(probe, inside, outside, refine=None):
     return inside
 
 
-def _brentq(f, lo, hi, scale):
-    """brentq to (almost) machine precision on the unknown, with a clear failure."""
+def _brentq(f, lo, hi, scale, xtol=1e-30):
+    """brentq to xtol scale plus (almost) machine precision on the unknown, with a clear
+    failure."""
     try:
-        return brentq(f, lo, hi, xtol=1e-30 * scale, rtol=8.9e-16, maxiter=200)
+        return brentq(f, lo, hi, xtol=xtol * scale, rtol=8.9e-16, maxiter=200)
     except ValueError as exc:  # no sign change: the structure does not apply
         raise _NoRoot(str(exc)) from exc
 
@@ -169,6 +170,12 @@ def _brentq(f, lo, hi, scale):
 class _NoRoot(Exception):
     pass
 
+
+# The xtol of a braked-entry member's roots in h, over tf (`warm_root`).  Where a member's arc
+# vanishes (h ~ 1e-11 tf, the family's end in td) its residual is rounding noise over a bracket
+# ~1e-14 tf wide, which the relative tolerance alone would halve ~40 times down to ~1e-26 tf;
+# elsewhere (h >~ 1e-2 tf) the relative tolerance is the tighter.
+MEMBER_XTOL = 1e-17
 
 # Secant steps from the previous member's root before a member's solve gives up its warm start
 # (`warm_root`) and takes the cold root over the whole bracket.
@@ -200,16 +207,17 @@ class _Traced:
 
 
 def warm_root(f, lo, hi, scale, hint):
-    """The root of f on [lo, hi] (`_brentq`), started warm from hint = (x0, slope): the root of
-    the member solved before along the search and the residual's slope there.  A Newton step
-    with that slope, then up to WARM_STEPS secant steps, each within (lo, hi) and at least the
-    root's relative tolerance long (so that a start on the root brackets it); the first two
-    points of opposite signs bracket the root for `_brentq`.  Where none is found (or hint is
-    None) the cold root on [lo, hi] is taken, so a warm start never does worse than it: the
-    residuals are monotone in h (the members solved on the bench problems have one sign
-    change on [lo, hi]), so a bracket inside (lo, hi) holds the cold root's root."""
+    """The root of f on [lo, hi] (`_brentq` to xtol MEMBER_XTOL scale), started warm from
+    hint = (x0, slope): the root of the member solved before along the search and the
+    residual's slope there.  A Newton step with that slope, then up to WARM_STEPS secant steps,
+    each within (lo, hi) and at least the root's relative tolerance long (so that a start on
+    the root brackets it); the first two points of opposite signs bracket the root for
+    `_brentq`.  Where none is found (or hint is None) the cold root on [lo, hi] is taken, so a
+    warm start never does worse than it: the residuals are monotone in h (the members solved on
+    the bench problems have one sign change on [lo, hi]), so a bracket inside (lo, hi) holds
+    the cold root's root."""
     if hint is None or not lo < hint[0] < hi:
-        return _brentq(f, lo, hi, scale)
+        return _brentq(f, lo, hi, scale, MEMBER_XTOL)
     def step(x, dx):  # x + dx, but at least the root's relative tolerance away from x
         if math.isnan(dx):
             return dx
@@ -230,9 +238,9 @@ def warm_root(f, lo, hi, scale, hint):
         if not (math.isfinite(fx) and math.isfinite(f_prev)) or fx == f_prev:
             break
         if (fx < 0.0) != (f_prev < 0.0):
-            return _brentq(f, min(x, x_prev), max(x, x_prev), scale)
+            return _brentq(f, min(x, x_prev), max(x, x_prev), scale, MEMBER_XTOL)
         x, x_prev, f_prev = step(x, -fx * (x - x_prev) / (fx - f_prev)), x, fx
-    return _brentq(f, lo, hi, scale)
+    return _brentq(f, lo, hi, scale, MEMBER_XTOL)
 
 
 @dataclass(frozen=True)
