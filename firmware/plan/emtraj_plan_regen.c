@@ -81,6 +81,11 @@
  * rounding noise over a bracket ~1e-14 tf wide, which the relative tolerance alone would halve
  * ~40 times down to ~1e-26 tf; elsewhere (h >~ 1e-2 tf) the relative tolerance is the tighter. */
 #define RS_MEMBER_XTOL 1e-17
+/* The xtol of the ramps' end in h (regen.RAMPS_XTOL), over tf: it bounds the arc the residual's
+ * root searches (h beyond it, a ramp is negative), and the members' roots lie well inside it
+ * or within RS_NEG_TOL of it; its warm start (the previous member's end, on a line of slope
+ * -1/2 in h) lands within rounding of it, so the first bracket is the root. */
+#define RS_RAMPS_XTOL 1e-13
 #define RS_RTOL 8.9e-16
 #define RS_MAXITER 200
 /* Relative slack of the jerk and velocity limits on a member (dimensionless). */
@@ -352,19 +357,19 @@ static double warm_step(double x, double dx)
     return x + (fabs(dx) >= floor_dx ? dx : copysign(floor_dx, dx));
 }
 
-/* The root of f on [lo, hi] (rs_root), started warm from x_start with the slope slope_start
- * when have_start (regen.warm_root): a Newton step with that slope, then up to RS_WARM_STEPS
- * secant steps within (lo, hi), each at least the roots' relative tolerance long (warm_step);
- * the first two points of opposite signs bracket the root for rs_root.  Where none is found
+/* The root of f on [lo, hi] to xtol (s) + RS_RTOL relative (rs_root_traced), started warm from
+ * x_start with the slope slope_start when have_start (regen.warm_root): a Newton step with that
+ * slope, then up to RS_WARM_STEPS secant steps within (lo, hi), each at least the roots'
+ * relative tolerance long (warm_step); the first two points of opposite signs bracket the root
+ * for rs_root_traced.  Where none is found
  * (or there is no start) the cold root on [lo, hi] is taken.  Where a root is found, *slope
  * is the chord's slope of this solve (rs_trace_t) and *have_slope says whether it has one. */
-static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
-                     rs_err_t *err, int have_start, double x_start, double slope_start,
-                     double *slope, int *have_slope)
+static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double xtol,
+                     double *x, rs_err_t *err, int have_start, double x_start,
+                     double slope_start, double *slope, int *have_slope)
 {
     rs_trace_t trace;
     double x_prev, f_prev, xk, fx;
-    const double xtol = RS_MEMBER_XTOL * rs->tf;
     int k, st = 1; /* 1: not settled yet */
     trace.n = 0;
     if (have_start && lo < x_start && x_start < hi) {
@@ -413,8 +418,8 @@ static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, d
  * member, at s, is within twice their distance of the last), else at the last one's root.
  * Where a root is found, *hint then holds it with the chord's slope of this solve (the
  * hint's slope where that has none). */
-static int member_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
-                       rs_err_t *err, rs_hint_t *hint, double s)
+static int member_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double xtol,
+                       double *x, rs_err_t *err, rs_hint_t *hint, double s)
 {
     double x_start = 0.0, slope_start = 0.0, slope = 0.0;
     int st, have_slope = 0;
@@ -425,7 +430,8 @@ static int member_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi,
             fabs(s - hint->s) <= 2.0 * fabs(hint->s - hint->s0))
             x_start = hint->x + (hint->x - hint->x0) * ((s - hint->s) / (hint->s - hint->s0));
     }
-    st = warm_root(rs, f, arg, lo, hi, x, err, hint->ok, x_start, slope_start, &slope, &have_slope);
+    st = warm_root(rs, f, arg, lo, hi, xtol, x, err, hint->ok, x_start, slope_start, &slope,
+                   &have_slope);
     if (st == 0 && (have_slope || hint->ok)) {
         hint->has_prev = hint->ok;
         if (hint->ok) {
@@ -901,9 +907,11 @@ static int solve_member(const rs_t *rs, double r, int cruise, double td, rs_sol_
     /* shorten the arc until both ramps fit; both roots start warm from the member solved
      * before in the same family (warm_root) */
     if (member_ramps(rs, hmax, &arg) < 0.0 &&
-        member_root(rs, member_ramps, &arg, lo, hmax, &hmax, err, &rs->hints[2 * cruise], r - td / tf))
+        member_root(rs, member_ramps, &arg, lo, hmax, RS_RAMPS_XTOL * tf, &hmax, err,
+                    &rs->hints[2 * cruise], r - td / tf))
         return -1;
-    if (member_root(rs, member_res, &arg, lo, hmax, &h, err, &rs->hints[2 * cruise + 1], r - td / tf))
+    if (member_root(rs, member_res, &arg, lo, hmax, RS_MEMBER_XTOL * tf, &h, err,
+                    &rs->hints[2 * cruise + 1], r - td / tf))
         return -1;
     if (arg.last_h == h)
         *sol = arg.last;

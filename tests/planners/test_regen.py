@@ -499,4 +499,6 @@ def test_warm_root_equals_the_cold_root(hint):
     from emtraj.planners.regenerative import warm_root
     f = lambda x: math.cos(x) - x  # noqa: E731
     cold = brentq(f, 0.0, 1.0, xtol=1e-30, rtol=8.9e-16, maxiter=200)
-    assert warm_root(f, 0.0, 1.0, 1.0, hint) == pytest.approx(cold, rel=4e-15)
+    assert warm_root(f, 0.0, 1.0, 1.0, hint, 1e-30) == pytest.approx(cold, rel=4e-15)
+    # to an xtol: within it of the root
+    assert abs(warm_root(f, 0.0, 1.0, 1.0, hint, 1e-6) - cold) <= 1e-6

@@ -176,6 +176,11 @@ class _NoRoot(Exception):
 # ~1e-14 tf wide, which the relative tolerance alone would halve ~40 times down to ~1e-26 tf;
 # elsewhere (h >~ 1e-2 tf) the relative tolerance is the tighter.
 MEMBER_XTOL = 1e-17
+# The xtol of the ramps' end in h, over tf: it bounds the arc the residual's root searches (h
+# beyond it, a ramp is negative), and the members' roots lie well inside it or within 1e-12 tf
+# of it; its warm start (the previous member's end, on a line of slope -1/2 in h) lands within
+# rounding of it, so the first bracket is the root.
+RAMPS_XTOL = 1e-13
 
 # Secant steps from the previous member's root before a member's solve gives up its warm start
 # (`warm_root`) and takes the cold root over the whole bracket.
@@ -206,8 +211,8 @@ class _Traced:
         return s if math.isfinite(s) and s != 0.0 else None
 
 
-def warm_root(f, lo, hi, scale, hint):
-    """The root of f on [lo, hi] (`_brentq` to xtol MEMBER_XTOL scale), started warm from
+def warm_root(f, lo, hi, scale, hint, xtol):
+    """The root of f on [lo, hi] (`_brentq` to xtol scale), started warm from
     hint = (x0, slope): the root of the member solved before along the search and the
     residual's slope there.  A Newton step with that slope, then up to WARM_STEPS secant steps,
     each within (lo, hi) and at least the root's relative tolerance long (so that a start on
@@ -217,7 +222,7 @@ def warm_root(f, lo, hi, scale, hint):
     the bench problems have one sign change on [lo, hi]), so a bracket inside (lo, hi) holds
     the cold root's root."""
     if hint is None or not lo < hint[0] < hi:
-        return _brentq(f, lo, hi, scale, MEMBER_XTOL)
+        return _brentq(f, lo, hi, scale, xtol)
     def step(x, dx):  # x + dx, but at least the root's relative tolerance away from x
         if math.isnan(dx):
             return dx
@@ -238,9 +243,9 @@ def warm_root(f, lo, hi, scale, hint):
         if not (math.isfinite(fx) and math.isfinite(f_prev)) or fx == f_prev:
             break
         if (fx < 0.0) != (f_prev < 0.0):
-            return _brentq(f, min(x, x_prev), max(x, x_prev), scale, MEMBER_XTOL)
+            return _brentq(f, min(x, x_prev), max(x, x_prev), scale, xtol)
         x, x_prev, f_prev = step(x, -fx * (x - x_prev) / (fx - f_prev)), x, fx
-    return _brentq(f, lo, hi, scale, MEMBER_XTOL)
+    return _brentq(f, lo, hi, scale, xtol)
 
 
 @dataclass(frozen=True)
@@ -473,17 +478,17 @@ class RegenSolver:
         lo = 1e-12 * tf
         hmax = 0.5 * tf
         if ramps(hmax) < 0.0:  # shorten the arc until they do
-            hmax = self._warm_root(ramps, lo, hmax, (cruise, "ramps"), r - td / tf)
+            hmax = self._warm_root(ramps, lo, hmax, (cruise, "ramps"), r - td / tf, RAMPS_XTOL)
         h = self._warm_root(lambda h: self.member_B(h, r, cruise, td).residual, lo, hmax,
-                            (cruise, "residual"), r - td / tf)
+                            (cruise, "residual"), r - td / tf, MEMBER_XTOL)
         sol = self.member_B(h, r, cruise, td)
         if min(sol.pieces) < -1e-12 * tf or sol.cruise < -1e-12 * tf:
             raise _NoRoot("braked entry does not fit")
         return replace(sol, cruise=max(sol.cruise, 0.0),
                        segments=self.segments_B(*(max(x, 0.0) for x in sol.pieces)))
 
-    def _warm_root(self, f, lo, hi, key, s):
-        """`warm_root` from hints[key] for the member at s along the search (s = r - td/tf: the
+    def _warm_root(self, f, lo, hi, key, s, xtol):
+        """`warm_root` (to xtol tf) from hints[key] for the member at s along the search (s = r - td/tf: the
         family in td continues the one in r past r = -1): started at the root extrapolated
         linearly along the search from the two members solved last (where s is within twice
         their distance of the last), else at the last one's root, with its slope.  hints[key]
@@ -499,7 +504,7 @@ class RegenSolver:
                 if s1 != s0 and abs(s - s1) <= 2.0 * abs(s1 - s0):
                     x_start = x1 + (x1 - x0) * ((s - s1) / (s1 - s0))
             start = (x_start, slope)
-        x = warm_root(traced, lo, hi, self.tf, start)
+        x = warm_root(traced, lo, hi, self.tf, start, xtol)
         slope = traced.slope()
         if slope is None and hint is not None:
             slope = hint[1]
