@@ -60,7 +60,8 @@
  *
  * The driver tries A, then A+v if the peak velocity exceeds vlim, then B (and B+v) if the
  * arc's jerk exceeds jlim.  Tolerances: every root to xtol 1e-30 tf, rtol 8.9e-16 (machine
- * precision on the unknown), at most 200 iterations; a member's jerk, velocity and
+ * precision on the unknown; a braked-entry member's roots in h to xtol RS_MEMBER_XTOL and
+ * RS_RAMPS_XTOL), at most 200 iterations; a member's jerk, velocity and
  * acceleration hold to 1e-12 relative; a negative phase duration above -1e-12 tf is
  * rounding, clamped to 0.
  * The caller (emtraj_plan.c) checks feasibility, splits the arcs, converts them to the world
