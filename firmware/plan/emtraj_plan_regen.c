@@ -60,7 +60,8 @@
  *
  * The driver tries A, then A+v if the peak velocity exceeds vlim, then B (and B+v) if the
  * arc's jerk exceeds jlim.  Tolerances: every root to xtol 1e-30 tf, rtol 8.9e-16 (machine
- * precision on the unknown), at most 200 iterations; a member's jerk, velocity and
+ * precision on the unknown; a braked-entry member's roots in h to xtol RS_MEMBER_XTOL and
+ * RS_RAMPS_XTOL), at most 200 iterations; a member's jerk, velocity and
  * acceleration hold to 1e-12 relative; a negative phase duration above -1e-12 tf is
  * rounding, clamped to 0.
  * The caller (emtraj_plan.c) checks feasibility, splits the arcs, converts them to the world
@@ -76,6 +77,16 @@
 
 /* Root tolerances (regen._brentq): xtol = RS_XTOL tf (s), rtol (dimensionless). */
 #define RS_XTOL 1e-30
+/* The xtol of a braked-entry member's roots in h (regen.MEMBER_XTOL): RS_MEMBER_XTOL tf (s).
+ * Where a member's arc vanishes (h ~ 1e-11 tf, the family's end in td) its residual is
+ * rounding noise over a bracket ~1e-14 tf wide, which the relative tolerance alone would halve
+ * ~40 times down to ~1e-26 tf; elsewhere (h >~ 1e-2 tf) the relative tolerance is the tighter. */
+#define RS_MEMBER_XTOL 1e-17
+/* The xtol of the ramps' end in h (regen.RAMPS_XTOL), over tf: it bounds the arc the residual's
+ * root searches (h beyond it, a ramp is negative), and the members' roots lie well inside it
+ * or within RS_NEG_TOL of it; its warm start (the previous member's end, on a line of slope
+ * -1/2 in h) lands within rounding of it, so the first bracket is the root. */
+#define RS_RAMPS_XTOL 1e-13
 #define RS_RTOL 8.9e-16
 #define RS_MAXITER 200
 /* Relative slack of the jerk and velocity limits on a member (dimensionless). */
@@ -281,10 +292,10 @@ static void py_repr(double x, char *out, size_t cap)
     snprintf(out, cap, "%s", buf);
 }
 
-/* The root of f on [lo, hi], its evaluations traced in trace (may be NULL); 0, or -1 with the
- * reason (scipy's wording) in err. */
+/* The root of f on [lo, hi] to xtol (s) + RS_RTOL relative, its evaluations traced in trace
+ * (may be NULL); 0, or -1 with the reason (scipy's wording) in err. */
 static int rs_root_traced(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
-                          rs_err_t *err, rs_trace_t *trace)
+                          rs_err_t *err, rs_trace_t *trace, double xtol)
 {
     rs_root_ctx_t c;
     int st;
@@ -294,7 +305,7 @@ static int rs_root_traced(const rs_t *rs, rs_fn f, void *arg, double lo, double 
     c.saw_nan = 0;
     c.nan_x = 0.0;
     c.trace = trace;
-    st = ep_brent_root(rs_root_eval, &c, lo, hi, RS_XTOL * rs->tf, RS_RTOL, RS_MAXITER, x);
+    st = ep_brent_root(rs_root_eval, &c, lo, hi, xtol, RS_RTOL, RS_MAXITER, x);
     if (st == 0)
         return 0;
     if (err) {
@@ -317,7 +328,7 @@ static int rs_root_traced(const rs_t *rs, rs_fn f, void *arg, double lo, double 
 static int rs_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
                    rs_err_t *err)
 {
-    return rs_root_traced(rs, f, arg, lo, hi, x, err, NULL);
+    return rs_root_traced(rs, f, arg, lo, hi, x, err, NULL, RS_XTOL * rs->tf);
 }
 
 /* Secant steps from the previous member's root before a member's solve gives up its warm
@@ -347,15 +358,16 @@ static double warm_step(double x, double dx)
     return x + (fabs(dx) >= floor_dx ? dx : copysign(floor_dx, dx));
 }
 
-/* The root of f on [lo, hi] (rs_root), started warm from x_start with the slope slope_start
- * when have_start (regen.warm_root): a Newton step with that slope, then up to RS_WARM_STEPS
- * secant steps within (lo, hi), each at least the roots' relative tolerance long (warm_step);
- * the first two points of opposite signs bracket the root for rs_root.  Where none is found
+/* The root of f on [lo, hi] to xtol (s) + RS_RTOL relative (rs_root_traced), started warm from
+ * x_start with the slope slope_start when have_start (regen.warm_root): a Newton step with that
+ * slope, then up to RS_WARM_STEPS secant steps within (lo, hi), each at least the roots'
+ * relative tolerance long (warm_step); the first two points of opposite signs bracket the root
+ * for rs_root_traced.  Where none is found
  * (or there is no start) the cold root on [lo, hi] is taken.  Where a root is found, *slope
  * is the chord's slope of this solve (rs_trace_t) and *have_slope says whether it has one. */
-static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
-                     rs_err_t *err, int have_start, double x_start, double slope_start,
-                     double *slope, int *have_slope)
+static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double xtol,
+                     double *x, rs_err_t *err, int have_start, double x_start,
+                     double slope_start, double *slope, int *have_slope)
 {
     rs_trace_t trace;
     double x_prev, f_prev, xk, fx;
@@ -384,7 +396,7 @@ static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, d
                 break;
             if ((fx < 0.0) != (f_prev < 0.0)) {
                 st = rs_root_traced(rs, f, arg, xk < x_prev ? xk : x_prev,
-                                    xk < x_prev ? x_prev : xk, x, err, &trace);
+                                    xk < x_prev ? x_prev : xk, x, err, &trace, xtol);
                 break;
             }
             {
@@ -396,7 +408,7 @@ static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, d
         }
     }
     if (st == 1)
-        st = rs_root_traced(rs, f, arg, lo, hi, x, err, &trace);
+        st = rs_root_traced(rs, f, arg, lo, hi, x, err, &trace, xtol);
     if (st == 0)
         *have_slope = trace_slope(&trace, slope) == 0;
     return st;
@@ -407,8 +419,8 @@ static int warm_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, d
  * member, at s, is within twice their distance of the last), else at the last one's root.
  * Where a root is found, *hint then holds it with the chord's slope of this solve (the
  * hint's slope where that has none). */
-static int member_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double *x,
-                       rs_err_t *err, rs_hint_t *hint, double s)
+static int member_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi, double xtol,
+                       double *x, rs_err_t *err, rs_hint_t *hint, double s)
 {
     double x_start = 0.0, slope_start = 0.0, slope = 0.0;
     int st, have_slope = 0;
@@ -419,7 +431,8 @@ static int member_root(const rs_t *rs, rs_fn f, void *arg, double lo, double hi,
             fabs(s - hint->s) <= 2.0 * fabs(hint->s - hint->s0))
             x_start = hint->x + (hint->x - hint->x0) * ((s - hint->s) / (hint->s - hint->s0));
     }
-    st = warm_root(rs, f, arg, lo, hi, x, err, hint->ok, x_start, slope_start, &slope, &have_slope);
+    st = warm_root(rs, f, arg, lo, hi, xtol, x, err, hint->ok, x_start, slope_start, &slope,
+                   &have_slope);
     if (st == 0 && (have_slope || hint->ok)) {
         hint->has_prev = hint->ok;
         if (hint->ok) {
@@ -895,9 +908,11 @@ static int solve_member(const rs_t *rs, double r, int cruise, double td, rs_sol_
     /* shorten the arc until both ramps fit; both roots start warm from the member solved
      * before in the same family (warm_root) */
     if (member_ramps(rs, hmax, &arg) < 0.0 &&
-        member_root(rs, member_ramps, &arg, lo, hmax, &hmax, err, &rs->hints[2 * cruise], r - td / tf))
+        member_root(rs, member_ramps, &arg, lo, hmax, RS_RAMPS_XTOL * tf, &hmax, err,
+                    &rs->hints[2 * cruise], r - td / tf))
         return -1;
-    if (member_root(rs, member_res, &arg, lo, hmax, &h, err, &rs->hints[2 * cruise + 1], r - td / tf))
+    if (member_root(rs, member_res, &arg, lo, hmax, RS_MEMBER_XTOL * tf, &h, err,
+                    &rs->hints[2 * cruise + 1], r - td / tf))
         return -1;
     if (arg.last_h == h)
         *sol = arg.last;
