@@ -237,7 +237,8 @@ int ep_real_quadratic_roots(double c2, double c1, double c0, double roots[2])
 int ep_log_positive_quadratic_roots(double c2, double c1, double c0, double log_eps,
                                     double out[2])
 {
-    const double c0e = c0 * exp(log_eps);
+    /* log_eps is often exactly zero (no energy shift): exp(+-0) is exactly 1, so skip it. */
+    const double c0e = log_eps == 0.0 ? c0 : c0 * exp(log_eps);
     double disc, q;
     int n = 0;
     if (c2 == 0.0) {
