@@ -76,12 +76,14 @@
  */
 #include <float.h>
 #include <math.h>
+#include <string.h>
 
 #include "emtraj_plan_dissip.h"
 
 #define HY_NMAX 3              /* the largest system */
 #define HY_EPS DBL_EPSILON     /* machine epsilon (2.22e-16) */
 #define HY_FACTOR 100.0        /* the initial trust region, times ||D x0|| */
+#define HY_TRIALS 4            /* the trial points kept per x (hy_memo_t) */
 #define HY_ENORM_GIANT 1.3043817825332783e19 /* 2^63.5: the norm's large-component limit */
 
 static double sq(double x)
@@ -149,6 +151,26 @@ typedef struct {
     int met;            /* an evaluated point met ftol: it is in (x, fx) */
     double x[HY_NMAX], fx[HY_NMAX];
 } hy_eval_t;
+
+/* What the method evaluated at its current x, while x stays there.  Two failed steps in a
+ * row ask for a new Jacobian at the same x: its points are the old ones, and before the first
+ * step taken (the region restarts with the Jacobian) so are its first trial points.  f is a
+ * function of the point alone and none of those points met ftol (the method would have
+ * stopped), so they are read back, each still counted as an evaluation against the budget:
+ * the method runs exactly as if it evaluated them again. */
+typedef struct {
+    int jac_at_x;              /* jac holds the forward-difference Jacobian at x */
+    int again;                 /* the Jacobian was read back: look the trial points up */
+    int n_trial;
+    double jac[HY_NMAX][HY_NMAX];
+    double trial_x[HY_TRIALS][HY_NMAX], trial_f[HY_TRIALS][HY_NMAX];
+} hy_memo_t;
+
+/* x has moved: nothing evaluated before is at it. */
+static void hy_memo_moved(hy_memo_t *m)
+{
+    m->jac_at_x = m->again = m->n_trial = 0;
+}
 
 /* One evaluation; notes the first point that meets ftol. */
 static void hy_call(hy_eval_t *e, const double *x, double *fx)
@@ -430,6 +452,7 @@ static int hybr_n(ep_fnn f, void *ctx, const int n, double *x, double xtol, int 
     double q[HY_NMAX][HY_NMAX], r[HY_NMAX][HY_NMAX];
     double fnorm, xnorm = 0.0, delta = 0.0;
     int i, j, iter, ncsuc, ncfail, nslow1, nslow2, status;
+    hy_memo_t memo;
 
     if (n < 1 || n > HY_NMAX || maxfev < 1 || !(xtol >= 0.0))
         return -1;
@@ -440,6 +463,7 @@ static int hybr_n(ep_fnn f, void *ctx, const int n, double *x, double xtol, int 
     ev.nfev = 0;
     ev.met = 0;
 
+    hy_memo_moved(&memo);
     hy_call(&ev, x, fvec);
     if (ev.met) {
         status = 0;
@@ -457,17 +481,29 @@ static int hybr_n(ep_fnn f, void *ctx, const int n, double *x, double xtol, int 
         int jeval = 1;
 
         /* the forward-difference Jacobian, into q */
-        for (j = 0; j < n; ++j) {
-            const double xj = x[j], h = ep_hybr_fd_step(xj);
-            x[j] = xj + h;
-            hy_call(&ev, x, fnew);
-            x[j] = xj;
-            if (ev.met) {
-                status = 0;
-                goto done;
+        if (memo.jac_at_x) {
+            for (j = 0; j < n; ++j)
+                for (i = 0; i < n; ++i)
+                    q[i][j] = memo.jac[i][j];
+            ev.nfev += n;
+            memo.again = 1;
+        } else {
+            for (j = 0; j < n; ++j) {
+                const double xj = x[j], h = ep_hybr_fd_step(xj);
+                x[j] = xj + h;
+                hy_call(&ev, x, fnew);
+                x[j] = xj;
+                if (ev.met) {
+                    status = 0;
+                    goto done;
+                }
+                for (i = 0; i < n; ++i)
+                    q[i][j] = (fnew[i] - fvec[i]) / h;
             }
-            for (i = 0; i < n; ++i)
-                q[i][j] = (fnew[i] - fvec[i]) / h;
+            for (j = 0; j < n; ++j)
+                for (i = 0; i < n; ++i)
+                    memo.jac[i][j] = q[i][j];
+            memo.jac_at_x = 1;
         }
         hy_qr(n, q, rdiag, colnorm);
         if (iter == 1) {
@@ -503,10 +539,26 @@ static int hybr_n(ep_fnn f, void *ctx, const int n, double *x, double xtol, int 
             pnorm = hy_norm(n, tmp);
             if (iter == 1)
                 delta = fmin(delta, pnorm);
-            hy_call(&ev, xt, fnew);
-            if (ev.met) {
-                status = 0;
-                goto done;
+            {
+                int k, seen = 0;
+                for (k = 0; memo.again && k < memo.n_trial && !seen; ++k)
+                    if (memcmp(memo.trial_x[k], xt, (size_t)n * sizeof *xt) == 0) {
+                        memcpy(fnew, memo.trial_f[k], (size_t)n * sizeof *fnew);
+                        ev.nfev++;
+                        seen = 1;
+                    }
+                if (!seen) {
+                    hy_call(&ev, xt, fnew);
+                    if (ev.met) {
+                        status = 0;
+                        goto done;
+                    }
+                    if (memo.n_trial < HY_TRIALS) {
+                        memcpy(memo.trial_x[memo.n_trial], xt, (size_t)n * sizeof *xt);
+                        memcpy(memo.trial_f[memo.n_trial], fnew, (size_t)n * sizeof *fnew);
+                        memo.n_trial++;
+                    }
+                }
             }
             fnorm1 = hy_norm(n, fnew);
             actred = fnorm1 < fnorm ? 1.0 - sq(fnorm1 / fnorm) : -1.0;
@@ -535,6 +587,7 @@ static int hybr_n(ep_fnn f, void *ctx, const int n, double *x, double xtol, int 
                     delta = pnorm / 0.5;
             }
             if (ratio >= 1e-4) {
+                hy_memo_moved(&memo);
                 for (j = 0; j < n; ++j) {
                     x[j] = xt[j];
                     tmp[j] = diag[j] * x[j];
