@@ -83,7 +83,7 @@
 #define HY_NMAX 3              /* the largest system */
 #define HY_EPS DBL_EPSILON     /* machine epsilon (2.22e-16) */
 #define HY_FACTOR 100.0        /* the initial trust region, times ||D x0|| */
-#define HY_TRIALS 4            /* the trial points kept per x (hy_memo_t) */
+#define HY_TRIALS 2            /* the trial points kept per x (hy_memo_t): the two failed ones */
 #define HY_ENORM_GIANT 1.3043817825332783e19 /* 2^63.5: the norm's large-component limit */
 
 static double sq(double x)
@@ -154,10 +154,12 @@ typedef struct {
 
 /* What the method evaluated at its current x, while x stays there.  Two failed steps in a
  * row ask for a new Jacobian at the same x: its points are the old ones, and before the first
- * step taken (the region restarts with the Jacobian) so are its first trial points.  f is a
- * function of the point alone and none of those points met ftol (the method would have
- * stopped), so they are read back, each still counted as an evaluation against the budget:
- * the method runs exactly as if it evaluated them again. */
+ * step taken (the region restarts with the Jacobian) so are its first two trial points, the
+ * failed ones (a new Jacobian at an x that has not moved since its last one is met only
+ * there: after it the failures count on from two).  f is a function of the point alone and
+ * none of those points met ftol (the method would have stopped), so they are read back, each
+ * still counted as an evaluation against the budget: the method runs exactly as if it
+ * evaluated them again. */
 typedef struct {
     int jac_at_x;              /* jac holds the forward-difference Jacobian at x */
     int again;                 /* the Jacobian was read back: look the trial points up */
