@@ -6,7 +6,10 @@ bounded minimiser they use, and the test functions of firmware/tests/hybr_ctypes
 runs on those same C functions (hyt_eval, hyt_value), so that the two sides differ only in
 the solver.  Both are the same algorithms with the same operations in the same order, so
 each test asserts that the C evaluates exactly the points scipy evaluates, in the same order
-(hence the same result, status and evaluation count):
+(hence the same result, status and evaluation count), but for the points ep_hybr reads back
+instead of evaluating them again (a new Jacobian at an x that has not moved, and the repeated
+first trial steps there: each a point evaluated before, to the bit, still counted against the
+budget): `read_back` checks that the C's points are scipy's with only such points left out:
 
 - ep_hybr against scipy.optimize.root(method="hybr") on classic systems (Rosenbrock, Powell's
   badly scaled function, Freudenstein-Roth, the helical valley, Broyden's tridiagonal
@@ -151,6 +154,30 @@ def same_points(a, b):
     return a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
 
 
+def _bits(p):
+    """A point's bits, every NaN as one (which NaN an operation on two passes on is the
+    compiler's choice of operand order, so NaN points are compared as same_points does)."""
+    return np.where(np.isnan(p), np.nan, p).tobytes()
+
+
+def read_back(points, reference):
+    """The number of the reference's points that the C read back instead of evaluating, or
+    -1 when its points are not the reference's with only points met before left out (to the
+    bit, -0.0 too), in order."""
+    points = np.asarray(points, dtype=float).reshape(len(points), -1)
+    seen, j, skipped = set(), 0, 0
+    for p in np.asarray(reference, dtype=float):
+        key = _bits(p)
+        if j < len(points) and _bits(points[j]) == key:
+            j += 1
+        elif key in seen:
+            skipped += 1
+        else:
+            return -1
+        seen.add(key)
+    return skipped if j == len(points) else -1
+
+
 def minpack_calls(calls, x0):
     """scipy's calls from MINPACK's own first evaluation on: scipy evaluates x0 before it
     (its shape check; 1.17 also its wrapper's first call), and MINPACK's next point is
@@ -170,10 +197,11 @@ def test_hybr_evaluates_the_points_scipy_does(lib, name, setting):
     status, x, fx, points, nfev = c_hybr(lib, sys, x0, xtol, maxfev or 200 * (len(x0) + 1))
     ours, extra = minpack_calls(calls, x0)
     assert extra >= 1 and np.array_equal(calls[0], x0)
-    part = next((i for i, (a, b) in enumerate(zip(points, ours))
-                 if not np.array_equal(a, b, equal_nan=True)), min(len(points), len(ours)))
-    assert same_points(points, ours), f"{name}: C and scipy part at evaluation {part}"
-    assert nfev == len(ours) and sol.nfev in (nfev, nfev + extra)
+    skipped = read_back(points, ours)
+    assert skipped >= 0, f"{name}: C and scipy part"
+    assert nfev == len(ours) - skipped and sol.nfev in (len(ours), len(ours) + extra)
+    if name.startswith("nan_region"):
+        assert skipped > 0  # a new Jacobian at the first x, whose steps all failed
     assert status == STATUS[sol.status]
     assert np.array_equal(x, sol.x) and np.array_equal(fx, sol.fun, equal_nan=True)
 
@@ -202,21 +230,21 @@ def test_hybr_early_exit_as_dissip_hybr(lib, name):
     refusal) after the same number of evaluations of F."""
     sys, x0 = SYSTEMS[name]
     n = len(x0)
-    F, count = c_residuals(lib, sys, n), [0]
+    F, evaluated = c_residuals(lib, sys, n), []
 
     def counted(z):
-        count[0] += 1
+        evaluated.append([float(v) for v in z])
         return list(F(z))
 
     for maxfev in (search.ROOT_MAXFEV, search.ROOT_MAXFEV_WARM, 12):
-        count[0] = 0
+        evaluated.clear()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             z, _ = search.hybr(counted, list(x0), maxfev)
-        status, x, fx, _, nfev = c_hybr(lib, sys, x0, search.ROOT_XTOL, maxfev,
-                                        ftol=list(search.ROOT_FTOL[:n]))
+        status, x, fx, points, nfev = c_hybr(lib, sys, x0, search.ROOT_XTOL, maxfev,
+                                             ftol=list(search.ROOT_FTOL[:n]))
         accepted = bool(np.all(np.abs(fx) <= 1e-10))
-        assert nfev == count[0], (name, maxfev)
+        assert read_back(points, evaluated) >= 0, (name, maxfev)
         assert accepted == (z is not None), (name, maxfev)
         if accepted:
             assert np.array_equal(x, np.asarray(z, dtype=float)), (name, maxfev)
@@ -238,7 +266,7 @@ def test_hybr_random_starts(lib):
                 assert np.array_equal(x, start) and not np.all(np.isfinite(sol.fun))
                 assert np.array_equal(sol.x, start) and nfev == 1
                 continue
-            assert same_points(points, minpack_calls(calls, start)[0]), (name, start)
+            assert read_back(points, minpack_calls(calls, start)[0]) >= 0, (name, start)
             assert status == STATUS[sol.status] and np.array_equal(x, sol.x), (name, start)
 
 
@@ -275,7 +303,7 @@ def test_hybr_random_quadratic_systems(lib):
                                     CAP, ctypes.byref(nfev))
         points = np.array(trace[:nfev.value * n]).reshape(-1, n)
         ours, _ = minpack_calls(np.array(calls).reshape(-1, n), start)
-        assert same_points(points, ours), (trial, list(coef), start)
+        assert read_back(points, ours) >= 0, (trial, list(coef), start)
         assert status == STATUS[sol.status] and np.array_equal(np.array(x[:]), sol.x), trial
         statuses.add(status)
     assert statuses == {0, 1, 2}  # every exit was exercised
