@@ -101,13 +101,22 @@ static void test_hybr_no_progress(void **state)
          1e-13},
         /* x1^2 + 1 has no zero: the iteration stalls at x1 = 0 */
         {7, 2, {1.0, 1.0, 0}, 1e-13, 100, 2, 16, {0.0, 0.0, 0}, 1e-15},
-        /* a NaN beyond x1 = 1.45 fails every step there; x never moves */
-        {9, 2, {1.0, 3.0, 0}, 1e-13, 100, 2, 15, {1.0, 3.0, 0}, 0.0},
     };
+    double x[2] = {1.0, 3.0}, fx[2];
     size_t k;
+    int nfev = -1, status;
     (void)state;
     for (k = 0; k < sizeof cases / sizeof cases[0]; ++k)
         run_hybr_case(&cases[k]);
+    /* a NaN beyond x1 = 1.45 fails every step there; x never moves.  Of hybrd's 15
+     * evaluations fewer are made: the new Jacobian at x0, its first two trial points and the
+     * NaN trial points met again to the bit are read back (which NaN an operation on two
+     * passes on is the compiler's choice of operand order, so how many repeat varies) */
+    status = hyt_solve(9, 2, x, 1e-13, 100, NULL, fx, trace, CAP, &nfev);
+    print_message("system 9: status %d, %d evaluations\n", status, nfev);
+    assert_int_equal(status, 2);
+    assert_in_range(nfev, 3, 15 - 4);
+    assert_true(x[0] == 1.0 && x[1] == 3.0);
 }
 
 static void test_hybr_budget(void **state)
