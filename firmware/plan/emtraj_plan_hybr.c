@@ -8,7 +8,8 @@
  * continuation path: ep_hybr those of scipy.optimize.root(method="hybr") (MINPACK's hybrd),
  * ep_powell those of scipy.optimize.minimize(method="Powell", bounds=...).  Every operation
  * is done in the reference's order (no fused multiply-add: the Makefile's -ffp-contract=off),
- * so that on the same function the two evaluate the same points to the last bit.
+ * so that on the same function the two evaluate the same points to the last bit (ep_hybr
+ * reads back, instead of evaluating again, the points hybrd repeats: see hy_memo_t).
  *
  * Powell's hybrid method (ep_hybr)
  * --------------------------------
@@ -38,7 +39,11 @@
  *     steps cost one evaluation; a new forward-difference Jacobian when a second step in a
  *     row fails (only then: the new Jacobian does not reset the count of failures, so a
  *     third one goes on with Broyden updates, as in hybrd).  While no step has been taken,
- *     a new Jacobian also restarts D and delta.
+ *     a new Jacobian also restarts D and delta.  When x has not moved since the last
+ *     Jacobian (the two failed steps from the first x), the new one is that Jacobian, and
+ *     the restarted region's first two steps are the same as before: those points are read
+ *     back, not evaluated again, and still counted (so the budget and every iterate are
+ *     hybrd's).
  *   - Stops: delta <= xtol ||D x|| or f = 0 (converged, status 0); at least maxfev
  *     evaluations at the end of a step (status 1; the Jacobian's n evaluations may pass the
  *     budget by up to n); no progress (status 2): 0.1 max(0.1 delta, ||D p||) <= eps ||D x||
