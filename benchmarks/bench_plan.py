@@ -4,6 +4,7 @@ Table 2 (a script, not a test).
 
     python3 benchmarks/bench_plan.py [--problems N] [--dissipative M] [--repeat R]
         [--bench-repeat RB] [--bench-repeat-dissipative RD] [--referee K]
+        [--c-dissipative D [--c-repeat RC]]
 
 Rows, each with and without the velocity limit:
 
@@ -31,6 +32,10 @@ Three times per plan:
 
 The referee (CasADi + IPOPT, the optional `verify` extra) is timed K times on each paper case.
 The ratios are of medians measured in this one run.
+
+With --c-dissipative D, a table first: bench problems 0..D-1 planned dissipative on the C engine
+alone (no Python run in between), each problem's fastest of RC plans, by whether the velocity
+limit is active in the plan; the whole bench (D = 2000, RC = 6) takes about 10 s.
 """
 from __future__ import annotations
 
@@ -105,6 +110,45 @@ def ratio(a, b):
     return f"{a / b:,.0f}x" if a and b else ""
 
 
+def c_dissipative_table(n, repeat):
+    """The C engine's own time of the dissipative optimum on bench problems 0..n-1, the fastest of
+    `repeat` plans each (the C engine alone, so no other engine's run evicts its caches), by whether
+    the velocity limit is active in the plan; printed as a table before the main rows."""
+    groups = {False: [], True: []}
+    for seed in range(n):
+        p = bench_problem(seed)
+        if p.motor.coefficients.lam * p.move.duration > MAX_LAMBDA_TF:
+            continue
+        best, tr = math.inf, None
+        for _ in range(repeat):
+            try:
+                tr = plan_move(p.motor, p.limits, p.move, "dissipative", "c")
+            except EmtrajError:
+                tr = None
+                break
+            best = min(best, tr.meta.solve_time_s)
+        if tr is None:
+            continue
+        vl = math.isfinite(p.limits.velocity) and tr.peaks()["velocity"] >= p.limits.velocity * (1 - 1e-9)
+        groups[vl].append(best)
+    print(f"| bench problems 0..{n - 1}, dissipative, C engine alone (fastest of {repeat}) | n | median | p99 | max |")
+    print("|---|---:|---:|---:|---:|")
+    for vl in (False, True):
+        ts = np.array(groups[vl])
+        if ts.size:
+            med, p99, mx = stats(ts)
+            print(f"| velocity limit {'active' if vl else 'inactive'} | {ts.size:,} | {fmt(med)} | {fmt(p99)} | {fmt(mx)} |")
+    print()
+    for vl in (False, True):
+        if groups[vl]:
+            med, p99, _ = stats(np.array(groups[vl]))
+            ok = med <= TARGET_DISSIP_MEDIAN_S and p99 <= TARGET_DISSIP_P99_S
+            print(f"dissipative, bench problems 0..{n - 1} on the C engine alone, vlim {'on' if vl else 'off'}: "
+                  f"engine median {fmt(med)} (target <= {fmt(TARGET_DISSIP_MEDIAN_S)}), p99 {fmt(p99)} "
+                  f"(<= {fmt(TARGET_DISSIP_P99_S)}): {'targets met' if ok else 'TARGET MISSED'}")
+    print()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problems", type=int, default=1000)
@@ -117,7 +161,14 @@ def main():
     ap.add_argument("--bench-repeat-dissipative", type=int, default=1, metavar="RD",
                     help="the same for the dissipative plans (default 1)")
     ap.add_argument("--referee", type=int, default=2)
+    ap.add_argument("--c-dissipative", type=int, default=0, metavar="D",
+                    help="also plan bench problems 0..D-1 dissipative on the C engine alone, the fastest of "
+                         "--c-repeat plans each, by whether the velocity limit is active (default 0: off)")
+    ap.add_argument("--c-repeat", type=int, default=6, metavar="RC",
+                    help="plans of each problem for --c-dissipative (default 6)")
     args = ap.parse_args()
+    if args.c_dissipative > 0:
+        c_dissipative_table(args.c_dissipative, args.c_repeat)
     # (name, planner, vlim, engine, n, engine stats, call stats, with-energies stats, first-call engine median)
     rows = []
     referee = {}

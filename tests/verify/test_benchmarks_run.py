@@ -15,8 +15,9 @@ ROOT = Path(__file__).resolve().parents[2]
 RUNS = [
     ("bench_eval.py", ["--calls", "200"], "ns per call"),
     ("bench_floor.py", ["--repeat", "1"], "floor = Brent's evaluations"),
-    ("bench_plan.py", ["--problems", "3", "--dissipative", "1", "--repeat", "1", "--referee", "0"],
-     "dissipative, bench problems 0..0"),
+    ("bench_plan.py", ["--problems", "3", "--dissipative", "1", "--repeat", "1", "--referee", "0",
+                       "--c-dissipative", "2", "--c-repeat", "1"],
+     "dissipative, bench problems 0..1 on the C engine alone, vlim off"),
     ("bench_sim.py", ["--ticks", "100", "--runs", "1"], "closed-loop simulation:"),
     ("bench_sweep.py", ["--repeat", "1", "--skip-python"], "sweep: least"),
 ]
