@@ -55,7 +55,7 @@
  * Memory: all of it is in emtraj_move_t, 75,248 bytes in a float build (80,000 in double):
  * the planner's workspace (EMTRAJ_PLAN_WORKSPACE_BYTES, 64,608), its double output table
  * (4,608), two emtraj_real tables (2 x 2,416) and the last result (760).  The call itself uses
- * the planner's stack, under 8 KB (6.0 KB at most in QEMU; docs/firmware.md, "Planning on the
+ * the planner's stack, under 8 KB (6.8 KB at most in QEMU; docs/firmware.md, "Planning on the
  * controller").  No heap.  Re-entrant per object.
  */
 #ifndef EMTRAJ_MOVE_H

@@ -26,10 +26,10 @@
  * the split, the dissipative search's table of solved members, its candidates, the member
  * being built, the fallbacks' texts) lives in the caller's workspace,
  * EMTRAJ_PLAN_WORKSPACE_BYTES; the rest is on the stack.  On the Cortex-M7 (arm-none-eabi-gcc
- * -O2) a plan's worst case along the call graph is 5.6 KB without the libm and libc frames
+ * -O2) a plan's worst case along the call graph is 5.9 KB without the libm and libc frames
  * (-fstack-usage, firmware/plan/stack_report.py), and the deepest stack painted in QEMU over
  * the paper's cases, the lab flywheel and 20 bench problems, libm and snprintf included, is
- * 5.9 KB (6.0 KB through the firmware's move command): give a plan 8 KB.  Re-entrant: two
+ * 6.6 KB (6.8 KB through the firmware's move command): give a plan 8 KB.  Re-entrant: two
  * calls at the same time need two workspaces (the host binding keeps one per thread; a sketch
  * a static one).
  */
