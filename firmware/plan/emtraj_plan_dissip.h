@@ -97,6 +97,10 @@ double ep_ds_start_guess(ep_dsolver_t *s, const ep_regen_sol_t *regen);
 void ep_ds_start(const ep_dsolver_t *s, double ts, ep_seg_t segs[2], size_t *nseg, double avp[3]);
 double ep_ds_torque(const ep_dsolver_t *s, double v, double a);
 double ep_ds_a_short(const ep_dsolver_t *s, double v);
+/* DissipSolver.brakes_past_rest: nonzero when the braking piece over T_b (s) would stop a start
+ * at vlim with a = 0 before tf, so that no cruise member ends in it (speed change dv(a, T_b)
+ * nondecreasing in a; the member starts it at v <= vlim, a <= 0). */
+int ep_ds_brakes_past_rest(const ep_dsolver_t *s, double T_b);
 /* DissipSolver.braked_c (a guess). */
 double ep_ds_braked_c(const ep_dsolver_t *s, double a_star, double tb);
 

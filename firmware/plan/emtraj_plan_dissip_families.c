@@ -74,6 +74,9 @@ static int solve_member(family_t *f, const double *params, const double *guess, 
     c.f = f;
     c.by_sigma = f->by_sigma;
     c.params = params;
+    if (f->prefix == EP_PREFIX_CRUISE && f->suffix == EP_SUFFIX_BRAKE && !f->by_sigma
+        && ep_ds_brakes_past_rest(s, params[0]))
+        return EP_INFEASIBLE; /* a start at vlim would stop before tf: no member, no solve */
     for (i = 0; i < f->nx; ++i)
         x[i] = guess[i];
     if (ep_solve_end_conditions(s, family_raw_build, &c, f->nx, f->scales, x, maxfev))

@@ -216,6 +216,25 @@ double ep_ds_a_short(const ep_dsolver_t *s, double v)
     return -(s->mu2 * v + s->C / s->I);
 }
 
+/* The margin (times vlim) by which a start at vlim must brake past rest before a braking time
+ * is ruled out: far above the solve's tolerance. */
+#define BRAKE_SKIP_TOL 1e-6
+
+int ep_ds_brakes_past_rest(const ep_dsolver_t *s, double T_b)
+{
+    const double jl = s->jlim, al = s->alim, vl = s->vlim;
+    double dv;
+    if (!isfinite(vl) || (isinf(jl) && isinf(al)))
+        return 0;
+    if (isinf(jl))
+        dv = -al * T_b;
+    else if (0.5 * jl * T_b > al)
+        dv = -al * (T_b - s->t1);
+    else
+        dv = -0.25 * jl * T_b * T_b;
+    return vl + dv < -BRAKE_SKIP_TOL * vl;
+}
+
 double ep_ds_start_guess(ep_dsolver_t *s, const ep_regen_sol_t *regen)
 {
     double a_entry = regen->a_entry; /* NAN: None */

@@ -585,3 +585,43 @@ def test_eq48_search_spends_little_past_the_family_end(example, evaluations, mon
     assert tr.meta.family == ("arc/brake" if example == "numerical_200ms" else "cruise/brake")
     assert count[0] <= evaluations
     assert count[0] >= 0.9 * evaluations  # the count is deterministic; a large drop is news too
+
+
+# Bench problems whose cruise/brake search solves many members, or probes many braking times
+# with none (the paper's 0.185 s move among them).
+BRAKE_PAST_REST_SEEDS = [33, 303, 335, 193, 338, 267, 37, 330, 296, 84, 263, 223, 206, 164, 66]
+
+
+def test_braking_times_ruled_out_have_no_cruise_member(monkeypatch):
+    """DissipSolver.brakes_past_rest is a necessary condition for a cruise/brake member: with the
+    skip disabled, every member solved over T_b keeps vlim + dv(0, T_b) >= 0 (no margin), and
+    the condition does rule out some of the probed braking times."""
+    from emtraj.planners.dissipative import families, pieces
+    from emtraj.axis.limits import Limits, Move
+    from emtraj.verify.randomcases import bench_problem
+
+    solved, probed = [], []
+    solve_member = families.Family.solve_member
+
+    def recording(self, params, guess, maxfev=None):
+        result = solve_member(self, params, guess, maxfev)
+        if self.prefix == "cruise" and self.suffix == "brake" and not self.by_sigma:
+            solved.append((self.s, params[0]))
+        return result
+
+    def probing(self, params, guess, maxfev=None):
+        if self.prefix == "cruise" and self.suffix == "brake" and not self.by_sigma:
+            probed.append((self.s, params[0]))
+        return recording(self, params, guess, maxfev)
+
+    monkeypatch.setattr(pieces, "BRAKE_SKIP_TOL", math.inf)
+    monkeypatch.setattr(families.Family, "solve_member", probing)
+    problems = [(Motor(7.2e-5, 1e-3, 0.0, 5.0, 0.27), Limits(100 * math.pi, 1e4, 1.5e6), Move(0.0, 44.0, 0.185))]
+    problems += [(p.motor, p.limits, p.move) for p in map(bench_problem, BRAKE_PAST_REST_SEEDS)]
+    for motor, limits, move in problems:
+        plan_dissipative(motor, limits, move)
+    monkeypatch.setattr(pieces, "BRAKE_SKIP_TOL", 0.0)
+    assert len(solved) > 200
+    assert not any(s.brakes_past_rest(T_b) for s, T_b in solved)
+    monkeypatch.setattr(pieces, "BRAKE_SKIP_TOL", 1e-6)
+    assert sum(s.brakes_past_rest(T_b) for s, T_b in probed) > 20

@@ -80,6 +80,9 @@ class Family:
     def solve_member(self, params, guess, maxfev=None):
         s, tf = self.s, self.s.tf
         res_scale = [s.D / tf, s.D, tf]
+        if (self.prefix == "cruise" and self.suffix == "brake" and not self.by_sigma
+                and s.brakes_past_rest(params[0])):
+            raise Infeasible("the braking piece stops a start at vlim before tf")
 
         def F(z):
             x = [float(zi) * sc for zi, sc in zip(z, self.scales)]

@@ -29,6 +29,9 @@ class Candidate(NamedTuple):
     family: str  # its structure's name, "prefix/suffix" or a member's ("ramp/brake", ...)
 
 NUMERIC_ERRORS = (ArithmeticError, ValueError)
+# The margin (times vlim, rad/s) by which a start at vlim must brake past rest before the
+# braking time is ruled out (`DissipSolver.brakes_past_rest`): far above the solve's tolerance.
+BRAKE_SKIP_TOL = 1e-6
 
 
 def _state_after(k, p, v, a, j, s):
@@ -339,6 +342,26 @@ class DissipSolver:
             tb2 = T_b - tb1 - tb3
         return [Segment(ArcKind.JERK_DOWN, tb1, -jl), Segment(ArcKind.DECEL, tb2, 0.0),
                 Segment(ArcKind.JERK_UP, tb3, jl)]
+
+    def brakes_past_rest(self, T_b) -> bool:
+        """True when the braking piece over T_b would stop a start at vlim with a = 0 before
+        tf, so that no member of the cruise family ends in it: that member's piece starts at
+        v_b <= vlim (the second arc leaves vlim with a = 0, the jerk falling) with a_so <= 0, and
+        the piece's speed change dv(a_so, T_b) has the slope tb1 >= 0 in a_so (with and
+        without the -alim plateau), so v_b + dv(a_so, T_b) <= vlim + dv(0, T_b), which must
+        not be negative.  dv(0, T_b) is -jlim T_b^2/4 (no plateau), -alim (T_b - alim/jlim)
+        (plateau) or -alim T_b (no jerk limit); the margin BRAKE_SKIP_TOL vlim covers the
+        solve's tolerance."""
+        jl, al, vl = self.jlim, self.alim, self.vlim
+        if not math.isfinite(vl) or (math.isinf(jl) and math.isinf(al)):
+            return False
+        if math.isinf(jl):
+            dv = -al * T_b
+        elif 0.5 * jl * T_b > al:
+            dv = -al * (T_b - self.t1)
+        else:
+            dv = -0.25 * jl * T_b * T_b
+        return vl + dv < -BRAKE_SKIP_TOL * vl
 
     def suffix_brake(self, t, p, v, a, ref, y, sigma2, arcs):
         """The constrained braking piece (replaces Eq. 45) over the time left."""
