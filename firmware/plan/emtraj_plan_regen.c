@@ -1105,98 +1105,17 @@ static int fit_value(const rs_t *rs, rs_probe_fn probe, double x, double reach_i
     return fits;
 }
 
-typedef double (*rs_reach_fn)(const rs_t *rs, double x);
-
-/* The width of the bracket of reach's root (reach_root), over the bracket of the family's end
- * (regen.REACH_WIDTH): well below its last halving's 2^-RS_BISECTIONS. */
-#define RS_REACH_WIDTH 0x1p-40
-/* Regula falsi steps of reach_root before it gives up narrowing (regen.REACH_STEPS). */
-#define RS_REACH_STEPS 24
-
-/* The ends (*x_in on inside's side, *x_out) of a bracket at most `width` wide of the root of
- * reach (the residual at the shortest arc, one member_B each) between inside and outside, by
- * regula falsi the Illinois way (regen.reach_root); 0 with them, -1 where reach keeps its sign
- * there or the bracket stays wider after RS_REACH_STEPS steps. */
-static int reach_root(const rs_t *rs, rs_reach_fn reach, double inside, double outside,
-                      double reach_in, double width, double *x_in, double *x_out)
-{
-    double a = inside, fa = reach_in, b = outside, fb = reach(rs, outside);
-    int i, kept = 0; /* the bracket's end the last step kept: +1 a, -1 b (Illinois) */
-    if (!(isfinite(fa) && isfinite(fb)) || fa == 0.0 || (fa < 0.0) == (fb < 0.0))
-        return -1;
-    for (i = 0; i < RS_REACH_STEPS; ++i) {
-        double x, fx;
-        if (fabs(b - a) <= width)
-            break;
-        x = a + (b - a) * (fa / (fa - fb));
-        if (!((a < b ? a : b) < x && x < (a < b ? b : a)))
-            x = 0.5 * (a + b);
-        fx = reach(rs, x);
-        if (!isfinite(fx))
-            return -1;
-        if (fx != 0.0 && (fx < 0.0) == (fa < 0.0)) {
-            a = x;
-            fa = fx;
-            if (kept == -1)
-                fb *= 0.5;
-            kept = -1;
-        } else {
-            b = x;
-            fb = fx;
-            if (kept == 1)
-                fa *= 0.5;
-            kept = 1;
-        }
-    }
-    if (!(fabs(b - a) <= width))
-        return -1;
-    *x_in = a;
-    *x_out = b;
-    return 0;
-}
-
-static double fitting_end(const rs_t *rs, rs_probe_fn probe, rs_reach_fn reach, double inside,
-                          double outside, ep_fn1 cost, void *ctx, double e_anchor)
+static double fitting_end(const rs_t *rs, rs_probe_fn probe, double inside, double outside,
+                          ep_fn1 cost, void *ctx, double e_anchor)
 {
     const double d = outside > inside ? 1.0 : -1.0; /* the direction from inside to outside */
-    double margin, reach_in, p_in, m_in, p_out, m_out, x_in, x_out;
+    double margin, reach_in, p_in, m_in, p_out, m_out;
     int i, kept = 0; /* the bracket's end the last probe kept: +1 p_in, -1 p_out (Illinois) */
     (void)probe(rs, inside, &margin, &reach_in);
     p_in = inside;
     (void)fit_value(rs, probe, inside, reach_in, &m_in);
     p_out = outside;
     (void)fit_value(rs, probe, outside, reach_in, &m_out);
-    if (reach != NULL && reach_root(rs, reach, inside, outside, reach_in,
-                                    fabs(outside - inside) * RS_REACH_WIDTH, &x_in, &x_out) == 0) {
-        /* probe reach's root first, then the halvings' next midpoint past it */
-        double m;
-        if (fit_value(rs, probe, x_out, reach_in, &m)) {
-            double lo = inside, hi = outside; /* the halvings' last bracket were the end at x_out */
-            p_in = x_out;
-            m_in = m;
-            for (i = 0; i < RS_BISECTIONS; ++i) {
-                const double mid = 0.5 * (lo + hi);
-                if (d * (mid - x_out) <= 0.0)
-                    lo = mid;
-                else
-                    hi = mid;
-            }
-            x_out = hi;
-        } else {
-            p_out = x_out;
-            m_out = m;
-            x_out = x_in;
-        }
-        if (d * (x_out - p_in) > 0.0 && d * (p_out - x_out) > 0.0) {
-            if (fit_value(rs, probe, x_out, reach_in, &m)) {
-                p_in = x_out;
-                m_in = m;
-            } else {
-                p_out = x_out;
-                m_out = m;
-            }
-        }
-    }
     for (i = 0; i < RS_BISECTIONS; ++i) {
         if (i == RS_COARSE_BISECTIONS && !(cost(inside, ctx) < e_anchor))
             break;
@@ -1337,11 +1256,6 @@ static int probe_r(const rs_t *rs, double r, double *margin, double *reach)
 static int probe_td(const rs_t *rs, double td, double *margin, double *reach)
 {
     return probe_member(rs, -1.0, td, margin, reach);
-}
-
-static double reach_td(const rs_t *rs, double td)
-{
-    return member_reach(rs, -1.0, td);
 }
 
 typedef struct {
@@ -1562,8 +1476,8 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
     cc.penalty = 0.0;
     e_anchor = entry_cost(&cc, anchor, 0.0); /* it fits */
     cc.penalty = penalty_above(e_anchor);
-    r_lo = fits_r(rs, -1.0) ? -1.0 : fitting_end(rs, probe_r, NULL, anchor, -1.0, cost_in_r, &cc, e_anchor);
-    r_hi = fits_r(rs, 1.0) ? 1.0 : fitting_end(rs, probe_r, NULL, anchor, 1.0, cost_in_r, &cc, e_anchor);
+    r_lo = fits_r(rs, -1.0) ? -1.0 : fitting_end(rs, probe_r, anchor, -1.0, cost_in_r, &cc, e_anchor);
+    r_hi = fits_r(rs, 1.0) ? 1.0 : fitting_end(rs, probe_r, anchor, 1.0, cost_in_r, &cc, e_anchor);
     cands[n].e = entry_cost(&cc, r_lo, 0.0);
     cands[n].r = r_lo;
     cands[n++].td = 0.0;
@@ -1583,8 +1497,7 @@ static int braked_entry(const rs_t *rs, double *e_out, rs_sol_t *sol)
         /* on along td */
         double td_hi = 0.25 * rs->tf, td;
         if (!fits_td(rs, td_hi)) /* refined only while the energy still falls there */
-            td_hi = fitting_end(rs, probe_td, reach_td, 0.0, td_hi, slope_in_td, (void *)rs,
-                                0.0);
+            td_hi = fitting_end(rs, probe_td, 0.0, td_hi, slope_in_td, (void *)rs, 0.0);
         if (stationary_td(rs, td_hi, &td) == 0) {
             cands[n].e = entry_cost(&cc, -1.0, td);
             cands[n].r = -1.0;

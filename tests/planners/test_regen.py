@@ -502,38 +502,3 @@ def test_warm_root_equals_the_cold_root(hint):
     assert warm_root(f, 0.0, 1.0, 1.0, hint, 1e-30) == pytest.approx(cold, rel=4e-15)
     # to an xtol: within it of the root
     assert abs(warm_root(f, 0.0, 1.0, 1.0, hint, 1e-6) - cold) <= 1e-6
-
-
-def test_braked_entry_td_end_from_reach_root_is_the_bisections():
-    """On bench problem 9 (whose optimum is the end of the family in td, where the arc shrinks to
-    nothing) `reach_root` brackets the root of the residual at the shortest arc to
-    REACH_WIDTH of the search, and `fitting_end` seeded with it ends on the same halving's
-    midpoint, to the bit, as without it, after fewer member solves."""
-    from emtraj.planners import regenerative as rg
-
-    sv = _braked_solver(9)
-    td_max = 0.25 * sv.tf
-    reach_in = sv.reach(-1.0, 0.0)
-    x_in, x_out = rg.reach_root(lambda td: sv.reach(-1.0, td), 0.0, td_max, reach_in,
-                                td_max * rg.REACH_WIDTH)
-    assert 0.0 < x_out - x_in <= td_max * rg.REACH_WIDTH
-    assert (sv.reach(-1.0, x_in) > 0.0) == (reach_in > 0.0) != (sv.reach(-1.0, x_out) > 0.0)
-    ends, solves = [], []
-    for reach in (None, lambda td: sv.reach(-1.0, td)):
-        sv.hints.clear()
-        seen = set()
-
-        def probe(td):
-            seen.add(td)
-            try:
-                sol = sv.solve_member(-1.0, False, td)
-            except rg._NoRoot:
-                return False, None, sv.reach(-1.0, td)
-            fits = sv.member_ok(sol)
-            return fits, sv.member_margin(sol), sv.reach(-1.0, td)
-
-        ends.append(rg.fitting_end(probe, 0.0, td_max, reach=reach))
-        solves.append(len(seen))
-    assert ends[0] == ends[1]
-    assert abs(ends[0] - x_in) < td_max * 2.0 ** -rg.BISECTIONS  # the end is reach's root
-    assert solves[1] <= solves[0] - 3, solves

@@ -98,47 +98,7 @@ R_XTOL = 1e-10
 CRUISE_PROBES = {False: (10, 0.75), True: (6, 0.25)}  # towards r = 1?: (probes, ratio)
 
 
-# The width of the bracket of reach's root (`reach_root`), over the bracket of the family's end:
-# well below its last halving's 2^-BISECTIONS, so that few of the halvings' midpoints fall inside it.
-REACH_WIDTH = 2.0 ** -40
-# Regula falsi steps of `reach_root` before it gives up narrowing.
-REACH_STEPS = 24
-
-
-def reach_root(reach, inside, outside, reach_in, width):
-    """The two ends (inside's side first) of a bracket at most `width` wide of the root of
-    reach (the residual at the shortest arc, one member evaluation each: no root in h) between
-    inside and outside, by regula falsi the Illinois way; () where reach keeps its sign there or
-    the bracket stays wider after REACH_STEPS steps.  Where the arc shrinking to nothing ends the
-    family, its end lies there: `fitting_end` probes those two members first, so that its
-    halvings find the end known on both sides of it instead of probing their way towards it."""
-    a, fa, b, fb = inside, reach_in, outside, reach(outside)
-    if not (math.isfinite(fa) and math.isfinite(fb)) or fa == 0.0 or (fa < 0.0) == (fb < 0.0):
-        return ()
-    kept = 0  # the bracket's end kept by the last step: +1 a, -1 b (Illinois)
-    for _ in range(REACH_STEPS):
-        if abs(b - a) <= width:
-            return (a, b)
-        x = a + (b - a) * (fa / (fa - fb))
-        if not (min(a, b) < x < max(a, b)):
-            x = 0.5 * (a + b)
-        fx = reach(x)
-        if not math.isfinite(fx):
-            return ()
-        if fx != 0.0 and (fx < 0.0) == (fa < 0.0):
-            a, fa = x, fx
-            if kept == -1:
-                fb *= 0.5
-            kept = -1
-        else:
-            b, fb = x, fx
-            if kept == 1:
-                fa *= 0.5
-            kept = 1
-    return (a, b) if abs(b - a) <= width else ()
-
-
-def fitting_end(probe, inside, outside, refine=None, reach=None):
+def fitting_end(probe, inside, outside, refine=None):
     """The last point from `inside` (fits) towards `outside` (does not) that fits, by
     BISECTIONS halvings of the bracket: the end of a family's members within the limits.
     With `refine`, the halvings stop after COARSE_BISECTIONS unless refine(the end so far) is
@@ -172,27 +132,6 @@ def fitting_end(probe, inside, outside, refine=None, reach=None):
 
     p_in, m_in = inside, fit_value(inside)[1]
     p_out, m_out = outside, fit_value(outside)[1]
-    ends = () if reach is None else reach_root(reach, inside, outside, reach_in,
-                                               abs(outside - inside) * REACH_WIDTH)
-    if ends:  # probe reach's root first (`reach_root`), then the halvings' next midpoint past it
-        x_in, x_out = ends
-        fits, m = fit_value(x_out)
-        if fits:
-            p_in, m_in = x_out, m
-            lo, hi = inside, outside  # the halvings' last bracket were the end at x_out
-            for _ in range(BISECTIONS):
-                mid = 0.5 * (lo + hi)
-                lo, hi = (mid, hi) if d * (mid - x_out) <= 0.0 else (lo, mid)
-            x_out = hi
-        else:
-            p_out, m_out = x_out, m
-            x_out = x_in
-        if d * (x_out - p_in) > 0.0 and d * (p_out - x_out) > 0.0:
-            fits, m = fit_value(x_out)
-            if fits:
-                p_in, m_in = x_out, m
-            else:
-                p_out, m_out = x_out, m
     kept = 0  # the bracket's end kept by the last probes: +1 p_in, -1 p_out (Illinois)
     for i in range(BISECTIONS):
         if i == COARSE_BISECTIONS and refine is not None and not refine(inside):
@@ -665,8 +604,7 @@ class RegenSolver:
             td_hi = 0.25 * self.tf
             if member(-1.0, td_hi) is None:  # refined only while the energy still falls there
                 td_hi = fitting_end(lambda td: probe(-1.0, td), 0.0, td_hi,
-                                    refine=lambda td: self.td_slope(member(-1.0, td)) < 0.0,
-                                    reach=lambda td: self.reach(-1.0, td))
+                                    refine=lambda td: self.td_slope(member(-1.0, td)) < 0.0)
             td_opt = self.stationary_td(td_hi)
             cands += [(cost(-1.0, td), -1.0, td) for td in ([] if td_opt is None else [td_opt]) + [td_hi]]
             e, r, td = min(cands)
