@@ -53,6 +53,7 @@ from emtraj.errors import EmtrajError  # noqa: E402
 from emtraj.axis.model import Motor  # noqa: E402
 from emtraj.planners import C_PLANNERS, plan_move  # noqa: E402
 from emtraj.motion.profile import MAX_LAMBDA_TF  # noqa: E402
+from emtraj.verify.oracle import velocity_limit_active  # noqa: E402
 from emtraj.verify.randomcases import bench_problem  # noqa: E402
 from emtraj.axis.limits import Limits, Move  # noqa: E402
 
@@ -129,23 +130,18 @@ def c_dissipative_table(n, repeat):
             best = min(best, tr.meta.solve_time_s)
         if tr is None:
             continue
-        vl = math.isfinite(p.limits.velocity) and tr.peaks()["velocity"] >= p.limits.velocity * (1 - 1e-9)
-        groups[vl].append(best)
+        groups[velocity_limit_active(tr)].append(best)
+    results = {vl: (len(ts), stats(np.array(ts))) for vl, ts in groups.items() if ts}
     print(f"| bench problems 0..{n - 1}, dissipative, C engine alone (fastest of {repeat}) | n | median | p99 | max |")
     print("|---|---:|---:|---:|---:|")
-    for vl in (False, True):
-        ts = np.array(groups[vl])
-        if ts.size:
-            med, p99, mx = stats(ts)
-            print(f"| velocity limit {'active' if vl else 'inactive'} | {ts.size:,} | {fmt(med)} | {fmt(p99)} | {fmt(mx)} |")
+    for vl, (count, (med, p99, mx)) in sorted(results.items()):
+        print(f"| velocity limit {'active' if vl else 'inactive'} | {count:,} | {fmt(med)} | {fmt(p99)} | {fmt(mx)} |")
     print()
-    for vl in (False, True):
-        if groups[vl]:
-            med, p99, _ = stats(np.array(groups[vl]))
-            ok = med <= TARGET_DISSIP_MEDIAN_S and p99 <= TARGET_DISSIP_P99_S
-            print(f"dissipative, bench problems 0..{n - 1} on the C engine alone, vlim {'on' if vl else 'off'}: "
-                  f"engine median {fmt(med)} (target <= {fmt(TARGET_DISSIP_MEDIAN_S)}), p99 {fmt(p99)} "
-                  f"(<= {fmt(TARGET_DISSIP_P99_S)}): {'targets met' if ok else 'TARGET MISSED'}")
+    for vl, (_, (med, p99, _)) in sorted(results.items()):
+        ok = med <= TARGET_DISSIP_MEDIAN_S and p99 <= TARGET_DISSIP_P99_S
+        print(f"dissipative, bench problems 0..{n - 1} on the C engine alone, vlim {'on' if vl else 'off'}: "
+              f"engine median {fmt(med)} (target <= {fmt(TARGET_DISSIP_MEDIAN_S)}), p99 {fmt(p99)} "
+              f"(<= {fmt(TARGET_DISSIP_P99_S)}): {'targets met' if ok else 'TARGET MISSED'}")
     print()
 
 
@@ -206,8 +202,7 @@ def main():
                 rep = args.bench_repeat if planner == "regenerative" else args.bench_repeat_dissipative
                 tr, medians, first = timed_repeats(p.motor, p.limits, p.move, planner, engine, rep)
                 if vl is None:
-                    vl = math.isfinite(p.limits.velocity) and \
-                        tr.peaks()["velocity"] >= p.limits.velocity * (1 - 1e-9)
+                    vl = velocity_limit_active(tr)
                 for acc, t in zip(times.setdefault((planner, vl, engine), ([], [], [], [])), (*medians, first[0])):
                     acc.append(t)
     for (planner, vl, engine), ts in sorted(times.items()):
