@@ -477,7 +477,7 @@ int ep_plan_dissipative(const emtraj_plan_motor_t *m_frame, const emtraj_plan_li
         }
     }
     out->n = w;
-    snprintf(out->family, sizeof out->family, "%s", C->c[best].name);
+    ep_copy_text(out->family, sizeof out->family, C->c[best].name);
     case_name(out->arcs, w, lim->velocity, out->case_name, sizeof out->case_name);
     return EMTRAJ_PLAN_OK;
 }

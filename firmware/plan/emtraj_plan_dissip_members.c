@@ -53,7 +53,7 @@ cand_t *ep_new_build_cand(cands_t *C, double e, ep_ds_build_fn build, int nz, co
     memcpy(c->x, z, (size_t)nz * sizeof(double));
     c->v_peak = ep_ds_peak_velocity(s, sink->a, sink->n);
     c->narcs = sink->n;
-    snprintf(c->name, sizeof c->name, "%s", name);
+    ep_copy_text(c->name, sizeof c->name, name);
     return c;
 }
 
@@ -201,7 +201,7 @@ void ep_free_length_member(cands_t *C, free_t *m, const double *anchors, size_t 
     c->rs.T2 = m->best_value;
     c->v_peak = m->best_v_peak;
     c->narcs = m->best_narcs;
-    snprintf(c->name, sizeof c->name, "%s", name);
+    ep_copy_text(c->name, sizeof c->name, name);
 }
 
 void ep_free_init(free_t *m, const ep_dsolver_t *s, ep_ds_build_fn build, int nz,

@@ -274,7 +274,7 @@ static void py_repr(double x, char *out, size_t cap)
     char buf[40];
     int p, e;
     if (!isfinite(x)) {
-        snprintf(out, cap, "%s", isnan(x) ? "nan" : x > 0.0 ? "inf" : "-inf");
+        ep_copy_text(out, cap, isnan(x) ? "nan" : x > 0.0 ? "inf" : "-inf");
         return;
     }
     for (p = 1; p < 17; ++p) {
@@ -289,7 +289,7 @@ static void py_repr(double x, char *out, size_t cap)
         if (!strchr(buf, '.'))
             strcat(buf, ".0");
     }
-    snprintf(out, cap, "%s", buf);
+    ep_copy_text(out, cap, buf);
 }
 
 /* The root of f on [lo, hi] to xtol (s) + RS_RTOL relative, its evaluations traced in trace
